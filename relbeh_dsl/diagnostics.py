@@ -1,0 +1,107 @@
+"""One diagnostic type for every user-facing problem, and its renderings.
+
+Text: ``file:line:col: error[RB123]: message``, then the source line with carets under
+the span, then notes (``= help: did you mean 'has_ball'?``). JSON: a stable object per
+diagnostic (see :meth:`Diagnostic.to_json`). The codes are listed in
+:mod:`relbeh_dsl.codes` and in ``docs/diagnostics.md``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, Iterable
+
+
+class Severity(str, Enum):
+    ERROR = "error"
+    WARNING = "warning"
+    NOTE = "note"
+
+
+@dataclass(frozen=True, slots=True)
+class Location:
+    """A span in a source file: 1-based line/column, end exclusive."""
+
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+    @classmethod
+    def point(cls, line: int, column: int) -> Location:
+        return cls(line, column, line, column + 1)
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostic:
+    code: str
+    severity: Severity
+    message: str
+    file: str
+    location: Location | None = None
+    notes: tuple[str, ...] = field(default=())
+
+    def to_json(self) -> dict[str, Any]:
+        loc = self.location
+        return {
+            "code": self.code,
+            "severity": self.severity.value,
+            "message": self.message,
+            "file": self.file,
+            "line": loc.line if loc else None,
+            "column": loc.column if loc else None,
+            "end_line": loc.end_line if loc else None,
+            "end_column": loc.end_column if loc else None,
+            "notes": list(self.notes),
+        }
+
+
+def error(code: str, message: str, file: str, location: Location | None = None, *notes: str) -> Diagnostic:
+    return Diagnostic(code, Severity.ERROR, message, file, location, tuple(notes))
+
+
+def warning(code: str, message: str, file: str, location: Location | None = None, *notes: str) -> Diagnostic:
+    return Diagnostic(code, Severity.WARNING, message, file, location, tuple(notes))
+
+
+def sort_key(d: Diagnostic) -> tuple:
+    loc = d.location
+    return (d.file, loc.line if loc else 0, loc.column if loc else 0, d.code)
+
+
+def render_text(diag: Diagnostic, source: str | None = None) -> str:
+    """Render one diagnostic as text, with the source line and carets when known."""
+    loc = diag.location
+    where = f"{diag.file}:{loc.line}:{loc.column}" if loc else diag.file
+    out = [f"{where}: {diag.severity.value}[{diag.code}]: {diag.message}"]
+    if loc is not None and source is not None:
+        lines = source.splitlines()
+        if 1 <= loc.line <= len(lines):
+            text = lines[loc.line - 1].expandtabs(4)
+            if len(text) > 200:
+                text = text[:200] + " ..."
+            gutter = f"{loc.line:>4} | "
+            out.append(gutter + text)
+            start = max(loc.column - 1, 0)
+            end = loc.end_column - 1 if loc.end_line == loc.line else len(text)
+            width = max(1, min(end, len(text) + 1) - start)
+            out.append(" " * (len(gutter) - 2) + "| " + " " * start + "^" * width)
+    for note in diag.notes:
+        out.append(f"     = {note}")
+    return "\n".join(out)
+
+
+def render_all_text(diags: Iterable[Diagnostic], sources: dict[str, str]) -> str:
+    return "\n".join(render_text(d, sources.get(d.file)) for d in diags)
+
+
+def render_json(diags: Iterable[Diagnostic], **extra: Any) -> str:
+    """A JSON document ``{"diagnostics": [...], **extra}`` (one per CLI invocation)."""
+    return json.dumps({"diagnostics": [d.to_json() for d in diags], **extra}, indent=2)
+
+
+def has_errors(diags: Iterable[Diagnostic], strict: bool = False) -> bool:
+    bad = {Severity.ERROR, Severity.WARNING} if strict else {Severity.ERROR}
+    return any(d.severity in bad for d in diags)

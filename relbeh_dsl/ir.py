@@ -1,0 +1,470 @@
+"""The intermediate representation (IR) of relbeh: frozen pydantic models.
+
+The IR is the one contract between the compiler and everything downstream (runtime,
+verifier, exporters). It is produced by :func:`relbeh_dsl.lower.lower` from a checked
+syntax tree and is immutable. Its JSON form (``relbeh compile --format json``) is
+stable and versioned by :data:`IR_VERSION`; ``relbeh schema`` prints its JSON Schema.
+
+Vocabulary of the thesis (van der Vecht 2004) maps onto the models like this:
+
+* a *commitment* (relational behaviour, §4.1) is a :class:`Commitment`;
+* its *commitment states* (§4.1.2) are :class:`CommitmentState` objects, grouped in the
+  phases setup (request, accept), loop (state1..N) and end (done, failed);
+* *setup conditions* are :class:`SetupRule`, *switch conditions* :class:`SwitchRule`;
+* the *lookup table* (Table 4.2) is :class:`TableCell` rows, one per role x loop state;
+* the *hierarchical list* of individual behaviours (Fig 5.1) is :class:`IndividualPolicy`;
+* the *vocabulary* (predicates, quantities, heuristics, primitives a file may use) is
+  :class:`Vocabulary`, the one catalogue shared by the checker and the runtime registry.
+
+Units are normalised to SI: seconds, metres, radians, metres per second.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field
+
+IR_VERSION = "1.0"
+
+#: The fixed states of every commitment (§4.1.2): setup and end phases.
+REQUEST = "request"
+ACCEPT = "accept"
+DONE = "done"
+FAILED = "failed"
+SETUP_STATES = (REQUEST, ACCEPT)
+END_STATES = (DONE, FAILED)
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class Span(_Frozen):
+    """Where a construct stands in its source file (1-based lines and columns)."""
+
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+
+# --------------------------------------------------------------------------- types
+
+
+class Dimension(str, Enum):
+    """The physical dimension of a value; comparisons require equal dimensions."""
+
+    NONE = "none"  # a pure number or a count
+    TIME = "time"  # seconds
+    LENGTH = "length"  # metres
+    ANGLE = "angle"  # radians
+    SPEED = "speed"  # metres per second
+
+
+class ValueType(str, Enum):
+    """Types of vocabulary parameters, quantities and heuristic results."""
+
+    BOOL = "bool"
+    NUMBER = "number"  # with a Dimension
+    POINT = "point"  # (x, y) in metres, field coordinates
+    POSE = "pose"  # (x, y, heading)
+    ROBOT = "robot"  # a team-mate identity
+    SYMBOL = "symbol"  # one of the vocabulary's symbols
+
+
+class TypeRef(_Frozen):
+    type: ValueType
+    dimension: Dimension = Dimension.NONE
+
+
+# --------------------------------------------------------------------------- values
+
+
+class Number(_Frozen):
+    """A numeric literal, already converted to SI units."""
+
+    kind: Literal["number"] = "number"
+    value: float
+    dimension: Dimension = Dimension.NONE
+
+
+class PointLiteral(_Frozen):
+    kind: Literal["point"] = "point"
+    x: float
+    y: float
+
+
+class SymbolRef(_Frozen):
+    """A vocabulary symbol, e.g. the player role ``defender`` or the point ``goal``."""
+
+    kind: Literal["symbol"] = "symbol"
+    name: str
+
+
+class QuantityRef(_Frozen):
+    """A blackboard value declared by the vocabulary (read at ``key``)."""
+
+    kind: Literal["quantity"] = "quantity"
+    name: str
+    key: str
+
+
+class HeuristicRef(_Frozen):
+    """A heuristic function of the vocabulary (§7.4), computed by the runtime."""
+
+    kind: Literal["heuristic"] = "heuristic"
+    name: str
+
+
+class TimeInState(_Frozen):
+    """Seconds since this robot entered its current commitment state."""
+
+    kind: Literal["time_in_state"] = "time_in_state"
+
+
+class Age(_Frozen):
+    """Seconds since the blackboard value of a quantity was last written (§5.1)."""
+
+    kind: Literal["age"] = "age"
+    quantity: QuantityRef
+
+
+Value = Annotated[
+    Union[Number, PointLiteral, SymbolRef, QuantityRef, HeuristicRef, TimeInState, Age],
+    Field(discriminator="kind"),
+]
+
+
+# --------------------------------------------------------------------------- conditions
+
+
+class BoolConst(_Frozen):
+    kind: Literal["const"] = "const"
+    value: bool
+
+
+class And(_Frozen):
+    kind: Literal["and"] = "and"
+    args: tuple[Condition, ...]
+
+
+class Or(_Frozen):
+    kind: Literal["or"] = "or"
+    args: tuple[Condition, ...]
+
+
+class Not(_Frozen):
+    kind: Literal["not"] = "not"
+    arg: Condition
+
+
+class PredicateCall(_Frozen):
+    """A vocabulary predicate; world-decided, so free in the verifier."""
+
+    kind: Literal["predicate"] = "predicate"
+    name: str
+    args: tuple[Value, ...] = ()
+
+
+class Compare(_Frozen):
+    """``left op right`` over numbers of one dimension, or ``==``/``!=`` on symbols."""
+
+    kind: Literal["compare"] = "compare"
+    op: Literal["==", "!=", "<", "<=", ">", ">="]
+    left: Value
+    right: Value
+
+
+class RoleIs(_Frozen):
+    """``me == kicker``: this robot's commitment role (protocol-decided)."""
+
+    kind: Literal["role_is"] = "role_is"
+    role: str
+
+
+class PlayerRoleIs(_Frozen):
+    """``player_role == defender``: the organisational layer's role (§3.2)."""
+
+    kind: Literal["player_role_is"] = "player_role_is"
+    player_role: str
+
+
+class StateIs(_Frozen):
+    """``receiver.state == accept``: the last known commitment state of a role.
+
+    ``role`` may be this robot's own role; for a partner it is the state last heard
+    over the radio (§5.3), which is what the thesis' rules test.
+    """
+
+    kind: Literal["state_is"] = "state_is"
+    role: str
+    states: tuple[str, ...]
+
+
+class BehaviourIs(_Frozen):
+    """``behaviour == aimAndPass``: the primitive this robot is running now."""
+
+    kind: Literal["behaviour_is"] = "behaviour_is"
+    primitive: str
+
+
+class BehaviourEnded(_Frozen):
+    """``succeeded(intercept)`` / ``failed(any)``: a primitive's last Status.
+
+    ``primitive`` None means the primitive currently selected for this robot.
+    """
+
+    kind: Literal["behaviour_ended"] = "behaviour_ended"
+    status: Literal["success", "failure"]
+    primitive: str | None = None
+
+
+class AddressedToMe(_Frozen):
+    """True when the pending request names this robot as its partner (Table 6.4)."""
+
+    kind: Literal["addressed_to_me"] = "addressed_to_me"
+
+
+Condition = Annotated[
+    Union[
+        BoolConst,
+        And,
+        Or,
+        Not,
+        PredicateCall,
+        Compare,
+        RoleIs,
+        PlayerRoleIs,
+        StateIs,
+        BehaviourIs,
+        BehaviourEnded,
+        AddressedToMe,
+    ],
+    Field(discriminator="kind"),
+]
+
+And.model_rebuild()
+Or.model_rebuild()
+Not.model_rebuild()
+
+
+# --------------------------------------------------------------------------- vocabulary
+
+
+class Parameter(_Frozen):
+    name: str
+    type: TypeRef
+
+
+class PredicateDef(_Frozen):
+    """A predicate the rules may test.
+
+    Exactly one of: ``key`` (a boolean blackboard value, written by sensing),
+    ``definition`` (a condition over other vocabulary items, a macro), or neither
+    (``native``: the runtime's registry must implement it, e.g. with parameters).
+    """
+
+    name: str
+    params: tuple[Parameter, ...] = ()
+    key: str | None = None
+    definition: Condition | None = None
+    doc: str = ""
+
+
+class QuantityDef(_Frozen):
+    """A typed blackboard value, e.g. ``ball_distance: length reads ball.distance``."""
+
+    name: str
+    type: TypeRef
+    key: str
+    doc: str = ""
+
+
+class HeuristicDef(_Frozen):
+    """A heuristic function (§7.4) provided by the runtime, e.g. ``pass_target: point``."""
+
+    name: str
+    type: TypeRef
+    doc: str = ""
+
+
+class PrimitiveDef(_Frozen):
+    """A primitive (basic) behaviour (§7) with typed parameters."""
+
+    name: str
+    params: tuple[Parameter, ...] = ()
+    doc: str = ""
+
+
+class SymbolDef(_Frozen):
+    """A named constant: a player role, or a fixed point such as ``goal``."""
+
+    name: str
+    type: TypeRef
+    group: str  # "player_role" or "point" or a user group
+    point: PointLiteral | None = None
+
+
+class Vocabulary(_Frozen):
+    """The catalogue of names a behaviour file may use (source of truth for both
+    the checker and the runtime's registry)."""
+
+    name: str
+    player_roles: tuple[str, ...] = ()
+    symbols: tuple[SymbolDef, ...] = ()
+    predicates: tuple[PredicateDef, ...] = ()
+    quantities: tuple[QuantityDef, ...] = ()
+    heuristics: tuple[HeuristicDef, ...] = ()
+    primitives: tuple[PrimitiveDef, ...] = ()
+
+    def primitive(self, name: str) -> PrimitiveDef | None:
+        return next((p for p in self.primitives if p.name == name), None)
+
+    def predicate(self, name: str) -> PredicateDef | None:
+        return next((p for p in self.predicates if p.name == name), None)
+
+    def heuristic(self, name: str) -> HeuristicDef | None:
+        return next((h for h in self.heuristics if h.name == name), None)
+
+    def quantity(self, name: str) -> QuantityDef | None:
+        return next((q for q in self.quantities if q.name == name), None)
+
+
+# --------------------------------------------------------------------------- commitment
+
+
+class Phase(str, Enum):
+    SETUP = "setup"
+    LOOP = "loop"
+    END = "end"
+
+
+class CommitmentState(_Frozen):
+    """One commitment state. ``predecessors`` are the explicit DAG edges into it;
+    ``alternatives`` names the parallel states it excludes (FirstHome's
+    waiting1 | waiting2, §6.3)."""
+
+    name: str
+    phase: Phase
+    predecessors: tuple[str, ...] = ()
+    alternatives: tuple[str, ...] = ()
+    span: Span | None = None
+
+
+class CommParams(_Frozen):
+    """Communication parameters of §5.4 (Table 5.1), defaults from Table 8.1."""
+
+    contact_repeat: float = 0.4
+    contact_timeout: float = 1.5
+    repeat_max: int = 5
+    request_timeout: float = 1.2
+    setup_min_time_diff: float = 0.4
+
+
+class PrimitiveCall(_Frozen):
+    name: str
+    args: tuple[Value, ...] = ()
+
+
+class SetupRule(_Frozen):
+    """``request when C`` (initiator) or ``accept when C`` (any other role).
+
+    ``to`` names a ``robot`` heuristic choosing the partner the request is
+    addressed to (Table 6.4); None broadcasts the request to every team mate.
+    """
+
+    id: str
+    kind: Literal["request", "accept"]
+    condition: Condition
+    to: str | None = None
+    span: Span | None = None
+
+
+class SwitchRule(_Frozen):
+    """Switch to ``target`` from any of ``sources`` when ``condition`` holds."""
+
+    id: str
+    target: str
+    sources: tuple[str, ...]
+    condition: Condition
+    span: Span | None = None
+
+
+class TableCell(_Frozen):
+    """The lookup table entry: the primitive ``role`` runs in loop state ``state``;
+    ``primitive`` None is the thesis' "—" (no behaviour from this commitment)."""
+
+    role: str
+    state: str
+    primitive: PrimitiveCall | None
+    span: Span | None = None
+
+
+class Commitment(_Frozen):
+    """A relational behaviour (§4.3): states, setup and switch conditions, table."""
+
+    name: str
+    base: str | None = None  # the behaviour this one is a variant of
+    roles: tuple[str, ...]
+    initiator: str
+    params: CommParams = CommParams()
+    states: tuple[CommitmentState, ...]
+    setup: tuple[SetupRule, ...]
+    rules: tuple[SwitchRule, ...]
+    table: tuple[TableCell, ...]
+    tiebreak: Literal["done", "failed"] | None = None
+    doc: str = ""
+    span: Span | None = None
+
+    @property
+    def loop_states(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.states if s.phase is Phase.LOOP)
+
+    def state(self, name: str) -> CommitmentState | None:
+        return next((s for s in self.states if s.name == name), None)
+
+    def cell(self, role: str, state: str) -> PrimitiveCall | None:
+        for c in self.table:
+            if c.role == role and c.state == state:
+                return c.primitive
+        return None
+
+
+# --------------------------------------------------------------------------- individual
+
+
+class PolicyEntry(_Frozen):
+    """One line of the hierarchical list (Fig 5.1): run ``primitive`` if ``condition``."""
+
+    primitive: PrimitiveCall
+    condition: Condition = BoolConst(value=True)
+    span: Span | None = None
+
+
+class IndividualPolicy(_Frozen):
+    """The individual layer for one player role: first entry whose condition holds."""
+
+    player_role: str
+    entries: tuple[PolicyEntry, ...]
+    span: Span | None = None
+
+
+# --------------------------------------------------------------------------- module
+
+
+class Module(_Frozen):
+    """Everything one ``.rb`` file defines, with the vocabulary it was checked against."""
+
+    ir_version: str = IR_VERSION
+    source: str  # the file name as given to the compiler
+    vocabulary: Vocabulary
+    commitments: tuple[Commitment, ...] = ()
+    policies: tuple[IndividualPolicy, ...] = ()
+
+    def commitment(self, name: str) -> Commitment | None:
+        return next((c for c in self.commitments if c.name == name), None)
+
+    def policy(self, player_role: str) -> IndividualPolicy | None:
+        return next((p for p in self.policies if p.player_role == player_role), None)

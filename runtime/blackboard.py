@@ -1,0 +1,59 @@
+"""The per-robot blackboard (thesis §5.1): timestamped local and global variables.
+
+Every value carries the time it was written, so rules can test recency (``age(x)``).
+Setting a *global* variable queues it for broadcast to team mates; the radio drains the
+queue (:meth:`Blackboard.drain_outbox`). There is one blackboard per robot and never a
+shared or class-level one.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+
+class Entry(NamedTuple):
+    value: Any
+    stamp: float
+
+
+class Blackboard:
+    """A robot's world model: ``key -> (value, timestamp)``."""
+
+    __slots__ = ("owner", "_data", "_global_keys", "_outbox")
+
+    def __init__(self, owner: str) -> None:
+        self.owner = owner
+        self._data: dict[str, Entry] = {}
+        self._global_keys: set[str] = set()
+        self._outbox: list[tuple[str, Any, float]] = []
+
+    def declare_global(self, key: str) -> None:
+        """Mark ``key`` as global: every later ``set`` of it is queued for broadcast."""
+        self._global_keys.add(key)
+
+    def set(self, key: str, value: Any, stamp: float) -> None:
+        self._data[key] = Entry(value, stamp)
+        if key in self._global_keys:
+            self._outbox.append((key, value, stamp))
+
+    def get(self, key: str, default: Any = None) -> Any:
+        entry = self._data.get(key)
+        return default if entry is None else entry.value
+
+    def entry(self, key: str) -> Entry | None:
+        return self._data.get(key)
+
+    def age(self, key: str, now: float) -> float:
+        """Seconds since ``key`` was written; ``inf`` if never."""
+        entry = self._data.get(key)
+        return float("inf") if entry is None else now - entry.stamp
+
+    def __contains__(self, key: str) -> bool:
+        return key in self._data
+
+    def drain_outbox(self) -> list[tuple[str, Any, float]]:
+        out, self._outbox = self._outbox, []
+        return out
+
+    def snapshot(self) -> dict[str, Any]:
+        return {k: e.value for k, e in self._data.items()}
