@@ -295,6 +295,7 @@ class PrimitiveDef(_Frozen):
 
     name: str
     params: tuple[Parameter, ...] = ()
+    passive: bool = False  # does not act on the world (standBy, none): §9.1.1 caveat check
     doc: str = ""
 
 
