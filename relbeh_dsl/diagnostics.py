@@ -9,9 +9,10 @@ diagnostic (see :meth:`Diagnostic.to_json`). The codes are listed in
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, Iterable
+from typing import Any
 
 
 class Severity(str, Enum):
@@ -28,6 +29,9 @@ class Location:
     column: int
     end_line: int
     end_column: int
+    #: the file this span is in, when it may differ from the diagnostic's (a variant's
+    #: inherited rule points into its base's file)
+    file: str | None = None
 
     @classmethod
     def point(cls, line: int, column: int) -> Location:
@@ -58,12 +62,29 @@ class Diagnostic:
         }
 
 
-def error(code: str, message: str, file: str, location: Location | None = None, *notes: str) -> Diagnostic:
-    return Diagnostic(code, Severity.ERROR, message, file, location, tuple(notes))
+def _make(
+    severity: Severity,
+    code: str,
+    message: str,
+    file: str,
+    location: Location | None,
+    notes: tuple[str, ...],
+) -> Diagnostic:
+    if location is not None and location.file:
+        file = location.file
+    return Diagnostic(code, severity, message, file, location, tuple(n for n in notes if n))
 
 
-def warning(code: str, message: str, file: str, location: Location | None = None, *notes: str) -> Diagnostic:
-    return Diagnostic(code, Severity.WARNING, message, file, location, tuple(notes))
+def error(
+    code: str, message: str, file: str, location: Location | None = None, *notes: str
+) -> Diagnostic:
+    return _make(Severity.ERROR, code, message, file, location, notes)
+
+
+def warning(
+    code: str, message: str, file: str, location: Location | None = None, *notes: str
+) -> Diagnostic:
+    return _make(Severity.WARNING, code, message, file, location, notes)
 
 
 def sort_key(d: Diagnostic) -> tuple:

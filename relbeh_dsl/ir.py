@@ -22,7 +22,7 @@ Units are normalised to SI: seconds, metres, radians, metres per second.
 from __future__ import annotations
 
 from enum import Enum
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -48,6 +48,7 @@ class Span(_Frozen):
     column: int
     end_line: int
     end_column: int
+    file: str | None = None  # set when it differs from the module's source (inherited rules)
 
 
 # --------------------------------------------------------------------------- types
@@ -132,7 +133,7 @@ class Age(_Frozen):
 
 
 Value = Annotated[
-    Union[Number, PointLiteral, SymbolRef, QuantityRef, HeuristicRef, TimeInState, Age],
+    Number | PointLiteral | SymbolRef | QuantityRef | HeuristicRef | TimeInState | Age,
     Field(discriminator="kind"),
 ]
 
@@ -228,20 +229,18 @@ class AddressedToMe(_Frozen):
 
 
 Condition = Annotated[
-    Union[
-        BoolConst,
-        And,
-        Or,
-        Not,
-        PredicateCall,
-        Compare,
-        RoleIs,
-        PlayerRoleIs,
-        StateIs,
-        BehaviourIs,
-        BehaviourEnded,
-        AddressedToMe,
-    ],
+    BoolConst
+    | And
+    | Or
+    | Not
+    | PredicateCall
+    | Compare
+    | RoleIs
+    | PlayerRoleIs
+    | StateIs
+    | BehaviourIs
+    | BehaviourEnded
+    | AddressedToMe,
     Field(discriminator="kind"),
 ]
 

@@ -1,0 +1,360 @@
+"""Whole-commitment checks on the IR: the state graph, rules that can never fire, the
+§9.1.1 caveat, parameter sanity.
+
+Each check is a pure function ``Commitment -> list[Diagnostic]``; :data:`CHECKS` is the
+tuple the compiler runs (sqlglot-style passes). Spans come from the IR.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Iterator
+
+from relbeh_dsl import ir
+from relbeh_dsl.diagnostics import Diagnostic, Location, error, warning
+
+Check = Callable[[ir.Commitment, str], list[Diagnostic]]
+
+#: above this many assignments of free atoms, satisfiability is assumed, not searched
+MAX_ASSIGNMENTS = 4096
+
+
+def _loc(sp: ir.Span | None) -> Location | None:
+    if sp is None:
+        return None
+    return Location(sp.line, sp.column, sp.end_line, sp.end_column, sp.file)
+
+
+# ------------------------------------------------------------------------ graph
+
+
+def rule_edges(c: ir.Commitment) -> dict[str, set[str]]:
+    """Successors by switch rules (plus request -> accept): how robots can move."""
+    succ: dict[str, set[str]] = {st.name: set() for st in c.states}
+    succ[ir.REQUEST].add(ir.ACCEPT)
+    for r in c.rules:
+        for src in r.sources:
+            succ.setdefault(src, set()).add(r.target)
+    return succ
+
+
+def declared_edges(c: ir.Commitment) -> dict[str, set[str]]:
+    """Successors by declared predecessors: the DAG that defines 'ahead of'."""
+    succ: dict[str, set[str]] = {st.name: set() for st in c.states}
+    for st in c.states:
+        for p in st.predecessors:
+            succ.setdefault(p, set()).add(st.name)
+    return succ
+
+
+def reachable(succ: dict[str, set[str]], start: str) -> set[str]:
+    seen = {start}
+    stack = [start]
+    while stack:
+        for n in succ.get(stack.pop(), ()):
+            if n not in seen:
+                seen.add(n)
+                stack.append(n)
+    return seen
+
+
+def _find_cycle(succ: dict[str, set[str]]) -> list[str] | None:
+    WHITE, GREY, BLACK = 0, 1, 2
+    colour = dict.fromkeys(succ, WHITE)
+    for root in sorted(succ):
+        if colour[root] != WHITE:
+            continue
+        stack: list[tuple[str, Iterator[str]]] = [(root, iter(sorted(succ[root])))]
+        path = [root]
+        colour[root] = GREY
+        while stack:
+            node, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                colour[node] = BLACK
+                stack.pop()
+                path.pop()
+                continue
+            if colour.get(nxt, WHITE) == GREY:
+                return path[path.index(nxt) :] + [nxt]
+            if colour.get(nxt, WHITE) == WHITE:
+                colour[nxt] = GREY
+                stack.append((nxt, iter(sorted(succ.get(nxt, ())))))
+                path.append(nxt)
+    return None
+
+
+def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
+    diags: list[Diagnostic] = []
+    declared = declared_edges(c)
+    cycle = _find_cycle(declared)
+    if cycle:
+        st = c.state(cycle[0])
+        diags.append(
+            error(
+                "RB162",
+                "the states form a cycle: " + " -> ".join(cycle),
+                file,
+                _loc(st.span if st else c.span),
+                "note: states form a DAG so that 'ahead' is defined",
+            )
+        )
+        return diags
+    moves = rule_edges(c)
+    from_request = reachable(moves, ir.REQUEST)
+    for st in c.states:
+        if st.phase is ir.Phase.LOOP and st.name not in from_request:
+            diags.append(
+                error(
+                    "RB160",
+                    f"state '{st.name}' can never be reached from request",
+                    file,
+                    _loc(st.span),
+                    f"help: add a switch rule '{st.name} when ...'",
+                )
+            )
+    if ir.DONE not in from_request:
+        diags.append(
+            error(
+                "RB160",
+                "no switch rule leads to 'done', so the commitment can never succeed",
+                file,
+                _loc(c.span),
+            )
+        )
+    for st in c.states:
+        if st.phase is not ir.Phase.LOOP or st.name not in from_request:
+            continue
+        if not reachable(moves, st.name) & set(ir.END_STATES):
+            diags.append(
+                error(
+                    "RB161",
+                    f"from state '{st.name}' neither done nor failed can be reached",
+                    file,
+                    _loc(st.span),
+                    f"help: add e.g. 'failed from {st.name} when ...'",
+                )
+            )
+    # parallel alternatives exclude each other: neither may lead to the other
+    for st in c.states:
+        for alt in st.alternatives:
+            if alt in reachable(declared, st.name):
+                diags.append(
+                    error(
+                        "RB165",
+                        f"parallel states '{st.name}' and '{alt}' are alternatives, "
+                        f"but '{alt}' comes after '{st.name}'",
+                        file,
+                        _loc(st.span),
+                    )
+                )
+    for r in c.rules:
+        target = c.state(r.target)
+        if target is None:
+            continue
+        for src in r.sources:
+            if src in target.alternatives:
+                diags.append(
+                    error(
+                        "RB165",
+                        f"rule switches from '{src}' to its parallel alternative '{r.target}'",
+                        file,
+                        _loc(r.span),
+                    )
+                )
+    return diags
+
+
+# ------------------------------------------------------------------------ satisfiability
+
+
+def _atoms(cond: ir.Condition, out: list) -> None:
+    if isinstance(cond, ir.And | ir.Or):
+        for a in cond.args:
+            _atoms(a, out)
+    elif isinstance(cond, ir.Not):
+        _atoms(cond.arg, out)
+    elif not isinstance(cond, ir.BoolConst) and cond not in out:
+        out.append(cond)
+
+
+def _eval(cond: ir.Condition, env: dict) -> bool:
+    if isinstance(cond, ir.BoolConst):
+        return cond.value
+    if isinstance(cond, ir.And):
+        return all(_eval(a, env) for a in cond.args)
+    if isinstance(cond, ir.Or):
+        return any(_eval(a, env) for a in cond.args)
+    if isinstance(cond, ir.Not):
+        return not _eval(cond.arg, env)
+    if isinstance(cond, ir.RoleIs):
+        return env["me"] == cond.role
+    if isinstance(cond, ir.PlayerRoleIs):
+        return env.get("player_role") == cond.player_role
+    if isinstance(cond, ir.BehaviourIs):
+        return env["behaviour"] == cond.primitive
+    if isinstance(cond, ir.StateIs):
+        return env.get(("state", cond.role)) in cond.states
+    return env[cond]
+
+
+def satisfiable(cond: ir.Condition, fixed: dict) -> bool:
+    """Can ``cond`` be true given the protocol-decided facts in ``fixed``?
+
+    ``fixed`` has ``me`` (a role), optionally ``behaviour`` (set with
+    ``behaviour_known``) and ``("state", role)`` for the own role. Everything else is a
+    free atom; mutually exclusive atoms (one player role, one state per partner, one
+    behaviour) are enumerated as choices, independent ones as booleans.
+    """
+    atoms: list = []
+    _atoms(cond, atoms)
+    groups: dict[object, list] = {}
+    free: list = []
+    for a in atoms:
+        if isinstance(a, ir.RoleIs):
+            continue
+        if isinstance(a, ir.PlayerRoleIs):
+            groups.setdefault("player_role", []).append(a.player_role)
+        elif isinstance(a, ir.StateIs):
+            if ("state", a.role) in fixed:
+                continue
+            groups.setdefault(("state", a.role), []).extend(a.states)
+        elif isinstance(a, ir.BehaviourIs):
+            if "behaviour_known" in fixed:
+                continue
+            groups.setdefault("behaviour", []).append(a.primitive)
+        else:
+            free.append(a)
+    choices = [[(k, v) for v in [*dict.fromkeys(vals), "\x00other"]] for k, vals in groups.items()]
+    choices += [[(a, True), (a, False)] for a in free]
+    total = 1
+    for ch in choices:
+        total *= len(ch)
+        if total > MAX_ASSIGNMENTS:
+            return True
+    for combo in itertools.product(*choices):
+        env = dict(fixed)
+        env.update(combo)
+        if "behaviour" not in env:
+            env["behaviour_known"] = True
+            env["behaviour"] = "\x00other"
+        if _eval(cond, env):
+            return True
+    return False
+
+
+def firing_roles(c: ir.Commitment, rule: ir.SwitchRule, source: str) -> list[str]:
+    """The roles for which ``rule`` can fire from ``source``."""
+    out = []
+    for role in c.roles:
+        cell = c.cell(role, source)
+        fixed: dict = {"me": role, ("state", role): source}
+        if c.state(source) and c.state(source).phase is ir.Phase.LOOP:
+            fixed["behaviour_known"] = True
+            fixed["behaviour"] = cell.name if cell is not None else "\x00none"
+        if satisfiable(rule.condition, fixed):
+            out.append(role)
+    return out
+
+
+def check_rules_can_fire(c: ir.Commitment, file: str) -> list[Diagnostic]:
+    diags = []
+    for r in c.rules:
+        if not any(firing_roles(c, r, src) for src in r.sources):
+            diags.append(
+                error(
+                    "RB170",
+                    f"rule '{r.target}' can never fire: its condition is contradictory for "
+                    "every role in every state it switches from",
+                    file,
+                    _loc(r.span),
+                    "note: 'behaviour == X' is decided by the table for the role and state",
+                )
+            )
+    for sr in c.setup:
+        roles = [c.initiator] if sr.kind == "request" else [x for x in c.roles if x != c.initiator]
+        if not any(satisfiable(sr.condition, {"me": role}) for role in roles):
+            diags.append(
+                error(
+                    "RB170",
+                    f"this {sr.kind} rule can never fire: its condition is contradictory",
+                    file,
+                    _loc(sr.span),
+                )
+            )
+    return diags
+
+
+# ------------------------------------------------------------------------ §9.1.1 caveat
+
+
+def _acting(c: ir.Commitment, vocabulary: ir.Vocabulary, role: str, state: str) -> bool:
+    cell = c.cell(role, state)
+    if cell is None:
+        return False
+    prim = vocabulary.primitive(cell.name)
+    return not (prim is not None and prim.passive)
+
+
+def check_caveat(c: ir.Commitment, file: str, vocabulary: ir.Vocabulary) -> list[Diagnostic]:
+    """Warn where only a non-acting role can move a state on (thesis §9.1.1)."""
+    diags = []
+    for st in c.states:
+        if st.phase is not ir.Phase.LOOP:
+            continue
+        leaving = [r for r in c.rules if st.name in r.sources and r.target != ir.FAILED]
+        if not leaving:
+            continue
+        movers = {role for r in leaving for role in firing_roles(c, r, st.name)}
+        acting = {role for role in c.roles if _acting(c, vocabulary, role, st.name)}
+        if movers and acting and not (movers & acting):
+            who = ", ".join(sorted(movers))
+            doers = ", ".join(sorted(acting))
+            diags.append(
+                warning(
+                    "RB171",
+                    f"in state '{st.name}' only {who} can switch on, but only {doers} acts there",
+                    file,
+                    _loc(st.span),
+                    "note: thesis §9.1.1: a passive partner that switches by itself drags the acting "
+                    "one along, whatever the acting one knows",
+                )
+            )
+    return diags
+
+
+# ------------------------------------------------------------------------ parameters
+
+
+def check_params(c: ir.Commitment, file: str) -> list[Diagnostic]:
+    p = c.params
+    diags = []
+    if p.contact_timeout <= p.contact_repeat:
+        diags.append(
+            error(
+                "RB180",
+                f"contact.timeout ({p.contact_timeout:g}s) must exceed contact.repeat "
+                f"({p.contact_repeat:g}s), or contact is lost between two keep-alives",
+                file,
+                _loc(c.span),
+                "note: thesis §5.4, Table 5.1",
+            )
+        )
+    for name, value in (
+        ("contact.repeat", p.contact_repeat),
+        ("request.timeout", p.request_timeout),
+    ):
+        if value <= 0:
+            diags.append(error("RB181", f"{name} must be positive", file, _loc(c.span)))
+    return diags
+
+
+def check_commitment(c: ir.Commitment, file: str, vocabulary: ir.Vocabulary) -> list[Diagnostic]:
+    """Every whole-commitment check, in a fixed order."""
+    diags = check_params(c, file)
+    graph = check_graph(c, file)
+    diags += graph
+    if not any(d.code == "RB162" for d in graph):
+        diags += check_rules_can_fire(c, file)
+        diags += check_caveat(c, file, vocabulary)
+    return diags

@@ -1,0 +1,273 @@
+"""The compiler driver: ``.rb`` text -> checked IR :class:`~relbeh_dsl.ir.Module`.
+
+Stages (each a pure function; none mutates its input)::
+
+    decode -> parse -> build -> (imports, vocabulary) -> merge variants -> lower -> check
+
+``compile_source`` and ``compile_file`` never raise for bad input: every problem is a
+:class:`~relbeh_dsl.diagnostics.Diagnostic`. Only an unreadable path raises
+:class:`SourceError`, which the CLI reports with exit status 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from relbeh_dsl import ir
+from relbeh_dsl import syntax as s
+from relbeh_dsl.build import build
+from relbeh_dsl.check import check_commitment
+from relbeh_dsl.diagnostics import Diagnostic, Severity, error, sort_key
+from relbeh_dsl.lower import lower_behaviour, lower_policy
+from relbeh_dsl.parse import comments, decode, parse
+from relbeh_dsl.resolve import did_you_mean
+from relbeh_dsl.variants import merge
+from relbeh_dsl.vocabulary import BUILTIN_VOCABULARY, builtin_vocabulary, lower_vocabulary
+
+
+class SourceError(OSError):
+    """A path that cannot be read (missing, a directory, no permission)."""
+
+
+@dataclass(frozen=True)
+class CompileResult:
+    module: ir.Module | None
+    diagnostics: tuple[Diagnostic, ...]
+    #: file name -> text, for rendering diagnostics with their source lines
+    sources: dict[str, str] = field(default_factory=dict)
+    syntax: s.FileSyn | None = None
+
+    @property
+    def errors(self) -> tuple[Diagnostic, ...]:
+        return tuple(d for d in self.diagnostics if d.severity is Severity.ERROR)
+
+    @property
+    def ok(self) -> bool:
+        return self.module is not None and not self.errors
+
+
+@dataclass
+class _Unit:
+    """What one compiled file offers to files that import it."""
+
+    behaviours: dict[str, s.BehaviourSyn]
+    vocabularies: dict[str, ir.Vocabulary]
+
+
+@dataclass
+class _Session:
+    sources: dict[str, str] = field(default_factory=dict)
+    units: dict[Path, _Unit] = field(default_factory=dict)
+    stack: list[Path] = field(default_factory=list)
+    diags: list[Diagnostic] = field(default_factory=list)
+
+
+def read_source(path: str | Path) -> bytes:
+    p = Path(path)
+    try:
+        if p.is_dir():
+            raise SourceError(f"{path}: is a directory, not a .rb file")
+        return p.read_bytes()
+    except SourceError:
+        raise
+    except FileNotFoundError:
+        raise SourceError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise SourceError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+def compile_file(path: str | Path) -> CompileResult:
+    """Compile the file at ``path``; raises :class:`SourceError` if it cannot be read."""
+    data = read_source(path)
+    return compile_bytes(data, str(path), base_dir=Path(path).resolve().parent)
+
+
+def compile_bytes(data: bytes, file: str, base_dir: Path | None = None) -> CompileResult:
+    text, diags = decode(data, file)
+    if text is None:
+        return CompileResult(None, tuple(diags), {})
+    return compile_source(text, file, base_dir=base_dir)
+
+
+def compile_source(
+    text: str, file: str = "<string>", base_dir: Path | None = None
+) -> CompileResult:
+    """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths."""
+    session = _Session()
+    module, syn = _compile(text, file, base_dir or Path.cwd(), session, Path(file))
+    diags = tuple(sorted(_dedupe(session.diags), key=sort_key))
+    return CompileResult(module, diags, session.sources, syn)
+
+
+def _dedupe(diags: list[Diagnostic]) -> list[Diagnostic]:
+    seen = set()
+    out = []
+    for d in diags:
+        key = (d.code, d.file, d.location, d.message)
+        if key not in seen:
+            seen.add(key)
+            out.append(d)
+    return out
+
+
+def _compile(
+    text: str, file: str, base_dir: Path, session: _Session, key: Path
+) -> tuple[ir.Module | None, s.FileSyn | None]:
+    session.sources[file] = text
+    tree, diags = parse(text, file)
+    session.diags += diags
+    if tree is None:
+        return None, None
+    syn, diags = build(tree, file, comments(text))
+    session.diags += diags
+
+    available_b: dict[str, s.BehaviourSyn] = {}
+    available_v: dict[str, ir.Vocabulary] = {BUILTIN_VOCABULARY: builtin_vocabulary()}
+    session.stack.append(key)
+    for imp in syn.of(s.ImportSyn):
+        unit = _import(imp, file, base_dir, session)
+        if unit is not None:
+            available_b.update(unit.behaviours)
+            available_v.update(unit.vocabularies)
+    session.stack.pop()
+
+    own_v: dict[str, ir.Vocabulary] = {}
+    for vsyn in syn.of(s.VocabularySyn):
+        if vsyn.name.text in own_v or vsyn.name.text == BUILTIN_VOCABULARY:
+            session.diags.append(
+                error(
+                    "RB120", f"vocabulary '{vsyn.name.text}' is declared twice", file, vsyn.name.loc
+                )
+            )
+            continue
+        base = None
+        if vsyn.base is not None:
+            base = own_v.get(vsyn.base.text) or available_v.get(vsyn.base.text)
+            if base is None:
+                session.diags.append(
+                    error(
+                        "RB109",
+                        f"unknown vocabulary '{vsyn.base.text}'",
+                        file,
+                        vsyn.base.loc,
+                        *did_you_mean(vsyn.base.text, [*own_v, *available_v]),
+                    )
+                )
+        vocab, diags = lower_vocabulary(vsyn, base, file)
+        session.diags += diags
+        own_v[vocab.name] = vocab
+    available_v.update(own_v)
+    vocabulary = _select_vocabulary(syn, own_v, available_v, file, session)
+
+    commitments: list[ir.Commitment] = []
+    effective: dict[str, s.BehaviourSyn] = {}
+    for b in syn.of(s.BehaviourSyn):
+        if b.name.text in effective:
+            session.diags.append(
+                error("RB120", f"behaviour '{b.name.text}' is defined twice", file, b.name.loc)
+            )
+            continue
+        eff = b
+        if b.base is not None:
+            base = effective.get(b.base.text) or available_b.get(b.base.text)
+            if base is None:
+                session.diags.append(
+                    error(
+                        "RB108",
+                        f"unknown base behaviour '{b.base.text}'",
+                        file,
+                        b.base.loc,
+                        *did_you_mean(b.base.text, [*effective, *available_b]),
+                        "help: import the file that defines it, e.g. 'import \"pass.rb\"'",
+                    )
+                )
+                continue
+            eff = merge(base, b)
+        effective[b.name.text] = eff
+        commitment, diags = lower_behaviour(eff, vocabulary, file)
+        session.diags += diags
+        if not any(d.severity is Severity.ERROR for d in diags):
+            session.diags += check_commitment(commitment, file, vocabulary)
+        commitments.append(commitment)
+
+    policies: list[ir.IndividualPolicy] = []
+    for p in syn.of(s.PolicySyn):
+        if any(x.player_role == p.player_role.text for x in policies):
+            session.diags.append(
+                error(
+                    "RB120",
+                    f"player role '{p.player_role.text}' has two individual policies",
+                    file,
+                    p.player_role.loc,
+                )
+            )
+            continue
+        policy, diags = lower_policy(p, vocabulary, file)
+        session.diags += diags
+        policies.append(policy)
+
+    session.units[key] = _Unit(effective, own_v)
+    module = ir.Module(
+        source=file, vocabulary=vocabulary, commitments=tuple(commitments), policies=tuple(policies)
+    )
+    return module, syn
+
+
+def _select_vocabulary(
+    syn: s.FileSyn,
+    own: dict[str, ir.Vocabulary],
+    available: dict[str, ir.Vocabulary],
+    file: str,
+    session: _Session,
+) -> ir.Vocabulary:
+    uses = syn.of(s.UseSyn)
+    for extra in uses[1:]:
+        session.diags.append(
+            error("RB126", "a file selects one vocabulary; 'use' is written twice", file, extra.loc)
+        )
+    if uses:
+        name = uses[0].name
+        if name.text in available:
+            return available[name.text]
+        session.diags.append(
+            error(
+                "RB109",
+                f"unknown vocabulary '{name.text}'",
+                file,
+                name.loc,
+                *did_you_mean(name.text, list(available)),
+            )
+        )
+        return builtin_vocabulary()
+    if len(own) == 1:
+        return next(iter(own.values()))
+    return builtin_vocabulary()
+
+
+def _import(imp: s.ImportSyn, file: str, base_dir: Path, session: _Session) -> _Unit | None:
+    target = (base_dir / imp.path).resolve()
+    if target in session.stack:
+        chain = " -> ".join(p.name for p in [*session.stack, target])
+        session.diags.append(error("RB011", f"import cycle: {chain}", file, imp.loc))
+        return None
+    if target in session.units:
+        return session.units[target]
+    try:
+        data = read_source(target)
+    except SourceError as exc:
+        session.diags.append(error("RB010", f"cannot import '{imp.path}': {exc}", file, imp.loc))
+        return None
+    shown = str(Path(file).parent / imp.path) if file not in ("<string>",) else imp.path
+    text, diags = decode(data, shown)
+    session.diags += diags
+    if text is None:
+        return None
+    before = len([d for d in session.diags if d.severity is Severity.ERROR])
+    _compile(text, shown, target.parent, session, target)
+    after = len([d for d in session.diags if d.severity is Severity.ERROR])
+    if after > before:
+        session.diags.append(
+            error("RB010", f"imported file '{imp.path}' has errors", file, imp.loc)
+        )
+    return session.units.get(target)

@@ -1,0 +1,510 @@
+"""Checked syntax -> IR for behaviours and individual policies.
+
+``lower_behaviour`` resolves every name of one (already variant-merged) behaviour and
+reports what is wrong locally: unknown or duplicate names, arity, types, units, table
+shape. Whole-machine properties (the state graph, rules that can never fire, the
+§9.1.1 caveat, parameter sanity) are checked afterwards on the IR by
+:mod:`relbeh_dsl.check`.
+"""
+
+from __future__ import annotations
+
+from relbeh_dsl import ir
+from relbeh_dsl import syntax as s
+from relbeh_dsl.diagnostics import Diagnostic, Location, error
+from relbeh_dsl.resolve import Scope, did_you_mean
+from relbeh_dsl.units import to_si
+
+#: parameter name in the text -> (IR field, dimension, is integer)
+PARAMS: dict[str, tuple[str, ir.Dimension, bool]] = {
+    "contact.repeat": ("contact_repeat", ir.Dimension.TIME, False),
+    "contact.timeout": ("contact_timeout", ir.Dimension.TIME, False),
+    "repeat.max": ("repeat_max", ir.Dimension.NONE, True),
+    "request.timeout": ("request_timeout", ir.Dimension.TIME, False),
+    "setup.minTimeDiff": ("setup_min_time_diff", ir.Dimension.TIME, False),
+}
+FIXED_STATES = (*ir.SETUP_STATES, *ir.END_STATES)
+
+
+def span(loc: Location | None) -> ir.Span | None:
+    if loc is None:
+        return None
+    return ir.Span(
+        line=loc.line,
+        column=loc.column,
+        end_line=loc.end_line,
+        end_column=loc.end_column,
+        file=loc.file,
+    )
+
+
+class _Lowering:
+    def __init__(self, syn: s.BehaviourSyn, vocabulary: ir.Vocabulary, file: str) -> None:
+        self.syn = syn
+        self.file = file
+        self.vocabulary = vocabulary
+        self.diags: list[Diagnostic] = []
+
+    def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
+        self.diags.append(error(code, message, self.file, loc, *notes))
+
+    # -------------------------------------------------------------- sections
+    def roles(self) -> tuple[str, ...]:
+        syn = self.syn
+        if not syn.roles:
+            self.err(
+                "RB192",
+                f"behaviour '{syn.name.text}' declares no roles",
+                syn.name.loc,
+                "help: add e.g. 'roles kicker, receiver'",
+            )
+            return ()
+        seen: list[str] = []
+        for r in syn.roles:
+            if r.text in seen:
+                self.err("RB120", f"role '{r.text}' is declared twice", r.loc)
+            elif r.text in FIXED_STATES or r.text in ("me", "any", "none"):
+                self.err("RB121", f"'{r.text}' cannot be a role name", r.loc)
+            else:
+                seen.append(r.text)
+        if len(seen) < 2:
+            self.err(
+                "RB190", "a commitment needs at least two roles", syn.roles_loc or syn.name.loc
+            )
+        return tuple(seen)
+
+    def initiator(self, roles: tuple[str, ...]) -> str:
+        syn = self.syn
+        if syn.initiator is None:
+            self.err(
+                "RB192",
+                f"behaviour '{syn.name.text}' declares no initiator",
+                syn.name.loc,
+                "help: add e.g. 'initiator kicker' (the role that sends the request)",
+            )
+            return roles[0] if roles else ""
+        if syn.initiator.text not in roles:
+            self.err(
+                "RB191",
+                f"initiator '{syn.initiator.text}' is not one of the roles",
+                syn.initiator.loc,
+                *did_you_mean(syn.initiator.text, roles),
+            )
+            return roles[0] if roles else ""
+        return syn.initiator.text
+
+    def params(self) -> ir.CommParams:
+        values: dict[str, float | int] = {}
+        seen: dict[str, s.Param] = {}
+        for p in self.syn.params or ():
+            key = p.key.dotted
+            if key in seen:
+                self.err("RB120", f"parameter '{key}' is set twice", p.loc)
+                continue
+            seen[key] = p
+            if key not in PARAMS:
+                self.err(
+                    "RB107",
+                    f"unknown parameter '{key}'",
+                    p.key.loc,
+                    *did_you_mean(key, list(PARAMS)),
+                )
+                continue
+            field, dim, integer = PARAMS[key]
+            converted = to_si(p.value.value, p.value.unit)
+            if converted is None:
+                self.err("RB150", f"unknown unit '{p.value.unit}' in '{p.value.text}'", p.value.loc)
+                continue
+            value, got = converted
+            if got is not dim:
+                want = "a time, e.g. 0.4s" if dim is ir.Dimension.TIME else "a plain count, e.g. 5"
+                self.err("RB151", f"'{key}' is {want}; found '{p.value.text}'", p.value.loc)
+                continue
+            if value < 0 or value != value:
+                self.err("RB181", f"'{key}' must not be negative", p.value.loc)
+                continue
+            if integer:
+                if value != int(value):
+                    self.err("RB181", f"'{key}' is a whole number of repetitions", p.value.loc)
+                    continue
+                value = int(value)
+            values[field] = value
+        return ir.CommParams(**values)
+
+    def states(self) -> tuple[list[ir.CommitmentState], dict[str, s.StateDecl]]:
+        syn = self.syn
+        decls: dict[str, s.StateDecl] = {}
+        names: dict[str, s.Name] = {}
+        if not syn.loop:
+            self.err(
+                "RB167",
+                f"behaviour '{syn.name.text}' has no loop states",
+                syn.name.loc,
+                "help: add e.g. 'loop { preparing after accept }'",
+            )
+        for d in syn.loop or ():
+            for n in d.names:
+                if n.text in FIXED_STATES:
+                    self.err(
+                        "RB124",
+                        f"'{n.text}' is a fixed state of every commitment; it cannot be declared",
+                        n.loc,
+                    )
+                elif n.text in names:
+                    self.err(
+                        "RB120",
+                        f"state '{n.text}' is declared twice",
+                        n.loc,
+                        f"note: first declared at line {names[n.text].loc.line}",
+                    )
+                else:
+                    names[n.text] = n
+                    decls[n.text] = d
+        known = set(names) | set(FIXED_STATES)
+        states = [
+            ir.CommitmentState(name=ir.REQUEST, phase=ir.Phase.SETUP),
+            ir.CommitmentState(name=ir.ACCEPT, phase=ir.Phase.SETUP, predecessors=(ir.REQUEST,)),
+        ]
+        for name, d in decls.items():
+            preds = []
+            for p in d.after:
+                if p.text not in known:
+                    self.err(
+                        "RB102",
+                        f"unknown state '{p.text}'",
+                        p.loc,
+                        *did_you_mean(p.text, sorted(known)),
+                    )
+                elif p.text in ir.END_STATES or p.text == ir.REQUEST:
+                    self.err(
+                        "RB166",
+                        f"a loop state cannot come after '{p.text}'",
+                        p.loc,
+                        "note: loop states follow 'accept' or other loop states",
+                    )
+                elif p.text in [n.text for n in d.names]:
+                    self.err("RB162", f"state '{p.text}' cannot come after itself", p.loc)
+                elif p.text not in preds:
+                    preds.append(p.text)
+            alternatives = tuple(n.text for n in d.names if n.text != name)
+            states.append(
+                ir.CommitmentState(
+                    name=name,
+                    phase=ir.Phase.LOOP,
+                    predecessors=tuple(preds),
+                    alternatives=alternatives,
+                    span=span(names[name].loc),
+                )
+            )
+        return states, decls
+
+    def setup(self, scope: Scope, roles: tuple[str, ...]) -> tuple[ir.SetupRule, ...]:
+        out = []
+        counts = {"request": 0, "accept": 0}
+        for r in self.syn.setup or ():
+            counts[r.kind] += 1
+            cond = scope.condition(r.cond)
+            to = None
+            if r.to is not None:
+                if r.kind == "accept":
+                    self.err(
+                        "RB125",
+                        "only a request is addressed ('to'); an accept answers it",
+                        r.to.loc,
+                    )
+                else:
+                    h = self.vocabulary.heuristic(r.to.text)
+                    if h is None:
+                        self.err(
+                            "RB106",
+                            f"unknown heuristic '{r.to.text}'",
+                            r.to.loc,
+                            *did_you_mean(r.to.text, [x.name for x in self.vocabulary.heuristics]),
+                        )
+                    elif h.type.type is not ir.ValueType.ROBOT:
+                        self.err(
+                            "RB141",
+                            f"heuristic '{h.name}' gives a {h.type.type.value}, not a robot",
+                            r.to.loc,
+                        )
+                    else:
+                        to = h.name
+            rid = f"{self.syn.name.text}.{r.kind}.{counts[r.kind]}"
+            out.append(ir.SetupRule(id=rid, kind=r.kind, condition=cond, to=to, span=span(r.loc)))
+        if not any(r.kind == "request" for r in out):
+            self.err(
+                "RB168",
+                f"behaviour '{self.syn.name.text}' has no request rule, so it can never start",
+                self.syn.name.loc,
+            )
+        if not any(r.kind == "accept" for r in out):
+            self.err(
+                "RB168",
+                f"behaviour '{self.syn.name.text}' has no accept rule, so no partner can join",
+                self.syn.name.loc,
+            )
+        return tuple(out)
+
+    def rules(self, scope: Scope, states: list[ir.CommitmentState]) -> tuple[ir.SwitchRule, ...]:
+        by_name = {st.name: st for st in states}
+        loop_states = tuple(st.name for st in states if st.phase is ir.Phase.LOOP)
+        out = []
+        counts: dict[str, int] = {}
+        for r in self.syn.switch or ():
+            target = r.target.text
+            cond = scope.condition(r.cond)
+            if target in ir.SETUP_STATES:
+                self.err(
+                    "RB163",
+                    f"nothing may switch into '{target}': it belongs to the setup phase",
+                    r.target.loc,
+                    "note: setup rules ('setup { request when ... }') start a commitment",
+                )
+                continue
+            st = by_name.get(target)
+            if st is None:
+                self.err(
+                    "RB102",
+                    f"unknown state '{target}'",
+                    r.target.loc,
+                    *did_you_mean(target, list(by_name)),
+                    f"help: declare it in 'loop {{ {target} after ... }}'",
+                )
+                continue
+            if st.phase is ir.Phase.LOOP:
+                sources = self._loop_sources(r, st)
+            else:
+                sources = self._end_sources(r, by_name, loop_states)
+            if sources is None:
+                continue
+            counts[target] = counts.get(target, 0) + 1
+            rid = f"{self.syn.name.text}.{target}.{counts[target]}"
+            out.append(
+                ir.SwitchRule(
+                    id=rid, target=target, sources=sources, condition=cond, span=span(r.loc)
+                )
+            )
+        return tuple(out)
+
+    def _loop_sources(self, r: s.SwitchRuleSyn, st: ir.CommitmentState) -> tuple[str, ...] | None:
+        if not r.sources:  # none given, or '*': the declared predecessors
+            return st.predecessors
+        out = []
+        for src in r.sources:
+            if src.text not in st.predecessors:
+                self.err(
+                    "RB164",
+                    f"no edge {src.text} -> {st.name}: '{st.name}' is not declared after '{src.text}'",
+                    src.loc,
+                    f"help: declare '{st.name} after {', '.join((*st.predecessors, src.text))}'",
+                )
+                return None
+            out.append(src.text)
+        return tuple(out)
+
+    def _end_sources(self, r: s.SwitchRuleSyn, by_name, loop_states) -> tuple[str, ...] | None:
+        if not r.sources:  # none given or '*': every loop state
+            return loop_states
+        out = []
+        for src in r.sources:
+            st = by_name.get(src.text)
+            if st is None:
+                self.err(
+                    "RB102",
+                    f"unknown state '{src.text}'",
+                    src.loc,
+                    *did_you_mean(src.text, list(by_name)),
+                )
+                return None
+            if st.phase is not ir.Phase.LOOP:
+                self.err(
+                    "RB166",
+                    f"'{r.target.text}' is entered from loop states, not from '{src.text}'",
+                    src.loc,
+                )
+                return None
+            out.append(src.text)
+        return tuple(out)
+
+    def table(
+        self, scope: Scope, roles: tuple[str, ...], loop_states: tuple[str, ...]
+    ) -> tuple[ir.TableCell, ...]:
+        t = self.syn.table
+        if t is None:
+            self.err(
+                "RB130",
+                f"behaviour '{self.syn.name.text}' has no lookup table",
+                self.syn.name.loc,
+                "help: add 'table { states: ... }' with a row per role",
+            )
+            return ()
+        columns: list[str | None] = []
+        for h in t.header:
+            if h.text in columns:
+                self.err("RB120", f"state '{h.text}' has two columns", h.loc)
+                columns.append(None)
+            elif h.text not in loop_states:
+                note = (
+                    "note: only loop states select primitives (Table 4.2)"
+                    if h.text in FIXED_STATES
+                    else did_you_mean(h.text, loop_states)[0]
+                    if did_you_mean(h.text, loop_states)
+                    else ""
+                )
+                self.err(
+                    "RB131",
+                    f"the table has a column for '{h.text}', which is not a loop state",
+                    h.loc,
+                    note,
+                )
+                columns.append(None)
+            else:
+                columns.append(h.text)
+        cells: dict[tuple[str, str], ir.TableCell] = {}
+        rows_seen: set[str] = set()
+        for row in t.rows:
+            role = row.role.text
+            if role in rows_seen:
+                self.err("RB120", f"role '{role}' has two rows", row.role.loc)
+                continue
+            rows_seen.add(role)
+            if role not in roles:
+                self.err(
+                    "RB132",
+                    f"the table has a row for '{role}', which is not a role",
+                    row.role.loc,
+                    *did_you_mean(role, roles),
+                )
+                continue
+            if len(row.cells) != len(t.header):
+                self.err(
+                    "RB133",
+                    f"row '{role}' has {len(row.cells)} cells for {len(t.header)} columns",
+                    row.loc,
+                )
+            for col, cell in zip(columns, row.cells, strict=False):
+                if col is None:
+                    continue
+                if isinstance(cell, s.NoneCell):
+                    if cell.loc is None:  # a gap left by a variant's table merge
+                        continue
+                    cells[(role, col)] = ir.TableCell(
+                        role=role, state=col, primitive=None, span=span(cell.loc)
+                    )
+                else:
+                    call = scope.primitive_call(cell)
+                    cells[(role, col)] = ir.TableCell(
+                        role=role, state=col, primitive=call, span=span(cell.loc)
+                    )
+        out = []
+        for role in roles:
+            for st in loop_states:
+                cell = cells.get((role, st))
+                if cell is None:
+                    self.err(
+                        "RB130",
+                        f"the table has no cell for role '{role}' in state '{st}'",
+                        t.loc,
+                        "help: write 'none' if the role runs no primitive of this commitment there",
+                    )
+                    continue
+                out.append(cell)
+        return tuple(out)
+
+    def tiebreak(self) -> str | None:
+        t = self.syn.tiebreak
+        if t is None:
+            return None
+        if t.text not in ir.END_STATES:
+            self.err("RB102", f"a tiebreak is 'done' or 'failed', not '{t.text}'", t.loc)
+            return None
+        return t.text
+
+    def run(self) -> ir.Commitment:
+        for section, loc in self.syn.repeated:
+            self.err("RB120", f"section '{section}' is written twice", loc)
+        roles = self.roles()
+        initiator = self.initiator(roles)
+        params = self.params()
+        states, _ = self.states()
+        states += [
+            ir.CommitmentState(name=ir.DONE, phase=ir.Phase.END),
+            ir.CommitmentState(name=ir.FAILED, phase=ir.Phase.END),
+        ]
+        state_names = tuple(st.name for st in states)
+        loop_states = tuple(st.name for st in states if st.phase is ir.Phase.LOOP)
+        scope = Scope(
+            file=self.file,
+            vocabulary=self.vocabulary,
+            roles=roles,
+            states=state_names,
+            in_commitment=True,
+            diags=self.diags,
+        )
+        setup = self.setup(scope, roles)
+        rules = self.rules(scope, states)
+        # end states' predecessors are the sources of the rules into them
+        ends = {}
+        for end in ir.END_STATES:
+            preds: list[str] = []
+            for r in rules:
+                if r.target == end:
+                    preds += [x for x in r.sources if x not in preds]
+            ends[end] = tuple(preds)
+        states = [
+            st.model_copy(update={"predecessors": ends[st.name]})
+            if st.phase is ir.Phase.END
+            else st
+            for st in states
+        ]
+        table = self.table(scope, roles, loop_states)
+        return ir.Commitment(
+            name=self.syn.name.text,
+            base=self.syn.base.text if self.syn.base else None,
+            roles=roles,
+            initiator=initiator,
+            params=params,
+            states=tuple(states),
+            setup=setup,
+            rules=rules,
+            table=table,
+            tiebreak=self.tiebreak(),
+            doc=self.syn.doc or "",
+            span=span(self.syn.name.loc),
+        )
+
+
+def lower_behaviour(
+    syn: s.BehaviourSyn, vocabulary: ir.Vocabulary, file: str
+) -> tuple[ir.Commitment, list[Diagnostic]]:
+    """Lower one effective behaviour; the Commitment is only trustworthy without errors."""
+    low = _Lowering(syn, vocabulary, file)
+    commitment = low.run()
+    return commitment, low.diags
+
+
+def lower_policy(
+    syn: s.PolicySyn, vocabulary: ir.Vocabulary, file: str
+) -> tuple[ir.IndividualPolicy, list[Diagnostic]]:
+    """Lower an individual policy (Fig 5.1): the ordered list of primitives."""
+    scope = Scope(file=file, vocabulary=vocabulary)
+    if syn.player_role.text not in vocabulary.player_roles:
+        scope.err(
+            "RB105",
+            f"unknown player role '{syn.player_role.text}'",
+            syn.player_role.loc,
+            *did_you_mean(syn.player_role.text, vocabulary.player_roles),
+        )
+    entries = []
+    for e in syn.entries:
+        call = scope.primitive_call(e.call)
+        cond = scope.condition(e.cond) if e.cond is not None else ir.BoolConst(value=True)
+        if call is not None:
+            entries.append(ir.PolicyEntry(primitive=call, condition=cond, span=span(e.loc)))
+    if not syn.entries:
+        scope.err(
+            "RB169", f"individual policy '{syn.player_role.text}' lists no primitive", syn.loc
+        )
+    return ir.IndividualPolicy(
+        player_role=syn.player_role.text, entries=tuple(entries), span=span(syn.loc)
+    ), scope.diags
