@@ -1,14 +1,23 @@
 """The per-robot blackboard (thesis §5.1): timestamped local and global variables.
 
 Every value carries the time it was written, so rules can test recency (``age(x)``).
-Setting a *global* variable queues it for broadcast to team mates; the radio drains the
-queue (:meth:`Blackboard.drain_outbox`). There is one blackboard per robot and never a
+Setting a *global* variable queues it for broadcast to team mates; the engine drains the
+queue (:meth:`Blackboard.drain_outbox`) onto the radio, and receivers store the value at
+:func:`peer_key` ``(sender, key)`` with the sender's stamp. The §5.3 synchronisation
+variables (``current.commitment*``, ``<commitment>.<role>`` and ``<commitment>.<role>.state``)
+are written here by the relational layer when they change; on the air they travel as the
+protocol's sync message (``runtime.commitment.SyncMsg``), sent on change plus keep-alive. There is one blackboard per robot and never a
 shared or class-level one.
 """
 
 from __future__ import annotations
 
 from typing import Any, NamedTuple
+
+
+def peer_key(sender: str, key: str) -> str:
+    """Where a team mate's global variable ``key`` lands in a receiver's blackboard."""
+    return f"{key}@{sender}"
 
 
 class Entry(NamedTuple):
@@ -19,7 +28,7 @@ class Entry(NamedTuple):
 class Blackboard:
     """A robot's world model: ``key -> (value, timestamp)``."""
 
-    __slots__ = ("owner", "_data", "_global_keys", "_outbox")
+    __slots__ = ("_data", "_global_keys", "_outbox", "owner")
 
     def __init__(self, owner: str) -> None:
         self.owner = owner

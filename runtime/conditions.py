@@ -1,0 +1,260 @@
+"""Conditions compiled from the typed IR into closures (never ``eval``).
+
+A condition of the IR (:data:`relbeh_dsl.ir.Condition`) becomes one Python closure
+``f(ctx) -> bool`` built once, when a simulation is set up; the decision loop then calls
+closures only, with no tree walking and no pydantic objects on the hot path. Every
+closure reads the per-robot :class:`Ctx`: the blackboard's raw dict (only at the keys the
+vocabulary declares), the robot's commitment role and state, the partner states last
+heard (§5.3), the running primitive and its last status.
+
+Semantics the closures implement (see ``docs/protocol.md`` for the relational part):
+
+* a key predicate is true iff its blackboard value is truthy (missing: false);
+* a comparison with a missing operand (blackboard key never written, heuristic that
+  returned None) is false, whatever the operator;
+* ``StateIs`` for my own role tests my state, for a partner role the state last heard;
+* ``BehaviourEnded(status, P)`` is true iff the primitive running now is ``P`` (any, if
+  None) and its last update returned ``status``.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable
+from typing import Any
+
+from relbeh_dsl import ir
+
+Cond = Callable[["Ctx"], bool]
+Val = Callable[["Ctx"], Any]
+
+
+class Ctx:
+    """Everything a condition may read for one robot, refreshed by the engine each tick.
+
+    ``data`` is the blackboard's own ``key -> Entry(value, stamp)`` dict (read-only here).
+    ``known`` maps partner role -> state last heard. ``addressed`` is only meaningful
+    while an accept rule is evaluated.
+    """
+
+    __slots__ = (
+        "addressed",
+        "bb",
+        "data",
+        "entered_at",
+        "known",
+        "now",
+        "player_role",
+        "primitive",
+        "robot",
+        "role",
+        "state",
+        "status",
+        "world",
+    )
+
+    def __init__(self, robot: str, bb: Any, world: Any) -> None:
+        self.robot = robot
+        self.bb = bb
+        self.data = bb._data
+        self.world = world
+        self.now = 0.0
+        self.role: str | None = None
+        self.state: str | None = None
+        self.known: dict[str, str] = {}
+        self.primitive: str | None = None
+        self.status: str = "invalid"
+        self.entered_at = 0.0
+        self.addressed = False
+        self.player_role: str | None = None
+
+
+class ConditionError(ValueError):
+    """The IR names something the vocabulary does not define (a compiler bug)."""
+
+
+_OPS: dict[str, Callable[[Any, Any], bool]] = {
+    "==": operator.eq,
+    "!=": operator.ne,
+    "<": operator.lt,
+    "<=": operator.le,
+    ">": operator.gt,
+    ">=": operator.ge,
+}
+
+
+class ConditionCompiler:
+    """Builds closures for one vocabulary; caches predicate macros by name."""
+
+    def __init__(self, vocabulary: ir.Vocabulary) -> None:
+        self.vocabulary = vocabulary
+        self._points = {s.name: (s.point.x, s.point.y) for s in vocabulary.symbols if s.point}
+        self._macros: dict[str, Cond] = {}
+        self._expanding: set[str] = set()
+
+    # ------------------------------------------------------------------ conditions
+
+    def condition(self, cond: ir.Condition) -> Cond:
+        """Compile one condition tree to a closure ``f(ctx) -> bool``."""
+        k = cond.kind
+        if k == "const":
+            v = bool(cond.value)
+            return (lambda c: True) if v else (lambda c: False)
+        if k == "and":
+            return self._chain([self.condition(a) for a in cond.args], conj=True)
+        if k == "or":
+            return self._chain([self.condition(a) for a in cond.args], conj=False)
+        if k == "not":
+            f = self.condition(cond.arg)
+            return lambda c: not f(c)
+        if k == "predicate":
+            return self._predicate(cond)
+        if k == "compare":
+            return self._compare(cond)
+        if k == "role_is":
+            role = cond.role
+            return lambda c: c.role == role
+        if k == "player_role_is":
+            pr = cond.player_role
+            return lambda c: c.player_role == pr
+        if k == "state_is":
+            role, states = cond.role, frozenset(cond.states)
+            return lambda c: (c.state if c.role == role else c.known.get(role)) in states
+        if k == "behaviour_is":
+            name = cond.primitive
+            return lambda c: c.primitive == name
+        if k == "behaviour_ended":
+            status, prim = cond.status, cond.primitive
+            if prim is None:
+                return lambda c: c.status == status
+            return lambda c: c.status == status and c.primitive == prim
+        if k == "addressed_to_me":
+            return lambda c: c.addressed
+        raise ConditionError(f"unknown condition kind {k!r}")
+
+    @staticmethod
+    def _chain(fs: list[Cond], conj: bool) -> Cond:
+        if not fs:
+            return (lambda c: True) if conj else (lambda c: False)
+        f = fs[-1]
+        for g in reversed(fs[:-1]):
+            f = _and2(g, f) if conj else _or2(g, f)
+        return f
+
+    def _predicate(self, cond: ir.PredicateCall) -> Cond:
+        name = cond.name
+        pdef = self.vocabulary.predicate(name)
+        if pdef is None:
+            raise ConditionError(
+                f"predicate {name!r} is not in vocabulary {self.vocabulary.name!r}"
+            )
+        if pdef.key is not None:
+            key = pdef.key
+
+            def keyed(c: Ctx, _k: str = key) -> bool:
+                e = c.data.get(_k)
+                return e is not None and bool(e[0])
+
+            return keyed
+        if pdef.definition is not None:
+            if cond.args:
+                raise ConditionError(f"predicate macro {name!r} takes no arguments")
+            if name not in self._macros:
+                if name in self._expanding:
+                    raise ConditionError(f"predicate macro {name!r} is recursive")
+                self._expanding.add(name)
+                self._macros[name] = self.condition(pdef.definition)
+                self._expanding.discard(name)
+            return self._macros[name]
+        args = [self.value(a) for a in cond.args]
+
+        def native(c: Ctx) -> bool:
+            vals = tuple(a(c) for a in args)
+            return bool(c.world.predicate(c.robot, name, vals, c.bb))
+
+        return native
+
+    def _compare(self, cond: ir.Compare) -> Cond:
+        op = _OPS[cond.op]
+        left, right = self.value(cond.left), self.value(cond.right)
+        lc, rc = _const_of(cond.left, self), _const_of(cond.right, self)
+        if rc is not _NOCONST:
+
+            def cmp_const(c: Ctx, _l: Val = left, _r: Any = rc, _op=op) -> bool:
+                a = _l(c)
+                return a is not None and _op(a, _r)
+
+            return cmp_const
+        if lc is not _NOCONST:
+
+            def const_cmp(c: Ctx, _l: Any = lc, _r: Val = right, _op=op) -> bool:
+                b = _r(c)
+                return b is not None and _op(_l, b)
+
+            return const_cmp
+
+        def cmp(c: Ctx) -> bool:
+            a = left(c)
+            if a is None:
+                return False
+            b = right(c)
+            return b is not None and op(a, b)
+
+        return cmp
+
+    # ------------------------------------------------------------------ values
+
+    def value(self, v: ir.Value) -> Val:
+        """Compile one value to a closure ``f(ctx) -> value or None``."""
+        k = v.kind
+        if k in ("number", "point", "symbol"):
+            const = _const_of(v, self)
+            return lambda c: const
+        if k == "quantity":
+            key = v.key
+
+            def quantity(c: Ctx, _k: str = key) -> Any:
+                e = c.data.get(_k)
+                return None if e is None else e[0]
+
+            return quantity
+        if k == "heuristic":
+            name = v.name
+            return lambda c: c.world.heuristic(c.robot, name, c.bb)
+        if k == "time_in_state":
+            return lambda c: c.now - c.entered_at
+        if k == "age":
+            key = v.quantity.key
+
+            def age(c: Ctx, _k: str = key) -> float:
+                e = c.data.get(_k)
+                return float("inf") if e is None else c.now - e[1]
+
+            return age
+        raise ConditionError(f"unknown value kind {k!r}")
+
+
+_NOCONST = object()
+
+
+def _const_of(v: ir.Value, comp: ConditionCompiler) -> Any:
+    if v.kind == "number":
+        return float(v.value)
+    if v.kind == "point":
+        return (float(v.x), float(v.y))
+    if v.kind == "symbol":
+        return comp._points.get(v.name, v.name)
+    return _NOCONST
+
+
+def _and2(f: Cond, g: Cond) -> Cond:
+    return lambda c: f(c) and g(c)
+
+
+def _or2(f: Cond, g: Cond) -> Cond:
+    return lambda c: f(c) or g(c)
+
+
+def resolve_args(comp: ConditionCompiler, call: ir.PrimitiveCall) -> tuple[Val, ...]:
+    """Closures for a primitive call's arguments (heuristics, quantities, literals)."""
+    return tuple(comp.value(a) for a in call.args)

@@ -1,0 +1,310 @@
+"""The decision engine: robots, their layered decision loop, and the simulation clock.
+
+A :class:`Simulation` owns everything of one run — blackboards, the radio, the random
+generators (one ``SeedSequence`` spawned per robot and for the radio), the clock — and
+drives a :class:`~runtime.world.World` it does not know the inside of. Per tick, per
+robot in ``world.robot_ids`` order::
+
+    world.observe -> radio delivery -> organisational layer (player role)
+    -> relational layer (docs/protocol.md) -> individual layer -> primitive lifecycle
+
+then, after all robots: radio flush, ``world.advance(decision_period)``, and the
+:class:`~runtime.trace.TickRecord` of the tick is returned. Same seed, same records.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from relbeh_dsl import ir
+from runtime.blackboard import Blackboard, peer_key
+from runtime.commitment import CompiledCommitment, Ended, Relational, SyncMsg
+from runtime.conditions import ConditionCompiler, Ctx
+from runtime.individual import Individual, Organisation, RoleRule, Runner
+from runtime.radio import Radio, RadioConfig
+from runtime.trace import RobotTick, TickRecord
+from runtime.world import World
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """One robot of a run: who it is, what it may commit to, how it acts alone.
+
+    ``player_role`` "" means: ask ``world.player_role``. ``policy`` is the individual
+    layer for that player role; ``policies`` adds policies for other player roles when
+    ``role_rules`` (organisational layer) may change it.
+    """
+
+    id: str
+    team: str
+    player_role: str
+    commitments: tuple[ir.Commitment, ...]
+    policy: ir.IndividualPolicy | None
+    vocabulary: ir.Vocabulary
+    policies: tuple[ir.IndividualPolicy, ...] = ()
+    role_rules: tuple[RoleRule, ...] = ()
+    global_keys: tuple[str, ...] = ()
+
+
+class VarMsg(NamedTuple):
+    """A global blackboard variable on the air (§5.1); stored by receivers at
+    :func:`runtime.blackboard.peer_key` ``(sender, key)`` with the sender's stamp."""
+
+    sender: str
+    key: str
+    value: Any
+    stamp: float
+
+    def nbytes(self) -> int:
+        return 12 + len(self.sender) + len(self.key) + 8
+
+
+class RuleBook:
+    """Compiled commitments and condition compilers, shared across simulations.
+
+    Compiling is done once per (commitment, vocabulary); a sweep of thousands of trials
+    passes one RuleBook to every :class:`Simulation` so set-up stays cheap. It holds no
+    run state.
+    """
+
+    def __init__(self) -> None:
+        self._comp: dict[int, tuple[ir.Vocabulary, ConditionCompiler]] = {}
+        self._cc: dict[tuple[int, int], tuple[ir.Commitment, CompiledCommitment]] = {}
+
+    def compiler(self, vocabulary: ir.Vocabulary) -> ConditionCompiler:
+        hit = self._comp.get(id(vocabulary))
+        if hit is None:
+            hit = (vocabulary, ConditionCompiler(vocabulary))
+            self._comp[id(vocabulary)] = hit
+        return hit[1]
+
+    def commitment(self, c: ir.Commitment, vocabulary: ir.Vocabulary) -> CompiledCommitment:
+        key = (id(c), id(vocabulary))
+        hit = self._cc.get(key)
+        if hit is None:
+            hit = (c, CompiledCommitment(c, self.compiler(vocabulary)))
+            self._cc[key] = hit
+        return hit[1]
+
+
+@dataclass
+class RunSummary:
+    """What a run did, in bounded memory: counts, not histories."""
+
+    t_end: float = 0.0
+    ticks: int = 0
+    ends: Counter = field(default_factory=Counter)  # (commitment, outcome, reason) -> n
+    conflicts: int = 0
+    radio: dict[str, dict[str, float]] = field(default_factory=dict)
+    stopped: bool = False
+
+    def outcome_counts(self) -> dict[str, int]:
+        out: Counter = Counter()
+        for (_c, outcome, _r), n in self.ends.items():
+            out[outcome] += n
+        return dict(out)
+
+
+class _Robot:
+    __slots__ = ("bb", "ctx", "down", "id", "ind", "org", "rel", "runner", "team")
+
+    def __init__(self, spec: RobotSpec, world: World, book: RuleBook) -> None:
+        self.id = spec.id
+        self.team = spec.team
+        self.bb = Blackboard(spec.id)
+        for k in spec.global_keys:
+            self.bb.declare_global(k)
+        comp = book.compiler(spec.vocabulary)
+        self.ctx = Ctx(spec.id, self.bb, world)
+        fixed = spec.player_role or world.player_role(spec.id)
+        self.ctx.player_role = fixed
+        self.org = Organisation(fixed, spec.role_rules, comp) if spec.role_rules else None
+        ccs = tuple(book.commitment(c, spec.vocabulary) for c in spec.commitments)
+        bb = self.bb
+        rid = spec.id
+        self.rel = Relational(rid, ccs, self.ctx, lambda name: world.heuristic(rid, name, bb))
+        pols = ((spec.policy,) if spec.policy else ()) + tuple(spec.policies)
+        self.ind = Individual(pols, comp)
+        self.runner = Runner(spec.id, world, self.bb, self.ctx)
+        self.down = False
+
+
+class Simulation:
+    """One run: a world, a team of robots, a radio, a seed, a clock.
+
+    ``now`` is the time of the next tick (``k * decision_period``, exact).
+    """
+
+    def __init__(
+        self,
+        world: World,
+        robots: Sequence[RobotSpec],
+        radio: RadioConfig | None = None,
+        seed: int | np.random.SeedSequence = 0,
+        decision_period: float = 0.1,
+        *,
+        rulebook: RuleBook | None = None,
+    ) -> None:
+        if decision_period <= 0:
+            raise ValueError("decision_period must be positive")
+        ids = tuple(world.robot_ids)
+        specs = {s.id: s for s in robots}
+        if len(specs) != len(robots) or set(specs) != set(ids):
+            raise ValueError(
+                f"robot specs {sorted(specs)} must name each of world.robot_ids {list(ids)} once"
+            )
+        self.world = world
+        self.dt = float(decision_period)
+        self.config = radio or RadioConfig()
+        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        children = ss.spawn(1 + len(ids))
+        #: one generator per robot (for worlds/primitives that want robot-local noise)
+        self.rngs = {r: np.random.default_rng(s) for r, s in zip(ids, children[1:], strict=True)}
+        book = rulebook or RuleBook()
+        self._robots = tuple(_Robot(specs[r], world, book) for r in ids)
+        self._by_id = {r.id: r for r in self._robots}
+        self.radio = Radio(
+            self.config, {r.id: r.team for r in self._robots}, np.random.default_rng(children[0])
+        )
+        self._k = 0
+        self.summary = RunSummary()
+
+    # ------------------------------------------------------------------ queries
+
+    @property
+    def now(self) -> float:
+        return round(self._k * self.dt, 9)
+
+    def blackboard(self, robot_id: str) -> Blackboard:
+        return self._by_id[robot_id].bb
+
+    def relational(self, robot_id: str) -> Relational:
+        """The robot's relational layer (read-only use: state, role, partners)."""
+        return self._by_id[robot_id].rel
+
+    def ctx(self, robot_id: str) -> Ctx:
+        return self._by_id[robot_id].ctx
+
+    # ------------------------------------------------------------------ stepping
+
+    def step(self) -> TickRecord:
+        """One decision tick for every robot, then ``world.advance``; its record."""
+        return self._tick(True)  # type: ignore[return-value]
+
+    def _tick(self, record: bool) -> TickRecord | None:
+        now = self.now
+        radio = self.radio
+        radio.begin_tick(now, self.dt)
+        world = self.world
+        summary = self.summary
+        for rb in self._robots:
+            rel = rb.rel
+            ctx = rb.ctx
+            if radio.is_down(rb.id):
+                if not rb.down:
+                    rb.down = True
+                    rb.runner.stop()
+                    rel.events.append("down")
+                radio.deliver(rb.id, now)  # a crashed robot loses what arrives
+                continue
+            rb.down = False
+            world.observe(rb.id, rb.bb, now)
+            ctx.now = now
+            for m in radio.deliver(rb.id, now):
+                if type(m) is SyncMsg:
+                    rel.receive(m, now)
+                else:
+                    rb.bb.set(peer_key(m.sender, m.key), m.value, m.stamp)
+            if rb.org is not None:
+                ctx.player_role = rb.org.choose(ctx)
+            msg = rel.decide(now)
+            if msg is not None:
+                radio.send(rb.id, msg.to, msg, msg.nbytes())
+            if rel.dirty:
+                rel.publish(rb.bb, now)
+            rb.runner.step(rb.ind.select(ctx, rel), now)
+            out = rb.bb._outbox
+            if out:
+                for key, value, stamp in rb.bb.drain_outbox():
+                    vm = VarMsg(rb.id, key, value, stamp)
+                    radio.send(rb.id, None, vm, vm.nbytes())
+        radio.flush(now)
+        rec = None
+        if record:
+            rows = []
+            tc = radio.tick_counts
+            for rb in self._robots:
+                rel, ctx = rb.rel, rb.ctx
+                ended = tuple(rel.ended) if rel.ended else ()
+                ev = tuple(rel.events) if rel.events else ()
+                c = tc[rb.id]
+                cc = rel.cur
+                rows.append(
+                    RobotTick(
+                        rb.id,
+                        cc.name if cc is not None else None,
+                        rel.instance,
+                        ctx.role,
+                        ctx.state,
+                        ctx.primitive,
+                        ctx.status,
+                        ev,
+                        c[0],
+                        c[1],
+                        c[2],
+                        ended,
+                        not rb.down,
+                    )
+                )
+            rec = TickRecord(now, tuple(rows))
+        for rb in self._robots:
+            rel = rb.rel
+            if rel.ended:
+                for e in rel.ended:
+                    summary.ends[(e.commitment, e.outcome, e.reason)] += 1
+                rel.ended.clear()
+            if rel.events:
+                for e in rel.events:
+                    if e.startswith("conflict:"):
+                        summary.conflicts += 1
+                rel.events.clear()
+        world.advance(self.dt)
+        self._k += 1
+        summary.ticks += 1
+        summary.t_end = self.now
+        return rec
+
+    def run(
+        self,
+        until: float,
+        sink: Callable[[TickRecord], Any] | None = None,
+        stop: Callable[[TickRecord], bool] | None = None,
+    ) -> RunSummary:
+        """Tick until simulated time ``until`` (exclusive), or until ``stop(record)``.
+
+        Each record goes to ``sink`` (e.g. a :class:`~runtime.trace.TraceWriter`) and is
+        then dropped: memory does not grow with the length of the run.
+        """
+        need = sink is not None or stop is not None
+        end_k = math.ceil(until / self.dt - 1e-9)  # the ticks at t < until
+        while self._k < end_k:
+            rec = self._tick(need)
+            if rec is not None:
+                if sink is not None:
+                    sink(rec)
+                if stop is not None and stop(rec):
+                    self.summary.stopped = True
+                    break
+        self.summary.radio = self.radio.stats(self.summary.t_end)
+        return self.summary
+
+
+def ended_of(record: TickRecord) -> list[Ended]:
+    """Every commitment end in one tick record."""
+    return [e for r in record.robots for e in r.ended]

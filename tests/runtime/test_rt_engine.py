@@ -1,0 +1,114 @@
+"""The engine end to end on the scripted world: the simple pass, records, determinism."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+from rt_fixtures import VOCAB, pass_commitment, pass_sim, pass_world, policy, pred
+
+from runtime.engine import RobotSpec, Simulation
+from runtime.radio import RadioConfig
+from runtime.trace import TraceWriter, read_trace
+
+
+def _run_events(sim, ticks):
+    out = []
+    for _ in range(ticks):
+        rec = sim.step()
+        for rt in rec.robots:
+            out.extend((rec.t, rt.id, e) for e in rt.events)
+    return out
+
+
+def test_simple_pass_runs_to_done_for_both():
+    sim, _ = pass_sim()
+    events = _run_events(sim, 60)
+    ends = [(rid, e) for _, rid, e in events if e.startswith("end:")]
+    assert sorted(ends) == [("k", "end:both_ended:done"), ("r", "end:both_ended:done")]
+    kinds = [e for _, rid, e in events if rid == "k"]
+    assert kinds[0] == "request"
+    assert "switch:pass.switch.0" in kinds and "switch:pass.switch.1" in kinds
+    assert ("r", "switch:pass.switch.2") in [(rid, e) for _, rid, e in events]
+    assert sim.summary.ends[("pass", "done", "both_ended")] == 2
+
+
+def test_table_selects_primitives_in_loop_phase_only():
+    sim, _ = pass_sim()
+    seen = set()
+    for _ in range(60):
+        rec = sim.step()
+        for rt in rec.robots:
+            seen.add((rt.id, rt.state, rt.primitive))
+    assert ("k", "preparing", "aimAndPass") in seen
+    assert ("k", "intercept", "standBy") in seen
+    assert ("r", "preparing", "standBy") in seen
+    assert ("r", "intercept", "intercept") in seen
+    # setup and end phases: no commitment primitive (no policy given)
+    assert all(p is None for rid, s, p in seen if s in ("request", "accept", "done", "failed"))
+
+
+def test_policy_runs_outside_loop_phase():
+    world = pass_world()
+    c = pass_commitment()
+    pol = policy("attacker", ("getClose2Ball", pred("ball_visible")), ("wander", None))
+    specs = [
+        RobotSpec("k", "blue", "", (c,), None, VOCAB),
+        RobotSpec("r", "blue", "", (c,), pol, VOCAB),
+    ]
+    sim = Simulation(world, specs, seed=3)
+    rec = sim.step()
+    assert rec.robot("r").primitive == "wander"
+    world.set("r", "ball.visible", True)
+    rec = sim.step()
+    assert rec.robot("r").primitive == "getClose2Ball"
+
+
+def _trace_bytes(seed, radio):
+    sim, _ = pass_sim(radio=radio, seed=seed)
+    buf = io.StringIO()
+    w = TraceWriter(buf, meta={"seed": seed})
+    sim.run(30.0, sink=w)
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_same_seed_same_trace_bytes(seed):
+    radio = RadioConfig(loss=0.3, duplicate=0.2, reorder=0.2)
+    a, b = _trace_bytes(seed, radio), _trace_bytes(seed, radio)
+    assert a == b
+    assert a.count("\n") == 301  # header + 300 ticks
+
+
+def test_different_seeds_differ_under_faults():
+    radio = RadioConfig(loss=0.3, duplicate=0.2, reorder=0.2)
+    assert _trace_bytes(1, radio) != _trace_bytes(2, radio)
+
+
+def test_trace_file_is_written_atomically_and_reads_back(tmp_path):
+    sim, _ = pass_sim()
+    path = tmp_path / "t.jsonl"
+    with TraceWriter.open(path, meta={"scenario": "pass"}) as w:
+        sim.run(5.0, sink=w)
+        assert not path.exists()  # only the temporary file so far
+    header, records = read_trace(path)
+    assert header["version"] == 1 and header["meta"] == {"scenario": "pass"}
+    recs = list(records)
+    assert len(recs) == 50
+    assert recs[0]["t"] == 0.0 and recs[-1]["t"] == 4.9
+    assert {r["id"] for r in recs[0]["robots"]} == {"k", "r"}
+
+
+def test_specs_must_match_world_robots():
+    world = pass_world()
+    c = pass_commitment()
+    with pytest.raises(ValueError, match="robot specs"):
+        Simulation(world, [RobotSpec("k", "blue", "", (c,), None, VOCAB)])
+
+
+def test_run_stop_predicate_and_summary():
+    sim, _ = pass_sim()
+    summary = sim.run(60.0, stop=lambda rec: any(rt.ended for rt in rec.robots))
+    assert summary.stopped
+    assert summary.t_end < 5.0
+    assert summary.radio["k"]["sent"] > 0 and summary.radio["k"]["messages_per_s"] > 0
