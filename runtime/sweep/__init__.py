@@ -1,0 +1,49 @@
+"""Monte Carlo experiments over the simulator: specs, seeding, executors, results, reports.
+
+Public API (what the CLI and other engineers call)::
+
+    from runtime.sweep import load_spec, run_experiment, build_report
+    spec = load_spec("experiments/aimandpass.toml")          # SpecError names bad keys
+    outcome = run_experiment(spec, "out/aimandpass", executor="pool", workers=None,
+                             dask=None, resume=False)          # -> RunOutcome
+    report = build_report("out/aimandpass")                   # Markdown + PNGs, no rerun
+
+Trial kinds (``trial(params: dict, seed: int) -> dict[str, scalar]``) are registered in
+:mod:`runtime.sweep.kinds`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from runtime.sweep.kinds import KINDS, TrialKind, get_kind, register
+from runtime.sweep.runner import RunOutcome, run_experiment
+from runtime.sweep.spec import ExperimentSpec, SpecError, load_spec, parse_spec
+from runtime.sweep.store import StoreError, load_results
+
+if TYPE_CHECKING:
+    from runtime.sweep.report import Report
+
+__all__ = [
+    "KINDS",
+    "ExperimentSpec",
+    "RunOutcome",
+    "SpecError",
+    "StoreError",
+    "TrialKind",
+    "build_report",
+    "get_kind",
+    "load_results",
+    "load_spec",
+    "parse_spec",
+    "register",
+    "run_experiment",
+]
+
+
+def build_report(out: str | Path, dest: str | Path | None = None) -> Report:
+    """Regenerate the Markdown report and PNG plots of a results directory."""
+    from runtime.sweep.report import build_report as _build
+
+    return _build(out, dest)

@@ -1,0 +1,157 @@
+"""Executors: where batches of trials run. Serial, a local process pool, or Dask.
+
+Every executor takes the same tasks (:func:`runtime.sweep.worker.run_batch` arguments)
+and yields each batch's rows as it completes; the runner does the rest, so results
+are the same whichever executor runs them (each trial depends only on its params and
+seed). Dask is an optional extra (``pip install 'relbeh[dask]'``), imported only when
+asked for.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any, Protocol
+
+from runtime.sweep.worker import Item, RowDict, run_batch
+
+Task = tuple[str, dict[int, dict[str, Any]], list[Item]]
+
+
+class ExecutorError(Exception):
+    """The executor could not start (missing extra, unreachable scheduler)."""
+
+
+class Executor(Protocol):
+    name: str
+    workers: int
+
+    def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
+        """Yield the rows of every task, in completion order."""
+        ...
+
+    def close(self) -> None: ...
+
+
+def cpu_count() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+class SerialExecutor:
+    """Runs every batch in this process, in order (debugging, profiling, tiny runs)."""
+
+    name = "serial"
+    workers = 1
+
+    def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
+        for task in tasks:
+            yield run_batch(*task)
+
+    def close(self) -> None:
+        pass
+
+
+class PoolExecutor:
+    """A local process pool (default: every core). Workers are forked before any
+    progress-bar thread starts, and at most ``2 x workers`` batches are in flight, so
+    memory stays flat on big sweeps."""
+
+    name = "pool"
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = max(1, workers or cpu_count())
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        self._pool = ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=multiprocessing.get_context(method)
+        )
+
+    def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
+        pending = iter(tasks)
+        inflight = set()
+        for task in pending:
+            inflight.add(self._pool.submit(run_batch, *task))
+            if len(inflight) >= 2 * self.workers:
+                break
+        while inflight:
+            done, inflight = wait(inflight, return_when=FIRST_COMPLETED)
+            for fut in done:
+                nxt = next(pending, None)
+                if nxt is not None:
+                    inflight.add(self._pool.submit(run_batch, *nxt))
+                yield fut.result()
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor:
+    """Dask distributed: ``address="local"`` starts a LocalCluster with one
+    single-threaded worker process per core; ``tcp://HOST:PORT`` uses a running
+    scheduler (its workers must have relbeh importable)."""
+
+    name = "dask"
+
+    def __init__(self, address: str, workers: int | None = None) -> None:
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise ExecutorError(
+                "the Dask executor needs the optional extra: pip install 'relbeh[dask]' "
+                "(dask[distributed])"
+            ) from None
+        self._cluster = None
+        try:
+            if address == "local":
+                n = max(1, workers or cpu_count())
+                self._cluster = LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=40,
+                )
+                self._client = Client(self._cluster)
+            else:
+                self._client = Client(address, timeout="10s")
+        except OSError as exc:
+            if self._cluster is not None:
+                self._cluster.close()
+            raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
+
+    def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
+        from dask.distributed import as_completed
+
+        if not tasks:
+            return
+        futures = self._client.map(
+            run_batch,
+            [t[0] for t in tasks],
+            [t[1] for t in tasks],
+            [t[2] for t in tasks],
+            pure=False,
+        )
+        for fut in as_completed(futures):
+            yield fut.result()
+            fut.release()
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(kind: str, workers: int | None = None, dask: str | None = None) -> Executor:
+    """``kind`` is ``serial``, ``pool`` or ``dask`` (then ``dask`` is the address)."""
+    if dask is not None or kind == "dask":
+        return DaskExecutor(dask or "local", workers)
+    if kind == "serial":
+        return SerialExecutor()
+    if kind == "pool":
+        return PoolExecutor(workers)
+    raise ExecutorError(f"unknown executor {kind!r} (serial, pool, dask)")

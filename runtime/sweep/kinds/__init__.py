@@ -1,0 +1,102 @@
+"""The registry of trial kinds: named functions ``trial(params, seed) -> metrics``.
+
+A trial kind is the one interface between the experiment machinery and whatever a
+trial runs (a pure-numpy estimator model, the commitment protocol over a lossy radio,
+a whole scenario on the simulated field). The registry is a static table of
+:class:`TrialKind` records naming their implementation as ``"module:function"``; the
+module is imported only when a trial of that kind runs, in whichever process runs it,
+so listing or validating experiments never loads physics, and worker processes need
+nothing pickled but the kind's name.
+
+A trial function must be deterministic in ``(params, seed)``, return exactly the
+declared metrics (scalars: bool, int, float or str) and may raise: the runner records
+an error row carrying the seed instead of losing the sweep.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+Scalar = bool | int | float | str
+TrialFn = Callable[[dict[str, Any], int], dict[str, Scalar]]
+
+MetricType = str  # "bool" | "int" | "float" | "str"
+
+
+@dataclass(frozen=True)
+class TrialKind:
+    """A registered trial kind: where it lives, what it takes, what it returns."""
+
+    name: str
+    target: str  # "package.module:function"
+    metrics: Mapping[str, MetricType]
+    params: Mapping[str, Scalar]  # accepted parameters with their defaults
+    doc: str = ""
+    #: parameters with these prefixes are passed through unchecked (scenario overrides)
+    open_prefixes: tuple[str, ...] = field(default=())
+
+    def accepts(self, name: str) -> bool:
+        return name in self.params or name.startswith(self.open_prefixes)
+
+    def resolve(self) -> TrialFn:
+        module_name, _, attr = self.target.partition(":")
+        return getattr(importlib.import_module(module_name), attr)
+
+
+_VELOCITY_METRICS = {
+    "mean_speed": "float",
+    "rms_speed": "float",
+    "p95_speed": "float",
+    "max_speed": "float",
+    "moving_fraction": "float",
+    "samples": "int",
+}
+
+_VELOCITY_PARAMS: dict[str, Scalar] = {
+    "estimator": "NA",  # NA | WA | FL | kalman (§7.3.3)
+    "window": 5,  # n samples in the Fusion list
+    "robot_speed": 0.0,  # m/s, straight line along the ball (Fig 9.2b)
+    "duration": 8.4,  # s of observation (Fig 9.2: 21 s still, 8.4 s moving)
+    "distance": 1.5,  # m, closest distance between the robot's path and the ball
+    "rate": 20.0,  # vision frames per second (§7.3.3)
+    "frame_jitter": 0.01,  # s, std of the frame time stamps
+    "frame_drop": 0.05,  # probability that a frame misses the ball
+    "range_noise": 0.02,  # m, range std at 1 m (grows linearly with range)
+    "bearing_noise": 0.01,  # rad, bearing std per frame
+    "heading_noise": 0.02,  # rad, std of the self-localisation heading error
+    "position_noise": 0.02,  # m, std of the self-localisation position error
+    "loc_correlation": 0.3,  # s, correlation time of the localisation error
+    "motion_noise": 2.0,  # multiplier of every noise std per 1 m/s of robot speed
+    "moving_threshold": 0.1,  # m/s: estimates above it read as "ball moving"
+}
+
+KINDS: dict[str, TrialKind] = {
+    k.name: k
+    for k in (
+        TrialKind(
+            name="ball_velocity",
+            target="runtime.sweep.kinds.velocity:trial",
+            metrics=_VELOCITY_METRICS,
+            params=_VELOCITY_PARAMS,
+            doc="Observed velocity of a still ball from noisy vision samples (Fig 9.2, §7.3.3): "
+            "NA, WA, FL or a constant-velocity Kalman filter; robot still or moving.",
+        ),
+    )
+}
+
+
+def register(kind: TrialKind) -> None:
+    """Add a kind (tests, plug-ins). Worker processes started by fork inherit it; others
+    must import the module that registers it."""
+    KINDS[kind.name] = kind
+
+
+def get_kind(name: str) -> TrialKind:
+    try:
+        return KINDS[name]
+    except KeyError:
+        known = ", ".join(sorted(KINDS))
+        raise KeyError(f"unknown trial kind {name!r} (known: {known})") from None

@@ -1,0 +1,359 @@
+"""Reports: the thesis' figure and ours side by side, with 95 % intervals, and PNG plots.
+
+:func:`build_report` reads a results directory (manifest + table; nothing reruns) and
+writes ``report.md`` and one PNG per plot of the experiment's ``[report]`` section.
+Proportions carry Wilson intervals, means Student t intervals (:mod:`runtime.sweep.stats`).
+Plots are drawn on ``matplotlib.figure.Figure`` with the Agg canvas: no pyplot, no
+global state, no display needed.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from runtime.sweep.spec import ExperimentSpec, Plot, Row
+from runtime.sweep.stats import Interval, mean_t, proportion
+from runtime.sweep.store import _atomic_bytes, load_results
+
+#: Points shown as columns of the comparison table; beyond this, points become rows.
+WIDE_LIMIT = 4
+
+
+@dataclass
+class Report:
+    """A built report: its Markdown, the files written, and the figures as data."""
+
+    markdown: str
+    files: list[Path] = field(default_factory=list)
+    summary: list[dict[str, Any]] = field(default_factory=list)
+
+
+class _Data:
+    """Column access over the result table, split by point."""
+
+    def __init__(self, table: Any, points: list[dict[str, Any]]) -> None:
+        self.cols = {name: table.column(name).to_pylist() for name in table.column_names}
+        self.points = points
+        self.ok = [s == "ok" for s in self.cols["status"]]
+        self.point = self.cols["point"]
+
+    def values(self, metric: str, points: Sequence[int], where: str | None) -> list[Any]:
+        pts = set(points)
+        col = self.cols[metric]
+        cond = self.cols[where] if where else None
+        return [
+            col[i]
+            for i in range(len(col))
+            if self.ok[i] and self.point[i] in pts and (cond is None or cond[i] is True)
+        ]
+
+    def counts(self, points: Sequence[int]) -> tuple[int, int]:
+        pts = set(points)
+        total = sum(1 for p in self.point if p in pts)
+        ok = sum(1 for i, p in enumerate(self.point) if p in pts and self.ok[i])
+        return total, ok
+
+
+def _stat(values: list[Any], stat: str) -> Interval:
+    if stat == "proportion":
+        return proportion(values)
+    return mean_t([math.nan if v is None else float(v) for v in values])
+
+
+def _fmt_num(x: float) -> str:
+    if not math.isfinite(x):
+        return "–"
+    a = abs(x)
+    if a >= 100:
+        return f"{x:.0f}"
+    if a >= 10:
+        return f"{x:.1f}"
+    if a >= 1:
+        return f"{x:.2f}"
+    return f"{x:.3f}"
+
+
+def _fmt(iv: Interval, stat: str, scale: float, unit: str) -> str:
+    if iv.n == 0:
+        return "no data"
+    if stat == "proportion":
+        k = round(iv.estimate * iv.n)
+        return f"{k}/{iv.n} = {100 * iv.estimate:.1f} % [{100 * iv.low:.1f}, {100 * iv.high:.1f}]"
+    u = f" {unit}" if unit else ""
+    if iv.method == "none":
+        return f"{_fmt_num(iv.estimate * scale)}{u} (n={iv.n})"
+    return (
+        f"{_fmt_num(iv.estimate * scale)}{u} [{_fmt_num(iv.low * scale)}, "
+        f"{_fmt_num(iv.high * scale)}] (n={iv.n})"
+    )
+
+
+def _label(point: dict[str, Any], varied: Sequence[str]) -> str:
+    if not varied:
+        return "all trials"
+    parts = []
+    for name in varied:
+        v = point.get(name)
+        parts.append(f"{name}={_fmt_num(v) if isinstance(v, float) else v}")
+    return ", ".join(parts)
+
+
+def _table(spec: ExperimentSpec, data: _Data, varied: list[str]) -> tuple[list[str], list[dict]]:
+    rows: Sequence[Row] = spec.report.rows
+    n_points = len(data.points)
+    summary: list[dict[str, Any]] = []
+    lines: list[str] = []
+    if not rows:
+        return lines, summary
+    results = {
+        (r_i, p): _stat(data.values(row.metric, [p], row.where), row.stat)
+        for r_i, row in enumerate(rows)
+        for p in range(n_points)
+    }
+    for (r_i, p), iv in results.items():
+        row = rows[r_i]
+        summary.append(
+            {
+                "label": row.label,
+                "metric": row.metric,
+                "stat": row.stat,
+                "where": row.where,
+                "point": p,
+                "params": {k: data.points[p].get(k) for k in varied},
+                "thesis": row.thesis,
+                "thesis_value": row.thesis_value,
+                **iv.as_dict(),
+            }
+        )
+    if n_points <= WIDE_LIMIT:
+        heads = ["Measure", "Thesis"] + [_label(data.points[p], varied) for p in range(n_points)]
+        lines.append("| " + " | ".join(heads) + " |")
+        lines.append("|" + "---|" * len(heads))
+        for r_i, row in enumerate(rows):
+            label = row.label + (f" (of trials with {row.where})" if row.where else "")
+            cells = [label, row.thesis or "–"]
+            cells += [
+                _fmt(results[(r_i, p)], row.stat, row.scale, row.unit) for p in range(n_points)
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    else:
+        heads = [*varied] + [r.label + (f" (thesis {r.thesis})" if r.thesis else "") for r in rows]
+        lines.append("| " + " | ".join(heads) + " |")
+        lines.append("|" + "---|" * len(heads))
+        for p in range(n_points):
+            cells = [
+                _fmt_num(v) if isinstance(v, float) else str(v)
+                for v in (data.points[p].get(k) for k in varied)
+            ]
+            cells += [
+                _fmt(results[(r_i, p)], row.stat, row.scale, row.unit)
+                for r_i, row in enumerate(rows)
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    return lines, summary
+
+
+# --------------------------------------------------------------------------- plots
+
+
+def _figure(width: float = 6.4, height: float = 4.0):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=110)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _png(fig: Any) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None}, bbox_inches="tight")
+    return buf.getvalue()
+
+
+def _sorted_unique(values: list[Any]) -> list[Any]:
+    try:
+        return sorted(set(values))
+    except TypeError:
+        return list(dict.fromkeys(values))
+
+
+def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> tuple[bytes, str]:
+    fig = _figure()
+    ax = fig.add_subplot(1, 1, 1)
+    scale = 100.0 if plot.stat == "proportion" else plot.scale
+    ylabel = plot.ylabel or (f"{plot.metric} (%)" if plot.stat == "proportion" else plot.metric)
+    pooled = [v for v in varied if v not in (plot.x, plot.group)]
+    caption = ""
+    if plot.kind == "bar":
+        labels, est, lo, hi = [], [], [], []
+        for p in range(len(data.points)):
+            iv = _stat(data.values(plot.metric, [p], plot.where), plot.stat)
+            labels.append(_label(data.points[p], varied).replace(", ", "\n"))
+            est.append(iv.estimate * scale)
+            lo.append((iv.estimate - iv.low) * scale if math.isfinite(iv.low) else 0.0)
+            hi.append((iv.high - iv.estimate) * scale if math.isfinite(iv.high) else 0.0)
+        xs = np.arange(len(labels))
+        ax.bar(xs, est, yerr=[lo, hi], capsize=4, color="#4C72B0", label="simulation (95 % CI)")
+        ax.set_xticks(xs, labels, fontsize=7)
+    elif plot.kind == "line":
+        xname = plot.x or (varied[0] if varied else None)
+        if xname is None:
+            raise ValueError("a line plot needs a varied parameter as x")
+        groups = (
+            _sorted_unique([pt.get(plot.group) for pt in data.points]) if plot.group else [None]
+        )
+        for g in groups:
+            xs_vals = _sorted_unique(
+                [
+                    pt.get(xname)
+                    for pt in data.points
+                    if plot.group is None or pt.get(plot.group) == g
+                ]
+            )
+            xs, est, lo, hi = [], [], [], []
+            for xv in xs_vals:
+                pts = [
+                    i
+                    for i, pt in enumerate(data.points)
+                    if pt.get(xname) == xv and (plot.group is None or pt.get(plot.group) == g)
+                ]
+                iv = _stat(data.values(plot.metric, pts, plot.where), plot.stat)
+                xs.append(float(xv))
+                est.append(iv.estimate * scale)
+                lo.append(iv.low * scale)
+                hi.append(iv.high * scale)
+            label = f"{plot.group}={g}" if plot.group else "simulation"
+            line = ax.plot(xs, est, marker="o", label=label)[0]
+            ax.fill_between(xs, lo, hi, alpha=0.2, color=line.get_color())
+        ax.set_xlabel(xname)
+        if pooled:
+            caption = "pooled over " + ", ".join(pooled)
+    else:  # hist
+        for p in range(len(data.points)):
+            vals = [v for v in data.values(plot.metric, [p], plot.where) if v is not None]
+            vals = [float(v) * plot.scale for v in vals if math.isfinite(float(v))]
+            if vals:
+                ax.hist(vals, bins=30, alpha=0.5, label=_label(data.points[p], varied))
+        ylabel = plot.ylabel or "trials"
+        ax.set_xlabel(plot.metric)
+    if plot.thesis_value is not None:
+        tv = plot.thesis_value * (scale if plot.kind != "hist" else plot.scale)
+        if plot.kind == "hist":
+            ax.axvline(tv, color="#C44E52", linestyle="--", label="thesis")
+        else:
+            ax.axhline(tv, color="#C44E52", linestyle="--", label="thesis")
+    ax.set_ylabel(ylabel)
+    ax.set_title(plot.title or f"{spec.title}: {plot.metric}", fontsize=9)
+    if caption:
+        fig.text(0.01, 0.01, caption, fontsize=7)
+    handles, _ = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _png(fig), caption
+
+
+# --------------------------------------------------------------------------- report
+
+
+def render(manifest: dict[str, Any], table: Any) -> tuple[str, list[tuple[str, bytes]], list[dict]]:
+    """Markdown text, PNG files (name, bytes) and the table's figures as data."""
+    spec = ExperimentSpec.model_validate(manifest["spec"])
+    points: list[dict[str, Any]] = manifest["points"]
+    varied = list(spec.vary.params)
+    data = _Data(table, points)
+    total, ok = data.counts(range(len(points)))
+    md = [f"# {spec.title}", ""]
+    if spec.description:
+        md += [spec.description.strip(), ""]
+    expected = len(points) * spec.trials
+    md += [
+        f"- Thesis reference: {spec.thesis or '–'}",
+        f"- Trial kind: `{spec.kind}`; {spec.trials} trials per point x {len(points)} point(s)"
+        f" = {expected} planned, {total} recorded ({total - ok} error rows)",
+        f"- Root seed: {spec.seed}; status: {manifest.get('status', '?')}",
+    ]
+    last = manifest.get("last_run") or {}
+    if last:
+        md.append(
+            f"- Last run: executor {last.get('executor')}, {last.get('workers')} worker(s), "
+            f"{last.get('ran')} trials in {float(last.get('elapsed_s', 0)):.1f} s"
+        )
+    vers = manifest.get("versions", {})
+    if vers:
+        md.append("- Versions: " + ", ".join(f"{k} {v}" for k, v in vers.items()))
+    if spec.params:
+        fixed = ", ".join(f"`{k}` = {v}" for k, v in spec.params.items())
+        md.append(f"- Fixed parameters: {fixed}")
+    md.append("")
+    lines, summary = _table(spec, data, varied)
+    if lines:
+        md += ["## Thesis and simulation side by side", ""]
+        md.append("Intervals are 95 %: Wilson for proportions, Student t for means.")
+        md += ["", *lines, ""]
+    if spec.report.notes:
+        md += ["## Notes", "", spec.report.notes.strip(), ""]
+    files: list[tuple[str, bytes]] = []
+    if spec.report.plots:
+        md += ["## Plots", ""]
+        for i, plot in enumerate(spec.report.plots, 1):
+            png, caption = _plot(spec, plot, data, varied)
+            name = f"{spec.name}-{i}-{plot.metric}.png"
+            files.append((name, png))
+            title = plot.title or plot.metric
+            md += [f"![{title}]({name})", ""]
+            if caption:
+                md += [f"*{caption}*", ""]
+    errors = [
+        (data.cols["error"][i], data.point[i], data.cols["replicate"][i], data.cols["seed"][i])
+        for i in range(len(data.point))
+        if not data.ok[i]
+    ]
+    if errors:
+        md += [
+            "## Errors",
+            "",
+            "| count | error | first (point, replicate, seed) |",
+            "|---|---|---|",
+        ]
+        seen: dict[str, list[Any]] = {}
+        for err, p, r, s in errors:
+            seen.setdefault(err, [0, (p, r, s)])[0] += 1
+        for err, (count, first) in sorted(seen.items(), key=lambda kv: -kv[1][0])[:10]:
+            md.append(f"| {count} | {err.replace('|', '/')} | {first} |")
+        md.append("")
+    md += [
+        "## Reproduce",
+        "",
+        "```",
+        f"relbeh experiment experiments/{spec.name}.toml --trials {spec.trials} --out DIR",
+        "relbeh report DIR",
+        "```",
+        "",
+    ]
+    return "\n".join(md), files, summary
+
+
+def build_report(out: str | Path, dest: str | Path | None = None) -> Report:
+    """Write ``report.md`` and the PNGs for results in ``out`` into ``dest`` (default ``out``).
+
+    Raises :class:`runtime.sweep.store.StoreError` when ``out`` holds no results.
+    """
+    manifest, table = load_results(Path(out))
+    text, files, summary = render(manifest, table)
+    target = Path(dest) if dest is not None else Path(out)
+    written = []
+    for name, png in files:
+        _atomic_bytes(target / name, png)
+        written.append(target / name)
+    _atomic_bytes(target / "report.md", text.encode())
+    written.append(target / "report.md")
+    return Report(markdown=text, files=written, summary=summary)

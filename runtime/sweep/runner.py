@@ -1,0 +1,174 @@
+"""Running an experiment: plan the trials, skip finished ones, execute, stream, finish.
+
+:func:`run_experiment` is the one entry point (the CLI's ``relbeh experiment`` is a thin
+shell over it). The plan is every ``(point, replicate)`` in order, each with its seed
+from :mod:`runtime.sweep.seeding`; trials already in the store (``resume``) are
+skipped; the rest are cut into batches sized so that every worker gets many of them
+(load balance) while each task still carries many trials (overhead).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from runtime.sweep.executors import Executor, Task, make_executor
+from runtime.sweep.kinds import TrialKind, get_kind
+from runtime.sweep.seeding import trial_seed
+from runtime.sweep.spec import ExperimentSpec, SpecError
+from runtime.sweep.store import ResultStore
+from runtime.sweep.worker import Item
+
+ProgressFn = Callable[[int, int], None]  # (done this run, total this run)
+
+
+@dataclass
+class RunOutcome:
+    """What a run did; ``table`` is the complete result table (pyarrow)."""
+
+    out: Path
+    executor: str
+    workers: int
+    planned: int  # trials in the whole experiment
+    skipped: int  # already finished (resume)
+    ran: int  # run now
+    errors: int  # error rows in the whole result table
+    elapsed_s: float
+    table: Any = field(repr=False, default=None)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "out": str(self.out),
+            "executor": self.executor,
+            "workers": self.workers,
+            "planned": self.planned,
+            "skipped": self.skipped,
+            "ran": self.ran,
+            "errors": self.errors,
+            "elapsed_s": round(self.elapsed_s, 3),
+        }
+
+
+def check_against_kind(spec: ExperimentSpec) -> TrialKind:
+    """Check that the kind exists and accepts every parameter the spec sets."""
+    try:
+        kind = get_kind(spec.kind)
+    except KeyError as exc:
+        raise SpecError("<experiment>", [f"kind: {exc.args[0]}"]) from None
+    problems = [
+        f"{where}.{name}: trial kind {kind.name!r} takes no parameter {name!r}"
+        for where, names in (("params", spec.params), ("vary.params", spec.vary.params))
+        for name in names
+        if not kind.accepts(name)
+    ]
+    metrics = set(kind.metrics)
+    for i, row in enumerate(spec.report.rows):
+        for key in ("metric", "where"):
+            value = getattr(row, key)
+            if value is not None and value not in metrics:
+                problems.append(f"report.rows.{i}.{key}: no metric {value!r} in {kind.name!r}")
+    for i, plot in enumerate(spec.report.plots):
+        for key in ("metric", "where"):
+            value = getattr(plot, key)
+            if value is not None and value not in metrics:
+                problems.append(f"report.plots.{i}.{key}: no metric {value!r} in {kind.name!r}")
+        for key in ("x", "group"):
+            value = getattr(plot, key)
+            if value is not None and value not in spec.vary.params:
+                problems.append(f"report.plots.{i}.{key}: {value!r} is not a varied parameter")
+    if problems:
+        raise SpecError("<experiment>", problems)
+    return kind
+
+
+def plan(spec: ExperimentSpec, points: list[dict[str, Any]]) -> list[Item]:
+    """Every trial of the experiment, in (point, replicate) order, with its seed."""
+    return [
+        (p, r, trial_seed(spec.seed, p, r)) for p in range(len(points)) for r in range(spec.trials)
+    ]
+
+
+def batches(items: list[Item], workers: int, *, max_size: int = 250) -> list[list[Item]]:
+    """Cut ``items`` into about 8 batches per worker, each at most ``max_size``."""
+    if not items:
+        return []
+    size = max(1, min(max_size, math.ceil(len(items) / (8 * max(1, workers)))))
+    return [items[i : i + size] for i in range(0, len(items), size)]
+
+
+def run_experiment(
+    spec: ExperimentSpec,
+    out: str | Path,
+    *,
+    executor: str = "pool",
+    workers: int | None = None,
+    dask: str | None = None,
+    resume: bool = False,
+    progress: ProgressFn | None = None,
+    batch_size: int | None = None,
+    flush_rows: int = 2000,
+    flush_seconds: float = 5.0,
+    pool: Executor | None = None,
+) -> RunOutcome:
+    """Run (or resume) ``spec`` into ``out``; return a :class:`RunOutcome`.
+
+    ``pool`` lets a caller reuse a started executor (benchmarks); it is not closed.
+    Raises :class:`SpecError`, :class:`runtime.sweep.store.StoreError` or
+    :class:`runtime.sweep.executors.ExecutorError` for problems a user can fix.
+    """
+    t0 = time.perf_counter()
+    kind = check_against_kind(spec)
+    points = spec.points()
+    store = ResultStore(
+        Path(out),
+        spec,
+        kind,
+        points,
+        resume=resume,
+        flush_rows=flush_rows,
+        flush_seconds=flush_seconds,
+    )
+    items = plan(spec, points)
+    todo = [it for it in items if not store.is_finished(it[0], it[1])]
+    ex = pool or make_executor(executor, workers, dask)
+    try:
+        chunks = batches(todo, ex.workers, max_size=batch_size or 250)
+        needed: list[Task] = []
+        for chunk in chunks:
+            used = {p for p, _, _ in chunk}
+            needed.append((kind.name, {p: points[p] for p in used}, chunk))
+        done = 0
+        if progress:
+            progress(0, len(todo))
+        try:
+            for rows in ex.run(needed):
+                store.add(rows)
+                done += len(rows)
+                if progress:
+                    progress(done, len(todo))
+        except BaseException:
+            store.flush()  # keep every finished trial for --resume (Ctrl-C, crash)
+            raise
+    finally:
+        if pool is None:
+            ex.close()
+    elapsed = time.perf_counter() - t0
+    table = store.finish(
+        {"executor": ex.name, "workers": ex.workers, "ran": len(todo), "elapsed_s": elapsed}
+    )
+    errors = int(sum(1 for s in table.column("status").to_pylist() if s != "ok"))
+    return RunOutcome(
+        out=Path(out),
+        executor=ex.name,
+        workers=ex.workers,
+        planned=len(items),
+        skipped=len(items) - len(todo),
+        ran=len(todo),
+        errors=errors,
+        elapsed_s=elapsed,
+        table=table,
+    )

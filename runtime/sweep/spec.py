@@ -1,0 +1,243 @@
+"""Experiment files: a TOML document validated by pydantic into an :class:`ExperimentSpec`.
+
+An experiment names a *trial kind* (a registered function ``trial(params, seed) ->
+metrics``, see :mod:`runtime.sweep.kinds`), the fixed parameters, what varies (a grid,
+or random draws), how many trials per point, the root seed, and what the report shows
+(table rows next to the thesis' figures, and plots). Every key is checked: a typo is an
+error that names the key, never a silently ignored setting.
+
+Example::
+
+    name = "aimandpass"
+    title = "aimAndPass: 4.5 m target about 133 degrees behind"
+    kind = "aim_and_pass"
+    trials = 500
+    seed = 802
+
+    [params]
+    distance = 4.5
+
+    [vary]
+    mode = "grid"
+    [vary.params]
+    "radio.loss" = [0.0, 0.2]
+
+    [[report.rows]]
+    label = "Failures"
+    metric = "failed"
+    stat = "proportion"
+    thesis = "2/10 (20 %)"
+    thesis_value = 0.2
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+Scalar = bool | int | float | str
+
+
+class SpecError(ValueError):
+    """A bad experiment file; ``messages`` name the offending keys."""
+
+    def __init__(self, path: str, messages: list[str]) -> None:
+        self.path = path
+        self.messages = messages
+        super().__init__(f"{path}: " + "; ".join(messages))
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class Uniform(_Model):
+    uniform: tuple[float, float]
+
+
+class LogUniform(_Model):
+    loguniform: tuple[float, float]
+
+    @field_validator("loguniform")
+    @classmethod
+    def _positive(cls, v: tuple[float, float]) -> tuple[float, float]:
+        if v[0] <= 0 or v[1] <= 0:
+            raise ValueError("loguniform bounds must be > 0")
+        return v
+
+
+class RandInt(_Model):
+    randint: tuple[int, int]  # inclusive bounds
+
+
+class Choice(_Model):
+    choice: tuple[Scalar, ...] = Field(min_length=1)
+
+
+Distribution = Uniform | LogUniform | RandInt | Choice
+
+
+class Vary(_Model):
+    """What varies between points: a cartesian ``grid`` or ``random`` draws."""
+
+    mode: Literal["grid", "random"] = "grid"
+    samples: int | None = Field(default=None, ge=1, le=100_000)
+    params: dict[str, list[Scalar] | Distribution] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Vary:
+        for key, value in self.params.items():
+            if self.mode == "grid" and not isinstance(value, list):
+                raise ValueError(f"vary.params.{key}: a grid needs a list of values")
+            if self.mode == "grid" and not value:
+                raise ValueError(f"vary.params.{key}: the list of values is empty")
+            if self.mode == "random" and isinstance(value, list):
+                raise ValueError(
+                    f"vary.params.{key}: random mode needs a distribution "
+                    "({uniform = [a, b]}, {loguniform = [a, b]}, {randint = [a, b]} or {choice = [...]})"
+                )
+        if self.mode == "random" and self.samples is None:
+            raise ValueError("vary.samples: random mode needs the number of samples")
+        if self.mode == "grid" and self.samples is not None:
+            raise ValueError("vary.samples: only random mode takes samples")
+        return self
+
+
+Stat = Literal["proportion", "mean"]
+
+
+class Row(_Model):
+    """One line of the report's comparison table: our figure next to the thesis'."""
+
+    label: str
+    metric: str
+    stat: Stat
+    where: str | None = None  # a bool metric: only trials where it is true count
+    thesis: str = ""  # the thesis' figure as printed ("2/10 (20 %)")
+    thesis_value: float | None = None  # the same as a number, for the plots
+    scale: float = 1.0  # multiply for display (e.g. 100 for cm)
+    unit: str = ""
+
+
+class Plot(_Model):
+    """A PNG figure. ``bar``: one bar per point; ``line``: metric against ``x`` with one
+    line per ``group``; ``hist``: distribution of a metric over all trials."""
+
+    kind: Literal["bar", "line", "hist"]
+    metric: str
+    stat: Stat = "mean"
+    x: str | None = None
+    group: str | None = None
+    where: str | None = None
+    title: str = ""
+    ylabel: str = ""
+    scale: float = 1.0
+    thesis_value: float | None = None
+
+
+class ReportSpec(_Model):
+    rows: tuple[Row, ...] = ()
+    plots: tuple[Plot, ...] = ()
+    notes: str = ""  # Markdown shown under the table (calibration, caveats)
+
+
+class ExperimentSpec(_Model):
+    """A validated experiment file."""
+
+    name: str = Field(pattern=r"^[a-z0-9][a-z0-9_\-]*$")
+    title: str
+    kind: str
+    description: str = ""
+    thesis: str = ""  # where in the thesis the reference figures are
+    trials: int = Field(default=100, ge=1, le=10_000_000)
+    seed: int = Field(default=0, ge=0, lt=2**63)
+    params: dict[str, Scalar] = Field(default_factory=dict)
+    vary: Vary = Field(default_factory=Vary)
+    report: ReportSpec = Field(default_factory=ReportSpec)
+
+    def with_trials(self, trials: int | None) -> ExperimentSpec:
+        """The same experiment with ``trials`` per point (CLI ``--trials``)."""
+        if trials is None or trials == self.trials:
+            return self
+        return self.model_copy(update={"trials": trials})
+
+    def canonical(self) -> dict[str, Any]:
+        return self.model_dump(mode="json")
+
+    def digest(self) -> str:
+        """Stable hash of everything that decides the results."""
+        blob = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+    def points(self) -> list[dict[str, Scalar]]:
+        """Every parameter point (fixed params merged with the varied ones), in order."""
+        base = dict(self.params)
+        if not self.vary.params:
+            return [base]
+        names = list(self.vary.params)
+        if self.vary.mode == "grid":
+            combos = itertools.product(*(self.vary.params[n] for n in names))
+            return [{**base, **dict(zip(names, combo, strict=True))} for combo in combos]
+        # Random points come from their own stream, apart from every trial's seed.
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(2**32 - 1,)))
+        out = []
+        for _ in range(self.vary.samples or 0):
+            point = dict(base)
+            for n in names:
+                point[n] = _draw(rng, self.vary.params[n])  # type: ignore[arg-type]
+            out.append(point)
+        return out
+
+
+def _draw(rng: np.random.Generator, dist: Distribution) -> Scalar:
+    if isinstance(dist, Uniform):
+        return float(rng.uniform(*dist.uniform))
+    if isinstance(dist, LogUniform):
+        lo, hi = dist.loguniform
+        return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+    if isinstance(dist, RandInt):
+        lo, hi = dist.randint
+        return int(rng.integers(lo, hi, endpoint=True))
+    return dist.choice[int(rng.integers(len(dist.choice)))]
+
+
+def _loc(loc: tuple[Any, ...]) -> str:
+    parts = [str(p) for p in loc if not (isinstance(p, str) and p[0].isupper())]
+    # pydantic adds union-member tags (function-after[...], list[...]); drop them
+    parts = [p for p in parts if "[" not in p]
+    return ".".join(parts) or "(top level)"
+
+
+def parse_spec(data: dict[str, Any], path: str = "<experiment>") -> ExperimentSpec:
+    """Validate a decoded TOML document; raise :class:`SpecError` naming the keys."""
+    try:
+        return ExperimentSpec.model_validate(data)
+    except ValidationError as exc:
+        messages = []
+        for err in exc.errors(include_url=False):
+            key = _loc(tuple(err.get("loc", ())))
+            msg = err.get("msg", "invalid")
+            if err.get("type") == "extra_forbidden":
+                msg = "unknown key"
+            msg = msg.removeprefix("Value error, ")
+            messages.append(msg if msg.startswith(key) else f"{key}: {msg}")
+        raise SpecError(path, list(dict.fromkeys(messages))) from None
+
+
+def load_spec(path: str | Path) -> ExperimentSpec:
+    """Read and validate an experiment file. Raises :class:`SpecError` or ``OSError``."""
+    p = Path(path)
+    text = p.read_text(encoding="utf-8")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(str(p), [f"not valid TOML: {exc}"]) from None
+    return parse_spec(data, str(p))

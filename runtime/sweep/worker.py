@@ -1,0 +1,81 @@
+"""Running a batch of trials: the function every executor ships to its workers.
+
+A task is ``(kind name, {point index: params}, [(point, replicate, seed), ...])``: a
+few hundred bytes for a batch of trials, so per-trial overhead stays tiny whatever
+the executor. The kind's function is resolved once per process and cached. A trial
+that raises becomes an error row with its seed; it never stops the batch.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from typing import Any
+
+from runtime.sweep.kinds import TrialFn, TrialKind, get_kind
+
+Item = tuple[int, int, int]  # (point, replicate, seed)
+RowDict = dict[str, Any]
+
+_CACHE: dict[str, tuple[TrialKind, TrialFn]] = {}
+
+_COERCE = {"bool": bool, "int": int, "float": float, "str": str}
+
+
+def _resolve(kind: str) -> tuple[TrialKind, TrialFn]:
+    hit = _CACHE.get(kind)
+    if hit is None:
+        spec = get_kind(kind)
+        hit = _CACHE[kind] = (spec, spec.resolve())
+    return hit
+
+
+def _error_text(exc: BaseException) -> str:
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {frames[-1].filename.rsplit('/', 1)[-1]}:{frames[-1].lineno})" if frames else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def _check(kind: TrialKind, out: Any) -> dict[str, Any]:
+    if not isinstance(out, dict):
+        raise TypeError(f"trial returned {type(out).__name__}, not a dict of metrics")
+    missing = [m for m in kind.metrics if m not in out]
+    extra = [m for m in out if m not in kind.metrics]
+    if missing or extra:
+        raise ValueError(f"trial metrics differ from the kind's: missing {missing}, extra {extra}")
+    row = {}
+    for name, typ in kind.metrics.items():
+        value = out[name]
+        if typ == "float" and value is None:
+            value = math.nan
+        row[name] = _COERCE[typ](value)
+    return row
+
+
+def run_batch(kind: str, points: dict[int, dict[str, Any]], items: list[Item]) -> list[RowDict]:
+    """Run every trial of one batch; return one row per trial (metrics or error)."""
+    spec, fn = _resolve(kind)
+    defaults = dict(spec.params)
+    rows: list[RowDict] = []
+    merged = {p: {**defaults, **params} for p, params in points.items()}
+    for point, replicate, seed in items:
+        t0 = time.perf_counter()
+        try:
+            metrics = _check(spec, fn(dict(merged[point]), seed))
+            status, error = "ok", ""
+        except Exception as exc:  # a trial's failure is data, not a crash
+            metrics = {}
+            status, error = "error", _error_text(exc)
+        rows.append(
+            {
+                "point": point,
+                "replicate": replicate,
+                "seed": seed,
+                "status": status,
+                "error": error,
+                "wall_s": time.perf_counter() - t0,
+                **metrics,
+            }
+        )
+    return rows
