@@ -98,7 +98,10 @@ class _Builder:
         fields: dict[str, object] = {}
         repeated: list[tuple[str, Location]] = []
 
+        sections: list[tuple[str, Location]] = []
+
         def put(key: str, value: object, loc: Location) -> None:
+            sections.append((key, loc))
             if key in fields:
                 repeated.append((key, loc))
                 return

@@ -76,7 +76,7 @@ def _find_cycle(succ: dict[str, set[str]]) -> list[str] | None:
                 path.pop()
                 continue
             if colour.get(nxt, WHITE) == GREY:
-                return [*path[path.index(nxt):], nxt]
+                return [*path[path.index(nxt) :], nxt]
             if colour.get(nxt, WHITE) == WHITE:
                 colour[nxt] = GREY
                 stack.append((nxt, iter(sorted(succ.get(nxt, ())))))

@@ -158,6 +158,11 @@ class BehaviourSyn:
     table: TableSyn | None = None
     #: sections written more than once, for the duplicate diagnostic: (section, loc)
     repeated: tuple[tuple[str, Location], ...] = ()
+    #: where each written section stands: (section, loc), for ``fmt``'s comment placement
+    sections: tuple[tuple[str, Location], ...] = ()
+
+    def section_loc(self, name: str) -> Location | None:
+        return next((loc for key, loc in self.sections if key == name), None)
 
 
 # ----------------------------------------------------------------------- individual

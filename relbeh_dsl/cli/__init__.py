@@ -9,6 +9,7 @@ editors and CI hooks).
 from __future__ import annotations
 
 import importlib
+import json
 import sys
 
 import typer
@@ -48,16 +49,51 @@ def build_app() -> typer.Typer:
     return app
 
 
-def main() -> None:
-    """Console entry point. Usage errors exit 2 (click's convention matches ours)."""
-    app = build_app()
+def _wants_json(argv: list[str]) -> bool:
+    for i, arg in enumerate(argv):
+        if arg == "--output-format=json" or (
+            arg == "--output-format" and argv[i + 1 : i + 2] == ["json"]
+        ):
+            return True
+    return False
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console entry point: exit 0 clean, 1 problems found, 2 usage or I/O error.
+
+    Usage errors are reported by click in text, or as JSON when ``--output-format json``
+    was asked for; no traceback ever reaches the user.
+    """
+    try:  # typer >= 0.26 vendors click as typer._click
+        from typer import _click as click
+    except ImportError:  # pragma: no cover - older typer
+        import click  # type: ignore[no-redef]
+
+    args = sys.argv[1:] if argv is None else argv
     try:
-        app(standalone_mode=True)
-    except KeyboardInterrupt:
+        app = build_app()
+        code = app(args=args, prog_name="relbeh", standalone_mode=False)
+    except click.exceptions.UsageError as exc:
+        if _wants_json(args):
+            sys.stdout.write(
+                json.dumps(
+                    {"ok": False, "error": {"kind": "usage", "message": exc.format_message()}},
+                    indent=2,
+                )
+                + "\n"
+            )
+        else:
+            exc.show()
+        sys.exit(EXIT_USAGE)
+    except click.exceptions.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except (KeyboardInterrupt, click.exceptions.Abort):
         sys.stderr.write("interrupted\n")
         sys.exit(130)
-    except SystemExit:
-        raise
-    except BaseException as exc:  # last line of defence: never a traceback for users
+    except BrokenPipeError:
+        sys.exit(EXIT_USAGE)
+    except Exception as exc:  # last line of defence: never a traceback for users
         sys.stderr.write(f"relbeh: internal error: {type(exc).__name__}: {exc}\n")
-        sys.exit(EXIT_USAGE if isinstance(exc, OSError) else 3)
+        sys.exit(3)
+    sys.exit(code if isinstance(code, int) else 0)

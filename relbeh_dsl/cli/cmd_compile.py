@@ -1,0 +1,93 @@
+"""``relbeh compile FILE --format json|dot|mermaid|promela [-o OUT]``."""
+
+from __future__ import annotations
+
+import sys
+from enum import Enum
+from pathlib import Path
+
+import typer
+
+from relbeh_dsl.cli.common import EXIT_OK, EXIT_PROBLEMS, OutputFormat, usage_error, write_atomic
+
+
+class ExportFormat(str, Enum):
+    json = "json"
+    dot = "dot"
+    mermaid = "mermaid"
+    promela = "promela"
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("compile")
+    def compile_(
+        file: str = typer.Argument(..., help="the .rb file"),
+        format: ExportFormat = typer.Option(
+            ExportFormat.json, "--format", "-f", help="json, dot, mermaid or promela"
+        ),
+        output: str | None = typer.Option(
+            None, "--output", "-o", help="write here (atomically) instead of stdout"
+        ),
+        commitment: str | None = typer.Option(
+            None, "--commitment", "-c", help="only this commitment"
+        ),
+        loss: int = typer.Option(1, "--loss", help="promela: the loss budget L"),
+        output_format: OutputFormat = typer.Option(
+            OutputFormat.text, "--output-format", help="diagnostics: text or json"
+        ),
+    ) -> None:
+        """Compile a .rb file to its IR (JSON) or a drawing of each commitment (DOT, Mermaid)."""
+        from relbeh_dsl.cli.files import compile_paths, report
+
+        outcomes = compile_paths([file])
+        outcome = outcomes[0]
+        if outcome.result is None or not outcome.result.ok:
+            raise typer.Exit(report(outcomes, output_format, strict=False))
+        module = outcome.result.module
+        assert module is not None
+        commitments = module.commitments
+        if commitment is not None:
+            commitments = tuple(c for c in commitments if c.name == commitment)
+            if not commitments:
+                names = ", ".join(c.name for c in module.commitments) or "none"
+                raise typer.Exit(
+                    usage_error(
+                        f"no commitment '{commitment}' in {file} (it has: {names})", output_format
+                    )
+                )
+        text = _export(module, commitments, format, loss)
+        if text is None:
+            raise typer.Exit(usage_error(f"{file} defines no commitment to draw", output_format))
+        if output:
+            try:
+                write_atomic(Path(output), text)
+            except OSError as exc:
+                raise typer.Exit(
+                    usage_error(f"cannot write {output}: {exc.strerror or exc}", output_format)
+                ) from None
+        else:
+            sys.stdout.write(text)
+        if output_format is OutputFormat.json and output:
+            from relbeh_dsl.cli.common import emit_json
+
+            emit_json({"ok": True, "output": output, "format": format.value, "diagnostics": []})
+        raise typer.Exit(EXIT_OK if outcome.result.ok else EXIT_PROBLEMS)
+
+
+def _export(module, commitments, format: ExportFormat, loss: int) -> str | None:
+    if format is ExportFormat.json:
+        from relbeh_dsl.export.json_ir import module_json
+
+        if len(commitments) != len(module.commitments):
+            module = module.model_copy(update={"commitments": commitments})
+        return module_json(module)
+    if not commitments:
+        return None
+    if format is ExportFormat.promela:
+        from relbeh_dsl.export.promela import to_promela
+
+        return "\n".join(to_promela(c, loss=loss) for c in commitments)
+    from relbeh_dsl.export.graph import to_dot, to_mermaid
+
+    render = to_dot if format is ExportFormat.dot else to_mermaid
+    return "\n".join(render(c) for c in commitments)
