@@ -1,0 +1,288 @@
+"""``relbeh run SCENARIO``: run one scenario on the simulated field and summarise it.
+
+Prints, per commitment instance, its outcome and each robot's end reason; the time of
+every state change per robot; messages sent and lost; and the ball's events. Optional
+outputs (each written atomically): ``--trace`` (JSON Lines tick records), ``--plot``
+(PNG like thesis Figs 8.1-8.3), ``--replay`` (a self-contained HTML page to scrub the
+run tick by tick).
+
+Exit codes: 0 the run completed; 1 a behaviour file has errors; 2 bad scenario,
+bad options or an I/O problem.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from functools import lru_cache
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from relbeh_dsl.cli.common import (
+    EXIT_OK,
+    EXIT_PROBLEMS,
+    EXIT_USAGE,
+    OutputFormat,
+    emit_json,
+    usage_error,
+    write_atomic,
+)
+
+
+@lru_cache(maxsize=64)
+def _compile_cached(path: str, mtime_ns: int) -> tuple[Any, tuple[Any, ...]]:
+    from relbeh_dsl.compiler import compile_file
+
+    result = compile_file(path)
+    return result.module, tuple(result.diagnostics)
+
+
+def compile_behaviour(path: Path) -> tuple[Any, list[Any]]:
+    """Compile one ``.rb`` file (cached by path and modification time)."""
+    p = Path(path).resolve()
+    module, diags = _compile_cached(str(p), p.stat().st_mtime_ns)
+    return module, list(diags)
+
+
+def prepare(
+    scenario_path: str | Path, overrides: tuple[str, ...] = ()
+) -> tuple[Any, list[Any], list[Any]]:
+    """Load a scenario and compile its behaviour files: ``(scenario, modules, diagnostics)``.
+
+    Raises :class:`runtime.scenario.ScenarioError` for a bad scenario. This is the entry
+    point for callers that run a scenario many times: prepare once, then call
+    :func:`runtime.scenario.run_scenario` with ``modules=`` per seed."""
+    from runtime.scenario import load_modules, load_scenario
+
+    scenario = load_scenario(scenario_path, overrides)
+    modules, diags = load_modules(scenario, compile_behaviour)
+    return scenario, modules, diags
+
+
+def run_file(
+    scenario_path: str | Path,
+    seed: int | None = None,
+    overrides: tuple[str, ...] = (),
+    **kwargs: Any,
+) -> Any:
+    """Compile and run a scenario file once; returns a :class:`runtime.field.run.RunResult`."""
+    from relbeh_dsl.diagnostics import has_errors
+    from runtime.scenario import ScenarioError, run_scenario
+
+    scenario, modules, diags = prepare(scenario_path, overrides)
+    if has_errors(diags):
+        raise ScenarioError(
+            [("behaviours", d.message) for d in diags if d.severity.value == "error"]
+        )
+    return run_scenario(scenario, seed, modules=modules, **kwargs)
+
+
+def _progress(enabled: bool, total: float) -> tuple[Any, Any]:
+    if not enabled:
+        return None, None
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    progress = Progress(
+        TextColumn("[bold]simulating"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        transient=True,
+    )
+    task = progress.add_task("run", total=total)
+    progress.start()
+    return progress, lambda t: progress.update(task, completed=min(t, total))
+
+
+def _summary_text(res: Any) -> str:
+    j = res.to_json()
+    out = [
+        f"scenario {j['scenario']}  seed {j['seed']}  ran {j['t_end']:.1f} s ({j['ticks']} ticks)"
+        + (f", stopped by {j['stopped_by']}" if j["stopped_by"] else "")
+    ]
+    if not j["commitments"]:
+        out.append("commitments: none ended")
+    for c in j["commitments"]:
+        out.append(f"commitment {c['commitment']} [{c['instance']}]: {c['outcome']}")
+        for rid, r in c["robots"].items():
+            out.append(
+                f"  {rid:<12} {r['role']:<10} {r['outcome']:<7} {r['reason']:<14}"
+                f" {r['started']:.1f}-{r['t']:.1f} s"
+            )
+    out.append("state changes:")
+    for rid, changes in j["changes"].items():
+        steps = []
+        for t, commitment, state, primitive in changes:
+            where = f"{commitment}.{state}" if commitment else "-"
+            steps.append(f"{t:.1f} {where}:{primitive or '-'}")
+        out.append(f"  {rid:<12} " + ", ".join(steps))
+    out.append("radio:")
+    for rid, r in sorted(j["radio"].items()):
+        out.append(
+            f"  {rid:<12} sent {int(r.get('sent', 0)):>4}  lost {int(r.get('lost', 0)):>4}"
+            f"  delivered {int(r.get('delivered', 0)):>4}"
+        )
+    out.append("ball events:" if j["events"] else "ball events: none")
+    for e in j["events"]:
+        extra = ""
+        if e["kind"] == "kicked" and "error" in e:
+            extra = f"  error at target {100 * e['error']:+.1f} cm"
+        elif e["kind"] == "bumped":
+            extra = f"  closing {e['speed']:.2f} m/s" + (" (front)" if e.get("front") else "")
+        out.append(
+            f"  {e['t']:6.2f} s  {e['kind']:<8} {e['robot'] or '':<12} at ({e['x']:.2f}, {e['y']:.2f}){extra}"
+        )
+    return "\n".join(out)
+
+
+def run(
+    scenario: Annotated[Path, typer.Argument(help="Scenario file (TOML).", show_default=False)],
+    seed: Annotated[
+        int | None, typer.Option("--seed", min=0, help="Seed (default: the scenario's).")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Override a scenario key: KEY=VALUE (repeatable)."),
+    ] = None,
+    trace: Annotated[
+        Path | None, typer.Option("--trace", help="Write the tick records (JSON Lines).")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write a PNG of paths, ball and intercept points.")
+    ] = None,
+    replay: Annotated[
+        Path | None, typer.Option("--replay", help="Write a self-contained HTML replay.")
+    ] = None,
+    until: Annotated[
+        float | None,
+        typer.Option(
+            "--until", min=0.0, help="Simulated seconds (default: the scenario's duration)."
+        ),
+    ] = None,
+    output_format: Annotated[
+        OutputFormat, typer.Option("--output-format", help="text or json.")
+    ] = OutputFormat.text,
+) -> None:
+    """Run a scenario on the simulated field and print what happened."""
+    raise typer.Exit(
+        _run(scenario, seed, tuple(set_ or ()), trace, plot, replay, until, output_format)
+    )
+
+
+def _run(
+    scenario_path: Path,
+    seed: int | None,
+    overrides: tuple[str, ...],
+    trace: Path | None,
+    plot: Path | None,
+    replay: Path | None,
+    until: float | None,
+    fmt: OutputFormat,
+) -> int:
+    from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
+    from runtime.scenario import ScenarioError, run_scenario
+
+    if until is not None and until <= 0:
+        return usage_error("--until must be positive", fmt)
+    try:
+        sc, modules, diags = prepare(scenario_path, overrides)
+    except ScenarioError as exc:
+        if fmt is OutputFormat.json:
+            emit_json(
+                {
+                    "ok": False,
+                    "error": {
+                        "kind": "scenario",
+                        "file": exc.file,
+                        "problems": [{"key": k, "message": m} for k, m in exc.problems],
+                    },
+                }
+            )
+        else:
+            for line in exc.lines():
+                sys.stderr.write(f"relbeh: error: {line}\n")
+        return EXIT_USAGE
+    except OSError as exc:
+        return usage_error(f"cannot read a behaviour file: {exc}", fmt)
+    if has_errors(diags):
+        if fmt is OutputFormat.json:
+            sys.stdout.write(render_json(diags, ok=False) + "\n")
+        else:
+            sources = {}
+            for d in diags:
+                with contextlib.suppress(OSError):
+                    sources[d.file] = Path(d.file).read_text(encoding="utf-8")
+            sys.stderr.write(render_all_text(diags, sources) + "\n")
+        return EXIT_PROBLEMS
+    from runtime.trace import TraceWriter
+
+    writer = None
+    duration = until if until is not None else sc.duration
+    progress, report = _progress(
+        sys.stderr.isatty() and fmt is OutputFormat.text and duration > 5.0, duration
+    )
+    try:
+        if trace is not None:
+            writer = TraceWriter.open(
+                trace,
+                {
+                    "scenario": sc.name,
+                    "seed": sc.seed if seed is None else seed,
+                    "overrides": list(overrides),
+                },
+            )
+        res = run_scenario(
+            sc,
+            seed,
+            modules=modules,
+            until=until,
+            trace=writer,
+            record=plot is not None or replay is not None,
+            progress=report,
+        )
+        if writer is not None:
+            writer.close()
+            writer = None
+    except OSError as exc:
+        if writer is not None:
+            writer.abort()
+        return usage_error(f"cannot write the trace: {exc}", fmt)
+    except (ScenarioError, ValueError) as exc:  # e.g. a primitive the field lacks
+        if writer is not None:
+            writer.abort()
+        lines = exc.lines() if isinstance(exc, ScenarioError) else [str(exc)]
+        return usage_error("; ".join(lines), fmt)
+    finally:
+        if progress is not None:
+            progress.stop()
+    written: dict[str, str] = {}
+    try:
+        if plot is not None:
+            from runtime.render.plot import plot_png
+
+            write_atomic(plot, plot_png(res))
+            written["plot"] = str(plot)
+        if replay is not None:
+            from runtime.render.replay import replay_html
+
+            write_atomic(replay, replay_html(res))
+            written["replay"] = str(replay)
+    except OSError as exc:
+        return usage_error(f"cannot write an output file: {exc}", fmt)
+    if trace is not None:
+        written["trace"] = str(trace)
+    if fmt is OutputFormat.json:
+        emit_json({"ok": True, **res.to_json(), "files": written})
+    else:
+        sys.stdout.write(_summary_text(res) + "\n")
+        for kind, path in written.items():
+            sys.stdout.write(f"wrote {kind}: {path}\n")
+    return EXIT_OK
+
+
+def register(app: typer.Typer) -> None:
+    app.command("run")(run)

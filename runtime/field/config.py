@@ -1,0 +1,197 @@
+"""Configuration of the simulated field: geometry, bodies, kicker, capture, sensing.
+
+Every number the thesis blames for a failure (§9.2: self-localisation error, a kicker
+with one speed, passive-spring ball control, ball-velocity estimation error) is a field
+here, so each bottleneck can be measured and then switched off. Values are SI; in
+scenario files a value may also carry a unit (``"50cm"``, ``"0.4s"``, ``"30deg"``,
+``"1.2m/s"``), checked against the field's dimension.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+
+_UNITS: dict[str, dict[str, float]] = {
+    "length": {"m": 1.0, "cm": 0.01, "mm": 0.001},
+    "time": {"s": 1.0, "ms": 0.001},
+    "speed": {"m/s": 1.0, "cm/s": 0.01},
+    "accel": {"m/s2": 1.0, "m/s^2": 1.0, "m/s²": 1.0},
+    "angle": {"rad": 1.0, "deg": math.pi / 180.0},
+    "rate": {"hz": 1.0, "/s": 1.0},
+    "angular_speed": {"rad/s": 1.0, "deg/s": math.pi / 180.0},
+}
+_QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s\d].*?)?\s*$")
+
+
+def _unit_parser(dimension: str):
+    units = _UNITS[dimension]
+
+    def parse(value: object) -> object:
+        if isinstance(value, bool):
+            raise ValueError(f"expected a {dimension}, got a boolean")
+        if not isinstance(value, str):
+            return value
+        m = _QUANTITY.match(value)
+        if not m:
+            raise ValueError(f"expected a {dimension} such as 1{next(iter(units))}, got {value!r}")
+        number, unit = float(m.group(1)), (m.group(2) or "").strip().lower()
+        if not unit:
+            return number
+        if unit not in units:
+            allowed = ", ".join(units)
+            raise ValueError(f"unit {unit!r} is not a {dimension} unit (use {allowed})")
+        return number * units[unit]
+
+    return BeforeValidator(parse)
+
+
+Length = Annotated[float, _unit_parser("length")]
+Duration = Annotated[float, _unit_parser("time")]
+Speed = Annotated[float, _unit_parser("speed")]
+Accel = Annotated[float, _unit_parser("accel")]
+Angle = Annotated[float, _unit_parser("angle")]
+Rate = Annotated[float, _unit_parser("rate")]
+AngularSpeed = Annotated[float, _unit_parser("angular_speed")]
+Probability = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+class _Config(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class FieldGeometry(_Config):
+    """The 2004 MSL field (9 x 4.5 m) with goals; walls stand ``wall_margin`` outside."""
+
+    length: Annotated[Length, Field(gt=0)] = 9.0
+    width: Annotated[Length, Field(gt=0)] = 4.5
+    goal_width: Annotated[Length, Field(gt=0)] = 2.0
+    goal_depth: Annotated[Length, Field(ge=0)] = 0.5
+    wall_margin: Annotated[Length, Field(ge=0)] = 0.5
+
+    def inside(self, x: float, y: float, margin: float = 0.0) -> bool:
+        """Whether (x, y) lies on the field (lines included), shrunk by ``margin``."""
+        return abs(x) <= self.length / 2 - margin and abs(y) <= self.width / 2 - margin
+
+
+class RobotPhysics(_Config):
+    """A differential-drive base (Nomadic Super Scout II, round)."""
+
+    radius: Annotated[Length, Field(gt=0)] = 0.22
+    mass: Annotated[float, Field(gt=0)] = 20.0
+    max_speed: Annotated[Speed, Field(gt=0)] = 0.9
+    max_accel: Annotated[Accel, Field(gt=0)] = 1.5
+    max_turn_rate: Annotated[AngularSpeed, Field(gt=0)] = 3.0
+    max_angular_accel: Annotated[float, Field(gt=0)] = 8.0  # rad/s²
+
+
+class BallPhysics(_Config):
+    radius: Annotated[Length, Field(gt=0)] = 0.11
+    mass: Annotated[float, Field(gt=0)] = 0.43
+    rolling_decel: Annotated[Accel, Field(ge=0)] = 0.4
+    wall_restitution: Annotated[float, Field(ge=0, le=1)] = 0.6
+
+
+class KickerConfig(_Config):
+    """A pneumatic kicker: one speed for every kick (§9.2.1) unless ``controlled``."""
+
+    speed: Annotated[Speed, Field(gt=0)] = 2.2
+    controlled: bool = False
+    min_speed: Annotated[Speed, Field(gt=0)] = 0.5
+    max_speed: Annotated[Speed, Field(gt=0)] = 4.0
+    #: a controlled kick aims to arrive at the target with this speed
+    arrival_speed: Annotated[Speed, Field(ge=0)] = 0.6
+    #: the ball must lie within this distance of the kicker plate to be kicked
+    reach: Annotated[Length, Field(ge=0)] = 0.06
+    #: spread of the kick direction (the plate is never perfectly square)
+    direction_sigma: Angle = 0.0
+
+
+class CaptureConfig(_Config):
+    """Ball control by passive springs (§9.2.2): a ball meeting the front slower than
+    ``speed_threshold`` is held, a faster one bumps away with ``bump_restitution``."""
+
+    speed_threshold: Annotated[Speed, Field(ge=0)] = 0.55
+    mouth_half_angle: Angle = math.radians(35)
+    bump_restitution: Annotated[float, Field(ge=0, le=1)] = 0.7
+    #: the springs hold the ball with at most this force; a harder turn loses it
+    hold_force: Annotated[float, Field(gt=0)] = 3.0
+    #: the ball counts as lost once it sits this far from the mouth
+    release_distance: Annotated[Length, Field(gt=0)] = 0.05
+
+
+class PhysicsConfig(_Config):
+    """Fixed-step physics: ``rate`` Hz, ``substeps`` pymunk steps per physics step."""
+
+    rate: Annotated[Rate, Field(gt=0)] = 100.0
+    substeps: Annotated[int, Field(ge=1, le=16)] = 1
+    robot: RobotPhysics = RobotPhysics()
+    ball: BallPhysics = BallPhysics()
+    kicker: KickerConfig = KickerConfig()
+    capture: CaptureConfig = CaptureConfig()
+
+
+class NoiseConfig(_Config):
+    """Vision and self-localisation error. ``enabled = false`` gives ground truth."""
+
+    enabled: bool = True
+    vision_rate: Annotated[Rate, Field(gt=0)] = 20.0
+    vision_range: Annotated[Length, Field(gt=0)] = 6.0
+    #: ball position sigma: base + per metre of distance + per m/s and rad/s of own motion
+    ball_sigma: Annotated[Length, Field(ge=0)] = 0.015
+    ball_sigma_per_m: Annotated[float, Field(ge=0)] = 0.015
+    ball_sigma_per_speed: Annotated[float, Field(ge=0)] = 0.04
+    ball_sigma_per_turn: Annotated[float, Field(ge=0)] = 0.03
+    dropout: Probability = 0.05
+    #: self-localisation: slowly drifting bias (Ornstein-Uhlenbeck, time constant tau)
+    pose_sigma: Annotated[Length, Field(ge=0)] = 0.05
+    heading_sigma: Annotated[Angle, Field(ge=0)] = math.radians(1.5)
+    pose_tau: Annotated[Duration, Field(gt=0)] = 3.0
+    #: team-mate positions: broadcast as the global blackboard variable ``team.pose``
+    #: every ``teammate_period`` over the engine's radio ("radio"), or through the
+    #: field's own channel with ``teammate_latency``/``teammate_loss`` ("world", for
+    #: driving primitives without the engine)
+    teammate_via: Literal["radio", "world"] = "radio"
+    teammate_period: Annotated[Duration, Field(gt=0)] = 0.2
+    teammate_latency: Annotated[Duration, Field(ge=0)] = 0.15
+    teammate_loss: Probability = 0.0
+
+
+class EstimationConfig(_Config):
+    """Ball-velocity estimation (§7.3.3) from the last ``window`` vision samples."""
+
+    method: Literal["NA", "WA", "FL", "kalman"] = "NA"
+    window: Annotated[int, Field(ge=2, le=50)] = 5
+    moving_threshold: Annotated[Speed, Field(ge=0)] = 0.2
+    kalman_accel_sigma: Annotated[float, Field(gt=0)] = 1.0
+    #: a ball unseen for longer than this is no longer ``visible``
+    visible_timeout: Annotated[Duration, Field(gt=0)] = 0.5
+
+
+class ControlConfig(_Config):
+    """Gains and tolerances of the primitives and the navigation controller (§7)."""
+
+    goal_tolerance: Annotated[Length, Field(gt=0)] = 0.15
+    home_tolerance: Annotated[Length, Field(gt=0)] = 0.2
+    heading_gain: Annotated[float, Field(gt=0)] = 3.0
+    arrive_distance: Annotated[Length, Field(gt=0)] = 0.6
+    obstacle_range: Annotated[Length, Field(gt=0)] = 0.8
+    obstacle_gain: Annotated[float, Field(ge=0)] = 0.25
+    wall_range: Annotated[Length, Field(gt=0)] = 0.3
+    #: getClose2Ball arrives at the ball with this speed (to be held, not bumped)
+    approach_speed: Annotated[Speed, Field(gt=0)] = 0.35
+    #: intercept (§7.3.2): assumed robot speed v'_r and chase horizon
+    intercept_speed: Annotated[Speed, Field(gt=0)] = 0.5
+    chase_horizon: Annotated[Duration, Field(gt=0)] = 0.5
+    still_ball_speed: Annotated[Speed, Field(ge=0)] = 0.05
+    #: aimAndPass (§7.2): subgoal circle radius R, dribble turn rate, kick tolerance
+    aim_radius: Annotated[Length, Field(gt=0)] = 0.5
+    dribble_speed: Annotated[Speed, Field(gt=0)] = 0.25
+    dribble_turn_rate: Annotated[AngularSpeed, Field(gt=0)] = 0.8
+    aim_tolerance: Annotated[Angle, Field(gt=0)] = math.radians(1.5)
+    #: a primitive needing the ball fails once it has been unseen/uncontrolled this long
+    ball_lost_timeout: Annotated[Duration, Field(gt=0)] = 2.0
+    wander_radius: Annotated[Length, Field(gt=0)] = 1.5

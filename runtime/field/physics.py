@@ -1,0 +1,365 @@
+"""The pymunk side of the field: walls, goals, differential-drive robots, ball, kicker.
+
+Robots are driven top-down through a kinematic *control body* (pymunk's tank example):
+a pivot joint with ``max_bias = 0`` makes the robot's velocity follow the control body's,
+with at most ``mass * max_accel`` of force (the acceleration limit), and a gear joint
+does the same for the turn rate. The control body's velocity is set along the robot's
+current heading every physics step, so the base never slides sideways (non-holonomic).
+
+The ball rolls with a constant deceleration. Passive springs at the robot's front hold
+it (a pivot joint of limited force) when it arrives slower than the capture threshold
+and bump it away otherwise (§9.2.2). The kicker gives the ball one speed (§9.2.1).
+Everything that happens to the ball is appended to :attr:`Physics.events`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import pymunk
+
+from runtime.field.config import FieldGeometry, PhysicsConfig
+
+ROBOT, BALL, WALL = 1, 2, 3
+
+
+@dataclass(slots=True)
+class Robot:
+    """One robot's bodies, joints and current wheel command (forward speed, turn rate)."""
+
+    id: str
+    body: pymunk.Body
+    control: pymunk.Body
+    shape: pymunk.Circle
+    v_cmd: float = 0.0
+    w_cmd: float = 0.0
+    kick_cooldown_until: float = -1.0
+    moving: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class BallEvent:
+    """Something that happened to the ball: ``kicked``, ``captured``, ``bumped``,
+    ``lost`` (slipped out of the springs), ``out`` (left the field) or ``goal``."""
+
+    t: float
+    kind: str
+    robot: str | None
+    x: float
+    y: float
+    data: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "t": round(self.t, 4),
+            "kind": self.kind,
+            "robot": self.robot,
+            "x": round(self.x, 4),
+            "y": round(self.y, 4),
+            **self.data,
+        }
+
+
+class Physics:
+    """The pymunk space of one simulation (never shared)."""
+
+    def __init__(
+        self,
+        geometry: FieldGeometry,
+        config: PhysicsConfig,
+        robots: list[tuple[str, tuple[float, float, float]]],
+        ball_position: tuple[float, float],
+        ball_velocity: tuple[float, float] = (0.0, 0.0),
+    ) -> None:
+        self.geometry = geometry
+        self.config = config
+        self.dt = 1.0 / config.rate
+        self.t = 0.0
+        self.events: list[BallEvent] = []
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        space.damping = 1.0
+        self.space = space
+        self._build_walls()
+        rp = config.robot
+        self.robots: dict[str, Robot] = {}
+        for rid, (x, y, heading) in robots:
+            self.robots[rid] = self._add_robot(rid, x, y, heading, rp)
+        self._robot_list = list(self.robots.values())
+        bp = config.ball
+        self.ball = pymunk.Body(bp.mass, pymunk.moment_for_circle(bp.mass, 0, bp.radius))
+        self.ball.position = ball_position
+        self.ball.velocity = ball_velocity
+        shape = pymunk.Circle(self.ball, bp.radius)
+        shape.collision_type = BALL
+        shape.elasticity = bp.wall_restitution
+        shape.friction = 0.1
+        # rolling resistance: a velocity-matching pivot to the ground with a force cap
+        # gives a constant deceleration without any per-step Python
+        rolling = pymunk.PivotJoint(space.static_body, self.ball, (0, 0), (0, 0))
+        rolling.max_bias = 0.0
+        rolling.max_force = bp.mass * bp.rolling_decel
+        space.add(self.ball, shape, rolling)
+        self._sub = config.substeps
+        self._steps = 0
+        self._h = self.dt / config.substeps
+        self._out_x = geometry.length / 2 + bp.radius
+        self._out_y = geometry.width / 2 + bp.radius
+        self._mouth = rp.radius + bp.radius + 0.003
+        self.holder: str | None = None
+        self._hold: pymunk.PivotJoint | None = None
+        self._pending_capture: str | None = None
+        self._out = not geometry.inside(*ball_position, margin=-bp.radius)
+        self._last_kick: tuple[str, float] | None = None
+        space.on_collision(ROBOT, BALL, begin=self._robot_ball_begin)
+
+    # ------------------------------------------------------------------ building
+
+    def _build_walls(self) -> None:
+        g = self.geometry
+        hx, hy = g.length / 2 + g.wall_margin, g.width / 2 + g.wall_margin
+        corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+        segments = [(corners[i], corners[(i + 1) % 4]) for i in range(4)]
+        gx, gy = g.length / 2, g.goal_width / 2
+        depth = min(g.goal_depth, g.wall_margin)
+        for s in (-1.0, 1.0):  # goal sides and back, open towards the field
+            back = s * (gx + depth)
+            segments += [
+                ((s * gx, gy), (back, gy)),
+                ((s * gx, -gy), (back, -gy)),
+                ((back, -gy), (back, gy)),
+            ]
+        body = self.space.static_body
+        for a, b in segments:
+            seg = pymunk.Segment(body, a, b, 0.02)
+            seg.elasticity = 1.0
+            seg.friction = 0.3
+            seg.collision_type = WALL
+            self.space.add(seg)
+
+    def _add_robot(self, rid: str, x: float, y: float, heading: float, rp) -> Robot:
+        moment = pymunk.moment_for_circle(rp.mass, 0, rp.radius)
+        body = pymunk.Body(rp.mass, moment)
+        body.position = (x, y)
+        body.angle = heading
+        shape = pymunk.Circle(body, rp.radius)
+        shape.collision_type = ROBOT
+        shape.elasticity = 0.3
+        shape.friction = 0.4
+        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        control.position = (x, y)
+        pivot = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
+        pivot.max_bias = 0.0
+        pivot.max_force = rp.mass * rp.max_accel
+        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+        gear.error_bias = 0.0
+        gear.max_bias = 0.0
+        gear.max_force = moment * rp.max_angular_accel
+        self.space.add(body, shape, control, pivot, gear)
+        return Robot(rid, body, control, shape)
+
+    # ------------------------------------------------------------------ commands
+
+    def command(self, rid: str, v: float, w: float) -> None:
+        """Set the wheel command of ``rid``: forward speed (m/s) and turn rate (rad/s),
+        clipped to the robot's limits."""
+        rp = self.config.robot
+        r = self.robots[rid]
+        r.v_cmd = max(-rp.max_speed, min(rp.max_speed, v))
+        r.w_cmd = max(-rp.max_turn_rate, min(rp.max_turn_rate, w))
+        r.control.angular_velocity = r.w_cmd
+
+    def can_kick(self, rid: str) -> bool:
+        """Whether the ball lies against ``rid``'s kicker plate (held or touching)."""
+        if self.holder == rid:
+            return True
+        body = self.robots[rid].body
+        dx, dy = self.ball.position - body.position
+        dist = math.hypot(dx, dy)
+        if dist > self._mouth + self.config.kicker.reach:
+            return False
+        rel = _wrap(math.atan2(dy, dx) - body.angle)
+        return abs(rel) <= self.config.capture.mouth_half_angle
+
+    def kick(
+        self,
+        rid: str,
+        speed: float | None = None,
+        jitter: float = 0.0,
+        data: dict[str, Any] | None = None,
+    ) -> bool:
+        """Fire ``rid``'s kicker. The speed is the kicker's fixed speed unless the
+        kicker is ``controlled`` and ``speed`` is given. Returns whether the ball went."""
+        if not self.can_kick(rid):
+            return False
+        kc = self.config.kicker
+        v = (
+            kc.speed
+            if speed is None or not kc.controlled
+            else max(kc.min_speed, min(kc.max_speed, speed))
+        )
+        if self.holder is not None:
+            self._release(event=None)
+        r = self.robots[rid]
+        heading = r.body.angle + jitter
+        rv = r.body.velocity
+        self.ball.velocity = (rv.x + v * math.cos(heading), rv.y + v * math.sin(heading))
+        r.kick_cooldown_until = self.t + 0.3
+        self._last_kick = (rid, self.t)
+        bx, by = self.ball.position
+        self.events.append(
+            BallEvent(
+                self.t,
+                "kicked",
+                rid,
+                bx,
+                by,
+                {"speed": round(v, 4), "direction": round(_wrap(heading), 6), **(data or {})},
+            )
+        )
+        return True
+
+    def last_kick(self, rid: str) -> float | None:
+        """Time of ``rid``'s last kick, if it was the last robot to kick."""
+        if self._last_kick and self._last_kick[0] == rid:
+            return self._last_kick[1]
+        return None
+
+    # ------------------------------------------------------------------ stepping
+
+    def step(self) -> None:
+        """One fixed physics step of ``1/rate`` seconds (with the configured substeps)."""
+        for r in self._robot_list:
+            v = r.v_cmd
+            if v != 0.0 or r.moving:
+                a = r.body.angle
+                r.control.velocity = (v * math.cos(a), v * math.sin(a))
+                r.moving = v != 0.0
+        if self._sub == 1:
+            self.space.step(self.dt)
+        else:
+            for _ in range(self._sub):
+                self.space.step(self._h)
+        self.t += self.dt
+        if self._pending_capture is not None:
+            self._capture(self._pending_capture)
+        elif self.holder is not None:
+            self._check_hold()
+        self._steps += 1
+        if self._steps % 4:
+            return
+        bx, by = self.ball.position
+        out = bx > self._out_x or bx < -self._out_x or by > self._out_y or by < -self._out_y
+        if out != self._out:
+            self._ball_out(out, bx, by)
+
+    # ------------------------------------------------------------------ ball control
+
+    def _robot_ball_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        rshape, _ = arbiter.shapes
+        rid = next((r.id for r in self._robot_list if r.shape is rshape), None)
+        if rid is None or self.holder == rid:
+            return
+        r = self.robots[rid]
+        body, ball = r.body, self.ball
+        dx, dy = ball.position - body.position
+        dist = math.hypot(dx, dy) or 1e-9
+        nx, ny = dx / dist, dy / dist
+        rel_angle = _wrap(math.atan2(dy, dx) - body.angle)
+        # velocity of the robot's surface point at the contact, then the closing speed
+        w = body.angular_velocity
+        sx = body.velocity.x - w * dy
+        sy = body.velocity.y + w * dx
+        closing = -((ball.velocity.x - sx) * nx + (ball.velocity.y - sy) * ny)
+        cap = self.config.capture
+        front = abs(rel_angle) <= cap.mouth_half_angle
+        bx, by = ball.position
+        if (
+            front
+            and self.holder is None
+            and self.t >= r.kick_cooldown_until
+            and closing < cap.speed_threshold
+        ):
+            self._pending_capture = rid
+            return
+        if front:
+            arbiter.restitution = cap.bump_restitution
+        if closing > 0.05:
+            self.events.append(
+                BallEvent(
+                    self.t, "bumped", rid, bx, by, {"speed": round(closing, 4), "front": front}
+                )
+            )
+
+    def hold(self, rid: str) -> None:
+        """Put the ball in ``rid``'s springs (a scenario starting with the ball held)."""
+        body = self.robots[rid].body
+        a = body.angle
+        self.ball.position = (
+            body.position.x + self._mouth * math.cos(a),
+            body.position.y + self._mouth * math.sin(a),
+        )
+        self.ball.velocity = body.velocity
+        self._capture(rid, event=False)
+
+    def _capture(self, rid: str, event: bool = True) -> None:
+        self._pending_capture = None
+        if self.holder is not None:
+            return
+        body = self.robots[rid].body
+        joint = pymunk.PivotJoint(body, self.ball, (self._mouth, 0.0), (0.0, 0.0))
+        joint.max_force = self.config.capture.hold_force
+        joint.collide_bodies = False
+        self.space.add(joint)
+        self._hold, self.holder = joint, rid
+        a = body.angle
+        bx, by = self.ball.position
+        d0 = math.hypot(
+            bx - body.position.x - self._mouth * math.cos(a),
+            by - body.position.y - self._mouth * math.sin(a),
+        )
+        self._allow = max(self.config.capture.release_distance, d0 + 0.01)
+        if event:
+            bx, by = self.ball.position
+            self.events.append(BallEvent(self.t, "captured", rid, bx, by))
+
+    def _check_hold(self) -> None:
+        body = self.robots[self.holder].body
+        a = body.angle
+        mx = body.position.x + self._mouth * math.cos(a)
+        my = body.position.y + self._mouth * math.sin(a)
+        bx, by = self.ball.position
+        d = math.hypot(bx - mx, by - my)
+        if d > self._allow:
+            self._release(event="lost")
+        else:  # the joint pulls a ball caught off-centre in; the tolerance follows it
+            self._allow = max(self.config.capture.release_distance, min(self._allow, d + 0.01))
+
+    def _release(self, event: str | None) -> None:
+        if self._hold is not None:
+            self.space.remove(self._hold)
+        rid, self._hold, self.holder = self.holder, None, None
+        if event:
+            bx, by = self.ball.position
+            self.events.append(BallEvent(self.t, event, rid, bx, by))
+
+    def _ball_out(self, out: bool, bx: float, by: float) -> None:
+        if out:
+            kind = (
+                "goal"
+                if abs(by) < self.geometry.goal_width / 2 and abs(bx) > self._out_x
+                else "out"
+            )
+            self.events.append(BallEvent(self.t, kind, None, bx, by))
+        self._out = out
+
+    @property
+    def ball_out(self) -> bool:
+        return self._out
+
+
+def _wrap(a: float) -> float:
+    """Wrap an angle to (-pi, pi]."""
+    return (a + math.pi) % (2 * math.pi) - math.pi

@@ -1,0 +1,163 @@
+"""What one robot perceives: noisy vision of the ball and its own (wrong) pose.
+
+* **Self-localisation** (§9.2.1, Fig 9.1): the robot believes it stands at its true pose
+  plus a slowly drifting bias (an Ornstein-Uhlenbeck process with stationary sigma
+  ``pose_sigma``/``heading_sigma`` and time constant ``pose_tau``), so its "phantom"
+  position is consistently off for seconds, not jittering around the truth.
+* **Vision** (§7.3.3): about ``vision_rate`` ball samples a second, measured relative to
+  the robot with a sigma that grows with the distance and with the robot's own speed and
+  turn rate, dropped with probability ``dropout``, invisible beyond ``vision_range``.
+  The relative measurement is put on the field with the *believed* pose, so the
+  localisation error moves the observed ball too: a still ball appears to move while the
+  robot moves (Fig 9.2).
+
+Random numbers come from the robot's own ``numpy.random.Generator`` in fixed-size
+batches (cheap, and deterministic for a given seed and call order).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.estimation import VelocityEstimator
+from runtime.field.config import EstimationConfig, NoiseConfig
+
+
+class NoiseStream:
+    """Standard normals and uniforms drawn from one Generator in batches of 256."""
+
+    __slots__ = ("_n", "_ni", "_rng", "_u", "_ui")
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._n = rng.standard_normal(256).tolist()
+        self._u = rng.random(256).tolist()
+        self._ni = self._ui = 0
+
+    def normal(self) -> float:
+        if self._ni == 256:
+            self._n, self._ni = self._rng.standard_normal(256).tolist(), 0
+        self._ni += 1
+        return self._n[self._ni - 1]
+
+    def uniform(self) -> float:
+        if self._ui == 256:
+            self._u, self._ui = self._rng.random(256).tolist(), 0
+        self._ui += 1
+        return self._u[self._ui - 1]
+
+
+@dataclass(slots=True)
+class Truth:
+    """Ground truth of one robot at one instant (read from the physics)."""
+
+    x: float
+    y: float
+    heading: float
+    vx: float
+    vy: float
+    w: float
+
+
+class Sensor:
+    """The sensing state of one robot: localisation bias, vision clock, estimator."""
+
+    def __init__(
+        self,
+        noise: NoiseConfig,
+        estimation: EstimationConfig,
+        rng: np.random.Generator,
+        start: float = 0.0,
+    ) -> None:
+        self.noise = noise
+        self.stream = NoiseStream(rng)
+        self.bias = [0.0, 0.0, 0.0]
+        self.estimator = VelocityEstimator(
+            estimation.method, estimation.window, estimation.kalman_accel_sigma, noise.ball_sigma
+        )
+        self.period = 1.0 / noise.vision_rate
+        self.next_sample = start
+        self.last_bias_t = start
+        self.last_seen = -math.inf
+        self.observed: list[tuple[float, float, float]] | None = None  # when recording
+        if noise.enabled:  # start from a stationary bias, not from zero
+            s = self.stream
+            self.bias = [
+                noise.pose_sigma * s.normal(),
+                noise.pose_sigma * s.normal(),
+                noise.heading_sigma * s.normal(),
+            ]
+
+    def believed_pose(self, truth: Truth, now: float) -> tuple[float, float, float]:
+        """Advance the localisation bias to ``now`` and return the believed pose."""
+        nz = self.noise
+        if not nz.enabled:
+            return (truth.x, truth.y, truth.heading)
+        dt = now - self.last_bias_t
+        if dt > 0.0:
+            self.last_bias_t = now
+            a = math.exp(-dt / nz.pose_tau)
+            b = math.sqrt(max(0.0, 1.0 - a * a))
+            s = self.stream
+            bias = self.bias
+            bias[0] = a * bias[0] + b * nz.pose_sigma * s.normal()
+            bias[1] = a * bias[1] + b * nz.pose_sigma * s.normal()
+            bias[2] = a * bias[2] + b * nz.heading_sigma * s.normal()
+        bx, by, bh = self.bias
+        return (truth.x + bx, truth.y + by, truth.heading + bh)
+
+    def sample_ball(
+        self,
+        truth: Truth,
+        believed: tuple[float, float, float],
+        ball: tuple[float, float, float, float],
+        now: float,
+    ) -> int:
+        """Take the vision samples due up to ``now``; returns how many were seen.
+
+        The ball and the robot are moved back linearly from ``now`` to each sample
+        time (samples fall between decision ticks)."""
+        seen = 0
+        nz = self.noise
+        bx, by, bvx, bvy = ball
+        px, py, ph = believed
+        while self.next_sample <= now + 1e-9:
+            ts = self.next_sample
+            self.next_sample = ts + self.period
+            back = now - ts
+            # true ball relative to the true robot, at the sample time
+            rx = (bx - bvx * back) - (truth.x - truth.vx * back)
+            ry = (by - bvy * back) - (truth.y - truth.vy * back)
+            th = truth.heading - truth.w * back
+            dist = math.hypot(rx, ry)
+            if dist > nz.vision_range:
+                continue
+            c, s = math.cos(th), math.sin(th)
+            lx, ly = c * rx + s * ry, -s * rx + c * ry  # in the robot frame
+            sigma = 0.0
+            if nz.enabled:
+                if self.stream.uniform() < nz.dropout:
+                    continue
+                speed = math.hypot(truth.vx, truth.vy)
+                sigma = (
+                    nz.ball_sigma
+                    + nz.ball_sigma_per_m * dist
+                    + nz.ball_sigma_per_speed * speed
+                    + nz.ball_sigma_per_turn * abs(truth.w)
+                )
+                lx += sigma * self.stream.normal()
+                ly += sigma * self.stream.normal()
+            # back onto the field with the believed pose (at the sample time)
+            bh = ph - truth.w * back
+            c, s = math.cos(bh), math.sin(bh)
+            ox = px - truth.vx * back + c * lx - s * ly
+            oy = py - truth.vy * back + s * lx + c * ly
+            self.estimator.add(ts, ox, oy, sigma or None)
+            self.last_seen = ts
+            seen += 1
+            if self.observed is not None:
+                self.observed.append((round(ts, 4), round(ox, 4), round(oy, 4)))
+        return seen

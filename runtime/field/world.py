@@ -1,0 +1,488 @@
+"""The simulated soccer field as a :class:`runtime.world.World`.
+
+:class:`FieldWorld` owns one pymunk space (:mod:`runtime.field.physics`), one sensor per
+robot (:mod:`runtime.field.sensing`) and the RNG streams spawned from one seed. Each
+decision tick the engine calls :meth:`observe` for every robot (which writes the soccer
+vocabulary's blackboard keys), lets the primitives command the wheels and kicker, then
+calls :meth:`advance`. What happened to the ball is in :attr:`events`; the intercept
+points computed by the robots are in :attr:`intercepts`; :meth:`outcome` sums it up.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from relbeh_dsl.ir import (
+    Age,
+    HeuristicRef,
+    Number,
+    PointLiteral,
+    PrimitiveCall,
+    QuantityRef,
+    SymbolRef,
+    TimeInState,
+)
+from runtime import heuristics
+from runtime.blackboard import Blackboard
+from runtime.field.config import (
+    ControlConfig,
+    EstimationConfig,
+    FieldGeometry,
+    NoiseConfig,
+    PhysicsConfig,
+)
+from runtime.field.physics import BallEvent, Physics
+from runtime.field.sensing import NoiseStream, Sensor, Truth
+from runtime.navigation import Navigator
+from runtime.primitives import PRIMITIVES, FieldPrimitive
+
+Point = tuple[float, float]
+
+#: The global blackboard variable carrying a robot's believed position to team mates.
+TEAM_POSE_KEY = "team.pose"
+
+
+@dataclass(frozen=True, slots=True)
+class RobotSetup:
+    id: str
+    team: str
+    player_role: str
+    pose: tuple[float, float, float]
+    home: Point | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class BallSetup:
+    position: Point = (0.0, 0.0)
+    velocity: Point = (0.0, 0.0)
+    held_by: str | None = None
+
+
+_NO_BALL = BallSetup()
+_DEFAULTS: dict[str, Any] = {
+    "geometry": FieldGeometry(),
+    "physics": PhysicsConfig(),
+    "noise": NoiseConfig(),
+    "estimation": EstimationConfig(),
+    "control": ControlConfig(),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class InterceptPoint:
+    t: float
+    robot: str
+    x: float
+    y: float
+    kind: str  # "intercept", "chase" or "still"
+
+
+class _Handle:
+    """The :class:`runtime.primitives.RobotHandle` of one robot on this field."""
+
+    def __init__(self, world: FieldWorld, setup: RobotSetup, rng: np.random.Generator) -> None:
+        self.world = world
+        self.id = setup.id
+        self.team = setup.team
+        self.rng = rng
+        self.control = world.control
+        self.navigator = Navigator(world.control, world.physics_config.robot, world.geometry)
+        self.standoff = world.physics_config.robot.radius + world.physics_config.ball.radius
+        self.blackboard: Blackboard | None = None
+
+    def command(self, v: float, w: float) -> None:
+        self.world.physics.command(self.id, v, w)
+
+    def kick(
+        self, target: Point | None, speed: float | None = None, data: dict[str, Any] | None = None
+    ) -> bool:
+        return self.world._kick(self.id, target, speed, data or {})
+
+    def kick_speed_for(self, distance: float) -> float | None:
+        kc = self.world.physics_config.kicker
+        if not kc.controlled:
+            return None
+        decel = self.world.physics_config.ball.rolling_decel
+        return math.sqrt(kc.arrival_speed**2 + 2.0 * decel * distance)
+
+    def obstacles(self) -> list[Point]:
+        bb = self.blackboard
+        if bb is None:
+            return []
+        team = bb.get("team.positions") or {}
+        return [p for rid, p in team.items() if rid != self.id]
+
+    def resolve(self, value: Any, blackboard: Blackboard) -> Any:
+        return self.world.resolve(self.id, value, blackboard)
+
+    def record_intercept(self, t: float, point: Point, kind: str) -> None:
+        self.world.intercepts.append(InterceptPoint(t, self.id, point[0], point[1], kind))
+
+    def in_field(self, point: Point) -> bool:
+        return self.world.geometry.inside(point[0], point[1], margin=-0.15)
+
+    def random_point(self) -> Point:
+        g = self.world.geometry
+        r = self.control.wander_radius
+        x, y = self.blackboard.get("self.position", (0.0, 0.0)) if self.blackboard else (0.0, 0.0)
+        px = float(np.clip(x + self.rng.uniform(-r, r), -g.length / 2 + 0.4, g.length / 2 - 0.4))
+        py = float(np.clip(y + self.rng.uniform(-r, r), -g.width / 2 + 0.4, g.width / 2 - 0.4))
+        return (px, py)
+
+
+class FieldWorld:
+    """A pymunk soccer field implementing :class:`runtime.world.World`."""
+
+    def __init__(
+        self,
+        robots: Sequence[RobotSetup],
+        ball: BallSetup = _NO_BALL,
+        *,
+        seed: int | np.random.SeedSequence = 0,
+        geometry: FieldGeometry = _DEFAULTS["geometry"],
+        physics: PhysicsConfig = _DEFAULTS["physics"],
+        noise: NoiseConfig = _DEFAULTS["noise"],
+        estimation: EstimationConfig = _DEFAULTS["estimation"],
+        control: ControlConfig = _DEFAULTS["control"],
+        attack: dict[str, float] | None = None,
+        receive_positions: Sequence[Point] | None = None,
+        record: bool = False,
+    ) -> None:
+        if len({r.id for r in robots}) != len(robots):
+            raise ValueError("robot ids must be unique")
+        self.geometry, self.physics_config, self.noise = geometry, physics, noise
+        self.estimation, self.control = estimation, control
+        self.setups = {r.id: r for r in robots}
+        self.robot_ids: tuple[str, ...] = tuple(r.id for r in robots)
+        self.attack = {r.team: 1.0 for r in robots} | (attack or {})
+        scale = (geometry.length / 9.0, geometry.width / 4.5)
+        self.receive_positions = tuple(
+            receive_positions
+            or ((3.0 * scale[0], 1.2 * scale[1]), (3.0 * scale[0], -1.2 * scale[1]))
+        )
+        self.physics = Physics(
+            geometry, physics, [(r.id, r.pose) for r in robots], ball.position, ball.velocity
+        )
+        if ball.held_by is not None:
+            if ball.held_by not in self.setups:
+                raise ValueError(f"ball.held_by names an unknown robot {ball.held_by!r}")
+            self.physics.hold(ball.held_by)
+        seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        n = len(robots)
+        children = seq.spawn(2 * n + 1)
+        self.sensors = {
+            r.id: Sensor(noise, estimation, np.random.default_rng(children[i]))
+            for i, r in enumerate(robots)
+        }
+        self.handles = {
+            r.id: _Handle(self, r, np.random.default_rng(children[n + i]))
+            for i, r in enumerate(robots)
+        }
+        self._world_noise = NoiseStream(np.random.default_rng(children[2 * n]))
+        self.intercepts: list[InterceptPoint] = []
+        self.record = record
+        self.paths: dict[str, list[tuple[float, float, float, float]]] = {r.id: [] for r in robots}
+        if record:
+            for s in self.sensors.values():
+                s.observed = []
+        self._truth_t = -1.0
+        self._truth: dict[str, Truth] = {}
+        self._ball_truth = (0.0, 0.0, 0.0, 0.0)
+        # team-mate positions over the radio: per receiver, (deliver_at, sender, pos, stamp)
+        self._inbox: dict[str, list[tuple[float, str, Point, float]]] = {
+            r: [] for r in self.robot_ids
+        }
+        self._mates: dict[str, dict[str, tuple[Point, float]]] = {r: {} for r in self.robot_ids}
+        self._next_pub = dict.fromkeys(self.robot_ids, 0.0)
+        self._mates_of = {
+            r.id: tuple(o.id for o in robots if o.id != r.id and o.team == r.team) for r in robots
+        }
+        if record:
+            self._record_paths()
+
+    # ------------------------------------------------------------------ World protocol
+
+    @property
+    def now(self) -> float:
+        return self.physics.t
+
+    @property
+    def events(self) -> list[BallEvent]:
+        return self.physics.events
+
+    def player_role(self, robot: str) -> str:
+        return self.setups[robot].player_role
+
+    def observe(self, robot: str, blackboard: Blackboard, now: float) -> None:
+        """Write this tick's beliefs of ``robot`` into its blackboard (soccer vocabulary)."""
+        truth = self._truth_at(now)[robot]
+        sensor = self.sensors[robot]
+        handle = self.handles[robot]
+        handle.blackboard = blackboard
+        bb = blackboard
+        x, y, h = sensor.believed_pose(truth, now)
+        bb.set("self.pose", (x, y, h), now)
+        bb.set("self.position", (x, y), now)
+        bb.set("self.heading", h, now)
+        team = self.setups[robot].team
+        sign = self.attack[team]
+        bb.set("self.on_own_half", x * sign < 0.0, now)
+        home = self.setups[robot].home
+        if home is not None:
+            bb.set("self.home", home, now)
+            bb.set(
+                "self.at_home",
+                math.hypot(home[0] - x, home[1] - y) <= self.control.home_tolerance,
+                now,
+            )
+        else:
+            bb.set("self.at_home", False, now)
+        positions = self._team_radio(robot, (x, y), now, bb)
+        bb.set("team.positions", positions, now)
+        # the ball
+        sensor.sample_ball(truth, (x, y, h), self._ball_truth, now)
+        est = sensor.estimator
+        seen = now - sensor.last_seen <= self.estimation.visible_timeout
+        bb.set("ball.visible", seen, now)
+        if seen:
+            pos = est.position()
+            vx, vy = est.velocity()
+            speed = math.hypot(vx, vy)
+            bb.set("ball.position", pos, sensor.last_seen)
+            bb.set("ball.velocity", (vx, vy), now)
+            bb.set("ball.speed", speed, now)
+            bb.set("ball.distance", math.hypot(pos[0] - x, pos[1] - y), now)
+            bb.set("ball.moving", speed > self.estimation.moving_threshold, now)
+            bb.set("team.closest_to_ball", heuristics.closest_to_ball(robot, positions, pos), now)
+        else:
+            bb.set("ball.moving", False, now)
+            bb.set("team.closest_to_ball", False, now)
+        bb.set("ball.controlled", self.physics.holder == robot, now)
+        kicked = self.physics.last_kick(robot)
+        bb.set("ball.kicked", kicked is not None and now - kicked <= 1.0, now)
+
+    def make_primitive(
+        self, robot: str, call: PrimitiveCall, blackboard: Blackboard
+    ) -> FieldPrimitive:
+        cls = PRIMITIVES.get(call.name)
+        if cls is None:
+            raise ValueError(f"the field has no primitive {call.name!r}")
+        handle = self.handles[robot]
+        handle.blackboard = blackboard
+        return cls(handle, blackboard, call.args)
+
+    def heuristic(self, robot: str, name: str, blackboard: Blackboard) -> Any:
+        bb = blackboard
+        me = bb.get("self.position", self.setups[robot].pose[:2])
+        positions = bb.get("team.positions") or {robot: me}
+        goal = self.symbol(robot, "opponent_goal")
+        if name == "pass_partner":
+            return heuristics.pass_partner(robot, positions, goal)
+        if name == "pass_target":
+            partner = self._partner(robot, bb, positions, goal)
+            if partner is None or partner not in positions:
+                return None
+            return heuristics.pass_target(me, positions[partner], goal)
+        if name == "receive_position":
+            partner = self._partner(robot, bb, positions, goal, kicker=True)
+            kicker = positions.get(partner) if partner else None
+            return heuristics.receive_position(me, kicker, goal, self.receive_positions)
+        raise ValueError(f"the field has no heuristic {name!r}")
+
+    def predicate(
+        self, robot: str, name: str, args: tuple[Any, ...], blackboard: Blackboard
+    ) -> bool:
+        if name == "near":
+            target = self.resolve(robot, args[0], blackboard)
+            within = self.resolve(robot, args[1], blackboard) if len(args) > 1 else 0.3
+            me = blackboard.get("self.position")
+            if target is None or me is None:
+                return False
+            return math.hypot(target[0] - me[0], target[1] - me[1]) <= float(within)
+        raise ValueError(f"the field has no native predicate {name!r}")
+
+    def advance(self, dt: float) -> None:
+        """Step the physics ``dt`` seconds (a whole number of fixed steps)."""
+        steps = max(1, round(dt * self.physics_config.rate))
+        step = self.physics.step
+        for _ in range(steps):
+            step()
+        if self.record:
+            self._record_paths()
+
+    # ------------------------------------------------------------------ helpers
+
+    def symbol(self, robot: str, name: str) -> Point:
+        """A point symbol of the soccer vocabulary from ``robot``'s team's view."""
+        half = self.geometry.length / 2 * self.attack[self.setups[robot].team]
+        if name == "opponent_goal":
+            return (half, 0.0)
+        if name == "own_goal":
+            return (-half, 0.0)
+        if name == "field_centre":
+            return (0.0, 0.0)
+        raise ValueError(f"unknown point symbol {name!r}")
+
+    def resolve(self, robot: str, value: Any, blackboard: Blackboard) -> Any:
+        """The runtime value of a primitive/predicate argument (IR value or plain)."""
+        if isinstance(value, PointLiteral):
+            return (value.x, value.y)
+        if isinstance(value, Number):
+            return value.value
+        if isinstance(value, SymbolRef):
+            return self.symbol(robot, value.name)
+        if isinstance(value, HeuristicRef):
+            return self.heuristic(robot, value.name, blackboard)
+        if isinstance(value, QuantityRef):
+            return blackboard.get(value.key)
+        if isinstance(value, Age):
+            return blackboard.age(value.quantity.key, self.now)
+        if isinstance(value, TimeInState):
+            raise ValueError("time_in_state is not a primitive argument")
+        return value
+
+    def _partner(
+        self,
+        robot: str,
+        bb: Blackboard,
+        positions: dict[str, Point],
+        goal: Point,
+        kicker: bool = False,
+    ) -> str | None:
+        for rid in self._commitment_partners(robot, bb):
+            return rid
+        if kicker:  # the team mate nearest the ball is taken for the kicker
+            ball = bb.get("ball.position")
+            if ball is not None:
+                mates = [
+                    (math.hypot(p[0] - ball[0], p[1] - ball[1]), rid)
+                    for rid, p in positions.items()
+                    if rid != robot
+                ]
+                return min(mates)[1] if mates else None
+        return heuristics.pass_partner(robot, positions, goal)
+
+    def _commitment_partners(self, robot: str, bb: Blackboard) -> list[str]:
+        """Partners in the current commitment, from the §5.3 synchronisation variables
+        the engine publishes (``<commitment>.<role>`` -> robot id)."""
+        name = bb.get("current.commitment")
+        if not name:
+            return []
+        prefix = name + "."
+        return sorted(
+            v
+            for k, v in bb.snapshot().items()
+            if k.startswith(prefix)
+            and not k.endswith(".state")
+            and "@" not in k
+            and isinstance(v, str)
+            and v != robot
+            and v in self.setups
+        )
+
+    def _truth_at(self, now: float) -> dict[str, Truth]:
+        t = self.physics.t
+        if t != self._truth_t:
+            self._truth_t = t
+            for rid, r in self.physics.robots.items():
+                b = r.body
+                (x, y), (vx, vy) = b.position, b.velocity
+                self._truth[rid] = Truth(x, y, b.angle, vx, vy, b.angular_velocity)
+            ball = self.physics.ball
+            (bx, by), (bvx, bvy) = ball.position, ball.velocity
+            self._ball_truth = (bx, by, bvx, bvy)
+        return self._truth
+
+    def _team_radio(self, robot: str, me: Point, now: float, bb: Blackboard) -> dict[str, Point]:
+        """Publish my believed position when due; take in team mates' that arrived."""
+        nz = self.noise
+        due = now >= self._next_pub[robot] - 1e-9
+        if due:
+            self._next_pub[robot] = now + nz.teammate_period
+        if nz.teammate_via == "radio":
+            if due:  # a global variable: the engine's radio carries it (§5.1)
+                bb.set(TEAM_POSE_KEY, me, now)
+            out = {robot: me}
+            for mate in self._mates_of[robot]:
+                entry = bb.entry(f"{TEAM_POSE_KEY}@{mate}")  # runtime.blackboard.peer_key
+                if entry is not None:
+                    out[mate] = entry.value
+            return out
+        if due:
+            for other in self._mates_of[robot]:
+                if nz.teammate_loss > 0.0 and self._world_noise.uniform() < nz.teammate_loss:
+                    continue
+                self._inbox[other].append((now + nz.teammate_latency, robot, me, now))
+        inbox = self._inbox[robot]
+        mates = self._mates[robot]
+        if inbox:
+            keep = []
+            for item in inbox:
+                if item[0] <= now + 1e-9:
+                    mates[item[1]] = (item[2], item[3])
+                else:
+                    keep.append(item)
+            self._inbox[robot] = keep
+        out = {robot: me}
+        for rid in sorted(mates):
+            out[rid] = mates[rid][0]
+        return out
+
+    def _kick(
+        self, rid: str, target: Point | None, speed: float | None, data: dict[str, Any]
+    ) -> bool:
+        sigma = self.physics_config.kicker.direction_sigma
+        jitter = sigma * self._world_noise.normal() if sigma > 0 else 0.0
+        body = self.physics.robots[rid].body
+        if target is not None and self.physics.can_kick(rid):
+            x, y = body.position
+            dist = math.hypot(target[0] - x, target[1] - y)
+            bearing = math.atan2(target[1] - y, target[0] - x)
+            err = (body.angle + jitter - bearing + math.pi) % (2 * math.pi) - math.pi
+            turn = float(data.get("turn", 1.0)) or 1.0
+            data = {
+                **data,
+                "target_distance": round(dist, 4),
+                "error": round(dist * math.sin(err) * turn, 4),
+                "angle_error_deg": round(math.degrees(err) * turn, 3),
+            }
+        return self.physics.kick(rid, speed, jitter, data)
+
+    def _record_paths(self) -> None:
+        t = self.physics.t
+        for rid, r in self.physics.robots.items():
+            x, y = r.body.position
+            self.paths[rid].append((round(t, 4), round(x, 4), round(y, 4), round(r.body.angle, 4)))
+
+    # ------------------------------------------------------------------ results
+
+    def outcome(self) -> dict[str, Any]:
+        """A per-run summary of the ball: counts of each event kind, the first capture,
+        the kicks with their error at the target, whether the ball left the field."""
+        counts: dict[str, int] = {}
+        for e in self.events:
+            counts[e.kind] = counts.get(e.kind, 0) + 1
+        first_capture = next((e for e in self.events if e.kind == "captured"), None)
+        kicks = [e.to_json() for e in self.events if e.kind == "kicked"]
+        bumps_before_capture = sum(
+            1
+            for e in self.events
+            if e.kind == "bumped"
+            and e.data.get("front")
+            and (first_capture is None or e.t < first_capture.t)
+        )
+        return {
+            "t": round(self.now, 4),
+            "events": counts,
+            "holder": self.physics.holder,
+            "first_capture": first_capture.to_json() if first_capture else None,
+            "bumps_before_capture": bumps_before_capture,
+            "kicks": kicks,
+            "ball_out": self.physics.ball_out,
+            "intercept_points": len(self.intercepts),
+        }

@@ -1,0 +1,130 @@
+"""The common shape of the field primitives and the robot handle they act through.
+
+A primitive reads only the robot's blackboard (its beliefs: noisy ball, phantom pose)
+and acts only through its :class:`RobotHandle` (wheel command, kicker). Lifecycle as
+:class:`runtime.world.Primitive`: ``initialise`` when selected, ``update`` every tick
+returning a :class:`~runtime.world.Status`, ``terminate`` when deselected or ended.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Protocol
+
+import numpy as np
+
+from runtime.blackboard import Blackboard
+from runtime.field.config import ControlConfig
+from runtime.navigation import Navigator
+from runtime.world import Status
+
+Point = tuple[float, float]
+
+
+class RobotHandle(Protocol):
+    """What a primitive may do to and ask of its own robot (implemented by the field)."""
+
+    id: str
+    navigator: Navigator
+    control: ControlConfig
+    rng: np.random.Generator
+    #: centre distance at which the robot's front meets the ball
+    standoff: float
+
+    def command(self, v: float, w: float) -> None: ...
+
+    def kick(
+        self, target: Point | None, speed: float | None = None, data: dict[str, Any] | None = None
+    ) -> bool: ...
+
+    def kick_speed_for(self, distance: float) -> float | None: ...
+
+    def obstacles(self) -> list[Point]: ...
+
+    def resolve(self, value: Any, blackboard: Blackboard) -> Any: ...
+
+    def record_intercept(self, t: float, point: Point, kind: str) -> None: ...
+
+    def in_field(self, point: Point) -> bool: ...
+
+    def random_point(self) -> Point: ...
+
+
+class FieldPrimitive:
+    """Base class: holds the handle, the blackboard and the call's argument values."""
+
+    name = "primitive"
+
+    def __init__(
+        self, handle: RobotHandle, blackboard: Blackboard, args: tuple[Any, ...] = ()
+    ) -> None:
+        self.handle = handle
+        self.bb = blackboard
+        self.args = args
+        self.status = Status.INVALID
+        self.started_at: float | None = None
+
+    def initialise(self) -> None:
+        self.status = Status.RUNNING
+        self.started_at = None
+
+    def update(self, now: float) -> Status:
+        if self.started_at is None:
+            self.started_at = now
+        if self.status in (Status.SUCCESS, Status.FAILURE):
+            self.handle.command(0.0, 0.0)
+            return self.status
+        self.status = self.tick(now)
+        return self.status
+
+    def tick(self, now: float) -> Status:
+        raise NotImplementedError
+
+    def terminate(self, status: Status) -> None:
+        self.handle.command(0.0, 0.0)
+        if self.status is Status.RUNNING:
+            self.status = status if status is not Status.RUNNING else Status.INVALID
+
+    # -- belief helpers
+
+    def arg(self, i: int) -> Any:
+        return self.handle.resolve(self.args[i], self.bb) if i < len(self.args) else None
+
+    def pose(self) -> tuple[float, float, float]:
+        return self.bb.get("self.pose", (0.0, 0.0, 0.0))
+
+    def ball(self) -> Point | None:
+        return self.bb.get("ball.position") if self.bb.get("ball.visible", False) else None
+
+    def ball_velocity(self) -> tuple[float, float]:
+        return self.bb.get("ball.velocity", (0.0, 0.0))
+
+    def controlled(self) -> bool:
+        return bool(self.bb.get("ball.controlled", False))
+
+    def ball_lost(self, now: float) -> bool:
+        """The ball has been out of sight for too long, or is seen off the field."""
+        if self.bb.age("ball.position", now) > self.handle.control.ball_lost_timeout:
+            return True
+        pos = self.bb.get("ball.position")
+        return pos is not None and not self.handle.in_field(pos)
+
+    def face(self, point: Point) -> None:
+        """Turn on the spot towards ``point``."""
+        x, y, h = self.pose()
+        err = _wrap(math.atan2(point[1] - y, point[0] - x) - h)
+        c = self.handle.control
+        self.handle.command(0.0, max(-3.0, min(3.0, c.heading_gain * err)))
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def as_point(value: Any) -> Point | None:
+    """A resolved argument as an (x, y) point, or None."""
+    if value is None:
+        return None
+    if isinstance(value, (tuple, list)) and len(value) >= 2:
+        return (float(value[0]), float(value[1]))
+    return None

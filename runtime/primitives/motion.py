@@ -1,0 +1,105 @@
+"""Moving primitives: standBy, goTo, goHome, wander, getClose2Ball (thesis §7.1, §7.3)."""
+
+from __future__ import annotations
+
+import math
+
+from runtime.primitives.base import FieldPrimitive, Point, as_point
+from runtime.world import Status
+
+
+class StandBy(FieldPrimitive):
+    """Stay in place, turning to keep the front towards the ball. Never ends."""
+
+    name = "standBy"
+
+    def tick(self, now: float) -> Status:
+        ball = self.ball()
+        if ball is None:
+            self.handle.command(0.0, 0.0)
+        else:
+            self.face(ball)
+        return Status.RUNNING
+
+
+class GoTo(FieldPrimitive):
+    """Navigate to a point (or pose); succeeds within ``goal_tolerance``."""
+
+    name = "goTo"
+    tolerance_key = "goal_tolerance"
+
+    def target(self) -> Point | None:
+        return as_point(self.arg(0))
+
+    def tick(self, now: float) -> Status:
+        target = self.target()
+        if target is None:
+            return Status.FAILURE
+        x, y, _ = pose = self.pose()
+        if math.hypot(target[0] - x, target[1] - y) <= getattr(
+            self.handle.control, self.tolerance_key
+        ):
+            self.handle.command(0.0, 0.0)
+            return Status.SUCCESS
+        v, w = self.handle.navigator.drive(pose, target, self.handle.obstacles())
+        self.handle.command(v, w)
+        return Status.RUNNING
+
+
+class GoHome(GoTo):
+    """goTo the robot's home position (``self.home``); succeeds within ``home_tolerance``."""
+
+    name = "goHome"
+    tolerance_key = "home_tolerance"
+
+    def target(self) -> Point | None:
+        return as_point(self.bb.get("self.home"))
+
+
+class Wander(FieldPrimitive):
+    """Drive between random points on the field (the robot's own RNG). Never ends."""
+
+    name = "wander"
+
+    def initialise(self) -> None:
+        super().initialise()
+        self.goal: Point | None = None
+
+    def tick(self, now: float) -> Status:
+        x, y, _ = pose = self.pose()
+        if self.goal is None or math.hypot(self.goal[0] - x, self.goal[1] - y) < 0.3:
+            self.goal = self.handle.random_point()
+        v, w = self.handle.navigator.drive(
+            pose, self.goal, self.handle.obstacles(), max_speed=0.6, arrive=False
+        )
+        self.handle.command(v, w)
+        return Status.RUNNING
+
+
+class GetClose2Ball(FieldPrimitive):
+    """Drive straight to the observed ball, arriving slowly so the springs hold it.
+
+    Succeeds when the ball is controlled; fails when it is lost (unseen for
+    ``ball_lost_timeout`` or seen off the field)."""
+
+    name = "getClose2Ball"
+
+    def tick(self, now: float) -> Status:
+        if self.controlled():
+            self.handle.command(0.0, 0.0)
+            return Status.SUCCESS
+        if self.ball_lost(now):
+            return Status.FAILURE
+        ball = self.ball()
+        if ball is None:  # momentarily unseen: hold course
+            return Status.RUNNING
+        c = self.handle.control
+        v, w = self.handle.navigator.drive(
+            self.pose(),
+            ball,
+            self.handle.obstacles(),
+            final_speed=c.approach_speed,
+            standoff=self.handle.standoff,
+        )
+        self.handle.command(v, w)
+        return Status.RUNNING
