@@ -259,7 +259,9 @@ class Relational:
                 self.pending.pop(m.instance, None)  # re-insert: arrival order = freshest last
                 self.pending[m.instance] = _Pending(mc, m)
         elif self.pending:
-            self.pending.pop(m.instance, None)
+            p = self.pending.get(m.instance)
+            if p is not None and p.msg.sender == m.sender:
+                del self.pending[m.instance]  # the initiator moved on: no longer a request
 
     def _receive_own(self, cc: CompiledCommitment, m: SyncMsg) -> None:
         ctx = self.ctx

@@ -59,15 +59,21 @@ class Partition:
 class Crash:
     """Robot ``robot`` fails at ``at`` until ``until`` (None: for good).
 
-    ``silent=False`` is a crash: the robot stops deciding, sending and receiving (the
-    engine terminates its primitive). ``silent=True``: it goes on deciding but its
-    transmitter is dead (everything it sends is lost); it still receives.
+    By default a crash: the robot stops deciding, sending and receiving (the engine
+    terminates its primitive). ``silent=True``: it goes on deciding but its transmitter
+    is dead (everything it sends is lost); it still receives. ``deaf=True``: it goes on
+    deciding and sending but hears nothing (a one-way link failure).
     """
 
     robot: str
     at: float
     until: float | None = None
     silent: bool = False
+    deaf: bool = False
+
+    @property
+    def crash(self) -> bool:
+        return not (self.silent or self.deaf)
 
     def active(self, now: float) -> bool:
         return self.at <= now + _EPS and (self.until is None or now + _EPS < self.until)
@@ -166,6 +172,7 @@ class Radio:
         self._crashes = {r: tuple(c for c in config.crashes if c.robot == r) for r in self._ids}
         self._down: dict[str, bool] = dict.fromkeys(self._ids, False)
         self._silent: dict[str, bool] = dict.fromkeys(self._ids, False)
+        self._deaf: dict[str, bool] = dict.fromkeys(self._ids, False)
         self._lo, self._hi = config.latency
         self._faulty = bool(
             config.loss or config.duplicate or config.reorder or config.burst or config.partitions
@@ -186,8 +193,10 @@ class Radio:
                 self._bad = u < dt / max(b.mean_good, _EPS)
         if self.config.crashes:
             for r, cs in self._crashes.items():
-                self._down[r] = any(c.active(now) and not c.silent for c in cs)
-                self._silent[r] = any(c.active(now) and c.silent for c in cs)
+                live = [c for c in cs if c.active(now)]
+                self._down[r] = any(c.crash for c in live)
+                self._silent[r] = any(c.silent for c in live)
+                self._deaf[r] = any(c.deaf for c in live)
 
     def is_down(self, robot: str) -> bool:
         """True while ``robot`` is crashed (it must not decide)."""
@@ -203,12 +212,12 @@ class Radio:
 
     def deliver(self, receiver: str, now: float) -> list[Any]:
         """Pop and return the payloads due for ``receiver`` at or before ``now``, in
-        arrival order. A crashed receiver loses them."""
+        arrival order. A crashed or deaf receiver loses them."""
         box = self._inbox[receiver]
         if not box or box[0][0] > now + _EPS:
             return []
         out = []
-        down = self._down[receiver]
+        down = self._down[receiver] or self._deaf[receiver]
         tc = self.tick_counts
         while box and box[0][0] <= now + _EPS:
             _, _, payload, nbytes = heapq.heappop(box)

@@ -1,315 +1,67 @@
-"""Hand-built IR for the runtime tests: the soccer vocabulary and the thesis' commitments.
+"""Shared set-up for the runtime tests: the shipped commitments, compiled, and scripted worlds.
 
-The same shapes the compiler produces for ``behaviours/pass.rb`` (Tables 6.1/6.2),
-``integrated_pass.rb`` (Tables 6.3/6.4) and ``firsthome.rb`` (Tables 6.5/6.6), so the
-runtime tests do not depend on the compiler.
+The commitments come from the real ``behaviours/*.rb`` files through the compiler, so
+the runtime is tested on exactly what users run; :func:`source_commitment` compiles a
+small ad-hoc behaviour for cases the shipped files do not contain (conflicts,
+tiebreaks, three roles).
 """
 
 from __future__ import annotations
 
+from functools import cache
+from pathlib import Path
+
 from relbeh_dsl import ir
+from relbeh_dsl.compiler import compile_file, compile_source
 
-B = ir.ValueType.BOOL
-PT = ir.TypeRef(type=ir.ValueType.POINT)
-LEN = ir.TypeRef(type=ir.ValueType.NUMBER, dimension=ir.Dimension.LENGTH)
+ROOT = Path(__file__).resolve().parents[2]
 
 
-def soccer_vocabulary() -> ir.Vocabulary:
-    preds = [
-        ("has_ball", "ball.controlled"),
-        ("ball_visible", "ball.visible"),
-        ("ball_kicked", "ball.kicked"),
-        ("on_own_half", "self.on_own_half"),
-        ("ball_moving", "ball.moving"),
-        ("closest_to_ball", "team.closest_to_ball"),
-        ("at_home", "self.at_home"),
-    ]
-    predicates = [ir.PredicateDef(name=n, key=k) for n, k in preds]
-    predicates.append(
-        ir.PredicateDef(
-            name="near",
-            params=(ir.Parameter(name="target", type=PT), ir.Parameter(name="within", type=LEN)),
-        )
-    )
-    return ir.Vocabulary(
-        name="soccer",
-        player_roles=("defender", "attacker", "goalkeeper"),
-        symbols=(
-            ir.SymbolDef(
-                name="defender", type=ir.TypeRef(type=ir.ValueType.SYMBOL), group="player_role"
-            ),
-            ir.SymbolDef(
-                name="attacker", type=ir.TypeRef(type=ir.ValueType.SYMBOL), group="player_role"
-            ),
-            ir.SymbolDef(
-                name="goalkeeper", type=ir.TypeRef(type=ir.ValueType.SYMBOL), group="player_role"
-            ),
-            ir.SymbolDef(
-                name="own_goal", type=PT, group="point", point=ir.PointLiteral(x=-4.5, y=0)
-            ),
-            ir.SymbolDef(
-                name="opponent_goal", type=PT, group="point", point=ir.PointLiteral(x=4.5, y=0)
-            ),
-            ir.SymbolDef(
-                name="field_centre", type=PT, group="point", point=ir.PointLiteral(x=0, y=0)
-            ),
-        ),
-        predicates=tuple(predicates),
-        quantities=(
-            ir.QuantityDef(name="ball_distance", type=LEN, key="ball.distance"),
-            ir.QuantityDef(
-                name="ball_speed",
-                type=ir.TypeRef(type=ir.ValueType.NUMBER, dimension=ir.Dimension.SPEED),
-                key="ball.speed",
-            ),
-            ir.QuantityDef(name="ball_position", type=PT, key="ball.position"),
-            ir.QuantityDef(name="position", type=PT, key="self.position"),
-            ir.QuantityDef(
-                name="heading",
-                type=ir.TypeRef(type=ir.ValueType.NUMBER, dimension=ir.Dimension.ANGLE),
-                key="self.heading",
-            ),
-            ir.QuantityDef(name="home", type=PT, key="self.home"),
-        ),
-        heuristics=(
-            ir.HeuristicDef(name="pass_target", type=PT),
-            ir.HeuristicDef(name="pass_partner", type=ir.TypeRef(type=ir.ValueType.ROBOT)),
-            ir.HeuristicDef(name="receive_position", type=PT),
-        ),
-        primitives=tuple(
-            ir.PrimitiveDef(name=n, params=ps)
-            for n, ps in [
-                ("standBy", ()),
-                ("goTo", (ir.Parameter(name="target", type=PT),)),
-                ("goHome", ()),
-                ("wander", ()),
-                ("getClose2Ball", ()),
-                ("intercept", ()),
-                ("aimAndPass", (ir.Parameter(name="target", type=PT),)),
-                ("dribble", (ir.Parameter(name="target", type=PT),)),
-            ]
-        ),
-    )
+@cache
+def module(name: str) -> ir.Module:
+    """The compiled ``behaviours/<name>.rb`` (must compile without errors)."""
+    res = compile_file(ROOT / "behaviours" / f"{name}.rb")
+    assert res.ok, [d.message for d in res.diagnostics]
+    return res.module
+
+
+@cache
+def source_module(text: str) -> ir.Module:
+    res = compile_source(text, "test.rb")
+    assert res.ok, [d.message for d in res.diagnostics]
+    return res.module
+
+
+def source_commitment(text: str) -> ir.Commitment:
+    return source_module(text).commitments[0]
+
+
+def _commitment(file: str, params: ir.CommParams | None) -> ir.Commitment:
+    c = module(file).commitment(file)
+    return c if params is None else c.model_copy(update={"params": params})
+
+
+def pass_commitment(params: ir.CommParams | None = None) -> ir.Commitment:
+    """Tables 6.1/6.2 (behaviours/pass.rb)."""
+    return _commitment("pass", params)
+
+
+def integrated_pass(params: ir.CommParams | None = None) -> ir.Commitment:
+    """Tables 6.3/6.4 (behaviours/integrated_pass.rb)."""
+    return _commitment("integrated_pass", params)
+
+
+def firsthome(params: ir.CommParams | None = None) -> ir.Commitment:
+    """Tables 6.5/6.6 (behaviours/firsthome.rb)."""
+    return _commitment("firsthome", params)
 
 
 def pred(name: str) -> ir.PredicateCall:
     return ir.PredicateCall(name=name)
 
 
-def AND(*args: ir.Condition) -> ir.And:
-    return ir.And(args=tuple(args))
-
-
-def NOT(arg: ir.Condition) -> ir.Not:
-    return ir.Not(arg=arg)
-
-
 def call(name: str, *args: ir.Value) -> ir.PrimitiveCall:
     return ir.PrimitiveCall(name=name, args=tuple(args))
-
-
-def _loop(name: str, *preds: str, alternatives: tuple[str, ...] = ()) -> ir.CommitmentState:
-    return ir.CommitmentState(
-        name=name, phase=ir.Phase.LOOP, predecessors=tuple(preds), alternatives=alternatives
-    )
-
-
-def _fixed(name: str, phase: ir.Phase) -> ir.CommitmentState:
-    return ir.CommitmentState(name=name, phase=phase)
-
-
-def pass_commitment(params: ir.CommParams | None = None, name: str = "pass") -> ir.Commitment:
-    """Tables 6.1/6.2, as the sketch in the brief reads."""
-    failed = ir.BehaviourEnded(status="failure")
-    return ir.Commitment(
-        name=name,
-        roles=("kicker", "receiver"),
-        initiator="kicker",
-        params=params or ir.CommParams(),
-        states=(
-            _fixed("request", ir.Phase.SETUP),
-            _fixed("accept", ir.Phase.SETUP),
-            _loop("preparing", "accept"),
-            _loop("intercept", "preparing"),
-            _fixed("done", ir.Phase.END),
-            _fixed("failed", ir.Phase.END),
-        ),
-        setup=(
-            ir.SetupRule(
-                id=f"{name}.request",
-                kind="request",
-                condition=AND(
-                    ir.PlayerRoleIs(player_role="defender"), pred("has_ball"), pred("on_own_half")
-                ),
-            ),
-            ir.SetupRule(
-                id=f"{name}.accept",
-                kind="accept",
-                condition=AND(
-                    ir.StateIs(role="kicker", states=("request",)),
-                    ir.PlayerRoleIs(player_role="attacker"),
-                    NOT(pred("on_own_half")),
-                ),
-            ),
-        ),
-        rules=(
-            ir.SwitchRule(
-                id=f"{name}.switch.0",
-                target="preparing",
-                sources=("accept",),
-                condition=AND(
-                    ir.RoleIs(role="kicker"), ir.StateIs(role="receiver", states=("accept",))
-                ),
-            ),
-            ir.SwitchRule(
-                id=f"{name}.switch.1",
-                target="intercept",
-                sources=("preparing",),
-                condition=AND(
-                    ir.RoleIs(role="kicker"),
-                    ir.BehaviourIs(primitive="aimAndPass"),
-                    pred("ball_kicked"),
-                ),
-            ),
-            ir.SwitchRule(
-                id=f"{name}.switch.2",
-                target="done",
-                sources=("intercept",),
-                condition=AND(
-                    ir.RoleIs(role="receiver"),
-                    ir.BehaviourEnded(status="success", primitive="intercept"),
-                ),
-            ),
-            ir.SwitchRule(
-                id=f"{name}.switch.3",
-                target="failed",
-                sources=("preparing", "intercept"),
-                condition=failed,
-            ),
-        ),
-        table=(
-            ir.TableCell(
-                role="kicker",
-                state="preparing",
-                primitive=call("aimAndPass", ir.HeuristicRef(name="pass_target")),
-            ),
-            ir.TableCell(role="kicker", state="intercept", primitive=call("standBy")),
-            ir.TableCell(role="receiver", state="preparing", primitive=call("standBy")),
-            ir.TableCell(role="receiver", state="intercept", primitive=call("intercept")),
-        ),
-    )
-
-
-def integrated_pass(params: ir.CommParams | None = None) -> ir.Commitment:
-    """Tables 6.3/6.4: the kicker picks its partner (addressed request)."""
-    base = pass_commitment(params, name="integrated_pass")
-    setup = (
-        ir.SetupRule(
-            id="integrated_pass.request",
-            kind="request",
-            condition=AND(
-                ir.PlayerRoleIs(player_role="defender"), pred("has_ball"), pred("on_own_half")
-            ),
-            to="pass_partner",
-        ),
-        ir.SetupRule(
-            id="integrated_pass.accept",
-            kind="accept",
-            condition=AND(ir.StateIs(role="kicker", states=("request",)), ir.AddressedToMe()),
-        ),
-    )
-    rules = list(base.rules)
-    rules[2] = ir.SwitchRule(
-        id="integrated_pass.switch.2",
-        target="done",
-        sources=("intercept",),
-        condition=AND(ir.RoleIs(role="receiver"), ir.BehaviourIs(primitive="intercept")),
-    )
-    table = list(base.table)
-    table[2] = ir.TableCell(
-        role="receiver",
-        state="preparing",
-        primitive=call("goTo", ir.HeuristicRef(name="receive_position")),
-    )
-    return base.model_copy(
-        update={"base": "pass", "setup": setup, "rules": tuple(rules), "table": tuple(table)}
-    )
-
-
-def firsthome(params: ir.CommParams | None = None) -> ir.Commitment:
-    """Tables 6.5/6.6: parallel states waiting1 | waiting2."""
-    ok_home = ir.BehaviourEnded(status="success", primitive="goHome")
-    return ir.Commitment(
-        name="firsthome",
-        roles=("agent1", "agent2"),
-        initiator="agent1",
-        params=params or ir.CommParams(),
-        states=(
-            _fixed("request", ir.Phase.SETUP),
-            _fixed("accept", ir.Phase.SETUP),
-            _loop("gohome", "accept"),
-            _loop("waiting1", "gohome", alternatives=("waiting2",)),
-            _loop("waiting2", "gohome", alternatives=("waiting1",)),
-            _fixed("done", ir.Phase.END),
-            _fixed("failed", ir.Phase.END),
-        ),
-        setup=(
-            ir.SetupRule(id="firsthome.request", kind="request", condition=pred("has_ball")),
-            ir.SetupRule(
-                id="firsthome.accept",
-                kind="accept",
-                condition=ir.StateIs(role="agent1", states=("request",)),
-            ),
-        ),
-        rules=(
-            ir.SwitchRule(
-                id="firsthome.switch.0",
-                target="gohome",
-                sources=("accept",),
-                condition=AND(
-                    ir.RoleIs(role="agent1"), ir.StateIs(role="agent2", states=("accept",))
-                ),
-            ),
-            ir.SwitchRule(
-                id="firsthome.switch.1",
-                target="waiting1",
-                sources=("gohome",),
-                condition=AND(ir.RoleIs(role="agent1"), ok_home),
-            ),
-            ir.SwitchRule(
-                id="firsthome.switch.2",
-                target="waiting2",
-                sources=("gohome",),
-                condition=AND(ir.RoleIs(role="agent2"), ok_home),
-            ),
-            ir.SwitchRule(
-                id="firsthome.switch.3",
-                target="done",
-                sources=("waiting2",),
-                condition=AND(ir.RoleIs(role="agent1"), ok_home),
-            ),
-            ir.SwitchRule(
-                id="firsthome.switch.4",
-                target="done",
-                sources=("waiting1",),
-                condition=AND(ir.RoleIs(role="agent2"), ok_home),
-            ),
-            ir.SwitchRule(
-                id="firsthome.switch.5",
-                target="failed",
-                sources=("gohome", "waiting1", "waiting2"),
-                condition=ir.BehaviourEnded(status="failure"),
-            ),
-        ),
-        table=(
-            ir.TableCell(role="agent1", state="gohome", primitive=call("goHome")),
-            ir.TableCell(role="agent1", state="waiting1", primitive=call("standBy")),
-            ir.TableCell(role="agent1", state="waiting2", primitive=call("goHome")),
-            ir.TableCell(role="agent2", state="gohome", primitive=call("goHome")),
-            ir.TableCell(role="agent2", state="waiting1", primitive=call("goHome")),
-            ir.TableCell(role="agent2", state="waiting2", primitive=call("standBy")),
-        ),
-    )
 
 
 def policy(player_role: str, *entries: tuple[str, ir.Condition | None]) -> ir.IndividualPolicy:
@@ -326,7 +78,8 @@ def policy(player_role: str, *entries: tuple[str, ir.Condition | None]) -> ir.In
 
 # --------------------------------------------------------------------------- scenarios
 
-VOCAB = soccer_vocabulary()
+VOCAB = module("pass").vocabulary
+FH_VOCAB = module("firsthome").vocabulary
 
 
 def pass_world(
@@ -375,3 +128,46 @@ def pass_sim(radio=None, seed: int = 1, params: ir.CommParams | None = None, wor
     world = world or pass_world(**kw)
     c = pass_commitment(params)
     return Simulation(world, specs_for(world, [c]), radio, seed=seed), world
+
+
+def run_records(sim, seconds: float, stop=None) -> list:
+    """Step ``sim`` for ``seconds`` (the tick cap) and return every record."""
+    recs = []
+    n = round(seconds / sim.dt)
+    for _ in range(n):
+        rec = sim.step()
+        recs.append(rec)
+        if stop is not None and stop(rec):
+            break
+    return recs
+
+
+def events_of(recs, robot: str, prefix: str = "") -> list[tuple[float, str]]:
+    return [(rec.t, e) for rec in recs for e in rec.robot(robot).events if e.startswith(prefix)]
+
+
+def ends_of(recs, robot: str) -> list:
+    return [e for rec in recs for e in rec.robot(robot).ended]
+
+
+def unit_relational(
+    commitment: ir.Commitment, robot: str, player_role: str, values=None, vocabulary=None
+):
+    """A lone relational layer over a blackboard, for message-level unit tests."""
+    from runtime.blackboard import Blackboard
+    from runtime.commitment import CompiledCommitment, Relational
+    from runtime.conditions import ConditionCompiler, Ctx
+
+    bb = Blackboard(robot)
+    for k, v in (values or {}).items():
+        bb.set(k, v, 0.0)
+    ctx = Ctx(robot, bb, None)
+    ctx.player_role = player_role
+    cc = CompiledCommitment(commitment, ConditionCompiler(vocabulary or VOCAB))
+    return Relational(robot, (cc,), ctx, lambda name: None), cc
+
+
+def msg(cc, instance, sender, role, state, roles, seq, stamp, to=None):
+    from runtime.commitment import SyncMsg
+
+    return SyncMsg(cc.name, instance, sender, role, state, tuple(roles), to, seq, stamp)

@@ -28,8 +28,9 @@ def test_simple_pass_runs_to_done_for_both():
     assert sorted(ends) == [("k", "end:both_ended:done"), ("r", "end:both_ended:done")]
     kinds = [e for _, rid, e in events if rid == "k"]
     assert kinds[0] == "request"
-    assert "switch:pass.switch.0" in kinds and "switch:pass.switch.1" in kinds
-    assert ("r", "switch:pass.switch.2") in [(rid, e) for _, rid, e in events]
+    ids = {r.target: r.id for r in pass_commitment().rules}
+    assert f"switch:{ids['preparing']}" in kinds and f"switch:{ids['intercept']}" in kinds
+    assert ("r", f"switch:{ids['done']}") in [(rid, e) for _, rid, e in events]
     assert sim.summary.ends[("pass", "done", "both_ended")] == 2
 
 
