@@ -116,6 +116,7 @@ def experiment(
     try:
         spec = load_spec(file).with_trials(trials)
         check_against_kind(spec)
+        modules = compile_behaviours(spec, file)
     except SpecError as exc:
         exc.path = str(file)
         raise typer.Exit(_spec_error(exc, fmt)) from None
@@ -133,6 +134,7 @@ def experiment(
             resume=resume,
             progress=update,
             flush_rows=flush_every,
+            modules=modules,
         )
     except SpecError as exc:
         exc.path = str(file)
@@ -173,6 +175,44 @@ def experiment(
                 f"in {target / 'results.csv'}\n"
             )
     raise typer.Exit(EXIT_PROBLEMS if outcome.errors else EXIT_OK)
+
+
+def compile_behaviours(spec: Any, experiment_file: Path) -> dict[str, Any]:
+    """Compile the ``.rb`` files an experiment's trial kind needs: ``alias -> ir.Module``.
+
+    Paths in the experiment's ``behaviours`` table are relative to the experiment file;
+    a kind's defaults are relative to the repository (or the current directory).
+    Raises :class:`runtime.sweep.spec.SpecError` naming ``behaviours.<alias>`` with the
+    rendered compiler diagnostics.
+    """
+    import relbeh_dsl
+    from relbeh_dsl.compiler import SourceError, compile_file
+    from relbeh_dsl.diagnostics import render_all_text
+    from runtime.sweep.kinds import get_kind
+    from runtime.sweep.spec import SpecError
+
+    kind = get_kind(spec.kind)
+    repo = Path(relbeh_dsl.__file__).resolve().parents[1]
+    modules: dict[str, Any] = {}
+    problems: list[str] = []
+    for alias, default in kind.behaviours.items():
+        if alias in spec.behaviours:
+            path = (experiment_file.parent / spec.behaviours[alias]).resolve()
+        else:
+            path = repo / default if (repo / default).exists() else Path(default)
+        try:
+            result = compile_file(path)
+        except SourceError as exc:
+            problems.append(f"behaviours.{alias}: cannot read {path}: {exc}")
+            continue
+        if not result.ok:
+            text = render_all_text(result.errors, result.sources)
+            problems.append(f"behaviours.{alias}: {path} does not compile:\n{text}")
+            continue
+        modules[alias] = result.module
+    if problems:
+        raise SpecError(str(experiment_file), problems)
+    return modules
 
 
 def _spec_error(exc: Any, fmt: OutputFormat) -> int:

@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 from runtime.sweep.worker import Item, RowDict, run_batch
 
-Task = tuple[str, dict[int, dict[str, Any]], list[Item]]
+Task = tuple[str, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
 
 
 class ExecutorError(Exception):
@@ -134,6 +134,7 @@ class DaskExecutor:
             [t[0] for t in tasks],
             [t[1] for t in tasks],
             [t[2] for t in tasks],
+            [t[3] for t in tasks],
             pure=False,
         )
         for fut in as_completed(futures):

@@ -185,16 +185,40 @@ def _sorted_unique(values: list[Any]) -> list[Any]:
         return list(dict.fromkeys(values))
 
 
+def _series(
+    plot: Plot, data: _Data, sel: list[int], xname: str | None
+) -> list[tuple[Any, list[tuple[Any, list[int]]]]]:
+    """Group the selected points by ``plot.group``, then by the x parameter value."""
+    groups = _sorted_unique([data.points[i].get(plot.group) for i in sel]) if plot.group else [None]
+    out = []
+    for g in groups:
+        members = [i for i in sel if plot.group is None or data.points[i].get(plot.group) == g]
+        if xname is None:
+            out.append((g, [(i, [i]) for i in members]))
+            continue
+        xs = _sorted_unique([data.points[i].get(xname) for i in members])
+        out.append(
+            (g, [(xv, [i for i in members if data.points[i].get(xname) == xv]) for xv in xs])
+        )
+    return out
+
+
 def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> tuple[bytes, str]:
     fig = _figure()
     ax = fig.add_subplot(1, 1, 1)
     scale = 100.0 if plot.stat == "proportion" else plot.scale
     ylabel = plot.ylabel or (f"{plot.metric} (%)" if plot.stat == "proportion" else plot.metric)
-    pooled = [v for v in varied if v not in (plot.x, plot.group)]
-    caption = ""
+    sel = [
+        i for i, pt in enumerate(data.points) if all(pt.get(k) == v for k, v in plot.fixed.items())
+    ]
+    notes = [f"{k}={v}" for k, v in plot.fixed.items()]
+    if plot.kind in ("line", "tradeoff"):
+        pooled = [v for v in varied if v not in (plot.x, plot.group, *plot.fixed)]
+        if pooled:
+            notes.append("pooled over " + ", ".join(pooled))
     if plot.kind == "bar":
         labels, est, lo, hi = [], [], [], []
-        for p in range(len(data.points)):
+        for p in sel:
             iv = _stat(data.values(plot.metric, [p], plot.where), plot.stat)
             labels.append(_label(data.points[p], varied).replace(", ", "\n"))
             est.append(iv.estimate * scale)
@@ -204,27 +228,9 @@ def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> t
         ax.bar(xs, est, yerr=[lo, hi], capsize=4, color="#4C72B0", label="simulation (95 % CI)")
         ax.set_xticks(xs, labels, fontsize=7)
     elif plot.kind == "line":
-        xname = plot.x or (varied[0] if varied else None)
-        if xname is None:
-            raise ValueError("a line plot needs a varied parameter as x")
-        groups = (
-            _sorted_unique([pt.get(plot.group) for pt in data.points]) if plot.group else [None]
-        )
-        for g in groups:
-            xs_vals = _sorted_unique(
-                [
-                    pt.get(xname)
-                    for pt in data.points
-                    if plot.group is None or pt.get(plot.group) == g
-                ]
-            )
+        for g, by_x in _series(plot, data, sel, plot.x):
             xs, est, lo, hi = [], [], [], []
-            for xv in xs_vals:
-                pts = [
-                    i
-                    for i, pt in enumerate(data.points)
-                    if pt.get(xname) == xv and (plot.group is None or pt.get(plot.group) == g)
-                ]
+            for xv, pts in by_x:
                 iv = _stat(data.values(plot.metric, pts, plot.where), plot.stat)
                 xs.append(float(xv))
                 est.append(iv.estimate * scale)
@@ -233,25 +239,53 @@ def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> t
             label = f"{plot.group}={g}" if plot.group else "simulation"
             line = ax.plot(xs, est, marker="o", label=label)[0]
             ax.fill_between(xs, lo, hi, alpha=0.2, color=line.get_color())
-        ax.set_xlabel(xname)
-        if pooled:
-            caption = "pooled over " + ", ".join(pooled)
-    else:  # hist
-        for p in range(len(data.points)):
+        ax.set_xlabel(plot.x or "")
+    elif plot.kind == "tradeoff":
+        assert plot.x_metric is not None
+        for g, by_point in _series(plot, data, sel, None):
+            xs, ys, yerr_lo, yerr_hi = [], [], [], []
+            for _, pts in by_point:
+                xi = mean_t(data.values(plot.x_metric, pts, plot.where))
+                yi = _stat(data.values(plot.metric, pts, plot.where), plot.stat)
+                xs.append(xi.estimate)
+                ys.append(yi.estimate * scale)
+                yerr_lo.append(max(0.0, (yi.estimate - yi.low) * scale) if yi.n > 1 else 0.0)
+                yerr_hi.append(max(0.0, (yi.high - yi.estimate) * scale) if yi.n > 1 else 0.0)
+            label = f"{plot.group}={g}" if plot.group else "simulation"
+            ax.errorbar(xs, ys, yerr=[yerr_lo, yerr_hi], fmt="o", capsize=3, label=label)
+        ax.set_xlabel(plot.x_metric)
+    else:  # hist: shared bins, so the points compare; constant data gets one bin
+        series = []
+        for p in sel:
             vals = [v for v in data.values(plot.metric, [p], plot.where) if v is not None]
             vals = [float(v) * plot.scale for v in vals if math.isfinite(float(v))]
             if vals:
-                ax.hist(vals, bins=30, alpha=0.5, label=_label(data.points[p], varied))
+                series.append((p, vals))
+        if series:
+            lo_v = min(min(v) for _, v in series)
+            hi_v = max(max(v) for _, v in series)
+            span = hi_v - lo_v
+            edges = (
+                np.linspace(lo_v, hi_v, 31)
+                if span > 1e-12 * max(1.0, abs(hi_v))
+                else np.array(
+                    [lo_v - 0.5 * (abs(lo_v) or 1.0) * 0.01, lo_v + 0.5 * (abs(lo_v) or 1.0) * 0.01]
+                )
+            )
+            for p, vals in series:
+                ax.hist(vals, bins=edges, alpha=0.5, label=_label(data.points[p], varied))
         ylabel = plot.ylabel or "trials"
         ax.set_xlabel(plot.metric)
     if plot.thesis_value is not None:
-        tv = plot.thesis_value * (scale if plot.kind != "hist" else plot.scale)
         if plot.kind == "hist":
-            ax.axvline(tv, color="#C44E52", linestyle="--", label="thesis")
+            ax.axvline(
+                plot.thesis_value * plot.scale, color="#C44E52", linestyle="--", label="thesis"
+            )
         else:
-            ax.axhline(tv, color="#C44E52", linestyle="--", label="thesis")
+            ax.axhline(plot.thesis_value * scale, color="#C44E52", linestyle="--", label="thesis")
     ax.set_ylabel(ylabel)
     ax.set_title(plot.title or f"{spec.title}: {plot.metric}", fontsize=9)
+    caption = "; ".join(notes)
     if caption:
         fig.text(0.01, 0.01, caption, fontsize=7)
     handles, _ = ax.get_legend_handles_labels()
@@ -305,7 +339,11 @@ def render(manifest: dict[str, Any], table: Any) -> tuple[str, list[tuple[str, b
     if spec.report.plots:
         md += ["## Plots", ""]
         for i, plot in enumerate(spec.report.plots, 1):
-            png, caption = _plot(spec, plot, data, varied)
+            try:
+                png, caption = _plot(spec, plot, data, varied)
+            except (ValueError, TypeError) as exc:  # a plot must not cost the report
+                md += [f"*Plot {i} ({plot.kind} of {plot.metric}) could not be drawn: {exc}*", ""]
+                continue
             name = f"{spec.name}-{i}-{plot.metric}.png"
             files.append((name, png))
             title = plot.title or plot.metric

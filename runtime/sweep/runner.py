@@ -9,9 +9,10 @@ skipped; the rest are cut into batches sized so that every worker gets many of t
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,6 +66,11 @@ def check_against_kind(spec: ExperimentSpec) -> TrialKind:
         for name in names
         if not kind.accepts(name)
     ]
+    problems += [
+        f"behaviours.{alias}: trial kind {kind.name!r} takes no behaviour {alias!r}"
+        for alias in spec.behaviours
+        if alias not in kind.behaviours
+    ]
     metrics = set(kind.metrics)
     for i, row in enumerate(spec.report.rows):
         for key in ("metric", "where"):
@@ -72,10 +78,13 @@ def check_against_kind(spec: ExperimentSpec) -> TrialKind:
             if value is not None and value not in metrics:
                 problems.append(f"report.rows.{i}.{key}: no metric {value!r} in {kind.name!r}")
     for i, plot in enumerate(spec.report.plots):
-        for key in ("metric", "where"):
+        for key in ("metric", "where", "x_metric"):
             value = getattr(plot, key)
             if value is not None and value not in metrics:
                 problems.append(f"report.plots.{i}.{key}: no metric {value!r} in {kind.name!r}")
+        for name in plot.fixed:
+            if name not in spec.vary.params:
+                problems.append(f"report.plots.{i}.fixed.{name}: not a varied parameter")
         for key in ("x", "group"):
             value = getattr(plot, key)
             if value is not None and value not in spec.vary.params:
@@ -83,6 +92,24 @@ def check_against_kind(spec: ExperimentSpec) -> TrialKind:
     if problems:
         raise SpecError("<experiment>", problems)
     return kind
+
+
+def ship_modules(kind: TrialKind, modules: Mapping[str, Any]) -> dict[str, tuple[str, str]]:
+    """The compiled behaviours a kind needs, as ``alias -> (sha256, IR JSON)``."""
+    missing = [a for a in kind.behaviours if a not in modules]
+    if missing:
+        raise SpecError(
+            "<experiment>",
+            [
+                f"behaviours.{a}: trial kind {kind.name!r} needs a compiled behaviour"
+                for a in missing
+            ],
+        )
+    out = {}
+    for alias in kind.behaviours:
+        text = modules[alias].model_dump_json()
+        out[alias] = (hashlib.sha256(text.encode()).hexdigest(), text)
+    return out
 
 
 def plan(spec: ExperimentSpec, points: list[dict[str, Any]]) -> list[Item]:
@@ -113,15 +140,19 @@ def run_experiment(
     flush_rows: int = 2000,
     flush_seconds: float = 5.0,
     pool: Executor | None = None,
+    modules: Mapping[str, Any] | None = None,
 ) -> RunOutcome:
     """Run (or resume) ``spec`` into ``out``; return a :class:`RunOutcome`.
 
+    ``modules`` maps the behaviour aliases the kind needs to compiled ``ir.Module``
+    objects (the CLI compiles them: runtime never imports the compiler).
     ``pool`` lets a caller reuse a started executor (benchmarks); it is not closed.
     Raises :class:`SpecError`, :class:`runtime.sweep.store.StoreError` or
     :class:`runtime.sweep.executors.ExecutorError` for problems a user can fix.
     """
     t0 = time.perf_counter()
     kind = check_against_kind(spec)
+    shipped = ship_modules(kind, modules or {})
     points = spec.points()
     store = ResultStore(
         Path(out),
@@ -131,6 +162,7 @@ def run_experiment(
         resume=resume,
         flush_rows=flush_rows,
         flush_seconds=flush_seconds,
+        behaviours={alias: digest for alias, (digest, _) in shipped.items()},
     )
     items = plan(spec, points)
     todo = [it for it in items if not store.is_finished(it[0], it[1])]
@@ -140,7 +172,7 @@ def run_experiment(
         needed: list[Task] = []
         for chunk in chunks:
             used = {p for p, _, _ in chunk}
-            needed.append((kind.name, {p: points[p] for p in used}, chunk))
+            needed.append((kind.name, {p: points[p] for p in used}, chunk, shipped))
         done = 0
         if progress:
             progress(0, len(todo))

@@ -128,19 +128,33 @@ class Row(_Model):
 
 
 class Plot(_Model):
-    """A PNG figure. ``bar``: one bar per point; ``line``: metric against ``x`` with one
-    line per ``group``; ``hist``: distribution of a metric over all trials."""
+    """A PNG figure. ``bar``: one bar per point; ``line``: metric against the varied
+    parameter ``x`` with one line per ``group``; ``hist``: distribution of a metric over
+    the trials of each point; ``tradeoff``: per point, the mean of metric ``x_metric``
+    against ``metric`` (e.g. messages per second against success), one series per
+    ``group``. ``fixed`` keeps only points with these parameter values; any other
+    varied parameter is pooled (and the plot says so)."""
 
-    kind: Literal["bar", "line", "hist"]
+    kind: Literal["bar", "line", "hist", "tradeoff"]
     metric: str
     stat: Stat = "mean"
     x: str | None = None
+    x_metric: str | None = None
     group: str | None = None
+    fixed: dict[str, Scalar] = Field(default_factory=dict)
     where: str | None = None
     title: str = ""
     ylabel: str = ""
     scale: float = 1.0
     thesis_value: float | None = None
+
+    @model_validator(mode="after")
+    def _needs(self) -> Plot:
+        if self.kind == "tradeoff" and self.x_metric is None:
+            raise ValueError("a tradeoff plot needs x_metric")
+        if self.kind == "line" and self.x is None:
+            raise ValueError("a line plot needs x (a varied parameter)")
+        return self
 
 
 class ReportSpec(_Model):
@@ -160,6 +174,9 @@ class ExperimentSpec(_Model):
     trials: int = Field(default=100, ge=1, le=10_000_000)
     seed: int = Field(default=0, ge=0, lt=2**63)
     params: dict[str, Scalar] = Field(default_factory=dict)
+    #: behaviour files the trials run, alias -> .rb path relative to the experiment
+    #: file (default: the trial kind's own); compiled by the CLI, shipped as IR
+    behaviours: dict[str, str] = Field(default_factory=dict)
     vary: Vary = Field(default_factory=Vary)
     report: ReportSpec = Field(default_factory=ReportSpec)
 

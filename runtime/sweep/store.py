@@ -142,8 +142,10 @@ class ResultStore:
         resume: bool,
         flush_rows: int = 2000,
         flush_seconds: float = 5.0,
+        behaviours: Mapping[str, str] | None = None,
     ) -> None:
         self.out = Path(out)
+        self.behaviours = dict(behaviours or {})
         self.spec = spec
         self.kind = kind
         self.points = points
@@ -181,6 +183,11 @@ class ResultStore:
                     f"{path}: the experiment differs from the one these results came from "
                     "(spec or --trials changed); use a new --out"
                 )
+            if old.get("behaviours", {}) != self.behaviours:
+                raise StoreError(
+                    f"{path}: the compiled behaviours changed since these results were made; "
+                    "use a new --out"
+                )
             self._manifest = old
             self._parts = list(old.get("parts", []))
             self._finished = {int(p): _expand(r) for p, r in old.get("finished", {}).items()}
@@ -197,6 +204,7 @@ class ResultStore:
                 "kind": self.kind.name,
                 "trials_per_point": self.spec.trials,
                 "points": self.points,
+                "behaviours": self.behaviours,  # alias -> sha256 of the IR JSON
                 "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             }
         self._manifest["versions"] = versions()

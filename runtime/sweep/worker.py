@@ -1,9 +1,11 @@
 """Running a batch of trials: the function every executor ships to its workers.
 
-A task is ``(kind name, {point index: params}, [(point, replicate, seed), ...])``: a
-few hundred bytes for a batch of trials, so per-trial overhead stays tiny whatever
-the executor. The kind's function is resolved once per process and cached. A trial
-that raises becomes an error row with its seed; it never stops the batch.
+A task is ``(kind name, {point index: params}, [(point, replicate, seed), ...],
+{alias: (digest, IR JSON)})``: a few hundred bytes for a batch of trials plus the
+compiled behaviours (tens of kB per batch, not per trial), so per-trial overhead stays
+tiny whatever the executor. The kind's function and the parsed IR modules are cached
+per process (by digest). A trial that raises becomes an error row with its seed; it
+never stops the batch.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ Item = tuple[int, int, int]  # (point, replicate, seed)
 RowDict = dict[str, Any]
 
 _CACHE: dict[str, tuple[TrialKind, TrialFn]] = {}
+_MODULES: dict[str, Any] = {}  # digest -> ir.Module (per-process cache)
 
 _COERCE = {"bool": bool, "int": int, "float": float, "str": str}
 
@@ -53,10 +56,32 @@ def _check(kind: TrialKind, out: Any) -> dict[str, Any]:
     return row
 
 
-def run_batch(kind: str, points: dict[int, dict[str, Any]], items: list[Item]) -> list[RowDict]:
+def _modules(shipped: dict[str, tuple[str, str]] | None) -> dict[str, Any]:
+    if not shipped:
+        return {}
+    from relbeh_dsl.ir import Module
+
+    out = {}
+    for alias, (digest, text) in shipped.items():
+        mod = _MODULES.get(digest)
+        if mod is None:
+            mod = _MODULES[digest] = Module.model_validate_json(text)
+        out[alias] = mod
+    return out
+
+
+def run_batch(
+    kind: str,
+    points: dict[int, dict[str, Any]],
+    items: list[Item],
+    modules: dict[str, tuple[str, str]] | None = None,
+) -> list[RowDict]:
     """Run every trial of one batch; return one row per trial (metrics or error)."""
     spec, fn = _resolve(kind)
     defaults = dict(spec.params)
+    mods = _modules(modules)
+    if mods:
+        defaults["_modules"] = mods
     rows: list[RowDict] = []
     merged = {p: {**defaults, **params} for p, params in points.items()}
     for point, replicate, seed in items:

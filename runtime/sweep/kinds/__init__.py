@@ -37,6 +37,9 @@ class TrialKind:
     doc: str = ""
     #: parameters with these prefixes are passed through unchecked (scenario overrides)
     open_prefixes: tuple[str, ...] = field(default=())
+    #: compiled behaviours the trial needs: alias -> default .rb path (repo-relative);
+    #: the trial finds them as ``params["_modules"][alias]`` (an ``ir.Module``)
+    behaviours: Mapping[str, str] = field(default_factory=dict)
 
     def accepts(self, name: str) -> bool:
         return name in self.params or name.startswith(self.open_prefixes)
@@ -73,6 +76,42 @@ _VELOCITY_PARAMS: dict[str, Scalar] = {
     "moving_threshold": 0.1,  # m/s: estimates above it read as "ball moving"
 }
 
+_PROTOCOL_METRICS = {
+    "success": "bool",
+    "agreement": "bool",
+    "committed": "bool",
+    "outcome_kicker": "str",
+    "outcome_receiver": "str",
+    "lost_contact": "bool",
+    "alone_s": "float",
+    "messages_per_s": "float",
+    "reaction_s": "float",
+    "duration_s": "float",
+    "resends": "int",
+    "conflicts": "int",
+}
+
+_PROTOCOL_PARAMS: dict[str, Scalar] = {
+    "commitment": "pass",
+    "loss": 0.0,  # per-copy loss probability
+    "duplicate": 0.0,
+    "reorder": 0.0,
+    "latency_min": 0.1,  # s, §8.1
+    "latency_max": 0.2,
+    "contact.repeat": -1.0,  # -1: the behaviour file's value (Table 8.1)
+    "contact.timeout": -1.0,
+    "repeat.max": -1,
+    "request.timeout": -1.0,
+    "setup.minTimeDiff": -1.0,
+    "aim_time_min": 2.0,  # s of aimAndPass before the kick (Table 8.2: 2.0-3.5 s)
+    "aim_time_max": 3.5,
+    "intercept_time_min": 1.0,
+    "intercept_time_max": 3.0,
+    "intercept_success": 1.0,  # protocol only: primitives succeed unless told otherwise
+    "decision_period": 0.1,
+    "max_time": 30.0,
+}
+
 KINDS: dict[str, TrialKind] = {
     k.name: k
     for k in (
@@ -83,6 +122,15 @@ KINDS: dict[str, TrialKind] = {
             params=_VELOCITY_PARAMS,
             doc="Observed velocity of a still ball from noisy vision samples (Fig 9.2, §7.3.3): "
             "NA, WA, FL or a constant-velocity Kalman filter; robot still or moving.",
+        ),
+        TrialKind(
+            name="pass_protocol",
+            target="runtime.sweep.kinds.protocol:trial",
+            metrics=_PROTOCOL_METRICS,
+            params=_PROTOCOL_PARAMS,
+            behaviours={"pass": "behaviours/pass.rb"},
+            doc="The simple pass's joint commitment on the engine over a lossy radio, scripted "
+            "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",
         ),
     )
 }
