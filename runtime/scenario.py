@@ -140,6 +140,8 @@ class Scenario(_Model):
     ball: BallConfig = BallConfig()
     robots: Annotated[tuple[RobotConfig, ...], Field(min_length=1)]
     stop: StopRule = StopRule()
+    #: which way each team attacks: 1 towards +x (default), -1 towards -x
+    attack: dict[str, Literal[1, -1]] = {}
     #: the receive positions of §7.4 (default (3, ±1.2) scaled with the field)
     receive_positions: tuple[Point, ...] | None = None
     #: where relative behaviour paths are resolved (the scenario file's folder)

@@ -118,7 +118,7 @@ class CaptureConfig(_Config):
     mouth_half_angle: Angle = math.radians(35)
     bump_restitution: Annotated[float, Field(ge=0, le=1)] = 0.7
     #: the springs hold the ball with at most this force; a harder turn loses it
-    hold_force: Annotated[float, Field(gt=0)] = 3.0
+    hold_force: Annotated[float, Field(gt=0)] = 1.0
     #: the ball counts as lost once it sits this far from the mouth
     release_distance: Annotated[Length, Field(gt=0)] = 0.05
 

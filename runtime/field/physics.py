@@ -103,6 +103,7 @@ class Physics:
         rolling.max_force = bp.mass * bp.rolling_decel
         space.add(self.ball, shape, rolling)
         self._sub = config.substeps
+        self._half_dt = self.dt / 2
         self._steps = 0
         self._h = self.dt / config.substeps
         self._out_x = geometry.length / 2 + bp.radius
@@ -234,7 +235,7 @@ class Physics:
         for r in self._robot_list:
             v = r.v_cmd
             if v != 0.0 or r.moving:
-                a = r.body.angle
+                a = r.body.angle + r.w_cmd * self._half_dt  # mid-step heading
                 r.control.velocity = (v * math.cos(a), v * math.sin(a))
                 r.moving = v != 0.0
         if self._sub == 1:
@@ -286,7 +287,7 @@ class Physics:
             return
         if front:
             arbiter.restitution = cap.bump_restitution
-        if closing > 0.05:
+        if (front and closing >= cap.speed_threshold) or closing > 0.2:
             self.events.append(
                 BallEvent(
                     self.t, "bumped", rid, bx, by, {"speed": round(closing, 4), "front": front}

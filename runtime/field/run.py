@@ -100,6 +100,7 @@ def build_world(
         estimation=scenario.estimation,
         control=scenario.control,
         receive_positions=scenario.receive_positions,
+        attack={k: float(v) for k, v in scenario.attack.items()},
         record=record,
     )
 

@@ -1,0 +1,108 @@
+"""Every shipped scenario runs to its stop rule, deterministically (issue 4 §7)."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import pytest
+
+from relbeh_dsl.cli.cmd_run import prepare
+from runtime.scenario import run_scenario
+from runtime.trace import TraceWriter
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+# scenarios whose stop rule must fire (eight.toml runs for its duration by design)
+STOPPING = [p for p in SCENARIOS if p.stem != "eight"]
+
+
+@pytest.fixture(scope="module")
+def prepared():
+    return {p.stem: prepare(p)[:2] for p in SCENARIOS}
+
+
+def _trace(scenario, modules, seed, until=None):
+    buf = io.StringIO()
+    res = run_scenario(scenario, seed, modules=modules, trace=TraceWriter(buf), until=until)
+    return res, buf.getvalue()
+
+
+def test_the_thesis_scenarios_are_shipped():
+    names = {p.stem for p in SCENARIOS}
+    assert {
+        "pass",
+        "integrated_pass",
+        "firsthome",
+        "ch8_aimandpass",
+        "ch8_intercept",
+        "ch8_stationary",
+        "eight",
+    } <= names
+
+
+@pytest.mark.parametrize("path", STOPPING, ids=lambda p: p.stem)
+def test_scenario_runs_to_its_stop_rule_under_a_tick_cap(prepared, path):
+    scenario, modules = prepared[path.stem]
+    res = run_scenario(scenario, modules=modules)
+    assert res.summary.ticks <= round(scenario.duration * scenario.decision_rate)  # the cap
+    assert res.stopped_by in scenario.stop.on
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_same_seed_same_trace_bytes(prepared, path):
+    scenario, modules = prepared[path.stem]
+    a, ta = _trace(scenario, modules, 7, until=6.0)
+    b, tb = _trace(scenario, modules, 7, until=6.0)
+    assert ta == tb and len(ta.splitlines()) > 1
+    assert a.events == b.events and a.outcome == b.outcome
+
+
+def test_different_seeds_give_different_noisy_runs(prepared):
+    scenario, modules = prepared["ch8_aimandpass"]
+    kicks = {run_scenario(scenario, s, modules=modules).events[0]["error"] for s in range(4)}
+    assert len(kicks) > 1
+
+
+def test_commitment_scenarios_end_their_commitment(prepared):
+    for name in ("pass", "integrated_pass", "firsthome"):
+        scenario, modules = prepared[name]
+        res = run_scenario(scenario, modules=modules)
+        j = res.to_json()
+        assert j["commitments"], name
+        assert j["commitments"][0]["outcome"] in ("done", "failed")
+
+
+def test_integrated_pass_kicker_requests_the_partner_nearest_the_goal(prepared):
+    scenario, modules = prepared["integrated_pass"]
+    res = run_scenario(scenario, modules=modules)
+    c = res.to_json()["commitments"][0]
+    assert set(c["robots"]) == {"d1", "a2"}  # a2 stands nearest the opponent goal
+    assert c["robots"]["d1"]["role"] == "kicker"
+
+
+def test_firsthome_reaches_done_with_both_robots(prepared):
+    scenario, modules = prepared["firsthome"]
+    res = run_scenario(scenario, modules=modules)
+    c = res.to_json()["commitments"][0]
+    assert c["outcome"] == "done" and len(c["robots"]) == 2
+
+
+def test_overrides_reach_the_run(prepared):
+    scenario, modules = prepared["ch8_stationary"]
+    res = run_scenario(
+        scenario,
+        3,
+        ["robots.receiver.primitive.name=getClose2Ball", "noise.enabled=false"],
+        modules=modules,
+    )
+    assert [c[3] for c in res.changes["receiver"]][:1] == ["getClose2Ball"]
+    assert res.outcome["first_capture"]["robot"] == "receiver"
+
+
+def test_recorded_run_keeps_paths_and_frames(prepared):
+    scenario, modules = prepared["ch8_intercept"]
+    res = run_scenario(scenario, modules=modules, record=True)
+    assert res.world is not None and len(res.frames) == res.summary.ticks
+    assert len(res.world.paths["receiver"]) == res.summary.ticks + 1
+    assert res.world.intercepts
