@@ -1,0 +1,180 @@
+"""Rule conditions with the world left free: which rule sets can hold in a situation.
+
+The verifier never asks the world anything. A condition is split into *exact* atoms,
+decided by the protocol state (``me == kicker``, ``receiver.state == accept``,
+``behaviour == aimAndPass`` in a Loop state, constants), and *free* atoms, decided by the
+world (predicates, comparisons of sensed quantities, time in state, player role, whether
+a request is addressed to me, a primitive's last status). Free atoms may take any value
+on any tick, but one atom has one value per tick, and a primitive's last status is one
+of running/success/failure, so ``succeeded(intercept)`` and ``failed`` (of intercept)
+never hold together. :func:`outcomes` enumerates every valuation of the free atoms and
+returns the distinct sets of rules that hold: the reactions the world can choose from.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+from relbeh_dsl import ir
+
+#: Status values of a primitive, as the free atom ``status(P)`` sees them.
+_STATUS = ("running", "success", "failure")
+#: Above this many valuations a situation is over-approximated rule by rule.
+MAX_VALUATIONS = 1 << 14
+
+
+@dataclass(frozen=True, slots=True)
+class Situation:
+    """What a robot knows when it evaluates rules: the exact part of the environment."""
+
+    role: str
+    partner_role: str
+    state: str  # my commitment state (or "idle" before setup)
+    known: str | None  # partner's last heard state
+    primitive: str | None  # the commitment's primitive now running, if decided
+
+
+def _key(obj: ir.BaseModel) -> str:
+    return obj.model_dump_json()
+
+
+def _atoms(cond: ir.Condition, sit: Situation, out: dict[tuple, tuple]) -> None:
+    """Collect the free atoms of ``cond`` (name -> domain) into ``out``."""
+    kind = cond.kind
+    if kind in ("and", "or"):
+        for a in cond.args:
+            _atoms(a, sit, out)
+    elif kind == "not":
+        _atoms(cond.arg, sit, out)
+    elif kind == "predicate":
+        out[("pred", cond.name, _key(cond))] = (False, True)
+    elif kind == "compare":
+        if _exact_compare(cond) is None:
+            out[("cmp", _key(cond))] = (False, True)
+    elif kind == "player_role_is":
+        prev = out.get(("prole",), ("<other>",))
+        out[("prole",)] = tuple(sorted(set(prev) | {cond.player_role}))
+    elif kind == "addressed_to_me":
+        out[("addressed",)] = (False, True)
+    elif kind == "behaviour_is":
+        if sit.primitive is None:
+            out[("beh", cond.primitive)] = (False, True)
+    elif kind == "behaviour_ended":
+        out[("status", _status_target(cond, sit))] = _STATUS
+
+
+def _status_target(cond: ir.BehaviourEnded, sit: Situation) -> str:
+    if cond.primitive is None:
+        return sit.primitive if sit.primitive is not None else "<current>"
+    return cond.primitive
+
+
+def _exact_compare(cond: ir.Compare) -> bool | None:
+    left, right = cond.left, cond.right
+    if left.kind == "number" and right.kind == "number":
+        a, b = left.value, right.value
+    elif left.kind == "symbol" and right.kind == "symbol" and cond.op in ("==", "!="):
+        a, b = left.name, right.name
+    else:
+        return None
+    return {
+        "==": a == b,
+        "!=": a != b,
+        "<": a < b,
+        "<=": a <= b,
+        ">": a > b,
+        ">=": a >= b,
+    }[cond.op]
+
+
+def evaluate(cond: ir.Condition, sit: Situation, val: dict[tuple, object]) -> bool:
+    """Truth of ``cond`` in situation ``sit`` under the free-atom valuation ``val``."""
+    kind = cond.kind
+    if kind == "const":
+        return cond.value
+    if kind == "and":
+        return all(evaluate(a, sit, val) for a in cond.args)
+    if kind == "or":
+        return any(evaluate(a, sit, val) for a in cond.args)
+    if kind == "not":
+        return not evaluate(cond.arg, sit, val)
+    if kind == "role_is":
+        return cond.role == sit.role
+    if kind == "state_is":
+        if cond.role == sit.role:
+            return sit.state in cond.states
+        if cond.role == sit.partner_role:
+            return sit.known is not None and sit.known in cond.states
+        return False
+    if kind == "behaviour_is":
+        if sit.primitive is not None:
+            return sit.primitive == cond.primitive
+        return bool(val[("beh", cond.primitive)])
+    if kind == "behaviour_ended":
+        return val[("status", _status_target(cond, sit))] == cond.status
+    if kind == "predicate":
+        return bool(val[("pred", cond.name, _key(cond))])
+    if kind == "compare":
+        exact = _exact_compare(cond)
+        return exact if exact is not None else bool(val[("cmp", _key(cond))])
+    if kind == "player_role_is":
+        return val[("prole",)] == cond.player_role
+    if kind == "addressed_to_me":
+        return bool(val[("addressed",)])
+    raise ValueError(f"unknown condition kind {kind!r}")
+
+
+def outcomes(conds: tuple[ir.Condition, ...], sit: Situation) -> tuple[frozenset[int], ...]:
+    """Every distinct set of indices of ``conds`` that can hold together in ``sit``.
+
+    Deterministic order (by first valuation reaching it), so the verifier and the
+    Promela exporter number reactions identically.
+    """
+    atoms: dict[tuple, tuple] = {}
+    for c in conds:
+        _atoms(c, sit, atoms)
+    names = sorted(atoms, key=repr)
+    domains = [atoms[n] for n in names]
+    total = 1
+    for d in domains:
+        total *= len(d)
+    seen: dict[frozenset[int], None] = {}
+    if total > MAX_VALUATIONS:  # sound over-approximation: each rule alone, and none
+        seen[frozenset()] = None
+        for i, c in enumerate(conds):
+            if can_hold(c, sit):
+                seen[frozenset({i})] = None
+        return tuple(seen)
+    for values in itertools.product(*domains):
+        val = dict(zip(names, values, strict=True))
+        held = frozenset(i for i, c in enumerate(conds) if evaluate(c, sit, val))
+        seen.setdefault(held, None)
+    return tuple(seen)
+
+
+def can_hold(cond: ir.Condition, sit: Situation) -> bool:
+    """Whether some valuation of the free atoms makes ``cond`` true in ``sit``."""
+    return any(0 in held for held in outcomes((cond,), sit)) if _small(cond, sit) else True
+
+
+def _small(cond: ir.Condition, sit: Situation) -> bool:
+    atoms: dict[tuple, tuple] = {}
+    _atoms(cond, sit, atoms)
+    total = 1
+    for d in atoms.values():
+        total *= len(d)
+    return total <= MAX_VALUATIONS
+
+
+def tests_partner_state(cond: ir.Condition, partner_role: str, state: str) -> bool:
+    """Whether ``cond`` mentions ``partner_role.state`` with ``state`` among its values:
+    the rule is a declared reaction to that observation."""
+    kind = cond.kind
+    if kind in ("and", "or"):
+        return any(tests_partner_state(a, partner_role, state) for a in cond.args)
+    if kind == "not":
+        return tests_partner_state(cond.arg, partner_role, state)
+    if kind == "state_is":
+        return cond.role == partner_role and state in cond.states
+    return False

@@ -1,0 +1,335 @@
+"""Verdicts per property, with the shortest counterexample as a diagnostic on the ``.rb``.
+
+The properties (docs/verification.md explains each with a real counterexample):
+
+* ``completeness``: every situation has exactly one reaction: no two rules to different
+  targets hold at once (a conflict), and a partner seen in a state neither ahead nor
+  behind mine (parallel states, opposite end states) meets a rule that reacts to it;
+* ``trap``: from every reachable joint state both robots can leave the commitment;
+* ``reachability``: every declared state is entered in some run;
+* ``solitude``: nobody stays committed more than contact.timeout plus the last
+  message's flight after its partner left or crashed (the tight bound is reported);
+* ``agreement``: nobody ends in done while the other ends in failed;
+* ``inform``: an end switch reaches a partner still working in the commitment before
+  the sender stops resending or leaves;
+* ``phantom``: nobody runs a Loop state unless the partner committed too;
+* ``spurious``: nobody loses contact with a partner that is still committed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from relbeh_dsl import ir
+from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
+from relbeh_dsl.verify.explore import PROPERTIES, Graph, explore, traps
+from relbeh_dsl.verify.model import CheckOptions, JointModel, ModelError
+from relbeh_dsl.verify.trace import build_trace, tick_of
+
+Status = Literal["proved", "violated", "not applicable", "unknown"]
+
+CODES = {
+    "completeness": "RB601",
+    "trap": "RB602",
+    "reachability": "RB603",
+    "solitude": "RB604",
+    "agreement": "RB605",
+    "inform": "RB606",
+    "phantom": "RB607",
+    "spurious": "RB608",
+    "budget": "RB609",
+    "model": "RB610",
+}
+
+TITLES = {
+    "completeness": "exactly one reaction in every situation",
+    "trap": "no deadlock or trap",
+    "reachability": "every declared state reachable",
+    "solitude": "bounded solitude",
+    "agreement": "agreement on the outcome",
+    "inform": "inform before quitting",
+    "phantom": "no phantom commitment",
+    "spurious": "no spurious lost contact",
+}
+
+
+@dataclass
+class PropertyResult:
+    """One property of one commitment: verdict, explanation, shortest trace."""
+
+    name: str
+    status: Status
+    message: str = ""
+    rules: tuple[str, ...] = ()
+    trace: list[dict[str, Any]] | None = None
+    bound_s: float | None = None
+
+    @property
+    def length(self) -> int | None:
+        return None if self.trace is None else len(self.trace)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "property": self.name,
+            "title": TITLES.get(self.name, self.name),
+            "status": self.status,
+            "message": self.message,
+            "rules": list(self.rules),
+            "length": self.length,
+            "bound_s": self.bound_s,
+            "trace": self.trace,
+        }
+
+
+@dataclass
+class CheckResult:
+    """The verdicts for one commitment under one :class:`CheckOptions`."""
+
+    commitment: str
+    options: CheckOptions
+    states: int = 0
+    transitions: int = 0
+    depth: int = 0
+    seconds: float = 0.0
+    complete: bool = True
+    properties: list[PropertyResult] = field(default_factory=list)
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+    @property
+    def violated(self) -> list[PropertyResult]:
+        return [p for p in self.properties if p.status == "violated"]
+
+    @property
+    def ok(self) -> bool:
+        """All proved (or not applicable) over the whole state space."""
+        return (
+            self.complete
+            and not self.violated
+            and all(p.status != "unknown" for p in self.properties)
+        )
+
+    def prop(self, name: str) -> PropertyResult:
+        return next(p for p in self.properties if p.name == name)
+
+    def to_json(self) -> dict[str, Any]:
+        o = self.options
+        return {
+            "commitment": self.commitment,
+            "options": {
+                "loss": o.loss,
+                "dup": o.dup,
+                "reorder": o.reorder,
+                "crash": o.crash,
+                "tick": o.tick,
+                "max_states": o.max_states,
+            },
+            "states": self.states,
+            "transitions": self.transitions,
+            "depth": self.depth,
+            "seconds": round(self.seconds, 4),
+            "complete": self.complete,
+            "ok": self.ok,
+            "properties": [p.to_json() for p in self.properties],
+        }
+
+
+def check_commitment(
+    commitment: ir.Commitment, options: CheckOptions | None = None, file: str = "<ir>"
+) -> CheckResult:
+    """Explore the joint model of ``commitment`` and judge every property.
+
+    Pure: never mutates its input. A state budget overrun gives ``complete=False``,
+    every unviolated property ``unknown`` and an RB609 error (never a partial proof).
+    """
+    options = options or CheckOptions()
+    res = CheckResult(commitment.name, options)
+    try:
+        model = JointModel(commitment, options)
+    except ModelError as exc:
+        res.properties = [PropertyResult(p, "not applicable", str(exc)) for p in PROPERTIES]
+        res.diagnostics.append(
+            Diagnostic(
+                CODES["model"],
+                Severity.WARNING,
+                f"not verified: {exc}",
+                file,
+                _loc(commitment.span),
+            )
+        )
+        return res
+    g = explore(model)
+    res.states, res.transitions, res.depth = len(g.states), g.transitions, g.max_depth
+    res.complete = g.complete
+    trap = traps(g) if g.complete else -1
+    res.seconds = g.seconds
+    for name in PROPERTIES:
+        res.properties.append(_judge(name, model, g, trap))
+    if not g.complete:
+        res.diagnostics.append(
+            Diagnostic(
+                CODES["budget"],
+                Severity.ERROR,
+                f"state budget exceeded: {options.max_states} states explored for {commitment.name!r}; "
+                "properties not violated so far are unknown, not proved",
+                file,
+                _loc(commitment.span),
+                ("help: raise --max-states, or lower --loss",),
+            )
+        )
+    for p in res.properties:
+        if p.status == "violated":
+            res.diagnostics.append(_diagnostic(p, commitment, model, file))
+    return res
+
+
+def _path_trace(g: Graph, w) -> list[dict[str, Any]]:
+    head = build_trace(g, w.parent)
+    return head + [tick_of(g.model, len(head) + 1, g.states[w.parent], w.choice)]
+
+
+def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
+    c = m.commitment
+    w = g.violations.get(name)
+    tick = m.options.tick
+    if name == "reachability":
+        entered = {st for _, st in g.entered}
+        missing = [n for i, n in enumerate(m.names) if i not in entered]
+        if not missing:
+            return PropertyResult(name, "proved", "every declared state is entered in some run")
+        if not g.complete:
+            return PropertyResult(name, "unknown", "not entered so far: " + ", ".join(missing))
+        return PropertyResult(
+            name, "violated", "never entered: " + ", ".join(missing), tuple(missing)
+        )
+    if name == "trap":
+        if not g.complete:
+            return PropertyResult(name, "unknown", "state space not fully explored")
+        if trap < 0:
+            return PropertyResult(
+                name, "proved", "from every reachable state both robots can leave"
+            )
+        s = g.states[trap]
+        stuck = [m.roles[x] + " in " + m.state_name(s[5 * x]) for x in (0, 1) if s[5 * x] < m.N]
+        trace = build_trace(g, trap)
+        return PropertyResult(
+            name, "violated", "trapped: " + ", ".join(stuck) + " can never leave", (), trace
+        )
+    if w is None:
+        if not g.complete:
+            return PropertyResult(name, "unknown", "no violation within the state budget")
+        msg = {
+            "completeness": "no conflict, and every partner state is met by a reaction",
+            "solitude": f"tight bound {g.max_alone * tick:.1f}s after the partner left "
+            f"(contact.timeout {c.params.contact_timeout:g}s)",
+            "agreement": "both robots always end in the same end state",
+            "inform": "every end switch reaches a partner still at work",
+            "phantom": "nobody runs a Loop state without a committed partner",
+            "spurious": "contact is never lost with a committed partner",
+        }[name]
+        bound = g.max_alone * tick if name == "solitude" else None
+        return PropertyResult(name, "proved", msg, (), None, bound)
+    trace = _path_trace(g, w)
+    last = trace[-1]["robots"]
+    roles = m.roles
+    rules: tuple[str, ...] = ()
+    if name == "completeness":
+        r = last[roles[w.robot]]
+        if w.detail == "conflict":
+            rules = tuple(r["rules"])
+            msg = f"conflict: {roles[w.robot]} in {r['before']['state']} has rules to different targets holding at once ({', '.join(rules)})"
+        else:
+            s = g.states[w.state]
+            st, kn = s[5 * w.robot], s[5 * w.robot + 1]
+            msg = (
+                f"missing reaction: {roles[w.robot]} in {m.names[st]} sees {roles[1 - w.robot]} in "
+                f"{m.names[kn]} (neither ahead nor behind) and no rule from {m.names[st]} reacts to it"
+            )
+            rules = (m.names[st],)
+    elif name == "agreement":
+        ends = _end_rules(trace)
+        rules = tuple(ends)
+        msg = f"{roles[0]} ends in {last[roles[0]]['after']['state']} but {roles[1]} in {last[roles[1]]['after']['state']}"
+    elif name == "solitude":
+        msg = f"a robot stayed committed more than {(m.solitude_bound) * tick:.1f}s after its partner left"
+    elif name == "inform":
+        x = roles[w.robot]
+        rules = tuple(_end_rules(trace, x))
+        msg = (
+            f"{x}'s end state never reached {roles[1 - w.robot]} (still working): all "
+            f"{m.timers.repeat_max + 1} sends of the burst can be lost with loss <= {m.options.loss}"
+        )
+    elif name == "phantom":
+        msg = "a robot runs a Loop state while its partner never committed"
+        rules = tuple(_last_rules(trace))
+    else:  # spurious
+        msg = (
+            f"{roles[w.robot]} lost contact with a partner still committed: with loss <= {m.options.loss}, "
+            f"contact.repeat {c.params.contact_repeat:g}s and contact.timeout {c.params.contact_timeout:g}s"
+        )
+    return PropertyResult(name, "violated", msg, rules, trace)
+
+
+def _end_rules(trace: list[dict], role: str | None = None) -> list[str]:
+    out = []
+    for t in trace:
+        for r, rec in t["robots"].items():
+            if role is not None and r != role:
+                continue
+            if (
+                rec["after"]["state"] in (ir.DONE, ir.FAILED)
+                and rec["before"]["state"] != rec["after"]["state"]
+            ):
+                out.extend(x for x in rec["rules"] if x not in out)
+    return out
+
+
+def _last_rules(trace: list[dict]) -> list[str]:
+    for t in reversed(trace):
+        for rec in t["robots"].values():
+            if rec["rules"]:
+                return rec["rules"]
+    return []
+
+
+def _loc(span: ir.Span | None) -> Location | None:
+    if span is None:
+        return None
+    return Location(span.line, span.column, span.end_line, span.end_column)
+
+
+def _diagnostic(p: PropertyResult, c: ir.Commitment, m: JointModel, file: str) -> Diagnostic:
+    span = c.span
+    by_id = {r.id: r for r in c.rules} | {s.id: s for s in c.setup}
+    for rid in p.rules:
+        if rid in by_id and by_id[rid].span is not None:
+            span = by_id[rid].span
+            break
+        st = c.state(rid)
+        if st is not None and st.span is not None:
+            span = st.span
+            break
+    notes = []
+    if p.length is not None:
+        notes.append(
+            f"shortest counterexample: {p.length} ticks ({p.length * m.options.tick:.1f}s); see the trace"
+        )
+    for rid in p.rules:
+        notes.append(f"rule involved: {rid}")
+    help_ = {
+        "agreement": "help: declare `tiebreak failed` (or `tiebreak done`) in the behaviour",
+        "inform": f"help: raise repeat.max to at least the loss budget ({m.options.loss})",
+        "spurious": "help: contact.timeout must be at least (L+1) x contact.repeat minus one tick",
+        "completeness": "help: make the rules exclusive, or add a rule reacting to the partner's state",
+        "phantom": "help: move into the Loop only on the initiator's side (`me == <initiator>`)",
+    }.get(p.name)
+    if help_:
+        notes.append(help_)
+    return Diagnostic(
+        CODES[p.name],
+        Severity.ERROR,
+        f"{c.name}: {TITLES[p.name]} violated: {p.message}",
+        file,
+        _loc(span),
+        tuple(notes),
+    )
