@@ -109,11 +109,11 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
             for fab in copts(s[10:13]):
                 for fba in copts(s[13:16]):
                     if crashed == 1:
-                        oa = ((A[:1] + (model.NONE, 0, 0, 0), -1, 0, None),)
+                        oa = (((*A[:1], model.NONE, 0, 0, 0), -1, 0, None),)
                     else:
                         oa = ropts(0, A, fba[1])
                     if crashed == 2:
-                        ob = ((B[:1] + (model.NONE, 0, 0, 0), -1, 0, None),)
+                        ob = (((*B[:1], model.NONE, 0, 0, 0), -1, 0, None),)
                     else:
                         ob = ropts(1, B, fab[1])
                     for ia, (la, outa, fla, _) in enumerate(oa):
@@ -210,12 +210,12 @@ def successor(model: JointModel, s: tuple, choice: tuple) -> tuple:
     fba = next(f for f in model.channel_options(s[13:16]) if f[0] == fba_k)
     A, B = s[0:5], s[5:10]
     oa = (
-        ((A[:1] + (model.NONE, 0, 0, 0), -1, 0, None),)
+        (((*A[:1], model.NONE, 0, 0, 0), -1, 0, None),)
         if crashed == 1
         else model.robot_options(0, A, fba[1])
     )
     ob = (
-        ((B[:1] + (model.NONE, 0, 0, 0), -1, 0, None),)
+        (((*B[:1], model.NONE, 0, 0, 0), -1, 0, None),)
         if crashed == 2
         else model.robot_options(1, B, fab[1])
     )

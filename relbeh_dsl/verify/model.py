@@ -324,10 +324,10 @@ class JointModel:
         if st == self.REQ and kn == self.NONE:  # request pending, no accept yet
             if heard >= T.expire:
                 return self._done(
-                    log, ev + ["request expired"], (self.Q_NONE, self.NONE, 0, 0, 0), -1, F_QUIT
+                    log, [*ev, "request expired"], (self.Q_NONE, self.NONE, 0, 0, 0), -1, F_QUIT
                 )
             if sent >= T.repeat:
-                return self._done(log, ev + ["keep-alive"], (st, kn, heard, 0, rep), st, F_SEND)
+                return self._done(log, [*ev, "keep-alive"], (st, kn, heard, 0, rep), st, F_SEND)
             return self._done(log, ev, (st, kn, heard, sent, rep), -1, 0)
         end = self.END
         if st in end and kn in end:
@@ -335,7 +335,7 @@ class JointModel:
             if tb < 0 or st == kn:
                 q = self.Q_DONE if st == self.DONE else self.Q_FAILED
                 return self._done(
-                    log, ev + ["quit: both ended"], (q, self.NONE, 0, 0, 0), -1, F_QUIT
+                    log, [*ev, "quit: both ended"], (q, self.NONE, 0, 0, 0), -1, F_QUIT
                 )
             if st != tb:
                 ev.append(f"tiebreak -> {self.names[tb]}")
@@ -345,7 +345,7 @@ class JointModel:
                 q = self.Q_DONE if st == self.DONE else self.Q_FAILED
                 return self._done(
                     log,
-                    ev + ["quit: lost contact (in end state)"],
+                    [*ev, "quit: lost contact (in end state)"],
                     (q, self.NONE, 0, 0, 0),
                     -1,
                     F_QUIT,
@@ -453,9 +453,7 @@ class JointModel:
         ch = 10 if x == 0 else 13
         if s[ch] >= 0 or s[ch + 1] >= 0:
             return False
-        if not quit_ and xrep < self.timers.repeat_max and self.behind(xkn, xs):
-            return False
-        return True
+        return not (not quit_ and xrep < self.timers.repeat_max and self.behind(xkn, xs))
 
     def phantom(self, s: tuple) -> bool:
         """Someone runs a Loop state while the partner never committed."""

@@ -185,7 +185,7 @@ def check_commitment(
 
 def _path_trace(g: Graph, w) -> list[dict[str, Any]]:
     head = build_trace(g, w.parent)
-    return head + [tick_of(g.model, len(head) + 1, g.states[w.parent], w.choice)]
+    return [*head, tick_of(g.model, len(head) + 1, g.states[w.parent], w.choice)]
 
 
 def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
