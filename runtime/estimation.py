@@ -93,7 +93,7 @@ class VelocityEstimator:
     filtered position for ``kalman``.
     """
 
-    __slots__ = ("_accel", "_kx", "_ky", "_last_t", "_meas", "method", "samples")
+    __slots__ = ("_accel", "_cache", "_kx", "_ky", "_last_t", "_meas", "method", "samples")
 
     def __init__(
         self,
@@ -110,14 +110,17 @@ class VelocityEstimator:
         self._kx: _Kalman1D | None = None
         self._ky: _Kalman1D | None = None
         self._last_t = 0.0
+        self._cache: tuple[float, float] | None = None
 
     def reset(self) -> None:
         self.samples.clear()
         self._kx = self._ky = None
+        self._cache = None
 
     def add(self, t: float, x: float, y: float, meas_sigma: float | None = None) -> None:
         """Add one vision sample; ``meas_sigma`` refines the Kalman measurement noise."""
         self.samples.append((t, x, y))
+        self._cache = None
         if self.method != "kalman":
             return
         if self._kx is None or self._ky is None:
@@ -132,6 +135,12 @@ class VelocityEstimator:
         self._last_t = t
 
     def velocity(self) -> tuple[float, float]:
+        """The estimate from the current samples (cached until the next sample)."""
+        if self._cache is None:
+            self._cache = self._velocity()
+        return self._cache
+
+    def _velocity(self) -> tuple[float, float]:
         m = self.method
         if m == "NA":
             return velocity_na(self.samples)

@@ -60,8 +60,10 @@ def receive_position(
 
 def closest_to_ball(me: str, positions: Mapping[str, Point], ball: Point) -> bool:
     """Whether ``me`` is the team's closest robot to ``ball`` (ties by robot id)."""
-    best = min(
-        positions.items(),
-        key=lambda kv: (math.hypot(kv[1][0] - ball[0], kv[1][1] - ball[1]), kv[0]),
-    )
-    return best[0] == me
+    bx, by = ball
+    best_d, best = math.inf, ""
+    for rid, (x, y) in positions.items():
+        d = (x - bx) ** 2 + (y - by) ** 2
+        if d < best_d or (d == best_d and rid < best):
+            best_d, best = d, rid
+    return best == me

@@ -24,6 +24,22 @@ from runtime.field.config import FieldGeometry, PhysicsConfig
 
 ROBOT, BALL, WALL = 1, 2, 3
 
+try:  # pymunk's own cffi functions: the properties call these behind two Python layers
+    from pymunk._chipmunk import lib as _lib
+
+    _NEEDED = (
+        "cpBodyGetAngle",
+        "cpBodySetVelocity",
+        "cpSpaceStep",
+        "cpBodyGetPosition",
+        "cpBodyGetVelocity",
+        "cpBodyGetAngularVelocity",
+    )
+    if not all(hasattr(_lib, f) for f in _NEEDED):
+        _lib = None
+except ImportError:  # pragma: no cover - another pymunk build
+    _lib = None
+
 
 @dataclass(slots=True)
 class Robot:
@@ -161,6 +177,24 @@ class Physics:
         self.space.add(body, shape, control, pivot, gear)
         return Robot(rid, body, control, shape)
 
+    @staticmethod
+    def read_body(body: pymunk.Body) -> tuple[float, float, float, float, float, float]:
+        """(x, y, angle, vx, vy, angular velocity) of a body, read in one go."""
+        if _lib is not None:
+            ptr = body._body
+            p = _lib.cpBodyGetPosition(ptr)
+            v = _lib.cpBodyGetVelocity(ptr)
+            return (
+                p.x,
+                p.y,
+                _lib.cpBodyGetAngle(ptr),
+                v.x,
+                v.y,
+                _lib.cpBodyGetAngularVelocity(ptr),
+            )
+        (x, y), (vx, vy) = body.position, body.velocity
+        return (x, y, body.angle, vx, vy, body.angular_velocity)
+
     # ------------------------------------------------------------------ commands
 
     def command(self, rid: str, v: float, w: float) -> None:
@@ -232,25 +266,35 @@ class Physics:
 
     def step(self) -> None:
         """One fixed physics step of ``1/rate`` seconds (with the configured substeps)."""
-        for r in self._robot_list:
-            v = r.v_cmd
-            if v != 0.0 or r.moving:
-                a = r.body.angle + r.w_cmd * self._half_dt  # mid-step heading
-                r.control.velocity = (v * math.cos(a), v * math.sin(a))
-                r.moving = v != 0.0
-        if self._sub == 1:
-            self.space.step(self.dt)
+        lib = _lib
+        if lib is not None:  # the same calls as the public properties, without wrappers
+            for r in self._robot_list:
+                v = r.v_cmd
+                if v != 0.0 or r.moving:
+                    a = lib.cpBodyGetAngle(r.body._body) + r.w_cmd * self._half_dt  # mid-step
+                    lib.cpBodySetVelocity(r.control._body, (v * math.cos(a), v * math.sin(a)))
+                    r.moving = v != 0.0
+            space = self.space._space
+            for _ in range(self._sub):
+                lib.cpSpaceStep(space, self._h)
         else:
+            for r in self._robot_list:
+                v = r.v_cmd
+                if v != 0.0 or r.moving:
+                    a = r.body.angle + r.w_cmd * self._half_dt
+                    r.control.velocity = (v * math.cos(a), v * math.sin(a))
+                    r.moving = v != 0.0
             for _ in range(self._sub):
                 self.space.step(self._h)
         self.t += self.dt
         if self._pending_capture is not None:
             self._capture(self._pending_capture)
-        elif self.holder is not None:
-            self._check_hold()
         self._steps += 1
         if self._steps % 4:
             return
+        # the springs and the field lines are checked at 25 Hz (cheap, and precise enough)
+        if self.holder is not None:
+            self._check_hold()
         bx, by = self.ball.position
         out = bx > self._out_x or bx < -self._out_x or by > self._out_y or by < -self._out_y
         if out != self._out:

@@ -83,7 +83,10 @@ def _commitment_summary(ends: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def build_world(
-    scenario: Scenario, seed: np.random.SeedSequence | int, record: bool = False
+    scenario: Scenario,
+    seed: np.random.SeedSequence | int,
+    record: bool = False,
+    modules: Sequence[ir.Module] = (),
 ) -> FieldWorld:
     """The field of a scenario (robots at their start poses, the ball, the noise)."""
     robots = [
@@ -101,6 +104,7 @@ def build_world(
         control=scenario.control,
         receive_positions=scenario.receive_positions,
         attack={k: float(v) for k, v in scenario.attack.items()},
+        commitment_roles={c.name: tuple(c.roles) for m in modules for c in m.commitments},
         record=record,
     )
 
@@ -215,7 +219,7 @@ def run_scenario(
     scenario = with_overrides(scenario, overrides)
     seed = scenario.seed if seed is None else int(seed)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
-    world = build_world(scenario, world_seed, record=record)
+    world = build_world(scenario, world_seed, record=record, modules=modules)
     sim = Simulation(
         world,
         build_specs(scenario, modules),

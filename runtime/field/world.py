@@ -152,14 +152,22 @@ class FieldWorld:
         attack: dict[str, float] | None = None,
         receive_positions: Sequence[Point] | None = None,
         record: bool = False,
+        commitment_roles: dict[str, tuple[str, ...]] | None = None,
     ) -> None:
         if len({r.id for r in robots}) != len(robots):
             raise ValueError("robot ids must be unique")
         self.geometry, self.physics_config, self.noise = geometry, physics, noise
         self.estimation, self.control = estimation, control
         self.setups = {r.id: r for r in robots}
+        self._visible_timeout = estimation.visible_timeout
+        self._moving_threshold = estimation.moving_threshold
+        #: the roles of each commitment the robots may take part in (for the heuristics)
+        self.commitment_roles = dict(commitment_roles or {})
         self.robot_ids: tuple[str, ...] = tuple(r.id for r in robots)
         self.attack = {r.team: 1.0 for r in robots} | (attack or {})
+        self._static = {
+            r.id: (self.attack[r.team], r.home, control.home_tolerance**2) for r in robots
+        }
         scale = (geometry.length / 9.0, geometry.width / 4.5)
         self.receive_positions = tuple(
             receive_positions
@@ -222,49 +230,45 @@ class FieldWorld:
         """Write this tick's beliefs of ``robot`` into its blackboard (soccer vocabulary)."""
         truth = self._truth_at(now)[robot]
         sensor = self.sensors[robot]
-        handle = self.handles[robot]
-        handle.blackboard = blackboard
-        bb = blackboard
+        self.handles[robot].blackboard = bb = blackboard
+        bset = bb.set
+        sign, home, home_tol = self._static[robot]
         x, y, h = sensor.believed_pose(truth, now)
-        bb.set("self.pose", (x, y, h), now)
-        bb.set("self.position", (x, y), now)
-        bb.set("self.heading", h, now)
-        team = self.setups[robot].team
-        sign = self.attack[team]
-        bb.set("self.on_own_half", x * sign < 0.0, now)
-        home = self.setups[robot].home
+        bset("self.pose", (x, y, h), now)
+        bset("self.position", (x, y), now)
+        bset("self.heading", h, now)
+        bset("self.on_own_half", x * sign < 0.0, now)
         if home is not None:
-            bb.set("self.home", home, now)
-            bb.set(
-                "self.at_home",
-                math.hypot(home[0] - x, home[1] - y) <= self.control.home_tolerance,
-                now,
-            )
+            if "self.home" not in bb:  # a constant: written once
+                bset("self.home", home, now)
+            dx, dy = home[0] - x, home[1] - y
+            bset("self.at_home", dx * dx + dy * dy <= home_tol, now)
         else:
-            bb.set("self.at_home", False, now)
+            bset("self.at_home", False, now)
         positions = self._team_radio(robot, (x, y), now, bb)
-        bb.set("team.positions", positions, now)
+        bset("team.positions", positions, now)
         # the ball
         sensor.sample_ball(truth, (x, y, h), self._ball_truth, now)
-        est = sensor.estimator
-        seen = now - sensor.last_seen <= self.estimation.visible_timeout
-        bb.set("ball.visible", seen, now)
-        if seen:
+        if now - sensor.last_seen <= self._visible_timeout:
+            bset("ball.visible", True, now)
+            est = sensor.estimator
             pos = est.position()
             vx, vy = est.velocity()
             speed = math.hypot(vx, vy)
-            bb.set("ball.position", pos, sensor.last_seen)
-            bb.set("ball.velocity", (vx, vy), now)
-            bb.set("ball.speed", speed, now)
-            bb.set("ball.distance", math.hypot(pos[0] - x, pos[1] - y), now)
-            bb.set("ball.moving", speed > self.estimation.moving_threshold, now)
-            bb.set("team.closest_to_ball", heuristics.closest_to_ball(robot, positions, pos), now)
+            bset("ball.position", pos, sensor.last_seen)
+            bset("ball.velocity", (vx, vy), now)
+            bset("ball.speed", speed, now)
+            bset("ball.distance", math.hypot(pos[0] - x, pos[1] - y), now)
+            bset("ball.moving", speed > self._moving_threshold, now)
+            bset("team.closest_to_ball", heuristics.closest_to_ball(robot, positions, pos), now)
         else:
-            bb.set("ball.moving", False, now)
-            bb.set("team.closest_to_ball", False, now)
-        bb.set("ball.controlled", self.physics.holder == robot, now)
-        kicked = self.physics.last_kick(robot)
-        bb.set("ball.kicked", kicked is not None and now - kicked <= 1.0, now)
+            bset("ball.visible", False, now)
+            bset("ball.moving", False, now)
+            bset("team.closest_to_ball", False, now)
+        phys = self.physics
+        bset("ball.controlled", phys.holder == robot, now)
+        kicked = phys.last_kick(robot)
+        bset("ball.kicked", kicked is not None and now - kicked <= 1.0, now)
 
     def make_primitive(
         self, robot: str, call: PrimitiveCall, blackboard: Blackboard
@@ -373,29 +377,21 @@ class FieldWorld:
         name = bb.get("current.commitment")
         if not name:
             return []
-        prefix = name + "."
-        return sorted(
-            v
-            for k, v in bb.snapshot().items()
-            if k.startswith(prefix)
-            and not k.endswith(".state")
-            and "@" not in k
-            and isinstance(v, str)
-            and v != robot
-            and v in self.setups
-        )
+        out = []
+        for role in self.commitment_roles.get(name, ()):
+            rid = bb.get(f"{name}.{role}")
+            if isinstance(rid, str) and rid != robot and rid in self.setups:
+                out.append(rid)
+        return out
 
     def _truth_at(self, now: float) -> dict[str, Truth]:
         t = self.physics.t
         if t != self._truth_t:
             self._truth_t = t
+            read = self.physics.read_body
             for rid, r in self.physics.robots.items():
-                b = r.body
-                (x, y), (vx, vy) = b.position, b.velocity
-                self._truth[rid] = Truth(x, y, b.angle, vx, vy, b.angular_velocity)
-            ball = self.physics.ball
-            (bx, by), (bvx, bvy) = ball.position, ball.velocity
-            self._ball_truth = (bx, by, bvx, bvy)
+                self._truth[rid] = Truth(*read(r.body))
+            self._ball_truth = read(self.physics.ball)[:2] + read(self.physics.ball)[3:5]
         return self._truth
 
     def _team_radio(self, robot: str, me: Point, now: float, bb: Blackboard) -> dict[str, Point]:
