@@ -91,6 +91,8 @@ class CompiledCommitment:
         self.repeat_max = int(p.repeat_max)
         self.request_timeout = float(p.request_timeout)
         self.min_time_diff = float(p.setup_min_time_diff)
+        self.timeout_eps = self.contact_timeout + _EPS  # "more than contact.timeout"
+        self.repeat_eps = self.contact_repeat - _EPS  # "at least contact.repeat"
         self.tiebreak = c.tiebreak
         self.states = tuple(s.name for s in c.states)
         self.phase = {s.name: s.phase.value for s in c.states}
@@ -127,6 +129,16 @@ class CompiledCommitment:
             (s.id, comp.condition(s.condition)) for s in c.setup if s.kind == "accept"
         )
         self.cells = {(t.role, t.state): t.primitive for t in c.table}
+        #: per state, what one committed tick needs: (is end state, ahead, behind, rules)
+        self.info = {
+            st: (
+                st in self.end_states,
+                self.ahead[st],
+                self.behind[st],
+                self.rules_from.get(st, ()),
+            )
+            for st in self.edges
+        }
 
     def is_ahead(self, other: str, mine: str) -> bool:
         """``other`` is ahead of ``mine``: reachable from it in the DAG, and not equal."""
@@ -290,25 +302,24 @@ class Relational:
             if mine is not None and mine != self.robot:
                 self._quit(SUPERSEDED, "none", m.stamp)
                 return
-            for i, r in enumerate(m.roles):
-                if r is not None and roles[i] is None:
-                    roles[i] = r
-        roles[ri] = m.sender
-        ctx.known[role] = m.state
-        self.heard[role] = max(self.heard.get(role, m.stamp), m.stamp)
-        self.dirty = True
-        if m.state in cc.behind[ctx.state]:
+            if None in roles:  # N-ary: learn the other partners from the initiator
+                for i, r in enumerate(m.roles):
+                    if r is not None and roles[i] is None:
+                        roles[i] = r
+                        self.dirty = True
+        if roles[ri] is None:
+            roles[ri] = m.sender
+            self.dirty = True
+        state = m.state
+        known = ctx.known
+        if known.get(role) != state:
+            known[role] = state
+            self.dirty = True
+        self.heard[role] = m.stamp  # seq order makes stamps non-decreasing per sender
+        if state in cc.behind[ctx.state]:
             self.repeat_count = 0  # §5.4: a partner shows a previous state
 
     # ------------------------------------------------------------------ decide
-
-    def decide(self, now: float) -> SyncMsg | None:
-        """Steps 2-3 of one tick at time ``now``; the sync message to send, if any."""
-        if self.cur is None:
-            return self._setup(now)
-        if self._requesting:
-            return self._wait_accept(now)
-        return self._committed(now)
 
     def _setup(self, now: float) -> SyncMsg | None:
         if not self.commitments:
@@ -405,42 +416,31 @@ class Relational:
             return self._send(now)
         return None
 
-    def _committed(self, now: float) -> SyncMsg | None:
+    def decide(self, now: float) -> SyncMsg | None:
+        """Steps 2-3 of one tick at time ``now``; the sync message to send, if any."""
         cc = self.cur
-        assert cc is not None
+        if cc is None:
+            return self._setup(now)
+        if self._requesting:
+            return self._wait_accept(now)
         ctx = self.ctx
-        known = ctx.known
         st = ctx.state
-        ends = cc.end_states
-        send = False
-        # 1. End
-        if st in ends and len(known) == len(cc.roles) - 1:
-            kstates = known.values()
-            if all(k in ends for k in kstates):
-                tb = cc.tiebreak
-                if tb is None or (st == tb and all(k == tb for k in kstates)):
-                    self._quit(TIEBREAK if self._tiebroke else BOTH_ENDED, st, now)
-                    return None
-                if st != tb:
-                    self._tiebroke = True
-                    self._enter(tb, now)
-                    self.events.append(f"tiebreak:{tb}")
-                    return self._send(now)
-        # 2. Lost contact
-        timeout = cc.contact_timeout + _EPS
+        is_end, ahead, behind, rules = cc.info[st]
+        # 1. End (only an end state can end)
+        if is_end:
+            done, out = self._end_step(cc, st, now)
+            if done:
+                return out
+        # 2. Lost contact: a partner unheard for more than contact.timeout
+        limit = now - cc.timeout_eps
         for t_heard in self.heard.values():
-            if now - t_heard > timeout:
-                if st in ends:
-                    self._quit(LOST_CONTACT, st, now)
-                    return None
-                self._enter(FAILED, now)
-                msg = self._send(now)
-                self._quit(LOST_CONTACT, FAILED, now)
-                return msg
-        # 3. Follow / 4. Resend
-        ahead = cc.ahead[st]
+            if t_heard < limit:
+                return self._lost_contact(st, now)
+        # 3. Follow the partner furthest ahead / 4. else resend to a partner behind
+        known = ctx.known.values()
+        send = False
         best = None
-        for k in known.values():
+        for k in known:
             if k in ahead and (best is None or cc.rank[k] > cc.rank[best]):
                 best = k
         if best is not None:
@@ -448,26 +448,25 @@ class Relational:
             self.events.append(f"follow:{best}")
             send = True
             st = best
+            rules = cc.info[st][3]
         elif self.repeat_count < cc.repeat_max:
-            behind = cc.behind[st]
-            for k in known.values():
+            for k in known:
                 if k in behind:
                     self.repeat_count += 1
                     self.events.append("resend")
                     send = True
                     break
-        # 5. Switch
-        rules = cc.rules_from.get(st)
+        # 5. Switch: every rule from my state; two targets at once is a conflict
         if rules:
             ctx.now = now
             hit = None
             conflict = None
-            for rid, target, f in rules:
-                if f(ctx):
+            for rule in rules:
+                if rule[2](ctx):
                     if hit is None:
-                        hit = (rid, target)
-                    elif target != hit[1]:
-                        conflict = (conflict or [hit[0]]) + [rid]
+                        hit = rule
+                    elif rule[1] != hit[1]:
+                        conflict = (conflict or [hit[0]]) + [rule[0]]
             if conflict is not None:
                 self.events.append("conflict:" + ",".join(conflict))
             elif hit is not None:
@@ -475,10 +474,38 @@ class Relational:
                 self.events.append(f"switch:{hit[0]}")
                 send = True
         # 6. Keep-alive
-        if not send and now - self.last_sent_at >= cc.contact_repeat - _EPS:
-            self.events.append("keepalive")
-            send = True
-        return self._send(now) if send else None
+        if send or now - self.last_sent_at >= cc.repeat_eps:
+            if not send:
+                self.events.append("keepalive")
+            return self._send(now)
+        return None
+
+    def _end_step(self, cc: CompiledCommitment, st: str, now: float) -> tuple[bool, SyncMsg | None]:
+        """Step 3.1: quit when every partner is known ended (with the tiebreak rule)."""
+        known = self.ctx.known
+        ends = cc.end_states
+        if len(known) != len(cc.roles) - 1 or not all(k in ends for k in known.values()):
+            return False, None
+        tb = cc.tiebreak
+        if tb is None or (st == tb and all(k == tb for k in known.values())):
+            self._quit(TIEBREAK if self._tiebroke else BOTH_ENDED, st, now)
+            return True, None
+        if st != tb:
+            self._tiebroke = True
+            self._enter(tb, now)
+            self.events.append(f"tiebreak:{tb}")
+            return True, self._send(now)
+        return False, None
+
+    def _lost_contact(self, st: str, now: float) -> SyncMsg | None:
+        """Step 3.2: in an end state quit keeping it; else fail, say so once, quit."""
+        if st in END_STATES:
+            self._quit(LOST_CONTACT, st, now)
+            return None
+        self._enter(FAILED, now)
+        out = self._send(now)
+        self._quit(LOST_CONTACT, FAILED, now)
+        return out
 
     # ------------------------------------------------------------------ helpers
 

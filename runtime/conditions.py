@@ -134,12 +134,15 @@ class ConditionCompiler:
 
     @staticmethod
     def _chain(fs: list[Cond], conj: bool) -> Cond:
+        """One closure for an and/or of n terms (flat for n <= 4: fewer calls per test)."""
         if not fs:
             return (lambda c: True) if conj else (lambda c: False)
-        f = fs[-1]
-        for g in reversed(fs[:-1]):
-            f = _and2(g, f) if conj else _or2(g, f)
-        return f
+        if len(fs) == 1:
+            return fs[0]
+        if len(fs) > 4:
+            head = ConditionCompiler._chain(fs[:3], conj)
+            return ConditionCompiler._chain([head, ConditionCompiler._chain(fs[3:], conj)], conj)
+        return (_AND if conj else _OR)[len(fs)](*fs)
 
     def _predicate(self, cond: ir.PredicateCall) -> Cond:
         name = cond.name
@@ -247,12 +250,32 @@ def _const_of(v: ir.Value, comp: ConditionCompiler) -> Any:
     return _NOCONST
 
 
-def _and2(f: Cond, g: Cond) -> Cond:
-    return lambda c: f(c) and g(c)
+def _and2(a: Cond, b: Cond) -> Cond:
+    return lambda c: a(c) and b(c)
 
 
-def _or2(f: Cond, g: Cond) -> Cond:
-    return lambda c: f(c) or g(c)
+def _and3(a: Cond, b: Cond, d: Cond) -> Cond:
+    return lambda c: a(c) and b(c) and d(c)
+
+
+def _and4(a: Cond, b: Cond, d: Cond, e: Cond) -> Cond:
+    return lambda c: a(c) and b(c) and d(c) and e(c)
+
+
+def _or2(a: Cond, b: Cond) -> Cond:
+    return lambda c: a(c) or b(c)
+
+
+def _or3(a: Cond, b: Cond, d: Cond) -> Cond:
+    return lambda c: a(c) or b(c) or d(c)
+
+
+def _or4(a: Cond, b: Cond, d: Cond, e: Cond) -> Cond:
+    return lambda c: a(c) or b(c) or d(c) or e(c)
+
+
+_AND = {2: _and2, 3: _and3, 4: _and4}
+_OR = {2: _or2, 3: _or3, 4: _or4}
 
 
 def resolve_args(comp: ConditionCompiler, call: ir.PrimitiveCall) -> tuple[Val, ...]:

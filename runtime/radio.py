@@ -132,7 +132,8 @@ class LinkCounts:
 
 @dataclass
 class _Uniforms:
-    """Buffered uniform draws: one numpy call per 4096 numbers instead of per draw."""
+    """Buffered uniform draws: one numpy call per 256 numbers instead of per draw
+    (small, so that refilling never shows as a memory peak)."""
 
     rng: np.random.Generator
     buf: list[float] = field(default_factory=list)
@@ -140,7 +141,8 @@ class _Uniforms:
 
     def next(self) -> float:
         if self.i >= len(self.buf):
-            self.buf = self.rng.random(4096).tolist()
+            self.buf = []
+            self.buf = self.rng.random(256).tolist()
             self.i = 0
         u = self.buf[self.i]
         self.i += 1
