@@ -18,7 +18,7 @@ from relbeh_dsl import ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.build import build
 from relbeh_dsl.check import check_commitment
-from relbeh_dsl.diagnostics import Diagnostic, Severity, error, sort_key
+from relbeh_dsl.diagnostics import Diagnostic, Location, Severity, error, sort_key
 from relbeh_dsl.lower import lower_behaviour, lower_policy
 from relbeh_dsl.parse import comments, decode, parse
 from relbeh_dsl.resolve import did_you_mean
@@ -73,6 +73,8 @@ def read_source(path: str | Path) -> bytes:
         raise
     except FileNotFoundError:
         raise SourceError(f"{path}: no such file") from None
+    except ValueError:  # a NUL byte in the path (e.g. from an 'import "..."')
+        raise SourceError(f"{path!r}: not a valid path") from None
     except OSError as exc:
         raise SourceError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
@@ -95,7 +97,11 @@ def compile_source(
 ) -> CompileResult:
     """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths."""
     session = _Session()
-    module, syn = _compile(text, file, base_dir or Path.cwd(), session, Path(file))
+    try:  # the key an import of this very file resolves to
+        key = Path(file).resolve()
+    except (ValueError, OSError):
+        key = Path(file)
+    module, syn = _compile(text, file, base_dir or Path.cwd(), session, key)
     diags = tuple(sorted(_dedupe(session.diags), key=sort_key))
     return CompileResult(module, diags, session.sources, syn)
 
@@ -121,6 +127,16 @@ def _compile(
         return None, None
     syn, diags = build(tree, file, comments(text))
     session.diags += diags
+    if not syn.items and not diags:
+        session.diags.append(
+            error(
+                "RB006",
+                "the file is empty: it declares no behaviour, vocabulary or individual policy",
+                file,
+                Location.point(1, 1),
+                "help: start with e.g. 'behaviour pass { ... }'",
+            )
+        )
 
     available_b: dict[str, s.BehaviourSyn] = {}
     available_v: dict[str, ir.Vocabulary] = {BUILTIN_VOCABULARY: builtin_vocabulary()}
@@ -154,6 +170,9 @@ def _compile(
                         *did_you_mean(vsyn.base.text, [*own_v, *available_v]),
                     )
                 )
+                # go on as if it extended the built-in one, so that each use of a
+                # built-in name is not reported as unknown too
+                base = builtin_vocabulary()
         vocab, diags = lower_vocabulary(vsyn, base, file)
         session.diags += diags
         own_v[vocab.name] = vocab
@@ -246,7 +265,11 @@ def _select_vocabulary(
 
 
 def _import(imp: s.ImportSyn, file: str, base_dir: Path, session: _Session) -> _Unit | None:
-    target = (base_dir / imp.path).resolve()
+    try:
+        target = (base_dir / imp.path).resolve()
+    except (ValueError, OSError) as exc:  # a NUL byte, a symlink loop
+        session.diags.append(error("RB010", f"cannot import '{imp.path}': {exc}", file, imp.loc))
+        return None
     if target in session.stack:
         chain = " -> ".join(p.name for p in [*session.stack, target])
         session.diags.append(error("RB011", f"import cycle: {chain}", file, imp.loc))

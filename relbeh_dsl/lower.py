@@ -330,6 +330,8 @@ class _Lowering:
         self, scope: Scope, roles: tuple[str, ...], loop_states: tuple[str, ...]
     ) -> tuple[ir.TableCell, ...]:
         t = self.syn.table
+        if t is None and not loop_states:  # RB167 already reported: nothing to tabulate
+            return ()
         if t is None:
             self.err(
                 "RB130",

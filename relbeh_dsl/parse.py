@@ -166,9 +166,11 @@ def _syntax_diagnostic(exc: UnexpectedInput, text: str, file: str) -> Diagnostic
     if isinstance(exc, UnexpectedEOF) or (
         isinstance(exc, UnexpectedToken) and exc.token.type == "$END"
     ):
-        lines = text.split("\n")
+        # point just after the last thing written, not at a line past the end
+        lines = text.rstrip().split("\n")
         loc = Location.point(len(lines), len(lines[-1]) + 1)
-        expected = _expected(set(getattr(exc, "expected", ()) or ()))
+        accepts = getattr(exc, "accepts", None) if isinstance(exc, UnexpectedToken) else None
+        expected = _expected(set(accepts or getattr(exc, "expected", ()) or ()))
         return error(
             "RB003",
             "unexpected end of file" + (f": {expected}" if expected else ""),

@@ -89,6 +89,8 @@ class Scope:
         """Resolve an expression in value position; (None, None) after an error."""
         if isinstance(e, s.Qty):
             n = self.number(e)
+            if to_si(e.value, e.unit) is None:  # unknown unit, already reported
+                return None, None
             return n, ir.TypeRef(type=ir.ValueType.NUMBER, dimension=n.dimension)
         name = e.dotted
         if len(e.parts) > 1:

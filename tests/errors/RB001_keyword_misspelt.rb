@@ -1,0 +1,3 @@
+# 'behavior' (American spelling) is not a keyword
+behavior b {  # expect: RB001
+}

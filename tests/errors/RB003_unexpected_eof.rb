@@ -1,0 +1,4 @@
+# the behaviour's closing brace is missing
+behaviour b {
+  roles kicker, receiver
+  initiator kicker  # expect: RB003

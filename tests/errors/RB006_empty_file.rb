@@ -1,0 +1,1 @@
+# expect: RB006  (a file of comments only declares nothing)

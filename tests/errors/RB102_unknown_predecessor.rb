@@ -1,0 +1,26 @@
+# an unknown predecessor state
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after acept  # expect: RB102 help: did you mean 'accept'?
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go
+    kicker:   standBy
+    receiver: intercept
+  }
+}

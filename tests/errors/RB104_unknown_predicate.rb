@@ -1,0 +1,26 @@
+# an unknown predicate, with a did-you-mean
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+
+  setup {
+    request when has_bal  # expect: RB104 help: did you mean 'has_ball'?
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go
+    kicker:   standBy
+    receiver: intercept
+  }
+}

@@ -1,0 +1,30 @@
+# an unknown communication parameter
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+
+  params {
+    contact.repaet = 0.4s  # expect: RB107 help: did you mean 'contact.repeat'?
+  }
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go
+    kicker:   standBy
+    receiver: intercept
+  }
+}

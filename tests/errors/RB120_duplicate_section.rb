@@ -1,0 +1,27 @@
+# a section written twice
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+  initiator receiver  # expect: RB120
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go
+    kicker:   standBy
+    receiver: intercept
+  }
+}

@@ -1,0 +1,26 @@
+# a robot where a point is expected
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go
+    kicker:   aimAndPass(pass_partner)  # expect: RB141
+    receiver: intercept
+  }
+}

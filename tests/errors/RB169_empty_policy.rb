@@ -1,0 +1,3 @@
+# an individual policy that lists nothing
+individual defender {  # expect: RB169
+}

@@ -1,0 +1,30 @@
+# a fractional repetition count
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+
+  params {
+    repeat.max = 2.5  # expect: RB181
+  }
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go
+    kicker:   standBy
+    receiver: intercept
+  }
+}
