@@ -112,6 +112,113 @@ _PROTOCOL_PARAMS: dict[str, Scalar] = {
     "max_time": 30.0,
 }
 
+_F = "runtime.sweep.kinds.field:"
+_SET = ("set.",)  # set.<scenario key> = value: a --set override of the scenario
+
+_AIM_METRICS = {
+    "failed": "bool",
+    "kicked": "bool",
+    "lost_ball": "bool",
+    "time_s": "float",
+    "error_cm": "float",
+    "abs_error_cm": "float",
+    "over_turned": "bool",
+    "under_turned": "bool",
+}
+_BALL_METRICS = {
+    "success": "bool",
+    "bump": "bool",
+    "miss": "bool",
+    "ok": "bool",
+    "clean_success": "bool",
+    "success_after_bump": "bool",
+    "success_after_miss": "bool",
+    "failed": "bool",
+    "failed_bump": "bool",
+    "failed_miss": "bool",
+    "time_s": "float",
+    "ball_out": "bool",
+}
+_COMMIT_METRICS = {
+    "committed": "bool",
+    "done": "bool",
+    "agreement": "bool",
+    "kicked": "bool",
+    "received": "bool",
+    "success": "bool",
+    "time_s": "float",
+    "lost_contact": "bool",
+    "messages_per_s": "float",
+}
+_POLICIES = {"policies": "behaviours/soccer_policies.rb"}
+
+_FIELD_KINDS = (
+    TrialKind(
+        name="aim_and_pass",
+        target=_F + "aim_and_pass",
+        metrics=_AIM_METRICS,
+        params={"scenario": "scenarios/ch8_aimandpass.toml"},
+        open_prefixes=_SET,
+        doc="Tables 8.2/8.3 on the field: aimAndPass to a 4.5 m target 133 degrees behind.",
+    ),
+    TrialKind(
+        name="intercept",
+        target=_F + "intercept",
+        metrics=_BALL_METRICS,
+        params={
+            "scenario": "scenarios/ch8_intercept.toml",
+            "robot": "receiver",
+            "primitive": "intercept",
+        },
+        open_prefixes=_SET,
+        doc="Table 8.4 (ch8_intercept) and Table 8.5 (ch8_stationary, primitive "
+        "intercept or getClose2Ball): success x bump/miss/ok.",
+    ),
+    TrialKind(
+        name="field_pass",
+        target=_F + "field_pass",
+        metrics=_COMMIT_METRICS,
+        params={"scenario": "scenarios/pass.toml", "commitment": "pass"},
+        open_prefixes=_SET,
+        behaviours={"pass": "behaviours/pass.rb", **_POLICIES},
+        doc="The simple pass on the field: commitment done for both and the ball received.",
+    ),
+    TrialKind(
+        name="integrated_pass",
+        target=_F + "field_pass",
+        metrics=_COMMIT_METRICS,
+        params={"scenario": "scenarios/integrated_pass.toml", "commitment": "integrated_pass"},
+        open_prefixes=_SET,
+        behaviours={"pass": "behaviours/integrated_pass.rb", **_POLICIES},
+        doc="The integrated pass (four robots, the kicker picks its partner) on the field.",
+    ),
+    TrialKind(
+        name="firsthome",
+        target=_F + "firsthome",
+        metrics=_COMMIT_METRICS,
+        params={"scenario": "scenarios/firsthome.toml", "commitment": "firsthome"},
+        open_prefixes=_SET,
+        behaviours={"firsthome": "behaviours/firsthome.rb", **_POLICIES},
+        doc="FirstHome rounds on the field (Tables 6.5/6.6).",
+    ),
+    TrialKind(
+        name="still_ball_velocity",
+        target=_F + "still_ball_velocity",
+        metrics=_VELOCITY_METRICS,
+        params={
+            "scenario": "experiments/scenarios/fig92_still_ball.toml",
+            "robot": "watcher",
+            "estimator": "NA",
+            "robot_speed": 0.0,  # 0: standBy; > 0: goTo past the ball at this top speed
+            "goal_x": 3.5,
+            "path_y": -1.0,
+            "warmup": 0.5,  # s before the window is full
+        },
+        open_prefixes=_SET,
+        doc="Fig 9.2 on the field: the field's own sensing and estimator watching a still ball.",
+    ),
+)
+
 KINDS: dict[str, TrialKind] = {
     k.name: k
     for k in (
@@ -132,6 +239,7 @@ KINDS: dict[str, TrialKind] = {
             doc="The simple pass's joint commitment on the engine over a lossy radio, scripted "
             "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",
         ),
+        *_FIELD_KINDS,
     )
 }
 

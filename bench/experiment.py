@@ -1,0 +1,153 @@
+"""Benchmark of the experiment machinery (issue 5), every figure a ratio measured in this run.
+
+    python bench/experiment.py [--kind pass_protocol] [--trials 10000] [--quick]
+
+Measures, on the simple pass (the ``pass_protocol`` trial kind: the compiled
+``behaviours/pass.rb`` on the engine over a lossy radio; ``--kind field_pass`` for the
+simple pass on the pymunk field when that kind is available):
+
+1. the process pool on every core, ``--trials`` trials end to end (target <= 60 s);
+2. the pool's speed-up on 2 workers over the serial executor, same trials (>= 1.7x);
+3. Dask on a LocalCluster against the pool on 1,000 trials (<= 1.3x), both executors
+   started and warmed up first (what a long sweep sees); the cold figure, cluster
+   start-up included, is printed too.
+
+Every run goes through :func:`runtime.sweep.run_experiment` (planning, batching,
+Parquet streaming, manifest), not a bare loop, so the figures are what users get.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from relbeh_dsl.cli.cmd_experiment import compile_behaviours  # noqa: E402
+from runtime.sweep.executors import DaskExecutor, PoolExecutor, SerialExecutor  # noqa: E402
+from runtime.sweep.runner import run_experiment  # noqa: E402
+from runtime.sweep.spec import parse_spec  # noqa: E402
+
+
+def _spec(kind: str, trials: int, name: str):
+    data = {
+        "name": name,
+        "title": f"bench {name}",
+        "kind": kind,
+        "trials": trials,
+        "seed": 4242,
+        "params": {"loss": 0.1} if kind == "pass_protocol" else {},
+    }
+    return parse_spec(data)
+
+
+def _timed(spec, executor, modules, out: Path) -> float:
+    t0 = time.perf_counter()
+    result = run_experiment(spec, out, pool=executor, modules=modules)
+    elapsed = time.perf_counter() - t0
+    assert result.ran == spec.trials and result.errors == 0, result.as_dict()
+    return elapsed
+
+
+def _fmt(times: list[float]) -> str:
+    return "[" + ", ".join(f"{t:.2f}" for t in times) + "] s"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--kind", default="pass_protocol")
+    ap.add_argument("--trials", type=int, default=10_000)
+    ap.add_argument("--speedup-trials", type=int, default=2_000)
+    ap.add_argument("--dask-trials", type=int, default=1_000)
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="a tenth of every size (smoke test)")
+    args = ap.parse_args()
+    if args.quick:
+        args.trials //= 10
+        args.speedup_trials //= 10
+        args.dask_trials //= 10
+    probe = _spec(args.kind, 1, "probe")
+    modules = compile_behaviours(probe, ROOT / "experiments" / "bench.toml")
+    tmp = Path(tempfile.mkdtemp(prefix="relbeh-bench-"))
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    figures: list[tuple[str, float, str, bool]] = []
+
+    serial = SerialExecutor()
+    pool2 = PoolExecutor(2)
+    _timed(_spec(args.kind, 20, "warm-serial"), serial, modules, tmp / "w0")
+    _timed(_spec(args.kind, 40, "warm-pool"), pool2, modules, tmp / "w1")
+
+    # Interleaved repetitions, best of each: other engineers share these 2 cores, and the
+    # minimum is the run least disturbed by them.
+    serial_times, pool_times = [], []
+    for rep in range(args.reps):
+        serial_times.append(
+            _timed(
+                _spec(args.kind, args.speedup_trials, f"s{rep}"), serial, modules, tmp / f"s{rep}"
+            )
+        )
+        pool_times.append(
+            _timed(
+                _spec(args.kind, args.speedup_trials, f"p{rep}"), pool2, modules, tmp / f"p{rep}"
+            )
+        )
+    t_serial, t_pool2 = min(serial_times), min(pool_times)
+    speedup = t_serial / t_pool2
+    print(
+        f"serial: {args.speedup_trials} trials, best of {args.reps}: {t_serial:.2f} s "
+        f"({1000 * t_serial / args.speedup_trials:.2f} ms/trial); all {_fmt(serial_times)}"
+    )
+    print(f"pool x2: best {t_pool2:.2f} s; all {_fmt(pool_times)}")
+    figures.append(("pool(2) speed-up over serial", speedup, ">= 1.7x", speedup >= 1.7))
+    pool2.close()
+
+    t0 = time.perf_counter()
+    pool = PoolExecutor()  # every core
+    _timed(_spec(args.kind, args.trials, "big"), pool, modules, tmp / "big")
+    t_big_total = time.perf_counter() - t0
+    print(
+        f"pool x{pool.workers}: {args.trials} trials in {t_big_total:.2f} s (pool start included)"
+    )
+    limit = 60.0 * args.trials / 10_000
+    figures.append(
+        (
+            f"{args.trials} trials with the pool / {limit:.0f} s budget",
+            t_big_total / limit,
+            "<= 1.0",
+            t_big_total <= limit,
+        )
+    )
+
+    t_pool_1k = _timed(_spec(args.kind, args.dask_trials, "pool1k"), pool, modules, tmp / "p1k")
+    pool.close()
+    t0 = time.perf_counter()
+    dask = DaskExecutor("local", pool.workers)
+    t_start = time.perf_counter() - t0
+    t_dask_first = _timed(_spec(args.kind, 20, "warm-dask"), dask, modules, tmp / "wd")
+    t_dask = _timed(_spec(args.kind, args.dask_trials, "dask1k"), dask, modules, tmp / "d1k")
+    dask.close()
+    ratio = t_dask / t_pool_1k
+    cold = (t_start + t_dask_first + t_dask) / t_pool_1k
+    print(
+        f"pool: {args.dask_trials} trials in {t_pool_1k:.2f} s; dask LocalCluster: {t_dask:.2f} s "
+        f"(cluster start {t_start:.2f} s, first batch {t_dask_first:.2f} s)"
+    )
+    figures.append(("dask LocalCluster / pool, warm", ratio, "<= 1.3x", ratio <= 1.3))
+    figures.append(("dask LocalCluster / pool, cold (start-up included)", cold, "(info)", True))
+
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
+    print()
+    print(f"{'figure':58s} {'ratio':>8s}  target")
+    for name, value, target, ok in figures:
+        print(f"{name:58s} {value:8.2f}  {target:8s} {'PASS' if ok else 'FAIL'}")
+    return 0 if all(ok for *_, ok in figures) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

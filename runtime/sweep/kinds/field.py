@@ -1,0 +1,263 @@
+"""Trial kinds on the simulated field: the Chapter 8 set-ups and the full behaviours.
+
+Each kind runs one scenario file (``scenarios/*.toml``, by the field engineer) with
+:func:`runtime.scenario.run_scenario`, applying the trial's ``set.<key>`` parameters as
+``--set key=value`` overrides, and turns the run into the thesis' measures:
+
+* ``aim_and_pass`` (Tables 8.2/8.3): failed, time of the kick, signed error at the
+  target (+ over-turned, - under-turned), absolute error;
+* ``intercept`` (Table 8.4) and ``stationary_ball`` (Table 8.5): success (the robot
+  ends holding the ball), and whether it bumped the ball away, missed it first, or
+  took it cleanly;
+* ``field_pass``, ``integrated_pass``, ``firsthome``: the whole commitment on the field:
+  both robots done, the ball received, time;
+* ``still_ball_velocity`` (Fig 9.2): the velocity a robot's own sensing estimates for a
+  ball that does not move, robot still or driving past it.
+
+Parsed scenarios and compiled rules are cached per process (pure data, no run state).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from runtime.engine import RuleBook
+from runtime.scenario import Scenario, load_scenario, run_scenario
+
+_BOOK = RuleBook()
+_CONTACT = 0.33 + 0.12  # robot radius + ball radius + margin: the ball is at the robot
+_AWAY = 0.6  # ... and has left it again
+
+
+def _root() -> Path:
+    return Path(__file__).resolve().parents[3]
+
+
+@cache
+def _scenario(path: str) -> Scenario:
+    p = Path(path)
+    if not p.is_absolute() and not p.exists():
+        p = _root() / path
+    return load_scenario(p, check_files=False)
+
+
+def _toml(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
+
+
+def overrides(params: dict[str, Any]) -> list[str]:
+    """The trial's ``set.<key>`` parameters as scenario ``--set`` overrides (sorted)."""
+    return [f"{k[4:]}={_toml(v)}" for k, v in sorted(params.items()) if k.startswith("set.")]
+
+
+def _run(params: dict[str, Any], seed: int, extra: list[str] = (), **kw: Any):
+    modules = list(params.get("_modules", {}).values())
+    sc = _scenario(str(params["scenario"]))
+    return run_scenario(
+        sc, seed, [*overrides(params), *extra], modules=modules, rulebook=_BOOK, **kw
+    )
+
+
+# --------------------------------------------------------------------------- aimAndPass
+
+
+def aim_and_pass(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Tables 8.2/8.3: turn with the ball to a target behind, then kick."""
+    res = _run(params, seed)
+    kicks = res.outcome["kicks"]
+    lost = res.outcome["events"].get("lost", 0) > 0
+    if not kicks:
+        return {
+            "failed": True,
+            "kicked": False,
+            "lost_ball": lost,
+            "time_s": math.nan,
+            "error_cm": math.nan,
+            "abs_error_cm": math.nan,
+            "over_turned": False,
+            "under_turned": False,
+        }
+    k = kicks[0]
+    err = 100.0 * float(k.get("error", math.nan))
+    return {
+        "failed": False,
+        "kicked": True,
+        "lost_ball": lost,
+        "time_s": float(k["t"]),
+        "error_cm": err,
+        "abs_error_cm": abs(err),
+        "over_turned": err > 0,
+        "under_turned": err < 0,
+    }
+
+
+# --------------------------------------------------------------------------- intercept
+
+
+def _ball_story(res: Any, robot: str) -> tuple[bool, bool, bool]:
+    """(success, bumped, missed) of one robot going for the ball (Table 8.4 classes)."""
+    events = res.events
+    first_capture = next(
+        (e for e in events if e["kind"] == "captured" and e["robot"] == robot), None
+    )
+    t_cap = first_capture["t"] if first_capture else math.inf
+    bumped = any(
+        e["kind"] == "bumped" and e["robot"] == robot and e.get("front") and e["t"] < t_cap
+        for e in events
+    )
+    success = res.outcome["holder"] == robot
+    # a miss: the ball came to the robot and left again, untouched, before any capture
+    missed, near = False, False
+    for fr in res.frames:
+        if fr["t"] >= t_cap:
+            break
+        bx, by = fr["ball"]
+        me = next(r for r in fr["robots"] if r[0] == robot)
+        d = math.hypot(bx - me[1], by - me[2])
+        if d < _CONTACT:
+            near = True
+        elif near and d > _AWAY:
+            missed = True
+            break
+    return success, bumped, missed
+
+
+def _classify(success: bool, bumped: bool, missed: bool) -> dict[str, Any]:
+    # Table 8.4 classes are exclusive: bump first, then miss, else ok
+    cls = "bump" if bumped else ("miss" if (missed or not success) else "ok")
+    return {
+        "success": success,
+        "bump": cls == "bump",
+        "miss": cls == "miss",
+        "ok": cls == "ok",
+        "clean_success": success and cls == "ok",
+        "success_after_bump": success and cls == "bump",
+        "success_after_miss": success and cls == "miss",
+        "failed": not success,
+        "failed_bump": not success and cls == "bump",
+        "failed_miss": not success and cls == "miss",
+    }
+
+
+def intercept(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Table 8.4 (and 8.5 with the stationary scenario): go for the ball."""
+    robot = str(params["robot"])
+    extra = [f"robots.{robot}.primitive.name={_toml(str(params['primitive']))}"]
+    res = _run(params, seed, extra, record=True)
+    success, bumped, missed = _ball_story(res, robot)
+    cap = res.outcome["first_capture"]
+    return {
+        **_classify(success, bumped, missed),
+        "time_s": float(cap["t"]) if success and cap else math.nan,
+        "ball_out": bool(res.outcome["ball_out"]),
+    }
+
+
+# --------------------------------------------------------------------------- full behaviours
+
+
+def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    res = _run(params, seed)
+    name = str(params["commitment"])
+    ends = [e for e in res.ends if e["commitment"] == name]
+    first_instance = ends[0]["instance"] if ends else None
+    mine = [e for e in ends if e["instance"] == first_instance]
+    outcomes = {e["robot"]: e["outcome"] for e in mine}
+    done = len(outcomes) >= 2 and all(o == "done" for o in outcomes.values())
+    agree = len(outcomes) >= 2 and len(set(outcomes.values())) == 1
+    started = min((e["started"] for e in mine), default=math.nan)
+    ended = max((e["t"] for e in mine), default=math.nan)
+    events = res.events
+    kick = next((e for e in events if e["kind"] == "kicked"), None)
+    received = bool(
+        kick
+        and any(
+            e["kind"] == "captured" and e["robot"] != kick["robot"] and e["t"] > kick["t"]
+            for e in events
+        )
+    )
+    return {
+        "committed": bool(mine),
+        "done": done,
+        "agreement": agree,
+        "kicked": kick is not None,
+        "received": received,
+        "success": done and (received if params.get("needs_ball", True) else True),
+        "time_s": ended - started if mine else math.nan,
+        "lost_contact": any(e["reason"] == "lost_contact" for e in mine),
+        "messages_per_s": sum(v.get("sent", 0) for v in res.summary.radio.values())
+        / max(res.t_end, 1e-9),
+    }
+
+
+def field_pass(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """The simple or integrated pass on the field, from request to both ends."""
+    return _commitment_run(params, seed)
+
+
+def firsthome(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """FirstHome rounds (Tables 6.5/6.6): both home, the commitment done for both."""
+    return _commitment_run({**params, "needs_ball": False}, seed)
+
+
+# --------------------------------------------------------------------------- Fig 9.2
+
+
+def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Fig 9.2: the estimated speed of a still ball, robot still or driving past it."""
+    from runtime.engine import Simulation
+    from runtime.field.run import build_specs, build_world, radio_config
+    from runtime.scenario import with_overrides
+
+    speed = float(params["robot_speed"])
+    robot = str(params["robot"])
+    extra = [f"estimation.method={_toml(str(params['estimator']))}"]
+    if speed > 0:
+        extra += [
+            f"robots.{robot}.primitive.name={_toml('goTo')}",
+            f"robots.{robot}.primitive.args=[[{float(params['goal_x'])}, "
+            f"{float(params['path_y'])}]]",
+            f"physics.robot.max_speed={speed}",
+        ]
+    sc = with_overrides(_scenario(str(params["scenario"])), [*overrides(params), *extra])
+    engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
+    world = build_world(sc, world_seed)
+    sim = Simulation(
+        world,
+        build_specs(sc, []),
+        radio_config(sc),
+        engine_seed,
+        1.0 / sc.decision_rate,
+        rulebook=_BOOK,
+    )
+    speeds, moving = [], []
+    warmup = float(params["warmup"])
+    while sim.now < sc.duration - 1e-9:
+        sim.step()
+        if sim.now <= warmup:
+            continue
+        bb = sim.blackboard(robot)
+        if bb.get("ball.visible"):
+            speeds.append(float(bb.get("ball.speed", math.nan)))
+            moving.append(bool(bb.get("ball.moving")))
+    s = np.asarray([v for v in speeds if math.isfinite(v)])
+    if s.size == 0:
+        raise ValueError("the robot never saw the ball")
+    return {
+        "mean_speed": float(s.mean()),
+        "rms_speed": float(np.sqrt(np.mean(s * s))),
+        "p95_speed": float(np.quantile(s, 0.95)),
+        "max_speed": float(s.max()),
+        "moving_fraction": float(np.mean(moving)),
+        "samples": int(s.size),
+    }

@@ -1,0 +1,95 @@
+"""The field trial kinds measure what the thesis' tables count (small, capped runs).
+
+Every run here is one scenario to its stop rule (the scenarios cap their duration at
+8.4-30 s of simulated time), a few milliseconds of wall time each.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from sweep_helpers import ROOT
+
+from relbeh_dsl.compiler import compile_file
+from runtime.sweep.kinds import get_kind
+from runtime.sweep.kinds.field import overrides
+
+
+def _runner(kind_name: str):
+    kind = get_kind(kind_name)
+    fn = kind.resolve()
+    modules = {a: compile_file(ROOT / p).module for a, p in kind.behaviours.items()}
+
+    def run(seeds, **over):
+        params = {**kind.params, **over}
+        if modules:
+            params["_modules"] = modules
+        return [fn(dict(params), s) for s in seeds]
+
+    return run
+
+
+def test_overrides_are_scenario_set_strings() -> None:
+    got = overrides({"set.noise.enabled": False, "set.radio.loss": 0.2, "x": 1, "set.a.b": "NA"})
+    assert got == ['a.b="NA"', "noise.enabled=false", "radio.loss=0.2"]
+
+
+def test_aim_and_pass_error_sign_and_ground_truth_determinism() -> None:
+    run = _runner("aim_and_pass")
+    rows = run(range(6))
+    for r in rows:
+        assert r["kicked"] != r["failed"]
+        if r["kicked"]:
+            assert r["over_turned"] == (r["error_cm"] > 0)
+            assert r["under_turned"] == (r["error_cm"] < 0)
+            assert r["abs_error_cm"] == pytest.approx(abs(r["error_cm"]))
+            assert 1.0 < r["time_s"] < 10.0
+    # without sensing noise every seed turns the same way: the run is the physics alone
+    truth = run(range(3), **{"set.noise.enabled": False})
+    assert truth[0] == truth[1] == truth[2]
+    assert len({r["error_cm"] for r in rows}) > 1  # with noise, trials differ
+
+
+def test_intercept_classes_are_exclusive_and_consistent() -> None:
+    run = _runner("intercept")
+    rows = run(range(12))
+    for r in rows:
+        assert r["bump"] + r["miss"] + r["ok"] == 1
+        assert r["success"] != r["failed"]
+        assert r["clean_success"] == (r["success"] and r["ok"])
+        assert r["failed_bump"] == (r["failed"] and r["bump"])
+        assert math.isnan(r["time_s"]) != r["success"]
+    assert any(r["success"] for r in rows)
+
+
+def test_stationary_ball_getclose2ball_without_noise_is_clean() -> None:
+    run = _runner("intercept")
+    rows = run(
+        range(2),
+        scenario="scenarios/ch8_stationary.toml",
+        primitive="getClose2Ball",
+        **{"set.noise.enabled": False},
+    )
+    assert all(r["clean_success"] for r in rows)
+
+
+def test_still_ball_velocity_is_zero_only_without_noise() -> None:
+    run = _runner("still_ball_velocity")
+    truth = run(range(2), **{"set.noise.enabled": False})
+    assert all(r["max_speed"] < 1e-9 and r["moving_fraction"] == 0.0 for r in truth)
+    noisy = run(range(3))
+    assert all(r["mean_speed"] > 0.05 for r in noisy)
+    assert all(r["samples"] > 50 for r in noisy)
+
+
+def test_full_pass_succeeds_once_the_bottlenecks_are_removed() -> None:
+    run = _runner("field_pass")
+    ideal = run(range(2), **{"set.physics.kicker.controlled": True, "set.noise.enabled": False})
+    assert all(r["success"] and r["done"] and r["received"] and r["agreement"] for r in ideal)
+    assert all(r["messages_per_s"] > 0 for r in ideal)
+
+
+def test_firsthome_round_completes() -> None:
+    rows = _runner("firsthome")(range(2))
+    assert all(r["success"] and r["agreement"] and r["time_s"] > 0 for r in rows)
