@@ -91,7 +91,7 @@ class RobotPhysics(_Config):
 class BallPhysics(_Config):
     radius: Annotated[Length, Field(gt=0)] = 0.11
     mass: Annotated[float, Field(gt=0)] = 0.43
-    rolling_decel: Annotated[Accel, Field(ge=0)] = 0.4
+    rolling_decel: Annotated[Accel, Field(ge=0)] = 0.3
     wall_restitution: Annotated[float, Field(ge=0, le=1)] = 0.6
 
 
@@ -135,11 +135,18 @@ class PhysicsConfig(_Config):
 
 
 class NoiseConfig(_Config):
-    """Vision and self-localisation error. ``enabled = false`` gives ground truth."""
+    """Vision and self-localisation error. ``enabled = false`` is perfect perception:
+    no noise, dropout, latency or localisation error, the ball seen all round within
+    ``vision_range``."""
 
     enabled: bool = True
     vision_rate: Annotated[Rate, Field(gt=0)] = 20.0
     vision_range: Annotated[Length, Field(gt=0)] = 6.0
+    #: a frame reaches the world model this long after it was taken
+    vision_latency: Annotated[Duration, Field(ge=0)] = 0.1
+    front_fov: Annotated[Angle, Field(ge=0)] = math.radians(30)
+    omni_range: Annotated[Length, Field(ge=0)] = 2.5
+    omni_sigma_factor: Annotated[float, Field(ge=1)] = 2.0
     #: ball position sigma: base + per metre of distance + per m/s and rad/s of own motion
     ball_sigma: Annotated[Length, Field(ge=0)] = 0.015
     ball_sigma_per_m: Annotated[float, Field(ge=0)] = 0.015

@@ -128,6 +128,7 @@ class Physics:
         self.holder: str | None = None
         self._hold: pymunk.PivotJoint | None = None
         self._pending_capture: str | None = None
+        self._anchor = (self._mouth, 0.0)
         self._out = not geometry.inside(*ball_position, margin=-bp.radius)
         self._last_kick: tuple[str, float] | None = None
         space.on_collision(ROBOT, BALL, begin=self._robot_ball_begin)
@@ -350,37 +351,29 @@ class Physics:
         self._capture(rid, event=False)
 
     def _capture(self, rid: str, event: bool = True) -> None:
+        """Hold the ball where it met the springs (a pivot of limited force)."""
         self._pending_capture = None
         if self.holder is not None:
             return
         body = self.robots[rid].body
-        joint = pymunk.PivotJoint(body, self.ball, (self._mouth, 0.0), (0.0, 0.0))
+        lx, ly = body.world_to_local(self.ball.position)
+        n = math.hypot(lx, ly) or 1.0
+        self._anchor = (lx * self._mouth / n, ly * self._mouth / n)
+        joint = pymunk.PivotJoint(body, self.ball, self._anchor, (0.0, 0.0))
         joint.max_force = self.config.capture.hold_force
         joint.collide_bodies = False
         self.space.add(joint)
         self._hold, self.holder = joint, rid
-        a = body.angle
-        bx, by = self.ball.position
-        d0 = math.hypot(
-            bx - body.position.x - self._mouth * math.cos(a),
-            by - body.position.y - self._mouth * math.sin(a),
-        )
-        self._allow = max(self.config.capture.release_distance, d0 + 0.01)
         if event:
             bx, by = self.ball.position
             self.events.append(BallEvent(self.t, "captured", rid, bx, by))
 
     def _check_hold(self) -> None:
         body = self.robots[self.holder].body
-        a = body.angle
-        mx = body.position.x + self._mouth * math.cos(a)
-        my = body.position.y + self._mouth * math.sin(a)
+        mx, my = body.local_to_world(self._anchor)
         bx, by = self.ball.position
-        d = math.hypot(bx - mx, by - my)
-        if d > self._allow:
+        if math.hypot(bx - mx, by - my) > self.config.capture.release_distance:
             self._release(event="lost")
-        else:  # the joint pulls a ball caught off-centre in; the tolerance follows it
-            self._allow = max(self.config.capture.release_distance, min(self._allow, d + 0.01))
 
     def _release(self, event: str | None) -> None:
         if self._hold is not None:

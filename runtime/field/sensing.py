@@ -6,7 +6,9 @@
   position is consistently off for seconds, not jittering around the truth.
 * **Vision** (§7.3.3): about ``vision_rate`` ball samples a second, measured relative to
   the robot with a sigma that grows with the distance and with the robot's own speed and
-  turn rate, dropped with probability ``dropout``, invisible beyond ``vision_range``.
+  turn rate, dropped with probability ``dropout``. The front camera sees within
+  ``front_fov`` of the heading up to ``vision_range``; the omni-directional camera sees
+  all round, but only up to ``omni_range`` and ``omni_sigma_factor`` times noisier.
   The relative measurement is put on the field with the *believed* pose, so the
   localisation error moves the observed ball too: a still ball appears to move while the
   robot moves (Fig 9.2).
@@ -124,7 +126,9 @@ class Sensor:
         nz = self.noise
         bx, by, bvx, bvy = ball
         px, py, ph = believed
-        while self.next_sample <= now + 1e-9:
+        # a frame is seen this long after it is shot (perfect perception: at once)
+        horizon = now - (nz.vision_latency if nz.enabled else 0.0) + 1e-9
+        while self.next_sample <= horizon:
             ts = self.next_sample
             self.next_sample = ts + self.period
             back = now - ts
@@ -137,6 +141,11 @@ class Sensor:
                 continue
             c, s = math.cos(th), math.sin(th)
             lx, ly = c * rx + s * ry, -s * rx + c * ry  # in the robot frame
+            # the front camera sees within its field of view; the omni camera all round
+            # but only near and less precisely (§7.3.3: two cameras, fused)
+            front = lx > 0.0 and abs(math.atan2(ly, lx)) <= nz.front_fov
+            if not front and dist > nz.omni_range and nz.enabled:
+                continue
             sigma = 0.0
             if nz.enabled:
                 if self.stream.uniform() < nz.dropout:
@@ -147,7 +156,7 @@ class Sensor:
                     + nz.ball_sigma_per_m * dist
                     + nz.ball_sigma_per_speed * speed
                     + nz.ball_sigma_per_turn * abs(truth.w)
-                )
+                ) * (1.0 if front else nz.omni_sigma_factor)
                 lx += sigma * self.stream.normal()
                 ly += sigma * self.stream.normal()
             # back onto the field with the believed pose (at the sample time)

@@ -104,7 +104,9 @@ class FieldPrimitive:
 
     def ball_lost(self, now: float) -> bool:
         """The ball has been out of sight for too long, or is seen off the field."""
-        if self.bb.age("ball.position", now) > self.handle.control.ball_lost_timeout:
+        entry = self.bb.entry("ball.position")
+        seen = self.started_at if entry is None else max(entry.stamp, self.started_at or 0.0)
+        if now - (seen if seen is not None else now) > self.handle.control.ball_lost_timeout:
             return True
         pos = self.bb.get("ball.position")
         return pos is not None and not self.handle.in_field(pos)

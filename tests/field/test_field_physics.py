@@ -23,7 +23,7 @@ def test_ball_rolls_with_constant_deceleration():
     p = _phys(ball=(-3.0, 0.0), vel=(1.2, 0.0))
     _steps(p, 4.0)
     travelled = p.ball.position.x + 3.0
-    assert travelled == pytest.approx(1.2**2 / (2 * 0.4), rel=0.03)
+    assert travelled == pytest.approx(1.2**2 / (2 * p.config.ball.rolling_decel), rel=0.03)
     assert abs(p.ball.velocity) < 1e-6
 
 

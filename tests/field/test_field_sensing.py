@@ -14,7 +14,7 @@ from runtime.field.sensing import Sensor, Truth
 
 
 def _errors(dist, speed=0.0, turn=0.0, n=400, **noise):
-    cfg = NoiseConfig(dropout=0.0, pose_sigma=0.0, heading_sigma=0.0, **noise)
+    cfg = NoiseConfig(dropout=0.0, pose_sigma=0.0, heading_sigma=0.0, vision_latency=0.0, **noise)
     s = Sensor(cfg, EstimationConfig(), np.random.default_rng(5))
     truth = Truth(0.0, 0.0, 0.0, speed, 0.0, turn)
     out = []
@@ -114,3 +114,27 @@ def test_team_mates_positions_over_the_world_channel_arrive_late():
         if k == 0:
             assert set(bbs["a"].get("team.positions")) == {"a"}
     assert bbs["a"].get("team.positions")["b"] == pytest.approx((1.0, 0.0))
+
+
+def _seen_count(ball, heading=0.0, **noise):
+    cfg = NoiseConfig(dropout=0.0, **noise)
+    s = Sensor(cfg, EstimationConfig(), np.random.default_rng(1))
+    return sum(
+        s.sample_ball(Truth(0, 0, heading, 0, 0, 0), (0, 0, heading), (*ball, 0.0, 0.0), 0.1 * k)
+        for k in range(1, 11)
+    )
+
+
+def test_front_camera_sees_far_ahead_omni_camera_only_near_behind():
+    assert _seen_count((4.0, 0.0), omni_range=2.5) > 0  # ahead, in the front camera's view
+    assert _seen_count((-4.0, 0.0), omni_range=2.5) == 0  # behind and beyond the omni range
+    assert _seen_count((-2.0, 0.0), omni_range=2.5) > 0  # behind but near: the omni camera
+
+
+def test_vision_latency_delays_what_the_robot_knows():
+    cfg = NoiseConfig(vision_latency=0.1, dropout=0.0)
+    s = Sensor(cfg, EstimationConfig(), np.random.default_rng(1))
+    s.sample_ball(Truth(0, 0, 0, 0, 0, 0), (0, 0, 0), (1.0, 0.0, 0.0, 0.0), 0.05)
+    assert s.last_seen == -math.inf  # the frame shot at t = 0 is not in yet
+    s.sample_ball(Truth(0, 0, 0, 0, 0, 0), (0, 0, 0), (1.0, 0.0, 0.0, 0.0), 0.2)
+    assert s.last_seen == pytest.approx(0.1)
