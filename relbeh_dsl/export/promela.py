@@ -29,6 +29,7 @@ from relbeh_dsl.verify.model import (
     R_SWITCH,
     CheckOptions,
     JointModel,
+    ModelError,
 )
 
 #: Properties encoded as assertions.
@@ -57,18 +58,23 @@ def _pairs_expr(s: str, k: str, pairs: Iterable[tuple[int, int]]) -> str:
     return "(" + " || ".join(items) + ")" if items else "0"
 
 
-def to_promela(commitment: ir.Commitment, options: CheckOptions | None = None) -> str:
-    """The Promela text of ``commitment``'s joint model under ``options``.
+def to_promela(
+    commitment: ir.Commitment, options: CheckOptions | None = None, *, loss: int | None = None
+) -> str:
+    """The Promela text of ``commitment``'s joint model under ``options``
+    (or ``CheckOptions(loss=loss)`` when only ``loss`` is given).
 
     Raises :class:`relbeh_dsl.verify.ModelError` for commitments the model does not
     cover (not two roles).
     """
-    m = JointModel(commitment, options or CheckOptions())
+    if options is None:
+        options = CheckOptions(loss=loss if loss is not None else 0)
+    m = JointModel(commitment, options)
     o = m.options
     T = m.timers
     N = m.N
     if m.heard_cap + 4 > 250 or T.repeat > 250:
-        raise ValueError("timers too long for the Promela model's byte counters; raise --tick")
+        raise ModelError("timers too long for the Promela model's byte counters; raise --tick")
     roles = m.roles
     reach = {s: m.reach[s] for s in range(N)}
     loop_mask = sum(1 << s for s in m.LOOP)

@@ -1,0 +1,231 @@
+"""``relbeh check FILE... [--loss L] [--dup] [--reorder] [--crash] [--max-states N]
+[--tick S] [--tolerance] [--save-trace PATH] [--output-format text|json]``.
+
+Exhaustive verification of every commitment of every file under message loss
+(:mod:`relbeh_dsl.verify`). Exit 0 when every property is proved, 1 when one is
+violated (or a file does not compile), 2 on a usage or I/O error, when the state budget
+is exceeded (never a silent partial proof) or when a commitment cannot be modelled.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from relbeh_dsl.cli.common import (
+    EXIT_OK,
+    EXIT_PROBLEMS,
+    EXIT_USAGE,
+    OutputFormat,
+    emit_json,
+    usage_error,
+    write_atomic,
+)
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    def check(
+        files: list[str] = typer.Argument(..., help=".rb files to verify"),
+        loss: int = typer.Option(
+            1, "--loss", "-L", help="at most L consecutive losses per direction"
+        ),
+        dup: bool = typer.Option(False, "--dup", help="messages may be duplicated"),
+        reorder: bool = typer.Option(
+            False, "--reorder", help="messages may arrive late / out of order"
+        ),
+        crash: bool = typer.Option(
+            False, "--crash", help="one robot may crash (go silent for good)"
+        ),
+        max_states: int = typer.Option(
+            2_000_000, "--max-states", help="state budget per commitment"
+        ),
+        tick: float = typer.Option(0.1, "--tick", help="decision period in seconds"),
+        tolerance: bool = typer.Option(
+            False,
+            "--tolerance",
+            help="print the largest L each property survives and the timer minima",
+        ),
+        commitment: str | None = typer.Option(
+            None, "--commitment", "-c", help="only this commitment"
+        ),
+        save_trace: str | None = typer.Option(
+            None,
+            "--save-trace",
+            help="write the first counterexample (JSON) here, for `relbeh run --from-trace`",
+        ),
+        output_format: OutputFormat = typer.Option(
+            OutputFormat.text, "--output-format", help="text or json"
+        ),
+    ) -> None:
+        """Prove every commitment sound under loss, or print the shortest run where it breaks."""
+        if loss < 0:
+            raise typer.Exit(usage_error("--loss must be >= 0", output_format))
+        if not tick > 0:
+            raise typer.Exit(usage_error("--tick must be > 0", output_format))
+        if max_states < 1:
+            raise typer.Exit(usage_error("--max-states must be >= 1", output_format))
+        from relbeh_dsl.verify import CheckOptions
+
+        opts = CheckOptions(
+            loss=loss, dup=dup, reorder=reorder, crash=crash, max_states=max_states, tick=tick
+        )
+        raise typer.Exit(_run(files, opts, tolerance, commitment, save_trace, output_format))
+
+
+def _run(
+    files, opts, tolerance: bool, only: str | None, save_trace: str | None, fmt: OutputFormat
+) -> int:
+    from relbeh_dsl.cli.files import all_diagnostics, compile_paths, report
+    from relbeh_dsl.diagnostics import Severity, render_text
+    from relbeh_dsl.verify import check_commitment
+    from relbeh_dsl.verify import tolerance as tolerance_search
+
+    outcomes = compile_paths(files)
+    if any(o.result is None or not o.result.ok for o in outcomes):
+        return report(outcomes, fmt, strict=False)
+    sources: dict[str, str] = {}
+    for o in outcomes:
+        sources.update(o.result.sources)
+    diags = list(all_diagnostics(outcomes))
+    results: list[tuple[str, Any]] = []
+    found = False
+    for o in outcomes:
+        module = o.result.module
+        for c in module.commitments:
+            if only is not None and c.name != only:
+                continue
+            found = True
+            if tolerance:
+                results.append((o.path, tolerance_search(c, opts)))
+            else:
+                res = check_commitment(c, opts, o.path)
+                diags.extend(res.diagnostics)
+                results.append((o.path, res))
+    if only is not None and not found:
+        return usage_error(f"no commitment '{only}' in the given files", fmt)
+    if tolerance:
+        code = EXIT_OK if all(t.complete for _, t in results) else EXIT_USAGE
+        if fmt is OutputFormat.json:
+            emit_json(
+                {
+                    "ok": code == EXIT_OK,
+                    "tolerance": [dict(file=f, **t.to_json()) for f, t in results],
+                }
+            )
+        else:
+            for f, t in results:
+                sys.stdout.write(_tolerance_text(f, t))
+            if code != EXIT_OK:
+                sys.stderr.write(
+                    "relbeh: error: state budget exceeded during the tolerance search\n"
+                )
+        return code
+    unmodelled = any(p.status == "not applicable" for _, r in results for p in r.properties)
+    budget = any(not r.complete for _, r in results)
+    violated = any(r.violated for _, r in results)
+    code = EXIT_USAGE if (budget or unmodelled) else EXIT_PROBLEMS if violated else EXIT_OK
+    if save_trace:
+        doc = _first_trace(results)
+        if doc is not None:
+            try:
+                write_atomic(Path(save_trace), json.dumps(doc, indent=1) + "\n")
+            except OSError as exc:
+                return usage_error(f"cannot write {save_trace}: {exc.strerror or exc}", fmt)
+    if fmt is OutputFormat.json:
+        emit_json(
+            {
+                "ok": code == EXIT_OK,
+                "results": [dict(file=f, **r.to_json()) for f, r in results],
+                "diagnostics": [d.to_json() for d in diags],
+            }
+        )
+        return code
+    for f, r in results:
+        sys.stdout.write(_result_text(f, r))
+    for d in diags:
+        if d.severity in (Severity.ERROR, Severity.WARNING):
+            sys.stderr.write(render_text(d, sources.get(d.file)) + "\n")
+    if not results:
+        sys.stdout.write("no commitment to check\n")
+    return code
+
+
+def _opts_text(o) -> str:
+    bits = [f"loss <= {o.loss if o.loss is not None else 'any'}"]
+    bits += [
+        name for name, on in (("dup", o.dup), ("reorder", o.reorder), ("crash", o.crash)) if on
+    ]
+    return ", ".join(bits) + f", tick {o.tick:g}s"
+
+
+def _result_text(file: str, r) -> str:
+    from relbeh_dsl.verify.properties import TITLES
+    from relbeh_dsl.verify.trace import render_text as trace_text
+
+    out = [
+        f"{r.commitment} ({file}; {_opts_text(r.options)}): {r.states} states, "
+        f"{r.transitions} transitions, depth {r.depth}, {r.seconds:.2f}s"
+        + ("" if r.complete else " -- STATE BUDGET EXCEEDED, not a proof")
+    ]
+    for p in r.properties:
+        length = f" ({p.length} ticks)" if p.length is not None else ""
+        out.append(f"  {p.status:<14} {p.name:<13} {TITLES.get(p.name, '')}: {p.message}{length}")
+    for p in r.violated:
+        if p.trace:
+            out.append(f"  counterexample for {p.name} ({p.length} ticks):")
+            out.append(trace_text(p.trace))
+    verdict = (
+        "all proved"
+        if r.ok
+        else ("NOT PROVED" if not r.complete else f"{len(r.violated)} violated")
+    )
+    out.append(f"  => {verdict}")
+    return "\n".join(out) + "\n"
+
+
+def _tolerance_text(file: str, t) -> str:
+    out = [f"{t.commitment} ({file}): tolerance ({t.checks} checks, {t.seconds:.1f}s)"]
+    for name, val in t.largest_loss.items():
+        v = (
+            "fails even without loss"
+            if val == -1
+            else ("any loss" if val == "any" else f"L <= {val}")
+        )
+        out.append(f"  {name:<13} largest loss: {v}")
+    L = t.options.loss
+    ct = f"{t.min_contact_timeout:g}s" if t.min_contact_timeout is not None else "none found"
+    rm = str(t.min_repeat_max) if t.min_repeat_max is not None else "none found"
+    out.append(
+        f"  for L = {L}: smallest contact.timeout {ct} (spurious), smallest repeat.max {rm} (inform)"
+    )
+    return "\n".join(out) + "\n"
+
+
+def _first_trace(results) -> dict[str, Any] | None:
+    from relbeh_dsl.verify.trace import TRACE_VERSION
+
+    for f, r in results:
+        for p in r.violated:
+            if p.trace:
+                o = r.options
+                return {
+                    "relbeh_trace": TRACE_VERSION,
+                    "file": f,
+                    "commitment": r.commitment,
+                    "property": p.name,
+                    "message": p.message,
+                    "options": {
+                        "loss": o.loss,
+                        "dup": o.dup,
+                        "reorder": o.reorder,
+                        "crash": o.crash,
+                        "tick": o.tick,
+                    },
+                    "ticks": p.trace,
+                }
+    return None
