@@ -40,6 +40,11 @@ behaviour firsthome {
     failed from * when failed
   }
 
+  # Not in the thesis: `relbeh check` found one agent ending in done and the other in
+  # failed with no loss (opposite switches in one tick). done wins: it is only
+  # reached once both agents are home.
+  tiebreak done
+
   # Table 6.5
   table {
     states: gohome, waiting1, waiting2

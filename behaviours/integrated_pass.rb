@@ -17,8 +17,10 @@ behaviour integrated_pass extends pass {
   }
 
   switch {
-    # Table 6.4, done: commitment role is receiver, individual behaviour is intercept
-    done from intercept when me == receiver and behaviour == intercept
+    # Table 6.4, done: commitment role is receiver, individual behaviour is intercept.
+    # Not in the thesis: "and not failed" -- `relbeh check` found the thesis' rule and
+    # `failed` both holding when intercept fails (a conflict: no reaction at all)
+    done from intercept when me == receiver and behaviour == intercept and not failed
   }
 
   # Table 6.3: the receiver goes to its receive position instead of standing by

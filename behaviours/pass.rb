@@ -34,9 +34,18 @@ behaviour pass {
     intercept when me == kicker and behaviour == aimAndPass and ball_kicked
     # Table 6.2: receiver, intercept behaviour done with success
     done from intercept when me == receiver and succeeded(intercept)
-    # Table 6.2: any behaviour failure
-    failed from * when failed
+    # Table 6.2: any behaviour failure. Not in the thesis: split by source, and not
+    # in the tick the ball was kicked -- `relbeh check` found `failed from *` and the
+    # intercept rule holding at once (a conflict, so the kicker would not react)
+    failed from preparing when failed and not ball_kicked
+    failed from intercept when failed
   }
+
+  # Not in the thesis: `relbeh check` found the thesis' rules ending with the kicker in
+  # failed and the receiver in done with no loss at all (both switch in one tick). When
+  # the partners end in opposite states, done wins: done is only reached by the
+  # receiver's successful interception, so the pass did happen.
+  tiebreak done
 
   # Table 6.1
   table {
