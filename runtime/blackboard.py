@@ -12,6 +12,7 @@ shared or class-level one.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 
@@ -23,6 +24,9 @@ def peer_key(sender: str, key: str) -> str:
 class Entry(NamedTuple):
     value: Any
     stamp: float
+
+
+_new_entry = tuple.__new__  # builds an Entry without NamedTuple's Python-level __new__
 
 
 class Blackboard:
@@ -41,13 +45,22 @@ class Blackboard:
         self._global_keys.add(key)
 
     def set(self, key: str, value: Any, stamp: float) -> None:
-        self._data[key] = Entry(value, stamp)
+        """Write ``value`` at time ``stamp`` (queued for broadcast if ``key`` is global)."""
+        self._data[key] = _new_entry(Entry, (value, stamp))
         if key in self._global_keys:
             self._outbox.append((key, value, stamp))
 
+    def set_many(self, items: Mapping[str, Any], stamp: float) -> None:
+        """``set`` every ``key: value`` of ``items`` with one stamp (sensing's bulk write)."""
+        data, glob = self._data, self._global_keys
+        for key, value in items.items():
+            data[key] = _new_entry(Entry, (value, stamp))
+            if key in glob:
+                self._outbox.append((key, value, stamp))
+
     def get(self, key: str, default: Any = None) -> Any:
         entry = self._data.get(key)
-        return default if entry is None else entry.value
+        return default if entry is None else entry[0]
 
     def entry(self, key: str) -> Entry | None:
         return self._data.get(key)

@@ -65,6 +65,9 @@ class VarMsg(NamedTuple):
         return 12 + len(self.sender) + len(self.key) + 8
 
 
+_new_tick = tuple.__new__  # a RobotTick without NamedTuple's Python-level __new__
+
+
 class RuleBook:
     """Compiled commitments and condition compilers, shared across simulations.
 
@@ -202,83 +205,88 @@ class Simulation:
         radio = self.radio
         radio.begin_tick(now, self.dt)
         world = self.world
-        summary = self.summary
+        down_now = radio.is_down
+        deliver = radio.deliver
+        send = radio.send
         for rb in self._robots:
+            rid = rb.id
             rel = rb.rel
-            ctx = rb.ctx
-            if radio.is_down(rb.id):
+            if down_now(rid):
                 if not rb.down:
                     rb.down = True
                     rb.runner.stop()
                     rel.events.append("down")
-                radio.deliver(rb.id, now)  # a crashed robot loses what arrives
+                deliver(rid, now)  # a crashed robot loses what arrives
                 continue
             rb.down = False
-            world.observe(rb.id, rb.bb, now)
+            bb = rb.bb
+            ctx = rb.ctx
+            world.observe(rid, bb, now)
             ctx.now = now
-            for m in radio.deliver(rb.id, now):
-                if type(m) is SyncMsg:
-                    rel.receive(m, now)
-                else:
-                    rb.bb.set(peer_key(m.sender, m.key), m.value, m.stamp)
+            msgs = deliver(rid, now)
+            if msgs:
+                for m in msgs:
+                    if type(m) is SyncMsg:
+                        rel.receive(m, now)
+                    else:
+                        bb.set(peer_key(m.sender, m.key), m.value, m.stamp)
             if rb.org is not None:
                 ctx.player_role = rb.org.choose(ctx)
             msg = rel.decide(now)
             if msg is not None:
-                radio.send(rb.id, msg.to, msg, msg.nbytes())
+                send(rid, msg.to, msg, msg.nbytes())
             if rel.dirty:
-                rel.publish(rb.bb, now)
+                rel.publish(bb, now)
             rb.runner.step(rb.ind.select(ctx, rel), now)
-            out = rb.bb._outbox
-            if out:
-                for key, value, stamp in rb.bb.drain_outbox():
-                    vm = VarMsg(rb.id, key, value, stamp)
-                    radio.send(rb.id, None, vm, vm.nbytes())
+            if bb._outbox:
+                for key, value, stamp in bb.drain_outbox():
+                    vm = VarMsg(rid, key, value, stamp)
+                    send(rid, None, vm, vm.nbytes())
         radio.flush(now)
-        rec = None
-        if record:
-            rows = []
-            tc = radio.tick_counts
-            for rb in self._robots:
-                rel, ctx = rb.rel, rb.ctx
-                ended = tuple(rel.ended) if rel.ended else ()
-                ev = tuple(rel.events) if rel.events else ()
+        rows = [] if record else None
+        tc = radio.tick_counts
+        summary = self.summary
+        for rb in self._robots:
+            rel = rb.rel
+            ended, events = rel.ended, rel.events
+            if rows is not None:
+                ctx = rb.ctx
                 c = tc[rb.id]
                 cc = rel.cur
                 rows.append(
-                    RobotTick(
-                        rb.id,
-                        cc.name if cc is not None else None,
-                        rel.instance,
-                        ctx.role,
-                        ctx.state,
-                        ctx.primitive,
-                        ctx.status,
-                        ev,
-                        c[0],
-                        c[1],
-                        c[2],
-                        ended,
-                        not rb.down,
+                    _new_tick(
+                        RobotTick,
+                        (
+                            rb.id,
+                            cc.name if cc is not None else None,
+                            rel.instance,
+                            ctx.role,
+                            ctx.state,
+                            ctx.primitive,
+                            ctx.status,
+                            tuple(events) if events else (),
+                            c[0],
+                            c[1],
+                            c[2],
+                            tuple(ended) if ended else (),
+                            not rb.down,
+                        ),
                     )
                 )
-            rec = TickRecord(now, tuple(rows))
-        for rb in self._robots:
-            rel = rb.rel
-            if rel.ended:
-                for e in rel.ended:
+            if ended:
+                for e in ended:
                     summary.ends[(e.commitment, e.outcome, e.reason)] += 1
-                rel.ended.clear()
-            if rel.events:
-                for e in rel.events:
+                ended.clear()
+            if events:
+                for e in events:
                     if e.startswith("conflict:"):
                         summary.conflicts += 1
-                rel.events.clear()
+                events.clear()
         world.advance(self.dt)
         self._k += 1
         summary.ticks += 1
         summary.t_end = self.now
-        return rec
+        return TickRecord(now, tuple(rows)) if rows is not None else None
 
     def run(
         self,
