@@ -14,6 +14,11 @@
 
 Each timing is the best of ``--repeat`` runs, interleaved, so that the other processes
 on the machine disturb the ratios as little as possible.
+
+    python bench/sim.py --calibrate [--trials N] [--set KEY=VALUE ...]
+
+prints instead the Chapter 8 figures of the field's defaults next to the thesis'
+(Tables 8.2-8.5), from N seeds of each set-up (``docs/field.md`` records them).
 """
 
 from __future__ import annotations
@@ -73,10 +78,77 @@ def stack(scenario, modules, book, seed: int) -> float:
     return time.perf_counter() - t0
 
 
+def _story(res, robot: str) -> tuple[bool, str]:
+    """(success, class) of a robot going for the ball: class bump, miss or ok (Table 8.4)."""
+    cap = next((e["t"] for e in res.events if e["kind"] == "captured" and e["robot"] == robot), 1e9)
+    bumped = any(
+        e["kind"] == "bumped" and e["robot"] == robot and e.get("front") and e["t"] < cap
+        for e in res.events
+    )
+    near = missed = False
+    for fr in res.frames:
+        if fr["t"] >= cap:
+            break
+        me = next(r for r in fr["robots"] if r[0] == robot)
+        d = math.hypot(fr["ball"][0] - me[1], fr["ball"][1] - me[2])
+        near = near or d < 0.45
+        missed = missed or (near and d > 0.6)
+    success = res.outcome["holder"] == robot
+    return success, "bump" if bumped else ("miss" if missed or not success else "ok")
+
+
+def calibrate(trials: int, sets: list[str]) -> int:
+    book = RuleBook()
+
+    def load(name, extra=()):
+        sc, modules, _ = prepare(ROOT / "scenarios" / f"{name}.toml", (*sets, *extra))
+        return sc, modules
+
+    sc, modules = load("ch8_aimandpass")
+    times, errors, fails = [], [], 0
+    for seed in range(trials):
+        kicks = run_scenario(sc, seed, modules=modules, rulebook=book).outcome["kicks"]
+        if not kicks:
+            fails += 1
+            continue
+        times.append(kicks[0]["t"])
+        errors.append(100 * kicks[0]["error"])
+    n = len(errors)
+    print(
+        f"aimAndPass, 4.5 m target 133 deg behind ({trials} trials; thesis Table 8.3 in brackets)"
+    )
+    print(
+        f"  failures {fails}/{trials} [2/10]   mean time {sum(times) / max(n, 1):.2f} s [3.28 s]"
+        f"   mean |error| {sum(map(abs, errors)) / max(n, 1):.1f} cm [13.4 cm]"
+        f"   over-turned {sum(e > 0 for e in errors)}/{n} [3/8]"
+    )
+    for name, robot, prim, thesis in (
+        ("ch8_intercept", "receiver", "intercept", "5/12: 2 after bump, 1 after miss, 2 clean"),
+        ("ch8_stationary", "receiver", "getClose2Ball", "4/5 clean"),
+        ("ch8_stationary", "receiver", "intercept", "2/5: 1 after bump, 1 clean"),
+    ):
+        sc, modules = load(name, (f"robots.{robot}.primitive.name={prim}",))
+        counts: dict[str, int] = {}
+        for seed in range(trials):
+            res = run_scenario(sc, seed, modules=modules, rulebook=book, record=True)
+            ok, cls = _story(res, robot)
+            key = f"{'success' if ok else 'failed'} {cls}"
+            counts[key] = counts.get(key, 0) + 1
+        wins = sum(v for k, v in counts.items() if k.startswith("success"))
+        detail = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+        print(f"{name} with {prim}: success {wins}/{trials} ({detail}) [thesis {thesis}]")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--calibrate", action="store_true", help="print the Chapter 8 figures instead")
+    ap.add_argument("--trials", type=int, default=30)
+    ap.add_argument("--set", dest="sets", action="append", default=[], help="scenario override")
     args = ap.parse_args(argv)
+    if args.calibrate:
+        return calibrate(args.trials, args.sets)
     book = RuleBook()
     cases = {}
     for name in ("pass", "eight"):

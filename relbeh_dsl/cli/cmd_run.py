@@ -102,7 +102,7 @@ def _summary_text(res: Any) -> str:
     j = res.to_json()
     out = [
         f"scenario {j['scenario']}  seed {j['seed']}  ran {j['t_end']:.1f} s ({j['ticks']} ticks)"
-        + (f", stopped by {j['stopped_by']}" if j["stopped_by"] else "")
+        + f", stopped by {j['stopped_by']}"
     ]
     if not j["commitments"]:
         out.append("commitments: none ended")

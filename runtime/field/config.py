@@ -149,9 +149,9 @@ class NoiseConfig(_Config):
     omni_sigma_factor: Annotated[float, Field(ge=1)] = 2.0
     #: ball position sigma: base + per metre of distance + per m/s and rad/s of own motion
     ball_sigma: Annotated[Length, Field(ge=0)] = 0.015
-    ball_sigma_per_m: Annotated[float, Field(ge=0)] = 0.015
-    ball_sigma_per_speed: Annotated[float, Field(ge=0)] = 0.04
-    ball_sigma_per_turn: Annotated[float, Field(ge=0)] = 0.03
+    ball_sigma_per_m: Annotated[float, Field(ge=0)] = 0.025
+    ball_sigma_per_speed: Annotated[float, Field(ge=0)] = 0.1
+    ball_sigma_per_turn: Annotated[float, Field(ge=0)] = 0.08
     dropout: Probability = 0.05
     #: self-localisation: slowly drifting bias (Ornstein-Uhlenbeck, time constant tau)
     pose_sigma: Annotated[Length, Field(ge=0)] = 0.05

@@ -32,7 +32,9 @@ class RunResult:
     scenario: str
     seed: int
     t_end: float
-    stopped_by: str | None
+    #: the stop rule's event that ended the run, or "duration" (the scenario's time
+    #: limit) or "until" (the caller's)
+    stopped_by: str
     summary: RunSummary
     #: ball events (kicked, captured, bumped, lost, out, goal) as JSON-ready dicts
     events: list[dict[str, Any]]
@@ -261,7 +263,9 @@ def run_scenario(
         scenario=scenario.name,
         seed=seed,
         t_end=summary.t_end,
-        stopped_by=stopper.reason if summary.stopped else None,
+        stopped_by=stopper.reason
+        if summary.stopped
+        else ("duration" if until is None else "until"),
         summary=summary,
         events=[e.to_json() for e in world.events],
         changes=changes,

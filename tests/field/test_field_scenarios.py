@@ -44,9 +44,19 @@ def test_the_thesis_scenarios_are_shipped():
 @pytest.mark.parametrize("path", STOPPING, ids=lambda p: p.stem)
 def test_scenario_runs_to_its_stop_rule_under_a_tick_cap(prepared, path):
     scenario, modules = prepared[path.stem]
-    res = run_scenario(scenario, modules=modules)
-    assert res.summary.ticks <= round(scenario.duration * scenario.decision_rate)  # the cap
-    assert res.stopped_by in scenario.stop.on
+    stopped = []
+    for seed in range(3):
+        res = run_scenario(scenario, seed, modules=modules)
+        assert res.summary.ticks <= round(scenario.duration * scenario.decision_rate)  # the cap
+        assert res.stopped_by in (*scenario.stop.on, "duration")
+        stopped.append(res.stopped_by)
+    assert any(s in scenario.stop.on for s in stopped)  # the rule fires, not just the cap
+
+
+def test_a_run_without_a_stop_rule_ends_at_its_duration(prepared):
+    scenario, modules = prepared["eight"]
+    res = run_scenario(scenario, modules=modules, until=2.0)
+    assert res.stopped_by == "until" and res.t_end == pytest.approx(2.0)
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
