@@ -105,6 +105,45 @@ def _expand(ranges: list[list[int]]) -> set[int]:
     return {v for lo, hi in ranges for v in range(lo, hi + 1)}
 
 
+def _git() -> dict[str, str]:
+    """The source commit (and whether runtime/ or behaviours/ had local edits), if the
+    code runs from a git checkout: results depend on the field's code, not just on seeds."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[2]
+    if not (root / ".git").exists():
+        return {}
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "--short=12", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            [
+                "git",
+                "-C",
+                str(root),
+                "status",
+                "--porcelain",
+                "--",
+                "runtime",
+                "behaviours",
+                "scenarios",
+                "experiments",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    return {"git": head + ("+local-edits" if dirty else "")}
+
+
 def versions() -> dict[str, str]:
     import numpy
 
@@ -116,6 +155,7 @@ def versions() -> dict[str, str]:
         relbeh = "0.1.0+src"
     return {
         "relbeh": relbeh,
+        **_git(),
         "python": sys.version.split()[0],
         "numpy": numpy.__version__,
         "pyarrow": pa.__version__,

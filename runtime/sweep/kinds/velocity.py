@@ -8,9 +8,11 @@ range noise growing with distance); the robot turns that into field coordinates 
 its *self-localisation* estimate, whose position and heading errors wander as AR(1)
 processes (correlation time ``loc_correlation``). Moving makes every error larger
 (``motion_noise`` per m/s): motion blur and odometry slip. The velocity of the ball is
-then estimated from the last ``window`` samples with NA (mean over all sample pairs), WA
-(consecutive pairs weighted by recency), FL (first and last) or a constant-velocity
-Kalman filter. The true velocity is zero, so every estimate is pure error.
+then estimated from the last ``window`` samples by the runtime's own estimator
+(:class:`runtime.estimation.VelocityEstimator`: NA, WA, FL or a constant-velocity Kalman
+filter). The true velocity is zero, so every estimate is pure error. Unlike the
+``still_ball_velocity`` kind (the whole field), this model is a few milliseconds and
+has its own, simpler noise model: a cross-check of the field's figure.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
+from runtime.estimation import VelocityEstimator
 
 
 def _ar1(rng: np.random.Generator, t: np.ndarray, std: float, tau: float) -> np.ndarray:
@@ -38,50 +42,15 @@ def _ar1(rng: np.random.Generator, t: np.ndarray, std: float, tau: float) -> np.
 
 
 def _estimate(method: str, t: np.ndarray, p: np.ndarray, window: int) -> np.ndarray:
-    """Velocity estimates (one per sample from the ``window``-th on), shape (k, 2)."""
-    n = t.size
-    if method == "kalman":
-        return _kalman(t, p)[window - 1 :]
-    out = np.empty((n - window + 1, 2))
-    if method == "FL":
-        out[:] = (p[window - 1 :] - p[: n - window + 1]) / (t[window - 1 :] - t[: n - window + 1])[
-            :, None
-        ]
-        return out
-    i, j = np.triu_indices(window, k=1)
-    w = np.arange(1, window, dtype=float)  # WA weights: newer consecutive pairs count more
-    for k in range(n - window + 1):
-        ts, ps = t[k : k + window], p[k : k + window]
-        if method == "NA":
-            out[k] = np.mean((ps[j] - ps[i]) / (ts[j] - ts[i])[:, None], axis=0)
-        elif method == "WA":
-            v = np.diff(ps, axis=0) / np.diff(ts)[:, None]
-            out[k] = (w[:, None] * v).sum(axis=0) / w.sum()
-        else:
-            raise ValueError(f"unknown estimator {method!r} (NA, WA, FL, kalman)")
-    return out
-
-
-def _kalman(t: np.ndarray, p: np.ndarray, q: float = 0.5, r: float = 0.05) -> np.ndarray:
-    """A constant-velocity Kalman filter per axis; ``q`` acceleration noise, ``r`` measurement."""
-    x = np.array([p[0, 0], p[0, 1], 0.0, 0.0])
-    cov = np.diag([r * r, r * r, 1.0, 1.0])
-    h = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
-    meas = np.eye(2) * r * r
-    out = np.zeros((t.size, 2))
-    for k in range(1, t.size):
-        dt = t[k] - t[k - 1]
-        f = np.eye(4)
-        f[0, 2] = f[1, 3] = dt
-        g = np.array([[dt * dt / 2, 0], [0, dt * dt / 2], [dt, 0], [0, dt]])
-        x = f @ x
-        cov = f @ cov @ f.T + g @ g.T * q * q
-        s = h @ cov @ h.T + meas
-        gain = cov @ h.T @ np.linalg.inv(s)
-        x = x + gain @ (p[k] - h @ x)
-        cov = (np.eye(4) - gain @ h) @ cov
-        out[k] = x[2:]
-    return out
+    """Velocity estimates of the runtime's estimator (one per sample once the window is
+    full), shape (k, 2): the same code the field's robots run."""
+    est = VelocityEstimator(method, window)
+    out = []
+    for k in range(t.size):
+        est.add(float(t[k]), float(p[k, 0]), float(p[k, 1]))
+        if k >= window - 1:
+            out.append(est.velocity())
+    return np.asarray(out, dtype=float)
 
 
 def trial(params: dict[str, Any], seed: int) -> dict[str, float | int]:
