@@ -1,6 +1,6 @@
 """The interface between the decision engine and the world it acts in.
 
-The engine (:mod:`runtime.simulation`) never knows whether it drives a pymunk field
+The engine (:mod:`runtime.engine`) never knows whether it drives a pymunk field
 (:mod:`runtime.field`) or a scripted test world: both implement :class:`World`.
 Primitives follow py_trees' lifecycle: ``initialise`` once when selected, ``update``
 every tick returning a :class:`Status`, ``terminate`` once when deselected or ended.
@@ -12,7 +12,6 @@ from enum import Enum
 from typing import Any, Protocol, runtime_checkable
 
 from relbeh_dsl.ir import PrimitiveCall
-
 from runtime.blackboard import Blackboard
 
 

@@ -113,3 +113,36 @@ def test_run_stop_predicate_and_summary():
     assert summary.stopped
     assert summary.t_end < 5.0
     assert summary.radio["k"]["sent"] > 0 and summary.radio["k"]["messages_per_s"] > 0
+
+
+_SCRIPT = """
+import io, sys
+sys.path[:0] = [{root!r}, {here!r}]
+from rt_fixtures import pass_sim
+from runtime.radio import Crash, RadioConfig
+from runtime.trace import TraceWriter
+radio = RadioConfig(loss=0.3, duplicate=0.2, reorder=0.2, crashes=(Crash("r", 4.0, 6.0),))
+sim, _ = pass_sim(radio=radio, seed=42)
+buf = io.StringIO()
+sim.run(20.0, sink=TraceWriter(buf, meta={{"seed": 42}}))
+sys.stdout.write(buf.getvalue())
+"""
+
+
+def test_same_seed_same_bytes_across_processes_and_hash_seeds():
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    code = _SCRIPT.format(root=str(here.parents[1]), here=str(here))
+    outs = []
+    for hash_seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        res = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+        )
+        assert res.returncode == 0, res.stderr
+        outs.append(res.stdout)
+    assert outs[0] == outs[1] and outs[0].count("\n") == 201
