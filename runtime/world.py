@@ -57,7 +57,9 @@ class World(Protocol):
         """Evaluate a vocabulary heuristic (§7.4) from the robot's point of view."""
         ...
 
-    def predicate(self, robot: str, name: str, args: tuple[Any, ...], blackboard: Blackboard) -> bool:
+    def predicate(
+        self, robot: str, name: str, args: tuple[Any, ...], blackboard: Blackboard
+    ) -> bool:
         """Evaluate a native vocabulary predicate (one with neither key nor definition)."""
         ...
 
