@@ -28,7 +28,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(Path(__file__).resolve().parent)]
 
-from _pass_machines import HandPass, PyTreesPass, TransitionsPass  # noqa: E402
+from _pass_hand import HandPass  # noqa: E402
+from _pass_pytrees import PyTreesPass  # noqa: E402
+from _pass_transitions import TransitionsPass  # noqa: E402
 
 from relbeh_dsl.compiler import compile_file  # noqa: E402
 from runtime.blackboard import Blackboard  # noqa: E402
