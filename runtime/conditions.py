@@ -276,8 +276,3 @@ def _or4(a: Cond, b: Cond, d: Cond, e: Cond) -> Cond:
 
 _AND = {2: _and2, 3: _and3, 4: _and4}
 _OR = {2: _or2, 3: _or3, 4: _or4}
-
-
-def resolve_args(comp: ConditionCompiler, call: ir.PrimitiveCall) -> tuple[Val, ...]:
-    """Closures for a primitive call's arguments (heuristics, quantities, literals)."""
-    return tuple(comp.value(a) for a in call.args)

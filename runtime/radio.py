@@ -160,6 +160,12 @@ class Radio:
     def __init__(self, config: RadioConfig, teams: dict[str, str], rng: np.random.Generator):
         self.config = config
         self._ids = tuple(teams)
+        named = {c.robot for c in config.crashes} | {
+            r for p in config.partitions for g in p.groups for r in g
+        }
+        unknown = sorted(named - set(self._ids))
+        if unknown:
+            raise ValueError(f"radio faults name robots that are not in the run: {unknown}")
         self._mates = {
             r: tuple(o for o in self._ids if o != r and teams[o] == teams[r]) for r in self._ids
         }
