@@ -107,6 +107,12 @@ def build_world(
         receive_positions=scenario.receive_positions,
         attack={k: float(v) for k, v in scenario.attack.items()},
         commitment_roles={c.name: tuple(c.roles) for m in modules for c in m.commitments},
+        symbols={
+            s.name: (s.point.x, s.point.y)
+            for m in modules
+            for s in m.vocabulary.symbols
+            if s.point is not None
+        },
         record=record,
     )
 

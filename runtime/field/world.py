@@ -153,6 +153,7 @@ class FieldWorld:
         receive_positions: Sequence[Point] | None = None,
         record: bool = False,
         commitment_roles: dict[str, tuple[str, ...]] | None = None,
+        symbols: dict[str, Point] | None = None,
     ) -> None:
         if len({r.id for r in robots}) != len(robots):
             raise ValueError("robot ids must be unique")
@@ -163,6 +164,8 @@ class FieldWorld:
         self._moving_threshold = estimation.moving_threshold
         #: the roles of each commitment the robots may take part in (for the heuristics)
         self.commitment_roles = dict(commitment_roles or {})
+        #: point symbols of the vocabulary beyond the field's own goals and centre
+        self.symbols = dict(symbols or {})
         self.robot_ids: tuple[str, ...] = tuple(r.id for r in robots)
         self.attack = {r.team: 1.0 for r in robots} | (attack or {})
         self._static = {
@@ -330,7 +333,10 @@ class FieldWorld:
             return (-half, 0.0)
         if name == "field_centre":
             return (0.0, 0.0)
-        raise ValueError(f"unknown point symbol {name!r}")
+        point = self.symbols.get(name)
+        if point is None:
+            raise ValueError(f"unknown point symbol {name!r}")
+        return point
 
     def resolve(self, robot: str, value: Any, blackboard: Blackboard) -> Any:
         """The runtime value of a primitive/predicate argument (IR value or plain)."""

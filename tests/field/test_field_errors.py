@@ -144,3 +144,34 @@ def test_cli_text_summary_lists_commitments_changes_radio_and_ball(tmp_path):
     assert r.returncode == 0, r.stderr
     for words in ("commitment pass", "state changes:", "radio:", "ball events:", "kicked"):
         assert words in r.stdout
+
+
+def test_same_seed_same_trace_across_processes_and_hash_seeds(tmp_path):
+    code = "from relbeh_dsl.cli import main; main()"
+    outs = []
+    for h in ("1", "2"):
+        trace = tmp_path / f"t{h}.jsonl"
+        env = {**__import__("os").environ, "PYTHONHASHSEED": h}
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                code,
+                "run",
+                "scenarios/integrated_pass.toml",
+                "--seed",
+                "5",
+                "--until",
+                "3",
+                "--trace",
+                str(trace),
+            ],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            timeout=120,
+            env=env,
+        )
+        assert r.returncode == 0, r.stderr
+        outs.append(trace.read_bytes())
+    assert outs[0] == outs[1]
