@@ -268,8 +268,14 @@ class Relational:
         if m.state == REQUEST and (m.to is None or m.to == self.robot):
             mc = self.by_name.get(m.commitment)
             if mc is not None:
-                self.pending.pop(m.instance, None)  # re-insert: arrival order = freshest last
-                self.pending[m.instance] = _Pending(mc, m)
+                pending = self.pending
+                pending.pop(m.instance, None)  # re-insert: arrival order = freshest last
+                if len(pending) >= 8:  # bounded while committed (no purge in setup then)
+                    for inst in [
+                        i for i, p in pending.items() if now - p.msg.stamp > p.cc.request_timeout
+                    ]:
+                        del pending[inst]
+                pending[m.instance] = _Pending(mc, m)
         elif self.pending:
             p = self.pending.get(m.instance)
             if p is not None and p.msg.sender == m.sender:

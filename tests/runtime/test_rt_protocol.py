@@ -394,3 +394,13 @@ def test_three_roles_commit_follow_and_end_together():
     ]
     assert [(e.outcome, e.reason) for e in firsts] == [("done", "both_ended")] * 3
     assert len({e.instance for e in firsts}) == 1
+
+
+def test_requests_heard_while_committed_do_not_pile_up():
+    rel, cc = _committed_pair(pass_commitment())
+    for i in range(200):  # a stream of other kickers' requests, each a new instance
+        t = 1.0 + 0.4 * i
+        rel.receive(
+            msg(cc, f"z#{i}", f"z{i % 3}", "kicker", "request", [f"z{i % 3}", None], 10 + i, t), t
+        )
+    assert rel.committed and len(rel.pending) <= 8
