@@ -53,6 +53,8 @@ class Robot:
     w_cmd: float = 0.0
     kick_cooldown_until: float = -1.0
     moving: bool = False
+    body_ptr: Any = None  # pymunk's cffi handles of body and control (fast path)
+    control_ptr: Any = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -176,7 +178,10 @@ class Physics:
         gear.max_bias = 0.0
         gear.max_force = moment * rp.max_angular_accel
         self.space.add(body, shape, control, pivot, gear)
-        return Robot(rid, body, control, shape)
+        robot = Robot(rid, body, control, shape)
+        if _lib is not None:
+            robot.body_ptr, robot.control_ptr = body._body, control._body
+        return robot
 
     @staticmethod
     def read_body(body: pymunk.Body) -> tuple[float, float, float, float, float, float]:
@@ -267,33 +272,42 @@ class Physics:
 
     def step(self) -> None:
         """One fixed physics step of ``1/rate`` seconds (with the configured substeps)."""
+        self.advance(1)
+
+    def advance(self, steps: int) -> None:
+        """``steps`` fixed physics steps (the hot loop: locals hoisted on purpose)."""
         lib = _lib
-        if lib is not None:  # the same calls as the public properties, without wrappers
-            for r in self._robot_list:
-                v = r.v_cmd
-                if v != 0.0 or r.moving:
-                    a = lib.cpBodyGetAngle(r.body._body) + r.w_cmd * self._half_dt  # mid-step
-                    lib.cpBodySetVelocity(r.control._body, (v * math.cos(a), v * math.sin(a)))
-                    r.moving = v != 0.0
-            space = self.space._space
-            for _ in range(self._sub):
-                lib.cpSpaceStep(space, self._h)
-        else:
-            for r in self._robot_list:
-                v = r.v_cmd
-                if v != 0.0 or r.moving:
-                    a = r.body.angle + r.w_cmd * self._half_dt
-                    r.control.velocity = (v * math.cos(a), v * math.sin(a))
-                    r.moving = v != 0.0
-            for _ in range(self._sub):
-                self.space.step(self._h)
-        self.t += self.dt
-        if self._pending_capture is not None:
-            self._capture(self._pending_capture)
-        self._steps += 1
-        if self._steps % 4:
-            return
-        # the springs and the field lines are checked at 25 Hz (cheap, and precise enough)
+        robots = self._robot_list
+        half, h, sub, dt = self._half_dt, self._h, self._sub, self.dt
+        cos, sin = math.cos, math.sin
+        space = self.space._space if lib is not None else None
+        for _ in range(steps):
+            if lib is not None:  # the calls the public properties make, minus two layers
+                for r in robots:
+                    v = r.v_cmd
+                    if v != 0.0 or r.moving:
+                        a = lib.cpBodyGetAngle(r.body_ptr) + r.w_cmd * half  # mid-step heading
+                        lib.cpBodySetVelocity(r.control_ptr, (v * cos(a), v * sin(a)))
+                        r.moving = v != 0.0
+                for _ in range(sub):
+                    lib.cpSpaceStep(space, h)
+            else:
+                for r in robots:
+                    v = r.v_cmd
+                    if v != 0.0 or r.moving:
+                        a = r.body.angle + r.w_cmd * half
+                        r.control.velocity = (v * cos(a), v * sin(a))
+                        r.moving = v != 0.0
+                for _ in range(sub):
+                    self.space.step(h)
+            self.t += dt
+            if self._pending_capture is not None:
+                self._capture(self._pending_capture)
+            self._steps += 1
+            if self._steps % 4 == 0:  # springs and field lines at 25 Hz: precise enough
+                self._checks()
+
+    def _checks(self) -> None:
         if self.holder is not None:
             self._check_hold()
         bx, by = self.ball.position

@@ -315,10 +315,7 @@ class FieldWorld:
 
     def advance(self, dt: float) -> None:
         """Step the physics ``dt`` seconds (a whole number of fixed steps)."""
-        steps = max(1, round(dt * self.physics_config.rate))
-        step = self.physics.step
-        for _ in range(steps):
-            step()
+        self.physics.advance(max(1, round(dt * self.physics_config.rate)))
         if self.record:
             self._record_paths()
 
