@@ -102,12 +102,8 @@ class CheckResult:
 
     @property
     def ok(self) -> bool:
-        """All proved (or not applicable) over the whole state space."""
-        return (
-            self.complete
-            and not self.violated
-            and all(p.status != "unknown" for p in self.properties)
-        )
+        """Every property proved over the whole state space."""
+        return self.complete and all(p.status == "proved" for p in self.properties)
 
     def prop(self, name: str) -> PropertyResult:
         return next(p for p in self.properties if p.name == name)
@@ -255,10 +251,17 @@ def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
     elif name == "inform":
         x = roles[w.robot]
         rules = tuple(_end_rules(trace, x))
-        msg = (
-            f"{x}'s end state never reached {roles[1 - w.robot]} (still working): all "
-            f"{m.timers.repeat_max + 1} sends of the burst can be lost with loss <= {m.options.loss}"
-        )
+        after = last[x]["after"]["state"]
+        if after.startswith("left"):
+            msg = (
+                f"{x} left in {after[5:-1]} and its last message was lost: {roles[1 - w.robot]} "
+                "still works in the commitment without knowing"
+            )
+        else:
+            msg = (
+                f"{x}'s end state never reached {roles[1 - w.robot]} (still working): all "
+                f"{m.timers.repeat_max + 1} sends of the burst can be lost with loss <= {m.options.loss}"
+            )
     elif name == "phantom":
         msg = "a robot runs a Loop state while its partner never committed"
         rules = tuple(_last_rules(trace))

@@ -41,9 +41,17 @@ def _num(pattern: str, text: str, default: float = 0) -> float:
     return float(mm.group(1)) if mm else default
 
 
-def run_spin(model_text: str, prop: str | None = None, timeout: float = 300.0) -> SpinResult:
-    """Verify ``model_text`` (all assertions, or only ``prop``) with SPIN's BFS."""
-    defs = ["-DONLY", f"-DCHK_{prop}=1"] if prop else []
+def run_spin(
+    model_text: str,
+    props: str | tuple[str, ...] | None = None,
+    timeout: float = 300.0,
+    opt: str = "-O2",
+    hash_bits: int = 22,
+) -> SpinResult:
+    """Verify ``model_text`` (all assertions, or only ``props``) with SPIN's BFS."""
+    if isinstance(props, str):
+        props = (props,)
+    defs = ["-DONLY", *(f"-DCHK_{p}=1" for p in props)] if props else []
     with tempfile.TemporaryDirectory(prefix="relbeh-spin-") as d:
         wd = Path(d)
         (wd / "model.pml").write_text(model_text, encoding="utf-8")
@@ -56,7 +64,7 @@ def run_spin(model_text: str, prop: str | None = None, timeout: float = 300.0) -
             timeout=timeout,
         )
         subprocess.run(
-            ["gcc", "-O2", "-DBFS", "-DSAFETY", "-DMEMLIM=8000", "-o", "pan", "pan.c"],
+            ["gcc", opt, "-DBFS", "-DSAFETY", "-DMEMLIM=8000", "-o", "pan", "pan.c"],
             cwd=wd,
             check=True,
             capture_output=True,
@@ -64,7 +72,7 @@ def run_spin(model_text: str, prop: str | None = None, timeout: float = 300.0) -
         )
         compile_s = time.perf_counter() - t0
         out = subprocess.run(
-            ["./pan", "-w26"], cwd=wd, capture_output=True, text=True, timeout=timeout
+            ["./pan", f"-w{hash_bits}"], cwd=wd, capture_output=True, text=True, timeout=timeout
         ).stdout
         errors = int(_num(r"errors:\s*(\d+)", out))
         stored = int(_num(r"(\d+) states, stored", out))

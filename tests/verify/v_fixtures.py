@@ -171,7 +171,9 @@ def firsthome(tiebreak=None, fixed: bool = False, **params) -> ir.Commitment:
                 target="done",
                 sources=("waiting1",),
                 condition=both(
-                    ir.RoleIs(role="agent1"), ir.StateIs(role="agent2", states=("waiting2",))
+                    ir.RoleIs(role="agent1"),
+                    ir.StateIs(role="agent2", states=("waiting2",)),
+                    ir.Not(arg=ir.BehaviourEnded(status="failure")),
                 ),
             ),
             ir.SwitchRule(
@@ -179,7 +181,9 @@ def firsthome(tiebreak=None, fixed: bool = False, **params) -> ir.Commitment:
                 target="done",
                 sources=("waiting2",),
                 condition=both(
-                    ir.RoleIs(role="agent2"), ir.StateIs(role="agent1", states=("waiting1",))
+                    ir.RoleIs(role="agent2"),
+                    ir.StateIs(role="agent1", states=("waiting1",)),
+                    ir.Not(arg=ir.BehaviourEnded(status="failure")),
                 ),
             ),
         ]

@@ -1,0 +1,39 @@
+"""Shared helpers of the verifier tests: paths, compiling, a cached checker."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+from relbeh_dsl import ir
+from relbeh_dsl.compiler import compile_file
+from relbeh_dsl.verify import CheckOptions, CheckResult, check_commitment
+
+ROOT = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+SHIPPED = {
+    p.stem: p for p in sorted((ROOT / "behaviours").glob("*.rb")) if p.stem != "soccer_policies"
+}
+BUGS = {p.stem: p for p in sorted((HERE / "bugs").glob("*.rb"))}
+FIXED = {p.stem: p for p in sorted((HERE / "fixed").glob("*.rb"))}
+
+#: seeded bug -> (loss budget, the property it breaks, shortest counterexample in ticks)
+BUG_EXPECT = {
+    "missing_reaction": (0, "completeness", 5),
+    "no_tiebreak": (0, "agreement", 6),
+    "repeat_max_low": (2, "inform", 6),
+    "timeout_short": (1, "spurious", 9),
+}
+
+
+@cache
+def commitment_of(path: Path) -> ir.Commitment:
+    res = compile_file(path)
+    assert res.module is not None, [d.message for d in res.diagnostics]
+    (c,) = res.module.commitments
+    return c
+
+
+@cache
+def checked(path: Path, options: CheckOptions = CheckOptions(loss=1)) -> CheckResult:
+    return check_commitment(commitment_of(path), options, str(path))
