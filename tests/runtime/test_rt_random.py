@@ -160,3 +160,47 @@ def test_ten_thousand_commitments_with_faults(capsys):
     assert violations == [], violations[:5]
     assert committed_runs > TRIALS // 2
     assert runs["done"] > 0 and ends_by and any(k[0] == "failed" for k in ends_by)
+
+
+def test_rival_acceptors_under_faults_never_share_a_role():
+    """Two attackers answer each broadcast request; under loss, duplication, reordering
+    and crashes, at most one robot per role of an instance ever reaches the Loop phase,
+    and the loser always ends (superseded, or lost contact) without entering it."""
+    rng = np.random.default_rng(7)
+    book = RuleBook()
+    commitment = pass_commitment()
+    loops = set(commitment.loop_states)
+    reasons = Counter()
+    for trial in range(1000):
+        radio, kick, catch = _trial_setup(rng)
+        if radio.crashes and rng.random() < 0.5:
+            c = radio.crashes[0]
+            radio = RadioConfig(
+                loss=radio.loss,
+                duplicate=radio.duplicate,
+                reorder=radio.reorder,
+                crashes=(Crash("r2", c.at, c.until, c.silent, c.deaf),),
+            )
+        world = pass_world(extra={"r2": "attacker"})
+        world.plans["aimAndPass"] = kick
+        world.plans["intercept"] = catch
+        sim = Simulation(world, specs_for(world, [commitment]), radio, seed=trial, rulebook=book)
+        in_loop = defaultdict(set)  # (instance, role) -> robots seen in a loop state
+        seen = {"end": False}
+
+        def sink(rec, in_loop=in_loop, seen=seen):
+            for rt in rec.robots:
+                if rt.state in loops:
+                    in_loop[(rt.instance, rt.role)].add(rt.id)
+                for e in rt.ended:
+                    reasons[(e.role, e.outcome, e.reason)] += 1
+                    seen["end"] = True
+
+        def stop(rec, seen=seen):
+            return seen["end"] and all(rt.commitment is None for rt in rec.robots if rt.up)
+
+        sim.run(15.0, sink=sink, stop=stop)
+        shared = {k: v for k, v in in_loop.items() if len(v) > 1}
+        assert not shared, (trial, shared)
+    assert reasons[("receiver", "none", "superseded")] > 0
+    assert any(k[0] == "receiver" and k[1] == "done" for k in reasons)
