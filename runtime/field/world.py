@@ -269,6 +269,7 @@ class FieldWorld:
             bset("ball.moving", False, now)
             bset("team.closest_to_ball", False, now)
         phys = self.physics
+        bset("ball.out", phys.ball_out, now)  # the referee's call, known to every robot
         bset("ball.controlled", phys.holder == robot, now)
         kicked = phys.last_kick(robot)
         bset("ball.kicked", kicked is not None and now - kicked <= 1.0, now)

@@ -103,7 +103,10 @@ class FieldPrimitive:
         return bool(self.bb.get("ball.controlled", False))
 
     def ball_lost(self, now: float) -> bool:
-        """The ball has been out of sight for too long, or is seen off the field."""
+        """The ball is out of play (the referee's ``ball.out``), has been out of sight
+        for too long, or is seen off the field (§7.3.2: chase until it leaves)."""
+        if self.bb.get("ball.out", False):
+            return True
         entry = self.bb.entry("ball.position")
         seen = self.started_at if entry is None else max(entry.stamp, self.started_at or 0.0)
         if now - (seen if seen is not None else now) > self.handle.control.ball_lost_timeout:
