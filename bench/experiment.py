@@ -19,6 +19,7 @@ Parquet streaming, manifest), not a bare loop, so the figures are what users get
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
@@ -47,11 +48,16 @@ def _spec(kind: str, trials: int, name: str):
     return parse_spec(data)
 
 
+_CPU: dict[Path, float] = {}  # out dir -> CPU seconds its trials took (from the manifest)
+
+
 def _timed(spec, executor, modules, out: Path) -> float:
     t0 = time.perf_counter()
     result = run_experiment(spec, out, pool=executor, modules=modules)
     elapsed = time.perf_counter() - t0
     assert result.ran == spec.trials and result.errors == 0, result.as_dict()
+    manifest = json.loads((out / "manifest.json").read_text())
+    _CPU[out] = float(manifest["timing"]["trial_cpu_s"])
     return elapsed
 
 
@@ -98,13 +104,28 @@ def main() -> int:
             )
         )
     t_serial, t_pool2 = min(serial_times), min(pool_times)
+    best_s, best_p = serial_times.index(t_serial), pool_times.index(t_pool2)
+    cpu_s, cpu_p = _CPU[tmp / f"s{best_s}"], _CPU[tmp / f"p{best_p}"]
     speedup = t_serial / t_pool2
     print(
         f"serial: {args.speedup_trials} trials, best of {args.reps}: {t_serial:.2f} s "
         f"({1000 * t_serial / args.speedup_trials:.2f} ms/trial); all {_fmt(serial_times)}"
     )
     print(f"pool x2: best {t_pool2:.2f} s; all {_fmt(pool_times)}")
-    figures.append(("pool(2) speed-up over serial", speedup, ">= 1.7x", speedup >= 1.7))
+    print(
+        f"cores obtained (trial CPU / wall): serial {cpu_s / t_serial:.2f}, "
+        f"pool x2 {cpu_p / t_pool2:.2f}; trial CPU per trial: serial "
+        f"{1000 * cpu_s / args.speedup_trials:.2f} ms, pool {1000 * cpu_p / args.speedup_trials:.2f} ms"
+    )
+    figures.append(
+        ("pool(2) speed-up over serial (wall clock)", speedup, ">= 1.7x", speedup >= 1.7)
+    )
+    # What the same runs give once the cores the other engineers took are accounted for:
+    # each executor's wall time scaled to full use of its cores (1 for serial, 2 for the pool).
+    projected = (t_serial * min(1.0, cpu_s / t_serial)) / (t_pool2 * min(2.0, cpu_p / t_pool2) / 2)
+    figures.append(
+        ("  same, projected to free cores (CPU accounting, info)", projected, "(info)", True)
+    )
     pool2.close()
 
     t0 = time.perf_counter()

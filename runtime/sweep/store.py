@@ -15,7 +15,7 @@ ranges (``{"0": [[0, 499]]}``) to stay small for big sweeps.
 
 Results hold only what the trial decided (coordinates, seed, status, error, params,
 metrics), so a resumed run ends with exactly the tables of an uninterrupted one;
-wall-clock times stay in the parts and the manifest's timing summary.
+wall-clock and CPU times per trial stay in the parts and the manifest's timing summary.
 """
 
 from __future__ import annotations
@@ -198,6 +198,7 @@ class ResultStore:
         self._parts: list[str] = []
         self._errors = 0
         self._wall = 0.0
+        self._cpu = 0.0
         self._prior_elapsed = 0.0
         self._started = time.monotonic()
         self._manifest: dict[str, Any] = {}
@@ -233,6 +234,7 @@ class ResultStore:
             self._finished = {int(p): _expand(r) for p, r in old.get("finished", {}).items()}
             self._errors = int(old.get("errors", 0))
             self._wall = float(old.get("timing", {}).get("trial_wall_s", 0.0))
+            self._cpu = float(old.get("timing", {}).get("trial_cpu_s", 0.0))
             self._prior_elapsed = float(old.get("timing", {}).get("elapsed_s", 0.0))
         else:
             self.out.mkdir(parents=True, exist_ok=True)
@@ -269,6 +271,7 @@ class ResultStore:
     def _table(self, rows: list[dict[str, Any]]) -> pa.Table:
         cols: dict[str, list[Any]] = {f.name: [] for f in self.schema}
         cols["wall_s"] = []
+        cols["cpu_s"] = []
         for row in rows:
             params = self.points[row["point"]]
             for f in self.schema:
@@ -278,7 +281,9 @@ class ResultStore:
                 else:
                     cols[name].append(row.get(name))
             cols["wall_s"].append(row.get("wall_s"))
+            cols["cpu_s"].append(row.get("cpu_s"))
         schema = self.schema.append(pa.field("wall_s", pa.float64()))
+        schema = schema.append(pa.field("cpu_s", pa.float64()))
         return pa.table(cols, schema=schema)
 
     def flush(self) -> None:
@@ -296,6 +301,7 @@ class ResultStore:
             self._finished.setdefault(int(row["point"]), set()).add(int(row["replicate"]))
             self._errors += row["status"] != "ok"
             self._wall += float(row.get("wall_s") or 0.0)
+            self._cpu += float(row.get("cpu_s") or 0.0)
         self._write_manifest("running")
 
     def _write_manifest(self, status: str, extra: Mapping[str, Any] | None = None) -> None:
@@ -308,6 +314,7 @@ class ResultStore:
         m["timing"] = {
             "elapsed_s": round(self._prior_elapsed + time.monotonic() - self._started, 3),
             "trial_wall_s": round(self._wall, 3),
+            "trial_cpu_s": round(self._cpu, 3),
         }
         m["updated"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         if extra:
@@ -339,8 +346,9 @@ def read_parts(out: Path, parts: list[str], schema: pa.Schema | None = None) -> 
             raise StoreError(f"{out}: no results yet")
         return schema.empty_table()
     table = pa.concat_tables(tables, promote_options="permissive")
-    if "wall_s" in table.column_names:
-        table = table.drop_columns(["wall_s"])
+    timings = [c for c in ("wall_s", "cpu_s") if c in table.column_names]
+    if timings:
+        table = table.drop_columns(timings)
     table = table.sort_by([("point", "ascending"), ("replicate", "ascending")])
     # a part rewritten after a kill may repeat trials: keep the first of each id
     pts = table.column("point").to_pylist()

@@ -86,6 +86,7 @@ def run_batch(
     merged = {p: {**defaults, **params} for p, params in points.items()}
     for point, replicate, seed in items:
         t0 = time.perf_counter()
+        c0 = time.process_time()
         try:
             metrics = _check(spec, fn(dict(merged[point]), seed))
             status, error = "ok", ""
@@ -100,6 +101,7 @@ def run_batch(
                 "status": status,
                 "error": error,
                 "wall_s": time.perf_counter() - t0,
+                "cpu_s": time.process_time() - c0,
                 **metrics,
             }
         )
