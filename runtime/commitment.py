@@ -493,10 +493,11 @@ class Relational:
         if len(known) != len(cc.roles) - 1 or not all(k in ends for k in known.values()):
             return False, None
         tb = cc.tiebreak
-        if tb is None or (st == tb and all(k == tb for k in known.values())):
+        if tb is None or all(k == st for k in known.values()):
+            # all agree (or no tiebreak: each keeps its own end state)
             self._quit(TIEBREAK if self._tiebroke else BOTH_ENDED, st, now)
             return True, None
-        if st != tb:
+        if st != tb:  # the end states differ: the tiebreak state wins
             self._tiebroke = True
             self._enter(tb, now)
             self.events.append(f"tiebreak:{tb}")

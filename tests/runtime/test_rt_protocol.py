@@ -303,6 +303,18 @@ def test_tiebreak_moves_the_other_end_state_to_the_declared_one():
     assert [(e.outcome, e.reason) for e in ends_of(recs, "r")][:1] == [("done", "both_ended")]
 
 
+def test_tiebreak_leaves_agreeing_end_states_alone():
+    c = source_commitment(_TIE)
+    world = pass_world()
+    world.plans["standBy"] = Plan(1.0, result=Status.FAILURE)
+    world.plans["intercept"] = Plan(0.9, result=Status.FAILURE)
+    sim = Simulation(world, specs_for(world, [c]), FIXED, seed=0)
+    recs = run_records(sim, 4.0)
+    assert not events_of(recs, "k", "tiebreak") and not events_of(recs, "r", "tiebreak")
+    for r in "kr":
+        assert (ends_of(recs, r)[0].outcome, ends_of(recs, r)[0].reason) == ("failed", "both_ended")
+
+
 _CONFLICT = _TIE.replace(
     "done from work when succeeded", "done from work when ball_kicked"
 ).replace("failed from work when failed", "failed from work when ball_kicked")
