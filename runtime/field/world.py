@@ -49,6 +49,8 @@ TEAM_POSE_KEY = "team.pose"
 
 @dataclass(frozen=True, slots=True)
 class RobotSetup:
+    """A robot at the start: identity, team, player role, pose (x, y, heading), home."""
+
     id: str
     team: str
     player_role: str
@@ -58,6 +60,8 @@ class RobotSetup:
 
 @dataclass(frozen=True, slots=True)
 class BallSetup:
+    """The ball at the start: position and velocity, or held by a robot's springs."""
+
     position: Point = (0.0, 0.0)
     velocity: Point = (0.0, 0.0)
     held_by: str | None = None
@@ -75,6 +79,8 @@ _DEFAULTS: dict[str, Any] = {
 
 @dataclass(frozen=True, slots=True)
 class InterceptPoint:
+    """An interception point a robot computed (eq. 7.5) and drove to."""
+
     t: float
     robot: str
     x: float
