@@ -12,8 +12,9 @@
    one would write from pymunk's tank example;
 3. ``scenarios/eight.toml`` (eight robots) for 10 simulated seconds (target >= 100x).
 
-Each timing is the best of ``--repeat`` runs, interleaved, so that the other processes
-on the machine disturb the ratios as little as possible.
+Each timing is this process' CPU time (one core), the best of ``--repeat`` runs,
+interleaved, so that the other processes on the machine disturb the ratios as little
+as possible.
 
     python bench/sim.py --calibrate [--trials N] [--set KEY=VALUE ...]
 
@@ -39,6 +40,9 @@ from runtime.field.run import build_world  # noqa: E402
 from runtime.scenario import run_scenario  # noqa: E402
 
 SECONDS = 10.0
+#: CPU time of this process: what "on one core" means, and robust to the other
+#: processes sharing the machine (wall time counts their turns too)
+_clock = time.process_time
 
 
 def bare_loop(scenario, public: bool) -> float:
@@ -53,7 +57,7 @@ def bare_loop(scenario, public: bool) -> float:
     steps = round(SECONDS / dt)
     lib = field_physics._lib
     space = phys.space
-    t0 = time.perf_counter()
+    t0 = _clock()
     if public or lib is None:
         for _ in range(steps):
             for r in robots:
@@ -69,13 +73,13 @@ def bare_loop(scenario, public: bool) -> float:
                 a = get_angle(b) + w * half
                 set_vel(c, (v * math.cos(a), v * math.sin(a)))
             step(ptr, dt)
-    return time.perf_counter() - t0
+    return _clock() - t0
 
 
 def stack(scenario, modules, book, seed: int) -> float:
-    t0 = time.perf_counter()
+    t0 = _clock()
     run_scenario(scenario, seed, modules=modules, until=SECONDS, rulebook=book)
-    return time.perf_counter() - t0
+    return _clock() - t0
 
 
 def _story(res, robot: str) -> tuple[bool, str]:
@@ -170,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         s = best[f"{name}.stack"]
         rows.append(
             (
-                f"{name}: real time / wall (x real time)",
+                f"{name}: simulated / CPU time (x real time)",
                 SECONDS / s,
                 f">= {target_rt:g}",
                 SECONDS / s >= target_rt,
@@ -187,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
             )
     print(
-        f"simulated {SECONDS:g} s, best of {args.repeat}; wall times (ms): "
+        f"simulated {SECONDS:g} s, best of {args.repeat}; CPU times (ms): "
         + ", ".join(f"{k} {1000 * v:.1f}" for k, v in sorted(best.items()))
     )
     for label, value, target, ok in rows:
