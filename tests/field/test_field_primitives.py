@@ -120,3 +120,46 @@ def test_dribble_carries_the_ball_to_the_target():
     status, _ = run_primitives(w, {"r": _call("dribble", (0.0, 1.0))}, until=20.0, stop_on_end="r")
     assert status["r"] is Status.SUCCESS
     assert w.physics.holder == "r"
+
+
+def test_a_controlled_kicker_sizes_the_kick_to_arrive_slowly_at_the_target():
+    """§9.2.1's bottleneck removed: with speed control the ball arrives at ~arrival_speed."""
+    from runtime.field import KickerConfig, PhysicsConfig
+
+    phys = PhysicsConfig(kicker=KickerConfig(controlled=True, arrival_speed=0.6))
+    w = _one((0.0, 0.0, math.pi), BallSetup(held_by="r"), physics=phys)
+    status, _ = run_primitives(
+        w, {"r": _call("aimAndPass", (-3.0, 0.0))}, until=3.0, stop_on_end="r"
+    )
+    assert status["r"] is Status.SUCCESS
+    kick = next(e for e in w.events if e.kind == "kicked")
+    assert kick.data["speed"] == pytest.approx(
+        math.sqrt(0.6**2 + 2 * 0.3 * kick.data["target_distance"]), rel=1e-3
+    )
+    for _ in range(60):  # let it roll to the target
+        if w.physics.ball.position.x <= -3.0:
+            break
+        w.advance(0.1)
+    assert abs(w.physics.ball.velocity) == pytest.approx(0.6, abs=0.15)
+
+
+def test_kalman_estimation_runs_the_intercept_too():
+    from runtime.field import EstimationConfig
+
+    a = math.radians(28.6)
+    w = _one(
+        (1.0, 0.0, math.pi / 2),
+        BallSetup((-1.0, -1.5), (1.2 * math.cos(a), 1.2 * math.sin(a))),
+        estimation=EstimationConfig(method="kalman"),
+    )
+    status, _ = run_primitives(w, {"r": _call("intercept")}, until=10.0, stop_on_end="r")
+    assert status["r"] is Status.SUCCESS
+
+
+def test_chasing_ends_in_failure_once_the_ball_leaves_the_field():
+    """§7.3.2: the robot keeps chasing until the ball is outside the field."""
+    w = _one((3.0, 0.0, 0.0), BallSetup((3.8, 0.0), (0.0, 2.2)))
+    status, bbs = run_primitives(w, {"r": _call("intercept")}, until=6.0, stop_on_end="r")
+    assert status["r"] is Status.FAILURE
+    assert bbs["r"].get("ball.out") is True
+    assert [e.kind for e in w.events][-1] == "out"
