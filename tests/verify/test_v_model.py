@@ -112,7 +112,7 @@ def test_exploration_is_deterministic():
     a = explore(JointModel(simple_pass(), CheckOptions(loss=1)))
     b = explore(JointModel(simple_pass(), CheckOptions(loss=1)))
     assert (
-        a.states == b.states and list(a.parent) == list(b.parent) and a.transitions == b.transitions
+        a.codes == b.codes and list(a.parent) == list(b.parent) and a.transitions == b.transitions
     )
 
 
