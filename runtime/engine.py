@@ -176,13 +176,14 @@ class Simulation:
             self.config, {r.id: r.team for r in self._robots}, np.random.default_rng(children[0])
         )
         self._k = 0
+        self._now = 0.0
         self.summary = RunSummary()
 
     # ------------------------------------------------------------------ queries
 
     @property
     def now(self) -> float:
-        return round(self._k * self.dt, 9)
+        return self._now
 
     def blackboard(self, robot_id: str) -> Blackboard:
         return self._by_id[robot_id].bb
@@ -201,7 +202,7 @@ class Simulation:
         return self._tick(True)  # type: ignore[return-value]
 
     def _tick(self, record: bool) -> TickRecord | None:
-        now = self.now
+        now = self._now
         radio = self.radio
         radio.begin_tick(now, self.dt)
         world = self.world
@@ -284,8 +285,9 @@ class Simulation:
                 events.clear()
         world.advance(self.dt)
         self._k += 1
+        self._now = round(self._k * self.dt, 9)  # exact multiples: no drift over long runs
         summary.ticks += 1
-        summary.t_end = self.now
+        summary.t_end = self._now
         return TickRecord(now, tuple(rows)) if rows is not None else None
 
     def run(
