@@ -212,7 +212,7 @@ def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> t
         i for i, pt in enumerate(data.points) if all(pt.get(k) == v for k, v in plot.fixed.items())
     ]
     notes = [f"{k}={v}" for k, v in plot.fixed.items()]
-    if plot.kind in ("line", "tradeoff"):
+    if plot.kind == "line":
         pooled = [v for v in varied if v not in (plot.x, plot.group, *plot.fixed)]
         if pooled:
             notes.append("pooled over " + ", ".join(pooled))
@@ -284,10 +284,9 @@ def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> t
         else:
             ax.axhline(plot.thesis_value * scale, color="#C44E52", linestyle="--", label="thesis")
     ax.set_ylabel(ylabel)
-    ax.set_title(plot.title or f"{spec.title}: {plot.metric}", fontsize=9)
     caption = "; ".join(notes)
-    if caption:
-        fig.text(0.01, 0.01, caption, fontsize=7)
+    title = plot.title or f"{spec.title}: {plot.metric}"
+    ax.set_title(title + (f"\n({caption})" if caption else ""), fontsize=9)
     handles, _ = ax.get_legend_handles_labels()
     if handles:
         ax.legend(fontsize=7)
