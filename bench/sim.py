@@ -141,6 +141,18 @@ def calibrate(trials: int, sets: list[str]) -> int:
         wins = sum(v for k, v in counts.items() if k.startswith("success"))
         detail = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
         print(f"{name} with {prim}: success {wins}/{trials} ({detail}) [thesis {thesis}]")
+    sc, modules = load("pass")
+    received = 0
+    for seed in range(trials):
+        events = run_scenario(sc, seed, modules=modules, rulebook=book).events
+        kick = next((e for e in events if e["kind"] == "kicked"), None)
+        received += bool(kick) and any(
+            e["kind"] == "captured" and e["robot"] != kick["robot"] and e["t"] > kick["t"]
+            for e in events
+        )
+    print(
+        f"pass (full simple pass): ball received {received}/{trials} [thesis: only exceptionally]"
+    )
     return 0
 
 
