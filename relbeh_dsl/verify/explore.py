@@ -336,9 +336,12 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
                                             if inform(t, x):
                                                 violations["inform"] = Witness(i, ch, j, x)
                                                 break
-                                if (sa in loop or sb in loop) and "phantom" not in violations:
-                                    if phantom(decode(ns)):
-                                        violations["phantom"] = Witness(i, ch, j)
+                                if (
+                                    (sa in loop or sb in loop)
+                                    and "phantom" not in violations
+                                    and phantom(decode(ns))
+                                ):
+                                    violations["phantom"] = Witness(i, ch, j)
                                 if (miss0 or miss1) and "completeness" not in violations:
                                     mr = missing(decode(ns))
                                     if mr:
