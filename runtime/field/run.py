@@ -117,9 +117,51 @@ def build_world(
     )
 
 
+_MERGED: dict[tuple[int, ...], tuple[tuple[ir.Vocabulary, ...], ir.Vocabulary]] = {}
+
+
+def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
+    """One vocabulary with every name of the behaviour files' vocabularies (the first
+    definition of a name wins). The same inputs give the same object, so the engine's
+    RuleBook, which caches by identity, compiles each condition once across runs."""
+    distinct: list[ir.Vocabulary] = []
+    for v in vocabularies:
+        if all(v is not d and v != d for d in distinct):
+            distinct.append(v)
+    if not distinct:
+        return _EMPTY_VOCABULARY
+    if len(distinct) == 1:
+        return distinct[0]
+    key = tuple(id(v) for v in distinct)
+    hit = _MERGED.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], distinct, strict=True)):
+        return hit[1]
+
+    def union(field: str) -> tuple:
+        seen: dict[str, object] = {}
+        for v in distinct:
+            for item in getattr(v, field):
+                seen.setdefault(item if isinstance(item, str) else item.name, item)
+        return tuple(seen.values())
+
+    merged = ir.Vocabulary(
+        name="+".join(v.name for v in distinct),
+        player_roles=union("player_roles"),
+        symbols=union("symbols"),
+        predicates=union("predicates"),
+        quantities=union("quantities"),
+        heuristics=union("heuristics"),
+        primitives=union("primitives"),
+    )
+    if len(_MERGED) > 64:  # bounded: scenarios are few
+        _MERGED.clear()
+    _MERGED[key] = (tuple(distinct), merged)
+    return merged
+
+
 def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotSpec]:
     """One engine RobotSpec per scenario robot: its commitments and its policy."""
-    vocabulary = modules[0].vocabulary if modules else _EMPTY_VOCABULARY
+    vocabulary = merged_vocabulary([m.vocabulary for m in modules])
     commitments = [c for m in modules for c in m.commitments]
     names = {c.name for c in commitments}
     specs = []

@@ -116,3 +116,17 @@ def test_recorded_run_keeps_paths_and_frames(prepared):
     assert res.world is not None and len(res.frames) == res.summary.ticks
     assert len(res.world.paths["receiver"]) == res.summary.ticks + 1
     assert res.world.intercepts
+
+
+def test_behaviour_files_with_different_vocabularies_share_one_merged_vocabulary(prepared):
+    from runtime.field.run import build_specs, merged_vocabulary
+
+    scenario, modules = prepared["firsthome"]
+    reordered = list(reversed(modules))  # soccer policies first, firsthome's vocabulary second
+    v = merged_vocabulary([m.vocabulary for m in reordered])
+    assert v.predicate("game_started") is not None and v.predicate("has_ball") is not None
+    assert merged_vocabulary([m.vocabulary for m in reordered]) is v  # cached: one RuleBook entry
+    specs = build_specs(scenario, reordered)
+    assert all(s.vocabulary is v for s in specs)
+    res = run_scenario(scenario, modules=reordered)
+    assert res.to_json()["commitments"][0]["outcome"] == "done"
