@@ -79,23 +79,48 @@ def run_file(
     return run_scenario(scenario, seed, modules=modules, **kwargs)
 
 
+class _LazyProgress:
+    """A rich progress bar on stderr that appears only once a run has taken
+    ``after`` seconds of wall time (short runs finish before it would show)."""
+
+    def __init__(self, total: float, after: float = 1.5) -> None:
+        import time
+
+        self.total, self.after = total, after
+        self._clock = time.perf_counter
+        self._t0 = self._clock()
+        self._bar: Any = None
+        self._task: Any = None
+
+    def __call__(self, t: float) -> None:
+        if self._bar is None:
+            if self._clock() - self._t0 < self.after:
+                return
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self._bar = Progress(
+                TextColumn("[bold]simulating"),
+                BarColumn(),
+                TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
+                TimeElapsedColumn(),
+                console=Console(stderr=True),
+                transient=True,
+            )
+            self._task = self._bar.add_task("run", total=self.total)
+            self._bar.start()
+        self._bar.update(self._task, completed=min(t, self.total))
+
+    def stop(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
 def _progress(enabled: bool, total: float) -> tuple[Any, Any]:
     if not enabled:
         return None, None
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-    progress = Progress(
-        TextColumn("[bold]simulating"),
-        BarColumn(),
-        TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
-        TimeElapsedColumn(),
-        console=Console(stderr=True),
-        transient=True,
-    )
-    task = progress.add_task("run", total=total)
-    progress.start()
-    return progress, lambda t: progress.update(task, completed=min(t, total))
+    bar = _LazyProgress(total)
+    return bar, bar
 
 
 def _summary_text(res: Any) -> str:
@@ -222,9 +247,7 @@ def _run(
 
     writer = None
     duration = until if until is not None else sc.duration
-    progress, report = _progress(
-        sys.stderr.isatty() and fmt is OutputFormat.text and duration > 5.0, duration
-    )
+    progress, report = _progress(sys.stderr.isatty() and fmt is OutputFormat.text, duration)
     try:
         if trace is not None:
             writer = TraceWriter.open(
