@@ -183,10 +183,13 @@ class Relational:
     (``role``, ``state``, ``known``, ``entered_at``) so conditions read them directly."""
 
     __slots__ = (
+        "_behind_any",
         "_counter",
         "_heuristic",
+        "_oldest",
         "_requesting",
         "_seq",
+        "_sync",
         "_tiebroke",
         "by_name",
         "commitments",
@@ -238,6 +241,11 @@ class Relational:
         self._tiebroke = False
         self._counter = 0
         self._seq = 0
+        # cached between ticks: the oldest partner stamp (lost contact), and whether a
+        # partner is behind; recomputed only when a known state or my state changed
+        self._oldest = 0.0
+        self._sync = True
+        self._behind_any = False
 
     # ------------------------------------------------------------------ queries
 
@@ -296,6 +304,8 @@ class Relational:
                 return  # a later acceptor: it will hear my roles and quit (superseded)
             ctx.known[role] = m.state
             self.heard[role] = m.stamp
+            self._oldest = min(self.heard.values())
+            self._sync = True
             if all(r is not None for r in roles):
                 self._requesting = False
                 self.events.append("commit")
@@ -321,7 +331,10 @@ class Relational:
         if known.get(role) != state:
             known[role] = state
             self.dirty = True
-        self.heard[role] = m.stamp  # seq order makes stamps non-decreasing per sender
+            self._sync = True
+        heard = self.heard
+        heard[role] = m.stamp  # seq order makes stamps non-decreasing per sender
+        self._oldest = m.stamp if len(heard) == 1 else min(heard.values())
         if state in cc.behind[ctx.state]:
             self.repeat_count = 0  # §5.4: a partner shows a previous state
 
@@ -387,6 +400,7 @@ class Relational:
         ctx.role = role
         ctx.known = {cc.initiator: REQUEST}
         self.heard = {r: (m.stamp if r == cc.initiator else now) for r in cc.roles if r != role}
+        self._oldest = min(self.heard.values())
         self._requesting = False
         self._tiebroke = False
         self.request_to = None
@@ -438,30 +452,34 @@ class Relational:
             if done:
                 return out
         # 2. Lost contact: a partner unheard for more than contact.timeout
-        limit = now - cc.timeout_eps
-        for t_heard in self.heard.values():
-            if t_heard < limit:
-                return self._lost_contact(st, now)
+        if self._oldest < now - cc.timeout_eps:
+            return self._lost_contact(st, now)
         # 3. Follow the partner furthest ahead / 4. else resend to a partner behind
-        known = ctx.known.values()
         send = False
         best = None
-        for k in known:
-            if k in ahead and (best is None or cc.rank[k] > cc.rank[best]):
-                best = k
+        if self._sync:  # a known state or mine changed: look again
+            self._sync = False
+            behind_any = False
+            rank = cc.rank
+            for k in ctx.known.values():
+                if k in ahead:
+                    if best is None or rank[k] > rank[best]:
+                        best = k
+                elif k in behind:
+                    behind_any = True
+            self._behind_any = behind_any
+        else:
+            behind_any = self._behind_any
         if best is not None:
             self._enter(best, now)
             self.events.append(f"follow:{best}")
             send = True
             st = best
             rules = cc.info[st][3]
-        elif self.repeat_count < cc.repeat_max:
-            for k in known:
-                if k in behind:
-                    self.repeat_count += 1
-                    self.events.append("resend")
-                    send = True
-                    break
+        elif behind_any and self.repeat_count < cc.repeat_max:
+            self.repeat_count += 1
+            self.events.append("resend")
+            send = True
         # 5. Switch: every rule from my state; two targets at once is a conflict
         if rules:
             ctx.now = now
@@ -522,6 +540,7 @@ class Relational:
         ctx.entered_at = now
         self.repeat_count = 0
         self.dirty = True
+        self._sync = True
 
     def _send(self, now: float) -> SyncMsg:
         self._seq += 1
