@@ -200,3 +200,13 @@ def test_memory_stays_flat_over_a_long_run():
     _peak(10.0)  # warm-up
     short, long = _peak(30.0), _peak(300.0)
     assert long <= short * 1.10
+
+
+def test_scripted_world_schedules_sensed_values():
+    world = ScriptedWorld({"a": "attacker"}, values={"a": {"ball.visible": False}})
+    world.at(0.3, "a", "ball.visible", True)
+    pol = policy("attacker", ("getClose2Ball", pred("ball_visible")), ("wander", None))
+    sim = Simulation(world, [RobotSpec("a", "blue", "", (), pol, VOCAB)], FIXED, seed=0)
+    prims = [rec.robot("a").primitive for rec in run_records(sim, 0.6)]
+    assert prims == ["wander"] * 3 + ["getClose2Ball"] * 3
+    assert sim.blackboard("a").entry("ball.visible").stamp == 0.5
