@@ -121,6 +121,10 @@ class CaptureConfig(_Config):
     hold_force: Annotated[float, Field(gt=0)] = 1.0
     #: the ball counts as lost once it sits this far from the mouth
     release_distance: Annotated[Length, Field(gt=0)] = 0.05
+    #: chance per radian turned with the ball that it rolls out of the passive springs
+    #: (phenomenological: what the springs cannot hold actively, §9.2.2; calibrated so
+    #: that the 133 degree aimAndPass loses it about as often as Table 8.3's 2/10)
+    slip_per_radian: Annotated[float, Field(ge=0)] = 0.1
 
 
 class PhysicsConfig(_Config):

@@ -15,6 +15,7 @@ Everything that happens to the ball is appended to :attr:`Physics.events`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -90,8 +91,11 @@ class Physics:
         robots: list[tuple[str, tuple[float, float, float]]],
         ball_position: tuple[float, float],
         ball_velocity: tuple[float, float] = (0.0, 0.0),
+        uniform: Callable[[], float] | None = None,
     ) -> None:
         self.geometry = geometry
+        #: uniform [0, 1) draws for the springs' random slip (None: no slip)
+        self._uniform = uniform
         self.config = config
         self.dt = 1.0 / config.rate
         self.t = 0.0
@@ -386,8 +390,23 @@ class Physics:
         body = self.robots[self.holder].body
         mx, my = body.local_to_world(self._anchor)
         bx, by = self.ball.position
-        if math.hypot(bx - mx, by - my) > self.config.capture.release_distance:
+        cap = self.config.capture
+        if math.hypot(bx - mx, by - my) > cap.release_distance:
             self._release(event="lost")
+            return
+        # the springs cannot hold the ball actively: turning with it, it may roll out
+        if cap.slip_per_radian > 0.0 and self._uniform is not None:
+            turned = abs(body.angular_velocity) * 4 * self.dt  # checked every 4 steps
+            if turned > 0.0 and self._uniform() < -math.expm1(-cap.slip_per_radian * turned):
+                rid = self.holder
+                self._release(event="lost")
+                # it leaves sideways, away from the turn, with the mouth's speed
+                w = body.angular_velocity
+                a = body.angle - math.copysign(math.pi / 2, w)
+                vx, vy = self.ball.velocity
+                s = 0.3 + abs(w) * self._mouth
+                self.ball.velocity = (vx + s * math.cos(a), vy + s * math.sin(a))
+                self.robots[rid].kick_cooldown_until = self.t + 0.3
 
     def _release(self, event: str | None) -> None:
         if self._hold is not None:

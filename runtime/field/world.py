@@ -182,16 +182,22 @@ class FieldWorld:
             receive_positions
             or ((3.0 * scale[0], 1.2 * scale[1]), (3.0 * scale[0], -1.2 * scale[1]))
         )
+        seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        n = len(robots)
+        children = seq.spawn(2 * n + 2)
+        slip = NoiseStream(np.random.default_rng(children[2 * n + 1]))
         self.physics = Physics(
-            geometry, physics, [(r.id, r.pose) for r in robots], ball.position, ball.velocity
+            geometry,
+            physics,
+            [(r.id, r.pose) for r in robots],
+            ball.position,
+            ball.velocity,
+            uniform=slip.uniform,
         )
         if ball.held_by is not None:
             if ball.held_by not in self.setups:
                 raise ValueError(f"ball.held_by names an unknown robot {ball.held_by!r}")
             self.physics.hold(ball.held_by)
-        seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-        n = len(robots)
-        children = seq.spawn(2 * n + 1)
         self.sensors = {
             r.id: Sensor(noise, estimation, np.random.default_rng(children[i]))
             for i, r in enumerate(robots)

@@ -8,7 +8,14 @@ import pytest
 from field_drive import run_primitives
 
 from relbeh_dsl.ir import PointLiteral, PrimitiveCall
-from runtime.field import BallSetup, FieldWorld, NoiseConfig, RobotSetup
+from runtime.field import (
+    BallSetup,
+    CaptureConfig,
+    FieldWorld,
+    NoiseConfig,
+    PhysicsConfig,
+    RobotSetup,
+)
 from runtime.world import Status
 
 QUIET = NoiseConfig(enabled=False)
@@ -39,9 +46,12 @@ def test_intercept_catches_a_1_2_m_s_ball_crossing_in_front():
     assert "intercept" in kinds  # eq. 7.5 had a root while the ball rolled
 
 
+GRIP = PhysicsConfig(capture=CaptureConfig(slip_per_radian=0.0))  # springs that never slip
+
+
 def test_aim_and_pass_hits_a_target_4_5_m_away_133_degrees_behind():
     """Table 8.2 set-up: target 4.5 m away, 133 degrees behind; kick when aligned."""
-    w = _one((0.0, 0.0, math.radians(47)), BallSetup(held_by="r"))
+    w = _one((0.0, 0.0, math.radians(47)), BallSetup(held_by="r"), physics=GRIP)
     status, _ = run_primitives(
         w, {"r": _call("aimAndPass", (-4.5, 0.0))}, until=10.0, stop_on_end="r"
     )
@@ -116,7 +126,7 @@ def test_wander_keeps_moving_and_stays_on_the_field():
 
 
 def test_dribble_carries_the_ball_to_the_target():
-    w = _one((-2.0, 0.0, 0.0), BallSetup(held_by="r"))
+    w = _one((-2.0, 0.0, 0.0), BallSetup(held_by="r"), physics=GRIP)
     status, _ = run_primitives(w, {"r": _call("dribble", (0.0, 1.0))}, until=20.0, stop_on_end="r")
     assert status["r"] is Status.SUCCESS
     assert w.physics.holder == "r"
@@ -163,3 +173,20 @@ def test_chasing_ends_in_failure_once_the_ball_leaves_the_field():
     assert status["r"] is Status.FAILURE
     assert bbs["r"].get("ball.out") is True
     assert [e.kind for e in w.events][-1] == "out"
+
+
+def test_the_springs_sometimes_let_a_turning_ball_roll_out():
+    """§9.2.2: with slip, some aimAndPass turns lose the ball (failure, no kick)."""
+    slippy = PhysicsConfig(capture=CaptureConfig(slip_per_radian=0.5))
+    lost = 0
+    for seed in range(12):
+        w = _one((0.0, 0.0, math.radians(47)), BallSetup(held_by="r"), physics=slippy, seed=seed)
+        status, _ = run_primitives(
+            w, {"r": _call("aimAndPass", (-4.5, 0.0))}, until=8.0, stop_on_end="r"
+        )
+        if status["r"] is Status.FAILURE:
+            lost += 1
+            assert "lost" in [e.kind for e in w.events] and "kicked" not in [
+                e.kind for e in w.events
+            ]
+    assert 2 <= lost <= 11  # 1 - exp(-0.5 * 2.3) = 68 % expected
