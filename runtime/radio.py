@@ -268,7 +268,7 @@ class Radio:
                     copies = 2
                     cnt.duplicated += 1
                 for _ in range(copies):
-                    due = now + lo + span * u()
+                    due = now + lo + span * u() if span else now + lo
                     if cfg.reorder and u() < cfg.reorder:
                         rlo, rhi = cfg.reorder_delay
                         due += rlo + (rhi - rlo) * u()
