@@ -271,7 +271,7 @@ class Relational:
         self.last_seq[m.sender] = m.seq
         cc = self.cur
         if cc is not None and m.instance == self.instance:
-            self._receive_own(cc, m)
+            self._receive_own(cc, m, now)
             return
         if m.state == REQUEST and (m.to is None or m.to == self.robot):
             mc = self.by_name.get(m.commitment)
@@ -289,7 +289,7 @@ class Relational:
             if p is not None and p.msg.sender == m.sender:
                 del self.pending[m.instance]  # the initiator moved on: no longer a request
 
-    def _receive_own(self, cc: CompiledCommitment, m: SyncMsg) -> None:
+    def _receive_own(self, cc: CompiledCommitment, m: SyncMsg, now: float) -> None:
         ctx = self.ctx
         role = m.sender_role
         ri = cc.role_index.get(role)
@@ -316,7 +316,7 @@ class Relational:
         if role == cc.initiator:
             mine = m.roles[cc.role_index[ctx.role]]
             if mine is not None and mine != self.robot:
-                self._quit(SUPERSEDED, "none", m.stamp)
+                self._quit(SUPERSEDED, "none", now)
                 return
             if None in roles:  # N-ary: learn the other partners from the initiator
                 for i, r in enumerate(m.roles):
