@@ -13,6 +13,7 @@ bad options or an I/O problem.
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 from functools import lru_cache
 from pathlib import Path
@@ -193,9 +194,12 @@ def run(
     ] = OutputFormat.text,
 ) -> None:
     """Run a scenario on the simulated field and print what happened."""
-    raise typer.Exit(
-        _run(scenario, seed, tuple(set_ or ()), trace, plot, replay, until, output_format)
-    )
+    try:
+        code = _run(scenario, seed, tuple(set_ or ()), trace, plot, replay, until, output_format)
+    except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = EXIT_OK
+    raise typer.Exit(code)
 
 
 def _run(
