@@ -23,7 +23,9 @@ class StandBy(FieldPrimitive):
 
 
 class GoTo(FieldPrimitive):
-    """Navigate to a point (or pose); succeeds within ``goal_tolerance``."""
+    """Navigate to a point, or a pose (x, y, heading): succeeds within
+    ``goal_tolerance`` of the point and, for a pose, once turned to within 5 degrees of
+    its heading."""
 
     name = "goTo"
     tolerance_key = "goal_tolerance"
@@ -31,16 +33,27 @@ class GoTo(FieldPrimitive):
     def target(self) -> Point | None:
         return as_point(self.arg(0))
 
+    def heading(self) -> float | None:
+        value = self.arg(0)
+        if isinstance(value, (tuple, list)) and len(value) >= 3:
+            return float(value[2])
+        return None
+
     def tick(self, now: float) -> Status:
         target = self.target()
         if target is None:
             return Status.FAILURE
-        x, y, _ = pose = self.pose()
+        x, y, h = pose = self.pose()
         if math.hypot(target[0] - x, target[1] - y) <= getattr(
             self.handle.control, self.tolerance_key
         ):
-            self.handle.command(0.0, 0.0)
-            return Status.SUCCESS
+            want = self.heading()
+            err = 0.0 if want is None else (want - h + math.pi) % (2 * math.pi) - math.pi
+            if abs(err) <= math.radians(5):
+                self.handle.command(0.0, 0.0)
+                return Status.SUCCESS
+            self.handle.command(0.0, max(-2.0, min(2.0, self.handle.control.heading_gain * err)))
+            return Status.RUNNING
         v, w = self.handle.navigator.drive(pose, target, self.handle.obstacles())
         self.handle.command(v, w)
         return Status.RUNNING

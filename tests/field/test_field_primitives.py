@@ -190,3 +190,25 @@ def test_the_springs_sometimes_let_a_turning_ball_roll_out():
                 e.kind for e in w.events
             ]
     assert 2 <= lost <= 11  # 1 - exp(-0.5 * 2.3) = 68 % expected
+
+
+def test_go_to_a_pose_ends_facing_its_heading():
+    from runtime.blackboard import Blackboard
+    from runtime.primitives import GoTo
+
+    w = _one((-2.0, -1.0, 0.0))
+    bb = Blackboard("r")
+    w.observe("r", bb, w.now)
+    prim = GoTo(w.handles["r"], bb, ((1.0, 1.0, math.pi / 2),))  # a resolved pose argument
+    prim.initialise()
+    status = Status.RUNNING
+    for _ in range(200):  # tick cap: 20 s
+        w.observe("r", bb, w.now)
+        status = prim.update(w.now)
+        if status is not Status.RUNNING:
+            break
+        w.advance(0.1)
+    assert status is Status.SUCCESS
+    body = w.physics.robots["r"].body
+    assert math.hypot(body.position.x - 1.0, body.position.y - 1.0) < 0.2
+    assert abs((body.angle - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi) < math.radians(8)
