@@ -159,7 +159,19 @@ def main() -> int:
         f"pool: {args.dask_trials} trials in {t_pool_1k:.2f} s; dask LocalCluster: {t_dask:.2f} s "
         f"(cluster start {t_start:.2f} s, first batch {t_dask_first:.2f} s)"
     )
-    figures.append(("dask LocalCluster / pool, warm", ratio, "<= 1.3x", ratio <= 1.3))
+    cpu_pool, cpu_dask = _CPU[tmp / "p1k"], _CPU[tmp / "d1k"]
+    print(
+        f"cores obtained: pool {cpu_pool / t_pool_1k:.2f}, dask {cpu_dask / t_dask:.2f}; "
+        f"trial CPU per trial: pool {1000 * cpu_pool / args.dask_trials:.2f} ms, "
+        f"dask {1000 * cpu_dask / args.dask_trials:.2f} ms"
+    )
+    figures.append(("dask LocalCluster / pool, warm (wall clock)", ratio, "<= 1.3x", ratio <= 1.3))
+    projected_d = (t_dask * min(2.0, cpu_dask / t_dask)) / (
+        t_pool_1k * min(2.0, cpu_pool / t_pool_1k)
+    )
+    figures.append(
+        ("  same, projected to free cores (CPU accounting, info)", projected_d, "(info)", True)
+    )
     figures.append(("dask LocalCluster / pool, cold (start-up included)", cold, "(info)", True))
 
     print(f"load average after: {os.getloadavg()[0]:.2f}")

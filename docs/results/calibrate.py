@@ -1,13 +1,14 @@
-"""Choose the calibrated field parameters from the two calibration sweeps, and document why.
+"""Check the field's calibration against the thesis' controlled tests, and document it.
 
     python docs/results/calibrate.py     # reads docs/results/calibrate_*/, writes calibration.md
 
-Rule (fixed before looking at the Chapter 8 reports): for every grid point, count the
-thesis figures whose 95 % Wilson interval (from the thesis' own trial counts) contains
-our estimate; the point with most hits wins, ties broken by the smallest sum of squared
-differences between our proportions and the thesis'. Means (time, error) count as hits
-within 10 % of the thesis value. The chosen values are then written, once, into the
-[params] of every field experiment in experiments/.
+The field's defaults were calibrated once by the field (docs/field.md, 30 trials per
+set-up). The two calibration-check sweeps here re-run them with 100-200 trials per
+grid point. Rule (fixed before looking at the Chapter 8 reports): a thesis figure is
+hit when our estimate lies in the 95 % Wilson interval of the thesis' own count (means:
+within 10 %); per grid point we count hits and the sum of squared differences of the
+proportions (SSE). The report says where the field's defaults stand and which point
+the rule would pick; nothing is written back: the experiments use the field defaults.
 """
 
 from __future__ import annotations
@@ -22,7 +23,13 @@ from runtime.sweep.stats import mean_t, proportion, wilson  # noqa: E402
 from runtime.sweep.store import load_results  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_HOLD = 1.0  # the field's physics.capture.hold_force
+#: the field's defaults (runtime/field/config.py) for the swept parameters
+DEFAULTS = {
+    "set.physics.capture.slip_per_radian": 0.1,
+    "set.physics.kicker.direction_sigma": 0.0,
+    "set.noise.ball_sigma_per_m": 0.025,
+    "set.noise.ball_sigma_per_speed": 0.1,
+}
 
 AIM = [  # (metric, where, thesis k, thesis n) or (metric, where, thesis mean, None)
     ("failed", None, 2, 10),
@@ -88,14 +95,18 @@ def aim_table() -> tuple[list[str], dict]:
             hits += ok
             sse += sq
             cells.append(f"{est:.3g}{' ✓' if ok else ''}")
-        hf = point["set.physics.capture.hold_force"]
+        sl = point["set.physics.capture.slip_per_radian"]
         ds = point["set.physics.kicker.direction_sigma"]
-        lines.append(f"| {hf} | {ds} | " + " | ".join(cells) + f" | {hits} | {sse:.4f} |")
+        mark = " (field default)" if _is_default(point) else ""
+        lines.append(f"| {sl}{mark} | {ds} | " + " | ".join(cells) + f" | {hits} | {sse:.4f} |")
         key = (-hits, sse)
-        # the hold force changes nothing measurable above the knife edge: keep the default
-        if hf == DEFAULT_HOLD and (best is None or key < best[0]):
+        if best is None or key < best[0]:
             best = (key, point)
     return lines, best[1]
+
+
+def _is_default(point: dict) -> bool:
+    return all(point.get(k, v) == v for k, v in DEFAULTS.items())
 
 
 def ball_table() -> tuple[list[str], dict]:
@@ -132,7 +143,12 @@ def ball_table() -> tuple[list[str], dict]:
                 hits += ok
                 sse += sq
                 cells.append(f"{est:.2f}{' ✓' if ok else ''}")
-        lines.append(f"| {pm} | {ps} | " + " | ".join(cells) + f" | {hits} | {sse:.3f} |")
+        mark = (
+            " (field default)"
+            if _is_default({"set.noise.ball_sigma_per_m": pm, "set.noise.ball_sigma_per_speed": ps})
+            else ""
+        )
+        lines.append(f"| {pm}{mark} | {ps} | " + " | ".join(cells) + f" | {hits} | {sse:.3f} |")
         key = (-hits, sse)
         if best is None or key < best[0]:
             best = (key, {"set.noise.ball_sigma_per_m": pm, "set.noise.ball_sigma_per_speed": ps})
@@ -144,40 +160,40 @@ def main() -> int:
     ball_lines, ball_best = ball_table()
     manifest, _ = _rows("calibrate_ball_noise")
     text = [
-        "# Calibration of the field's free parameters",
+        "# Calibration of the field, checked",
         "",
-        "The field's physics and sensing have defaults from the thesis where it gives numbers",
-        "(field size, robot and ball, kicker speed, 20 Hz vision, v'_r = 0.5 m/s, R = 0.5 m).",
-        "Three parameters it cannot know are calibrated once, here, against the thesis'",
-        "controlled tests (Tables 8.2-8.5), and then used unchanged by every field experiment:",
+        "The field's physics and sensing take the thesis' numbers where it gives them (field",
+        "size, robot and ball, one kick speed, 20 Hz vision, v'_r = 0.5 m/s, R = 0.5 m). What it",
+        "cannot know was calibrated once, by the field, against the controlled tests of",
+        'Chapter 8 with 30 trials per set-up (docs/field.md, "Calibration against Chapter 8"):',
+        "the springs' slip per radian turned with the ball, the ball vision noise growing with",
+        "distance and with the robot's own motion and turn rate. Every experiment here uses",
+        "those defaults unchanged. The two sweeps below re-check them with 100-200 trials per",
+        "grid point, so that the thesis' small samples (5-12 trials) are compared with",
+        "estimates whose own error is small.",
         "",
-        "- the kicker's direction spread (`physics.kicker.direction_sigma`; the plate is never",
-        "  perfectly square), against Table 8.3's error and over/under-turned split;",
-        "- the ball vision noise growing with distance (`noise.ball_sigma_per_m`) and with the",
-        "  robot's own motion (`noise.ball_sigma_per_speed`), against Tables 8.4 and 8.5.",
-        "",
-        "The springs' hold force (`physics.capture.hold_force`) was swept too, hoping to reach",
-        "Table 8.3's 2/10 failures: it has no effect down to 0.3 N and then fails every trial",
-        "(a knife edge near 0.2-0.24 N, not monotone), so it stays at the field's default and",
-        "our aimAndPass fails less often than the thesis' robot (see aimandpass/report.md).",
-        "",
-        "Rule, fixed before the Chapter 8 runs: a thesis figure is *hit* when our estimate lies",
-        "in the 95 % Wilson interval of the thesis' own count (means: within 10 %); most hits",
-        "wins, ties by the smallest sum of squared differences of the proportions (SSE); the",
-        "kick spread is chosen among the points at the default hold force.",
-        "Produced by `python docs/results/calibrate.py` from",
+        "Rule, fixed before the Chapter 8 runs: a thesis figure is *hit* (✓) when our estimate",
+        "lies in the 95 % Wilson interval of the thesis' own count (means: within 10 %); per",
+        "point, hits and the sum of squared differences of the proportions (SSE). Produced by",
+        "`python docs/results/calibrate.py` from",
         "[calibrate_aimandpass](calibrate_aimandpass/report.md) and",
         "[calibrate_ball_noise](calibrate_ball_noise/report.md)"
         f" (code {manifest.get('versions', {}).get('git', '?')}).",
         "",
-        "## aimAndPass: hold force x kick spread (Table 8.3)",
+        "## aimAndPass: spring slip x kick spread (Table 8.3)",
         "",
         "Thesis: failures 2/10, over-turned 3/8, mean absolute error 13.4 cm, time 3.28 s.",
         "",
         *aim_lines,
         "",
-        f"Chosen: kick spread `{aim_best['set.physics.kicker.direction_sigma']}` rad"
-        f" (hold force stays at the default).",
+        "Best point by the rule: slip"
+        f" {aim_best['set.physics.capture.slip_per_radian']}, kick spread"
+        f" {aim_best['set.physics.kicker.direction_sigma']} rad"
+        + (
+            " (the field's defaults)."
+            if _is_default(aim_best)
+            else " (not the field's defaults; see the table for the margin)."
+        ),
         "",
         "## Ball vision noise (Tables 8.4 and 8.5)",
         "",
@@ -187,8 +203,13 @@ def main() -> int:
         "",
         *ball_lines,
         "",
-        f"Chosen: `noise.ball_sigma_per_m = {ball_best['set.noise.ball_sigma_per_m']}`,"
-        f" `noise.ball_sigma_per_speed = {ball_best['set.noise.ball_sigma_per_speed']}`.",
+        f"Best point by the rule: `noise.ball_sigma_per_m = {ball_best['set.noise.ball_sigma_per_m']}`,"
+        f" `noise.ball_sigma_per_speed = {ball_best['set.noise.ball_sigma_per_speed']}`"
+        + (
+            " (the field's defaults)."
+            if _is_default(ball_best)
+            else " (not the field's defaults; see the table for the margin)."
+        ),
         "",
     ]
     (HERE / "calibration.md").write_text("\n".join(text), encoding="utf-8")

@@ -1,0 +1,83 @@
+"""Write docs/results/README.md: every Chapter 8 figure next to ours, one table.
+
+    python docs/results/make_index.py
+
+Reads the stored results of each experiment directory here (nothing reruns) through
+the same code as ``relbeh report`` and lists every report row that has a thesis figure.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from runtime.sweep.report import _fmt, render  # noqa: E402
+from runtime.sweep.stats import Interval  # noqa: E402
+from runtime.sweep.store import load_results  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+ORDER = [
+    "latency",
+    "comm_sweep",
+    "aimandpass",
+    "intercept",
+    "stationary",
+    "ball_velocity",
+    "ball_velocity_model",
+    "full_pass",
+    "integrated_pass",
+    "firsthome",
+    "calibrate_aimandpass",
+    "calibrate_ball_noise",
+]
+#: per experiment, the points shown in the index (the rest are in its report)
+SHOW = {"comm_sweep": {"contact.repeat": 0.4, "contact.timeout": 1.5, "repeat.max": 5}}
+
+
+def main() -> int:
+    lines = [
+        "# Chapter 8 in simulation: the thesis' figures and ours",
+        "",
+        "Every report here was produced from a real run (`docs/results/run_all.sh`); each",
+        "directory holds the run's `manifest.json` (spec, versions, git commit, root seed,",
+        "finished trial ids) and `results.parquet`, so `relbeh report docs/results/NAME`",
+        "rebuilds its report without rerunning anything. Intervals are 95 % (Wilson for",
+        "proportions, Student t for means). Field parameters were calibrated once:",
+        "[calibration.md](calibration.md).",
+        "",
+        "| experiment | measure | point | thesis | simulation |",
+        "|---|---|---|---|---|",
+    ]
+    index = []
+    for name in ORDER:
+        d = HERE / name
+        if not (d / "manifest.json").exists():
+            continue
+        manifest, table = load_results(d)
+        _, _, summary = render(manifest, table)
+        spec = manifest["spec"]
+        index.append(f"- [{spec['title']}]({name}/report.md)")
+        if name.startswith("calibrate"):
+            continue
+        rows = {(r["label"], r["point"]): r for r in summary}
+        want = SHOW.get(name, {})
+        for (label, _point), r in rows.items():
+            if not r["thesis"] or any(r["params"].get(k, v) != v for k, v in want.items()):
+                continue
+            point = ", ".join(f"{k}={v}" for k, v in r["params"].items() if k not in want) or "–"
+            row_spec = next(x for x in spec["report"]["rows"] if x["label"] == label)
+            iv = Interval(r["estimate"], r["low"], r["high"], r["n"], r["method"])
+            ours = _fmt(iv, r["stat"], row_spec.get("scale", 1.0), row_spec.get("unit", ""))
+            lines.append(
+                f"| [{name}]({name}/report.md) | {label} | {point} | {r['thesis']} | {ours} |"
+            )
+    lines += ["", "## Reports", "", *index, ""]
+    (HERE / "README.md").write_text("\n".join(lines), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
