@@ -14,6 +14,9 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
+#: the widest source excerpt shown under a diagnostic
+MAX_SHOWN = 120
+
 
 class Severity(str, Enum):
     ERROR = "error"
@@ -101,14 +104,18 @@ def render_text(diag: Diagnostic, source: str | None = None) -> str:
         lines = source.splitlines()
         if 1 <= loc.line <= len(lines):
             text = lines[loc.line - 1].expandtabs(4)
-            if len(text) > 200:
-                text = text[:200] + " ..."
-            gutter = f"{loc.line:>4} | "
-            out.append(gutter + text)
             start = max(loc.column - 1, 0)
             end = loc.end_column - 1 if loc.end_line == loc.line else len(text)
+            if len(text) > MAX_SHOWN:  # show a window around the span, not 10 MB of one line
+                lo = max(0, start - MAX_SHOWN // 2)
+                hi = lo + MAX_SHOWN
+                text = ("..." if lo else "") + text[lo:hi] + ("..." if hi < len(text) else "")
+                shift = lo - (3 if lo else 0)
+                start, end = start - shift, min(end - shift, len(text))
+            gutter = f"{loc.line:>4} | "
+            out.append(gutter + text)
             width = max(1, min(end, len(text) + 1) - start)
-            out.append(" " * (len(gutter) - 2) + "| " + " " * start + "^" * width)
+            out.append(" " * (len(gutter) - 2) + "| " + " " * start + "^" * min(width, MAX_SHOWN))
     for note in diag.notes:
         out.append(f"     = {note}")
     return "\n".join(out)

@@ -14,7 +14,7 @@ import sys
 
 import typer
 
-from relbeh_dsl.cli.common import EXIT_USAGE
+from relbeh_dsl.cli.common import EXIT_OK, EXIT_USAGE
 
 #: Command modules, in the order ``relbeh --help`` lists them.
 COMMANDS = (
@@ -88,12 +88,29 @@ def main(argv: list[str] | None = None) -> None:
     except click.exceptions.ClickException as exc:
         exc.show()
         sys.exit(exc.exit_code)
-    except (KeyboardInterrupt, click.exceptions.Abort):
+    except KeyboardInterrupt:
         sys.stderr.write("interrupted\n")
         sys.exit(130)
-    except BrokenPipeError:
-        sys.exit(EXIT_USAGE)
+    except BrokenPipeError:  # `relbeh ... | head`: the reader left; not an error of ours
+        _silence_stdout()
+        sys.exit(EXIT_OK)
     except Exception as exc:  # last line of defence: never a traceback for users
         sys.stderr.write(f"relbeh: internal error: {type(exc).__name__}: {exc}\n")
         sys.exit(3)
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
     sys.exit(code if isinstance(code, int) else 0)
+
+
+def _silence_stdout() -> None:
+    """After a closed pipe, point stdout at /dev/null so the interpreter's final flush
+    does not print a BrokenPipeError of its own."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except OSError:
+        pass
