@@ -26,7 +26,7 @@ class Entry(NamedTuple):
     stamp: float
 
 
-_new_entry = tuple.__new__  # builds an Entry without NamedTuple's Python-level __new__
+_new_entry = tuple.__new__  # an Entry from a (value, stamp) tuple, no Python-level __new__
 
 
 class Blackboard:
@@ -36,7 +36,8 @@ class Blackboard:
 
     def __init__(self, owner: str) -> None:
         self.owner = owner
-        self._data: dict[str, Entry] = {}
+        # plain (value, stamp) tuples: the cheapest write; entry() wraps one as an Entry
+        self._data: dict[str, tuple[Any, float]] = {}
         self._global_keys: set[str] = set()
         self._outbox: list[tuple[str, Any, float]] = []
 
@@ -46,7 +47,7 @@ class Blackboard:
 
     def set(self, key: str, value: Any, stamp: float) -> None:
         """Write ``value`` at time ``stamp`` (queued for broadcast if ``key`` is global)."""
-        self._data[key] = _new_entry(Entry, (value, stamp))
+        self._data[key] = (value, stamp)
         if key in self._global_keys:
             self._outbox.append((key, value, stamp))
 
@@ -54,7 +55,7 @@ class Blackboard:
         """``set`` every ``key: value`` of ``items`` with one stamp (sensing's bulk write)."""
         data, glob = self._data, self._global_keys
         for key, value in items.items():
-            data[key] = _new_entry(Entry, (value, stamp))
+            data[key] = (value, stamp)
             if key in glob:
                 self._outbox.append((key, value, stamp))
 
@@ -63,12 +64,14 @@ class Blackboard:
         return default if entry is None else entry[0]
 
     def entry(self, key: str) -> Entry | None:
-        return self._data.get(key)
+        """The value with its stamp, or None if never written."""
+        e = self._data.get(key)
+        return None if e is None else _new_entry(Entry, e)
 
     def age(self, key: str, now: float) -> float:
         """Seconds since ``key`` was written; ``inf`` if never."""
         entry = self._data.get(key)
-        return float("inf") if entry is None else now - entry.stamp
+        return float("inf") if entry is None else now - entry[1]
 
     def __contains__(self, key: str) -> bool:
         return key in self._data
@@ -78,4 +81,4 @@ class Blackboard:
         return out
 
     def snapshot(self) -> dict[str, Any]:
-        return {k: e.value for k, e in self._data.items()}
+        return {k: e[0] for k, e in self._data.items()}

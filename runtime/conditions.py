@@ -32,7 +32,7 @@ Val = Callable[["Ctx"], Any]
 class Ctx:
     """Everything a condition may read for one robot, refreshed by the engine each tick.
 
-    ``data`` is the blackboard's own ``key -> Entry(value, stamp)`` dict (read-only here).
+    ``data`` is the blackboard's own ``key -> (value, stamp)`` dict (read-only here).
     ``known`` maps partner role -> state last heard. ``addressed`` is only meaningful
     while an accept rule is evaluated.
     """

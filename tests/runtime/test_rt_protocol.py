@@ -160,7 +160,7 @@ def test_accept_only_requests_heard_within_request_timeout():
     rel, cc = unit_relational(c, "r", "attacker", {"self.on_own_half": True})
     rel.receive(msg(cc, "k#1", "k", "kicker", "request", ["k", None], 1, 0.0), 0.1)
     assert rel.decide(0.1) is None  # accept rule false (on own half)
-    rel.ctx.data["self.on_own_half"] = rel.ctx.data["self.on_own_half"]._replace(value=False)
+    rel.ctx.bb.set("self.on_own_half", False, 0.1)
     assert rel.decide(c.params.request_timeout + 0.05) is None  # the request is stale now
     assert not rel.pending
 
