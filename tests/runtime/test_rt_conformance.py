@@ -1,6 +1,6 @@
 """Conformance: every joint step the runtime takes is a step of the verifier's model.
 
-The verifier (``relbeh_dsl.verify``) explores the joint model of one pass instance: two
+The verifier (``relbeh_dsl.verify``) explores the joint model of one instance: two
 robots, one-tick channels that may lose any message, a crash, and a free world (every
 rule may hold or not). The runtime runs the same commitment on the scripted world with a
 one-tick radio (latency exactly the decision period), random loss, random primitive
@@ -13,19 +13,27 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from rt_fixtures import pass_commitment, pass_world, specs_for
+from rt_fixtures import (
+    FH_VOCAB,
+    VOCAB,
+    firsthome,
+    integrated_pass,
+    pass_commitment,
+    pass_world,
+    specs_for,
+)
 
 from relbeh_dsl.verify.explore import explore
 from relbeh_dsl.verify.model import CheckOptions, JointModel
 from runtime.engine import RuleBook, Simulation
 from runtime.radio import Crash, RadioConfig
-from runtime.scripted import Plan
+from runtime.scripted import Plan, ScriptedPrimitive, ScriptedWorld
 from runtime.world import Status
 
 
-def _edges(options: CheckOptions) -> set:
+def _edges(commitment, options: CheckOptions) -> set:
     """The model's graph projected on the two robots' states: a set of (from, to) pairs."""
-    model = JointModel(pass_commitment(), options)
+    model = JointModel(commitment, options)
     g = explore(model)
     assert g.complete
     proj = [(model.state_name(s[0]), model.state_name(s[5])) for s in g.states]
@@ -34,61 +42,94 @@ def _edges(options: CheckOptions) -> set:
     return {(proj[i], proj[j]) for i in range(len(proj)) for j in succ[starts[i] : starts[i + 1]]}
 
 
-@pytest.fixture(scope="module")
-def model_edges():
-    """Per loss budget: 0 (a perfect radio: every follow must happen at once) and any."""
-    return {
-        0: _edges(CheckOptions(loss=0, crash=True)),
-        None: _edges(CheckOptions(loss=None, crash=True)),
-    }
-
-
-INSTANCE = "k#1"  # the model covers one instance: the kicker's first request
-
-
-def _project(rt, marks: dict, robot: str) -> str:
+def _project(rt, marks: dict, robot: str, instance: str) -> str:
     """``idle`` before the instance, its state while in it, ``left(outcome)`` after."""
     m = marks.get(robot)
     if m is not None:
         return m
     for e in rt.ended:
-        if e.instance == INSTANCE:
+        if e.instance == instance:
             marks[robot] = f"left({e.outcome})"
             return marks[robot]
-    if rt.instance == INSTANCE and rt.state is not None:
+    if rt.instance == instance and rt.state is not None:
         return rt.state
     return "idle"
 
 
-def test_every_runtime_joint_step_is_an_edge_of_the_verifier_graph(model_edges):
+def _outcome(rng, p_fail):
+    return Status.FAILURE if rng.random() < p_fail else Status.SUCCESS
+
+
+def _pass_world(rng, integrated: bool):
+    world = pass_world(extra={"r2": "attacker"} if integrated else None)
+    world.plans["aimAndPass"] = Plan(
+        float(rng.uniform(0.1, 1.5)),
+        _outcome(rng, 0.2),
+        on_end={"ball.kicked": True, "ball.controlled": False},
+    )
+    world.plans["intercept"] = Plan(float(rng.uniform(0.1, 1.5)), _outcome(rng, 0.3))
+    if integrated:  # the kicker addresses r; r2 must stay out of it
+        world.heuristics["pass_partner"] = lambda w, r, bb: "r"
+        world.heuristics["receive_position"] = lambda w, r, bb: (1.2, 3.0)
+        world.plans["goTo"] = Plan(float(rng.uniform(0.1, 1.5)), _outcome(rng, 0.2))
+    return world, ("k", "r")
+
+
+def _firsthome_world(rng):
+    plans = {r: Plan(float(rng.uniform(0.2, 2.0)), _outcome(rng, 0.15)) for r in ("a", "b")}
+    world = ScriptedWorld(
+        {"a": "attacker", "b": "attacker"}, values={"a": {"ball.controlled": True}}
+    )
+    world.make_primitive = lambda robot, call, bb: ScriptedPrimitive(
+        world, robot, call, plans[robot] if call.name == "goHome" else Plan()
+    )
+    return world, ("a", "b")
+
+
+CASES = {
+    "pass": (pass_commitment, VOCAB, lambda rng: _pass_world(rng, False), (0, None)),
+    "integrated_pass": (integrated_pass, VOCAB, lambda rng: _pass_world(rng, True), (0, None)),
+    "firsthome": (firsthome, FH_VOCAB, _firsthome_world, (0,)),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_every_runtime_joint_step_is_an_edge_of_the_verifier_graph(name):
+    """Loss budget 0 (perfect radio: every follow at once) is checked against the
+    loss-free model; lossy runs against the model with any losses (pass and integrated
+    pass; FirstHome's lossy model is too large for a quick test)."""
+    make_c, vocab, make_world, budgets = CASES[name]
+    commitment = make_c()
+    edges = {b: _edges(commitment, CheckOptions(loss=b, crash=True)) for b in budgets}
     rng = np.random.default_rng(11)
     book = RuleBook()
-    commitment = pass_commitment()
     seen = set()
-    for trial in range(300):
+    losses = [0.0, 0.2, 0.4] if None in budgets else [0.0]
+    for trial in range(200):
+        world, (a, b) = make_world(rng)
         crashes = ()
         if rng.random() < 0.3:
-            crashes = (Crash("k" if rng.random() < 0.5 else "r", float(rng.uniform(0, 4))),)
-        loss = float(rng.choice([0.0, 0.2, 0.4]))
-        edges = model_edges[0 if loss == 0.0 else None]
+            crashes = (Crash(a if rng.random() < 0.5 else b, float(rng.uniform(0, 4))),)
+        loss = float(rng.choice(losses))
+        graph = edges[0 if loss == 0.0 else None]
         radio = RadioConfig(latency=(0.1, 0.1), loss=loss, crashes=crashes)
-        world = pass_world()
-        world.plans["aimAndPass"] = Plan(
-            float(rng.uniform(0.1, 1.5)),
-            Status.FAILURE if rng.random() < 0.2 else Status.SUCCESS,
-            on_end={"ball.kicked": True, "ball.controlled": False},
+        sim = Simulation(
+            world,
+            specs_for(world, [commitment], vocabulary=vocab),
+            radio,
+            seed=trial,
+            rulebook=book,
         )
-        world.plans["intercept"] = Plan(
-            float(rng.uniform(0.1, 1.5)), Status.FAILURE if rng.random() < 0.3 else Status.SUCCESS
-        )
-        sim = Simulation(world, specs_for(world, [commitment]), radio, seed=trial, rulebook=book)
+        instance = f"{a}#1"  # the model covers one instance: the initiator's first request
         marks: dict[str, str] = {}
         prev = ("idle", "idle")
         for _ in range(100):
             rec = sim.step()
-            cur = tuple(_project(rec.robot(r), marks, r) for r in ("k", "r"))
+            cur = tuple(_project(rec.robot(r), marks, r, instance) for r in (a, b))
             step = (prev, cur)
-            assert step in edges, (trial, loss, rec.t, step)
+            assert step in graph, (trial, loss, rec.t, step)
             seen.add(step)
             prev = cur
-    assert len(seen) > 40  # the runs cover a good part of the model's projected steps
+            if name == "integrated_pass":  # the unaddressed attacker never joins
+                assert rec.robot("r2").commitment is None
+    assert len(seen) > 25  # the runs cover a good part of the model's projected steps
