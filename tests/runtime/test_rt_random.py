@@ -204,3 +204,85 @@ def test_rival_acceptors_under_faults_never_share_a_role():
         assert not shared, (trial, shared)
     assert reasons[("receiver", "none", "superseded")] > 0
     assert any(k[0] == "receiver" and k[1] == "done" for k in reasons)
+
+
+_TRIO = """
+behaviour trio {
+  roles lead, a, b
+  initiator lead
+  setup {
+    request when has_ball
+    accept when lead.state == request and not has_ball
+  }
+  loop {
+    go after accept
+    finish after go
+  }
+  switch {
+    go when me == lead and a.state == accept and b.state == accept
+    finish from go when me == b and succeeded
+    done from finish when me == a and succeeded
+    failed from * when failed
+  }
+  table {
+    states: go, finish
+    lead: standBy, standBy
+    a: standBy, intercept
+    b: intercept, standBy
+  }
+}
+"""
+
+
+def test_three_robot_commitments_under_faults_leave_within_the_bound():
+    """The N-ary extension under loss, duplication, reordering and crashes: once any
+    partner has left an instance, no robot stays in it longer than contact.timeout
+    plus one tick."""
+    from rt_fixtures import source_commitment
+
+    from runtime.scripted import ScriptedWorld
+
+    trio = source_commitment(_TRIO)
+    bound = trio.params.contact_timeout + DT + 1e-6
+    rng = np.random.default_rng(99)
+    book = RuleBook()
+    ends = Counter()
+    for trial in range(600):
+        radio, _, _ = _trial_setup(rng)
+        if radio.crashes:
+            c = radio.crashes[0]
+            who = ("L", "x", "y")[int(rng.integers(3))]
+            radio = RadioConfig(
+                loss=radio.loss,
+                duplicate=radio.duplicate,
+                reorder=radio.reorder,
+                crashes=(Crash(who, c.at, c.until, c.silent, c.deaf),),
+            )
+        plan = Plan(
+            float(rng.uniform(0.2, 2.0)), Status.FAILURE if rng.random() < 0.2 else Status.SUCCESS
+        )
+        world = ScriptedWorld(
+            {"L": "defender", "x": "attacker", "y": "attacker"},
+            values={"L": {"ball.controlled": True}},
+            plans={"intercept": plan},
+        )
+        sim = Simulation(world, specs_for(world, [trio]), radio, seed=trial, rulebook=book)
+        ended = []
+        sim.run(
+            10.0,
+            sink=lambda rec, ended=ended: ended.extend(e for rt in rec.robots for e in rt.ended),
+        )
+        left = _left_times(radio.crashes, bound)
+        by_inst = defaultdict(dict)
+        for e in ended:
+            if e.reason != "superseded":
+                by_inst[e.instance].setdefault(e.robot, e)
+            ends[(e.role, e.outcome, e.reason)] += 1
+        for inst, robots in by_inst.items():
+            for me, mine in robots.items():
+                gone = [e.t for r, e in robots.items() if r != me]
+                gone += [t for r in robots if r != me for t in left[r] if t >= mine.started]
+                gone = [t for t in gone if t < mine.t]
+                if gone and not _down_between(radio.crashes, me, min(gone), mine.t):
+                    assert mine.t - min(gone) <= bound, (trial, inst, me, min(gone), mine.t)
+    assert any(k[1] == "done" for k in ends) and any(k[2] == "lost_contact" for k in ends)
