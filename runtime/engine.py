@@ -104,6 +104,7 @@ class RunSummary:
     ticks: int = 0
     ends: Counter = field(default_factory=Counter)  # (commitment, outcome, reason) -> n
     conflicts: int = 0
+    conflict_rules: Counter = field(default_factory=Counter)  # "id,id" -> ticks in conflict
     radio: dict[str, dict[str, float]] = field(default_factory=dict)
     stopped: bool = False
 
@@ -282,6 +283,7 @@ class Simulation:
                 for e in events:
                     if e.startswith("conflict:"):
                         summary.conflicts += 1
+                        summary.conflict_rules[e[9:]] += 1
                 events.clear()
         world.advance(self.dt)
         self._k += 1

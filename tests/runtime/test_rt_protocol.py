@@ -332,6 +332,7 @@ def test_two_rules_to_different_targets_are_a_reported_conflict_not_a_pick():
     assert conflicts and conflicts[0][1] == "conflict:tie.done.1,tie.failed.1"
     assert all(rec.robot("k").state == "work" for rec in recs)
     assert sim.summary.conflicts == len(conflicts)
+    assert sim.summary.conflict_rules == {"tie.done.1,tie.failed.1": len(conflicts)}
 
 
 # ----------------------------------------------------------------- messages
