@@ -137,7 +137,7 @@ def to_promela(
     w("byte crashed, alone;")
     w("/* per-tick temporaries, all zero between ticks */")
     w(
-        "byte cr, fAB, fBA, wA, wB, dA, dB, mA, mB, lA, lB, oA, oB, flA, flB, sdA, sdB, psA, psB, pcr;"
+        "byte cr, fAB, fBA, wA, wB, dA, dB, mA, mB, lA, lB, oA, oB, flA, flB, sdA, sdB, pvA, pvB, xA, xB, psA, psB, pcr;"
     )
     w("")
     for x, r in (("A", 0), ("B", 1)):
@@ -160,6 +160,7 @@ def to_promela(
         w(f"    :: f{ch} = 0")
         w(f"    :: (in{ch} != E && (UNBOUNDED || lost{ch} < LOSS)) -> f{ch} = 1")
         w(f"    :: (DELAY && in{ch} != E) -> f{ch} = 2")
+        w(f"    :: (in{ch} != E && late{ch} != E) -> f{ch} = 3")
         w("    fi;")
     w("    d_step {")
     w("      psA = sA; psB = sB; pcr = crashed;")
@@ -173,7 +174,10 @@ def to_promela(
         w(f"         late{ch} = E")
         w("      :: else ->")
         w("         if")
-        w(f"         :: (f{ch} == 0) -> m{to} = in{ch}; l{to} = 1; late{ch} = E; lost{ch} = 0")
+        w(
+            f"         :: (f{ch} == 0) -> m{to} = in{ch}; l{to} = 1; x{to} = late{ch} + 1; late{ch} = E; lost{ch} = 0"
+        )
+        w(f"         :: (f{ch} == 3) -> m{to} = in{ch}; l{to} = 1; late{ch} = E; lost{ch} = 0")
         w(f"         :: (f{ch} == 1) ->")
         w(
             f"            if :: (late{ch} != E) -> m{to} = late{ch}; l{to} = 2; lost{ch} = (UNBOUNDED -> 0 : 1)"
@@ -231,7 +235,9 @@ def to_promela(
     w(
         "      cr = 0; fAB = 0; fBA = 0; wA = 0; wB = 0; dA = 0; dB = 0; mA = 0; mB = 0; lA = 0; lB = 0;"
     )
-    w("      oA = 0; oB = 0; flA = 0; flB = 0; sdA = 0; sdB = 0; psA = 0; psB = 0; pcr = 0")
+    w(
+        "      oA = 0; oB = 0; flA = 0; flB = 0; sdA = 0; sdB = 0; pvA = 0; pvB = 0; xA = 0; xB = 0; psA = 0; psB = 0; pcr = 0"
+    )
     w("    }")
     w("  }")
     w("  od")
@@ -249,9 +255,10 @@ def _world_options(m: JointModel, x: str, r: int) -> list[tuple[str, int]]:
     for key, rxs in m.reactions[r].items():
         if key == ("idle",) or [rx.kind for rx in rxs] == [R_NONE]:
             continue
-        st, kn = key
+        st, kn = key[0], key[1]
+        pv = key[2] + 1 if len(key) == 3 else 0  # 1 + the state followed from, this tick
         for rx in rxs:
-            out.append((f"d{x} == 1 && s{x} == {st} && k{x} == {kn}", _code(rx)))
+            out.append((f"d{x} == 1 && s{x} == {st} && k{x} == {kn} && pv{x} == {pv}", _code(rx)))
     return out
 
 
@@ -280,6 +287,7 @@ def _pre(x: str, y: str, r: int) -> str:
     :: else -> \\
       {t} = ({t} < TREP -> {t} + 1 : TREP); \\
       {h} = ({h} < HCAP -> {h} + 1 : HCAP); \\
+      if :: (x{x} != 0 && x{x} != E + 1 && BEHIND(x{x} - 1, {s})) -> {rp} = 0 :: else -> skip fi; \\
       if :: ({msg} != E) -> {k} = {msg}; {h} = {lat}; if :: BEHIND({k}, {s}) -> {rp} = 0 :: else -> skip fi :: else -> skip fi; \\
       if \\
       :: ({s} == REQ && {k} == NONE) -> \\
@@ -298,7 +306,7 @@ def _pre(x: str, y: str, r: int) -> str:
           fi \\
         :: else -> \\
           if \\
-          :: AHEAD({k}, {s}) -> {s} = {k}; {rp} = 0; sd{x} = 1 \\
+          :: AHEAD({k}, {s}) -> pv{x} = {s} + 1; {s} = {k}; {rp} = 0; sd{x} = 1 \\
           :: else -> if :: ({rp} < RMAX && BEHIND({k}, {s})) -> {rp}++; sd{x} = 1 :: else -> skip fi \\
           fi; \\
           if \\

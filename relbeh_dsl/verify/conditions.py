@@ -2,12 +2,13 @@
 
 The verifier never asks the world anything. A condition is split into *exact* atoms,
 decided by the protocol state (``me == kicker``, ``receiver.state == accept``,
-``behaviour == aimAndPass`` in a Loop state, constants), and *free* atoms, decided by the
-world (predicates, comparisons of sensed quantities, time in state, player role, whether
-a request is addressed to me, a primitive's last status). Free atoms may take any value
-on any tick, but one atom has one value per tick, and a primitive's last status is one
-of running/success/failure, so ``succeeded(intercept)`` and ``failed`` (of intercept)
-never hold together. :func:`outcomes` enumerates every valuation of the free atoms and
+``behaviour == aimAndPass`` when the running primitive is the table's, constants), and
+*free* atoms, decided by the world (predicates, comparisons of sensed quantities, time in
+state, player role, whether a request is addressed to me, the running primitive's last
+status). Free atoms may take any value on any tick, but one atom has one value per tick:
+the running primitive has one status (running/success/failure), so
+``succeeded(intercept)`` and ``failed`` never hold together, and ``succeeded(P)`` needs
+``P`` to be the primitive running (as the runtime evaluates it). :func:`outcomes` enumerates every valuation of the free atoms and
 returns the distinct sets of rules that hold: the reactions the world can choose from.
 """
 
@@ -59,15 +60,18 @@ def _atoms(cond: ir.Condition, sit: Situation, out: dict[tuple, tuple]) -> None:
         out[("addressed",)] = (False, True)
     elif kind == "behaviour_is":
         if sit.primitive is None:
-            out[("beh", cond.primitive)] = (False, True)
+            _add_current(out, cond.primitive)
     elif kind == "behaviour_ended":
-        out[("status", _status_target(cond, sit))] = _STATUS
+        out[("status",)] = _STATUS
+        if sit.primitive is None and cond.primitive is not None:
+            _add_current(out, cond.primitive)
 
 
-def _status_target(cond: ir.BehaviourEnded, sit: Situation) -> str:
-    if cond.primitive is None:
-        return sit.primitive if sit.primitive is not None else "<current>"
-    return cond.primitive
+def _add_current(out: dict[tuple, tuple], name: str) -> None:
+    """The primitive running now, when the protocol does not decide it (setup, a "—"
+    cell, the tick of a follow): one free value among the names mentioned, or another."""
+    prev = out.get(("cur",), ("<other>",))
+    out[("cur",)] = tuple(sorted(set(prev) | {name}))
 
 
 def _exact_compare(cond: ir.Compare) -> bool | None:
@@ -108,11 +112,15 @@ def evaluate(cond: ir.Condition, sit: Situation, val: dict[tuple, object]) -> bo
             return sit.known is not None and sit.known in cond.states
         return False
     if kind == "behaviour_is":
-        if sit.primitive is not None:
-            return sit.primitive == cond.primitive
-        return bool(val[("beh", cond.primitive)])
-    if kind == "behaviour_ended":
-        return val[("status", _status_target(cond, sit))] == cond.status
+        current = sit.primitive if sit.primitive is not None else val[("cur",)]
+        return current == cond.primitive
+    if kind == "behaviour_ended":  # the running primitive's last status (runtime semantics)
+        if val[("status",)] != cond.status:
+            return False
+        if cond.primitive is None:
+            return True
+        current = sit.primitive if sit.primitive is not None else val[("cur",)]
+        return current == cond.primitive
     if kind == "predicate":
         return bool(val[("pred", cond.name, _key(cond))])
     if kind == "compare":

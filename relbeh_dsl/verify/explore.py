@@ -218,7 +218,9 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
     ccache: dict[tuple, tuple] = {}
 
     def ropts(r: int, i: int, msg: int) -> tuple:
-        key = (i << 11) | ((msg + 1) << 1) | r
+        if msg + 1 >= 1 << 21:  # the cache key packs the message in 21 bits
+            raise ValueError("too many commitment states for the exploration cache")
+        key = (i << 22) | ((msg + 1) << 1) | r
         got = ocache.get(key)
         if got is None:
             s_id, s_in = (s_a, s_iab) if r == 0 else (s_b, s_iba)
@@ -267,7 +269,7 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
             if st_b < N:
                 crash_choices.append(2)
         d1 = depth[i] + 1
-        key_a, key_b = ia0 << 11, (ib0 << 11) | 1
+        key_a, key_b = ia0 << 22, (ib0 << 22) | 1
         full = False
         for cr in crash_choices:
             crashed = crashed0 or cr
@@ -445,3 +447,21 @@ def traps(g: Graph) -> int:
         return -1
     depth = np.frombuffer(g.depth, dtype=np.int32)
     return int(bad[np.argmin(depth[bad])])
+
+
+def all_successors(model: JointModel, s: tuple) -> set[tuple]:
+    """Every state one joint tick from ``s`` (the graph's edges out of ``s``)."""
+    out = set()
+    crashes = [0]
+    if model.options.crash and s[16] == 0:
+        crashes += [x + 1 for x in (0, 1) if s[5 * x] < model.N]
+    for cr in crashes:
+        crashed = s[16] or cr
+        for fab in model.channel_options(s[10:13]):
+            for fba in model.channel_options(s[13:16]):
+                na = 1 if crashed == 1 else len(model.robot_options(0, s[0:5], fba[1]))
+                nb = 1 if crashed == 2 else len(model.robot_options(1, s[5:10], fab[1]))
+                for ia in range(na):
+                    for ib in range(nb):
+                        out.add(successor(model, s, (cr, fab[0], fba[0], ia, ib)))
+    return out

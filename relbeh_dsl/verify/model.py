@@ -34,10 +34,12 @@ R_NONE, R_SWITCH, R_CONFLICT, R_REQUEST, R_ACCEPT = range(5)
 # option flags
 F_CONFLICT, F_LOST, F_QUIT, F_SEND = 1, 2, 4, 8
 # channel fates
-FATE_DELIVER, FATE_LOSE, FATE_DELAY = 0, 1, 2
-FATE_NAMES = ("deliver", "lose", "delay")
-#: a delivered message is ``state`` (sent last tick) or ``state + LATE`` (two ticks ago)
+FATE_DELIVER, FATE_LOSE, FATE_DELAY, FATE_OVERTAKE = 0, 1, 2, 3
+FATE_NAMES = ("deliver", "lose", "delay", "deliver (overtaking)")
+#: a delivered message is ``state`` (sent last tick) or ``state + LATE`` (two ticks ago);
+#: ``+ EXTRA * (late + 1)``: the held-back message ``late`` arrived just before it
 LATE = 256
+EXTRA = 1024
 
 
 @dataclass(frozen=True)
@@ -174,12 +176,17 @@ class JointModel:
 
     # ----------------------------------------------------------------- reactions
 
-    def situation(self, r: int, st: int, kn: int) -> Situation:
+    def situation(self, r: int, st: int, kn: int, prev: int = -1) -> Situation:
+        """What robot ``r`` knows in state ``st`` believing its partner in ``kn``. The
+        primitive running is the table's for ``st`` -- or for ``prev`` in the tick the
+        robot followed from ``prev`` (the individual layer runs after the relational
+        one, so the new primitive starts at the end of that tick)."""
         c = self.commitment
         state = "idle" if st == self.IDLE else self.names[st]
         prim = None
-        if st in self.LOOP:
-            call = c.cell(self.roles[r], state)
+        run = st if prev < 0 else prev
+        if run in self.LOOP:
+            call = c.cell(self.roles[r], self.names[run])
             prim = call.name if call is not None else None
         known = self.names[kn] if kn < self.N else None
         return Situation(self.roles[r], self.roles[1 - r], state, known, prim)
@@ -209,6 +216,11 @@ class JointModel:
                     sit = self.situation(r, st, kn)
                     held = outcomes(tuple(rl.condition for rl in rules), sit)
                     out[r][(st, kn)] = self._switch_reactions(held, rules)
+                for prev in range(self.N):  # the tick of a follow from prev to st
+                    if self.ahead(st, prev):
+                        sit = self.situation(r, st, st, prev)
+                        held = outcomes(tuple(rl.condition for rl in rules), sit)
+                        out[r][(st, st, prev)] = self._switch_reactions(held, rules)
         return out
 
     def _switch_reactions(self, held_sets, rules) -> tuple[Reaction, ...]:
@@ -280,7 +292,11 @@ class JointModel:
         if inflight < 0:
             opts.append((FATE_DELIVER, old, -1, 0 if late >= 0 else lost))
         else:
-            opts.append((FATE_DELIVER, inflight, -1, 0))
+            if late >= 0:  # both arrive: in sending order, or the newer first (older stale)
+                opts.append((FATE_DELIVER, inflight + EXTRA * (late + 1), -1, 0))
+                opts.append((FATE_OVERTAKE, inflight, -1, 0))
+            else:
+                opts.append((FATE_DELIVER, inflight, -1, 0))
             if loss is None or lost < loss:
                 run = 0 if (loss is None) else (1 if late >= 0 else lost + 1)
                 opts.append((FATE_LOSE, old, -1, run))
@@ -317,10 +333,15 @@ class JointModel:
         heard = heard + 1 if heard < self.heard_cap else self.heard_cap
         ev: list[str] = []
         if msg >= 0:  # heard_at is the message's send stamp
-            kn, heard = msg % LATE, 1 + msg // LATE
+            older, base = msg // EXTRA - 1, msg % EXTRA
+            if older >= 0:
+                ev.append(f"heard {self.names[older]} (late)")
+                if self.behind(older, st):
+                    rep = 0
+            kn, heard = base % LATE, 1 + base // LATE
             if self.behind(kn, st):
                 rep = 0
-            ev.append(f"heard {self.names[kn]}" + (" (late)" if msg >= LATE else ""))
+            ev.append(f"heard {self.names[kn]}" + (" (late)" if base >= LATE else ""))
         if st == self.REQ and kn == self.NONE:  # request pending, no accept yet
             if heard >= T.expire:
                 return self._done(
@@ -355,8 +376,10 @@ class JointModel:
                 log, ev, (self.Q_FAILED, self.NONE, 0, 0, 0), self.FAILED, F_QUIT | F_LOST | F_SEND
             )
         send = False
+        key: tuple = (st, kn)
         if self.ahead(kn, st):
             ev.append(f"follow -> {self.names[kn]}")
+            key = (kn, kn, st)
             st, rep, send = kn, 0, True
         elif rep < T.repeat_max and self.behind(kn, st):
             rep += 1
@@ -370,7 +393,7 @@ class JointModel:
                 return self._done(log, ev, (st, kn, heard, 0, rep), st, F_SEND)
             return self._done(log, ev, (st, kn, heard, sent, rep), -1, 0)
         opts = []
-        for rx in self.reactions[r][(st, kn)]:
+        for rx in self.reactions[r][key]:
             e = list(ev)
             flags = 0
             if rx.kind == R_SWITCH:
@@ -398,7 +421,7 @@ class JointModel:
         ev: list[str] = []
         if r == 1:
             if msg >= 0 and msg % LATE == self.REQ:
-                kn, heard = self.REQ, 1 + msg // LATE
+                kn, heard = self.REQ, 1 + (msg % EXTRA) // LATE
                 ev.append("heard request")
             elif kn == self.REQ:
                 heard += 1

@@ -11,7 +11,14 @@ from __future__ import annotations
 from typing import Any
 
 from relbeh_dsl.verify.explore import Graph, path_to
-from relbeh_dsl.verify.model import FATE_DELAY, FATE_DELIVER, FATE_LOSE, R_SWITCH, JointModel
+from relbeh_dsl.verify.model import (
+    FATE_DELAY,
+    FATE_DELIVER,
+    FATE_LOSE,
+    FATE_OVERTAKE,
+    R_SWITCH,
+    JointModel,
+)
 
 TRACE_VERSION = 1
 
@@ -34,14 +41,17 @@ def _channel(model: JointModel, s: tuple, off: int, fate: int) -> dict[str, Any]
     ev: dict[str, Any] = {}
     if inflight >= 0:
         name = model.state_name(inflight)
-        if fate == FATE_DELIVER:
+        if fate in (FATE_DELIVER, FATE_OVERTAKE):
             ev["delivered"] = [name]
         elif fate == FATE_LOSE:
             ev["lost"] = [name]
         elif fate == FATE_DELAY:
             ev["delayed"] = [name]
     if late >= 0:
-        ev.setdefault("delivered", []).insert(0, model.state_name(late) + " (late)")
+        if inflight >= 0 and fate == FATE_OVERTAKE:
+            ev["overtaken"] = [model.state_name(late) + " (late, stale)"]
+        else:
+            ev.setdefault("delivered", []).insert(0, model.state_name(late) + " (late)")
     return ev
 
 
@@ -111,7 +121,7 @@ def render_text(ticks: list[dict[str, Any]]) -> str:
         head = f"  t={t['time']:.1f}s tick {t['tick']}"
         chan = []
         for name, ev in t["channels"].items():
-            for kind in ("delivered", "lost", "delayed"):
+            for kind in ("delivered", "lost", "delayed", "overtaken"):
                 for msg in ev.get(kind, []):
                     chan.append(f"{name} {kind} {msg}")
         lines.append(head + (": " + "; ".join(chan) if chan else ""))

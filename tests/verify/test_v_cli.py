@@ -31,7 +31,7 @@ def test_all_proved_exits_0_and_prints_the_statistics(capsys):
 def test_a_violation_exits_1_with_trace_on_stdout_and_diagnostic_on_stderr(capsys):
     code, out, err = cli(capsys, "check", str(BUGS["no_tiebreak"]), "--loss", "0")
     assert code == 1
-    assert "violated       agreement" in out and "counterexample for agreement (6 ticks)" in out
+    assert "violated       agreement" in out and "counterexample for agreement (7 ticks)" in out
     assert "tick 6" in out and "left(done)" in out and "left(failed)" in out
     assert "error[RB605]" in err and "no_tiebreak.rb:" in err and "^" in err
     assert "tiebreak" in err
@@ -129,7 +129,7 @@ def test_save_trace_writes_a_replayable_document(capsys, tmp_path):
         and doc["commitment"] == "no_tiebreak"
         and doc["property"] == "agreement"
     )
-    assert len(doc["ticks"]) == 6 and set(doc["ticks"][0]["robots"]) == {"kicker", "receiver"}
+    assert len(doc["ticks"]) == 7 and set(doc["ticks"][0]["robots"]) == {"kicker", "receiver"}
 
 
 def test_tolerance_report(capsys):

@@ -44,7 +44,7 @@ def test_thesis_pass_ends_in_done_and_failed_with_no_loss():
     """The issue's known flaw: found at L = 0, as a trace naming the two end rules."""
     res = check_commitment(simple_pass(), CheckOptions(loss=0))
     p = res.prop("agreement")
-    assert p.status == "violated" and p.length == 6
+    assert p.status == "violated" and p.length == 7
     last = p.trace[-1]["robots"]
     assert {last["kicker"]["after"]["state"], last["receiver"]["after"]["state"]} == {
         "left(done)",

@@ -20,7 +20,7 @@ FIXED = {p.stem: p for p in sorted((HERE / "fixed").glob("*.rb"))}
 #: seeded bug -> (loss budget, the property it breaks, shortest counterexample in ticks)
 BUG_EXPECT = {
     "missing_reaction": (0, "completeness", 5),
-    "no_tiebreak": (0, "agreement", 6),
+    "no_tiebreak": (0, "agreement", 7),
     "repeat_max_low": (2, "inform", 6),
     "timeout_short": (1, "spurious", 9),
 }

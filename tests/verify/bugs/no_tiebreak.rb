@@ -1,5 +1,5 @@
 # Seeded bug: the shipped pass without its tiebreak. Both robots switch to opposite
-# end states in one tick and quit: agreement fails with no loss at all (6 ticks).
+# end states in one tick and quit: agreement fails with no loss at all (7 ticks).
 
 behaviour no_tiebreak {
   doc "Simple pass between a defender (kicker) and an attacker (receiver), Tables 6.1/6.2"
