@@ -230,8 +230,11 @@ class Simulation:
                 for m in msgs:
                     if type(m) is SyncMsg:
                         rel.receive(m, now)
-                    else:
-                        bb.set(peer_key(m.sender, m.key), m.value, m.stamp)
+                    else:  # a team mate's global variable; an overtaken copy is stale
+                        key = peer_key(m.sender, m.key)
+                        old = bb._data.get(key)
+                        if old is None or old[1] <= m.stamp:
+                            bb.set(key, m.value, m.stamp)
             if rb.org is not None:
                 ctx.player_role = rb.org.choose(ctx)
             msg = rel.decide(now)

@@ -149,6 +149,25 @@ def test_global_variables_are_broadcast_and_land_at_peer_keys():
     assert sim.blackboard("a").entry(peer_key("b", "self.position")) is None
 
 
+def test_reordered_global_variables_never_overwrite_a_newer_value():
+    world = ScriptedWorld({"a": "attacker", "b": "attacker"})
+    world.script = lambda w, t: w.set("a", "self.position", (round(t, 1), 0.0))
+    specs = [
+        RobotSpec("a", "blue", "", (), None, VOCAB, global_keys=("self.position",)),
+        RobotSpec("b", "blue", "", (), None, VOCAB),
+    ]
+    sim = Simulation(world, specs, RadioConfig(reorder=0.5, duplicate=0.3), seed=4)
+    key = peer_key("a", "self.position")
+    last = -1.0
+    for _ in range(200):
+        sim.step()
+        e = sim.blackboard("b").entry(key)
+        if e is not None:
+            assert e.stamp >= last and e.value == (e.stamp, 0.0)
+            last = e.stamp
+    assert last > 15.0
+
+
 def test_synchronisation_variables_are_written_to_the_blackboard():
     sim, _ = pass_sim(radio=FIXED, kick_after=5.0)
     run_records(sim, 1.5)
