@@ -23,6 +23,8 @@ from runtime.sweep.stats import mean_t, proportion, wilson  # noqa: E402
 from runtime.sweep.store import load_results  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
+SCORES: dict[str, tuple[int, float]] = {}
+
 #: the field's defaults (runtime/field/config.py) for the swept parameters
 DEFAULTS = {
     "set.physics.capture.slip_per_radian": 0.1,
@@ -82,7 +84,7 @@ def _judge(est: float, k: float, n: int | None) -> tuple[bool, float]:
 def aim_table() -> tuple[list[str], dict]:
     manifest, cols = _rows("calibrate_aimandpass")
     lines = [
-        "| hold force | kick spread (rad) | failures | over-turned | abs error | time | hits | SSE |",
+        "| slip per radian | kick spread (rad) | failures | over-turned | abs error | time | hits | SSE |",
         "|---|---|---|---|---|---|---|---|",
     ]
     best = None
@@ -100,8 +102,11 @@ def aim_table() -> tuple[list[str], dict]:
         mark = " (field default)" if _is_default(point) else ""
         lines.append(f"| {sl}{mark} | {ds} | " + " | ".join(cells) + f" | {hits} | {sse:.4f} |")
         key = (-hits, sse)
+        if _is_default(point):
+            SCORES["aim_default"] = (hits, sse)
         if best is None or key < best[0]:
             best = (key, point)
+            SCORES["aim_best"] = (hits, sse)
     return lines, best[1]
 
 
@@ -150,9 +155,25 @@ def ball_table() -> tuple[list[str], dict]:
         )
         lines.append(f"| {pm}{mark} | {ps} | " + " | ".join(cells) + f" | {hits} | {sse:.3f} |")
         key = (-hits, sse)
+        if mark:
+            SCORES["ball_default"] = (hits, sse)
         if best is None or key < best[0]:
             best = (key, {"set.noise.ball_sigma_per_m": pm, "set.noise.ball_sigma_per_speed": ps})
+            SCORES["ball_best"] = (hits, sse)
     return lines, best[1]
+
+
+def _margin(which: str) -> str:
+    dh, ds = SCORES[f"{which}_default"]
+    bh, bs = SCORES[f"{which}_best"]
+    return (
+        f"The field's defaults hit {dh} figures (SSE {ds:.3f}); the best point {bh} (SSE {bs:.3f})."
+        + (
+            " The defaults stand: as many hits, and 5-12 thesis trials cannot tell the SSEs apart."
+            if dh >= bh
+            else " A recalibration would gain hits."
+        )
+    )
 
 
 def main() -> int:
@@ -189,11 +210,8 @@ def main() -> int:
         "Best point by the rule: slip"
         f" {aim_best['set.physics.capture.slip_per_radian']}, kick spread"
         f" {aim_best['set.physics.kicker.direction_sigma']} rad"
-        + (
-            " (the field's defaults)."
-            if _is_default(aim_best)
-            else " (not the field's defaults; see the table for the margin)."
-        ),
+        + (" (the field's defaults)." if _is_default(aim_best) else " (not the field's defaults)."),
+        _margin("aim"),
         "",
         "## Ball vision noise (Tables 8.4 and 8.5)",
         "",
@@ -206,10 +224,9 @@ def main() -> int:
         f"Best point by the rule: `noise.ball_sigma_per_m = {ball_best['set.noise.ball_sigma_per_m']}`,"
         f" `noise.ball_sigma_per_speed = {ball_best['set.noise.ball_sigma_per_speed']}`"
         + (
-            " (the field's defaults)."
-            if _is_default(ball_best)
-            else " (not the field's defaults; see the table for the margin)."
+            " (the field's defaults)." if _is_default(ball_best) else " (not the field's defaults)."
         ),
+        _margin("ball"),
         "",
     ]
     (HERE / "calibration.md").write_text("\n".join(text), encoding="utf-8")

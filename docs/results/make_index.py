@@ -37,6 +37,34 @@ ORDER = [
 SHOW = {"comm_sweep": {"contact.repeat": 0.4, "contact.timeout": 1.5, "repeat.max": 5}}
 
 
+USAGE = """## Running experiments
+
+```
+relbeh experiment experiments/comm_sweep.toml            # process pool on every core
+relbeh experiment FILE --trials 50 --out out/x --serial  # in this process
+relbeh experiment FILE --dask local                      # Dask LocalCluster
+relbeh experiment FILE --dask tcp://HOST:8786            # a running Dask scheduler
+relbeh experiment FILE --out out/x --resume              # after a kill: finish the rest
+relbeh report out/x                                      # rebuild report.md + PNGs only
+```
+
+An experiment file (TOML, every key checked) names a trial `kind` (see
+`runtime/sweep/kinds/__init__.py`: `ball_velocity`, `pass_protocol`, `aim_and_pass`,
+`intercept`, `field_pass`, `integrated_pass`, `firsthome`, `still_ball_velocity`), fixed
+`[params]` (field kinds take any scenario key as `"set.<key>" = value`), what varies
+(`[vary] mode = "grid"` with lists, or `mode = "random"` with `samples` and
+`{uniform = [a, b]}`, `{loguniform = [a, b]}`, `{randint = [a, b]}`, `{choice = [...]}`),
+`trials` per point, the root `seed` (trial seeds: `SeedSequence(seed).spawn` per point
+and per trial, recorded in the results), and the `[report]`: `[[report.rows]]` (metric,
+`proportion` or `mean`, optional `where` filter, the thesis' figure) and
+`[[report.plots]]` (`bar`, `line`, `hist`, `tradeoff`; `fixed` selects points).
+Results: `DIR/manifest.json`, `DIR/parts/*.parquet` (streamed), `DIR/results.parquet`
+and `results.csv` (sorted by point and replicate; identical whatever the executor and
+after `--resume`); a trial that raises is an error row with its seed. Exit status: 0
+clean, 1 some trials raised, 2 bad file or options.
+""".splitlines()
+
+
 def main() -> int:
     lines = [
         "# Chapter 8 in simulation: the thesis' figures and ours",
@@ -74,7 +102,7 @@ def main() -> int:
             lines.append(
                 f"| [{name}]({name}/report.md) | {label} | {point} | {r['thesis']} | {ours} |"
             )
-    lines += ["", "## Reports", "", *index, ""]
+    lines += ["", "## Reports", "", *index, "", *USAGE]
     (HERE / "README.md").write_text("\n".join(lines), encoding="utf-8")
     return 0
 
