@@ -71,26 +71,48 @@ _new_tick = tuple.__new__  # a RobotTick without NamedTuple's Python-level __new
 class RuleBook:
     """Compiled commitments and condition compilers, shared across simulations.
 
-    Compiling is done once per (commitment, vocabulary); a sweep of thousands of trials
-    passes one RuleBook to every :class:`Simulation` so set-up stays cheap. It holds no
-    run state.
+    Compiling is done once per (commitment, vocabulary) object (keyed by identity, with a
+    reference kept so the ids stay valid) and per policies value; a sweep of thousands
+    of trials passes one RuleBook to every :class:`Simulation` so set-up stays cheap.
+    It holds no run state, and each cache is bounded (:attr:`LIMIT`).
     """
+
+    #: entries kept per cache before it starts afresh (memory stays bounded)
+    LIMIT = 256
 
     def __init__(self) -> None:
         self._comp: dict[int, tuple[ir.Vocabulary, ConditionCompiler]] = {}
         self._cc: dict[tuple[int, int], tuple[ir.Commitment, CompiledCommitment]] = {}
+        self._ind: dict[tuple, tuple[ir.Vocabulary, Individual]] = {}
 
     def compiler(self, vocabulary: ir.Vocabulary) -> ConditionCompiler:
         hit = self._comp.get(id(vocabulary))
         if hit is None:
+            if len(self._comp) >= self.LIMIT:
+                self._comp.clear()
             hit = (vocabulary, ConditionCompiler(vocabulary))
             self._comp[id(vocabulary)] = hit
+        return hit[1]
+
+    def individual(
+        self, policies: tuple[ir.IndividualPolicy, ...], vocabulary: ir.Vocabulary
+    ) -> Individual:
+        """The compiled individual layer for these policies (stateless, so shared)."""
+        key = (policies, id(vocabulary))  # by value: callers often build policies afresh
+        hit = self._ind.get(key)
+        if hit is None:
+            if len(self._ind) >= self.LIMIT:
+                self._ind.clear()
+            hit = (vocabulary, Individual(policies, self.compiler(vocabulary)))
+            self._ind[key] = hit
         return hit[1]
 
     def commitment(self, c: ir.Commitment, vocabulary: ir.Vocabulary) -> CompiledCommitment:
         key = (id(c), id(vocabulary))
         hit = self._cc.get(key)
         if hit is None:
+            if len(self._cc) >= self.LIMIT:
+                self._cc.clear()  # bounded, however many commitment objects a sweep makes
             hit = (c, CompiledCommitment(c, self.compiler(vocabulary)))
             self._cc[key] = hit
         return hit[1]
@@ -134,7 +156,7 @@ class _Robot:
         rid = spec.id
         self.rel = Relational(rid, ccs, self.ctx, lambda name: world.heuristic(rid, name, bb))
         pols = ((spec.policy,) if spec.policy else ()) + tuple(spec.policies)
-        self.ind = Individual(pols, comp)
+        self.ind = book.individual(pols, spec.vocabulary)
         self.runner = Runner(spec.id, world, self.bb, self.ctx)
         self.down = False
 

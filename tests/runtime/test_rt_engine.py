@@ -146,3 +146,18 @@ def test_same_seed_same_bytes_across_processes_and_hash_seeds():
         assert res.returncode == 0, res.stderr
         outs.append(res.stdout)
     assert outs[0] == outs[1] and outs[0].count("\n") == 201
+
+
+def test_rulebook_shares_compiled_rules_and_stays_bounded():
+    from runtime.engine import RuleBook
+
+    book = RuleBook()
+    c = pass_commitment()
+    p1 = policy("attacker", ("wander", None))
+    p2 = policy("attacker", ("wander", None))  # equal value, another object
+    assert book.individual((p1,), VOCAB) is book.individual((p2,), VOCAB)
+    assert book.commitment(c, VOCAB) is book.commitment(c, VOCAB)
+    copies = [c.model_copy() for _ in range(RuleBook.LIMIT + 10)]
+    for cc in copies:
+        book.commitment(cc, VOCAB)
+    assert len(book._cc) <= RuleBook.LIMIT
