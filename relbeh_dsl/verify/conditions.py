@@ -186,3 +186,29 @@ def tests_partner_state(cond: ir.Condition, partner_role: str, state: str) -> bo
     if kind == "state_is":
         return cond.role == partner_role and state in cond.states
     return False
+
+
+#: Preferred values first: a replay scripts as little as possible.
+_PREFER = {False: 0, True: 1, "running": 0, "success": 1, "failure": 2, "<other>": -1}
+
+
+def witness(conds: tuple[ir.Condition, ...], sit: Situation, want) -> dict[tuple, object] | None:
+    """A valuation of the free atoms under which the set of holding conditions
+    satisfies ``want`` (preferring false predicates, running primitives, no named
+    current primitive), or None."""
+    atoms: dict[tuple, tuple] = {}
+    for c in conds:
+        _atoms(c, sit, atoms)
+    names = sorted(atoms, key=repr)
+    domains = [sorted(atoms[n], key=lambda v: (_PREFER.get(v, 3), repr(v))) for n in names]
+    total = 1
+    for d in domains:
+        total *= len(d)
+    if total > MAX_VALUATIONS:
+        return None
+    for values in itertools.product(*domains):
+        val = dict(zip(names, values, strict=True))
+        held = frozenset(i for i, c in enumerate(conds) if evaluate(c, sit, val))
+        if want(held):
+            return val
+    return None

@@ -310,7 +310,8 @@ class JointModel:
     def robot_options(self, r: int, loc: tuple, msg: int, log: list | None = None) -> tuple:
         """The robot's tick on delivered message ``msg`` (-1: none): a tuple of options
         ``(new local state, message sent or -1, flags, reaction)``, one per world choice.
-        With ``log``, the events of every option are appended (for traces)."""
+        With ``log``, the events of every option are appended (for traces), and the
+        situation key each option's world choice was made in (see :meth:`decision`)."""
         if log is None:
             key = (r, loc, msg)
             got = self._ropt.get(key)
@@ -395,6 +396,7 @@ class JointModel:
         opts = []
         for rx in self.reactions[r][key]:
             e = list(ev)
+            self._key_log(log, key)
             flags = 0
             if rx.kind == R_SWITCH:
                 e.append(f"switch -> {self.names[rx.target]} [{rx.rules[0]}]")
@@ -432,6 +434,7 @@ class JointModel:
         opts = []
         for rx in rx_all:
             e = list(ev)
+            self._key_log(log, ("idle",))
             if rx.kind == R_REQUEST:
                 e.append(f"request [{rx.rules[0]}]")
                 opts.append(((self.REQ, self.NONE, 0, 0, 0), self.REQ, F_SEND, rx))
@@ -443,6 +446,25 @@ class JointModel:
             if log is not None:
                 log.append(e)
         return tuple(opts)
+
+    @staticmethod
+    def _key_log(log: list | None, key: tuple) -> None:
+        if log is not None:
+            log.append(("decision", key))
+
+    def decision(self, r: int, key: tuple) -> tuple[tuple, Situation]:
+        """The rules (switch, or setup for ``("idle",)``) and the situation behind the
+        world choice made at ``key``: what a replay must make true or false."""
+        c = self.commitment
+        if key == ("idle",):
+            kind = "request" if r == 0 else "accept"
+            rules = tuple(x for x in c.setup if x.kind == kind)
+            kn = self.NONE if r == 0 else self.REQ
+            return rules, self.situation(r, self.IDLE, kn)
+        st, kn = key[0], key[1]
+        prev = key[2] if len(key) == 3 else -1
+        rules = tuple(rl for rl in c.rules if self.names[st] in rl.sources)
+        return rules, self.situation(r, st, kn, prev)
 
     @staticmethod
     def _done(log: list | None, ev: list, loc: tuple, out: int, flags: int) -> tuple:

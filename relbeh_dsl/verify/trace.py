@@ -87,15 +87,20 @@ def _tick(m: JointModel, k: int, s: tuple, ns: tuple, choice: tuple) -> dict[str
         loc = s[5 * x : 5 * x + 5]
         events: list[str] = []
         rules: list[str] = []
+        world = None
         if crashed == x + 1:
             events = ["crashed (silent for good)"] if cr == x + 1 else ["crashed"]
         else:
             log: list = []
             opts = m.robot_options(x, loc, delivered[x], log)
-            events = log[idx] if idx < len(log) else []
+            keys = [e[1] for e in log if isinstance(e, tuple)]
+            evs = [e for e in log if not isinstance(e, tuple)]
+            events = evs[idx] if idx < len(evs) else []
             rx = opts[idx][3]
             if rx is not None and rx.rules:
                 rules = list(rx.rules) if rx.kind != R_SWITCH else [rx.rules[0]]
+            if rx is not None and idx < len(keys):
+                world = _witness(m, x, keys[idx], rx)
         out = ns[10] if x == 0 else ns[13]
         robots[m.roles[x]] = {
             "before": _robot(m, loc, s[16] == x + 1),
@@ -104,7 +109,37 @@ def _tick(m: JointModel, k: int, s: tuple, ns: tuple, choice: tuple) -> dict[str
             "rules": rules,
             "sent": m.state_name(out) if out >= 0 else None,
         }
+        if world is not None:
+            robots[m.roles[x]]["world"] = world
     return {"tick": k, "time": round(k * m.options.tick, 6), "robots": robots, "channels": chans}
+
+
+def _witness(m: JointModel, x: int, key: tuple, rx) -> list[dict[str, Any]] | None:
+    """Values of the free world atoms that make the robot choose ``rx`` at ``key``:
+    what ``relbeh run --from-trace`` scripts (None if no valuation was found)."""
+    from relbeh_dsl.verify.conditions import witness
+    from relbeh_dsl.verify.model import R_ACCEPT, R_REQUEST
+
+    rules, sit = m.decision(x, key)
+    conds = tuple(r.condition for r in rules)
+    if rx.kind in (R_REQUEST, R_ACCEPT):
+
+        def want(held: frozenset[int]) -> bool:
+            return bool(held)
+    else:
+
+        def want(held: frozenset[int]) -> bool:
+            targets = {rules[i].target for i in held}
+            if rx.kind == R_SWITCH:
+                return targets == {m.names[rx.target]}
+            return len(targets) > 1 if rx.rules else not targets
+
+    val = witness(conds, sit, want)
+    if val is None:
+        return None
+    return [
+        {"atom": list(k), "value": v} for k, v in sorted(val.items(), key=lambda kv: repr(kv[0]))
+    ]
 
 
 def _delivered(m: JointModel, s: tuple, off: int, fate: int) -> int:
