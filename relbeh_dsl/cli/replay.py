@@ -211,7 +211,6 @@ def _replay_radio(script: _Script, config, teams: dict[str, str], rng, dt: float
     from runtime.commitment import SyncMsg
     from runtime.radio import Radio
 
-    roles = script.roles
 
     class ReplayRadio(Radio):
         """Each sync message is lost, delayed a tick or delivered as the trace says."""
