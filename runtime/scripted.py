@@ -75,7 +75,7 @@ class ScriptedWorld:
 
     * ``robots``: robot id -> player role (the order is ``robot_ids``).
     * ``values``: robot id -> {blackboard key: value}, copied into the blackboard every
-      tick with the tick's stamp (a key set to None is not written).
+      tick with the tick's stamp (a value of None: the key is not sensed).
     * ``plans``: primitive name -> :class:`Plan` (default: run for ever).
     * ``heuristics``: name -> ``f(world, robot, blackboard)``; ``predicates``: native
       predicate name -> ``f(world, robot, args, blackboard)``.
@@ -97,7 +97,7 @@ class ScriptedWorld:
         self._roles = dict(robots)
         self.values: dict[str, dict[str, Any]] = {r: {} for r in self.robot_ids}
         for r, vals in (values or {}).items():
-            self.values[r].update(vals)
+            self.values[r].update((k, v) for k, v in vals.items() if v is not None)
         self.plans = dict(plans or {})
         self.heuristics = dict(heuristics or {})
         self.predicates = dict(predicates or {})
@@ -113,8 +113,11 @@ class ScriptedWorld:
     # ------------------------------------------------------------------ test controls
 
     def set(self, robot: str, key: str, value: Any) -> None:
-        """Change what ``robot`` senses from the next tick on."""
-        self.values[robot][key] = value
+        """Change what ``robot`` senses from the next tick on (None: no longer sensed)."""
+        if value is None:
+            self.values[robot].pop(key, None)
+        else:
+            self.values[robot][key] = value
 
     def at(self, t: float, robot: str, key: str, value: Any) -> None:
         """Schedule ``set(robot, key, value)`` for the first tick at or after ``t``."""
@@ -134,10 +137,8 @@ class ScriptedWorld:
         sched = self._schedule
         while sched and sched[0][0] <= now + 1e-9:
             _, _, r, k, v = heapq.heappop(sched)
-            self.values[r][k] = v
-        for k, v in self.values[robot].items():
-            if v is not None:
-                blackboard.set(k, v, now)
+            self.set(r, k, v)
+        blackboard.set_many(self.values[robot], now)
 
     def make_primitive(self, robot: str, call: PrimitiveCall, blackboard: Blackboard) -> Primitive:
         return ScriptedPrimitive(self, robot, call, self.plans.get(call.name, Plan()))
