@@ -122,10 +122,16 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                 _loc(c.span),
             )
         )
+    # the states that can reach done or failed: one search backwards from the ends
+    back: dict[str, set[str]] = {}
+    for src, dsts in moves.items():
+        for dst in dsts:
+            back.setdefault(dst, set()).add(src)
+    can_end = reachable(back, ir.DONE) | reachable(back, ir.FAILED)
     for st in c.states:
         if st.phase is not ir.Phase.LOOP or st.name not in from_request:
             continue
-        if not reachable(moves, st.name) & set(ir.END_STATES):
+        if st.name not in can_end:
             diags.append(
                 error(
                     "RB161",
@@ -148,8 +154,9 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                         _loc(st.span),
                     )
                 )
+    by_name = {st.name: st for st in c.states}
     for r in c.rules:
-        target = c.state(r.target)
+        target = by_name.get(r.target)
         if target is None:
             continue
         for src in r.sources:
@@ -168,13 +175,15 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
 # ------------------------------------------------------------------------ satisfiability
 
 
-def _atoms(cond: ir.Condition, out: list) -> None:
+def _atoms(cond: ir.Condition, out: list, seen: set | None = None) -> None:
+    seen = set(out) if seen is None else seen
     if isinstance(cond, ir.And | ir.Or):
         for a in cond.args:
-            _atoms(a, out)
+            _atoms(a, out, seen)
     elif isinstance(cond, ir.Not):
-        _atoms(cond.arg, out)
-    elif not isinstance(cond, ir.BoolConst) and cond not in out:
+        _atoms(cond.arg, out, seen)
+    elif not isinstance(cond, ir.BoolConst) and cond not in seen:
+        seen.add(cond)
         out.append(cond)
 
 
@@ -243,13 +252,24 @@ def satisfiable(cond: ir.Condition, fixed: dict) -> bool:
     return False
 
 
-def firing_roles(c: ir.Commitment, rule: ir.SwitchRule, source: str) -> list[str]:
+class _Index:
+    """Table cells and state phases of one commitment by key (the IR's lookups scan)."""
+
+    def __init__(self, c: ir.Commitment) -> None:
+        self.cells = {(t.role, t.state): t.primitive for t in c.table}
+        self.phases = {st.name: st.phase for st in c.states}
+
+
+def firing_roles(
+    c: ir.Commitment, rule: ir.SwitchRule, source: str, index: _Index | None = None
+) -> list[str]:
     """The roles for which ``rule`` can fire from ``source``."""
+    index = index or _Index(c)
     out = []
     for role in c.roles:
-        cell = c.cell(role, source)
+        cell = index.cells.get((role, source))
         fixed: dict = {"me": role, ("state", role): source}
-        if c.state(source) and c.state(source).phase is ir.Phase.LOOP:
+        if index.phases.get(source) is ir.Phase.LOOP:
             fixed["behaviour_known"] = True
             fixed["behaviour"] = cell.name if cell is not None else "\x00none"
         if satisfiable(rule.condition, fixed):
@@ -259,8 +279,9 @@ def firing_roles(c: ir.Commitment, rule: ir.SwitchRule, source: str) -> list[str
 
 def check_rules_can_fire(c: ir.Commitment, file: str) -> list[Diagnostic]:
     diags = []
+    index = _Index(c)
     for r in c.rules:
-        if not any(firing_roles(c, r, src) for src in r.sources):
+        if not any(firing_roles(c, r, src, index) for src in r.sources):
             diags.append(
                 error(
                     "RB170",
@@ -288,8 +309,8 @@ def check_rules_can_fire(c: ir.Commitment, file: str) -> list[Diagnostic]:
 # ------------------------------------------------------------------------ §9.1.1 caveat
 
 
-def _acting(c: ir.Commitment, vocabulary: ir.Vocabulary, role: str, state: str) -> bool:
-    cell = c.cell(role, state)
+def _acting(index: _Index, vocabulary: ir.Vocabulary, role: str, state: str) -> bool:
+    cell = index.cells.get((role, state))
     if cell is None:
         return False
     prim = vocabulary.primitive(cell.name)
@@ -299,14 +320,20 @@ def _acting(c: ir.Commitment, vocabulary: ir.Vocabulary, role: str, state: str) 
 def check_caveat(c: ir.Commitment, file: str, vocabulary: ir.Vocabulary) -> list[Diagnostic]:
     """Warn where only a non-acting role can move a state on (thesis §9.1.1)."""
     diags = []
+    index = _Index(c)
+    leaving_from: dict[str, list[ir.SwitchRule]] = {}
+    for r in c.rules:
+        if r.target != ir.FAILED:
+            for src in dict.fromkeys(r.sources):
+                leaving_from.setdefault(src, []).append(r)
     for st in c.states:
         if st.phase is not ir.Phase.LOOP:
             continue
-        leaving = [r for r in c.rules if st.name in r.sources and r.target != ir.FAILED]
+        leaving = leaving_from.get(st.name, [])
         if not leaving:
             continue
-        movers = {role for r in leaving for role in firing_roles(c, r, st.name)}
-        acting = {role for role in c.roles if _acting(c, vocabulary, role, st.name)}
+        movers = {role for r in leaving for role in firing_roles(c, r, st.name, index)}
+        acting = {role for role in c.roles if _acting(index, vocabulary, role, st.name)}
         if movers and acting and not (movers & acting):
             who = ", ".join(sorted(movers))
             doers = ", ".join(sorted(acting))

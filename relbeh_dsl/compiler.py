@@ -11,6 +11,9 @@ Stages (each a pure function; none mutates its input)::
 
 from __future__ import annotations
 
+import gc
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -96,6 +99,29 @@ def compile_source(
     text: str, file: str = "<string>", base_dir: Path | None = None
 ) -> CompileResult:
     """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths."""
+    with _no_gc():
+        return _compile_source(text, file, base_dir)
+
+
+@contextmanager
+def _no_gc() -> Iterator[None]:
+    """Pause the cyclic garbage collector while compiling.
+
+    The compiler's trees hold no reference cycles (reference counting frees them), but
+    it allocates many objects, and the collections that triggers rescan an ever larger
+    heap: measured, a 10,000-line file took twice as long (superlinear) with the
+    collector running. The previous state is restored, so callers see no change.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def _compile_source(text: str, file: str, base_dir: Path | None) -> CompileResult:
     session = _Session()
     try:  # the key an import of this very file resolves to
         key = Path(file).resolve()

@@ -59,14 +59,14 @@ class _Lowering:
                 "help: add e.g. 'roles kicker, receiver'",
             )
             return ()
-        seen: list[str] = []
+        seen: dict[str, None] = {}  # ordered, O(1) membership: a file may list many
         for r in syn.roles:
             if r.text in seen:
                 self.err("RB120", f"role '{r.text}' is declared twice", r.loc)
             elif r.text in FIXED_STATES or r.text in ("me", "any", "none"):
                 self.err("RB121", f"'{r.text}' cannot be a role name", r.loc)
             else:
-                seen.append(r.text)
+                seen[r.text] = None
         if len(seen) < 2:
             self.err(
                 "RB190", "a commitment needs at least two roles", syn.roles_loc or syn.name.loc
@@ -341,11 +341,13 @@ class _Lowering:
             )
             return ()
         columns: list[str | None] = []
+        taken: set[str] = set()
+        loop_set = set(loop_states)
         for h in t.header:
-            if h.text in columns:
+            if h.text in taken:
                 self.err("RB120", f"state '{h.text}' has two columns", h.loc)
                 columns.append(None)
-            elif h.text not in loop_states:
+            elif h.text not in loop_set:
                 note = (
                     "note: only loop states select primitives (Table 4.2)"
                     if h.text in FIXED_STATES
@@ -362,6 +364,7 @@ class _Lowering:
                 columns.append(None)
             else:
                 columns.append(h.text)
+                taken.add(h.text)
         cells: dict[tuple[str, str], ir.TableCell] = {}
         rows_seen: set[str] = set()
         for row in t.rows:
@@ -448,10 +451,10 @@ class _Lowering:
         # end states' predecessors are the sources of the rules into them
         ends = {}
         for end in ir.END_STATES:
-            preds: list[str] = []
+            preds: dict[str, None] = {}  # ordered set: 'from *' lists every loop state
             for r in rules:
                 if r.target == end:
-                    preds += [x for x in r.sources if x not in preds]
+                    preds.update(dict.fromkeys(r.sources))
             ends[end] = tuple(preds)
         states = [
             st.model_copy(update={"predecessors": ends[st.name]})

@@ -1,0 +1,197 @@
+"""Compiler benchmarks (issue 2 §9), each printed as a ratio against a baseline measured
+in the same process, so that the figures survive a noisy machine:
+
+1. warm: compiling ``behaviours/pass.rb`` (parse, build, resolve, lower, check) against
+   parsing it with a bare Lark LALR parser of the same grammar. Target: <= 10x.
+2. size: generated files of ~100, ~1,000 and ~10,000 lines (copies of a pass-like
+   behaviour, comments included). Target: 1,000 lines in < 100 ms, cost linear in size —
+   the ratios t(1000)/t(100) and t(10000)/t(1000) should be near 10 (the bare Lark
+   parse of the same files is printed alongside as the yardstick).
+3. cold: ``relbeh validate behaviours/*.rb`` in a fresh process against ``python -c
+   pass``. Target: <= 8x.
+
+Run: ``python bench/compile.py`` (``--quick`` for fewer repetitions). Each timing is
+the minimum (warm, size) or the median (cold) of several runs. Exit status 1 when a
+target is missed, so CI can run it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BEHAVIOURS = ROOT / "behaviours"
+
+#: one generated behaviour: pass.rb's shape with comments, renamed per copy
+TEMPLATE = """\
+# copy {i}: a pass-like commitment (generated for the size benchmark)
+behaviour b{i} {{
+  doc "generated behaviour {i}"
+  roles kicker, receiver
+  initiator kicker
+
+  params {{
+    contact.repeat = 0.4s
+    contact.timeout = 1.5s
+  }}
+
+  setup {{
+    # the defender with the ball asks
+    request when player_role == defender and has_ball and on_own_half
+    accept when kicker.state == request and player_role == attacker and not on_own_half
+  }}
+
+  loop {{
+    preparing after accept
+    intercept after preparing
+  }}
+
+  switch {{
+    preparing when me == kicker and receiver.state == accept
+    intercept when me == kicker and behaviour == aimAndPass and ball_kicked
+    done from intercept when me == receiver and succeeded(intercept)
+    failed from * when failed or time_in_state > {t}s
+  }}
+
+  table {{
+    states:   preparing,               intercept
+    kicker:   aimAndPass(pass_target), standBy
+    receiver: goTo(receive_position),  intercept
+  }}
+}}
+"""
+
+
+def generated(lines: int) -> str:
+    """A valid file of about ``lines`` lines (whole behaviours, never fewer lines)."""
+    parts: list[str] = []
+    count = 0
+    i = 0
+    while count < lines:
+        text = TEMPLATE.format(i=i, t=5 + i % 7)
+        parts.append(text)
+        count += text.count("\n") + 1
+        i += 1
+    return "\n".join(parts)
+
+
+def best_of(fn, repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bench_warm(repeat: int) -> tuple[float, float]:
+    from lark import Lark
+
+    from relbeh_dsl.compiler import compile_source
+    from relbeh_dsl.parse import grammar_text
+
+    text = (BEHAVIOURS / "pass.rb").read_text("utf-8")
+    bare = Lark(grammar_text(), parser="lalr")
+    result = compile_source(text, "pass.rb", base_dir=BEHAVIOURS)  # warm every cache
+    assert result.ok, result.diagnostics
+    t_bare = best_of(lambda: bare.parse(text), repeat * 5)
+    t_compile = best_of(lambda: compile_source(text, "pass.rb", base_dir=BEHAVIOURS), repeat * 5)
+    return t_compile, t_bare
+
+
+def bench_size(repeat: int) -> list[tuple[int, float, float]]:
+    from lark import Lark
+
+    from relbeh_dsl.compiler import compile_source
+    from relbeh_dsl.parse import grammar_text
+
+    bare = Lark(grammar_text(), parser="lalr")
+    out = []
+    for lines in (100, 1000, 10000):
+        text = generated(lines)
+        result = compile_source(text, "gen.rb")
+        assert result.ok, result.diagnostics[:3]
+        n = text.count("\n") + 1
+        reps = repeat if lines < 10000 else max(1, repeat // 2)
+        t_compile = best_of(lambda text=text: compile_source(text, "gen.rb"), reps)
+        t_bare = best_of(lambda text=text: bare.parse(text), reps)
+        out.append((n, t_compile, t_bare))
+    return out
+
+
+def _command() -> list[str]:
+    exe = shutil.which("relbeh")
+    files = [str(p) for p in sorted(BEHAVIOURS.glob("*.rb"))]
+    if exe:
+        return [exe, "validate", *files]
+    return [sys.executable, "-c", "from relbeh_dsl.cli import main; main()", "validate", *files]
+
+
+def bench_cold(repeat: int) -> tuple[float, float]:
+    """A new process each time (bytecode caches allowed, as after any install)."""
+    cmd = _command()
+    base = [sys.executable, "-c", "pass"]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    subprocess.run(cmd, capture_output=True, cwd=ROOT, env=env)  # write .pyc files once
+    t_cmd, t_base = [], []
+    for _ in range(repeat):  # interleaved, so load changes hit both alike
+        for argv, sink in ((base, t_base), (cmd, t_cmd)):
+            t0 = time.perf_counter()
+            res = subprocess.run(argv, capture_output=True, cwd=ROOT, env=env)
+            sink.append(time.perf_counter() - t0)
+            if res.returncode != 0:
+                raise SystemExit(f"{argv[:2]} failed: {res.stderr.decode()[-500:]}")
+    return statistics.median(t_cmd), statistics.median(t_base)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    args = ap.parse_args()
+    repeat = 3 if args.quick else 7
+    ok = True
+
+    t_compile, t_bare = bench_warm(repeat)
+    ratio = t_compile / t_bare
+    ok &= ratio <= 10
+    print(
+        f"warm  pass.rb compile {t_compile * 1e3:7.2f} ms / bare Lark LALR parse "
+        f"{t_bare * 1e3:6.2f} ms = {ratio:5.2f}x  (target <= 10x)"
+    )
+
+    sizes = bench_size(repeat)
+    for n, tc, tb in sizes:
+        print(
+            f"size  {n:6d} lines  compile {tc * 1e3:8.1f} ms  bare Lark {tb * 1e3:8.1f} ms"
+            f"  ({tc / tb:4.2f}x)  {tc / n * 1e6:6.1f} us/line"
+        )
+    (n1, c1, b1), (n2, c2, b2), (n3, c3, b3) = sizes
+    ok &= c2 < 0.100
+    print(f"size  1,000-line file compiles in {c2 * 1e3:.1f} ms  (target < 100 ms)")
+    for (na, ca, ba), (nb, cb, bb) in (((n1, c1, b1), (n2, c2, b2)), ((n2, c2, b2), (n3, c3, b3))):
+        print(
+            f"size  t({nb})/t({na}) = {cb / ca:5.2f} for {nb / na:4.1f}x the lines "
+            f"(per-line cost ratio {(cb / nb) / (ca / na):4.2f}; bare Lark {bb / ba:5.2f})"
+        )
+    ok &= (c3 / n3) / (c1 / n1) < 2.0  # linear, within the noise of a shared machine
+
+    t_cmd, t_base = bench_cold(repeat)
+    ratio = t_cmd / t_base
+    ok &= ratio <= 8
+    print(
+        f"cold  relbeh validate behaviours/*.rb {t_cmd * 1e3:6.0f} ms / python -c pass "
+        f"{t_base * 1e3:5.0f} ms = {ratio:5.2f}x  (target <= 8x)"
+    )
+    print("all targets met" if ok else "TARGET MISSED")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
