@@ -166,7 +166,9 @@ def _summary_text(res: Any) -> str:
 
 
 def run(
-    scenario: Annotated[Path, typer.Argument(help="Scenario file (TOML).", show_default=False)],
+    scenario: Annotated[
+        Path | None, typer.Argument(help="Scenario file (TOML).", show_default=False)
+    ] = None,
     seed: Annotated[
         int | None, typer.Option("--seed", min=0, help="Seed (default: the scenario's).")
     ] = None,
@@ -192,14 +194,60 @@ def run(
     output_format: Annotated[
         OutputFormat, typer.Option("--output-format", help="text or json.")
     ] = OutputFormat.text,
+    from_trace: Annotated[
+        Path | None,
+        typer.Option(
+            "--from-trace",
+            help="Replay a counterexample of `relbeh check --save-trace` in the runtime.",
+        ),
+    ] = None,
 ) -> None:
-    """Run a scenario on the simulated field and print what happened."""
+    """Run a scenario on the simulated field and print what happened.
+
+    With --from-trace, replay a verifier counterexample in the real runtime instead (a
+    scripted world and radio make the trace's rules fire and its messages get lost), and
+    compare the runtime's states with the trace's tick by tick: exit 0 when reproduced.
+    """
     try:
-        code = _run(scenario, seed, tuple(set_ or ()), trace, plot, replay, until, output_format)
+        if from_trace is not None:
+            if scenario is not None:
+                code = usage_error("give a SCENARIO or --from-trace, not both", output_format)
+            else:
+                code = _replay_trace(from_trace, trace, output_format)
+        elif scenario is None:
+            code = usage_error("missing SCENARIO (a scenario .toml file)", output_format)
+        else:
+            code = _run(
+                scenario, seed, tuple(set_ or ()), trace, plot, replay, until, output_format
+            )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = EXIT_OK
     raise typer.Exit(code)
+
+
+def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
+    from relbeh_dsl.cli.replay import ReplayError, render_replay, run_from_trace
+
+    try:
+        result = run_from_trace(path)
+    except (ReplayError, OSError, KeyError, ValueError) as exc:
+        return usage_error(f"cannot replay {path}: {exc}", fmt)
+    if trace is not None:
+        from runtime.trace import TraceWriter
+
+        try:
+            writer = TraceWriter.open(trace, {"replay_of": str(path)})
+            for rec in result.records:
+                writer.write(rec)
+            writer.close()
+        except OSError as exc:
+            return usage_error(f"cannot write the trace: {exc}", fmt)
+    if fmt is OutputFormat.json:
+        emit_json({"ok": result.reproduced, **result.to_json()})
+    else:
+        sys.stdout.write(render_replay(result) + "\n")
+    return EXIT_OK if result.reproduced else EXIT_PROBLEMS
 
 
 def _run(
