@@ -303,6 +303,15 @@ def _import(imp: s.ImportSyn, file: str, base_dir: Path, session: _Session) -> _
     if target in session.units:
         return session.units[target]
     try:
+        special = target.exists() and not target.is_dir() and not target.is_file()
+    except OSError:  # e.g. a name too long: read_source below reports it
+        special = False
+    if special:  # a FIFO or a device (/dev/zero) would block or never end
+        session.diags.append(
+            error("RB010", f"cannot import '{imp.path}': not a regular file", file, imp.loc)
+        )
+        return None
+    try:
         data = read_source(target)
     except SourceError as exc:
         session.diags.append(error("RB010", f"cannot import '{imp.path}': {exc}", file, imp.loc))
