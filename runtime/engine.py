@@ -189,7 +189,7 @@ class Simulation:
         self.dt = float(decision_period)
         self.config = radio or RadioConfig()
         ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-        children = ss.spawn(1 + len(ids))
+        children = _children(ss, 1 + len(ids))
         #: one generator per robot (for worlds/primitives that want robot-local noise)
         self.rngs = {r: np.random.default_rng(s) for r, s in zip(ids, children[1:], strict=True)}
         book = rulebook or RuleBook()
@@ -340,6 +340,15 @@ class Simulation:
                     break
         self.summary.radio = self.radio.stats(self.summary.t_end)
         return self.summary
+
+
+def _children(ss: np.random.SeedSequence, n: int) -> list[np.random.SeedSequence]:
+    """What ``ss.spawn(n)`` returns on a fresh ``ss``, without advancing ``ss``: the
+    same SeedSequence given twice gives the same run."""
+    return [
+        np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, i), pool_size=ss.pool_size)
+        for i in range(n)
+    ]
 
 
 def ended_of(record: TickRecord) -> list[Ended]:

@@ -161,3 +161,20 @@ def test_rulebook_shares_compiled_rules_and_stays_bounded():
     for cc in copies:
         book.commitment(cc, VOCAB)
     assert len(book._cc) <= RuleBook.LIMIT
+
+
+def test_a_seed_sequence_given_twice_gives_the_same_run():
+    import numpy as np
+    from rt_fixtures import specs_for
+
+    ss = np.random.SeedSequence(123)
+    radio = RadioConfig(loss=0.3, duplicate=0.2, reorder=0.2)
+    outs = []
+    for _ in range(2):
+        world = pass_world()
+        sim = Simulation(world, specs_for(world, [pass_commitment()]), radio, seed=ss)
+        buf = io.StringIO()
+        sim.run(20.0, sink=TraceWriter(buf))
+        outs.append(buf.getvalue())
+    assert outs[0] == outs[1]
+    assert ss.n_children_spawned == 0  # the caller's sequence is not advanced
