@@ -151,10 +151,12 @@ def experiment(
         "experiment": spec.name,
         **outcome.as_dict(),
     }
+    table_lines: list[str] = []
     if report:
         from runtime.sweep.report import build_report
 
         built = build_report(target)
+        table_lines = [ln for ln in built.markdown.splitlines() if ln.startswith("|")]
         payload["report"] = str(target / "report.md")
         payload["files"] = [str(p) for p in built.files]
         payload["summary"] = built.summary
@@ -169,6 +171,8 @@ def experiment(
         )
         if report:
             sys.stdout.write(f"report:  {target / 'report.md'}\n")
+            if 0 < len(table_lines) <= 40:  # the thesis-vs-simulation table, when it is short
+                sys.stdout.write("\n" + "\n".join(table_lines) + "\n")
         if outcome.errors:
             sys.stderr.write(
                 f"relbeh: {outcome.errors} trial(s) raised; see the error rows (with seeds) "

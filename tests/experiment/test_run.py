@@ -102,3 +102,16 @@ def test_report_regenerates_from_disk_without_rerunning(tmp_path: Path, tiny: Pa
     assert proc.returncode == 2 and "manifest.json" in proc.stderr
     code, payload = run_json("report", str(out), "--dest", str(tmp_path / "docs"))
     assert code == 0 and Path(payload["report"]).read_text() == md
+
+
+def test_progress_reports_every_trial_once(tmp_path: Path, tiny: Path) -> None:
+    seen: list[tuple[int, int]] = []
+    run_experiment(
+        load_spec(tiny),
+        tmp_path / "o",
+        executor="serial",
+        batch_size=5,
+        progress=lambda done, total: seen.append((done, total)),
+    )
+    assert seen[0] == (0, 24) and seen[-1] == (24, 24)
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)
