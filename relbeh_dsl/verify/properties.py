@@ -209,7 +209,11 @@ def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
         stuck = [m.roles[x] + " in " + m.state_name(s[5 * x]) for x in (0, 1) if s[5 * x] < m.N]
         trace = build_trace(g, trap)
         return PropertyResult(
-            name, "violated", "trapped: " + ", ".join(stuck) + " can never leave", (), trace
+            name,
+            "violated",
+            "trapped: from here (" + ", ".join(stuck) + ") no run lets both robots leave",
+            (),
+            trace,
         )
     if w is None:
         if not g.complete:

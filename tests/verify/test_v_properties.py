@@ -67,9 +67,13 @@ def test_seeded_bugs_are_found_with_the_shortest_trace(bug):
         d
         for d in res.diagnostics
         if d.code
-        == {"completeness": "RB601", "agreement": "RB605", "inform": "RB606", "spurious": "RB608"}[
-            prop
-        ]
+        == {
+            "completeness": "RB601",
+            "agreement": "RB605",
+            "inform": "RB606",
+            "phantom": "RB607",
+            "spurious": "RB608",
+        }[prop]
     ]
     assert diag.file == str(BUGS[bug]) and diag.location is not None
     assert any("shortest counterexample" in n for n in diag.notes)
@@ -158,3 +162,21 @@ def test_tolerance_of_a_seeded_bug():
     tol = tolerance(commitment_of(BUGS["repeat_max_low"]), CheckOptions(loss=2), max_loss=3)
     assert tol.largest_loss["inform"] == 1
     assert tol.min_repeat_max == 2
+
+
+def test_trap_and_unreachable_states_are_found():
+    res = checked(BUGS["trap"], CheckOptions(loss=1))
+    trap = res.prop("trap")
+    assert (
+        trap.status == "violated" and trap.trace and "no run lets both robots leave" in trap.message
+    )
+    reach = res.prop("reachability")
+    assert reach.status == "violated" and set(reach.rules) == {"done", "failed"}
+    assert {d.code for d in res.diagnostics} >= {"RB602", "RB603"}
+
+
+def test_phantom_commitment_trace():
+    p = checked(BUGS["phantom"], CheckOptions(loss=1)).prop("phantom")
+    last = p.trace[-1]["robots"]
+    assert last["receiver"]["after"]["state"] == "preparing"
+    assert last["kicker"]["after"]["state"] == "request"

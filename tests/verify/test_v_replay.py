@@ -22,11 +22,14 @@ def _save(capsys, tmp_path, bug: str, *extra: str):
 
 @pytest.mark.parametrize("bug", sorted(BUG_EXPECT))
 def test_seeded_bug_counterexamples_happen_in_the_runtime(capsys, tmp_path, bug):
-    res = run_from_trace(_save(capsys, tmp_path, bug))
+    path = _save(capsys, tmp_path, bug)
+    doc = json.loads(path.read_text())
+    res = run_from_trace(path)
     assert res.problems == []
     assert res.reproduced, render_replay(res)
-    assert len(res.ticks) == len(res.records) == BUG_EXPECT[bug][2] or bug == "timeout_short"
-    assert res.property == BUG_EXPECT[bug][1] or bug == "timeout_short"
+    assert (
+        len(res.ticks) == len(res.records) == len(doc["ticks"]) and res.property == doc["property"]
+    )
 
 
 def test_the_done_failed_split_ends_so_in_the_runtime(capsys, tmp_path):

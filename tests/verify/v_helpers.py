@@ -15,6 +15,8 @@ SHIPPED = {
     p.stem: p for p in sorted((ROOT / "behaviours").glob("*.rb")) if p.stem != "soccer_policies"
 }
 BUGS = {p.stem: p for p in sorted((HERE / "bugs").glob("*.rb"))}
+#: seeded bugs for the graph properties (not SPIN assertions)
+GRAPH_BUGS = {"trap": ("trap", "reachability")}
 FIXED = {p.stem: p for p in sorted((HERE / "fixed").glob("*.rb"))}
 
 #: seeded bug -> (loss budget, the property it breaks, shortest counterexample in ticks)
@@ -23,6 +25,8 @@ BUG_EXPECT = {
     "no_tiebreak": (0, "agreement", 7),
     "repeat_max_low": (2, "inform", 6),
     "timeout_short": (1, "spurious", 9),
+    "phantom": (1, "phantom", 3),
+    "thesis_pass": (0, "agreement", 7),
 }
 
 
