@@ -245,10 +245,9 @@ class Radio:
         """Put every message sent this tick on the air, drawing each copy's fate."""
         if not self._outbox:
             return
-        cfg = self.config
-        u = self._u.next
-        lo, span = self._lo, self._hi - self._lo
         tc = self.tick_counts
+        inbox = self._inbox
+        arrivals = self.arrivals
         for sender, to, payload, nbytes in self._outbox:
             cnt = self.counts[sender]
             cnt.sent += 1
@@ -257,24 +256,38 @@ class Radio:
             targets = self._mates[sender] if to is None else (to,)
             dead = self._down[sender] or self._silent[sender]
             for dst in targets:
-                if dst not in self._inbox:
+                if dst not in inbox:
                     continue
-                if dead or (self._faulty and self._lost(sender, dst, now, u)):
+                dues = () if dead else arrivals(sender, dst, payload, now)
+                if not dues:
                     cnt.lost += 1
                     tc[sender][1] += 1
                     continue
-                copies = 1
-                if cfg.duplicate and u() < cfg.duplicate:
-                    copies = 2
-                    cnt.duplicated += 1
-                for _ in range(copies):
-                    due = now + lo + span * u() if span else now + lo
-                    if cfg.reorder and u() < cfg.reorder:
-                        rlo, rhi = cfg.reorder_delay
-                        due += rlo + (rhi - rlo) * u()
+                if len(dues) > 1:
+                    cnt.duplicated += len(dues) - 1
+                for due in dues:
                     self._order += 1
-                    heapq.heappush(self._inbox[dst], (due, self._order, payload, nbytes))
+                    heapq.heappush(inbox[dst], (due, self._order, payload, nbytes))
         self._outbox.clear()
+
+    def arrivals(self, sender: str, dst: str, payload: Any, now: float) -> tuple[float, ...]:
+        """When the copies of ``payload`` sent by ``sender`` at ``now`` reach ``dst``
+        (empty: lost). The configured random channel; override it to script one (a
+        replay of a verifier counterexample). Crashed and silent senders never get here."""
+        cfg = self.config
+        u = self._u.next
+        if self._faulty and self._lost(sender, dst, now, u):
+            return ()
+        copies = 2 if cfg.duplicate and u() < cfg.duplicate else 1
+        lo, span = self._lo, self._hi - self._lo
+        out = []
+        for _ in range(copies):
+            due = now + lo + span * u() if span else now + lo
+            if cfg.reorder and u() < cfg.reorder:
+                rlo, rhi = cfg.reorder_delay
+                due += rlo + (rhi - rlo) * u()
+            out.append(due)
+        return tuple(out)
 
     def _lost(self, a: str, b: str, now: float, u) -> bool:
         cfg = self.config

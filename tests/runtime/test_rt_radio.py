@@ -160,3 +160,23 @@ def test_bad_config_is_rejected():
         RadioConfig(loss=1.5)
     with pytest.raises(ValueError):
         RadioConfig(latency=(0.3, 0.1))
+
+
+def test_arrivals_can_be_overridden_to_script_the_channel():
+    class OneWay(Radio):
+        """Everything to b is lost; everything else arrives exactly one tick later."""
+
+        def arrivals(self, sender, dst, payload, now):
+            return () if dst == "b" else (now + DT,)
+
+    radio = OneWay(RadioConfig(), dict(TEAMS), np.random.default_rng(0))
+    got = {r: [] for r in TEAMS}
+    for k in range(10):
+        now = round(k * DT, 9)
+        radio.begin_tick(now, DT)
+        for r in TEAMS:
+            got[r].extend(radio.deliver(r, now))
+        radio.send("a", None, P("a", k), 10)
+        radio.flush(now)
+    assert got["b"] == [] and [p.n for p in got["c"]] == list(range(9))
+    assert radio.counts["a"].lost == 10
