@@ -73,8 +73,9 @@ def main() -> int:
         "directory holds the run's `manifest.json` (spec, versions, git commit, root seed,",
         "finished trial ids) and `results.parquet`, so `relbeh report docs/results/NAME`",
         "rebuilds its report without rerunning anything. Intervals are 95 % (Wilson for",
-        "proportions, Student t for means). Field parameters were calibrated once:",
-        "[calibration.md](calibration.md).",
+        "proportions, Student t for means); where the thesis gives its counts or values, its",
+        "own interval follows its figure and ✓ / ✗ says whether our estimate lies inside it.",
+        "Field parameters were calibrated once: [calibration.md](calibration.md).",
         "",
         "| experiment | measure | point | thesis | simulation |",
         "|---|---|---|---|---|",
@@ -98,10 +99,15 @@ def main() -> int:
             point = ", ".join(f"{k}={v}" for k, v in r["params"].items() if k not in want) or "–"
             row_spec = next(x for x in spec["report"]["rows"] if x["label"] == label)
             iv = Interval(r["estimate"], r["low"], r["high"], r["n"], r["method"])
-            ours = _fmt(iv, r["stat"], row_spec.get("scale", 1.0), row_spec.get("unit", ""))
-            lines.append(
-                f"| [{name}]({name}/report.md) | {label} | {point} | {r['thesis']} | {ours} |"
-            )
+            scale = row_spec.get("scale", 1.0)
+            ours = _fmt(iv, r["stat"], scale, row_spec.get("unit", ""))
+            ours += {True: " ✓", False: " ✗", None: ""}[r.get("inside_thesis_interval")]
+            thesis = r["thesis"]
+            ti = r.get("thesis_interval")
+            if ti:
+                k = 100.0 if r["stat"] == "proportion" else scale
+                thesis += f" [{ti['low'] * k:.3g}, {ti['high'] * k:.3g}]"
+            lines.append(f"| [{name}]({name}/report.md) | {label} | {point} | {thesis} | {ours} |")
     lines += ["", "## Reports", "", *index, "", *USAGE]
     (HERE / "README.md").write_text("\n".join(lines), encoding="utf-8")
     return 0

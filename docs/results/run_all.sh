@@ -21,6 +21,6 @@ for name in "${EXPERIMENTS[@]}"; do
   fi
   mkdir -p "docs/results/$name"
   cp "out/$name/manifest.json" "out/$name/results.parquet" "docs/results/$name/"
-  relbeh report "docs/results/$name" > /dev/null
+  relbeh report "docs/results/$name" --experiment "experiments/$name.toml" > /dev/null
 done
 echo "reports written under docs/results/"

@@ -20,16 +20,35 @@ def report(
     dest: Annotated[
         Path | None, typer.Option("--dest", "-d", help="Write the report here (default: DIR).")
     ] = None,
+    experiment: Annotated[
+        Path | None,
+        typer.Option(
+            "--experiment",
+            "-e",
+            help="Take title, description and [report] from this (edited) experiment file.",
+        ),
+    ] = None,
     output_format: Annotated[
         OutputFormat, typer.Option("--output-format", help="text or json.")
     ] = OutputFormat.text,
 ) -> None:
     """Rebuild report.md and the plots of a results directory."""
     from runtime.sweep.report import build_report
+    from runtime.sweep.spec import SpecError, load_spec
     from runtime.sweep.store import StoreError
 
+    spec = None
+    if experiment is not None:
+        try:
+            spec = load_spec(experiment)
+        except SpecError as exc:
+            raise typer.Exit(usage_error("; ".join(exc.messages), output_format)) from None
+        except OSError as exc:
+            raise typer.Exit(
+                usage_error(f"cannot read {experiment}: {exc}", output_format)
+            ) from None
     try:
-        built = build_report(directory, dest)
+        built = build_report(directory, dest, spec)
     except StoreError as exc:
         raise typer.Exit(usage_error(str(exc), output_format)) from None
     except OSError as exc:

@@ -10,6 +10,7 @@ global state, no display needed.
 from __future__ import annotations
 
 import io
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -19,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from runtime.sweep.spec import ExperimentSpec, Plot, Row
-from runtime.sweep.stats import Interval, mean_t, proportion
-from runtime.sweep.store import _atomic_bytes, load_results
+from runtime.sweep.stats import Interval, mean_t, proportion, wilson
+from runtime.sweep.store import MANIFEST, StoreError, _atomic_bytes, load_results
 
 #: Points shown as columns of the comparison table; beyond this, points become rows.
 WIDE_LIMIT = 4
@@ -105,6 +106,38 @@ def _label(point: dict[str, Any], varied: Sequence[str]) -> str:
     return ", ".join(parts)
 
 
+def thesis_interval(row: Row, point: dict[str, Any] | None = None) -> Interval | None:
+    """The thesis' own 95 % interval for a row (at a point): Wilson on k/n, or t on its
+    samples."""
+    if row.thesis_by and point is not None:
+        for value in point.values():
+            hit = row.thesis_by.get(str(value))
+            if hit is not None:
+                return wilson(*hit)
+        return None
+    if row.thesis_k is not None and row.thesis_n is not None:
+        return wilson(row.thesis_k, row.thesis_n)
+    if len(row.thesis_samples) >= 2:
+        return mean_t(list(row.thesis_samples))
+    return None
+
+
+def _inside(ours: Interval, theirs: Interval | None) -> bool | None:
+    if theirs is None or ours.n == 0 or not math.isfinite(ours.estimate):
+        return None
+    return theirs.low - 1e-12 <= ours.estimate <= theirs.high + 1e-12
+
+
+def _thesis_cell(row: Row) -> str:
+    iv = thesis_interval(row)
+    text = row.thesis or "–"
+    if iv is None:
+        return text
+    if row.stat == "proportion":
+        return f"{text} [{100 * iv.low:.1f}, {100 * iv.high:.1f}]"
+    return f"{text} [{_fmt_num(iv.low * row.scale)}, {_fmt_num(iv.high * row.scale)}]"
+
+
 def _table(spec: ExperimentSpec, data: _Data, varied: list[str]) -> tuple[list[str], list[dict]]:
     rows: Sequence[Row] = spec.report.rows
     n_points = len(data.points)
@@ -129,6 +162,10 @@ def _table(spec: ExperimentSpec, data: _Data, varied: list[str]) -> tuple[list[s
                 "params": {k: data.points[p].get(k) for k in varied},
                 "thesis": row.thesis,
                 "thesis_value": row.thesis_value,
+                "thesis_interval": (
+                    ti.as_dict() if (ti := thesis_interval(row, data.points[p])) else None
+                ),
+                "inside_thesis_interval": _inside(iv, ti),
                 **iv.as_dict(),
             }
         )
@@ -138,10 +175,12 @@ def _table(spec: ExperimentSpec, data: _Data, varied: list[str]) -> tuple[list[s
         lines.append("|" + "---|" * len(heads))
         for r_i, row in enumerate(rows):
             label = row.label + (f" (of trials with {row.where})" if row.where else "")
-            cells = [label, row.thesis or "–"]
-            cells += [
-                _fmt(results[(r_i, p)], row.stat, row.scale, row.unit) for p in range(n_points)
-            ]
+            cells = [label, _thesis_cell(row)]
+            for p in range(n_points):
+                iv = results[(r_i, p)]
+                ti = thesis_interval(row, data.points[p])
+                mark = {True: " ✓", False: " ✗", None: ""}[_inside(iv, ti)]
+                cells.append(_fmt(iv, row.stat, row.scale, row.unit) + mark)
             lines.append("| " + " | ".join(cells) + " |")
     else:
         heads = [*varied] + [r.label + (f" (thesis {r.thesis})" if r.thesis else "") for r in rows]
@@ -330,7 +369,11 @@ def render(manifest: dict[str, Any], table: Any) -> tuple[str, list[tuple[str, b
     lines, summary = _table(spec, data, varied)
     if lines:
         md += ["## Thesis and simulation side by side", ""]
-        md.append("Intervals are 95 %: Wilson for proportions, Student t for means.")
+        md.append(
+            "Intervals are 95 %: Wilson for proportions, Student t for means. Where the thesis"
+            " gives its counts or values, its own interval follows its figure, and ✓ / ✗ marks"
+            " whether our estimate lies inside it."
+        )
         md += ["", *lines, ""]
     if spec.report.notes:
         md += ["## Notes", "", spec.report.notes.strip(), ""]
@@ -379,12 +422,28 @@ def render(manifest: dict[str, Any], table: Any) -> tuple[str, list[tuple[str, b
     return "\n".join(md), files, summary
 
 
-def build_report(out: str | Path, dest: str | Path | None = None) -> Report:
+def build_report(
+    out: str | Path, dest: str | Path | None = None, experiment: ExperimentSpec | None = None
+) -> Report:
     """Write ``report.md`` and the PNGs for results in ``out`` into ``dest`` (default ``out``).
 
-    Raises :class:`runtime.sweep.store.StoreError` when ``out`` holds no results.
+    ``experiment`` (the experiment file, possibly edited since the run) replaces the
+    stored presentation (title, description, thesis figures, report rows and plots); it
+    must describe the same trials, else :class:`StoreError`. The manifest then records
+    the new presentation. Raises :class:`runtime.sweep.store.StoreError` when ``out``
+    holds no results.
     """
     manifest, table = load_results(Path(out))
+    if experiment is not None:
+        stored = ExperimentSpec.model_validate(manifest["spec"])
+        if stored.digest() != experiment.digest():
+            raise StoreError(
+                f"{out}: the experiment file describes other trials than these results "
+                "(kind, seed, trials, params, behaviours or vary differ)"
+            )
+        manifest["spec"] = stored.with_presentation(experiment).canonical()
+        manifest["spec_sha256"] = experiment.digest()
+        _atomic_bytes(Path(out) / MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode())
     text, files, summary = render(manifest, table)
     target = Path(dest) if dest is not None else Path(out)
     written = []

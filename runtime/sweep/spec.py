@@ -115,7 +115,11 @@ Stat = Literal["proportion", "mean"]
 
 
 class Row(_Model):
-    """One line of the report's comparison table: our figure next to the thesis'."""
+    """One line of the report's comparison table: our figure next to the thesis'.
+
+    ``thesis_k``/``thesis_n`` (a proportion: k of n trials) or ``thesis_samples`` (the
+    thesis' individual values, for a mean) give the thesis' own 95 % interval, and the
+    table marks whether our estimate lies inside it."""
 
     label: str
     metric: str
@@ -123,6 +127,11 @@ class Row(_Model):
     where: str | None = None  # a bool metric: only trials where it is true count
     thesis: str = ""  # the thesis' figure as printed ("2/10 (20 %)")
     thesis_value: float | None = None  # the same as a number, for the plots
+    thesis_k: int | None = Field(default=None, ge=0)
+    thesis_n: int | None = Field(default=None, ge=1)
+    thesis_samples: tuple[float, ...] = ()
+    #: per value of the (single) varied parameter: the thesis' k of n for that point
+    thesis_by: dict[str, tuple[int, int]] = Field(default_factory=dict)
     scale: float = 1.0  # multiply for display (e.g. 100 for cm)
     unit: str = ""
 
@@ -163,6 +172,11 @@ class ReportSpec(_Model):
     notes: str = ""  # Markdown shown under the table (calibration, caveats)
 
 
+#: the fields that decide a trial's results, and the ones that only present them
+RESULT_FIELDS = {"name", "kind", "trials", "seed", "params", "behaviours", "vary"}
+PRESENTATION_FIELDS = ("title", "description", "thesis", "report")
+
+
 class ExperimentSpec(_Model):
     """A validated experiment file."""
 
@@ -190,9 +204,15 @@ class ExperimentSpec(_Model):
         return self.model_dump(mode="json")
 
     def digest(self) -> str:
-        """Stable hash of everything that decides the results."""
-        blob = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        """Stable hash of everything that decides the results (not the presentation:
+        title, description and the report section may change without a rerun)."""
+        data = self.model_dump(mode="json", include=RESULT_FIELDS)
+        blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
+
+    def with_presentation(self, other: ExperimentSpec) -> ExperimentSpec:
+        """This experiment with ``other``'s title, description, thesis and report."""
+        return self.model_copy(update={k: getattr(other, k) for k in PRESENTATION_FIELDS})
 
     def points(self) -> list[dict[str, Scalar]]:
         """Every parameter point (fixed params merged with the varied ones), in order."""

@@ -230,6 +230,7 @@ class ResultStore:
                     "use a new --out"
                 )
             self._manifest = old
+            self._manifest["spec"] = self.spec.canonical()  # presentation may have changed
             self._parts = list(old.get("parts", []))
             self._finished = {int(p): _expand(r) for p, r in old.get("finished", {}).items()}
             self._errors = int(old.get("errors", 0))

@@ -115,3 +115,29 @@ def test_progress_reports_every_trial_once(tmp_path: Path, tiny: Path) -> None:
     )
     assert seen[0] == (0, 24) and seen[-1] == (24, 24)
     assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+
+
+def test_thesis_intervals_and_presentation_edits_without_rerun(tmp_path: Path, tiny: Path) -> None:
+    out = tmp_path / "o"
+    run_experiment(load_spec(tiny), out, executor="serial")
+    # the thesis reported 3 of 10: its own Wilson interval, and whether ours is inside
+    edited = (
+        tiny.read_text()
+        .replace(
+            'thesis = "visibly non-zero"',
+            'thesis = "visibly non-zero"\nthesis_samples = [0.2, 0.4, 0.3]',
+        )
+        .replace('title = "Tiny velocity experiment"', 'title = "Renamed"')
+    )
+    tiny.write_text(edited)
+    proc = run_cli("report", str(out), "--experiment", str(tiny))
+    assert proc.returncode == 0, proc.stderr
+    md = (out / "report.md").read_text()
+    assert md.startswith("# Renamed")
+    assert "visibly non-zero [0.052, 0.548]" in md  # t interval of the thesis' 3 values
+    assert " ✓" in md or " ✗" in md
+    assert json.loads((out / "manifest.json").read_text())["spec"]["title"] == "Renamed"
+    # a change to what the trials are is not a presentation edit
+    tiny.write_text(edited.replace("seed = 11", "seed = 12"))
+    proc = run_cli("report", str(out), "--experiment", str(tiny))
+    assert proc.returncode == 2 and "other trials" in proc.stderr
