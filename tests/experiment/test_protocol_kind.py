@@ -36,6 +36,7 @@ def test_clean_radio_always_succeeds_and_reacts_within_the_latency(pass_module) 
     # the kicker aims 2-3.5 s and the receiver intercepts 1-3 s after the kick
     assert all(3.0 <= r["duration_s"] <= 8.0 for r in rows)
     assert all(r["conflicts"] == 0 for r in rows)
+    assert all(r["alone_s"] == 0.0 for r in rows)  # nobody acts on the plan alone
 
 
 def test_loss_costs_success_and_short_timeouts_cost_more(pass_module) -> None:
@@ -46,6 +47,7 @@ def test_loss_costs_success_and_short_timeouts_cost_more(pass_module) -> None:
     assert clean == 1.0
     assert np.mean([r["success"] for r in lossy]) < np.mean([r["success"] for r in patient])
     assert any(r["lost_contact"] for r in lossy)
+    assert any(r["alone_s"] > 0 for r in lossy)
 
 
 def test_faster_keepalive_means_more_messages(pass_module) -> None:

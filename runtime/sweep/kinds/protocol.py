@@ -11,7 +11,8 @@ succeeds with ``intercept_success``). What is measured is the commitment itself,
 * ``success``: both robots quit their first commitment in ``done``;
 * ``agreement``: both quit it with the same outcome (no robot believes ``done`` while
   the other believes ``failed``);
-* ``alone_s``: time one robot is committed (accept or later) while the other is not;
+* ``alone_s``: time one robot acts on the commitment (accept or a loop state) while the
+  other holds no commitment at all (lost contact, or a one-sided end);
 * ``messages_per_s``: everything both robots put on the air, per second;
 * ``reaction_s``: mean delay from one robot's switch to its partner following it
   (the message-to-reaction time of §8.1, thesis: 0.1-0.2 s);
@@ -36,6 +37,8 @@ from runtime.world import Status
 #: compiled-rule cache of this process: holds no run state (see RuleBook)
 _BOOK = RuleBook()
 _VARIANTS: dict[tuple[int, tuple[float, ...]], ir.Commitment] = {}
+
+_NOT_ACTING = (None, "request", "done", "failed")
 
 _COMM = (
     ("contact.repeat", "contact_repeat"),
@@ -129,8 +132,10 @@ def trial(params: dict[str, Any], seed: int) -> dict[str, Any]:
                     first[rt.id] = e
         if states["r"] not in (None, "request") or states["k"] not in (None, "request"):
             committed = committed or (states["r"] is not None and states["k"] is not None)
-        active = [s not in (None, "request") for s in (states["k"], states["r"])]
-        if active[0] != active[1] and None in (states["k"], states["r"]):
+        # alone: acting on the joint plan (accept or a loop state) while the partner holds
+        # no commitment at all; waiting in done/failed for the partner's last word is not
+        acting = [s not in _NOT_ACTING for s in (states["k"], states["r"])]
+        if acting[0] != acting[1] and None in (states["k"], states["r"]):
             alone_ticks += 1
         if len(first) == 2:
             t_stop = rec.t + dt
