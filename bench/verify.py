@@ -35,23 +35,25 @@ TARGET_S = 2.0
 
 
 def best_check(commitment, opts: CheckOptions, repeat: int):
-    best, res = float("inf"), None
+    """Best wall and CPU time of ``repeat`` full checks (the machine is shared)."""
+    best, cpu, res = float("inf"), float("inf"), None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = check_commitment(commitment, opts)
         best = min(best, time.perf_counter() - t0)
-    return best, res
+        cpu = min(cpu, time.process_time() - c0)
+    return best, cpu, res
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--no-spin", action="store_true")
     args = ap.parse_args()
     (c,) = compile_file(ROOT / "behaviours" / "pass.rb").module.commitments
     opts = CheckOptions(loss=2, dup=True, reorder=True)
 
-    secs, res = best_check(c, opts, args.repeat)
+    secs, cpu, res = best_check(c, opts, args.repeat)
     assert res.complete
     verdict = "all proved" if res.ok else f"{len(res.violated)} violated"
     print(

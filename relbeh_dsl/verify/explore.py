@@ -225,7 +225,7 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
         if got is None:
             s_id, s_in = (s_a, s_iab) if r == 0 else (s_b, s_iba)
             got = ocache[key] = tuple(
-                ((intern(loc) << s_id) | ((out + 1) << s_in), fl, loc[0], k)
+                ((intern(loc) << s_id) | ((out + 1) << s_in), fl, loc[0], k, loc[0] > N, loc[0] < N)
                 for k, (loc, out, fl, _) in enumerate(robot_options(r, locs[i], msg))
             )
         return got
@@ -233,7 +233,7 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
     def crashed_opt(r: int, i: int) -> tuple:
         loc = locs[i]
         s_id = s_a if r == 0 else s_b
-        return (((intern((loc[0], NONE, 0, 0, 0)) << s_id), 0, loc[0], 0),)
+        return (((intern((loc[0], NONE, 0, 0, 0)) << s_id), 0, loc[0], 0, loc[0] > N, loc[0] < N),)
 
     def copts(d: int, inflight: int, late: int, lost: int) -> tuple:
         key = (d, inflight, late, lost)
@@ -250,7 +250,6 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
     loop = model.LOOP
     miss0, miss1 = model.missing
     max_alone = 0
-    transitions = 0
     i = 0
     while i < len(codes):
         c = codes[i]
@@ -285,18 +284,18 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
                     else:
                         oa = ocache.get(key_a | ((m_a + 1) << 1)) or ropts(0, ia0, m_a)
                     base = ccode | cab | cba
-                    for ca, fla, sa, ka in oa:
-                        gone_a = sa > N or crashed == 1
-                        for cb, flb, sb, kb in ob:
-                            gone_b = sb > N or crashed == 2
-                            if (gone_a and sb < N and crashed != 2) or (
-                                gone_b and sa < N and crashed != 1
+                    for ca, fla, sa, ka, left_a, in_a in oa:
+                        gone_a = left_a or crashed == 1
+                        live_a = in_a and crashed != 1
+                        for cb, flb, sb, kb, left_b, in_b in ob:
+                            if (gone_a and in_b and crashed != 2) or (
+                                live_a and (left_b or crashed == 2)
                             ):
                                 na = na_up
+                                ns = base | ca | cb | na_up
                             else:
                                 na = 0
-                            ns = base | ca | cb | na
-                            transitions += 1
+                                ns = base | ca | cb
                             if fla or flb:
                                 flags = fla | flb
                                 ch = (cr, fab, fba, ka, kb)
@@ -363,7 +362,7 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
             g.complete = False
             break
         i += 1
-    g.transitions = transitions
+    g.transitions = len(succ)
     st_of = [loc[0] for loc in locs]
     for sel, x in ((s_a, 0), (s_b, 1)):
         entered.update((x, st_of[k]) for k in {c >> sel & m_id for c in codes})

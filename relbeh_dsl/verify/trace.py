@@ -111,7 +111,12 @@ def _tick(m: JointModel, k: int, s: tuple, ns: tuple, choice: tuple) -> dict[str
         }
         if world is not None:
             robots[m.roles[x]]["world"] = world
-    return {"tick": k, "time": round(k * m.options.tick, 6), "robots": robots, "channels": chans}
+    return {
+        "tick": k,
+        "time": round((k - 1) * m.options.tick, 6),
+        "robots": robots,
+        "channels": chans,
+    }
 
 
 def _witness(m: JointModel, x: int, key: tuple, rx) -> list[dict[str, Any]] | None:
