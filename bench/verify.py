@@ -60,7 +60,8 @@ def main() -> int:
         f"pass.rb, L=2, dup+reorder: {res.states} states, {res.transitions} transitions, {verdict}"
     )
     print(
-        f"  1. check time {secs:.2f}s = {secs / TARGET_S:.2f} x the {TARGET_S:.0f} s target (need < 1)"
+        f"  1. check time {secs:.2f}s wall ({cpu:.2f}s CPU) = {secs / TARGET_S:.2f} x the "
+        f"{TARGET_S:.0f} s target (need < 1)"
     )
 
     ours_rate = res.states / res.seconds  # exploration only, like SPIN's search time
