@@ -3,7 +3,8 @@
 Layout of ``DIR``::
 
     manifest.json        spec, versions, root seed, points, parts, finished trial ids
-    parts/part-00001.parquet ...   results as they stream in (each written atomically)
+    parts/part-00001.parquet ...   results as they stream in (each written atomically),
+    parts/part-00001.csv ...       each part also as CSV
     results.parquet      every trial, sorted by (point, replicate)  -- on completion
     results.csv          the same as CSV
 
@@ -294,9 +295,13 @@ class ResultStore:
             return
         rows, self._buffer = self._buffer, []
         name = f"{PARTS}/part-{len(self._parts) + 1:05d}.parquet"
+        table = self._table(rows)
         sink = pa.BufferOutputStream()
-        pq.write_table(self._table(rows), sink)
+        pq.write_table(table, sink)
         _atomic_bytes(self.out / name, sink.getvalue().to_pybytes())
+        csv_sink = pa.BufferOutputStream()  # the same part as CSV, for eyes and spreadsheets
+        pacsv.write_csv(table, csv_sink)
+        _atomic_bytes(self.out / name.replace(".parquet", ".csv"), csv_sink.getvalue().to_pybytes())
         self._parts.append(name)
         for row in rows:
             self._finished.setdefault(int(row["point"]), set()).add(int(row["replicate"]))

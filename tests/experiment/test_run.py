@@ -44,6 +44,8 @@ def test_cli_end_to_end_json_and_manifest(tmp_path: Path, tiny: Path) -> None:
     assert manifest["finished"] == {str(p): [[0, 5]] for p in range(4)}
     assert {"relbeh", "python", "numpy", "pyarrow"} <= set(manifest["versions"])
     assert manifest["spec"]["kind"] == "ball_velocity" and len(manifest["points"]) == 4
+    for part in manifest["parts"]:  # streamed parts, each as Parquet and as CSV
+        assert (out / part).exists() and (out / part.replace(".parquet", ".csv")).exists()
     assert (out / "report.md").exists() and payload["summary"]
     # a second run into the same directory without --resume is refused
     code, payload = run_json("experiment", str(tiny), "--out", str(out))
