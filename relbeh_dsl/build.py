@@ -103,7 +103,12 @@ class _Builder:
         def put(key: str, value: object, loc: Location) -> None:
             sections.append((key, loc))
             if key in fields:
+                # reported here, not when lowering, so that 'relbeh fmt' (which only
+                # builds) refuses the file instead of dropping the second copy
                 repeated.append((key, loc))
+                self.diags.append(
+                    error("RB120", f"section '{key}' is written twice", self.file, loc)
+                )
                 return
             fields[key] = value
 

@@ -9,6 +9,7 @@ of its construct's line. Formatting is idempotent: ``fmt(fmt(x)) == fmt(x)``.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 from relbeh_dsl import syntax as s
@@ -92,8 +93,6 @@ class _Printer:
                 head.append(("roles " + ", ".join(r.text for r in b.roles), b.roles[0].loc.line))
             if b.initiator is not None:
                 head.append((f"initiator {b.initiator.text}", b.initiator.loc.line))
-            if b.tiebreak is not None:
-                head.append((f"tiebreak {b.tiebreak.text}", b.tiebreak.loc.line))
             for text, line in head:
                 self.emit(text, line, d)
             sections = []
@@ -135,6 +134,9 @@ class _Printer:
                     text, iloc = show(it)
                     self.emit(text, iloc.line, d + 1)
                 self.emit("}", loc.end_line if loc else 0, d)
+            if b.tiebreak is not None:  # how the End phase resolves: next to its rules
+                self.blank()
+                self.emit(f"tiebreak {b.tiebreak.text}", b.tiebreak.loc.line, d)
             if b.table is not None:
                 self.blank()
                 self.table(b.table, d)
@@ -235,15 +237,21 @@ def _with_comments(
     before: dict[int, list[str]] = {}
     trailing: dict[int, list[str]] = {}
     tail: list[str] = []
+    # Output lines by source line: the printer may emit a construct earlier than it
+    # was written (e.g. 'tiebreak' goes with the head), so "the next construct" is
+    # searched in source order, not output order.
+    order = sorted((ln.src, i) for i, ln in enumerate(lines) if ln.src > 0)
+    srcs = [src for src, _ in order]
     for c in comments:
         src = source_lines[c.line - 1] if 0 < c.line <= len(source_lines) else ""
         is_trailing = src[: c.column - 1].strip() != ""
+        k = bisect.bisect_right(srcs, c.line)  # order[k]: first construct after the comment
         if is_trailing:
-            idx = max((i for i, ln in enumerate(lines) if 0 < ln.src <= c.line), default=None)
+            idx = order[k - 1][1] if k > 0 else None  # the construct the comment ends
             if idx is not None:
                 trailing.setdefault(idx, []).append(c.text)
                 continue
-        idx = next((i for i, ln in enumerate(lines) if ln.src > c.line), None)
+        idx = order[k][1] if k < len(order) else None
         if idx is None:
             tail.append(c.text)
         else:

@@ -426,8 +426,6 @@ class _Lowering:
         return t.text
 
     def run(self) -> ir.Commitment:
-        for section, loc in self.syn.repeated:
-            self.err("RB120", f"section '{section}' is written twice", loc)
         roles = self.roles()
         initiator = self.initiator(roles)
         params = self.params()

@@ -205,6 +205,16 @@ def test_fmt_of_a_syntax_error_reports_it_and_leaves_the_file(capsys, tmp_path):
     assert bad.read_bytes() == before
 
 
+def test_fmt_refuses_a_file_it_would_lose_text_of(capsys, tmp_path):
+    """A section written twice is kept in the syntax tree only once: formatting would
+    drop the second copy, so fmt reports RB120 and leaves the file alone."""
+    dup = tmp_path / "dup.rb"
+    shutil.copy(ERRORS / "RB120_duplicate_section.rb", dup)
+    before = dup.read_bytes()
+    code, _, err = cli(capsys, "fmt", str(dup))
+    assert code == 1 and "RB120" in err and dup.read_bytes() == before
+
+
 def test_schema_is_json(capsys):
     code, out, _ = cli(capsys, "schema")
     assert code == 0 and json.loads(out)["title"].startswith("relbeh IR")

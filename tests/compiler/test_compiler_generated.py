@@ -1,0 +1,210 @@
+"""Generated *valid* behaviours, built from parts (roles, a DAG of Loop states with
+parallel alternatives, switch rules, setup rules, a lookup table, parameters, a
+variant, individual policies, comments and free layout): each compiles cleanly, and
+IR -> ``fmt`` text -> compile gives the same IR (spans stripped); ``fmt`` is
+idempotent and keeps every comment."""
+
+from __future__ import annotations
+
+import json
+
+from comp_helpers import BEHAVIOURS
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from relbeh_dsl.compiler import compile_source
+from relbeh_dsl.export.json_ir import module_json
+from relbeh_dsl.fmt import format_file
+
+SETTINGS = settings(
+    max_examples=80,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
+
+ROLE_NAMES = ("kicker", "receiver", "helper", "agent1", "agent2", "lifter", "carrier")
+STATE_NAMES = ("preparing", "aiming", "moving", "waiting", "holding", "lifting", "s1", "s2")
+PRIMITIVES = (
+    "standBy",
+    "intercept",
+    "goHome",
+    "wander",
+    "getClose2Ball",
+    "goTo(receive_position)",
+    "aimAndPass(pass_target)",
+    "goTo(point(1.2, -3))",
+    "dribble(opponent_goal)",
+    "none",
+)
+PLAIN_ATOMS = (
+    "has_ball",
+    "on_own_half",
+    "ball_visible",
+    "ball_moving",
+    "closest_to_ball",
+    "ball_distance < 1m",
+    "ball_speed >= 0.5m/s",
+    "ball_distance > 30cm",
+    "near(opponent_goal, 2m)",
+    "player_role == defender",
+    "player_role != goalkeeper",
+    "age(ball_position) < 200ms",
+    "heading < 90deg",
+    "true",
+)
+
+
+@st.composite
+def condition(draw, atoms: tuple[str, ...], depth: int = 0) -> str:
+    """A random and/or/not tree over distinct atoms (so it is never contradictory)."""
+    pool = list(atoms)
+    draw(st.randoms()).shuffle(pool)
+
+    def build(d: int) -> str:
+        if d >= 2 or len(pool) < 2 or draw(st.booleans()):
+            atom = pool.pop()
+            return f"not {atom}" if " " not in atom and draw(st.booleans()) else atom
+        op = draw(st.sampled_from([" and ", " or "]))
+        left, right = build(d + 1), build(d + 1)
+        text = left + op + right
+        return f"({text})" if draw(st.booleans()) else text
+
+    return build(depth)
+
+
+@st.composite
+def behaviour(draw, name: str) -> tuple[str, list[str], list[str], list[str]]:
+    roles = draw(st.lists(st.sampled_from(ROLE_NAMES), min_size=2, max_size=3, unique=True))
+    initiator = draw(st.sampled_from(roles))
+    names = draw(st.lists(st.sampled_from(STATE_NAMES), min_size=1, max_size=5, unique=True))
+    # a DAG: each declaration comes after accept or earlier states; some declare two
+    # parallel alternatives at once
+    decls: list[tuple[list[str], list[str]]] = []
+    declared: list[str] = []
+    i = 0
+    while i < len(names):
+        group = [names[i]]
+        if i + 1 < len(names) and draw(st.booleans()):
+            group.append(names[i + 1])
+        preds = draw(
+            st.lists(st.sampled_from(["accept", *declared]), min_size=1, max_size=2, unique=True)
+        )
+        decls.append((group, preds))
+        declared += group
+        i += len(group)
+    state_atoms = [f"{r}.state == {s}" for r in roles for s in ("accept", *names)]
+    comments: list[str] = []
+
+    def comment() -> str:
+        if draw(st.integers(0, 4)) == 0:
+            text = f"# c{len(comments)} {draw(st.sampled_from(['why', 'Table 6.2', '{ ( }']))}"
+            comments.append(text)
+            return "  " + text
+        return ""
+
+    out = [f"behaviour {name} {{{comment()}"]
+    if draw(st.booleans()):
+        out.append(f'  doc "generated {name} \\"quoted\\""')
+    out.append(f"  roles {', '.join(roles)}{comment()}")
+    out.append(f"  initiator {initiator}")
+    if draw(st.booleans()):
+        out.append(f"  tiebreak {draw(st.sampled_from(['done', 'failed']))}")
+    if draw(st.booleans()):
+        repeat = draw(st.sampled_from(["0.2s", "400ms", "0.5s"]))
+        out += ["  params {", f"    contact.repeat = {repeat}", "    contact.timeout = 2s"]
+        out += [f"    repeat.max = {draw(st.integers(1, 9))}", "  }"]
+    request = draw(condition(tuple(PLAIN_ATOMS)))
+    accept = draw(condition(tuple(PLAIN_ATOMS)))
+    to = " to pass_partner" if draw(st.booleans()) else ""
+    addressed = " and addressed_to_me" if to and draw(st.booleans()) else ""
+    out += ["  setup {", f"    request{to} when {request}{comment()}"]
+    out += [f"    accept when {initiator}.state == request and ({accept}){addressed}", "  }"]
+    out.append("  loop {")
+    for group, preds in decls:
+        out.append(f"    {' | '.join(group)} after {', '.join(preds)}{comment()}")
+    out += ["  }", "  switch {"]
+    for group, _ in decls:
+        for st_name in group:
+            mover = draw(st.sampled_from(roles))
+            # at most one partner-state test: two would often contradict each other
+            partner = draw(st.sampled_from([a for a in state_atoms if st_name not in a]))
+            cond = draw(condition((*PLAIN_ATOMS, partner)))
+            out.append(f"    {st_name} when me == {mover} and ({cond}){comment()}")
+    last = [g for g, _ in decls][-1]
+    out.append(f"    done from {', '.join(last)} when succeeded(any)")
+    out.append("    failed from * when failed or time_in_state > 10s")
+    out += ["  }", "  table {"]
+    header = draw(st.permutations(declared))
+    out.append("    states: " + ", ".join(header))
+    for role in draw(st.permutations(roles)):
+        cells = [draw(st.sampled_from(PRIMITIVES)) for _ in header]
+        out.append(f"    {role}: {', '.join(cells)}{comment()}")
+    out += ["  }", "}"]
+    return "\n".join(out), roles, list(header), comments
+
+
+@st.composite
+def program(draw) -> tuple[str, list[str]]:
+    text, roles, states, comments = draw(behaviour("gen"))
+    parts = [text]
+    if draw(st.booleans()):  # a variant overriding one cell and one rule
+        role, state = draw(st.sampled_from(roles)), draw(st.sampled_from(states))
+        parts.append(
+            "behaviour gen2 extends gen {\n"
+            f"  switch {{\n    failed from * when failed\n  }}\n"
+            f"  table {{\n    states: {state}\n    {role}: standBy\n  }}\n}}"
+        )
+    if draw(st.booleans()):
+        entries = draw(
+            st.lists(st.sampled_from(["standBy when has_ball", "goHome", "wander"]), min_size=1)
+        )
+        parts.append("individual attacker {\n  " + "\n  ".join(entries) + "\n}")
+    text = "\n\n".join(parts) + "\n"
+    layout = draw(st.sampled_from(["as is", "indent", "blank lines"]))
+    if layout == "indent":  # layout is free: indentation never matters
+        text = "\n".join("      " + ln.strip() for ln in text.split("\n"))
+    elif layout == "blank lines":
+        text = text.replace("{\n", "{\n\n\n")
+    return text, comments
+
+
+def _ir(text: str) -> dict:
+    result = compile_source(text, "gen.rb", base_dir=BEHAVIOURS)
+    assert result.ok, [(d.code, d.location, d.message) for d in result.diagnostics]
+    return json.loads(module_json(result.module, spans=False))
+
+
+@SETTINGS
+@given(program())
+def test_generated_behaviours_round_trip_through_fmt(case):
+    text, comments = case
+    result = compile_source(text, "gen.rb", base_dir=BEHAVIOURS)
+    errors = [(d.code, d.message) for d in result.errors]
+    # the generator only builds valid programs; RB170 can still arise where a switch
+    # rule's random condition is decided false by the table (behaviour == ...)
+    assume(not any(code == "RB170" for code, _ in errors))
+    assert result.ok, (errors, text)
+    once = format_file(result.syntax, text)
+    assert _ir(once) == _ir(text), once
+    again = compile_source(once, "gen.rb", base_dir=BEHAVIOURS)
+    assert format_file(again.syntax, once) == once
+    for c in comments:
+        assert once.count(c) == text.count(c), (c, once)
+
+
+def test_the_generator_covers_parallel_states_variants_and_policies():
+    """A guard that the strategy really builds what the docstring says."""
+    seen = {"parallel": False, "variant": False, "policy": False, "to": False}
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(program())
+    def probe(case):
+        text, _ = case
+        seen["parallel"] |= " | " in text
+        seen["variant"] |= "extends gen" in text
+        seen["policy"] |= "individual attacker" in text
+        seen["to"] |= "request to pass_partner" in text
+
+    probe()
+    assert all(seen.values()), seen
