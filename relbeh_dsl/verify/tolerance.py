@@ -1,9 +1,10 @@
 """Tolerance search (``relbeh check --tolerance``): how much loss each property survives,
 and the smallest contact.timeout / repeat.max that make the timing properties hold.
 
-Each answer is a series of full checks (no extrapolation): largest L is the largest
-budget such that the property is proved for every budget 0..L; "any" means it is proved
-even with unbounded loss.
+Each answer comes from full checks: largest L is the largest budget such that the
+property is proved for every budget 0..L; "any" means it is proved with unbounded loss
+(for the safety properties that implies every budget; trap and reachability, which are
+not monotone in L, must also hold at every budget scanned).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from relbeh_dsl.verify.model import CheckOptions, Timers
 from relbeh_dsl.verify.properties import check_commitment
 
 MAX_LOSS = 8
+#: Properties that can only get worse with a larger loss budget (safety properties).
+MONOTONE = ("completeness", "solitude", "agreement", "inform", "phantom", "spurious")
 
 
 @dataclass
@@ -59,27 +62,31 @@ def tolerance(
     options = options or CheckOptions(loss=2)
     t0 = time.perf_counter()
     tol = Tolerance(commitment.name, options)
-    alive = {p: True for p in PROPERTIES}
+    # Safety properties only get worse with more loss (every run under budget L is a
+    # run under L + 1), so one check with unbounded loss settles those it proves.
+    unbounded = check_commitment(commitment, dataclasses.replace(options, loss=None))
+    tol.checks += 1
+    tol.complete &= unbounded.complete
+    settled = {p.name for p in unbounded.properties if p.status == "proved" and p.name in MONOTONE}
+    alive = {p: p not in settled for p in PROPERTIES}
     for p in PROPERTIES:
-        tol.largest_loss[p] = -1
+        tol.largest_loss[p] = "any" if p in settled else -1
     for loss in range(max_loss + 1):
+        if not any(alive[p] for p in MONOTONE):
+            break  # every safety property settled; trap/reachability were scanned so far
         res = check_commitment(commitment, dataclasses.replace(options, loss=loss))
         tol.checks += 1
         tol.complete &= res.complete
         for pr in res.properties:
-            if alive[pr.name] and pr.status in ("proved", "not applicable"):
+            if not alive[pr.name]:
+                continue
+            if pr.status in ("proved", "not applicable"):
                 tol.largest_loss[pr.name] = loss
             else:
                 alive[pr.name] = False
-        if not any(alive.values()):
-            break
-    if any(alive.values()):
-        res = check_commitment(commitment, dataclasses.replace(options, loss=None))
-        tol.checks += 1
-        tol.complete &= res.complete
-        for pr in res.properties:
-            if alive[pr.name] and pr.status == "proved":
-                tol.largest_loss[pr.name] = "any"
+    for p in ("trap", "reachability"):  # not monotone: held at every budget scanned
+        if alive[p] and unbounded.prop(p).status == "proved":
+            tol.largest_loss[p] = "any"
     if options.loss is not None:
         tol.min_contact_timeout = _min_timeout(commitment, options, tol)
         tol.min_repeat_max = _min_repeat(commitment, options, tol)
