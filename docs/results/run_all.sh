@@ -11,7 +11,7 @@ cd "$(dirname "$0")/../.."
 # exit 1 means some trials raised: they are error rows in the results, not a failed run
 relbeh() { python -m relbeh_dsl "$@" || [[ $? == 1 ]]; }
 EXPERIMENTS=(calibrate_aimandpass calibrate_ball_noise
-             latency comm_sweep aimandpass intercept stationary
+             latency comm_sweep comm_random aimandpass intercept stationary
              full_pass integrated_pass firsthome ball_velocity ball_velocity_model)
 for name in "${EXPERIMENTS[@]}"; do
   if [[ -f "out/$name/manifest.json" ]]; then

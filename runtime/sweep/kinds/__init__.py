@@ -88,6 +88,7 @@ _PROTOCOL_METRICS = {
     "reaction_s": "float",
     "duration_s": "float",
     "resends": "int",
+    "keepalives_per_timeout": "float",
     "conflicts": "int",
 }
 

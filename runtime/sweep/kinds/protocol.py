@@ -16,6 +16,8 @@ succeeds with ``intercept_success``). What is measured is the commitment itself,
 * ``messages_per_s``: everything both robots put on the air, per second;
 * ``reaction_s``: mean delay from one robot's switch to its partner following it
   (the message-to-reaction time of §8.1, thesis: 0.1-0.2 s);
+* ``keepalives_per_timeout``: contact.timeout / contact.repeat as used, the number of
+  keep-alives a partner can miss before contact is lost (the knob behind the trade-off);
 * ``duration_s``, ``committed``, ``lost_contact``, ``resends``, the two outcomes.
 
 Communication parameters given as -1 keep the behaviour file's value.
@@ -155,5 +157,7 @@ def trial(params: dict[str, Any], seed: int) -> dict[str, Any]:
         "reaction_s": float(np.mean(reactions)) if reactions else math.nan,
         "duration_s": t_stop,
         "resends": resends,
+        "keepalives_per_timeout": commitment.params.contact_timeout
+        / commitment.params.contact_repeat,
         "conflicts": summary.conflicts,
     }
