@@ -22,6 +22,7 @@ HERE = Path(__file__).resolve().parent
 ORDER = [
     "latency",
     "comm_sweep",
+    "comm_random",
     "aimandpass",
     "intercept",
     "stationary",
