@@ -87,3 +87,45 @@ def test_error_columns_point_into_the_line():
                 continue
             text = lines[d.location.line - 1].decode("utf-8", "replace")
             assert 1 <= d.location.column <= len(text) + 1, (path.name, d.code, d.location)
+
+
+def _firsthome():
+    from comp_helpers import BEHAVIOURS
+
+    result = compile_file(BEHAVIOURS / "firsthome.rb")
+    assert result.ok
+    (c,) = result.module.commitments
+    return c
+
+
+def test_rb165_a_rule_between_parallel_alternatives_on_hand_built_ir():
+    """RB165 cannot be written in source (RB162/RB164 reject it first), so the check
+    is tested on IR built by hand: the defence holds if an IR arrives from elsewhere."""
+    from relbeh_dsl import ir
+    from relbeh_dsl.check import check_graph
+
+    c = _firsthome()
+    assert "waiting2" in c.state("waiting1").alternatives
+    assert [d.code for d in check_graph(c, "f.rb")] == []
+    rule = ir.SwitchRule(
+        id="x", target="waiting2", sources=("waiting1",), condition=ir.BoolConst(value=True)
+    )
+    bad = c.model_copy(update={"rules": (*c.rules, rule)})
+    diags = check_graph(bad, "f.rb")
+    assert [d.code for d in diags] == ["RB165"]
+    assert "parallel alternative 'waiting2'" in diags[0].message
+
+
+def test_rb165_one_alternative_after_the_other_on_hand_built_ir():
+    from relbeh_dsl.check import check_graph
+
+    c = _firsthome()
+    states = tuple(
+        st.model_copy(update={"predecessors": (*st.predecessors, "waiting1")})
+        if st.name == "waiting2"
+        else st
+        for st in c.states
+    )
+    diags = check_graph(c.model_copy(update={"states": states}), "f.rb")
+    assert "RB165" in [d.code for d in diags]
+    assert any("comes after 'waiting1'" in d.message for d in diags)
