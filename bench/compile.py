@@ -10,15 +10,17 @@ in the same process, so that the figures survive a noisy machine:
 3. cold: ``relbeh validate behaviours/*.rb`` in a fresh process against ``python -c
    pass``. Target: <= 8x.
 
-Run: ``python bench/compile.py`` (``--quick`` for fewer repetitions). Each timing is
-the minimum (warm, size) or the median (cold) of several runs. Exit status 1 when a
-target is missed, so CI can run it.
+Run: ``python bench/compile.py`` (``--quick`` for fewer repetitions, ``--wall`` for
+wall-clock instead of CPU time). Each timing is the least (warm, size) or the median
+(cold) of several runs, in CPU time by default — this machine is shared, and wall time
+then mostly measures the neighbours. Exit status 1 when a target is missed.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -83,12 +85,18 @@ def generated(lines: int) -> str:
 
 
 def best_of(fn, repeat: int) -> float:
+    """The least CPU time of ``repeat`` runs: on a shared machine, wall time mostly
+    measures the other processes (``--wall`` switches to it)."""
+    clock = time.perf_counter if WALL else time.process_time
     best = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
+
+
+WALL = False
 
 
 def bench_warm(repeat: int) -> tuple[float, float]:
@@ -134,6 +142,11 @@ def _command() -> list[str]:
     return [sys.executable, "-c", "from relbeh_dsl.cli import main; main()", "validate", *files]
 
 
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def bench_cold(repeat: int) -> tuple[float, float]:
     """A new process each time (bytecode caches allowed, as after any install)."""
     cmd = _command()
@@ -143,9 +156,9 @@ def bench_cold(repeat: int) -> tuple[float, float]:
     t_cmd, t_base = [], []
     for _ in range(repeat):  # interleaved, so load changes hit both alike
         for argv, sink in ((base, t_base), (cmd, t_cmd)):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), _children_cpu()
             res = subprocess.run(argv, capture_output=True, cwd=ROOT, env=env)
-            sink.append(time.perf_counter() - t0)
+            sink.append(time.perf_counter() - t0 if WALL else _children_cpu() - c0)
             if res.returncode != 0:
                 raise SystemExit(f"{argv[:2]} failed: {res.stderr.decode()[-500:]}")
     return statistics.median(t_cmd), statistics.median(t_base)
@@ -154,8 +167,12 @@ def bench_cold(repeat: int) -> tuple[float, float]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    ap.add_argument("--wall", action="store_true", help="wall-clock instead of CPU time")
     args = ap.parse_args()
+    global WALL
+    WALL = args.wall
     repeat = 3 if args.quick else 7
+    print(f"timings: {'wall clock' if WALL else 'CPU time'} (best of runs; cold: median)")
     ok = True
 
     t_compile, t_bare = bench_warm(repeat)

@@ -166,6 +166,17 @@ def test_compile_outputs_on_stdout_and_file(capsys, tmp_path):
     }
 
 
+def test_compile_to_an_unwritable_output_is_an_io_error(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    target = str(blocker / "out.dot")  # a path through a file cannot be created
+    path = str(BEHAVIOURS / "pass.rb")
+    code, out, err = cli(capsys, "compile", path, "-f", "dot", "-o", target)
+    assert code == 2 and out == "" and "cannot write" in err
+    code, out, _ = cli(capsys, "compile", path, "-o", target, "--output-format", "json")
+    assert code == 2 and as_json(out)["error"]["kind"] == "usage"
+
+
 def test_compile_with_errors_writes_nothing(capsys, tmp_path):
     target = tmp_path / "out.json"
     bad = str(ERRORS / "RB104_unknown_predicate.rb")
