@@ -148,8 +148,8 @@ def _expected(names: set[str] | frozenset[str]) -> str:
     )
     if not shown:
         return ""
-    if len(shown) > 8:
-        shown = [*shown[:8], "..."]
+    if len(shown) > 12:  # 12: a behaviour's members and its closing '}' all fit
+        shown = [*shown[:12], "..."]
     return "expected " + ", ".join(shown)
 
 
