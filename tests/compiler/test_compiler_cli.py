@@ -244,3 +244,22 @@ def test_console_entry_point_end_to_end(tmp_path):
     assert json.loads(res.stdout)["diagnostics"][0]["code"] == "RB004"
     res = run_cli("validate", str(tmp_path / "missing.rb"))
     assert res.returncode == 2 and "RB000" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_a_variant_diagnostic_points_into_the_base_file(capsys, tmp_path):
+    """An inherited state keeps its base file's span: the warning the variant causes is
+    rendered with the base file's name, line and source text."""
+    (tmp_path / "base.rb").write_text(MINIMAL)
+    variant = tmp_path / "v.rb"
+    variant.write_text(
+        'import "base.rb"\n\nbehaviour v extends b {\n'
+        "  switch {\n    done when me == kicker and has_ball\n  }\n}\n"
+    )
+    code, out, err = cli(capsys, "validate", str(variant))
+    assert code == 0 and "1 warning(s)" in out
+    assert err.splitlines()[:3] == [
+        f"{tmp_path / 'base.rb'}:11:5: warning[RB171]: in state 'go' only kicker can "
+        "switch on, but only receiver acts there",
+        "  11 |     go after accept",
+        "     |     ^^",
+    ]

@@ -35,15 +35,21 @@ FUZZ = settings(
 SOURCES = [p.read_bytes() for p in SHIPPED]
 
 
-def well_formed(result: CompileResult, text_lines: int | None = None) -> None:
-    """What every result must satisfy, whatever the input."""
+def well_formed(result: CompileResult, text: str | None = None) -> None:
+    """What every result must satisfy, whatever the input: diagnostics serialise, and
+    each span lies inside the text it points into and does not end before it starts."""
     assert isinstance(result, CompileResult)
+    text = text if text is not None else result.sources.get("m.rb")
+    lines = text.split("\n") if text is not None else None
     for d in result.diagnostics:
         assert isinstance(d, Diagnostic) and d.code.startswith("RB") and d.message
-        if d.location is not None:
-            assert d.location.line >= 1 and d.location.column >= 1
-            if text_lines is not None and d.file == "m.rb":
-                assert d.location.line <= text_lines
+        loc = d.location
+        if loc is not None:
+            assert loc.line >= 1 and loc.column >= 1
+            assert (loc.end_line, loc.end_column) >= (loc.line, loc.column), d
+            if lines is not None and d.file == "m.rb":
+                assert loc.line <= len(lines), d
+                assert loc.column <= len(lines[loc.line - 1]) + 1, d
         json.dumps(d.to_json())
     if result.ok:
         module_json(result.module)  # the IR of a clean result always serialises
@@ -101,7 +107,7 @@ def test_byte_mutations_of_shipped_files_never_crash(data):
 @FUZZ
 @given(line_mutant())
 def test_line_mutations_of_shipped_files_never_crash(text):
-    well_formed(compile_source(text, "m.rb", base_dir=BEHAVIOURS), text.count("\n") + 1)
+    well_formed(compile_source(text, "m.rb", base_dir=BEHAVIOURS), text)
 
 
 # ------------------------------------------------------------------ grammar-generated
@@ -130,7 +136,7 @@ PROGRAMS = from_lark(
 @FUZZ
 @given(PROGRAMS)
 def test_grammar_generated_programs_never_crash(text):
-    well_formed(compile_source(text, "m.rb", base_dir=BEHAVIOURS), text.count("\n") + 1)
+    well_formed(compile_source(text, "m.rb", base_dir=BEHAVIOURS), text)
 
 
 def _outcome(text: str):
