@@ -45,6 +45,18 @@ def register(app: typer.Typer) -> None:
             raise typer.Exit(report(outcomes, output_format, strict=False))
         module = outcome.result.module
         assert module is not None
+        warnings = [d.to_json() for d in outcome.result.diagnostics]
+        if outcome.result.diagnostics and (output_format is OutputFormat.text or not output):
+            # warnings only (errors stopped above); stdout holds the result, so they go
+            # to stderr, as text or as one JSON document
+            from relbeh_dsl.cli.files import print_diagnostics
+
+            if output_format is OutputFormat.text:
+                print_diagnostics(outcomes)
+            else:
+                import json
+
+                sys.stderr.write(json.dumps({"diagnostics": warnings}, indent=2) + "\n")
         commitments = module.commitments
         if commitment is not None:
             commitments = tuple(c for c in commitments if c.name == commitment)
@@ -70,7 +82,9 @@ def register(app: typer.Typer) -> None:
         if output_format is OutputFormat.json and output:
             from relbeh_dsl.cli.common import emit_json
 
-            emit_json({"ok": True, "output": output, "format": format.value, "diagnostics": []})
+            emit_json(
+                {"ok": True, "output": output, "format": format.value, "diagnostics": warnings}
+            )
         raise typer.Exit(EXIT_OK if outcome.result.ok else EXIT_PROBLEMS)
 
 

@@ -263,3 +263,15 @@ def test_a_variant_diagnostic_points_into_the_base_file(capsys, tmp_path):
         "  11 |     go after accept",
         "     |     ^^",
     ]
+
+
+def test_compile_shows_warnings_and_still_succeeds(capsys, tmp_path):
+    caveat = str(ERRORS / "RB171_caveat.rb")
+    code, out, err = cli(capsys, "compile", caveat, "-f", "dot")
+    assert code == 0 and out.startswith('digraph "b"') and "warning[RB171]" in err
+    code, out, err = cli(capsys, "compile", caveat, "--output-format", "json")
+    assert code == 0 and json.loads(out)["commitments"][0]["name"] == "b"
+    assert json.loads(err)["diagnostics"][0]["code"] == "RB171"
+    target = tmp_path / "b.dot"
+    code, out, _ = cli(capsys, "compile", caveat, "-o", str(target), "--output-format", "json")
+    assert code == 0 and [d["code"] for d in as_json(out)["diagnostics"]] == ["RB171"]
