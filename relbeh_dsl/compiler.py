@@ -290,7 +290,22 @@ def _select_vocabulary(
     return builtin_vocabulary()
 
 
+#: Deepest chain of imports (a imports b imports c ...). Each level recurses through
+#: the compiler, so an absurd chain must stop with a diagnostic, not a RecursionError.
+MAX_IMPORT_DEPTH = 64
+
+
 def _import(imp: s.ImportSyn, file: str, base_dir: Path, session: _Session) -> _Unit | None:
+    if len(session.stack) >= MAX_IMPORT_DEPTH:
+        session.diags.append(
+            error(
+                "RB010",
+                f"cannot import '{imp.path}': imports nested deeper than {MAX_IMPORT_DEPTH} files",
+                file,
+                imp.loc,
+            )
+        )
+        return None
     try:
         target = (base_dir / imp.path).resolve()
     except (ValueError, OSError) as exc:  # a NUL byte, a symlink loop

@@ -138,3 +138,27 @@ def test_every_prefix_of_every_shipped_file():
                 if d.location is not None and d.file == path.name:
                     assert 1 <= d.location.line <= len(lines), (path.name, end, d)
         assert compile_source(text, path.name, base_dir=BEHAVIOURS).ok
+
+
+def test_a_very_deep_import_chain_is_a_diagnostic(capsys, tmp_path):
+    """Each import level recurses through the compiler: 300 files importing each other
+    in a chain used to end in a RecursionError (an internal error, exit 3)."""
+    n = 300
+    for i in range(n):
+        head = f'import "f{i + 1}.rb"\n\n' if i + 1 < n else ""
+        body = MINIMAL.replace("behaviour b {", f"behaviour b{i} {{")
+        (tmp_path / f"f{i}.rb").write_text(head + body)
+    result = compile_file(tmp_path / "f0.rb")
+    assert not result.ok
+    assert any("nested deeper than" in d.message for d in result.diagnostics)
+    code, err = validate(capsys, tmp_path / "f0.rb")
+    assert code == 1 and "RB010" in err
+
+
+def test_a_long_but_reasonable_import_chain_compiles(tmp_path):
+    n = 30
+    for i in range(n):
+        head = f'import "f{i + 1}.rb"\n\n' if i + 1 < n else ""
+        body = MINIMAL.replace("behaviour b {", f"behaviour b{i} {{")
+        (tmp_path / f"f{i}.rb").write_text(head + body)
+    assert compile_file(tmp_path / "f0.rb").ok
