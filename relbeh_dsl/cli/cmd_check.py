@@ -179,11 +179,12 @@ def _result_text(file: str, r) -> str:
         if p.trace:
             out.append(f"  counterexample for {p.name} ({p.length} ticks):")
             out.append(trace_text(p.trace))
-    verdict = (
-        "all proved"
-        if r.ok
-        else ("NOT PROVED" if not r.complete else f"{len(r.violated)} violated")
-    )
+    if any(p.status == "not applicable" for p in r.properties):
+        verdict = "NOT VERIFIED (outside the model)"
+    elif not r.complete:
+        verdict = "NOT PROVED"
+    else:
+        verdict = "all proved" if r.ok else f"{len(r.violated)} violated"
     out.append(f"  => {verdict}")
     return "\n".join(out) + "\n"
 

@@ -73,8 +73,10 @@ def to_promela(
     o = m.options
     T = m.timers
     N = m.N
-    if m.heard_cap + 4 > 250 or T.repeat > 250:
-        raise ModelError("timers too long for the Promela model's byte counters; raise --tick")
+    big = max(m.heard_cap, T.repeat, m.solitude_bound + 1)
+    if big > 32000:
+        raise ModelError("timers too long for the Promela model's counters; raise --tick")
+    counter = "byte" if big < 250 else "short"  # heard / sent ticks and the solitude count
     roles = m.roles
     reach = {s: m.reach[s] for s in range(N)}
     loop_mask = sum(1 << s for s in m.LOOP)
@@ -131,10 +133,10 @@ def to_promela(
     w(f"#define MISSING_A {_pairs_expr('sA', 'kA', m.missing[0])}")
     w(f"#define MISSING_B {_pairs_expr('sB', 'kB', m.missing[1])}")
     w("")
-    w("byte sA = IDLE, kA = NONE, hA, tA, rA;")
-    w("byte sB = IDLE, kB = NONE, hB, tB, rB;")
+    w(f"byte sA = IDLE, kA = NONE, rA; {counter} hA, tA;")
+    w(f"byte sB = IDLE, kB = NONE, rB; {counter} hB, tB;")
     w("byte inAB = E, lateAB = E, lostAB, inBA = E, lateBA = E, lostBA;")
-    w("byte crashed, alone;")
+    w(f"byte crashed; {counter} alone;")
     w("/* per-tick temporaries, all zero between ticks */")
     w(
         "byte cr, fAB, fBA, wA, wB, dA, dB, mA, mB, lA, lB, oA, oB, flA, flB, sdA, sdB, pvA, pvB, xA, xB, psA, psB, pcr;"
