@@ -14,6 +14,12 @@ simple pass on the pymunk field when that kind is available):
 
 Every run goes through :func:`runtime.sweep.run_experiment` (planning, batching,
 Parquet streaming, manifest), not a bare loop, so the figures are what users get.
+
+The machine is shared with other engineers' test runs, so each wall-clock ratio is
+printed with the load average and the cores each executor actually obtained (trial
+CPU time / wall time, from the manifest's per-trial CPU accounting); the "projected"
+lines scale each run to full use of its cores, a contention-free estimate. They are
+labelled (info) and never replace the wall-clock figure.
 """
 
 from __future__ import annotations
