@@ -151,3 +151,36 @@ def test_tolerance_report(capsys):
     assert tol["largest_loss"]["spurious"] == 0 and tol["min_contact_timeout_s"] == pytest.approx(
         0.8
     )
+
+
+THREE_ROLES = """
+behaviour trio {
+  roles a, b, c
+  initiator a
+  setup {
+    request when has_ball
+    accept when a.state == request
+  }
+  loop {
+    work after accept
+  }
+  switch {
+    work when me == a and b.state == accept
+    done from work when me == a and succeeded(standBy)
+    failed from * when failed and not succeeded(standBy)
+  }
+  table {
+    states: work
+    a: standBy
+    b: standBy
+    c: standBy
+  }
+}
+"""
+
+
+def test_a_commitment_outside_the_model_is_not_verified_exit_2(capsys, tmp_path):
+    f = tmp_path / "trio.rb"
+    f.write_text(THREE_ROLES)
+    code, out, err = cli(capsys, "check", str(f))
+    assert code == 2 and "NOT VERIFIED" in out and "RB610" in err

@@ -15,7 +15,7 @@ import pytest
 from v_helpers import BUG_EXPECT, BUGS, FIXED, SHIPPED, checked, commitment_of
 
 from relbeh_dsl.export.promela import ASSERTED, to_promela
-from relbeh_dsl.verify import CheckOptions
+from relbeh_dsl.verify import CheckOptions, check_commitment
 from relbeh_dsl.verify.spin import run_spin
 
 pytestmark = [
@@ -66,3 +66,13 @@ def test_spin_sees_the_same_state_space_with_delay_and_crash():
         tuple(p for p in ASSERTED if res.prop(p).status == "proved"),
     )
     assert not run.violated and run.states == res.states
+
+
+def test_long_timers_use_wider_counters():
+    c = commitment_of(SHIPPED["pass"])
+    slow = c.model_copy(update={"params": c.params.model_copy(update={"contact_timeout": 30.0})})
+    opts = CheckOptions(loss=0)
+    text = to_promela(slow, opts)
+    assert "short hA, tA;" in text
+    run = _spin(text, ("solitude", "phantom"))
+    assert not run.violated and run.states == check_commitment(slow, opts).states
