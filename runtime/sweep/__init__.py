@@ -5,11 +5,16 @@ Public API (what the CLI and other engineers call)::
     from runtime.sweep import load_spec, run_experiment, build_report
     spec = load_spec("experiments/aimandpass.toml")          # SpecError names bad keys
     outcome = run_experiment(spec, "out/aimandpass", executor="pool", workers=None,
-                             dask=None, resume=False)          # -> RunOutcome
+                             dask=None, resume=False,         # dask: "local" | "tcp://..."
+                             modules=None)                    # alias -> ir.Module, if needed
     report = build_report("out/aimandpass")                   # Markdown + PNGs, no rerun
+    manifest, table = load_results("out/aimandpass")          # dict, pyarrow.Table
 
 Trial kinds (``trial(params: dict, seed: int) -> dict[str, scalar]``) are registered in
-:mod:`runtime.sweep.kinds`.
+:mod:`runtime.sweep.kinds`; kinds that run ``.rb`` behaviours get the compiled modules
+(compiled by the CLI: ``relbeh_dsl.cli.cmd_experiment.compile_behaviours``) as
+``params["_modules"]``. Seeds: :func:`runtime.sweep.seeding.trial_seed`. Intervals:
+:mod:`runtime.sweep.stats`.
 """
 
 from __future__ import annotations
@@ -42,8 +47,10 @@ __all__ = [
 ]
 
 
-def build_report(out: str | Path, dest: str | Path | None = None) -> Report:
+def build_report(
+    out: str | Path, dest: str | Path | None = None, experiment: ExperimentSpec | None = None
+) -> Report:
     """Regenerate the Markdown report and PNG plots of a results directory."""
     from runtime.sweep.report import build_report as _build
 
-    return _build(out, dest)
+    return _build(out, dest, experiment)
