@@ -74,6 +74,7 @@ class Observer:
         self.left: list[int | None] = [None, None]
         self.instance: str | None = None
         self.alone = 0
+        self.crashed = 0  # 1 + the robot the test crashed
         self.sent: dict[str, str] = {}
         send = sim.radio.send
 
@@ -89,6 +90,8 @@ class Observer:
         if self.left[x] is not None:
             return (self.left[x], m.NONE, 0, 0, 0)
         rel, ctx = self.sim.relational(self.ids[x]), self.sim.ctx(self.ids[x])
+        if self.crashed == x + 1:  # frozen where it stopped
+            return (m.REQ if rel.requesting else m.index[ctx.state], m.NONE, 0, 0, 0)
         age = lambda t: round((now - t) / DT)  # noqa: E731
         if rel.cur is None:
             if x == 1 and rel.pending:
@@ -137,20 +140,22 @@ class Observer:
                 if e.instance == self.instance and self.left[x] is None:
                     self.left[x] = {"done": m.Q_DONE, "failed": m.Q_FAILED}.get(e.outcome, m.Q_NONE)
         a, b = self.robot(0, now), self.robot(1, now)
-        gone_a, gone_b = a[0] > m.N, b[0] > m.N
-        if (gone_a and b[0] < m.N) or (gone_b and a[0] < m.N):
+        cr = self.crashed
+        gone_a, gone_b = a[0] > m.N or cr == 1, b[0] > m.N or cr == 2
+        if (gone_a and b[0] < m.N and cr != 2) or (gone_b and a[0] < m.N and cr != 1):
             self.alone = min(self.alone + 1, m.solitude_bound + 1)
         else:
             self.alone = 0
-        out = a + b + self.channel(0, now) + self.channel(1, now) + (0, self.alone)
+        out = a + b + self.channel(0, now) + self.channel(1, now) + (cr, self.alone)
         self.sent.clear()
         return out
 
 
 def _run(
-    c, vocabulary, seed: int, robots: dict[str, str], loss: float, delay: bool
-) -> tuple[int, list[str]]:
-    model = JointModel(c, CheckOptions(loss=None, reorder=delay))
+    c, vocabulary, seed: int, robots: dict[str, str], loss: float, delay: bool, crash: bool = False
+) -> tuple[int, list[str], bool]:
+    model = JointModel(c, CheckOptions(loss=None, reorder=delay, crash=crash))
+    crash_rng = np.random.default_rng(10_000 + seed)
     rng = np.random.default_rng(seed)
     world = _world(rng, robots)
     specs = [RobotSpec(r, "blue", "", (c,), None, vocabulary) for r in robots]
@@ -172,6 +177,13 @@ def _run(
     s = model.initial()
     bad, steps = [], 0
     for _ in range(TICKS):
+        if crash and not obs.crashed and crash_rng.random() < 0.08:
+            # a committed robot stops for good from this tick on (the model's crash)
+            cands = [x for x in (0, 1) if s[5 * x] < model.N]
+            if cands:
+                x = cands[int(crash_rng.integers(len(cands)))]
+                sim.radio._down[ids[x]] = True  # introspection: the radio's crash switch
+                obs.crashed = x + 1
         ns = obs.after(sim.step())
         if ns is None:
             break
@@ -181,7 +193,7 @@ def _run(
             )
             break
         s, steps = ns, steps + 1
-    return steps, bad
+    return steps, bad, bool(obs.crashed)
 
 
 def model_state(m: JointModel, s: tuple) -> str:
@@ -195,16 +207,24 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("delay", [False, True], ids=["latency1", "delayed"])
+@pytest.mark.parametrize(
+    "delay,crash",
+    [(False, False), (True, False), (False, True)],
+    ids=["latency1", "delayed", "crash"],
+)
 @pytest.mark.parametrize("name,path,robots", CASES, ids=[c[0] for c in CASES])
-def test_runtime_transitions_are_edges_of_the_model(name, path, robots, delay):
+def test_runtime_transitions_are_edges_of_the_model(name, path, robots, delay, crash):
     c = commitment_of(path)
     vocabulary = compile_file(path).module.vocabulary
-    total, problems, committed = 0, [], 0
+    total, problems, committed, crashed = 0, [], 0, 0
     for seed in range(25):
-        steps, bad = _run(c, vocabulary, seed, robots, 0.25 if seed % 2 else 0.0, delay)
+        steps, bad, did_crash = _run(
+            c, vocabulary, seed, robots, 0.25 if seed % 2 else 0.0, delay, crash
+        )
+        crashed += did_crash
         total += steps
         committed += steps > 5
         problems += bad
     assert not problems, problems[:3]
     assert total > 250 and committed > 10  # the runs did exercise the protocol
+    assert crashed >= 5 if crash else crashed == 0
