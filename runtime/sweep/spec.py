@@ -246,11 +246,28 @@ def _draw(rng: np.random.Generator, dist: Distribution) -> Scalar:
     return dist.choice[int(rng.integers(len(dist.choice)))]
 
 
+_UNION_TAGS = {"Uniform", "LogUniform", "RandInt", "Choice", "bool", "int", "float", "str"}
+
+
 def _loc(loc: tuple[Any, ...]) -> str:
-    parts = [str(p) for p in loc if not (isinstance(p, str) and p[0].isupper())]
-    # pydantic adds union-member tags (function-after[...], list[...]); drop them
+    # pydantic adds union-member tags to the location (Uniform, list[...], str); drop them
+    parts = [str(p) for p in loc if not (isinstance(p, str) and p in _UNION_TAGS)]
     parts = [p for p in parts if "[" not in p]
     return ".".join(parts) or "(top level)"
+
+
+_DISTRIBUTIONS = "{uniform = [a, b]}, {loguniform = [a, b]}, {randint = [a, b]} or {choice = [...]}"
+
+
+def _union_message(loc: tuple[Any, ...]) -> str | None:
+    if len(loc) >= 3 and loc[0] == "params":
+        return f"params.{loc[1]}: must be one value: true/false, a number or a string"
+    if len(loc) >= 4 and loc[:2] == ("vary", "params"):
+        return (
+            f"vary.params.{loc[2]}: must be a list of values (grid) or a distribution "
+            f"(random): {_DISTRIBUTIONS}"
+        )
+    return None
 
 
 def parse_spec(data: dict[str, Any], path: str = "<experiment>") -> ExperimentSpec:
@@ -260,7 +277,12 @@ def parse_spec(data: dict[str, Any], path: str = "<experiment>") -> ExperimentSp
     except ValidationError as exc:
         messages = []
         for err in exc.errors(include_url=False):
-            key = _loc(tuple(err.get("loc", ())))
+            loc = tuple(err.get("loc", ()))
+            union = _union_message(loc)
+            if union is not None:  # one clear line instead of one per union member
+                messages.append(union)
+                continue
+            key = _loc(loc)
             msg = err.get("msg", "invalid")
             if err.get("type") == "extra_forbidden":
                 msg = "unknown key"

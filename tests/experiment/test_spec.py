@@ -32,6 +32,14 @@ def errors_of(data: dict) -> list[str]:
         ({**BASE, "vary": {"params": {"window": {"uniform": [1, 2]}}}}, "vary.params.window"),
         ({**BASE, "vary": {"params": {"window": []}}}, "vary.params.window"),
         ({**BASE, "params": {"windw": 3}}, "params.windw"),
+        ({**BASE, "params": {"window": [3, 4]}}, "params.window: must be one value"),
+        (
+            {
+                **BASE,
+                "vary": {"mode": "random", "samples": 2, "params": {"window": {"uniform": [1]}}},
+            },
+            "vary.params.window: must be a list of values (grid) or a distribution",
+        ),
         ({**BASE, "kind": "no_such_kind"}, "kind: unknown trial kind 'no_such_kind'"),
         (
             {**BASE, "report": {"rows": [{"label": "a", "metric": "nope", "stat": "mean"}]}},
