@@ -180,3 +180,13 @@ def test_phantom_commitment_trace():
     last = p.trace[-1]["robots"]
     assert last["receiver"]["after"]["state"] == "preparing"
     assert last["kicker"]["after"]["state"] == "request"
+
+
+def test_results_are_deterministic_to_the_byte():
+    import json
+
+    c = commitment_of(BUGS["timeout_short"])
+    a = check_commitment(c, CheckOptions(loss=1, reorder=True)).to_json()
+    b = check_commitment(c, CheckOptions(loss=1, reorder=True)).to_json()
+    a.pop("seconds"), b.pop("seconds")
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
