@@ -161,3 +161,10 @@ def test_fmt_of_any_parsed_program_reparses_to_the_same_meaning(text):
     assert again.syntax is not None, (formatted, again.diagnostics)
     assert _outcome(formatted) == _outcome(text)
     assert format_file(again.syntax, formatted) == formatted
+    # every comment's text survives (two trailing comments of one multi-line
+    # construct end up side by side on its one line: compare the '#' pieces)
+    assert _pieces(formatted) == _pieces(text), formatted
+
+
+def _pieces(text: str) -> list[str]:
+    return sorted(p.strip() for c in comments(text) for p in c.text.split("#") if p.strip())
