@@ -464,3 +464,43 @@ def all_successors(model: JointModel, s: tuple) -> set[tuple]:
                     for ib in range(nb):
                         out.add(successor(model, s, (cr, fab[0], fba[0], ia, ib)))
     return out
+
+
+def stuck_run(g: Graph, j: int, limit: int = 40) -> list[tuple[int, tuple]]:
+    """From trap state ``j``, a run of ``(state, choice)`` steps that goes as deep as it
+    can without repeating a state, until it closes a cycle (or ``limit`` steps): where
+    the robots get stuck."""
+    m = g.model
+    start, succ, depth = g.succ_start, g.succ, g.depth
+    seen = {j}
+    out: list[tuple[int, tuple]] = []
+    cur = j
+    for _ in range(limit):
+        nxt = sorted(set(succ[start[cur] : start[cur + 1]]), key=lambda k: (-depth[k], k))
+        fresh = [k for k in nxt if k not in seen]
+        k = fresh[0] if fresh else (nxt[0] if nxt else -1)
+        if k < 0:
+            break
+        s, target = g.states[cur], g.codes[k]
+        choice = next(ch for ch in _choices(m, s) if g.layout.encode(successor(m, s, ch)) == target)
+        out.append((k, choice))
+        if not fresh:
+            break
+        seen.add(k)
+        cur = k
+    return out
+
+
+def _choices(m: JointModel, s: tuple):
+    crashes = [0]
+    if m.options.crash and s[16] == 0:
+        crashes += [x + 1 for x in (0, 1) if s[5 * x] < m.N]
+    for cr in crashes:
+        crashed = s[16] or cr
+        for fab in m.channel_options(s[10:13]):
+            for fba in m.channel_options(s[13:16]):
+                na = 1 if crashed == 1 else len(m.robot_options(0, s[0:5], fba[1]))
+                nb = 1 if crashed == 2 else len(m.robot_options(1, s[5:10], fab[1]))
+                for ia in range(na):
+                    for ib in range(nb):
+                        yield (cr, fab[0], fba[0], ia, ib)

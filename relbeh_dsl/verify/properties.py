@@ -23,7 +23,7 @@ from typing import Any, Literal
 
 from relbeh_dsl import ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
-from relbeh_dsl.verify.explore import PROPERTIES, Graph, explore, traps
+from relbeh_dsl.verify.explore import PROPERTIES, Graph, explore, stuck_run, traps
 from relbeh_dsl.verify.model import CheckOptions, JointModel, ModelError
 from relbeh_dsl.verify.trace import build_trace, tick_of
 
@@ -208,13 +208,15 @@ def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
         s = g.states[trap]
         stuck = [m.roles[x] + " in " + m.state_name(s[5 * x]) for x in (0, 1) if s[5 * x] < m.N]
         trace = build_trace(g, trap)
-        return PropertyResult(
-            name,
-            "violated",
-            "trapped: from here (" + ", ".join(stuck) + ") no run lets both robots leave",
-            (),
-            trace,
+        prev = trap
+        for k, choice in stuck_run(g, trap):
+            trace.append(tick_of(m, len(trace) + 1, g.states[prev], choice))
+            prev = k
+        msg = (
+            f"trapped after tick {g.depth[trap]}: from there ({', '.join(stuck)}) no run lets "
+            "both robots leave; the trace goes on until the run cycles"
         )
+        return PropertyResult(name, "violated", msg, (), trace)
     if w is None:
         if not g.complete:
             return PropertyResult(name, "unknown", "no violation within the state budget")
