@@ -1,6 +1,6 @@
 """Generated *valid* behaviours, built from parts (roles, a DAG of Loop states with
 parallel alternatives, switch rules, setup rules, a lookup table, parameters, a
-variant, individual policies, comments and free layout): each compiles cleanly, and
+variant, individual policies, a file-declared vocabulary, comments and free layout): each compiles cleanly, and
 IR -> ``fmt`` text -> compile gives the same IR (spans stripped); ``fmt`` is
 idempotent and keeps every comment."""
 
@@ -74,7 +74,9 @@ def condition(draw, atoms: tuple[str, ...], depth: int = 0) -> str:
 
 
 @st.composite
-def behaviour(draw, name: str) -> tuple[str, list[str], list[str], list[str]]:
+def behaviour(
+    draw, name: str, plain: tuple[str, ...] = PLAIN_ATOMS, prims: tuple[str, ...] = PRIMITIVES
+) -> tuple[str, list[str], list[str], list[str]]:
     roles = draw(st.lists(st.sampled_from(ROLE_NAMES), min_size=2, max_size=3, unique=True))
     initiator = draw(st.sampled_from(roles))
     names = draw(st.lists(st.sampled_from(STATE_NAMES), min_size=1, max_size=5, unique=True))
@@ -114,8 +116,8 @@ def behaviour(draw, name: str) -> tuple[str, list[str], list[str], list[str]]:
         repeat = draw(st.sampled_from(["0.2s", "400ms", "0.5s"]))
         out += ["  params {", f"    contact.repeat = {repeat}", "    contact.timeout = 2s"]
         out += [f"    repeat.max = {draw(st.integers(1, 9))}", "  }"]
-    request = draw(condition(tuple(PLAIN_ATOMS)))
-    accept = draw(condition(tuple(PLAIN_ATOMS)))
+    request = draw(condition(plain))
+    accept = draw(condition(plain))
     to = " to pass_partner" if draw(st.booleans()) else ""
     addressed = " and addressed_to_me" if to and draw(st.booleans()) else ""
     out += ["  setup {", f"    request{to} when {request}{comment()}"]
@@ -129,7 +131,7 @@ def behaviour(draw, name: str) -> tuple[str, list[str], list[str], list[str]]:
             mover = draw(st.sampled_from(roles))
             # at most one partner-state test: two would often contradict each other
             partner = draw(st.sampled_from([a for a in state_atoms if st_name not in a]))
-            cond = draw(condition((*PLAIN_ATOMS, partner)))
+            cond = draw(condition((*plain, partner)))
             out.append(f"    {st_name} when me == {mover} and ({cond}){comment()}")
     last = [g for g, _ in decls][-1]
     out.append(f"    done from {', '.join(last)} when succeeded(any)")
@@ -138,16 +140,35 @@ def behaviour(draw, name: str) -> tuple[str, list[str], list[str], list[str]]:
     header = draw(st.permutations(declared))
     out.append("    states: " + ", ".join(header))
     for role in draw(st.permutations(roles)):
-        cells = [draw(st.sampled_from(PRIMITIVES)) for _ in header]
+        cells = [draw(st.sampled_from(prims)) for _ in header]
         out.append(f"    {role}: {', '.join(cells)}{comment()}")
     out += ["  }", "}"]
     return "\n".join(out), roles, list(header), comments
 
 
+#: a file-declared vocabulary (the non-soccer path: names the file defines itself)
+VOCABULARY = """vocabulary couch extends soccer {
+  player_roles lifter
+  symbol door = point(2, -1.5)
+  predicate lifted reads couch.lifted "the couch is off the floor"
+  predicate ready = lifted and not ball_moving
+  quantity weight: number reads couch.weight
+  primitive lift(height: length) passive "raise the couch"
+  primitive carry(to: point)
+}"""
+VOCAB_ATOMS = ("lifted", "ready", "weight > 20", "near(door, 1m)", "player_role == lifter")
+VOCAB_CELLS = ("lift(30cm)", "carry(door)", "carry(point(0, 1))")
+
+
 @st.composite
 def program(draw) -> tuple[str, list[str]]:
-    text, roles, states, comments = draw(behaviour("gen"))
-    parts = [text]
+    own_vocabulary = draw(st.booleans())
+    if own_vocabulary:
+        made = behaviour("gen", (*PLAIN_ATOMS, *VOCAB_ATOMS), (*PRIMITIVES, *VOCAB_CELLS))
+    else:
+        made = behaviour("gen")
+    text, roles, states, comments = draw(made)
+    parts = [VOCABULARY, text] if own_vocabulary else [text]
     if draw(st.booleans()):  # a variant overriding one cell and one rule
         role, state = draw(st.sampled_from(roles)), draw(st.sampled_from(states))
         parts.append(
@@ -195,7 +216,7 @@ def test_generated_behaviours_round_trip_through_fmt(case):
 
 def test_the_generator_covers_parallel_states_variants_and_policies():
     """A guard that the strategy really builds what the docstring says."""
-    seen = {"parallel": False, "variant": False, "policy": False, "to": False}
+    seen = {"parallel": False, "variant": False, "policy": False, "to": False, "vocab": False}
 
     @settings(max_examples=60, deadline=None, derandomize=True)
     @given(program())
@@ -205,6 +226,7 @@ def test_the_generator_covers_parallel_states_variants_and_policies():
         seen["variant"] |= "extends gen" in text
         seen["policy"] |= "individual attacker" in text
         seen["to"] |= "request to pass_partner" in text
+        seen["vocab"] |= "vocabulary couch" in text and ("lift(" in text or "ready" in text)
 
     probe()
     assert all(seen.values()), seen
