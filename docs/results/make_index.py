@@ -66,6 +66,27 @@ clean, 1 some trials raised, 2 bad file or options.
 """.splitlines()
 
 
+def kinds_table() -> list[str]:
+    """The registered trial kinds: what each runs, its parameters and metrics."""
+    from runtime.sweep.kinds import KINDS
+
+    out = [
+        "",
+        "## Trial kinds",
+        "",
+        "| kind | what | parameters (defaults) | metrics |",
+        "|---|---|---|---|",
+    ]
+    for k in KINDS.values():
+        params = ", ".join(f"`{n}`={v!r}" for n, v in k.params.items())
+        if k.open_prefixes:
+            params += ", any `" + "`/`".join(p + "<key>" for p in k.open_prefixes) + "`"
+        metrics = ", ".join(f"`{n}`" for n in k.metrics)
+        needs = f" Needs {', '.join(k.behaviours.values())}." if k.behaviours else ""
+        out.append(f"| `{k.name}` | {k.doc}{needs} | {params} | {metrics} |")
+    return [*out, ""]
+
+
 def main() -> int:
     lines = [
         "# Chapter 8 in simulation: the thesis' figures and ours",
@@ -109,7 +130,7 @@ def main() -> int:
                 k = 100.0 if r["stat"] == "proportion" else scale
                 thesis += f" [{ti['low'] * k:.3g}, {ti['high'] * k:.3g}]"
             lines.append(f"| [{name}]({name}/report.md) | {label} | {point} | {thesis} | {ours} |")
-    lines += ["", "## Reports", "", *index, "", *USAGE]
+    lines += ["", "## Reports", "", *index, "", *USAGE, *kinds_table()]
     (HERE / "README.md").write_text("\n".join(lines), encoding="utf-8")
     return 0
 
