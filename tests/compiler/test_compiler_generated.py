@@ -1,8 +1,8 @@
 """Generated *valid* behaviours, built from parts (roles, a DAG of Loop states with
 parallel alternatives, switch rules, setup rules, a lookup table, parameters, a
-variant, individual policies, a file-declared vocabulary, comments and free layout): each compiles cleanly, and
-IR -> ``fmt`` text -> compile gives the same IR (spans stripped); ``fmt`` is
-idempotent and keeps every comment."""
+variant, individual policies, a file-declared vocabulary, comments and free layout):
+each compiles cleanly, and IR -> ``fmt`` text -> compile gives the same IR (spans
+stripped); ``fmt`` is idempotent and keeps every comment."""
 
 from __future__ import annotations
 
