@@ -11,6 +11,8 @@ from pathlib import Path
 
 from sweep_helpers import CLI, ROOT, cli_env, run_json, write_tiny
 
+from runtime.sweep import build_report
+
 
 def _finished(out: Path) -> int:
     try:
@@ -52,6 +54,10 @@ def test_resume_after_kill_gives_identical_results(tmp_path: Path) -> None:
     done_at_kill = _finished(killed)
     assert 0 < done_at_kill < total, "the run must be killed mid-way"
     assert not (killed / "results.parquet").exists()
+    # a killed run can be reported on as it stands: what is finished, marked as such
+    partial = build_report(killed)
+    assert "status: running" in partial.markdown
+    assert f"{done_at_kill} recorded" in partial.markdown
 
     code, payload = run_json(
         "experiment", str(path), "--out", str(killed), "--resume", "--no-progress"
