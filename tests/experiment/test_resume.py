@@ -9,6 +9,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import pytest
 from sweep_helpers import CLI, ROOT, cli_env, run_json, write_tiny
 
 from runtime.sweep import build_report
@@ -21,7 +22,8 @@ def _finished(out: Path) -> int:
         return 0
 
 
-def test_resume_after_kill_gives_identical_results(tmp_path: Path) -> None:
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
+def test_resume_after_kill_gives_identical_results(tmp_path: Path, sig: signal.Signals) -> None:
     path = write_tiny(tmp_path, trials=150, extra="")
     path.write_text(path.read_text().replace("duration = 3.0", "duration = 6.0"))
     total = 600
@@ -49,8 +51,10 @@ def test_resume_after_kill_gives_identical_results(tmp_path: Path) -> None:
     deadline = time.monotonic() + 60
     while _finished(killed) < 60 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=30)
+    os.killpg(proc.pid, sig)
+    rc = proc.wait(timeout=60)
+    if sig == signal.SIGINT:  # Ctrl-C: finished trials are flushed, exit 130
+        assert rc == 130
     done_at_kill = _finished(killed)
     assert 0 < done_at_kill < total, "the run must be killed mid-way"
     assert not (killed / "results.parquet").exists()
