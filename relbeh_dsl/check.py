@@ -353,7 +353,14 @@ def check_caveat(c: ir.Commitment, file: str, vocabulary: ir.Vocabulary) -> list
 # ------------------------------------------------------------------------ parameters
 
 
-def check_params(c: ir.Commitment, file: str) -> list[Diagnostic]:
+def check_params(
+    c: ir.Commitment, file: str, where: dict[str, Location] | None = None
+) -> list[Diagnostic]:
+    """Parameter sanity. ``where`` maps a parameter name (``contact.timeout``) to where
+    the text sets it; the IR keeps no span per parameter, so without it (or for a
+    default value) a problem is located at the behaviour's name."""
+    where = where or {}
+    at_name = _loc(c.span)
     p = c.params
     diags = []
     if p.contact_timeout <= p.contact_repeat:
@@ -363,7 +370,7 @@ def check_params(c: ir.Commitment, file: str) -> list[Diagnostic]:
                 f"contact.timeout ({p.contact_timeout:g}s) must exceed contact.repeat "
                 f"({p.contact_repeat:g}s), or contact is lost between two keep-alives",
                 file,
-                _loc(c.span),
+                where.get("contact.timeout") or where.get("contact.repeat") or at_name,
                 "note: thesis §5.4, Table 5.1",
             )
         )
@@ -372,13 +379,21 @@ def check_params(c: ir.Commitment, file: str) -> list[Diagnostic]:
         ("request.timeout", p.request_timeout),
     ):
         if value <= 0:
-            diags.append(error("RB181", f"{name} must be positive", file, _loc(c.span)))
+            diags.append(
+                error("RB181", f"{name} must be positive", file, where.get(name) or at_name)
+            )
     return diags
 
 
-def check_commitment(c: ir.Commitment, file: str, vocabulary: ir.Vocabulary) -> list[Diagnostic]:
-    """Every whole-commitment check, in a fixed order."""
-    diags = check_params(c, file)
+def check_commitment(
+    c: ir.Commitment,
+    file: str,
+    vocabulary: ir.Vocabulary,
+    param_locations: dict[str, Location] | None = None,
+) -> list[Diagnostic]:
+    """Every whole-commitment check, in a fixed order (``param_locations``: see
+    :func:`check_params`)."""
+    diags = check_params(c, file, param_locations)
     graph = check_graph(c, file)
     diags += graph
     if not any(d.code == "RB162" for d in graph):

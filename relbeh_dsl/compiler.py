@@ -233,7 +233,8 @@ def _compile(
         commitment, diags = lower_behaviour(eff, vocabulary, file)
         session.diags += diags
         if not any(d.severity is Severity.ERROR for d in diags):
-            session.diags += check_commitment(commitment, file, vocabulary)
+            where = {p.key.dotted: p.loc for p in eff.params or ()}
+            session.diags += check_commitment(commitment, file, vocabulary, where)
         commitments.append(commitment)
 
     policies: list[ir.IndividualPolicy] = []

@@ -1,11 +1,11 @@
 # contact.timeout must exceed contact.repeat (§5.4)
-behaviour b {  # expect: RB180
+behaviour b {
   roles kicker, receiver
   initiator kicker
 
   params {
     contact.repeat = 2s
-    contact.timeout = 1.5s
+    contact.timeout = 1.5s  # expect: RB180
   }
 
   setup {

@@ -1,10 +1,10 @@
 # a zero keep-alive period
-behaviour b {  # expect: RB181
+behaviour b {
   roles kicker, receiver
   initiator kicker
 
   params {
-    contact.repeat = 0s
+    contact.repeat = 0s  # expect: RB181
   }
 
   setup {

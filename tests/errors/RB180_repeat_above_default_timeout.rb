@@ -1,0 +1,30 @@
+# contact.repeat above the default contact.timeout (1.5 s, Table 8.1)
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+
+  params {
+    contact.repeat = 2s  # expect: RB180
+  }
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go
+    kicker:   standBy
+    receiver: intercept
+  }
+}
