@@ -93,3 +93,11 @@ def test_full_pass_succeeds_once_the_bottlenecks_are_removed() -> None:
 def test_firsthome_round_completes() -> None:
     rows = _runner("firsthome")(range(2))
     assert all(r["success"] and r["agreement"] and r["time_s"] > 0 for r in rows)
+
+
+def test_field_kinds_take_the_communication_parameters() -> None:
+    run = _runner("firsthome")
+    # a contact timeout shorter than the keep-alive period loses contact on a clean radio
+    short = run(range(2), **{"contact.timeout": 0.3})
+    assert all(r["lost_contact"] and not r["success"] for r in short)
+    assert all(r["success"] for r in run(range(2)))  # -1: the behaviour file's 1.5 s

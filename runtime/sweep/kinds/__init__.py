@@ -152,6 +152,14 @@ _COMMIT_METRICS = {
     "messages_per_s": "float",
 }
 _POLICIES = {"policies": "behaviours/soccer_policies.rb"}
+#: the communication parameters of §5.4 (Table 8.1); -1 keeps the behaviour file's value
+_COMM_PARAMS: dict[str, Scalar] = {
+    "contact.repeat": -1.0,
+    "contact.timeout": -1.0,
+    "repeat.max": -1,
+    "request.timeout": -1.0,
+    "setup.minTimeDiff": -1.0,
+}
 
 _FIELD_KINDS = (
     TrialKind(
@@ -179,7 +187,7 @@ _FIELD_KINDS = (
         name="field_pass",
         target=_F + "field_pass",
         metrics=_COMMIT_METRICS,
-        params={"scenario": "scenarios/pass.toml", "commitment": "pass"},
+        params={"scenario": "scenarios/pass.toml", "commitment": "pass", **_COMM_PARAMS},
         open_prefixes=_SET,
         behaviours={"pass": "behaviours/pass.rb", **_POLICIES},
         doc="The simple pass on the field: commitment done for both and the ball received.",
@@ -188,7 +196,11 @@ _FIELD_KINDS = (
         name="integrated_pass",
         target=_F + "field_pass",
         metrics=_COMMIT_METRICS,
-        params={"scenario": "scenarios/integrated_pass.toml", "commitment": "integrated_pass"},
+        params={
+            "scenario": "scenarios/integrated_pass.toml",
+            "commitment": "integrated_pass",
+            **_COMM_PARAMS,
+        },
         open_prefixes=_SET,
         behaviours={"pass": "behaviours/integrated_pass.rb", **_POLICIES},
         doc="The integrated pass (four robots, the kicker picks its partner) on the field.",
@@ -197,7 +209,7 @@ _FIELD_KINDS = (
         name="firsthome",
         target=_F + "firsthome",
         metrics=_COMMIT_METRICS,
-        params={"scenario": "scenarios/firsthome.toml", "commitment": "firsthome"},
+        params={"scenario": "scenarios/firsthome.toml", "commitment": "firsthome", **_COMM_PARAMS},
         open_prefixes=_SET,
         behaviours={"firsthome": "behaviours/firsthome.rb", **_POLICIES},
         doc="FirstHome rounds on the field (Tables 6.5/6.6).",

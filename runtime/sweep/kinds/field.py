@@ -60,8 +60,40 @@ def overrides(params: dict[str, Any]) -> list[str]:
     return [f"{k[4:]}={_toml(v)}" for k, v in sorted(params.items()) if k.startswith("set.")]
 
 
+_COMM = (
+    ("contact.repeat", "contact_repeat"),
+    ("contact.timeout", "contact_timeout"),
+    ("repeat.max", "repeat_max"),
+    ("request.timeout", "request_timeout"),
+    ("setup.minTimeDiff", "setup_min_time_diff"),
+)
+_VARIANTS: dict[tuple[int, tuple[tuple[str, float], ...]], Any] = {}
+
+
+def _with_comm(module: Any, params: dict[str, Any]) -> Any:
+    """``module`` with the trial's communication parameters (those >= 0) in every
+    commitment; cached so that one variant is one object (the RuleBook compiles it once)."""
+    values = tuple(
+        (field, float(params[key]))
+        for key, field in _COMM
+        if key in params and float(params[key]) >= 0
+    )
+    if not values or not module.commitments:
+        return module
+    key = (id(module), values)
+    hit = _VARIANTS.get(key)
+    if hit is None:
+        update = {f: int(v) if f == "repeat_max" else v for f, v in values}
+        commitments = tuple(
+            c.model_copy(update={"params": c.params.model_copy(update=update)})
+            for c in module.commitments
+        )
+        hit = _VARIANTS[key] = module.model_copy(update={"commitments": commitments})
+    return hit
+
+
 def _run(params: dict[str, Any], seed: int, extra: list[str] = (), **kw: Any):
-    modules = list(params.get("_modules", {}).values())
+    modules = [_with_comm(m, params) for m in params.get("_modules", {}).values()]
     sc = _scenario(str(params["scenario"]))
     return run_scenario(
         sc, seed, [*overrides(params), *extra], modules=modules, rulebook=_BOOK, **kw
