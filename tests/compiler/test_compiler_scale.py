@@ -69,11 +69,12 @@ SHAPES = {
 
 
 def _best(fn, repeat: int = 3) -> float:
+    """Least CPU time of a few runs (other processes on the machine do not count)."""
     best = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best
 
 
