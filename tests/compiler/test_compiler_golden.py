@@ -161,3 +161,30 @@ def test_json_ir_is_byte_identical_across_processes():
         assert res.returncode == 0, res.stderr
         outs.add(res.stdout)
     assert len(outs) == 1
+
+
+def test_diagnostics_are_byte_identical_across_processes():
+    """The diagnostics of every error fixture (did-you-mean candidates, order, spans)
+    do not depend on the hash seed."""
+    from comp_helpers import ERRORS
+
+    fixtures = [str(p) for p in sorted(ERRORS.glob("*.rb"))]
+    code = (
+        "import sys; from relbeh_dsl.cli import main;"
+        "main(['validate', '--output-format', 'json', *sys.argv[1:]])"
+    )
+    outs = set()
+    for seed in ("0", "99"):
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        res = subprocess.run(
+            [sys.executable, "-c", code, *fixtures],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=ROOT,
+            timeout=120,
+        )
+        assert res.returncode == 1, res.stderr
+        outs.add(res.stdout)
+    assert len(outs) == 1
+    assert json.loads(outs.pop())["errors"] >= len(fixtures) - 1  # RB171 is a warning
