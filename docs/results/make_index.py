@@ -31,6 +31,7 @@ ORDER = [
     "full_pass",
     "integrated_pass",
     "firsthome",
+    "firsthome_comm",
     "calibrate_aimandpass",
     "calibrate_ball_noise",
 ]
