@@ -198,8 +198,25 @@ def intercept(params: dict[str, Any], seed: int) -> dict[str, Any]:
 # --------------------------------------------------------------------------- full behaviours
 
 
+def _settle_time(params: dict[str, Any]) -> float:
+    """How long to run on after the first commitment end, so that the partner's own end
+    is seen too: it comes by the partner's confirmation or, at the latest, by its
+    contact timeout. (The scenarios stop 0.5 s after the first end, which on a lossy
+    radio often cuts the second robot's end off.)"""
+    name = str(params["commitment"])
+    timeout = float(params.get("contact.timeout", -1.0))
+    if timeout < 0:
+        for m in params.get("_modules", {}).values():
+            c = m.commitment(name)
+            if c is not None:
+                timeout = c.params.contact_timeout
+                break
+    return 2.0 * max(timeout, 0.0) + 1.0
+
+
 def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
-    res = _run(params, seed)
+    extra = [] if "set.stop.after" in params else [f"stop.after={_settle_time(params)}"]
+    res = _run(params, seed, extra)
     name = str(params["commitment"])
     ends = [e for e in res.ends if e["commitment"] == name]
     first_instance = ends[0]["instance"] if ends else None
