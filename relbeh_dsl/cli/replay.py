@@ -11,7 +11,6 @@ robot's commitment state with the trace's. CLI-level code: it imports both halve
 
 from __future__ import annotations
 
-import heapq
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -211,34 +210,19 @@ def _replay_radio(script: _Script, config, teams: dict[str, str], rng, dt: float
     from runtime.commitment import SyncMsg
     from runtime.radio import Radio
 
-
     class ReplayRadio(Radio):
         """Each sync message is lost, delayed a tick or delivered as the trace says."""
 
-        def flush(self, now: float) -> None:
+        def arrivals(self, sender: str, dst: str, payload: Any, now: float) -> tuple[float, ...]:
             k = round(now / dt)
             nxt = script.ticks[k + 1] if k + 1 < len(script.ticks) else None
-            for sender, to, payload, nbytes in self._outbox:
-                cnt = self.counts[sender]
-                cnt.sent += 1
-                cnt.sent_bytes += nbytes
-                self.tick_counts[sender][0] += 1
-                targets = self._mates[sender] if to is None else (to,)
-                for dst in targets:
-                    due = now + dt
-                    if type(payload) is SyncMsg and nxt is not None:
-                        ch = nxt["channels"].get(f"{sender}->{dst}", {})
-                        if payload.state in ch.get("lost", ()):
-                            cnt.lost += 1
-                            self.tick_counts[sender][1] += 1
-                            continue
-                        if payload.state in ch.get("delayed", ()):
-                            due = now + 2 * dt
-                    if self._down[sender]:
-                        continue
-                    self._order += 1
-                    heapq.heappush(self._inbox[dst], (due, self._order, payload, nbytes))
-            self._outbox.clear()
+            if type(payload) is SyncMsg and nxt is not None:
+                ch = nxt["channels"].get(f"{sender}->{dst}", {})
+                if payload.state in ch.get("lost", ()):
+                    return ()
+                if payload.state in ch.get("delayed", ()):
+                    return (now + 2 * dt,)
+            return (now + dt,)
 
     return ReplayRadio(config, teams, rng)
 
