@@ -187,7 +187,12 @@ _FIELD_KINDS = (
         name="field_pass",
         target=_F + "field_pass",
         metrics=_COMMIT_METRICS,
-        params={"scenario": "scenarios/pass.toml", "commitment": "pass", **_COMM_PARAMS},
+        params={
+            "scenario": "scenarios/pass.toml",
+            "commitment": "pass",
+            "receive_window": 0.5,  # s after the end in which a capture counts as received
+            **_COMM_PARAMS,
+        },
         open_prefixes=_SET,
         behaviours={"pass": "behaviours/pass.rb", **_POLICIES},
         doc="The simple pass on the field: commitment done for both and the ball received.",
@@ -199,6 +204,7 @@ _FIELD_KINDS = (
         params={
             "scenario": "scenarios/integrated_pass.toml",
             "commitment": "integrated_pass",
+            "receive_window": 0.5,
             **_COMM_PARAMS,
         },
         open_prefixes=_SET,

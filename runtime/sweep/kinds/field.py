@@ -228,10 +228,15 @@ def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
     ended = max((e["t"] for e in mine), default=math.nan)
     events = res.events
     kick = next((e for e in events if e["kind"] == "kicked"), None)
+    # received: a team mate captured the kicked ball as part of the pass, i.e. before the
+    # commitment's end plus ``receive_window`` (not a later pick-up by its own policy)
+    deadline = (ended if mine else res.t_end) + float(params.get("receive_window", 0.5))
     received = bool(
         kick
         and any(
-            e["kind"] == "captured" and e["robot"] != kick["robot"] and e["t"] > kick["t"]
+            e["kind"] == "captured"
+            and e["robot"] != kick["robot"]
+            and kick["t"] < e["t"] <= deadline + 1e-9
             for e in events
         )
     )
