@@ -195,7 +195,9 @@ def main() -> int:
         "",
         "Rule, fixed before the Chapter 8 runs: a thesis figure is *hit* (✓) when our estimate",
         "lies in the 95 % Wilson interval of the thesis' own count (means: within 10 %); per",
-        "point, hits and the sum of squared differences of the proportions (SSE). Produced by",
+        "point, hits and the sum of squared differences of the proportions (SSE). (The",
+        "reports are stricter for means: where Table 8.2 lists the values they use the thesis'",
+        "own t interval, e.g. [3.20, 3.36] s for the time, which 3.39 s misses.) Produced by",
         "`python docs/results/calibrate.py` from",
         "[calibrate_aimandpass](calibrate_aimandpass/report.md) and",
         "[calibrate_ball_noise](calibrate_ball_noise/report.md)"
