@@ -129,3 +129,33 @@ def test_rb165_one_alternative_after_the_other_on_hand_built_ir():
     diags = check_graph(c.model_copy(update={"states": states}), "f.rb")
     assert "RB165" in [d.code for d in diags]
     assert any("comes after 'waiting1'" in d.message for d in diags)
+
+
+@pytest.mark.parametrize("path", FIXTURES, ids=[p.stem for p in FIXTURES])
+def test_fmt_of_a_broken_file_keeps_its_diagnostics(path):
+    """fmt formats any file that builds (only syntax and structure must be sound):
+    the formatted text must report the same codes, and be a fixed point."""
+    from relbeh_dsl.build import build
+    from relbeh_dsl.compiler import compile_source
+    from relbeh_dsl.fmt import format_file
+    from relbeh_dsl.parse import comments, decode, parse
+
+    text, diags = decode(path.read_bytes(), path.name)
+    tree = None
+    if text is not None:
+        tree, diags = parse(text, path.name)
+    if tree is None:  # not UTF-8, or a syntax error: fmt reports it and changes nothing
+        assert [d.code for d in diags] in (["RB001"], ["RB002"], ["RB003"], ["RB004"], ["RB005"])
+        return
+    syn, diags = build(tree, path.name, comments(text))
+    if diags:  # a structural error (nesting, a section twice): fmt refuses too
+        assert {d.code for d in diags} <= {"RB005", "RB120"}
+        return
+    formatted = format_file(syn, text)
+
+    def codes(t: str) -> list[str]:
+        return sorted(d.code for d in compile_source(t, path.name, base_dir=ERRORS).diagnostics)
+
+    assert codes(formatted) == codes(text), formatted
+    again = format_file(compile_source(formatted, path.name, base_dir=ERRORS).syntax, formatted)
+    assert again == formatted
