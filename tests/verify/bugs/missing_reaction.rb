@@ -1,4 +1,4 @@
-# Seeded bug: a missing reaction. FirstHome with the thesis' rules (plus a
+# Seeded bug: a missing reaction. The shipped FirstHome (the thesis' rules plus a
 # tiebreak): when both agents get home in the same tick, each sees the other in the
 # parallel state, neither ahead nor behind, and no rule reacts (completeness fails).
 #
