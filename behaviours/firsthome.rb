@@ -36,6 +36,12 @@ behaviour firsthome {
     # Table 6.6: done for agent1 in waiting2, for agent2 in waiting1, goHome succeeded
     done from waiting2 when me == agent1 and succeeded(goHome)
     done from waiting1 when me == agent2 and succeeded(goHome)
+    # Not in the thesis: both home in the same tick (waiting1 and waiting2 taken at
+    # once). `relbeh check` found each robot then sees the other in the parallel state,
+    # which is neither ahead nor behind, and no rule reacted: both stood still until a
+    # primitive failed. Both are home, the game is over: done.
+    done from waiting1 when me == agent1 and agent2.state == waiting2 and at_home and not failed
+    done from waiting2 when me == agent2 and agent1.state == waiting1 and at_home and not failed
     # Table 6.6: any behaviour failure
     failed from * when failed
   }

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from v_helpers import FIXED, SHIPPED, commitment_of
+from v_helpers import SHIPPED, commitment_of
 
 from relbeh_dsl.compiler import compile_file
 from relbeh_dsl.verify import CheckOptions, JointModel
@@ -203,7 +203,7 @@ def model_state(m: JointModel, s: tuple) -> str:
 CASES = [
     ("pass", SHIPPED["pass"], {"k": "defender", "r": "attacker"}),
     ("integrated_pass", SHIPPED["integrated_pass"], {"k": "defender", "r": "attacker"}),
-    ("firsthome", FIXED["firsthome"], {"a": "attacker", "b": "attacker"}),
+    ("firsthome", SHIPPED["firsthome"], {"a": "attacker", "b": "attacker"}),
 ]
 
 

@@ -4,14 +4,10 @@ from __future__ import annotations
 
 import pytest
 from v_fixtures import firsthome, simple_pass
-from v_helpers import BUG_EXPECT, BUGS, FIXED, SHIPPED, checked, commitment_of
+from v_helpers import BUG_EXPECT, BUGS, SHIPPED, checked, commitment_of
 
 from relbeh_dsl.verify import CheckOptions, check_commitment, tolerance
 from relbeh_dsl.verify.explore import PROPERTIES
-
-#: verified flaws of a shipped file whose fix is proposed, not yet applied (see the
-#: file in tests/verify/fixed/): they may be reported, nothing else may
-KNOWN = {"firsthome": {"completeness"}}
 
 ENVIRONMENTS = [
     CheckOptions(loss=0),
@@ -28,16 +24,14 @@ ENVIRONMENTS = [
 def test_shipped_behaviours_are_proved(name, opts):
     res = checked(SHIPPED[name], opts)
     assert res.complete
-    bad = {p.name for p in res.violated}
-    assert bad <= KNOWN.get(name, set()), [p.message for p in res.violated]
+    assert not res.violated, [p.message for p in res.violated]
     assert {p.name for p in res.properties} == set(PROPERTIES)
 
 
-@pytest.mark.parametrize("name", sorted(FIXED))
-def test_proposed_fixes_are_proved(name):
-    for opts in (CheckOptions(loss=2), CheckOptions(loss=1, dup=True, reorder=True, crash=True)):
-        res = checked(FIXED[name], opts)
-        assert res.ok, [p.message for p in res.violated]
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_shipped_behaviours_survive_every_fault_at_once(name):
+    res = checked(SHIPPED[name], CheckOptions(loss=1, dup=True, reorder=True, crash=True))
+    assert res.ok, [p.message for p in res.violated]
 
 
 def test_thesis_pass_ends_in_done_and_failed_with_no_loss():

@@ -12,7 +12,7 @@ import shutil
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-from v_helpers import BUG_EXPECT, BUGS, FIXED, SHIPPED, checked, commitment_of
+from v_helpers import BUG_EXPECT, BUGS, SHIPPED, checked, commitment_of
 
 from relbeh_dsl.export.promela import ASSERTED, to_promela
 from relbeh_dsl.verify import CheckOptions, check_commitment
@@ -27,7 +27,10 @@ pytestmark = [
 
 CASES = (
     [(f"shipped/{n}", p, CheckOptions(loss=1)) for n, p in sorted(SHIPPED.items())]
-    + [(f"fixed/{n}", p, CheckOptions(loss=1, reorder=True)) for n, p in sorted(FIXED.items())]
+    + [
+        (f"shipped/{n}+reorder", p, CheckOptions(loss=1, reorder=True))
+        for n, p in sorted(SHIPPED.items())
+    ]
     + [(f"bug/{n}", BUGS[n], CheckOptions(loss=BUG_EXPECT[n][0])) for n in sorted(BUG_EXPECT)]
 )
 

@@ -17,7 +17,6 @@ SHIPPED = {
 BUGS = {p.stem: p for p in sorted((HERE / "bugs").glob("*.rb"))}
 #: seeded bugs for the graph properties (not SPIN assertions)
 GRAPH_BUGS = {"trap": ("trap", "reachability")}
-FIXED = {p.stem: p for p in sorted((HERE / "fixed").glob("*.rb"))}
 
 #: seeded bug -> (loss budget, the property it breaks, shortest counterexample in ticks)
 BUG_EXPECT = {
