@@ -140,6 +140,7 @@ class _Builder:
             base=base,
             loc=self._loc(tree),
             repeated=tuple(repeated),
+            sections=tuple(sections),
             **fields,
         )
 
