@@ -12,6 +12,7 @@ Stages (each a pure function; none mutates its input)::
 from __future__ import annotations
 
 import gc
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -332,7 +333,7 @@ def _import(imp: s.ImportSyn, file: str, base_dir: Path, session: _Session) -> _
     except SourceError as exc:
         session.diags.append(error("RB010", f"cannot import '{imp.path}': {exc}", file, imp.loc))
         return None
-    shown = str(Path(file).parent / imp.path) if file not in ("<string>",) else imp.path
+    shown = os.path.normpath(Path(file).parent / imp.path) if file != "<string>" else imp.path
     text, diags = decode(data, shown)
     session.diags += diags
     if text is None:

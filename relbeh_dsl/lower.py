@@ -418,10 +418,10 @@ class _Lowering:
 
     def tiebreak(self) -> str | None:
         t = self.syn.tiebreak
-        if t is None:
+        if t is None or t.text == "none":  # 'tiebreak none': a variant drops its base's
             return None
         if t.text not in ir.END_STATES:
-            self.err("RB102", f"a tiebreak is 'done' or 'failed', not '{t.text}'", t.loc)
+            self.err("RB102", f"a tiebreak is 'done', 'failed' or 'none', not '{t.text}'", t.loc)
             return None
         return t.text
 

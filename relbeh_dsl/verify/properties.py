@@ -304,7 +304,7 @@ def _last_rules(trace: list[dict]) -> list[str]:
 def _loc(span: ir.Span | None) -> Location | None:
     if span is None:
         return None
-    return Location(span.line, span.column, span.end_line, span.end_column)
+    return Location(span.line, span.column, span.end_line, span.end_column, span.file)
 
 
 def _diagnostic(p: PropertyResult, c: ir.Commitment, m: JointModel, file: str) -> Diagnostic:
@@ -338,7 +338,7 @@ def _diagnostic(p: PropertyResult, c: ir.Commitment, m: JointModel, file: str) -
         CODES[p.name],
         Severity.ERROR,
         f"{c.name}: {TITLES[p.name]} violated: {p.message}",
-        file,
+        span.file if span is not None and span.file else file,  # inherited rules: the base
         _loc(span),
         tuple(notes),
     )

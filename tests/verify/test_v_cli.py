@@ -33,7 +33,8 @@ def test_a_violation_exits_1_with_trace_on_stdout_and_diagnostic_on_stderr(capsy
     assert code == 1
     assert "violated       agreement" in out and "counterexample for agreement (7 ticks)" in out
     assert "tick 6" in out and "left(done)" in out and "left(failed)" in out
-    assert "error[RB605]" in err and "no_tiebreak.rb:" in err and "^" in err
+    # the rules involved are inherited from the shipped pass: the diagnostic points there
+    assert "error[RB605]" in err and "behaviours/pass.rb:" in err and "^" in err
     assert "tiebreak" in err
 
 

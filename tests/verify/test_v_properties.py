@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from v_fixtures import firsthome, simple_pass
 from v_helpers import BUG_EXPECT, BUGS, SHIPPED, checked, commitment_of
@@ -69,7 +71,12 @@ def test_seeded_bugs_are_found_with_the_shortest_trace(bug):
             "spurious": "RB608",
         }[prop]
     ]
-    assert diag.file == str(BUGS[bug]) and diag.location is not None
+    # the diagnostic points at the rule or state involved, in the file that writes it:
+    # the bug's own file, or for a variant the base it inherits that rule from
+    assert diag.location is not None
+    written = Path(diag.file).read_text(encoding="utf-8").splitlines()[diag.location.line - 1]
+    assert written.strip(), (diag.file, diag.location)
+    assert diag.file == str(BUGS[bug]) or "behaviours/" in diag.file
     assert any("shortest counterexample" in n for n in diag.notes)
 
 

@@ -1,50 +1,8 @@
 # Seeded bug: the shipped pass without its tiebreak. Both robots switch to opposite
 # end states in one tick and quit: agreement fails with no loss at all (7 ticks).
 
-behaviour no_tiebreak {
-  doc "Simple pass between a defender (kicker) and an attacker (receiver), Tables 6.1/6.2"
-  roles kicker, receiver
-  initiator kicker
+import "../../../behaviours/pass.rb"
 
-  params {
-    contact.repeat = 0.4s
-    contact.timeout = 1.5s
-    repeat.max = 5
-    request.timeout = 1.2s
-    setup.minTimeDiff = 0.4s
-  }
-
-  setup {
-    # Table 6.2, request: player role is defender, player has the ball, on own half
-    request when player_role == defender and has_ball and on_own_half
-    # Table 6.2, accept: pass.kicker.state is request, attacker, on the other half
-    accept when kicker.state == request and player_role == attacker and not on_own_half
-  }
-
-  loop {
-    preparing after accept
-    intercept after preparing
-  }
-
-  switch {
-    # Table 6.2: commitment role is kicker, pass.receiver.state is accept
-    preparing when me == kicker and receiver.state == accept
-    # Table 6.2: kicker, individual behaviour is aimAndPass, ball has been kicked
-    intercept when me == kicker and behaviour == aimAndPass and ball_kicked
-    # Table 6.2: receiver, intercept behaviour done with success
-    done from intercept when me == receiver and succeeded(intercept)
-    # Table 6.2: any behaviour failure. Not in the thesis: split by source, and not
-    # in the tick the ball was kicked -- `relbeh check` found `failed from *` and the
-    # intercept rule holding at once (a conflict, so the kicker would not react)
-    failed from preparing when failed and not ball_kicked
-    failed from intercept when failed
-  }
-
-
-  # Table 6.1
-  table {
-    states:   preparing,               intercept
-    kicker:   aimAndPass(pass_target), standBy
-    receiver: standBy,                 intercept
-  }
+behaviour no_tiebreak extends pass {
+  tiebreak none
 }
