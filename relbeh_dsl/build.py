@@ -208,6 +208,17 @@ class _Builder:
             )
         return s.PolicySyn(self._name(role), tuple(built), self._loc(tree))
 
+    def organisation(self, tree: Tree) -> s.OrganisationSyn:
+        choices = []
+        for c in tree.children:
+            role, cond = c.children
+            choices.append(
+                s.RoleChoiceSyn(
+                    self._name(role), self.cond(cond) if cond is not None else None, self._loc(c)
+                )
+            )
+        return s.OrganisationSyn(tuple(choices), self._loc(tree))
+
     def vocabulary(self, tree: Tree) -> s.VocabularySyn:
         name, ext, *members = tree.children
         return s.VocabularySyn(
@@ -298,6 +309,8 @@ class _Builder:
                     items.append(self.behaviour(node))
                 elif kind == "vocabulary":
                     items.append(self.vocabulary(node))
+                elif kind == "organisation":
+                    items.append(self.organisation(node))
                 elif kind == "policy":
                     items.append(self.policy(node))
             except _TooDeep as deep:

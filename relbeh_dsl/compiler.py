@@ -23,7 +23,7 @@ from relbeh_dsl import syntax as s
 from relbeh_dsl.build import build
 from relbeh_dsl.check import check_commitment
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity, error, sort_key
-from relbeh_dsl.lower import lower_behaviour, lower_policy
+from relbeh_dsl.lower import lower_behaviour, lower_organisation, lower_policy
 from relbeh_dsl.parse import comments, decode, parse
 from relbeh_dsl.resolve import did_you_mean
 from relbeh_dsl.variants import merge
@@ -254,9 +254,23 @@ def _compile(
         session.diags += diags
         policies.append(policy)
 
+    organisation: tuple[ir.RoleChoice, ...] = ()
+    for i, o in enumerate(syn.of(s.OrganisationSyn)):
+        if i:
+            session.diags.append(
+                error("RB120", "the organisational layer is declared twice", file, o.loc)
+            )
+            continue
+        organisation, diags = lower_organisation(o, vocabulary, file)
+        session.diags += diags
+
     session.units[key] = _Unit(effective, own_v)
     module = ir.Module(
-        source=file, vocabulary=vocabulary, commitments=tuple(commitments), policies=tuple(policies)
+        source=file,
+        vocabulary=vocabulary,
+        commitments=tuple(commitments),
+        policies=tuple(policies),
+        organisation=organisation,
     )
     return module, syn
 

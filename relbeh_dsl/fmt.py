@@ -175,6 +175,14 @@ class _Printer:
 
         self.block(f"individual {p.player_role.text}", p.loc.line, p.loc.end_line, 0, body)
 
+    def organisation(self, o: s.OrganisationSyn) -> None:
+        def body() -> None:
+            for c in o.choices:
+                text = c.player_role.text + (f" when {cond(c.cond)}" if c.cond is not None else "")
+                self.emit(text, c.loc.line, 1)
+
+        self.block("organisation", o.loc.line, o.loc.end_line, 0, body)
+
     def vocabulary(self, v: s.VocabularySyn) -> None:
         def body() -> None:
             for m in v.members:
@@ -292,6 +300,8 @@ def format_file(syn: s.FileSyn, source: str) -> str:
             p.behaviour(item)
         elif isinstance(item, s.PolicySyn):
             p.policy(item)
+        elif isinstance(item, s.OrganisationSyn):
+            p.organisation(item)
         elif isinstance(item, s.VocabularySyn):
             p.vocabulary(item)
     lines = _with_comments(p.lines, syn.comments, source.split("\n"))

@@ -26,7 +26,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-IR_VERSION = "1.0"
+IR_VERSION = "1.1"
 
 #: The fixed states of every commitment (§4.1.2): setup and end phases.
 REQUEST = "request"
@@ -451,6 +451,17 @@ class IndividualPolicy(_Frozen):
     span: Span | None = None
 
 
+class RoleChoice(_Frozen):
+    """One organisational rule (§3.2): take ``player_role`` when ``condition`` holds.
+
+    The first rule whose condition holds decides; with none, a robot keeps the player
+    role its scenario gives it."""
+
+    player_role: str
+    condition: Condition = BoolConst(value=True)
+    span: Span | None = None
+
+
 # --------------------------------------------------------------------------- module
 
 
@@ -462,6 +473,8 @@ class Module(_Frozen):
     vocabulary: Vocabulary
     commitments: tuple[Commitment, ...] = ()
     policies: tuple[IndividualPolicy, ...] = ()
+    #: the organisational layer (since IR 1.1): how a robot chooses its player role
+    organisation: tuple[RoleChoice, ...] = ()
 
     def commitment(self, name: str) -> Commitment | None:
         return next((c for c in self.commitments if c.name == name), None)

@@ -511,3 +511,24 @@ def lower_policy(
     return ir.IndividualPolicy(
         player_role=syn.player_role.text, entries=tuple(entries), span=span(syn.loc)
     ), scope.diags
+
+
+def lower_organisation(
+    syn: s.OrganisationSyn, vocabulary: ir.Vocabulary, file: str
+) -> tuple[tuple[ir.RoleChoice, ...], list[Diagnostic]]:
+    """Lower the organisational layer (§3.2): ordered player-role rules."""
+    scope = Scope(file=file, vocabulary=vocabulary)
+    out = []
+    for c in syn.choices:
+        role = c.player_role
+        if role.text not in vocabulary.player_roles:
+            scope.err(
+                "RB105",
+                f"unknown player role '{role.text}'",
+                role.loc,
+                *did_you_mean(role.text, vocabulary.player_roles),
+            )
+            continue
+        cond = scope.condition(c.cond) if c.cond is not None else ir.BoolConst(value=True)
+        out.append(ir.RoleChoice(player_role=role.text, condition=cond, span=span(c.loc)))
+    return tuple(out), scope.diags

@@ -182,6 +182,21 @@ class PolicySyn:
     loc: Location
 
 
+@dataclass(frozen=True, slots=True)
+class RoleChoiceSyn:
+    player_role: Name
+    cond: Cond | None
+    loc: Location
+
+
+@dataclass(frozen=True, slots=True)
+class OrganisationSyn:
+    """``organisation { defender when on_own_half  attacker }`` (§3.2)."""
+
+    choices: tuple[RoleChoiceSyn, ...]
+    loc: Location
+
+
 # ----------------------------------------------------------------------- vocabulary
 
 
@@ -239,7 +254,7 @@ class Comment:
     column: int
 
 
-Item = ImportSyn | UseSyn | BehaviourSyn | VocabularySyn | PolicySyn
+Item = ImportSyn | UseSyn | BehaviourSyn | VocabularySyn | PolicySyn | OrganisationSyn
 
 
 @dataclass(frozen=True, slots=True)

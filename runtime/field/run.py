@@ -18,6 +18,7 @@ import numpy as np
 from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook, RunSummary, Simulation
 from runtime.field.world import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
+from runtime.individual import RoleRule
 from runtime.radio import RadioConfig
 from runtime.scenario import Scenario, ScenarioError, primitive_call, with_overrides
 from runtime.trace import TickRecord
@@ -163,6 +164,12 @@ def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotS
     """One engine RobotSpec per scenario robot: its commitments and its policy."""
     vocabulary = merged_vocabulary([m.vocabulary for m in modules])
     commitments = [c for m in modules for c in m.commitments]
+    # the organisational layer (§3.2): the files' player-role rules, first file first;
+    # the scenario's player role is what a robot keeps when no rule holds
+    role_rules = tuple(
+        RoleRule(x.player_role, x.condition) for m in modules for x in m.organisation
+    )
+    policies = tuple(p for m in modules for p in m.policies) if role_rules else ()
     names = {c.name for c in commitments}
     specs = []
     for i, r in enumerate(scenario.robots):
@@ -195,6 +202,8 @@ def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotS
                 commitments=mine,
                 policy=policy,
                 vocabulary=vocabulary,
+                policies=policies,
+                role_rules=role_rules,
                 global_keys=(TEAM_POSE_KEY,),
             )
         )
