@@ -11,8 +11,16 @@ from relbeh_dsl.verify import CheckOptions, CheckResult, check_commitment
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
+
+
+def _declares_a_commitment(path: Path) -> bool:
+    res = compile_file(path)
+    return res.module is not None and bool(res.module.commitments)
+
+
+#: every shipped file that declares a commitment (policies and organisation have none)
 SHIPPED = {
-    p.stem: p for p in sorted((ROOT / "behaviours").glob("*.rb")) if p.stem != "soccer_policies"
+    p.stem: p for p in sorted((ROOT / "behaviours").glob("*.rb")) if _declares_a_commitment(p)
 }
 BUGS = {p.stem: p for p in sorted((HERE / "bugs").glob("*.rb"))}
 #: seeded bugs for the graph properties (not SPIN assertions)
