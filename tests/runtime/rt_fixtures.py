@@ -56,6 +56,14 @@ def firsthome(params: ir.CommParams | None = None) -> ir.Commitment:
     return _commitment("firsthome", params)
 
 
+def trio() -> ir.Commitment:
+    """The three-role commitment of ``tests/runtime/trio.rb``."""
+    res = compile_file(Path(__file__).with_name("trio.rb"))
+    assert res.ok, [d.message for d in res.diagnostics]
+    (c,) = res.module.commitments
+    return c
+
+
 def pred(name: str) -> ir.PredicateCall:
     return ir.PredicateCall(name=name)
 

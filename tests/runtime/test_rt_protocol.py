@@ -21,6 +21,7 @@ from rt_fixtures import (
     run_records,
     source_commitment,
     specs_for,
+    trio,
     unit_relational,
 )
 
@@ -357,36 +358,8 @@ def test_partitioned_pair_both_fail_on_lost_contact():
         assert e.t <= 1.0 + pass_commitment().params.contact_timeout + DT + EPS
 
 
-_TRIO = """
-behaviour trio {
-  roles lead, a, b
-  initiator lead
-  setup {
-    request when has_ball
-    accept when lead.state == request and not has_ball
-  }
-  loop {
-    go after accept
-    finish after go
-  }
-  switch {
-    go when me == lead and a.state == accept and b.state == accept
-    finish from go when me == b and succeeded
-    done from finish when me == a and succeeded
-    failed from * when failed
-  }
-  table {
-    states: go, finish
-    lead: standBy, standBy
-    a: standBy, intercept
-    b: intercept, standBy
-  }
-}
-"""
-
-
 def test_three_roles_commit_follow_and_end_together():
-    c = source_commitment(_TRIO)
+    c = trio()
     world = ScriptedWorld(
         {"L": "defender", "x": "attacker", "y": "attacker"},
         values={"L": {"ball.controlled": True}},

@@ -206,44 +206,16 @@ def test_rival_acceptors_under_faults_never_share_a_role():
     assert any(k[0] == "receiver" and k[1] == "done" for k in reasons)
 
 
-_TRIO = """
-behaviour trio {
-  roles lead, a, b
-  initiator lead
-  setup {
-    request when has_ball
-    accept when lead.state == request and not has_ball
-  }
-  loop {
-    go after accept
-    finish after go
-  }
-  switch {
-    go when me == lead and a.state == accept and b.state == accept
-    finish from go when me == b and succeeded
-    done from finish when me == a and succeeded
-    failed from * when failed
-  }
-  table {
-    states: go, finish
-    lead: standBy, standBy
-    a: standBy, intercept
-    b: intercept, standBy
-  }
-}
-"""
-
-
 def test_three_robot_commitments_under_faults_leave_within_the_bound():
     """The N-ary extension under loss, duplication, reordering and crashes: once any
     partner has left an instance, no robot stays in it longer than contact.timeout
     plus one tick."""
-    from rt_fixtures import source_commitment
+    from rt_fixtures import trio
 
     from runtime.scripted import ScriptedWorld
 
-    trio = source_commitment(_TRIO)
-    bound = trio.params.contact_timeout + DT + 1e-6
+    three = trio()
+    bound = three.params.contact_timeout + DT + 1e-6
     rng = np.random.default_rng(99)
     book = RuleBook()
     ends = Counter()
@@ -266,7 +238,7 @@ def test_three_robot_commitments_under_faults_leave_within_the_bound():
             values={"L": {"ball.controlled": True}},
             plans={"intercept": plan},
         )
-        sim = Simulation(world, specs_for(world, [trio]), radio, seed=trial, rulebook=book)
+        sim = Simulation(world, specs_for(world, [three]), radio, seed=trial, rulebook=book)
         ended = []
         sim.run(
             10.0,
