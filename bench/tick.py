@@ -193,26 +193,12 @@ def _ball_back_every(period: float):
 
 def peak_memory(seconds: float, commitment, vocabulary) -> tuple[int, int]:
     """Peak traced bytes of a scripted run of ``seconds`` (trace streamed to a file)."""
-    from runtime.engine import RobotSpec, Simulation
+    from runtime.engine import Simulation
     from runtime.radio import RadioConfig
-    from runtime.scripted import Plan, ScriptedWorld
     from runtime.trace import TraceWriter
 
     tracemalloc.start()
-    world = ScriptedWorld(
-        {"k": "defender", "r": "attacker"},
-        values={
-            "k": {"ball.controlled": True, "self.on_own_half": True},
-            "r": {"self.on_own_half": False},
-        },
-        plans={
-            "aimAndPass": Plan(1.0, on_end={"ball.kicked": True, "ball.controlled": False}),
-            "intercept": Plan(1.5),
-        },
-        heuristics={"pass_target": lambda w, r, bb: (1.0, 2.0)},
-        script=_ball_back_every(8.0),
-    )
-    specs = [RobotSpec(r, "blue", "", (commitment,), None, vocabulary) for r in ("k", "r")]
+    world, specs = _scripted_pass(commitment, vocabulary)
     sim = Simulation(world, specs, RadioConfig(loss=0.1, duplicate=0.05, reorder=0.05), seed=5)
     with tempfile.TemporaryDirectory() as tmp:
         with TraceWriter.open(os.path.join(tmp, "t.jsonl")) as w:
@@ -222,9 +208,9 @@ def peak_memory(seconds: float, commitment, vocabulary) -> tuple[int, int]:
     return peak, sum(summary.ends.values())
 
 
-def engine_tick(commitment, vocabulary, seconds: float) -> float:
-    """Whole-engine seconds per robot-tick on the scripted world (no trace)."""
-    from runtime.engine import RobotSpec, Simulation
+def _scripted_pass(commitment, vocabulary):
+    """The kicker and receiver of the pass on the scripted world, the ball back every 8 s."""
+    from runtime.engine import RobotSpec
     from runtime.scripted import Plan, ScriptedWorld
 
     world = ScriptedWorld(
@@ -241,6 +227,14 @@ def engine_tick(commitment, vocabulary, seconds: float) -> float:
         script=_ball_back_every(8.0),
     )
     specs = [RobotSpec(r, "blue", "", (commitment,), None, vocabulary) for r in ("k", "r")]
+    return world, specs
+
+
+def engine_tick(commitment, vocabulary, seconds: float) -> float:
+    """Whole-engine seconds per robot-tick on the scripted world (no trace)."""
+    from runtime.engine import Simulation
+
+    world, specs = _scripted_pass(commitment, vocabulary)
     sim = Simulation(world, specs, seed=5)
     t0 = time.perf_counter()
     s = sim.run(seconds)

@@ -450,20 +450,7 @@ def traps(g: Graph) -> int:
 
 def all_successors(model: JointModel, s: tuple) -> set[tuple]:
     """Every state one joint tick from ``s`` (the graph's edges out of ``s``)."""
-    out = set()
-    crashes = [0]
-    if model.options.crash and s[16] == 0:
-        crashes += [x + 1 for x in (0, 1) if s[5 * x] < model.N]
-    for cr in crashes:
-        crashed = s[16] or cr
-        for fab in model.channel_options(s[10:13]):
-            for fba in model.channel_options(s[13:16]):
-                na = 1 if crashed == 1 else len(model.robot_options(0, s[0:5], fba[1]))
-                nb = 1 if crashed == 2 else len(model.robot_options(1, s[5:10], fab[1]))
-                for ia in range(na):
-                    for ib in range(nb):
-                        out.add(successor(model, s, (cr, fab[0], fba[0], ia, ib)))
-    return out
+    return {successor(model, s, ch) for ch in _choices(model, s)}
 
 
 def stuck_run(g: Graph, j: int, limit: int = 40) -> list[tuple[int, tuple]]:
@@ -492,6 +479,7 @@ def stuck_run(g: Graph, j: int, limit: int = 40) -> list[tuple[int, tuple]]:
 
 
 def _choices(m: JointModel, s: tuple):
+    """Every joint choice from ``s``: (crash, a->b fate, b->a fate, robot a's option, b's)."""
     crashes = [0]
     if m.options.crash and s[16] == 0:
         crashes += [x + 1 for x in (0, 1) if s[5 * x] < m.N]

@@ -102,6 +102,16 @@ class FieldPrimitive:
     def controlled(self) -> bool:
         return bool(self.bb.get("ball.controlled", False))
 
+    def chase_status(self, now: float) -> Status | None:
+        """The verdict every ball-chasing primitive shares: success (and stop) once the
+        ball is controlled, failure once it is lost; None while the chase goes on."""
+        if self.controlled():
+            self.handle.command(0.0, 0.0)
+            return Status.SUCCESS
+        if self.ball_lost(now):
+            return Status.FAILURE
+        return None
+
     def ball_lost(self, now: float) -> bool:
         """The ball is out of play (the referee's ``ball.out``), has been out of sight
         for too long, or is seen off the field (§7.3.2: chase until it leaves)."""

@@ -73,11 +73,9 @@ class Intercept(FieldPrimitive):
     name = "intercept"
 
     def tick(self, now: float) -> Status:
-        if self.controlled():
-            self.handle.command(0.0, 0.0)
-            return Status.SUCCESS
-        if self.ball_lost(now):
-            return Status.FAILURE
+        verdict = self.chase_status(now)
+        if verdict is not None:
+            return verdict
         ball = self.ball()
         if ball is None:
             return Status.RUNNING

@@ -98,11 +98,9 @@ class GetClose2Ball(FieldPrimitive):
     name = "getClose2Ball"
 
     def tick(self, now: float) -> Status:
-        if self.controlled():
-            self.handle.command(0.0, 0.0)
-            return Status.SUCCESS
-        if self.ball_lost(now):
-            return Status.FAILURE
+        verdict = self.chase_status(now)
+        if verdict is not None:
+            return verdict
         ball = self.ball()
         if ball is None:  # momentarily unseen: hold course
             return Status.RUNNING
