@@ -77,7 +77,7 @@ def main() -> int:
     ap.add_argument("--trials", type=int, default=10_000)
     ap.add_argument("--speedup-trials", type=int, default=2_000)
     ap.add_argument("--dask-trials", type=int, default=1_000)
-    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="a tenth of every size (smoke test)")
     args = ap.parse_args()
     if args.quick:
@@ -151,21 +151,32 @@ def main() -> int:
         )
     )
 
-    t_pool_1k = _timed(_spec(args.kind, args.dask_trials, "pool1k"), pool, modules, tmp / "p1k")
-    pool.close()
     t0 = time.perf_counter()
     dask = DaskExecutor("local", pool.workers)
     t_start = time.perf_counter() - t0
     t_dask_first = _timed(_spec(args.kind, 20, "warm-dask"), dask, modules, tmp / "wd")
-    t_dask = _timed(_spec(args.kind, args.dask_trials, "dask1k"), dask, modules, tmp / "d1k")
+    # Interleaved again, best of each: both executors stay started (what a long sweep
+    # sees) and take turns, so a burst of someone else's load hits both alike.
+    pool_1k, dask_1k = [], []
+    for rep in range(args.reps):
+        pool_1k.append(
+            _timed(_spec(args.kind, args.dask_trials, f"pk{rep}"), pool, modules, tmp / f"pk{rep}")
+        )
+        dask_1k.append(
+            _timed(_spec(args.kind, args.dask_trials, f"dk{rep}"), dask, modules, tmp / f"dk{rep}")
+        )
     dask.close()
+    pool.close()
+    t_pool_1k, t_dask = min(pool_1k), min(dask_1k)
+    best_p, best_d = pool_1k.index(t_pool_1k), dask_1k.index(t_dask)
     ratio = t_dask / t_pool_1k
     cold = (t_start + t_dask_first + t_dask) / t_pool_1k
     print(
-        f"pool: {args.dask_trials} trials in {t_pool_1k:.2f} s; dask LocalCluster: {t_dask:.2f} s "
+        f"pool: {args.dask_trials} trials, best {t_pool_1k:.2f} s, all {_fmt(pool_1k)}; "
+        f"dask LocalCluster: best {t_dask:.2f} s, all {_fmt(dask_1k)} "
         f"(cluster start {t_start:.2f} s, first batch {t_dask_first:.2f} s)"
     )
-    cpu_pool, cpu_dask = _CPU[tmp / "p1k"], _CPU[tmp / "d1k"]
+    cpu_pool, cpu_dask = _CPU[tmp / f"pk{best_p}"], _CPU[tmp / f"dk{best_d}"]
     print(
         f"cores obtained: pool {cpu_pool / t_pool_1k:.2f}, dask {cpu_dask / t_dask:.2f}; "
         f"trial CPU per trial: pool {1000 * cpu_pool / args.dask_trials:.2f} ms, "

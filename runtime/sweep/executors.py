@@ -27,6 +27,7 @@ class ExecutorError(Exception):
 class Executor(Protocol):
     name: str
     workers: int
+    min_batch: int  # the smallest batch worth one task's overhead
 
     def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
         """Yield the rows of every task, in completion order."""
@@ -47,6 +48,7 @@ class SerialExecutor:
 
     name = "serial"
     workers = 1
+    min_batch = 8
 
     def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
         for task in tasks:
@@ -62,6 +64,7 @@ class PoolExecutor:
     memory stays flat on big sweeps."""
 
     name = "pool"
+    min_batch = 8
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = max(1, workers or cpu_count())
@@ -89,15 +92,32 @@ class PoolExecutor:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+# Settings for a LocalCluster we start ourselves. Our tasks are batches of
+# millisecond trials on as few cores as there are workers, so every background
+# timer in a worker's event loop takes the GIL from the trial thread and CPU from
+# the other worker: the sampling profiler (every 10 ms), the event-loop tick
+# monitor (20 ms) and the system and memory monitors (0.5 s, 0.1 s). None of them
+# matters to a batch job without a dashboard. A remote scheduler (tcp://) keeps its
+# own configuration: its operator chose it.
+_LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "5s",
+}
+
+
 class DaskExecutor:
     """Dask distributed: ``address="local"`` starts a LocalCluster with one
     single-threaded worker process per core; ``tcp://HOST:PORT`` uses a running
     scheduler (its workers must have relbeh importable)."""
 
     name = "dask"
+    min_batch = 16  # a Dask task costs a few scheduler round trips: fewer, larger tasks
 
     def __init__(self, address: str, workers: int | None = None) -> None:
         try:
+            import dask
             from dask.distributed import Client, LocalCluster
         except ImportError:
             raise ExecutorError(
@@ -108,13 +128,15 @@ class DaskExecutor:
         try:
             if address == "local":
                 n = max(1, workers or cpu_count())
-                self._cluster = LocalCluster(
-                    n_workers=n,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=40,
-                )
+                # the nannies hand this configuration to the worker processes they start
+                with dask.config.set(_LOCAL_CLUSTER_CONFIG):
+                    self._cluster = LocalCluster(
+                        n_workers=n,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                        silence_logs=40,
+                    )
                 self._client = Client(self._cluster)
             else:
                 self._client = Client(address, timeout="10s")
@@ -137,9 +159,11 @@ class DaskExecutor:
             [t[3] for t in tasks],
             pure=False,
         )
-        for fut in as_completed(futures):
-            yield fut.result()
+        # with_results: the client gathers finished batches in the background instead
+        # of one blocking round trip per batch in this thread
+        for fut, rows in as_completed(futures, with_results=True):
             fut.release()
+            yield rows
 
     def close(self) -> None:
         self._client.close()

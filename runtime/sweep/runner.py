@@ -119,12 +119,31 @@ def plan(spec: ExperimentSpec, points: list[dict[str, Any]]) -> list[Item]:
     ]
 
 
-def batches(items: list[Item], workers: int, *, max_size: int = 250) -> list[list[Item]]:
-    """Cut ``items`` into about 8 batches per worker, each at most ``max_size``."""
+def batches(
+    items: list[Item], workers: int, *, max_size: int = 250, min_size: int = 8
+) -> list[list[Item]]:
+    """Cut ``items`` into batches that shrink towards the end (guided self-scheduling).
+
+    Each batch takes a quarter of a worker's fair share of what is left, clamped to
+    ``[min_size, max_size]``: big batches early keep per-task overhead low, small ones
+    at the end let every worker finish within a few trials of the others, so the last
+    batch does not leave cores idle (with equal batches the tail costs up to one batch
+    time on a short sweep). Which trials share a batch never changes a result.
+    """
     if not items:
         return []
-    size = max(1, min(max_size, math.ceil(len(items) / (8 * max(1, workers)))))
-    return [items[i : i + size] for i in range(0, len(items), size)]
+    workers = max(1, workers)
+    max_size = max(1, max_size)
+    # a short sweep still gets about 8 batches per worker
+    min_size = max(1, min(min_size, max_size, math.ceil(len(items) / (8 * workers))))
+    out: list[list[Item]] = []
+    i = 0
+    while i < len(items):
+        left = len(items) - i
+        size = max(min_size, min(max_size, math.ceil(left / (4 * workers))))
+        out.append(items[i : i + size])
+        i += size
+    return out
 
 
 def run_experiment(
@@ -168,7 +187,12 @@ def run_experiment(
     todo = [it for it in items if not store.is_finished(it[0], it[1])]
     ex = pool or make_executor(executor, workers, dask)
     try:
-        chunks = batches(todo, ex.workers, max_size=batch_size or 250)
+        chunks = batches(
+            todo,
+            ex.workers,
+            max_size=batch_size or 250,
+            min_size=ex.min_batch,
+        )
         needed: list[Task] = []
         for chunk in chunks:
             used = {p for p, _, _ in chunk}
