@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 from runtime.sweep.worker import Item, RowDict, run_batch
 
-Task = tuple[str, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
+Task = tuple[str, int, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
 
 
 class ExecutorError(Exception):
@@ -151,14 +151,7 @@ class DaskExecutor:
 
         if not tasks:
             return
-        futures = self._client.map(
-            run_batch,
-            [t[0] for t in tasks],
-            [t[1] for t in tasks],
-            [t[2] for t in tasks],
-            [t[3] for t in tasks],
-            pure=False,
-        )
+        futures = self._client.map(run_batch, *map(list, zip(*tasks, strict=True)), pure=False)
         # with_results: the client gathers finished batches in the background instead
         # of one blocking round trip per batch in this thread
         for fut, rows in as_completed(futures, with_results=True):

@@ -19,7 +19,6 @@ from typing import Any
 
 from runtime.sweep.executors import Executor, Task, make_executor
 from runtime.sweep.kinds import TrialKind, get_kind
-from runtime.sweep.seeding import trial_seed
 from runtime.sweep.spec import ExperimentSpec, SpecError
 from runtime.sweep.store import ResultStore
 from runtime.sweep.worker import Item
@@ -113,10 +112,9 @@ def ship_modules(kind: TrialKind, modules: Mapping[str, Any]) -> dict[str, tuple
 
 
 def plan(spec: ExperimentSpec, points: list[dict[str, Any]]) -> list[Item]:
-    """Every trial of the experiment, in (point, replicate) order, with its seed."""
-    return [
-        (p, r, trial_seed(spec.seed, p, r)) for p in range(len(points)) for r in range(spec.trials)
-    ]
+    """Every trial of the experiment, in (point, replicate) order (the worker derives
+    each one's seed from ``spec.seed`` and these coordinates)."""
+    return [(p, r) for p in range(len(points)) for r in range(spec.trials)]
 
 
 def batches(
@@ -195,8 +193,8 @@ def run_experiment(
         )
         needed: list[Task] = []
         for chunk in chunks:
-            used = {p for p, _, _ in chunk}
-            needed.append((kind.name, {p: points[p] for p in used}, chunk, shipped))
+            used = {p for p, _ in chunk}
+            needed.append((kind.name, spec.seed, {p: points[p] for p in used}, chunk, shipped))
         done = 0
         if progress:
             progress(0, len(todo))

@@ -271,19 +271,19 @@ class ResultStore:
             self.flush()
 
     def _table(self, rows: list[dict[str, Any]]) -> pa.Table:
-        cols: dict[str, list[Any]] = {f.name: [] for f in self.schema}
-        cols["wall_s"] = []
-        cols["cpu_s"] = []
-        for row in rows:
-            params = self.points[row["point"]]
-            for f in self.schema:
-                name = f.name
-                if name.startswith("param."):
-                    cols[name].append(params.get(name[6:]))
-                else:
-                    cols[name].append(row.get(name))
-            cols["wall_s"].append(row.get("wall_s"))
-            cols["cpu_s"].append(row.get("cpu_s"))
+        # column by column: this runs in the main process while the workers wait for
+        # it to take their next batches, so it must stay small next to a trial
+        points = [self.points[row["point"]] for row in rows]
+        cols: dict[str, list[Any]] = {}
+        for f in self.schema:
+            name = f.name
+            if name.startswith("param."):
+                key = name[6:]
+                cols[name] = [params.get(key) for params in points]
+            else:
+                cols[name] = [row.get(name) for row in rows]
+        cols["wall_s"] = [row.get("wall_s") for row in rows]
+        cols["cpu_s"] = [row.get("cpu_s") for row in rows]
         schema = self.schema.append(pa.field("wall_s", pa.float64()))
         schema = schema.append(pa.field("cpu_s", pa.float64()))
         return pa.table(cols, schema=schema)

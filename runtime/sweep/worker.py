@@ -1,9 +1,11 @@
 """Running a batch of trials: the function every executor ships to its workers.
 
-A task is ``(kind name, {point index: params}, [(point, replicate, seed), ...],
+A task is ``(kind name, root seed, {point index: params}, [(point, replicate), ...],
 {alias: (digest, IR JSON)})``: a few hundred bytes for a batch of trials plus the
-compiled behaviours (tens of kB per batch, not per trial), so per-trial overhead stays
-tiny whatever the executor. The kind's function and the parsed IR modules are cached
+compiled behaviours (kilobytes per batch, not per trial), so per-trial overhead stays
+tiny whatever the executor. Each trial's seed is derived here, in the worker, from
+the root and its coordinates (:mod:`runtime.sweep.seeding`): the main process of a
+million-trial sweep neither spends seconds planning seeds nor ships them. The kind's function and the parsed IR modules are cached
 per process (by digest). A trial that raises becomes an error row with its seed; it
 never stops the batch.
 """
@@ -16,8 +18,9 @@ import traceback
 from typing import Any
 
 from runtime.sweep.kinds import TrialFn, TrialKind, get_kind
+from runtime.sweep.seeding import trial_seed
 
-Item = tuple[int, int, int]  # (point, replicate, seed)
+Item = tuple[int, int]  # (point, replicate)
 RowDict = dict[str, Any]
 
 _CACHE: dict[str, tuple[TrialKind, TrialFn]] = {}
@@ -72,6 +75,7 @@ def _modules(shipped: dict[str, tuple[str, str]] | None) -> dict[str, Any]:
 
 def run_batch(
     kind: str,
+    root_seed: int,
     points: dict[int, dict[str, Any]],
     items: list[Item],
     modules: dict[str, tuple[str, str]] | None = None,
@@ -84,7 +88,8 @@ def run_batch(
         defaults["_modules"] = mods
     rows: list[RowDict] = []
     merged = {p: {**defaults, **params} for p, params in points.items()}
-    for point, replicate, seed in items:
+    for point, replicate in items:
+        seed = trial_seed(root_seed, point, replicate)
         t0 = time.perf_counter()
         c0 = time.process_time()
         try:

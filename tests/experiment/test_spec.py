@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from sweep_helpers import run_cli, run_json, write_tiny
 
-from runtime.sweep.runner import check_against_kind, plan
+from runtime.sweep.runner import check_against_kind, plan, run_experiment
 from runtime.sweep.seeding import trial_seed
 from runtime.sweep.spec import SpecError, load_spec, parse_spec
 
@@ -103,7 +103,20 @@ def test_more_trials_keep_earlier_seeds(tmp_path: Path) -> None:
     small = plan(spec, spec.points())
     big = plan(spec.with_trials(5), spec.points())
     assert set(small) <= set(big)
-    assert len({s for _, _, s in big}) == len(big)  # no two trials share a seed
+    seeds = {trial_seed(spec.seed, p, r) for p, r in big}
+    assert len(seeds) == len(big)  # no two trials share a seed
+
+
+def test_recorded_seeds_are_the_spawn_tree_whatever_the_batching(tmp_path: Path) -> None:
+    spec = load_spec(write_tiny(tmp_path, trials=3))
+    for size in (1, 5):
+        out = run_experiment(spec, tmp_path / f"b{size}", executor="serial", batch_size=size)
+        table = out.table.to_pydict()
+        expected = [
+            trial_seed(spec.seed, p, r)
+            for p, r in zip(table["point"], table["replicate"], strict=True)
+        ]
+        assert table["seed"] == expected
 
 
 def test_cli_bad_file_exits_2_with_the_key(tmp_path: Path) -> None:
