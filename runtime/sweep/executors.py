@@ -27,7 +27,10 @@ class ExecutorError(Exception):
 class Executor(Protocol):
     name: str
     workers: int
-    min_batch: int  # the smallest batch worth one task's overhead
+    # how trials are cut into tasks (see runner.batches): the smallest batch worth
+    # one task's overhead, and the share of a worker's remaining work one task takes
+    min_batch: int
+    batch_fraction: float
 
     def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
         """Yield the rows of every task, in completion order."""
@@ -49,6 +52,7 @@ class SerialExecutor:
     name = "serial"
     workers = 1
     min_batch = 8
+    batch_fraction = 0.25
 
     def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
         for task in tasks:
@@ -65,6 +69,7 @@ class PoolExecutor:
 
     name = "pool"
     min_batch = 8
+    batch_fraction = 0.25
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = max(1, workers or cpu_count())
@@ -113,7 +118,12 @@ class DaskExecutor:
     scheduler (its workers must have relbeh importable)."""
 
     name = "dask"
-    min_batch = 16  # a Dask task costs a few scheduler round trips: fewer, larger tasks
+    # A Dask task costs about 5 ms of CPU (client, scheduler and worker together,
+    # measured with no-op tasks on a LocalCluster) against well under 1 ms for the
+    # pool: fewer, larger tasks; the scheduler hands each to the first free worker,
+    # which keeps the tail short anyway.
+    min_batch = 32
+    batch_fraction = 0.5
 
     def __init__(self, address: str, workers: int | None = None) -> None:
         try:

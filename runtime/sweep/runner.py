@@ -118,11 +118,16 @@ def plan(spec: ExperimentSpec, points: list[dict[str, Any]]) -> list[Item]:
 
 
 def batches(
-    items: list[Item], workers: int, *, max_size: int = 250, min_size: int = 8
+    items: list[Item],
+    workers: int,
+    *,
+    max_size: int = 250,
+    min_size: int = 8,
+    fraction: float = 0.25,
 ) -> list[list[Item]]:
     """Cut ``items`` into batches that shrink towards the end (guided self-scheduling).
 
-    Each batch takes a quarter of a worker's fair share of what is left, clamped to
+    Each batch takes ``fraction`` of a worker's fair share of what is left, clamped to
     ``[min_size, max_size]``: big batches early keep per-task overhead low, small ones
     at the end let every worker finish within a few trials of the others, so the last
     batch does not leave cores idle (with equal batches the tail costs up to one batch
@@ -138,7 +143,7 @@ def batches(
     i = 0
     while i < len(items):
         left = len(items) - i
-        size = max(min_size, min(max_size, math.ceil(left / (4 * workers))))
+        size = max(min_size, min(max_size, math.ceil(fraction * left / workers)))
         out.append(items[i : i + size])
         i += size
     return out
@@ -190,6 +195,7 @@ def run_experiment(
             ex.workers,
             max_size=batch_size or 250,
             min_size=ex.min_batch,
+            fraction=ex.batch_fraction,
         )
         needed: list[Task] = []
         for chunk in chunks:
