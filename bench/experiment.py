@@ -12,6 +12,10 @@ simple pass on the pymunk field when that kind is available):
    started and warmed up first (what a long sweep sees); the cold figure, cluster
    start-up included, is printed too.
 
+Figures 2 and 3 are each the best of ``--reps`` (5) interleaved repetitions of both
+sides: the machine's neighbours swing single runs by 30 %, and interleaving makes a
+burst of their load hit both sides alike.
+
 Every run goes through :func:`runtime.sweep.run_experiment` (planning, batching,
 Parquet streaming, manifest), not a bare loop, so the figures are what users get.
 

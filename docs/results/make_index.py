@@ -64,6 +64,20 @@ Results: `DIR/manifest.json`, `DIR/parts/*.parquet` (streamed), `DIR/results.par
 and `results.csv` (sorted by point and replicate; identical whatever the executor and
 after `--resume`); a trial that raises is an error row with its seed. Exit status: 0
 clean, 1 some trials raised, 2 bad file or options.
+
+### Executors
+
+The trials are cut into batches that shrink towards the end of a run (guided
+self-scheduling), so no worker waits long for the last one; each worker derives its
+trials' seeds from the root seed, so the main process only plans coordinates. A Dask
+task costs about 5 ms of CPU across client, scheduler and worker, against well under
+1 ms for the process pool, so Dask gets fewer, larger batches (at least 32 trials). A
+LocalCluster started by `--dask local` runs without the workers' sampling profiler and
+with slow monitor timers, which on a small machine take the GIL from millisecond
+trials; a remote scheduler (`tcp://`) keeps its operator's configuration.
+`python bench/experiment.py` measures all three targets in one run (10,000 trials with
+the pool; pool on 2 workers against serial; Dask LocalCluster against the pool on
+1,000 trials), each as a best of five interleaved repetitions.
 """.splitlines()
 
 
