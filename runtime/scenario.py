@@ -89,15 +89,94 @@ class BallConfig(_Model):
     held_by: str | None = None
 
 
+class _KeyedProblems(ValueError):
+    """Problems found by a model validator, each with the key it concerns (relative
+    to the model validated), so that :func:`_problems` can name the exact key."""
+
+    def __init__(self, problems: Sequence[tuple[str, str]]) -> None:
+        self.problems = list(problems)
+        super().__init__("; ".join(f"{k}: {m}" if k else m for k, m in self.problems))
+
+
+class BurstSection(_Model):
+    """Gilbert-Elliott burst loss (:class:`runtime.radio.BurstLoss`), one channel for
+    the whole team: good for ``mean_good`` seconds on average, then bad for
+    ``mean_bad`` seconds, losing each copy with probability ``loss`` while bad."""
+
+    mean_good: Annotated[Duration, Field(gt=0)] = 10.0
+    mean_bad: Annotated[Duration, Field(gt=0)] = 1.0
+    loss: Probability = 1.0
+
+
+class PartitionSection(_Model):
+    """From ``from`` until ``until`` (seconds) robots in different ``groups`` cannot
+    hear each other (:class:`runtime.radio.Partition`); a robot in no group is alone.
+    Whether a copy crosses is decided when it is sent."""
+
+    start: Annotated[Duration, Field(ge=0, alias="from")]
+    until: Annotated[Duration, Field(ge=0)]
+    groups: tuple[tuple[str, ...], ...]
+
+    @model_validator(mode="after")
+    def _window(self) -> PartitionSection:
+        problems = []
+        if self.until <= self.start:
+            problems.append(
+                ("until", f"must be after from ({self.start:g} s), got {self.until:g} s")
+            )
+        if not self.groups:
+            problems.append(("groups", "must name at least one group of robots"))
+        seen: set[str] = set()
+        for i, g in enumerate(self.groups):
+            if not g:
+                problems.append((f"groups[{i}]", "a group must name at least one robot"))
+            twice = sorted({r for r in g if r in seen or g.count(r) > 1})
+            if twice:
+                problems.append(
+                    (f"groups[{i}]", f"a robot can be in one group only: {', '.join(twice)}")
+                )
+            seen.update(g)
+        if problems:
+            raise _KeyedProblems(problems)
+        return self
+
+
+CrashKind = Literal["crashed", "silent", "deaf"]
+
+
+class CrashSection(_Model):
+    """Robot ``robot``'s radio fails at ``at`` until ``until`` (absent: for good), see
+    :class:`runtime.radio.Crash`. ``kind``: ``crashed`` (the robot stops deciding,
+    sending and receiving), ``silent`` (it decides and hears but its transmitter is
+    dead) or ``deaf`` (it decides and sends but hears nothing)."""
+
+    robot: Annotated[str, Field(min_length=1)]
+    at: Annotated[Duration, Field(ge=0)]
+    kind: CrashKind = "crashed"
+    until: Annotated[Duration, Field(ge=0)] | None = None
+
+    @model_validator(mode="after")
+    def _window(self) -> CrashSection:
+        if self.until is not None and self.until <= self.at:
+            raise _KeyedProblems(
+                [("until", f"must be after at ({self.at:g} s), got {self.until:g} s")]
+            )
+        return self
+
+
 class RadioSection(_Model):
     """The engine's radio (:class:`runtime.radio.RadioConfig`): latency range, loss,
-    duplication, reordering (bursts, partitions and crashes are set in code)."""
+    duplication, reordering, and the correlated faults: burst loss (``[radio.burst]``),
+    timed partitions (``[[radio.partition]]``) and failing robots (``[[radio.crash]]``)."""
 
     latency: tuple[Duration, Duration] = (0.1, 0.2)
     loss: Probability = 0.0
     duplicate: Probability = 0.0
     reorder: Probability = 0.0
     reorder_delay: tuple[Duration, Duration] = (0.2, 0.6)
+    burst: BurstSection | None = None
+    partition: tuple[PartitionSection, ...] = ()
+    crash: tuple[CrashSection, ...] = ()
 
     @field_validator("latency", "reorder_delay")
     @classmethod
@@ -105,6 +184,33 @@ class RadioSection(_Model):
         if v[0] < 0 or v[1] < v[0]:
             raise ValueError("must be [low, high] with 0 <= low <= high")
         return v
+
+    def fault_problems(self, ids: Sequence[str]) -> list[tuple[str, str]]:
+        """``(key, message)`` for every robot the faults name that is not in ``ids``,
+        and for partitions that split nobody (every robot in one group)."""
+        known = set(ids)
+        out = []
+        for i, p in enumerate(self.partition):
+            for j, g in enumerate(p.groups):
+                unknown = [r for r in g if r not in known]
+                if unknown:
+                    out.append(
+                        (
+                            f"radio.partition[{i}].groups[{j}]",
+                            f"names no robot: {', '.join(map(repr, unknown))}",
+                        )
+                    )
+            if any(known <= set(g) for g in p.groups):
+                out.append(
+                    (
+                        f"radio.partition[{i}].groups",
+                        "every robot is in one group: the partition splits nobody",
+                    )
+                )
+        for i, c in enumerate(self.crash):
+            if c.robot not in known:
+                out.append((f"radio.crash[{i}].robot", f"names no robot: {c.robot!r}"))
+        return out
 
 
 StopEvent = Literal[
@@ -170,8 +276,9 @@ class Scenario(_Model):
             problems.append("ball.position is off the field")
         if self.stop.robot is not None and self.stop.robot not in ids:
             problems.append(f"stop.robot names no robot: {self.stop.robot!r}")
-        if problems:
-            raise ValueError("; ".join(problems))
+        keyed = [("", m) for m in problems] + self.radio.fault_problems(ids)
+        if keyed:
+            raise _KeyedProblems(keyed)
         return self
 
     def behaviour_paths(self) -> list[Path]:
@@ -198,6 +305,11 @@ def _problems(exc: ValidationError) -> list[tuple[str, str]]:
     out = []
     for err in exc.errors():
         key = _format_loc(err["loc"])
+        cause = err.get("ctx", {}).get("error")
+        if isinstance(cause, _KeyedProblems):  # a model validator naming its keys
+            for sub, msg in cause.problems:
+                out.append((f"{key}.{sub}" if key and sub else key or sub, msg))
+            continue
         msg = err["msg"]
         if err["type"] == "extra_forbidden":
             msg = "unknown key"
@@ -235,7 +347,10 @@ def apply_override(data: dict[str, Any], path: list[str], value: Any) -> None:
             if idx is None and part.isdigit() and int(part) < len(node):
                 idx = int(part)
             if idx is None:
-                raise ScenarioError([(where, "no such robot (use its id or index)")])
+                if path[:i] == ["robots"]:
+                    raise ScenarioError([(where, "no such robot (use its id or index)")])
+                span = f"an index from 0 to {len(node) - 1}" if node else "the list is empty"
+                raise ScenarioError([(where, f"no such entry ({span})")])
             if last:
                 node[idx] = value
             else:
@@ -245,8 +360,10 @@ def apply_override(data: dict[str, Any], path: list[str], value: Any) -> None:
             raise ScenarioError([(where, "cannot set a key inside a value")])
         if last:
             node[part] = value
-        else:
-            node = node.setdefault(part, {})
+        else:  # an absent table (None in a validated scenario's dump) is created
+            if node.get(part) is None:
+                node[part] = {}
+            node = node[part]
 
 
 def load_scenario(
@@ -306,7 +423,7 @@ def with_overrides(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
     """A copy of a validated scenario with ``--set`` overrides, validated the same way."""
     if not overrides:
         return scenario
-    data = scenario.model_dump(mode="python", exclude={"base_dir"})
+    data = scenario.model_dump(mode="python", by_alias=True, exclude={"base_dir"})
     return scenario_from_data(data, overrides, base_dir=scenario.base_dir, check_files=False)
 
 

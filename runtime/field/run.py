@@ -19,7 +19,7 @@ from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook, RunSummary, Simulation
 from runtime.field.world import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
 from runtime.individual import RoleRule
-from runtime.radio import RadioConfig
+from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
 from runtime.scenario import Scenario, ScenarioError, primitive_call, with_overrides
 from runtime.trace import TickRecord
 
@@ -44,6 +44,9 @@ class RunResult:
     #: per commitment end: the engine's Ended records as dicts
     ends: list[dict[str, Any]]
     outcome: dict[str, Any]
+    #: the scenario's radio faults (burst, partitions, crashes) as JSON-ready dicts, so
+    #: that a summary can say what the radio did to the commitment
+    radio_faults: list[dict[str, Any]] = field(default_factory=list)
     world: FieldWorld | None = None  # only when record=True
     frames: list[dict[str, Any]] = field(default_factory=list)
 
@@ -57,6 +60,7 @@ class RunResult:
             "commitments": _commitment_summary(self.ends),
             "changes": {r: [list(c) for c in cs] for r, cs in self.changes.items()},
             "radio": self.summary.radio,
+            "radio_faults": self.radio_faults,
             "conflicts": self.summary.conflicts,
             "events": self.events,
             "outcome": self.outcome,
@@ -210,14 +214,38 @@ def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotS
     return specs
 
 
-def radio_config(scenario: Scenario) -> RadioConfig:
+def radio_faults(scenario: Scenario) -> list[dict[str, Any]]:
+    """The scenario's radio faults, one dict each: ``{"kind": "burst", "mean_good",
+    "mean_bad", "loss"}``, ``{"kind": "partition", "from", "until", "groups"}``,
+    ``{"kind": "crashed" | "silent" | "deaf", "robot", "at", "until"}``."""
     r = scenario.radio
+    out: list[dict[str, Any]] = []
+    if r.burst is not None:
+        out.append({"kind": "burst", **r.burst.model_dump()})
+    for p in r.partition:
+        groups = [list(g) for g in p.groups]
+        out.append({"kind": "partition", "from": p.start, "until": p.until, "groups": groups})
+    for c in r.crash:
+        out.append({"kind": c.kind, "robot": c.robot, "at": c.at, "until": c.until})
+    return out
+
+
+def radio_config(scenario: Scenario) -> RadioConfig:
+    """The engine's radio for a scenario's ``[radio]`` section, faults included."""
+    r = scenario.radio
+    b = r.burst
     return RadioConfig(
         latency=tuple(r.latency),
         loss=r.loss,
         duplicate=r.duplicate,
         reorder=r.reorder,
         reorder_delay=tuple(r.reorder_delay),
+        burst=None if b is None else BurstLoss(b.mean_good, b.mean_bad, b.loss),
+        partitions=tuple(Partition(p.start, p.until, tuple(p.groups)) for p in r.partition),
+        crashes=tuple(
+            Crash(c.robot, c.at, c.until, silent=c.kind == "silent", deaf=c.kind == "deaf")
+            for c in r.crash
+        ),
     )
 
 
@@ -328,6 +356,7 @@ def run_scenario(
         changes=changes,
         ends=ends,
         outcome=outcome,
+        radio_faults=radio_faults(scenario),
         world=world if record else None,
         frames=frames,
     )
