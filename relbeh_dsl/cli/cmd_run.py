@@ -1,7 +1,8 @@
 """``relbeh run SCENARIO``: run one scenario on the simulated field and summarise it.
 
 Prints, per commitment instance, its outcome and each robot's end reason; the time of
-every state change per robot; messages sent and lost; and the ball's events. Optional
+every state change per robot; messages sent and lost; the scenario's radio faults
+(bursts, partitions, crashes); and the ball's events. Optional
 outputs (each written atomically): ``--trace`` (JSON Lines tick records), ``--plot``
 (PNG like thesis Figs 8.1-8.3), ``--replay`` (a self-contained HTML page to scrub the
 run tick by tick).
@@ -152,6 +153,11 @@ def _summary_text(res: Any) -> str:
             f"  {rid:<12} sent {int(r.get('sent', 0)):>4}  lost {int(r.get('lost', 0)):>4}"
             f"  delivered {int(r.get('delivered', 0)):>4}"
         )
+    faults = j.get("radio_faults") or []
+    if faults:
+        out.append("radio faults:")
+    for f in faults:
+        out.append("  " + _fault_text(f, list(j["changes"])))
     out.append("ball events:" if j["events"] else "ball events: none")
     for e in j["events"]:
         extra = ""
@@ -163,6 +169,22 @@ def _summary_text(res: Any) -> str:
             f"  {e['t']:6.2f} s  {e['kind']:<8} {e['robot'] or '':<12} at ({e['x']:.2f}, {e['y']:.2f}){extra}"
         )
     return "\n".join(out)
+
+
+def _fault_text(f: dict[str, Any], robots: list[str]) -> str:
+    """One radio fault of the scenario, as the summary prints it (``robots``: the run's)."""
+    if f["kind"] == "burst":
+        return (
+            f"burst loss   good {f['mean_good']:g} s / bad {f['mean_bad']:g} s on average,"
+            f" {100 * f['loss']:g} % lost while bad"
+        )
+    if f["kind"] == "partition":
+        groups = " | ".join(", ".join(g) for g in f["groups"])
+        alone = [r for r in robots if not any(r in g for g in f["groups"])]
+        rest = f" | each alone: {', '.join(alone)}" if alone else ""
+        return f"partition    {f['from']:.1f}-{f['until']:.1f} s  {groups}{rest}"
+    until = "for good" if f["until"] is None else f"until {f['until']:.1f} s"
+    return f"{f['kind']:<12} {f['robot']} from {f['at']:.1f} s {until}"
 
 
 def run(
