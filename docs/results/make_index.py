@@ -30,6 +30,7 @@ ORDER = [
     "ball_velocity_model",
     "full_pass",
     "integrated_pass",
+    "integrated_pass_received",
     "firsthome",
     "firsthome_comm",
     "calibrate_aimandpass",
@@ -37,6 +38,25 @@ ORDER = [
 ]
 #: per experiment, the points shown in the index (the rest are in its report)
 SHOW = {"comm_sweep": {"contact.repeat": 0.4, "contact.timeout": 1.5, "repeat.max": 5}}
+
+
+FINDINGS = """## Beyond the thesis
+
+- **The integrated pass's done rule.** Table 6.4 ends the integrated pass (done) as
+  soon as the receiver's behaviour is intercept, that is right after the kick; the
+  receiver's individual policy then takes over and rarely goes for the ball, so the
+  integrated pass almost never ends with the ball received, even with the kicker's speed
+  controlled and no sensing noise ([integrated_pass](integrated_pass/report.md)).
+  Giving it the simple pass's done rule (Table 6.2: the receiver's intercept succeeded;
+  `behaviours/integrated_pass_received.rb`, proved by `relbeh check` like the original)
+  makes that set-up succeed almost always
+  ([integrated_pass_received](integrated_pass_received/report.md)); with the thesis'
+  sensing noise the pass still fails nearly always, the bottleneck §9.2 names.
+- **Protocol defects found by `relbeh check`** and fixed in `behaviours/` (each fix
+  commented "Not in the thesis"): the done/failed split with no loss, conflicts between
+  the failed rule and the intercept and done rules, and FirstHome's missing reaction
+  when both agents get home in the same tick (docs/verification.md).
+""".splitlines()
 
 
 USAGE = """## Running experiments
@@ -145,7 +165,7 @@ def main() -> int:
                 k = 100.0 if r["stat"] == "proportion" else scale
                 thesis += f" [{ti['low'] * k:.3g}, {ti['high'] * k:.3g}]"
             lines.append(f"| [{name}]({name}/report.md) | {label} | {point} | {thesis} | {ours} |")
-    lines += ["", "## Reports", "", *index, "", *USAGE, *kinds_table()]
+    lines += ["", *FINDINGS, "", "## Reports", "", *index, "", *USAGE, *kinds_table()]
     (HERE / "README.md").write_text("\n".join(lines), encoding="utf-8")
     return 0
 
