@@ -31,6 +31,7 @@ ORDER = [
     "full_pass",
     "integrated_pass",
     "integrated_pass_received",
+    "dropout",
     "firsthome",
     "firsthome_comm",
     "calibrate_aimandpass",
@@ -52,6 +53,11 @@ FINDINGS = """## Beyond the thesis
   makes that set-up succeed almost always
   ([integrated_pass_received](integrated_pass_received/report.md)); with the thesis'
   sensing noise the pass still fails nearly always, the bottleneck §9.2 names.
+- **A radio dropout during the pass** ([dropout](dropout/report.md)): a silence longer
+  than contact.timeout ends the commitment with lost contact, as designed; a shorter
+  one keeps it but releases the receiver late, and how late matters non-monotonically
+  (a receiver released while the ball is close bumps it; one released later meets a
+  slowed ball).
 - **Protocol defects found by `relbeh check`** and fixed in `behaviours/` (each fix
   commented "Not in the thesis"): the done/failed split with no loss, conflicts between
   the failed rule and the intercept and done rules, and FirstHome's missing reaction

@@ -12,7 +12,7 @@ cd "$(dirname "$0")/../.."
 relbeh() { python -m relbeh_dsl "$@" || [[ $? == 1 ]]; }
 EXPERIMENTS=(calibrate_aimandpass calibrate_ball_noise
              latency comm_sweep comm_random aimandpass intercept stationary
-             full_pass integrated_pass integrated_pass_received firsthome firsthome_comm ball_velocity ball_velocity_model)
+             full_pass integrated_pass integrated_pass_received dropout firsthome firsthome_comm ball_velocity ball_velocity_model)
 for name in "${EXPERIMENTS[@]}"; do
   if [[ -f "out/$name/manifest.json" ]]; then
     relbeh experiment "experiments/$name.toml" --out "out/$name" --resume --no-report --no-progress
