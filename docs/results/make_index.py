@@ -54,8 +54,8 @@ FINDINGS = """## Beyond the thesis
   ([integrated_pass_received](integrated_pass_received/report.md)); with the thesis'
   sensing noise the pass still fails nearly always, the bottleneck §9.2 names.
 - **A radio dropout during the pass** ([dropout](dropout/report.md)): a silence longer
-  than contact.timeout ends the commitment with lost contact, as designed; a shorter
-  one keeps it but releases the receiver late, and how late matters non-monotonically
+  than about contact.timeout - contact.repeat - latency ends the commitment with lost
+  contact (contact counts from the last message's send stamp); a shorter one keeps it but releases the receiver late, and how late matters non-monotonically
   (a receiver released while the ball is close bumps it; one released later meets a
   slowed ball).
 - **Protocol defects found by `relbeh check`** and fixed in `behaviours/` (each fix
