@@ -1,11 +1,15 @@
-"""``relbeh fmt FILE... [--check]``: canonical formatting, comments kept."""
+"""``relbeh fmt FILE... [--check]``: canonical formatting, comments kept.
+
+Importing this module costs nothing beyond the standard library: typer is imported by
+:func:`register` only, so that a plain ``relbeh fmt`` runs :func:`run` without it
+(:mod:`relbeh_dsl.cli.plain`).
+"""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
-
-import typer
+from typing import TYPE_CHECKING
 
 from relbeh_dsl.cli.common import (
     EXIT_OK,
@@ -15,9 +19,85 @@ from relbeh_dsl.cli.common import (
     emit_json,
     write_atomic,
 )
+from relbeh_dsl.cli.plain import PlainSpec
+
+if TYPE_CHECKING:
+    import typer
+
+#: The command line of :func:`register`'s ``fmt`` as the typer-free path takes it.
+PLAIN = PlainSpec(
+    arguments="files",
+    flags={"--check": "check"},
+    choices={"--output-format": ("output_format", OutputFormat)},
+)
+
+
+def run(
+    files: list[str], check: bool = False, output_format: OutputFormat = OutputFormat.text
+) -> int:
+    """Rewrite ``files`` in the canonical layout, or with ``check`` only say which would
+    change; the exit status (0, 1 or 2)."""
+    from relbeh_dsl.build import build
+    from relbeh_dsl.compiler import SourceError, read_source
+    from relbeh_dsl.diagnostics import error, render_text
+    from relbeh_dsl.fmt import format_file
+    from relbeh_dsl.parse import comments, decode, parse
+
+    changed, diags, unreadable = [], [], False
+    sources: dict[str, str] = {}
+    for f in files:
+        try:
+            data = read_source(f)
+        except SourceError as exc:
+            diags.append(error("RB000", str(exc).split(": ", 1)[-1], f))
+            unreadable = True
+            continue
+        text, d = decode(data, f)
+        if text is None:
+            diags += d
+            continue
+        sources[f] = text
+        tree, d = parse(text, f)
+        if tree is None:
+            diags += d
+            continue
+        syn, d = build(tree, f, comments(text))
+        if d:
+            diags += d
+            continue
+        new = format_file(syn, text)
+        if new != text:
+            changed.append(f)
+            if not check:
+                try:
+                    write_atomic(Path(f), new)
+                except OSError as exc:
+                    diags.append(error("RB000", f"cannot write: {exc.strerror or exc}", f))
+                    unreadable = True
+    code = EXIT_USAGE if unreadable else EXIT_PROBLEMS if diags or (check and changed) else EXIT_OK
+    if output_format is OutputFormat.json:
+        emit_json(
+            {
+                "ok": code == EXIT_OK,
+                "check": check,
+                "changed": changed,
+                "diagnostics": [d.to_json() for d in diags],
+            }
+        )
+    else:
+        for d in diags:
+            sys.stderr.write(render_text(d, sources.get(d.file)) + "\n")
+        verb = "would reformat" if check else "reformatted"
+        for f in changed:
+            sys.stdout.write(f"{verb} {f}\n")
+        if not changed and not diags:
+            sys.stdout.write(f"{len(files)} file(s) already formatted\n")
+    return code
 
 
 def register(app: typer.Typer) -> None:
+    import typer
+
     @app.command()
     def fmt(
         files: list[str] = typer.Argument(..., help=".rb files to format in place"),
@@ -29,61 +109,4 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Rewrite .rb files in the canonical layout (idempotent; comments are kept)."""
-        from relbeh_dsl.build import build
-        from relbeh_dsl.compiler import SourceError, read_source
-        from relbeh_dsl.diagnostics import error, render_text
-        from relbeh_dsl.fmt import format_file
-        from relbeh_dsl.parse import comments, decode, parse
-
-        changed, diags, unreadable = [], [], False
-        sources: dict[str, str] = {}
-        for f in files:
-            try:
-                data = read_source(f)
-            except SourceError as exc:
-                diags.append(error("RB000", str(exc).split(": ", 1)[-1], f))
-                unreadable = True
-                continue
-            text, d = decode(data, f)
-            if text is None:
-                diags += d
-                continue
-            sources[f] = text
-            tree, d = parse(text, f)
-            if tree is None:
-                diags += d
-                continue
-            syn, d = build(tree, f, comments(text))
-            if d:
-                diags += d
-                continue
-            new = format_file(syn, text)
-            if new != text:
-                changed.append(f)
-                if not check:
-                    try:
-                        write_atomic(Path(f), new)
-                    except OSError as exc:
-                        diags.append(error("RB000", f"cannot write: {exc.strerror or exc}", f))
-                        unreadable = True
-        code = (
-            EXIT_USAGE if unreadable else EXIT_PROBLEMS if diags or (check and changed) else EXIT_OK
-        )
-        if output_format is OutputFormat.json:
-            emit_json(
-                {
-                    "ok": code == EXIT_OK,
-                    "check": check,
-                    "changed": changed,
-                    "diagnostics": [d.to_json() for d in diags],
-                }
-            )
-        else:
-            for d in diags:
-                sys.stderr.write(render_text(d, sources.get(d.file)) + "\n")
-            verb = "would reformat" if check else "reformatted"
-            for f in changed:
-                sys.stdout.write(f"{verb} {f}\n")
-            if not changed and not diags:
-                sys.stdout.write(f"{len(files)} file(s) already formatted\n")
-        raise typer.Exit(code)
+        raise typer.Exit(run(files, check, output_format))

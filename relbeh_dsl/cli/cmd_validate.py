@@ -1,15 +1,51 @@
-"""``relbeh validate FILE...``: parse and check, report diagnostics."""
+"""``relbeh validate FILE...``: parse and check, report diagnostics.
+
+Importing this module costs nothing beyond the standard library: typer is imported by
+:func:`register` only, so that a plain ``relbeh validate`` runs :func:`run` without it
+(:mod:`relbeh_dsl.cli.plain`).
+"""
 
 from __future__ import annotations
 
 import sys
-
-import typer
+from typing import TYPE_CHECKING
 
 from relbeh_dsl.cli.common import EXIT_OK, OutputFormat
+from relbeh_dsl.cli.plain import PlainSpec
+
+if TYPE_CHECKING:
+    import typer
+
+#: The command line of :func:`register`'s ``validate`` as the typer-free path takes it.
+PLAIN = PlainSpec(
+    arguments="files",
+    flags={"--strict": "strict"},
+    choices={"--output-format": ("output_format", OutputFormat)},
+)
+
+
+def run(
+    files: list[str], strict: bool = False, output_format: OutputFormat = OutputFormat.text
+) -> int:
+    """Compile and check ``files``, report what was found; the exit status (0, 1 or 2)."""
+    from relbeh_dsl.cli.files import compile_paths, report, summary_counts
+
+    outcomes = compile_paths(files)
+    code = report(outcomes, output_format, strict)
+    if output_format is OutputFormat.text:
+        errors, warnings = summary_counts(outcomes)
+        if code == EXIT_OK:
+            sys.stdout.write(
+                f"{len(files)} file(s) ok" + (f", {warnings} warning(s)" if warnings else "") + "\n"
+            )
+        else:
+            sys.stdout.write(f"{errors} error(s), {warnings} warning(s) in {len(files)} file(s)\n")
+    return code
 
 
 def register(app: typer.Typer) -> None:
+    import typer
+
     @app.command()
     def validate(
         files: list[str] = typer.Argument(..., help=".rb files to check"),
@@ -22,20 +58,4 @@ def register(app: typer.Typer) -> None:
 
         Exit 0 when clean, 1 when problems were found, 2 when a path cannot be read.
         """
-        from relbeh_dsl.cli.files import compile_paths, report, summary_counts
-
-        outcomes = compile_paths(files)
-        code = report(outcomes, output_format, strict)
-        if output_format is OutputFormat.text:
-            errors, warnings = summary_counts(outcomes)
-            if code == EXIT_OK:
-                sys.stdout.write(
-                    f"{len(files)} file(s) ok"
-                    + (f", {warnings} warning(s)" if warnings else "")
-                    + "\n"
-                )
-            else:
-                sys.stdout.write(
-                    f"{errors} error(s), {warnings} warning(s) in {len(files)} file(s)\n"
-                )
-        raise typer.Exit(code)
+        raise typer.Exit(run(files, strict, output_format))

@@ -1,0 +1,284 @@
+"""The cold start of ``relbeh validate`` cannot regress silently.
+
+Editors and CI hooks run ``relbeh validate`` on every save, so what it imports is part
+of its contract: never the simulator's stack (numpy, pymunk, pyarrow, matplotlib), never
+the runtime, and on a plain command line not even typer. A plain command line runs
+without typer (``relbeh_dsl.cli.plain``), so its parser is checked here against click's:
+whatever the plain path accepts, typer must have parsed to the same call.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import inspect
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from relbeh_dsl import cli
+from relbeh_dsl.cli.plain import PLAIN_COMMANDS, PlainSpec, parse_plain
+
+ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = [str(p) for p in sorted((ROOT / "behaviours").glob("*.rb"))]
+CAVEAT = str(ROOT / "tests" / "errors" / "RB171_caveat.rb")
+
+#: what a command that only reads .rb files must never load
+HEAVY = ("numpy", "pymunk", "pyarrow", "matplotlib", "runtime")
+TYPER = ("typer", "click")
+
+_PROBE = """\
+import json, sys
+from relbeh_dsl.cli import main
+try:
+    main(sys.argv[1:])
+except SystemExit as exc:
+    code = exc.code
+sys.stderr.write("\\nMODULES " + json.dumps({"code": code, "modules": sorted(sys.modules)}))
+"""
+
+
+def imported_by(*args: str) -> tuple[int, set[str]]:
+    """Run ``relbeh ARGS`` in a fresh interpreter: its exit status and the top-level
+    packages it had imported when it exited."""
+    res = subprocess.run(
+        [sys.executable, "-c", _PROBE, *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert "Traceback" not in res.stderr, res.stderr
+    report = json.loads(res.stderr.rsplit("\nMODULES ", 1)[1])
+    return report["code"], {m.split(".")[0] for m in report["modules"]}
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["validate", *SHIPPED],
+        ["validate", "--strict", "--output-format", "json", CAVEAT],
+        [
+            "validate",
+            "--output-format=text",
+            str(ROOT / "tests" / "errors" / "RB104_unknown_predicate.rb"),
+        ],
+        ["fmt", "--check", *SHIPPED],
+    ],
+    ids=["validate", "validate-json-strict", "validate-problems", "fmt-check"],
+)
+def test_a_plain_command_line_loads_neither_typer_nor_the_simulator(args):
+    code, packages = imported_by(*args)
+    assert code in (0, 1)
+    assert not packages & {*HEAVY, *TYPER}, packages & {*HEAVY, *TYPER}
+    assert "relbeh_dsl" in packages and "lark" in packages  # it did compile
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["validate", "--", *SHIPPED],  # not plain: typer parses it
+        ["validate", "--help"],
+        ["compile", SHIPPED[0]],
+        ["compile", SHIPPED[0], "--format", "dot"],
+        ["fmt", "--check", "--", SHIPPED[0]],
+        ["schema"],
+    ],
+    ids=[
+        "validate-via-typer",
+        "validate-help",
+        "compile",
+        "compile-dot",
+        "fmt-via-typer",
+        "schema",
+    ],
+)
+def test_commands_that_only_read_rb_files_never_load_the_simulator(args):
+    code, packages = imported_by(*args)
+    assert code == 0
+    assert not packages & set(HEAVY), packages & set(HEAVY)
+
+
+def test_typer_is_given_only_the_named_command():
+    code, _ = imported_by("schema")
+    assert code == 0
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            _PROBE.replace(
+                "sorted(sys.modules)", "sorted(m for m in sys.modules if 'cli.cmd_' in m)"
+            ),
+            "schema",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    report = json.loads(res.stderr.rsplit("\nMODULES ", 1)[1])
+    assert report["modules"] == ["relbeh_dsl.cli.cmd_schema"]
+
+
+# ------------------------------------------------------------------ typer, lazily
+
+
+def run_app(app, args: list[str]) -> tuple[int, str, str]:
+    """Run a typer application as ``main`` does; exit status, stdout, stderr."""
+    try:
+        from typer import _click as click
+    except ImportError:  # pragma: no cover - older typer
+        import click  # type: ignore[no-redef]
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = app(args=args, prog_name="relbeh", standalone_mode=False)
+        except click.exceptions.ClickException as exc:
+            exc.show()
+            code = exc.exit_code
+    return (code if isinstance(code, int) else 0), out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        *([name, "--help"] for name in cli.COMMANDS),
+        ["validate"],
+        ["validate", "--bogus", "x.rb"],
+        ["validate", "--output-format", "JSON", "x.rb"],
+        ["compile", "x.rb", "--format", "svg"],
+        ["fmt"],
+        ["check", "--loss", "many", "x.rb"],
+    ],
+    ids=lambda a: " ".join(a),
+)
+def test_the_one_command_application_behaves_like_the_whole_one(args):
+    assert run_app(cli.build_app(args), args) == run_app(cli.build_app(), args)
+
+
+def test_without_a_command_name_every_command_is_listed(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["--help"])
+    out = capsys.readouterr().out
+    assert exc.value.code == 0
+    listed = [line.split()[0] for line in out.split("Commands:\n", 1)[1].splitlines() if line]
+    assert listed == list(cli.COMMANDS)
+
+
+# ------------------------------------------------------------------ the plain parser
+
+
+def _pieces(spec: PlainSpec) -> tuple[list[tuple[str, ...]], list[tuple[str, ...]]]:
+    """What a command line for ``spec`` is made of: the pieces of a plain one (files,
+    the spec's options with good values), and the rest (bad values, misspellings,
+    words click reads in its own way)."""
+    good: list[tuple[str, ...]] = [("a.rb",), ("b.rb",), ("json",), ("",)]
+    bad: list[tuple[str, ...]] = [("-",), ("--",), ("--help",), ("-h",), ("--bogus",)]
+    for flag in spec.flags:
+        good += [(flag,)]
+        bad += [(flag[:-1],), (f"{flag}=1",), (f"--no-{flag[2:]}",)]
+    for option, (_, enum) in spec.choices.items():
+        bad += [(option,), (option[:-2], "json"), (f"{option}=",), (option, "xml")]
+        for member in enum:
+            good += [(option, member.value), (f"{option}={member.value}",)]
+            bad += [(option, member.value.upper())]
+    return good, bad
+
+
+def _command_lines(spec: PlainSpec) -> st.SearchStrategy[list[str]]:
+    """Command lines, half of them made of plain pieces only."""
+    good, bad = _pieces(spec)
+    pieces = st.one_of(
+        st.lists(st.sampled_from(good), max_size=5),
+        st.lists(st.sampled_from(good + bad), max_size=5),
+    )
+    return pieces.map(lambda chosen: [word for piece in chosen for word in piece])
+
+
+def _typer_call(command: str, args: list[str], monkeypatch) -> dict | None:
+    """The arguments typer calls the command's ``run`` with, or None if it does not."""
+    module = sys.modules[f"relbeh_dsl.cli.cmd_{command}"]
+    calls: list[dict] = []
+    original = module.run
+
+    def record(*a, **k) -> int:
+        calls.append(dict(inspect.signature(original).bind(*a, **k).arguments))
+        return 0
+
+    monkeypatch.setattr(module, "run", record)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            cli._typer_main([command, *args])
+    finally:
+        monkeypatch.setattr(module, "run", original)
+    assert len(calls) <= 1
+    return calls[0] if calls else None
+
+
+@pytest.mark.parametrize("command", PLAIN_COMMANDS)
+def test_what_the_plain_path_accepts_typer_parses_the_same(command, monkeypatch):
+    module = __import__(f"relbeh_dsl.cli.cmd_{command}", fromlist=["PLAIN"])
+    spec: PlainSpec = module.PLAIN
+    signature = inspect.signature(module.run)
+    accepted = 0
+
+    @settings(max_examples=200, deadline=None, database=None)
+    @given(_command_lines(spec))
+    def agree(args: list[str]) -> None:
+        nonlocal accepted
+        plain = parse_plain(spec, args)
+        if plain is None:
+            return  # typer's to parse, and to report
+        accepted += 1
+        expected = dict(signature.bind(**plain).arguments)
+        for name, param in signature.parameters.items():
+            expected.setdefault(name, param.default)
+        assert _typer_call(command, args, monkeypatch) == expected
+
+    agree()
+    assert accepted >= 20  # the property was exercised, not vacuous
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["a.rb"], {"files": ["a.rb"]}),
+        (["--strict", "a.rb", "b.rb"], {"files": ["a.rb", "b.rb"], "strict": True}),
+        (["a.rb", "--output-format", "json"], {"files": ["a.rb"], "output_format": "json"}),
+        (["--output-format=text", "a.rb"], {"files": ["a.rb"], "output_format": "text"}),
+        (["--output-format", "json", "json"], {"files": ["json"], "output_format": "json"}),
+        ([], None),
+        (["--strict"], None),
+        (["--help"], None),
+        (["--", "a.rb"], None),
+        (["-", "a.rb"], None),
+        (["--output-format"], None),
+        (["--output-format", "JSON", "a.rb"], None),
+        (["--output-format", "json", "--output-format", "text", "a.rb"], None),
+        (["--strict=yes", "a.rb"], None),
+        (["--stric", "a.rb"], None),
+    ],
+)
+def test_the_plain_validate_command_line(args, expected):
+    from relbeh_dsl.cli.cmd_validate import PLAIN
+
+    got = parse_plain(PLAIN, args)
+    if expected is None:
+        assert got is None
+    else:
+        assert got is not None
+        assert {k: getattr(v, "value", v) for k, v in got.items()} == expected
+
+
+def test_shell_completion_always_goes_to_typer(monkeypatch):
+    from relbeh_dsl.cli.plain import plain_command
+
+    assert plain_command(["validate", "a.rb"]) is not None
+    monkeypatch.setenv("_RELBEH_COMPLETE", "complete_bash")
+    assert plain_command(["validate", "a.rb"]) is None
