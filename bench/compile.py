@@ -8,12 +8,17 @@ in the same process, so that the figures survive a noisy machine:
    the ratios t(1000)/t(100) and t(10000)/t(1000) should be near 10 (the bare Lark
    parse of the same files is printed alongside as the yardstick).
 3. cold: ``relbeh validate behaviours/*.rb`` in a fresh process against ``python -c
-   pass``. Target: <= 8x.
+   pass``. Target: <= 8x. This plain command line runs without typer
+   (``relbeh_dsl.cli.plain``); the same check through typer (``relbeh validate --
+   FILES``) is printed alongside, without a target, so that the cost of the typer path
+   stays visible too.
 
 Run: ``python bench/compile.py`` (``--quick`` for fewer repetitions, ``--wall`` for
-wall-clock instead of CPU time). Each timing is the least (warm, size) or the median
-(cold) of several runs, in CPU time by default — this machine is shared, and wall time
-then mostly measures the neighbours. Exit status 1 when a target is missed.
+wall-clock instead of CPU time, ``--cold`` for the cold start only). Each timing is the
+least (warm, size) or the median (cold) of several runs, in CPU time by default — this
+machine is shared, and wall time then mostly measures the neighbours. The cold line
+also gives the range of the ratios of the interleaved runs, a measure of the noise.
+Exit status 1 when a target is missed.
 """
 
 from __future__ import annotations
@@ -134,12 +139,15 @@ def bench_size(repeat: int) -> list[tuple[int, float, float]]:
     return out
 
 
-def _command() -> list[str]:
+def _command(*options: str) -> list[str]:
+    """``relbeh validate [OPTIONS] behaviours/*.rb`` as a user runs it: the installed
+    console script, else the interpreter running the CLI's entry point."""
     exe = shutil.which("relbeh")
     files = [str(p) for p in sorted(BEHAVIOURS.glob("*.rb"))]
     if exe:
-        return [exe, "validate", *files]
-    return [sys.executable, "-c", "from relbeh_dsl.cli import main; main()", "validate", *files]
+        return [exe, "validate", *options, *files]
+    entry = [sys.executable, "-c", "from relbeh_dsl.cli import main; main()"]
+    return [*entry, "validate", *options, *files]
 
 
 def _children_cpu() -> float:
@@ -147,34 +155,50 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def bench_cold(repeat: int) -> tuple[float, float]:
-    """A new process each time (bytecode caches allowed, as after any install)."""
-    cmd = _command()
-    base = [sys.executable, "-c", "pass"]
+def bench_cold(repeat: int) -> dict[str, list[float]]:
+    """A new process each time (bytecode caches allowed, as after any install): the
+    timings of ``python -c pass`` ("base"), the plain ``relbeh validate`` ("plain") and
+    the same through typer ("typer"), interleaved so that load changes hit all alike."""
+    commands = {
+        "base": [sys.executable, "-c", "pass"],
+        "plain": _command(),
+        "typer": _command("--"),  # '--' is not plain: typer parses the command line
+    }
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    subprocess.run(cmd, capture_output=True, cwd=ROOT, env=env)  # write .pyc files once
-    t_cmd, t_base = [], []
-    for _ in range(repeat):  # interleaved, so load changes hit both alike
-        for argv, sink in ((base, t_base), (cmd, t_cmd)):
+    for argv in commands.values():  # write .pyc files once
+        subprocess.run(argv, capture_output=True, cwd=ROOT, env=env)
+    times: dict[str, list[float]] = {name: [] for name in commands}
+    for _ in range(repeat):
+        for name, argv in commands.items():
             t0, c0 = time.perf_counter(), _children_cpu()
             res = subprocess.run(argv, capture_output=True, cwd=ROOT, env=env)
-            sink.append(time.perf_counter() - t0 if WALL else _children_cpu() - c0)
+            times[name].append(time.perf_counter() - t0 if WALL else _children_cpu() - c0)
             if res.returncode != 0:
                 raise SystemExit(f"{argv[:2]} failed: {res.stderr.decode()[-500:]}")
-    return statistics.median(t_cmd), statistics.median(t_base)
+    return times
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
     ap.add_argument("--wall", action="store_true", help="wall-clock instead of CPU time")
+    ap.add_argument("--cold", action="store_true", help="the cold start only")
     args = ap.parse_args()
     global WALL
     WALL = args.wall
     repeat = 3 if args.quick else 7
     print(f"timings: {'wall clock' if WALL else 'CPU time'} (best of runs; cold: median)")
     ok = True
+    if not args.cold:
+        ok &= _bench_compiler(repeat)
+    ok &= _report_cold(bench_cold(repeat))
+    print("all targets met" if ok else "TARGET MISSED")
+    return 0 if ok else 1
 
+
+def _bench_compiler(repeat: int) -> bool:
+    """The warm and size benchmarks (1 and 2); True when their targets are met."""
+    ok = True
     t_compile, t_bare = bench_warm(repeat)
     ratio = t_compile / t_bare
     ok &= ratio <= 10
@@ -198,16 +222,28 @@ def main() -> int:
             f"(per-line cost ratio {(cb / nb) / (ca / na):4.2f}; bare Lark {bb / ba:5.2f})"
         )
     ok &= (c3 / n3) / (c1 / n1) < 2.0  # linear, within the noise of a shared machine
+    return ok
 
-    t_cmd, t_base = bench_cold(repeat)
-    ratio = t_cmd / t_base
-    ok &= ratio <= 8
-    print(
-        f"cold  relbeh validate behaviours/*.rb {t_cmd * 1e3:6.0f} ms / python -c pass "
-        f"{t_base * 1e3:5.0f} ms = {ratio:5.2f}x  (target <= 8x)"
-    )
-    print("all targets met" if ok else "TARGET MISSED")
-    return 0 if ok else 1
+
+def _report_cold(times: dict[str, list[float]]) -> bool:
+    """Print the cold-start ratios; True when the plain one meets its target."""
+    base = statistics.median(times["base"])
+    ok = True
+    for name, label in (
+        ("plain", "validate behaviours/*.rb   "),
+        ("typer", "validate -- (through typer)"),
+    ):
+        t = statistics.median(times[name])
+        ratio = t / base
+        runs = [a / b for a, b in zip(times[name], times["base"], strict=True)]
+        target = "(target <= 8x)" if name == "plain" else "(no target)"
+        print(
+            f"cold  relbeh {label} {t * 1e3:6.0f} ms / python -c pass {base * 1e3:5.0f} ms"
+            f" = {ratio:5.2f}x  {target}  runs {min(runs):.1f}-{max(runs):.1f}x"
+        )
+        if name == "plain":
+            ok = ratio <= 8
+    return ok
 
 
 if __name__ == "__main__":
