@@ -293,6 +293,10 @@ def run_from_trace(
     c = res.module.commitment(doc["commitment"])
     if c is None:
         raise ReplayError(f"no commitment {doc['commitment']!r} in {src}")
+    if len(c.roles) != 2:
+        raise ReplayError(
+            f"replay covers two-role commitments; {c.name!r} has {len(c.roles)} roles"
+        )
     roles = (c.initiator, next(r for r in c.roles if r != c.initiator))
     dt = float(doc["options"]["tick"])
     script = _Script(doc, roles, res.module.vocabulary)

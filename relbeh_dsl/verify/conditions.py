@@ -34,6 +34,9 @@ class Situation:
     state: str  # my commitment state (or "idle" before setup)
     known: str | None  # partner's last heard state
     primitive: str | None  # the commitment's primitive now running, if decided
+    #: N roles: (role, last heard state or None) for every partner role; when given,
+    #: ``partner_role`` / ``known`` are unused
+    partners: tuple[tuple[str, str | None], ...] = ()
 
 
 def _key(obj: ir.BaseModel) -> str:
@@ -108,6 +111,9 @@ def evaluate(cond: ir.Condition, sit: Situation, val: dict[tuple, object]) -> bo
     if kind == "state_is":
         if cond.role == sit.role:
             return sit.state in cond.states
+        if sit.partners:
+            known = next((k for r, k in sit.partners if r == cond.role), None)
+            return known is not None and known in cond.states
         if cond.role == sit.partner_role:
             return sit.known is not None and sit.known in cond.states
         return False
@@ -186,6 +192,19 @@ def tests_partner_state(cond: ir.Condition, partner_role: str, state: str) -> bo
     if kind == "state_is":
         return cond.role == partner_role and state in cond.states
     return False
+
+
+def roles_tested(cond: ir.Condition) -> frozenset[str]:
+    """The roles whose state ``cond`` tests (``R.state == S``): the only part of what a
+    robot heard from its partners that can change which rules hold."""
+    kind = cond.kind
+    if kind in ("and", "or"):
+        return frozenset().union(*(roles_tested(a) for a in cond.args))
+    if kind == "not":
+        return roles_tested(cond.arg)
+    if kind == "state_is":
+        return frozenset((cond.role,))
+    return frozenset()
 
 
 #: Preferred values first: a replay scripts as little as possible.

@@ -83,6 +83,9 @@ class Timers:
     request: int  # an acceptor forgets a request whose stamp is more than this old
     expire: int  # a pending request expires when this many ticks old
     repeat_max: int
+    #: a robot that left may accept again once this many ticks have passed
+    #: (setup.minTimeDiff; only a superseded robot of an N-ary instance does)
+    min_gap: int = 0
 
     @classmethod
     def of(cls, params: ir.CommParams, tick: float) -> Timers:
@@ -92,27 +95,24 @@ class Timers:
             request=max(0, math.floor(params.request_timeout / tick + 1e-9)),
             expire=max(0, math.ceil(params.request_timeout / tick - 1e-9)),
             repeat_max=max(0, params.repeat_max),
+            min_gap=max(0, math.ceil(params.setup_min_time_diff / tick - 1e-9)),
         )
 
 
-@dataclass
-class JointModel:
-    """The joint model of ``commitment`` under ``options`` (see the module doc)."""
+class CommitmentIndex:
+    """What both joint models (two robots here, N robots in :mod:`.team`) know of a
+    commitment before exploring: state codes, the DAG as reachability bitmasks, the
+    timers in ticks. Subclasses set ``commitment``, ``options`` and ``roles`` (the
+    initiator first) and call :meth:`_index`."""
 
     commitment: ir.Commitment
     options: CheckOptions
-    names: tuple[str, ...] = field(init=False)
-    timers: Timers = field(init=False)
+    roles: tuple[str, ...]
 
-    def __post_init__(self) -> None:
+    def _index(self) -> None:
         c = self.commitment
-        if len(c.roles) != 2:
-            raise ModelError(
-                f"the joint model covers two-role commitments; {c.name!r} has {len(c.roles)}"
-            )
         if self.options.loss is not None and self.options.loss < 0:
             raise ModelError("the loss budget must be >= 0")
-        self.roles = (c.initiator, next(r for r in c.roles if r != c.initiator))
         self.names = tuple(s.name for s in c.states)
         idx = {n: i for i, n in enumerate(self.names)}
         for fixed in (ir.REQUEST, ir.ACCEPT, ir.DONE, ir.FAILED):
@@ -135,15 +135,10 @@ class JointModel:
         #: contact.timeout + one tick after its partner's last message (protocol.md)
         self.solitude_bound = self.timers.timeout + 1
         self.reach = self._reach()
-        self.reactions = self._reactions()
-        self.missing = self._missing()
-        self._ropt: dict = {}
-        self._copt: dict = {}
 
     # ----------------------------------------------------------------- DAG
 
-    def _reach(self) -> tuple[int, ...]:
-        """``reach[s]``: bitmask of states reachable from ``s`` (strictly)."""
+    def _successors(self) -> dict[int, set[int]]:
         c, idx = self.commitment, self.index
         succ: dict[int, set[int]] = {i: set() for i in range(self.N)}
         succ[self.REQ].add(self.ACC)
@@ -156,6 +151,11 @@ class JointModel:
                 for src in r.sources:
                     if src in idx:
                         succ[idx[src]].add(idx[r.target])
+        return succ
+
+    def _reach(self) -> tuple[int, ...]:
+        """``reach[s]``: bitmask of states reachable from ``s`` (strictly)."""
+        succ = self._successors()
         out = []
         for s in range(self.N):
             seen, todo = 0, list(succ[s])
@@ -173,6 +173,59 @@ class JointModel:
 
     def behind(self, k: int, s: int) -> bool:
         return k < self.N and bool(self.reach[k] >> s & 1)
+
+    def _switch_reactions(self, held_sets, rules) -> tuple[Reaction, ...]:
+        seen: dict[tuple, Reaction] = {}
+        for held in held_sets:
+            ordered = [rules[i] for i in sorted(held)]
+            targets = {rl.target for rl in ordered}
+            if not targets:
+                key, rx = (R_NONE,), Reaction(R_NONE)
+            elif len(targets) == 1:
+                t = self.index[ordered[0].target]
+                key, rx = (R_SWITCH, t), Reaction(R_SWITCH, t, (ordered[0].id,))
+            else:
+                key, rx = (R_CONFLICT,), Reaction(R_CONFLICT, -1, tuple(rl.id for rl in ordered))
+            seen.setdefault(key, rx)
+        return tuple(sorted(seen.values(), key=lambda x: (x.kind, x.target)))
+
+    def committed(self, st: int) -> bool:
+        return st < self.N
+
+    def state_name(self, st: int) -> str:
+        if st < self.N:
+            return self.names[st]
+        return ("idle", "left(done)", "left(failed)", "left(none)")[st - self.N]
+
+
+@dataclass
+class JointModel(CommitmentIndex):
+    """The joint model of ``commitment`` under ``options`` (see the module doc)."""
+
+    commitment: ir.Commitment
+    options: CheckOptions
+    names: tuple[str, ...] = field(init=False)
+    timers: Timers = field(init=False)
+
+    def __post_init__(self) -> None:
+        c = self.commitment
+        if len(c.roles) != 2:
+            raise ModelError(
+                f"the joint model covers two-role commitments; {c.name!r} has {len(c.roles)}"
+            )
+        self.roles = (c.initiator, next(r for r in c.roles if r != c.initiator))
+        self._index()
+        self.reactions = self._reactions()
+        self.missing = self._missing()
+        self._ropt: dict = {}
+        self._copt: dict = {}
+
+    #: robots in the model (the generic interface shared with :class:`.team.TeamModel`)
+    robots = 2
+
+    def label(self, x: int) -> str:
+        """How traces and messages name robot ``x``: its role."""
+        return self.roles[x]
 
     # ----------------------------------------------------------------- reactions
 
@@ -223,21 +276,6 @@ class JointModel:
                         out[r][(st, st, prev)] = self._switch_reactions(held, rules)
         return out
 
-    def _switch_reactions(self, held_sets, rules) -> tuple[Reaction, ...]:
-        seen: dict[tuple, Reaction] = {}
-        for held in held_sets:
-            ordered = [rules[i] for i in sorted(held)]
-            targets = {rl.target for rl in ordered}
-            if not targets:
-                key, rx = (R_NONE,), Reaction(R_NONE)
-            elif len(targets) == 1:
-                t = self.index[ordered[0].target]
-                key, rx = (R_SWITCH, t), Reaction(R_SWITCH, t, (ordered[0].id,))
-            else:
-                key, rx = (R_CONFLICT,), Reaction(R_CONFLICT, -1, tuple(rl.id for rl in ordered))
-            seen.setdefault(key, rx)
-        return tuple(sorted(seen.values(), key=lambda x: (x.kind, x.target)))
-
     def _missing(self) -> tuple[frozenset, frozenset]:
         """Per robot: (st, kn) pairs where the partner's state is neither ahead, behind
         nor equal, and no rule from ``st`` reacts to it (a missing reaction)."""
@@ -269,14 +307,6 @@ class JointModel:
     def initial(self) -> tuple[int, ...]:
         idle = (self.IDLE, self.NONE, 0, 0, 0)
         return idle + idle + (-1, -1, 0, -1, -1, 0, 0, 0)
-
-    def committed(self, st: int) -> bool:
-        return st < self.N
-
-    def state_name(self, st: int) -> str:
-        if st < self.N:
-            return self.names[st]
-        return ("idle", "left(done)", "left(failed)", "left(none)")[st - self.N]
 
     # ----------------------------------------------------------------- channel
 

@@ -25,6 +25,9 @@ from relbeh_dsl import ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
 from relbeh_dsl.verify.explore import PROPERTIES, Graph, explore, stuck_run, traps
 from relbeh_dsl.verify.model import CheckOptions, JointModel, ModelError
+from relbeh_dsl.verify.team import TeamModel
+from relbeh_dsl.verify.team_explore import explore_team, team_stuck_run, team_traps
+from relbeh_dsl.verify.team_trace import build_team_trace, team_tick_of
 from relbeh_dsl.verify.trace import build_trace, tick_of
 
 Status = Literal["proved", "violated", "not applicable", "unknown"]
@@ -141,7 +144,7 @@ def check_commitment(
     options = options or CheckOptions()
     res = CheckResult(commitment.name, options)
     try:
-        model = JointModel(commitment, options)
+        model = make_model(commitment, options)
     except ModelError as exc:
         res.properties = [PropertyResult(p, "not applicable", str(exc)) for p in PROPERTIES]
         res.diagnostics.append(
@@ -154,10 +157,11 @@ def check_commitment(
             )
         )
         return res
-    g = explore(model)
+    team = isinstance(model, TeamModel)
+    g = explore_team(model) if team else explore(model)
     res.states, res.transitions, res.depth = len(g.states), g.transitions, g.max_depth
     res.complete = g.complete
-    trap = traps(g) if g.complete else -1
+    trap = (team_traps(g) if team else traps(g)) if g.complete else -1
     res.seconds = g.seconds
     for name in PROPERTIES:
         res.properties.append(_judge(name, model, g, trap))
@@ -179,15 +183,49 @@ def check_commitment(
     return res
 
 
+def make_model(commitment: ir.Commitment, options: CheckOptions) -> JointModel | TeamModel:
+    """The joint model for ``commitment``: the two-robot one for two roles, else the
+    N-robot one (:mod:`.team`, which gives the same graph for two)."""
+    if len(commitment.roles) == 2:
+        return JointModel(commitment, options)
+    return TeamModel(commitment, options)
+
+
+def _trace_to(g, j: int) -> list[dict[str, Any]]:
+    return build_team_trace(g, j) if isinstance(g.model, TeamModel) else build_trace(g, j)
+
+
+def _tick(g, k: int, i: int, choice: tuple) -> dict[str, Any]:
+    if isinstance(g.model, TeamModel):
+        return team_tick_of(g, k, g.codes[i], choice)
+    return tick_of(g.model, k, g.states[i], choice)
+
+
 def _path_trace(g: Graph, w) -> list[dict[str, Any]]:
-    head = build_trace(g, w.parent)
-    return [*head, tick_of(g.model, len(head) + 1, g.states[w.parent], w.choice)]
+    head = _trace_to(g, w.parent)
+    return [*head, _tick(g, len(head) + 1, w.parent, w.choice)]
 
 
-def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
+def _robot_states(m, s: tuple) -> list[int]:
+    """The commitment state of every robot in decoded state ``s``."""
+    if isinstance(m, TeamModel):
+        return [loc[0] for loc in s[0]]
+    return [s[5 * x] for x in (0, 1)]
+
+
+def _who(m, x: int, s: tuple | None = None) -> str:
+    """Robot ``x`` in a message: its role (two roles), else label and role held."""
+    if not isinstance(m, TeamModel):
+        return m.roles[x]
+    role = s[0][x][1] if s is not None else -1
+    return f"{m.label(x)} ({m.roles[role]})" if role >= 0 else m.label(x)
+
+
+def _judge(name: str, m, g: Graph, trap: int) -> PropertyResult:
     c = m.commitment
     w = g.violations.get(name)
     tick = m.options.tick
+    two = not isinstance(m, TeamModel)
     if name == "reachability":
         entered = {st for _, st in g.entered}
         missing = [n for i, n in enumerate(m.names) if i not in entered]
@@ -201,30 +239,33 @@ def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
     if name == "trap":
         if not g.complete:
             return PropertyResult(name, "unknown", "state space not fully explored")
+        both = "both robots" if two else "every robot"
         if trap < 0:
-            return PropertyResult(
-                name, "proved", "from every reachable state both robots can leave"
-            )
+            return PropertyResult(name, "proved", f"from every reachable state {both} can leave")
         s = g.states[trap]
-        stuck = [m.roles[x] + " in " + m.state_name(s[5 * x]) for x in (0, 1) if s[5 * x] < m.N]
-        trace = build_trace(g, trap)
+        sts = _robot_states(m, s)
+        stuck = [_who(m, x, s) + " in " + m.state_name(st) for x, st in enumerate(sts) if st < m.N]
+        trace = _trace_to(g, trap)
         prev = trap
-        for k, choice in stuck_run(g, trap):
-            trace.append(tick_of(m, len(trace) + 1, g.states[prev], choice))
+        for k, choice in stuck_run(g, trap) if two else team_stuck_run(g, trap):
+            trace.append(_tick(g, len(trace) + 1, prev, choice))
             prev = k
         msg = (
             f"trapped after tick {g.depth[trap]}: from there ({', '.join(stuck)}) no run lets "
-            "both robots leave; the trace goes on until the run cycles"
+            f"{both} leave; the trace goes on until the run cycles"
         )
         return PropertyResult(name, "violated", msg, (), trace)
     if w is None:
         if not g.complete:
             return PropertyResult(name, "unknown", "no violation within the state budget")
+        partner = "the partner" if two else "a partner"
         msg = {
             "completeness": "no conflict, and every partner state is met by a reaction",
-            "solitude": f"tight bound {g.max_alone * tick:.1f}s after the partner left "
+            "solitude": f"tight bound {g.max_alone * tick:.1f}s after {partner} left "
             f"(contact.timeout {c.params.contact_timeout:g}s)",
-            "agreement": "both robots always end in the same end state",
+            "agreement": "both robots always end in the same end state"
+            if two
+            else "all robots always end in the same end state",
             "inform": "every end switch reaches a partner still at work",
             "phantom": "nobody runs a Loop state without a committed partner",
             "spurious": "contact is never lost with a committed partner",
@@ -234,13 +275,15 @@ def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
     trace = _path_trace(g, w)
     last = trace[-1]["robots"]
     roles = m.roles
+    end = g.states[w.state] if w.state >= 0 else None
+    other = int(w.detail.split(":")[1]) if ":" in w.detail else 1 - w.robot
     rules: tuple[str, ...] = ()
     if name == "completeness":
-        r = last[roles[w.robot]]
+        r = last[m.label(w.robot)]
         if w.detail == "conflict":
             rules = tuple(r["rules"])
-            msg = f"conflict: {roles[w.robot]} in {r['before']['state']} has rules to different targets holding at once ({', '.join(rules)})"
-        else:
+            msg = f"conflict: {_who(m, w.robot, end)} in {r['before']['state']} has rules to different targets holding at once ({', '.join(rules)})"
+        elif two:
             s = g.states[w.state]
             st, kn = s[5 * w.robot], s[5 * w.robot + 1]
             msg = (
@@ -248,32 +291,58 @@ def _judge(name: str, m: JointModel, g: Graph, trap: int) -> PropertyResult:
                 f"{m.names[kn]} (neither ahead nor behind) and no rule from {m.names[st]} reacts to it"
             )
             rules = (m.names[st],)
+        else:
+            loc = end[0][w.robot]
+            st, kn = loc[0], loc[2][other]
+            msg = (
+                f"missing reaction: {_who(m, w.robot, end)} in {m.names[st]} sees {roles[other]} "
+                f"in {m.names[kn]} (neither ahead nor behind) and no rule from {m.names[st]} "
+                "reacts to it"
+            )
+            rules = (m.names[st],)
     elif name == "agreement":
         ends = _end_rules(trace)
         rules = tuple(ends)
-        msg = f"{roles[0]} ends in {last[roles[0]]['after']['state']} but {roles[1]} in {last[roles[1]]['after']['state']}"
+        if two:
+            msg = f"{roles[0]} ends in {last[roles[0]]['after']['state']} but {roles[1]} in {last[roles[1]]['after']['state']}"
+        else:
+            msg = "the robots end in different end states: " + ", ".join(
+                f"{_who(m, x, end)} {last[m.label(x)]['after']['state']}" for x in range(m.R)
+            )
     elif name == "solitude":
-        msg = f"a robot stayed committed more than {(m.solitude_bound) * tick:.1f}s after its partner left"
+        partner = "its partner" if two else "a partner"
+        msg = f"a robot stayed committed more than {(m.solitude_bound) * tick:.1f}s after {partner} left"
     elif name == "inform":
-        x = roles[w.robot]
+        x = m.label(w.robot)
         rules = tuple(_end_rules(trace, x))
         after = last[x]["after"]["state"]
+        who, peer = _who(m, w.robot, end), _who(m, other, end)
         if after.startswith("left"):
             msg = (
-                f"{x} left in {after[5:-1]} and its last message was lost: {roles[1 - w.robot]} "
+                f"{who} left in {after[5:-1]} and its last message was lost: {peer} "
                 "still works in the commitment without knowing"
+            )
+        elif two:
+            msg = (
+                f"{who}'s end state never reached {peer} (still working): all "
+                f"{m.timers.repeat_max + 1} sends of the burst can be lost with loss <= {m.options.loss}"
             )
         else:
             msg = (
-                f"{x}'s end state never reached {roles[1 - w.robot]} (still working): all "
-                f"{m.timers.repeat_max + 1} sends of the burst can be lost with loss <= {m.options.loss}"
+                f"{who}'s end state never reached {peer} (still working), and no robot that "
+                "ended will send it an end state again"
             )
     elif name == "phantom":
-        msg = "a robot runs a Loop state while its partner never committed"
+        msg = (
+            "a robot runs a Loop state while its partner never committed"
+            if two
+            else f"{_who(m, w.robot, end)} runs a Loop state while a partner never committed"
+        )
         rules = tuple(_last_rules(trace))
     else:  # spurious
+        whom = "a partner still committed" if two else f"{_who(m, other, end)}, still committed"
         msg = (
-            f"{roles[w.robot]} lost contact with a partner still committed: with loss <= {m.options.loss}, "
+            f"{_who(m, w.robot, end)} lost contact with {whom}: with loss <= {m.options.loss}, "
             f"contact.repeat {c.params.contact_repeat:g}s and contact.timeout {c.params.contact_timeout:g}s"
         )
     return PropertyResult(name, "violated", msg, rules, trace)
@@ -307,7 +376,7 @@ def _loc(span: ir.Span | None) -> Location | None:
     return Location(span.line, span.column, span.end_line, span.end_column, span.file)
 
 
-def _diagnostic(p: PropertyResult, c: ir.Commitment, m: JointModel, file: str) -> Diagnostic:
+def _diagnostic(p: PropertyResult, c: ir.Commitment, m, file: str) -> Diagnostic:
     span = c.span
     by_id = {r.id: r for r in c.rules} | {s.id: s for s in c.setup}
     for rid in p.rules:

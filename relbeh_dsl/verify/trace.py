@@ -122,21 +122,30 @@ def _tick(m: JointModel, k: int, s: tuple, ns: tuple, choice: tuple) -> dict[str
 def _witness(m: JointModel, x: int, key: tuple, rx) -> list[dict[str, Any]] | None:
     """Values of the free world atoms that make the robot choose ``rx`` at ``key``:
     what ``relbeh run --from-trace`` scripts (None if no valuation was found)."""
+    rules, sit = m.decision(x, key)
+    return _world_witness(m.names, rules, sit, rx)
+
+
+def _world_witness(names, rules, sit, rx) -> list[dict[str, Any]] | None:
+    """A valuation of the free atoms under which ``rules`` in ``sit`` give ``rx``."""
     from relbeh_dsl.verify.conditions import witness
     from relbeh_dsl.verify.model import R_ACCEPT, R_REQUEST
 
-    rules, sit = m.decision(x, key)
     conds = tuple(r.condition for r in rules)
     if rx.kind in (R_REQUEST, R_ACCEPT):
 
         def want(held: frozenset[int]) -> bool:
             return bool(held)
+    elif rules and not hasattr(rules[0], "target"):  # setup rules, none taken
+
+        def want(held: frozenset[int]) -> bool:
+            return not held
     else:
 
         def want(held: frozenset[int]) -> bool:
             targets = {rules[i].target for i in held}
             if rx.kind == R_SWITCH:
-                return targets == {m.names[rx.target]}
+                return targets == {names[rx.target]}
             return len(targets) > 1 if rx.rules else not targets
 
     val = witness(conds, sit, want)
@@ -165,14 +174,21 @@ def render_text(ticks: list[dict[str, Any]]) -> str:
                 for msg in ev.get(kind, []):
                     chan.append(f"{name} {kind} {msg}")
         lines.append(head + (": " + "; ".join(chan) if chan else ""))
-        for role, r in t["robots"].items():
+        for who, r in t["robots"].items():
             b, a = r["before"]["state"], r["after"]["state"]
             move = b if a == b else f"{b} -> {a}"
-            kn = r["after"].get("knows_partner")
             ev = "; ".join(r["events"])
             sent = f" sends {r['sent']}" if r["sent"] else ""
-            lines.append(
-                f"      {role:<10} {move:<26} (believes partner {kn}){sent}"
-                + (f"  [{ev}]" if ev else "")
-            )
+            if "role" in r["after"]:  # N roles: robot label and the role it holds
+                role = r["after"]["role"] or r["before"]["role"] or "-"
+                who = f"{who}:{role}"
+                knows = r["after"].get("knows")
+                belief = (
+                    "(believes " + ", ".join(f"{k}={v}" for k, v in knows.items()) + ")"
+                    if knows
+                    else "(outside)"
+                )
+            else:
+                belief = f"(believes partner {r['after'].get('knows_partner')})"
+            lines.append(f"      {who:<10} {move:<26} {belief}{sent}" + (f"  [{ev}]" if ev else ""))
     return "\n".join(lines)

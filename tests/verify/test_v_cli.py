@@ -180,8 +180,19 @@ behaviour trio {
 """
 
 
-def test_a_commitment_outside_the_model_is_not_verified_exit_2(capsys, tmp_path):
+def test_a_three_role_commitment_is_verified(capsys, tmp_path):
+    """Three roles used to be outside the model (exit 2, RB610); now they are checked:
+    this one ends a in done while b and c fail in the same tick (no tiebreak)."""
     f = tmp_path / "trio.rb"
     f.write_text(THREE_ROLES)
-    code, out, err = cli(capsys, "check", str(f))
-    assert code == 2 and "NOT VERIFIED" in out and "RB610" in err
+    code, out, err = cli(capsys, "check", str(f), "--loss", "0")
+    assert code == 1 and "violated       agreement" in out and "error[RB605]" in err
+    assert "RB610" not in err and "NOT VERIFIED" not in out
+    # robots are named A (the initiator), B, C, each with the role it took
+    assert "      A:a        idle -> request" in out and "C:" in out
+    code, out, _ = cli(capsys, "check", str(f), "--loss", "0", "--output-format", "json")
+    (res,) = json.loads(out)["results"]
+    trace = next(p for p in res["properties"] if p["property"] == "agreement")["trace"]
+    assert set(trace[0]["robots"]) == {"A", "B", "C"} and len(trace[0]["channels"]) == 6
+    ends = {r["after"]["state"] for r in trace[-1]["robots"].values()}
+    assert ends == {"left(done)", "left(failed)"}

@@ -130,10 +130,19 @@ def test_state_budget_is_never_a_silent_partial_proof():
 
 def test_unmodelled_commitments_are_not_applicable():
     c = simple_pass()
-    three = c.model_copy(update={"roles": ("kicker", "receiver", "third")})
-    res = check_commitment(three, CheckOptions())
+    no_failed = c.model_copy(update={"states": tuple(s for s in c.states if s.name != "failed")})
+    res = check_commitment(no_failed, CheckOptions())
     assert {p.status for p in res.properties} == {"not applicable"} and not res.ok
     assert res.diagnostics[0].code == "RB610"
+
+
+def test_a_third_role_is_modelled():
+    """Three roles are checked by the N-robot model (they used to be not applicable)."""
+    c = simple_pass(tiebreak="done")
+    three = c.model_copy(update={"roles": ("kicker", "receiver", "third")})
+    res = check_commitment(three, CheckOptions(loss=0))
+    assert res.complete and res.states > 0
+    assert {p.status for p in res.properties} <= {"proved", "violated"}
 
 
 def test_check_does_not_mutate_its_input():

@@ -1,0 +1,698 @@
+"""The joint model of one commitment instance with N >= 2 roles: N robots, N(N-1) lossy
+channels, timers (``relbeh check`` on a commitment of more than two roles).
+
+One robot per role: robot 0 (label ``A``) is the initiator; robots 1..N-1 (``B``,
+``C``, ...) are the team mates that may accept. Which role an acceptor takes is not
+fixed: as in the runtime (``runtime/commitment.py``, docs/protocol.md) it takes the
+first non-initiator role the request it heard shows unfilled, so two robots may answer
+the same request for the same role. The initiator binds the first accept it hears for
+a role; the loser is *superseded* when it hears the initiator name another robot for
+its role, goes back to idle, and may accept a role the next request still shows
+unfilled once ``setup.minTimeDiff`` has passed. The initiator commits when every role
+is filled.
+
+A robot's local state is one tuple (interned to an id by the explorer)::
+
+    (st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool)
+
+``st`` as in :mod:`.model` (a commitment state, IDLE, or left with an outcome);
+``role`` the role index held (-1: none); ``kn[i]`` / ``hd[i]`` the state last heard
+for role ``i`` and the age of that message's send stamp in ticks; ``sent`` ticks since
+the last send; ``rep`` the repeat counter; ``aux`` the age of the pending request (an
+idle acceptor) or of the own request (the initiator before it commits); ``bind[i]`` the
+robot this robot believes fills role ``i`` (-1: unknown); ``order`` the roles in the
+order first heard (the runtime's ``known`` dict order, which breaks "furthest ahead"
+ties); ``to`` the robot a pending request is addressed to (-1: broadcast); ``pend`` the
+roles of the request an idle acceptor heard (None: none); ``cool`` ticks since a
+superseded robot left (saturating at ``setup.minTimeDiff``). Fields that cannot matter
+in a state are canonical (0, NONE, -1), so equal behaviour is one state.
+
+A message is ``(state, sender role, roles)``; ``roles`` (the sender's role -> robot
+map) is kept for the initiator's messages only, the only ones whose map a receiver
+reads. Channels are as in :mod:`.model`, one per ordered pair of robots; a broadcast
+puts the message on every outgoing channel and each copy has its own fate; a request
+addressed by a ``to`` heuristic travels on the addressee's channel only. With
+``reduce`` (the default) the channels into a robot that left or crashed are emptied:
+it ignores them, so they only multiply states.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+from relbeh_dsl import ir
+from relbeh_dsl.verify.conditions import Situation, outcomes, roles_tested, tests_partner_state
+from relbeh_dsl.verify.model import (
+    F_CONFLICT,
+    F_LOST,
+    F_QUIT,
+    F_SEND,
+    FATE_DELAY,
+    FATE_DELIVER,
+    FATE_LOSE,
+    FATE_OVERTAKE,
+    R_ACCEPT,
+    R_CONFLICT,
+    R_REQUEST,
+    R_SWITCH,
+    CheckOptions,
+    CommitmentIndex,
+    ModelError,
+    Reaction,
+    _setup_reactions,
+)
+
+#: the stale-role mask of a lost contact sits above the option flags
+STALE_SHIFT = 8
+LABELS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+
+
+class TeamModel(CommitmentIndex):
+    """The N-robot joint model of ``commitment`` under ``options`` (module doc)."""
+
+    def __init__(
+        self, commitment: ir.Commitment, options: CheckOptions, *, reduce: bool = True
+    ) -> None:
+        c = commitment
+        self.commitment, self.options, self.reduce = c, options, reduce
+        if c.initiator not in c.roles or len(c.roles) < 2 or len(set(c.roles)) != len(c.roles):
+            raise ModelError(f"commitment {c.name!r} needs two or more roles and its initiator")
+        if len(c.roles) > len(LABELS):
+            raise ModelError(f"commitment {c.name!r} has too many roles for the model")
+        self.roles = (c.initiator, *(r for r in c.roles if r != c.initiator))
+        self._index()
+        self.R = self.robots = len(self.roles)
+        self.role_index = {r: i for i, r in enumerate(self.roles)}
+        self.rank = self._ranks()
+        R = self.R
+        #: channels (sender, receiver), sorted; ``incoming[x]``: channel indices into x
+        self.channels = tuple((y, x) for y in range(R) for x in range(R) if x != y)
+        self.incoming = tuple(
+            tuple(i for i, (_, r) in enumerate(self.channels) if r == x) for x in range(R)
+        )
+        self.outgoing = tuple(
+            {r: i for i, (s, r) in enumerate(self.channels) if s == x} for x in range(R)
+        )
+        #: interned messages (state, sender role, roles or None)
+        self.msgs: list[tuple] = []
+        self._msg_ids: dict[tuple, int] = {}
+        self._react: dict[tuple, tuple[Reaction, ...]] = {}
+        self._tested = {
+            st: frozenset(
+                self.role_index[r]
+                for rl in c.rules
+                if self.names[st] in rl.sources
+                for r in roles_tested(rl.condition)
+                if r in self.role_index
+            )
+            for st in range(self.N)
+        }
+        self._miss: dict[tuple, int] = {}
+        self._opts: dict[tuple, tuple] = {}
+        self._fates: dict[tuple, tuple] = {}
+        self._req_rules = tuple(s for s in c.setup if s.kind == "request")
+        self._acc_rules = tuple(s for s in c.setup if s.kind == "accept")
+
+    # ----------------------------------------------------------------- statics
+
+    def _ranks(self) -> tuple[int, ...]:
+        """Longest-path depth from ``request`` (the runtime's "furthest ahead" rank)."""
+        succ = self._successors()
+        rank = [0] * self.N
+        for _ in range(self.N):
+            changed = False
+            for a, outs in succ.items():
+                for b in outs:
+                    if rank[b] < rank[a] + 1 and rank[a] < self.N:
+                        rank[b] = rank[a] + 1
+                        changed = True
+            if not changed:
+                break
+        return tuple(rank)
+
+    def label(self, x: int) -> str:
+        """How traces and messages name robot ``x``: a letter, A the initiator."""
+        return LABELS[x]
+
+    def role_name(self, i: int) -> str:
+        return self.roles[i] if i >= 0 else "-"
+
+    def msg(self, state: int, role: int, roles: tuple[int, ...] | None) -> int:
+        key = (state, role, roles)
+        i = self._msg_ids.get(key)
+        if i is None:
+            i = self._msg_ids[key] = len(self.msgs)
+            self.msgs.append(key)
+        return i
+
+    def msg_name(self, mid: int) -> str:
+        return self.state_name(self.msgs[mid][0])
+
+    # ----------------------------------------------------------------- states
+
+    def idle_loc(self, x: int) -> tuple:
+        R, T = self.R, self.timers
+        return (
+            self.IDLE,
+            -1,
+            (self.NONE,) * R,
+            (0,) * R,
+            0,
+            0,
+            0,
+            (-1,) * R,
+            (),
+            -1,
+            None,
+            T.min_gap,
+        )
+
+    def left_loc(self, q: int, role: int) -> tuple:
+        R = self.R
+        return (q, role, (self.NONE,) * R, (0,) * R, 0, 0, 0, (-1,) * R, (), -1, None, 0)
+
+    def frozen_loc(self, loc: tuple) -> tuple:
+        """A crashed robot: stopped where it was, nothing else matters."""
+        return self.left_loc(loc[0], loc[1])
+
+    def initial(self) -> tuple:
+        """(locs, channels, crashed, alone per robot): every robot idle, every channel
+        empty. A robot's alone counter runs while it is committed and another robot has
+        left or crashed (so a robot that joins late counts from its own commit)."""
+        return (
+            tuple(self.idle_loc(x) for x in range(self.R)),
+            tuple((-1, -1, 0) for _ in self.channels),
+            0,
+            (0,) * self.R,
+        )
+
+    def requesting(self, loc: tuple) -> bool:
+        """The initiator in request with a role still unfilled (not committed yet)."""
+        return loc[0] == self.REQ and loc[1] == 0 and -1 in loc[7]
+
+    # ----------------------------------------------------------------- reactions
+
+    def situation(self, role: int, st: int, kn: tuple, prev: int = -1) -> Situation:
+        """What a robot in role ``role`` knows in state ``st`` hearing ``kn``; the
+        primitive running is the table's for ``st`` (``prev`` in the tick of a follow)."""
+        c = self.commitment
+        state = "idle" if st == self.IDLE else self.names[st]
+        run = st if prev < 0 else prev
+        prim = None
+        if run in self.LOOP:
+            call = c.cell(self.roles[role], self.names[run])
+            prim = call.name if call is not None else None
+        partners = tuple(
+            (self.roles[i], self.names[kn[i]] if kn[i] < self.N else None)
+            for i in range(self.R)
+            if i != role
+        )
+        return Situation(self.roles[role], "", state, None, prim, partners or (("", None),))
+
+    def _key(self, role: int, st: int, kn: tuple, prev: int) -> tuple:
+        tested = self._tested[st]
+        proj = tuple(k if i in tested else self.NONE for i, k in enumerate(kn))
+        return (role, st, proj, prev)
+
+    def reactions(self, key: tuple) -> tuple[Reaction, ...]:
+        """The reactions the free world may choose at decision ``key``: ``("idle",
+        role)`` for setup (request for role 0, accept otherwise), else ``(role, state,
+        projected known states, followed-from state or -1)``."""
+        got = self._react.get(key)
+        if got is None:
+            rules, sit = self.decision(key)
+            held = outcomes(tuple(r.condition for r in rules), sit)
+            if key[0] == "idle":
+                kind = R_REQUEST if key[1] == 0 else R_ACCEPT
+                got = _setup_reactions(held, rules, kind)
+            else:
+                got = self._switch_reactions(held, rules)
+            self._react[key] = got
+        return got
+
+    def decision(self, key: tuple) -> tuple[tuple, Situation]:
+        """The rules and the situation behind the world choice made at ``key``."""
+        c = self.commitment
+        NONE = self.NONE
+        if key[0] == "idle":
+            role = key[1]
+            kn = [NONE] * self.R
+            if role != 0:
+                kn[0] = self.REQ
+                return self._acc_rules, self.situation(role, self.IDLE, tuple(kn))
+            return self._req_rules, self.situation(0, self.IDLE, tuple(kn))
+        role, st, kn, prev = key
+        rules = tuple(rl for rl in c.rules if self.names[st] in rl.sources)
+        return rules, self.situation(role, st, kn, prev)
+
+    def missing(self, loc: tuple) -> int:
+        """1 + the partner role this committed robot sees in a state neither ahead nor
+        behind its own, with no rule from its state reacting to it; or 0."""
+        st, role, kn = loc[0], loc[1], loc[2]
+        if st >= self.N or st in self.END:
+            return 0
+        key = (st, role, kn)
+        got = self._miss.get(key)
+        if got is None:
+            got = 0
+            rules = [rl for rl in self.commitment.rules if self.names[st] in rl.sources]
+            sit = None
+            for p in range(self.R):
+                k = kn[p]
+                if p == role or k >= self.N or k == st or self.ahead(k, st) or self.behind(k, st):
+                    continue
+                sit = sit or self.situation(role, st, kn)
+                if not any(
+                    tests_partner_state(rl.condition, self.roles[p], self.names[k])
+                    and any(0 in h for h in outcomes((rl.condition,), sit))
+                    for rl in rules
+                ):
+                    got = p + 1
+                    break
+            self._miss[key] = got
+        return got
+
+    # ----------------------------------------------------------------- channel
+
+    def channel_fates(self, ch: tuple[int, int, int]) -> tuple[tuple, ...]:
+        """Fates of one channel ``(in flight, held back, loss run)``: ``(fate, delivered
+        ((message, age), ...) in arrival order, new held back, new loss run)``. The same
+        fates as :meth:`.model.JointModel.channel_options`; an overtaken older copy is
+        dropped by the seq filter, so it is not delivered."""
+        got = self._fates.get(ch)
+        if got is not None:
+            return got
+        inflight, late, lost = ch
+        loss = self.options.loss
+        old = ((late, 2),) if late >= 0 else ()
+        opts = []
+        if inflight < 0:
+            opts.append((FATE_DELIVER, old, -1, 0 if late >= 0 else lost))
+        else:
+            if late >= 0:
+                opts.append((FATE_DELIVER, ((late, 2), (inflight, 1)), -1, 0))
+                opts.append((FATE_OVERTAKE, ((inflight, 1),), -1, 0))
+            else:
+                opts.append((FATE_DELIVER, ((inflight, 1),), -1, 0))
+            if loss is None or lost < loss:
+                run = 0 if loss is None else (1 if late >= 0 else lost + 1)
+                opts.append((FATE_LOSE, old, -1, run))
+            if self.options.delay:
+                opts.append((FATE_DELAY, old, inflight, 0 if late >= 0 else lost))
+        got = self._fates[ch] = tuple(opts)
+        return got
+
+    # ----------------------------------------------------------------- robot step
+
+    def robot_options(self, x: int, loc: tuple, blocks: tuple, log: list | None = None) -> tuple:
+        """Robot ``x``'s tick in local state ``loc`` on the delivered ``blocks`` (per
+        sender, in sender order: ``(sender, message, age), ...``): a tuple of options
+        ``(new local state, message sent or -1, addressee or -1, flags, reaction)``.
+
+        The initiator may hear the senders in any order (the radio's latencies differ),
+        which decides who wins a role two robots claimed at once: every order is tried
+        and the distinct outcomes kept. With ``log``, the events of every option are
+        appended, preceded by the decision key its world choice was made at."""
+        if log is None:
+            key = (x, loc, blocks)
+            got = self._opts.get(key)
+            if got is None:
+                got = self._opts[key] = self._options(x, loc, blocks, None)
+            return got
+        return self._options(x, loc, blocks, log)
+
+    def _options(self, x: int, loc: tuple, blocks: tuple, log: list | None) -> tuple:
+        live = [b for b in blocks if b]
+        if x != 0 or len(live) < 2 or not self.requesting(loc):
+            return self._step(x, loc, live, log)
+        out: list = []
+        seen: set = set()
+        for perm in itertools.permutations(live):
+            sub: list | None = [] if log is not None else None
+            opts = self._step(x, loc, list(perm), sub)
+            per = _split_log(sub, len(opts)) if sub is not None else None
+            for k, o in enumerate(opts):
+                rx = o[4]
+                sig = (o[0], o[1], o[2], o[3], None if rx is None else (rx.kind, rx.target))
+                if sig in seen:
+                    continue
+                seen.add(sig)
+                out.append(o)
+                if log is not None and per is not None:
+                    log.extend(per[k])
+        return tuple(out)
+
+    def _step(self, x: int, loc: tuple, blocks: list, log: list | None) -> tuple:
+        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool = loc
+        N, NONE, T, R = self.N, self.NONE, self.timers, self.R
+        if st > N:  # left: deaf for good
+            if log is not None:
+                log.append([])
+            return ((loc, -1, -1, 0, None),)
+        sent = sent + 1 if sent < T.repeat else T.repeat
+        kn, hd, bind, order = list(kn), list(hd), list(bind), list(order)
+        cap = self.heard_cap
+        ev: list[str] = []
+        flags = 0
+        requesting = st == self.REQ and role == 0 and -1 in bind
+        if st < N:
+            if requesting:
+                aux = aux + 1 if aux < cap else cap
+            for i in range(R):
+                if i != role and (role != 0 or bind[i] >= 0):
+                    hd[i] = hd[i] + 1 if hd[i] < cap else cap
+        elif x != 0:
+            if pend is not None:
+                aux += 1
+            cool = cool + 1 if cool < T.min_gap else T.min_gap
+        names = self.names
+        for blk in blocks:
+            for y, mid, age in blk:
+                mst, mrole, mroles = self.msgs[mid]
+                late = " (late)" if age > 1 else ""
+                if st < N:  # a message of my instance (the model has one)
+                    if mrole == role:
+                        continue
+                    if requesting:
+                        if bind[mrole] < 0:
+                            bind[mrole] = y
+                            ev.append(f"{self.roles[mrole]} is {LABELS[y]}")
+                        if bind[mrole] != y:
+                            continue
+                        if kn[mrole] == NONE:
+                            order.append(mrole)
+                        kn[mrole], hd[mrole] = mst, age
+                        ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
+                        if -1 not in bind:
+                            requesting, aux = False, 0
+                            ev.append("every role filled: committed")
+                        continue
+                    if bind[mrole] >= 0 and bind[mrole] != y:
+                        continue
+                    if mrole == 0:
+                        mine = mroles[role]
+                        if mine >= 0 and mine != x:
+                            ev.append(
+                                f"superseded: {self.roles[role]} is {LABELS[mine]}, back to idle"
+                            )
+                            st, role = self.IDLE, -1
+                            kn, hd, bind, order = [NONE] * R, [0] * R, [-1] * R, []
+                            rep, aux, pend, cool, to = 0, 0, None, 0, -1
+                            flags |= F_QUIT
+                            continue
+                        if -1 in bind:
+                            for i, r in enumerate(mroles):
+                                if r >= 0 and bind[i] < 0:
+                                    bind[i] = r
+                    if bind[mrole] < 0:
+                        bind[mrole] = y
+                    if kn[mrole] == NONE:
+                        order.append(mrole)
+                    kn[mrole], hd[mrole] = mst, age
+                    ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
+                    if self.behind(mst, st):
+                        rep = 0
+                elif x != 0:  # idle: only the initiator's requests matter
+                    if mrole != 0:
+                        continue
+                    if mst == self.REQ:
+                        pend, aux = mroles, age
+                        ev.append(f"heard request{late}")
+                    elif pend is not None:
+                        pend, aux = None, 0
+                        ev.append("request withdrawn")
+        if st == self.IDLE:
+            return self._setup(x, ev, aux, pend, cool, flags, log)
+        if requesting:
+            if aux >= T.expire:
+                ev.append("request expired")
+                return _one(log, ev, self.left_loc(self.Q_NONE, 0), -1, -1, flags | F_QUIT)
+            new = (st, role, tuple(kn), tuple(hd), sent, rep, aux, tuple(bind), tuple(order), to)
+            if sent >= T.repeat:
+                ev.append("keep-alive")
+                m = self.msg(st, 0, tuple(bind))
+                return _one(log, ev, (*new[:4], 0, *new[5:], None, 0), m, to, flags | F_SEND)
+            return _one(log, ev, (*new, None, 0), -1, -1, flags)
+        return self._committed(x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log)
+
+    def _setup(self, x, ev, aux, pend, cool, flags, log) -> tuple:
+        """Step 2 of protocol.md for an idle robot: request (robot 0), accept (others)."""
+        T, R, NONE = self.timers, self.R, self.NONE
+        idle = self.idle_loc(x)
+        if x == 0:
+            opts = []
+            for rx in self.reactions(("idle", 0)):
+                if rx.kind != R_REQUEST:
+                    _key_log(log, ("idle", 0))
+                    opts.append((idle, -1, -1, flags, rx))
+                    if log is not None:
+                        log.append(list(ev))
+                    continue
+                rule = next(s for s in self._req_rules if s.id == rx.rules[0])
+                bind = (0, *([-1] * (R - 1)))
+                m = self.msg(self.REQ, 0, bind)
+                # a `to` heuristic may name any team mate: the request goes to it alone
+                for to in range(1, R) if rule.to is not None else (-1,):
+                    _key_log(log, ("idle", 0))
+                    new = (self.REQ, 0, (NONE,) * R, (0,) * R, 0, 0, 0, bind, (), to, None, 0)
+                    opts.append((new, m, to, flags | F_SEND, rx))
+                    if log is not None:
+                        e = [*ev, f"request [{rx.rules[0]}]"]
+                        log.append(e if to < 0 else [*e, f"addressed to {LABELS[to]}"])
+            return tuple(opts)
+        if pend is not None and aux > T.request:
+            pend, aux = None, 0
+            ev.append("request forgotten")
+        here = (*idle[:6], aux if pend is not None else 0, *idle[7:10], pend, cool)
+        cand = next((i for i in range(1, R) if pend is not None and pend[i] < 0), -1)
+        if cand < 0 or cool < T.min_gap:
+            return _one(log, ev, here, -1, -1, flags)
+        opts = []
+        for rx in self.reactions(("idle", cand)):
+            e = list(ev)
+            _key_log(log, ("idle", cand))
+            if rx.kind == R_ACCEPT:
+                e.append(f"accept {self.roles[cand]} [{rx.rules[0]}]")
+                bind = list(pend)  # type: ignore[arg-type]
+                bind[cand] = x
+                kn = [NONE] * R
+                kn[0] = self.REQ
+                hd = [0] * R
+                hd[0] = aux
+                new = (
+                    self.ACC,
+                    cand,
+                    tuple(kn),
+                    tuple(hd),
+                    0,
+                    0,
+                    0,
+                    tuple(bind),
+                    (0,),
+                    -1,
+                    None,
+                    0,
+                )
+                opts.append((new, self.msg(self.ACC, cand, None), -1, flags | F_SEND, rx))
+            else:
+                opts.append((here, -1, -1, flags, rx))
+            if log is not None:
+                log.append(e)
+        return tuple(opts)
+
+    def _committed(self, x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log) -> tuple:
+        """Step 3 of protocol.md: end, lost contact, follow, resend, switch, keep-alive."""
+        T, END = self.timers, self.END
+        partners = [i for i in range(self.R) if i != role]
+        tbind = tuple(bind)
+
+        def out(state: int) -> int:
+            return self.msg(state, role, tbind if role == 0 else None)
+
+        def loc_of(s: int, snt: int, rp: int) -> tuple:
+            if rp and self.reduce and not any(self.behind(kn[i], s) for i in order):
+                # nobody behind: the counter is reset before it is read again (a
+                # message showing a partner behind resets it, so does a state change)
+                rp = 0
+            return (s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0)
+
+        if st in END and all(kn[i] in END for i in partners):
+            tb = self.tiebreak
+            if tb < 0 or all(kn[i] == st for i in partners):
+                q = self.Q_DONE if st == self.DONE else self.Q_FAILED
+                ev.append("quit: all ended")
+                return _one(log, ev, self.left_loc(q, role), -1, -1, flags | F_QUIT)
+            if st != tb:
+                ev.append(f"tiebreak -> {self.names[tb]}")
+                return _one(log, ev, loc_of(tb, 0, 0), out(tb), -1, flags | F_SEND)
+        stale = 0
+        for i in partners:
+            if hd[i] > T.timeout:
+                stale |= 1 << i
+        if stale:
+            who = ", ".join(self.roles[i] for i in partners if stale >> i & 1)
+            if st in END:
+                q = self.Q_DONE if st == self.DONE else self.Q_FAILED
+                ev.append(f"quit: lost contact with {who} (in end state)")
+                return _one(log, ev, self.left_loc(q, role), -1, -1, flags | F_QUIT)
+            ev.append(f"lost contact with {who} -> failed (sent once), quit")
+            fl = flags | F_QUIT | F_LOST | F_SEND | stale << STALE_SHIFT
+            return _one(log, ev, self.left_loc(self.Q_FAILED, role), out(self.FAILED), -1, fl)
+        best, behind_any, rank = -1, False, self.rank
+        for i in order:
+            k = kn[i]
+            if self.ahead(k, st):
+                if best < 0 or rank[k] > rank[best]:
+                    best = k
+            elif self.behind(k, st):
+                behind_any = True
+        send, prev = False, -1
+        if best >= 0:
+            ev.append(f"follow -> {self.names[best]}")
+            prev, st, rep, send = st, best, 0, True
+        elif behind_any and rep < T.repeat_max:
+            rep += 1
+            send = True
+            ev.append(f"resend ({rep}/{T.repeat_max})")
+        if st in END:
+            if not send and sent >= T.repeat:
+                send = True
+                ev.append("keep-alive")
+            if send:
+                return _one(log, ev, loc_of(st, 0, rep), out(st), -1, flags | F_SEND)
+            return _one(log, ev, loc_of(st, sent, rep), -1, -1, flags)
+        key = self._key(role, st, tuple(kn), prev)
+        opts = []
+        for rx in self.reactions(key):
+            e = list(ev)
+            _key_log(log, key)
+            fl = flags
+            if rx.kind == R_SWITCH:
+                e.append(f"switch -> {self.names[rx.target]} [{rx.rules[0]}]")
+                opts.append((loc_of(rx.target, 0, 0), out(rx.target), -1, fl | F_SEND, rx))
+            else:
+                if rx.kind == R_CONFLICT:
+                    e.append("conflict: " + ", ".join(rx.rules))
+                    fl |= F_CONFLICT
+                s2 = send
+                if not s2 and sent >= T.repeat:
+                    s2 = True
+                    e.append("keep-alive")
+                if s2:
+                    opts.append((loc_of(st, 0, rep), out(st), -1, fl | F_SEND, rx))
+                else:
+                    opts.append((loc_of(st, sent, rep), -1, -1, fl, rx))
+            if log is not None:
+                log.append(e)
+        return tuple(opts)
+
+    # ----------------------------------------------------------------- properties
+
+    def partner_of(self, y: tuple, x: int, xrole: int) -> bool:
+        """Robot ``y`` (local state) takes robot ``x`` in role ``xrole`` as a partner:
+        another role, and y binds that role to x or to nobody yet."""
+        return xrole >= 0 and xrole != y[1] and y[7][xrole] in (-1, x)
+
+    def disagree(self, locs: tuple, crashed: int) -> bool:
+        """Two robots that did not crash left in different end states."""
+        ends = {loc[0] for x, loc in enumerate(locs) if crashed != x + 1}
+        return self.Q_DONE in ends and self.Q_FAILED in ends
+
+    def phantom(self, locs: tuple) -> int:
+        """1 + a robot running a Loop state while another robot never committed (idle,
+        left with no outcome, or the initiator still requesting); or 0."""
+        for x, loc in enumerate(locs):
+            if loc[0] in self.LOOP:
+                for y, other in enumerate(locs):
+                    if y != x and (other[0] in (self.IDLE, self.Q_NONE) or self.requesting(other)):
+                        return x + 1
+        return 0
+
+    def _ended(self, loc: tuple) -> tuple[int, bool]:
+        """(end state, left) of a robot that ended or sits in an end state; (-1, _) else."""
+        st = loc[0]
+        if st == self.Q_DONE:
+            return self.DONE, True
+        if st == self.Q_FAILED:
+            return self.FAILED, True
+        return (st, False) if st in self.END else (-1, False)
+
+    def _will_resend(self, loc: tuple) -> bool:
+        return loc[5] < self.timers.repeat_max and any(
+            self.behind(loc[2][i], loc[0]) for i in loc[8]
+        )
+
+    def inform_gap(self, locs: tuple, chans: tuple, crashed: int) -> tuple[int, int] | None:
+        """``(x, y)``: robot y still works in the commitment while its partner x ended,
+        and the news of no ended partner can reach y any more: y knows none of their end
+        states, none is on the air to y, and none of them will resend it. For two robots
+        this is "x's end switch and its resend burst were lost". A partner counts for y
+        if y takes it as the robot of its role and, y being an acceptor, y heard it (an
+        acceptor that joined after a robot left is not owed its end state)."""
+        for y, ys in enumerate(locs):
+            if crashed == y + 1 or ys[0] >= self.N or ys[0] in self.END:
+                continue
+            first = -1
+            for x, xs in enumerate(locs):
+                if x == y or crashed == x + 1:
+                    continue
+                e, left = self._ended(xs)
+                xrole = xs[1]
+                if e < 0 or not self.partner_of(ys, x, xrole):
+                    continue
+                if ys[1] != 0 and ys[2][xrole] == self.NONE:
+                    continue
+                ch = chans[self.outgoing[x][y]]
+                if ys[2][xrole] == e or ch[0] >= 0 or ch[1] >= 0:
+                    first = -2  # informed, or about to be
+                    break
+                if not left and self._will_resend(xs):
+                    first = -2
+                    break
+                if first == -1:
+                    first = x
+            if first >= 0:
+                return first, y
+        return None
+
+    def spurious(self, before: tuple, crashed0: int, x: int, stale: int) -> int:
+        """1 + a robot still committed (before the tick) that robot ``x`` gave up on:
+        it holds one of the ``stale`` roles, x takes it as the robot of that role and x
+        had heard it (a role nobody filled in time is the timeout doing its job); or 0."""
+        xs = before[x]
+        for y, ys in enumerate(before):
+            if y == x or crashed0 == y + 1 or ys[0] >= self.N:
+                continue
+            r = ys[1]
+            if r >= 0 and stale >> r & 1 and xs[7][r] in (-1, y) and xs[2][r] != self.NONE:
+                return y + 1
+        return 0
+
+    def out(self, locs: tuple, crashed: int) -> bool:
+        """Every robot is outside the commitment (idle, left or crashed)."""
+        return all(loc[0] >= self.N or crashed == x + 1 for x, loc in enumerate(locs))
+
+
+def _one(log: list | None, ev: list, loc: tuple, m: int, to: int, flags: int) -> tuple:
+    if log is not None:
+        log.append(ev)
+    return ((loc, m, to, flags, None),)
+
+
+def _key_log(log: list | None, key: tuple) -> None:
+    if log is not None:
+        log.append(("decision", key))
+
+
+def _split_log(log: list, n: int) -> list[list[Any]]:
+    """The entries of one option each: an optional decision key, then its events."""
+    per: list[list[Any]] = []
+    cur: list[Any] = []
+    for e in log:
+        cur.append(e)
+        if not isinstance(e, tuple):
+            per.append(cur)
+            cur = []
+    assert len(per) == n, (len(per), n)
+    return per
