@@ -1,0 +1,267 @@
+"""Conformance for three roles: the real runtime, on randomized seeds with fault
+injection, takes only transitions that are edges of the N-robot model (:mod:`.team`).
+
+As :mod:`test_v_conformance` does for two robots: a scripted world whose sensed values
+flip at random every tick and whose primitives end at random times with random results,
+a one-tick radio that loses (any number of), duplicates and holds back messages, and
+sometimes a crash. After every tick the three robots' relational layers and the radio's
+in-flight sync messages are mapped to a joint state of the model (roles taken, role
+bindings, known states in the order heard, pending requests, the superseded robot's
+wait); each observed step must be one of the model's successors. One instance is
+compared (until the initiator starts a second one). Each run has a tick cap.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from v_helpers import commitment_of
+
+from relbeh_dsl.compiler import compile_file
+from relbeh_dsl.verify import CheckOptions
+from relbeh_dsl.verify.team import TeamModel
+from relbeh_dsl.verify.team_explore import TeamStepper
+from runtime.commitment import SyncMsg
+from runtime.engine import RobotSpec, Simulation
+from runtime.radio import RadioConfig
+from runtime.scripted import Plan, ScriptedWorld
+from runtime.world import Status
+
+HERE = Path(__file__).resolve().parent
+DT = 0.1
+TICKS = 60  # the tick cap of one run
+IDS = ("L", "x", "y")
+KEYS = ("ball.controlled", "ball.visible", "self.on_own_half", "ball.kicked")
+
+
+def _world(rng: np.random.Generator) -> ScriptedWorld:
+    def script(w: ScriptedWorld, t: float) -> None:
+        for r in w.robot_ids:
+            for k in KEYS:
+                w.set(r, k, bool(rng.random() < 0.5))
+            if r != "L":  # only the model's initiator (robot A) may request
+                w.set(r, "ball.controlled", False)
+
+    plans = {
+        name: Plan(
+            float(rng.integers(1, 8)) * DT, Status.SUCCESS if rng.random() < 0.6 else Status.FAILURE
+        )
+        for name in ("standBy", "intercept")
+    }
+    w = ScriptedWorld(
+        {"L": "defender", "x": "attacker", "y": "attacker"}, plans=plans, script=script
+    )
+    script(w, 0.0)
+    return w
+
+
+class TeamObserver:
+    """Maps the runtime after a tick to a joint state of the N-robot model."""
+
+    def __init__(self, model: TeamModel, sim: Simulation) -> None:
+        self.m, self.sim = model, sim
+        self.idx = {r: i for i, r in enumerate(IDS)}
+        self.left: list[tuple | None] = [None] * len(IDS)
+        self.instance: str | None = None
+        self.alone = [0] * len(IDS)
+        self.crashed = 0  # 1 + the robot the test crashed
+        self.frozen: tuple | None = None
+        self.sent: dict[str, SyncMsg] = {}
+        send = sim.radio.send
+
+        def recording_send(sender, to, payload, nbytes):  # what each robot put on the air
+            if type(payload) is SyncMsg:
+                self.sent[sender] = payload
+            send(sender, to, payload, nbytes)
+
+        sim.radio.send = recording_send
+
+    def _robot_ids(self, roles) -> tuple[int, ...]:
+        return tuple(self.idx[r] if r is not None else -1 for r in roles)
+
+    def msg(self, p: SyncMsg) -> int:
+        m = self.m
+        role = m.role_index[p.sender_role]
+        roles = self._robot_ids(p.roles) if role == 0 else None
+        return m.msg(m.index[p.state], role, roles)
+
+    def robot(self, x: int, now: float) -> tuple:
+        m, T = self.m, self.m.timers
+        if self.left[x] is not None:
+            return self.left[x]
+        rel, ctx = self.sim.relational(IDS[x]), self.sim.ctx(IDS[x])
+        if self.crashed == x + 1:
+            return self.frozen  # type: ignore[return-value]
+        age = lambda t: round((now - t) / DT)  # noqa: E731
+        if rel.cur is None:
+            loc = list(m.idle_loc(x))
+            if x != 0:
+                loc[11] = (
+                    min(age(rel.last_end_at), T.min_gap) if rel.last_end_at > -1e17 else T.min_gap
+                )
+                if rel.pending:
+                    (p,) = rel.pending.values()
+                    if age(p.msg.stamp) <= T.request:
+                        loc[6], loc[10] = age(p.msg.stamp), self._robot_ids(p.msg.roles)
+            return tuple(loc)
+        role = m.role_index[ctx.role]
+        kn = [m.NONE] * m.R
+        hd = [0] * m.R
+        for r, st in ctx.known.items():
+            kn[m.role_index[r]] = m.index[st]
+        for r, t in rel.heard.items():
+            hd[m.role_index[r]] = min(age(t), m.heard_cap)
+        order = tuple(m.role_index[r] for r in ctx.known)
+        bind = self._robot_ids(rel.roles)
+        sent = min(age(rel.last_sent_at), T.repeat)
+        if rel.requesting:
+            aux = min(age(rel.started_at), m.heard_cap)
+            to = self.idx[rel.request_to] if rel.request_to is not None else -1
+            return (
+                m.REQ,
+                0,
+                tuple(kn),
+                tuple(hd),
+                sent,
+                rel.repeat_count,
+                aux,
+                bind,
+                order,
+                to,
+                None,
+                0,
+            )
+        st = m.index[ctx.state]
+        rep = rel.repeat_count
+        if rep and not any(m.behind(kn[i], st) for i in order):
+            rep = 0  # the model's canonical counter (nobody behind)
+        return (st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0)
+
+    def channels(self, locs: tuple, now: float) -> tuple:
+        """Per channel (sender, receiver) of the model: the sync message sent this tick
+        that was meant for the receiver (the model draws its fate on delivery), and one
+        sent last tick that is held back and not a stale copy; empty into a robot that
+        left or crashed."""
+        m, out = self.m, []
+        for y, x in m.channels:
+            if locs[x][0] > m.N or self.crashed == x + 1:
+                out.append((-1, -1, 0))
+                continue
+            p = self.sent.get(IDS[y])
+            inflight = self.msg(p) if p is not None and (p.to is None or p.to == IDS[x]) else -1
+            seen = self.sim.relational(IDS[x]).last_seq.get(IDS[y], -1)
+            late = -1
+            for _, _, payload, _ in self.sim.radio._inbox[IDS[x]]:  # introspection: on the air
+                if (
+                    type(payload) is SyncMsg
+                    and payload.sender == IDS[y]
+                    and abs(payload.stamp - (now - DT)) < 1e-6
+                    and payload.seq > seen
+                ):
+                    late = self.msg(payload)
+            out.append((inflight, late, 0))
+        return tuple(out)
+
+    def after(self, rec) -> tuple | None:
+        """The joint state after tick ``rec``, or None once the instance is over."""
+        m, now = self.m, rec.t
+        for x, row in enumerate(rec.robots):
+            if row.instance is not None:
+                if self.instance is None:
+                    self.instance = row.instance
+                elif row.instance != self.instance:
+                    return None  # a second instance: outside the one-instance model
+            for e in row.ended:
+                if e.instance != self.instance or self.left[x] is not None:
+                    continue
+                if e.reason == "superseded":
+                    continue  # back to idle, may accept again
+                q = {"done": m.Q_DONE, "failed": m.Q_FAILED}.get(e.outcome, m.Q_NONE)
+                self.left[x] = m.left_loc(q, m.role_index[e.role])
+        locs = tuple(self.robot(x, now) for x in range(m.R))
+        gone = [loc[0] > m.N or self.crashed == x + 1 for x, loc in enumerate(locs)]
+        for x, loc in enumerate(locs):
+            live = loc[0] < m.N and self.crashed != x + 1
+            others = any(g for y, g in enumerate(gone) if y != x)
+            self.alone[x] = min(self.alone[x] + 1, m.solitude_bound + 1) if live and others else 0
+        out = (locs, self.channels(locs, now), self.crashed, tuple(self.alone))
+        self.sent.clear()
+        return out
+
+
+def _run(c, vocabulary, stepper, seed: int, loss: float, delay: bool, crash: bool):
+    model = stepper.graph.model
+    rng = np.random.default_rng(seed)
+    crash_rng = np.random.default_rng(20_000 + seed)
+    specs = [RobotSpec(r, "blue", "", (c,), None, vocabulary) for r in IDS]
+    sim = Simulation(
+        _world(rng),
+        specs,
+        RadioConfig(
+            latency=(DT, DT),
+            loss=loss,
+            duplicate=0.2,
+            reorder=0.3 if delay else 0.0,
+            reorder_delay=(DT, DT),
+        ),
+        seed=seed,
+        decision_period=DT,
+    )
+    obs = TeamObserver(model, sim)
+    s = model.initial()
+    bad, steps, roles_seen = [], 0, set()
+    for _ in range(TICKS):
+        if crash and not obs.crashed and crash_rng.random() < 0.06:
+            cands = [x for x in range(model.R) if s[0][x][0] < model.N]
+            if cands:
+                x = cands[int(crash_rng.integers(len(cands)))]
+                sim.radio._down[IDS[x]] = True  # introspection: the radio's crash switch
+                obs.crashed = x + 1
+                obs.frozen = model.frozen_loc(s[0][x])
+        ns = obs.after(sim.step())
+        if ns is None:
+            break
+        if ns not in stepper.successors(s):
+            bad.append(f"seed {seed} t={sim.now:.1f}: {_show(model, s)}\n  -> {_show(model, ns)}")
+            break
+        roles_seen |= {loc[1] for loc in ns[0] if loc[0] < model.N}
+        s, steps = ns, steps + 1
+    return steps, bad, roles_seen, any(loc[0] in (model.Q_DONE, model.Q_FAILED) for loc in s[0])
+
+
+def _show(m: TeamModel, s: tuple) -> str:
+    locs, chans, cr, al = s
+    rob = "; ".join(f"{m.label(x)}={m.state_name(loc[0])}/{loc}" for x, loc in enumerate(locs))
+    return f"{rob} ch={chans} crashed={cr} alone={al}"
+
+
+FIXTURES = {
+    "trio_tiebreak": HERE / "trio" / "trio_tiebreak.rb",
+    "trio_hesitant": HERE / "trio" / "trio_hesitant.rb",
+}
+
+
+@pytest.mark.parametrize(
+    "delay,crash",
+    [(False, False), (True, False), (False, True)],
+    ids=["latency1", "delayed", "crash"],
+)
+@pytest.mark.parametrize("name", sorted(FIXTURES))
+def test_three_robot_runtime_transitions_are_edges_of_the_model(name, delay, crash):
+    path = FIXTURES[name]
+    c = commitment_of(path)
+    vocabulary = compile_file(path).module.vocabulary
+    stepper = TeamStepper(TeamModel(c, CheckOptions(loss=None, reorder=delay, crash=crash)))
+    total, problems, roles, ended = 0, [], set(), 0
+    for seed in range(16):
+        steps, bad, seen, did_end = _run(
+            c, vocabulary, stepper, seed, 0.25 if seed % 2 else 0.0, delay, crash
+        )
+        total += steps
+        problems += bad
+        roles |= seen
+        ended += did_end
+    assert not problems, problems[:2]
+    assert total > 250 and roles == {0, 1, 2} and ended >= 3  # the protocol was exercised
