@@ -64,11 +64,16 @@ def to_promela(
     """The Promela text of ``commitment``'s joint model under ``options``
     (or ``CheckOptions(loss=loss)`` when only ``loss`` is given).
 
-    Raises :class:`relbeh_dsl.verify.ModelError` for commitments the model does not
-    cover (not two roles).
+    Two roles: the two-robot model below; more: the N-robot model
+    (:mod:`relbeh_dsl.export.promela_team`). Raises
+    :class:`relbeh_dsl.verify.ModelError` for commitments the model does not cover.
     """
     if options is None:
         options = CheckOptions(loss=loss if loss is not None else 0)
+    if len(commitment.roles) != 2:
+        from relbeh_dsl.export.promela_team import to_promela_team
+
+        return to_promela_team(commitment, options)
     m = JointModel(commitment, options)
     o = m.options
     T = m.timers

@@ -1,0 +1,835 @@
+"""The N-robot joint model (:mod:`relbeh_dsl.verify.team`) in Promela, for SPIN.
+
+A second transcription of the model, written independently of the Python step: one
+process, one ``atomic`` block per joint tick (crash choice, channel fates, delivery,
+the initiator's arrival order, each robot's protocol step up to its world choice, the
+world choices, the rest of the step and the properties), so SPIN's breadth-first search
+counts ticks as the checker does and stores exactly the checker's joint states: every
+field the checker keeps canonical (idle, left and crashed robots, the repeat counter
+when nobody is behind, the channels into a robot that left) is made canonical here too.
+What the two share is only the static analysis of the rule conditions (which reactions
+the free world can choose at each decision, and where a reaction is missing).
+
+Encodings: role and robot fields hold index + 1 (0: none); a message is ``state + S *
+(sender role + R * roles)``, where ``roles`` (the initiator's messages only) holds the
+robot + 1 of each non-initiator role in base R + 1; a channel slot holds message + 1.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from relbeh_dsl import ir
+from relbeh_dsl.verify.model import (
+    R_ACCEPT,
+    R_CONFLICT,
+    R_NONE,
+    R_REQUEST,
+    R_SWITCH,
+    CheckOptions,
+    ModelError,
+)
+from relbeh_dsl.verify.team import TeamModel
+
+#: Properties encoded as assertions (trap and reachability are graph properties).
+ASSERTED = ("completeness", "solitude", "agreement", "inform", "phantom", "spurious")
+
+
+def to_promela_team(commitment: ir.Commitment, options: CheckOptions) -> str:
+    """The Promela text of ``commitment``'s N-robot joint model under ``options``."""
+    return _Gen(TeamModel(commitment, options)).text()
+
+
+class _Gen:
+    def __init__(self, m: TeamModel) -> None:
+        self.m = m
+        self.R, self.S = m.R, m.N
+        self.C = len(m.channels)
+        T = m.timers
+        big = max(m.heard_cap, T.repeat, m.solitude_bound + 1, T.min_gap)
+        if big > 32000:
+            raise ModelError("timers too long for the Promela model's counters; raise --tick")
+        self.counter = "byte" if big < 250 else "short"
+        self.base = self.R + 1
+        nmsg = self.S * self.R * self.base ** (self.R - 1)
+        self.msgtype = "byte" if nmsg + 1 < 255 else "short"
+        self.lines: list[str] = []
+
+    # ------------------------------------------------------------------ helpers
+
+    def w(self, s: str = "") -> None:
+        self.lines.append(s)
+
+    def k(self, x: int, i: int) -> int:
+        return x * self.R + i
+
+    def chan(self, y: int, x: int) -> int:
+        return self.m.channels.index((y, x))
+
+    def vec_expr(self) -> str:
+        """The initiator's roles field of its messages, from its bindings."""
+        terms = [f"bd[{self.k(0, i)}] * {self.base ** (i - 1)}" for i in range(1, self.R)]
+        return "(" + " + ".join(terms) + ")" if terms else "0"
+
+    def msg_of(self, x: int, state: str) -> str:
+        """Message + 1 sent by robot x in ``state`` (an expression)."""
+        S, R = self.S, self.R
+        if x == 0:
+            return f"(({state}) + {S} * (rl[0] - 1 + {R} * {self.vec_expr()}) + 1)"
+        return (
+            f"(({state}) + {S} * (rl[{x}] - 1 + {R} * (rl[{x}] == 1 -> {self.vec_expr()} : 0)) + 1)"
+        )
+
+    def digit(self, vec: str, i: int) -> str:
+        return f"(({vec} / {self.base ** (i - 1)}) % {self.base})"
+
+    def partners(self, x: int, cond: str) -> str:
+        """OR over the partner roles i of robot x (i + 1 != rl[x]) of ``cond`` (with {i})."""
+        parts = [
+            f"(rl[{x}] != {i + 1} && {cond.format(i=i, k=self.k(x, i))})" for i in range(self.R)
+        ]
+        return "(" + " || ".join(parts) + ")"
+
+    def all_partners(self, x: int, cond: str) -> str:
+        parts = [
+            f"(rl[{x}] == {i + 1} || {cond.format(i=i, k=self.k(x, i))})" for i in range(self.R)
+        ]
+        return "(" + " && ".join(parts) + ")"
+
+    # ------------------------------------------------------------------ text
+
+    def text(self) -> str:
+        m, R, S, C = self.m, self.R, self.S, self.C
+        T, o = m.timers, m.options
+        w = self.w
+        c = m.commitment
+        w(f"/* relbeh joint model of commitment '{c.name}', {R} robots (A = {m.roles[0]}, the")
+        w(
+            f"   initiator); loss <= {o.loss if o.loss is not None else 'any'} consecutive per channel, "
+            f"delay={int(o.delay)}, crash={int(o.crash)}, tick={o.tick}s"
+        )
+        w(
+            "   states: "
+            + ", ".join(f"{i}={n}" for i, n in enumerate(m.names))
+            + f", {m.IDLE}=idle, {m.Q_DONE}=left(done), {m.Q_FAILED}=left(failed), {m.Q_NONE}=left(none)"
+        )
+        w("   roles: " + ", ".join(f"{i + 1}={r}" for i, r in enumerate(m.roles)))
+        w(
+            "   channels: "
+            + ", ".join(f"{i}={m.label(y)}->{m.label(x)}" for i, (y, x) in enumerate(m.channels))
+            + " */"
+        )
+        w("#ifndef ONLY")
+        for p in ASSERTED:
+            w(f"#define CHK_{p} 1")
+        w("#endif")
+        consts = {
+            "S": S,
+            "NONE": m.NONE,
+            "IDLE": m.IDLE,
+            "QD": m.Q_DONE,
+            "QF": m.Q_FAILED,
+            "QN": m.Q_NONE,
+            "REQ": m.REQ,
+            "ACC": m.ACC,
+            "DONE": m.DONE,
+            "FAILED": m.FAILED,
+            "TB": m.tiebreak if m.tiebreak >= 0 else 255,
+            "TREP": T.repeat,
+            "TTO": T.timeout,
+            "TREQ": T.request,
+            "TEXP": T.expire,
+            "TGAP": T.min_gap,
+            "RMAX": T.repeat_max,
+            "HCAP": m.heard_cap,
+            "BOUND": m.solitude_bound,
+            "ACAP": m.solitude_bound + 1,
+            "LOSS": o.loss if o.loss is not None else 0,
+            "UNBOUNDED": int(o.loss is None),
+            "DELAY": int(o.delay),
+            "CRASH": int(o.crash),
+            "LOOPMASK": sum(1 << s for s in m.LOOP),
+        }
+        for k, v in consts.items():
+            w(f"#define {k} {v}")
+        w(f"#define REACH(s) {_table('s', dict(enumerate(m.reach)))}")
+        w(f"#define RANK(s) {_table('s', dict(enumerate(m.rank)))}")
+        w("#define AHEAD(k, s) ((k) < S && ((REACH(s) >> (k)) & 1))")
+        w("#define BEHIND(k, s) ((k) < S && ((REACH(k) >> (s)) & 1))")
+        w("#define ISEND(s) ((s) == DONE || (s) == FAILED)")
+        w("#define ISLOOP(s) ((s) < S && ((LOOPMASK >> (s)) & 1))")
+        cnt, mt = self.counter, self.msgtype
+        w("")
+        w(f"byte st[{R}] = IDLE, kn[{R * R}] = NONE;")
+        w(f"byte rl[{R}], rp[{R}], bd[{R * R}], ko[{R * R}], to[{R}], pf[{R}], pv[{R * R}];")
+        w(f"{cnt} hd[{R * R}], sn[{R}], ax[{R}], cl[{R}] = TGAP;")
+        w(f"{mt} cin[{C}], clate[{C}];")
+        w(f"byte clost[{C}], crashed; {cnt} alone[{R}];")
+        w("/* per-tick temporaries, all zero between ticks */")
+        w(
+            f"byte cr, f[{C}], da[{2 * C}], rq[{R}], lv[{R}], d[{R}], w[{R}], ot[{R}], fl[{R}], sd[{R}], pvv[{R}], dc[{R}], stl[{R}], po, pcr;"
+        )
+        w(
+            f"byte pst[{R}], prl[{R}], pkn[{R * R}], pbd[{R * R}], mst, mrl, mine, best, bany, stale, i0;"
+        )
+        w(f"{mt} dm[{2 * C}], o[{R}], mv;")
+        w("")
+        w(f"#define MISSING(x) {self.missing_expr()}")
+        w("")
+        w("active proctype joint() {")
+        w("  do")
+        w("  :: atomic {")
+        self.crash_choice()
+        self.fate_choices()
+        w("    d_step {")
+        self.save_pre()
+        self.delivery()
+        w("    };")
+        self.order_choice()
+        for x in range(R):
+            self.pre(x)
+        for x in range(R):
+            self.world(x)
+        for x in range(R):
+            w("    d_step {")
+            self.post(x)
+            w("      skip")
+            w("    };")
+        w("    d_step {")
+        self.channels_out()
+        self.alone()
+        w('      printf("TICK\\n");')
+        self.asserts()
+        self.reset()
+        w("    }")
+        w("  }")
+        w("  od")
+        w("}")
+        return "\n".join(self.lines) + "\n"
+
+    # ------------------------------------------------------------------ choices
+
+    def crash_choice(self) -> None:
+        w = self.w
+        w("    if")
+        w("    :: cr = 0")
+        for x in range(self.R):
+            w(f"    :: (CRASH && crashed == 0 && st[{x}] < S) -> cr = {x + 1}")
+        w("    fi;")
+
+    def gone(self, x: int, crash: str = "crashed") -> str:
+        return f"(st[{x}] > S || {crash} == {x + 1})"
+
+    def fate_choices(self) -> None:
+        w = self.w
+        for c, (_y, x) in enumerate(self.m.channels):
+            live = f"!(st[{x}] > S || cr == {x + 1} || crashed == {x + 1}) && cin[{c}] != 0"
+            w("    if")
+            w(f"    :: f[{c}] = 0")
+            w(f"    :: ({live} && (UNBOUNDED || clost[{c}] < LOSS)) -> f[{c}] = 1")
+            w(f"    :: ({live} && DELAY) -> f[{c}] = 2")
+            w(f"    :: ({live} && clate[{c}] != 0) -> f[{c}] = 3")
+            w("    fi;")
+
+    def save_pre(self) -> None:
+        w = self.w
+        w("      pcr = crashed;")
+        w("      if :: (cr != 0) -> crashed = cr :: else -> skip fi;")
+        for x in range(self.R):
+            w(f"      pst[{x}] = st[{x}]; prl[{x}] = rl[{x}];")
+            for i in range(self.R):
+                k = self.k(x, i)
+                w(f"      pkn[{k}] = kn[{k}]; pbd[{k}] = bd[{k}];")
+
+    def delivery(self) -> None:
+        w = self.w
+        for c, (_y, x) in enumerate(self.m.channels):
+            a, b = 2 * c, 2 * c + 1
+            w("      if")
+            w(f"      :: {self.gone(x)} -> cin[{c}] = 0; clate[{c}] = 0; clost[{c}] = 0")
+            w("      :: else ->")
+            w("        if")
+            w(f"        :: (cin[{c}] == 0) ->")
+            w(
+                f"           if :: (clate[{c}] != 0) -> dm[{a}] = clate[{c}]; da[{a}] = 2; clost[{c}] = 0 :: else -> skip fi;"
+            )
+            w(f"           clate[{c}] = 0")
+            w(f"        :: (cin[{c}] != 0 && f[{c}] == 0) ->")
+            w(
+                f"           if :: (clate[{c}] != 0) -> dm[{a}] = clate[{c}]; da[{a}] = 2; dm[{b}] = cin[{c}]; da[{b}] = 1"
+            )
+            w(f"              :: else -> dm[{a}] = cin[{c}]; da[{a}] = 1 fi;")
+            w(f"           clate[{c}] = 0; clost[{c}] = 0")
+            w(
+                f"        :: (cin[{c}] != 0 && f[{c}] == 3) -> dm[{a}] = cin[{c}]; da[{a}] = 1; clate[{c}] = 0; clost[{c}] = 0"
+            )
+            w(f"        :: (cin[{c}] != 0 && f[{c}] == 1) ->")
+            w(
+                f"           if :: (clate[{c}] != 0) -> dm[{a}] = clate[{c}]; da[{a}] = 2; clost[{c}] = (UNBOUNDED -> 0 : 1)"
+            )
+            w(f"              :: else -> clost[{c}] = (UNBOUNDED -> 0 : clost[{c}] + 1) fi;")
+            w(f"           clate[{c}] = 0")
+            w(f"        :: (cin[{c}] != 0 && f[{c}] == 2) ->")
+            w(
+                f"           if :: (clate[{c}] != 0) -> dm[{a}] = clate[{c}]; da[{a}] = 2; clost[{c}] = 0 :: else -> skip fi;"
+            )
+            w(f"           clate[{c}] = cin[{c}]")
+            w("        fi;")
+            w(f"        cin[{c}] = 0")
+            w("      fi;")
+        for x in range(self.R):
+            unbound = " || ".join(f"bd[{self.k(x, i)}] == 0" for i in range(1, self.R)) or "0"
+            cond = f"st[{x}] == REQ && rl[{x}] == 1 && ({unbound})" if x == 0 else "0"
+            w(f"      rq[{x}] = ({cond} -> 1 : 0);")
+
+    def order_choice(self) -> None:
+        """The initiator, still requesting, may hear its senders in any order."""
+        senders = [y for y in range(1, self.R)]
+        perms = list(itertools.permutations(senders))
+        if len(perms) < 2:
+            return
+        heard = [f"(dm[{2 * self.chan(y, 0)}] != 0)" for y in senders]
+        two = " + ".join(heard)
+        w = self.w
+        w("    if")
+        w("    :: po = 0")
+        for n in range(1, len(perms)):
+            w(f"    :: (rq[0] && ({two}) >= 2) -> po = {n}")
+        w("    fi;")
+
+    # ------------------------------------------------------------------ robot step
+
+    def pre(self, x: int) -> None:
+        """Aging, delivery and the decided part of robot x's tick; sets d[x] (1:
+        switch decision, 2: request decision, 3: accept decision) or finishes. A few
+        d_steps (SPIN bounds their length): aging, one per sender, the decision."""
+        w, R = self.w, self.R
+        w(f"    d_step {{ /* robot {self.m.label(x)}: aging */")
+        w("      if")
+        w(f"      :: (crashed == {x + 1}) ->")
+        self.reset_fields(x, keep_role=True, indent="         ")
+        w(f"      :: (st[{x}] > S) -> skip")
+        w("      :: else ->")
+        w(f"         lv[{x}] = 1; sn[{x}] = (sn[{x}] < TREP -> sn[{x}] + 1 : TREP);")
+        w(f"         if :: (st[{x}] < S) ->")
+        w(
+            f"              if :: rq[{x}] -> ax[{x}] = (ax[{x}] < HCAP -> ax[{x}] + 1 : HCAP) :: else -> skip fi;"
+        )
+        for i in range(R):
+            k = self.k(x, i)
+            w(
+                f"              if :: (rl[{x}] != {i + 1} && (rl[{x}] != 1 || bd[{k}] != 0)) -> hd[{k}] = (hd[{k}] < HCAP -> hd[{k}] + 1 : HCAP) :: else -> skip fi;"
+            )
+        w("              skip")
+        if x != 0:
+            w(
+                f"            :: else -> if :: pf[{x}] -> ax[{x}] = ax[{x}] + 1 :: else -> skip fi; cl[{x}] = (cl[{x}] < TGAP -> cl[{x}] + 1 : TGAP)"
+            )
+        else:
+            w("            :: else -> skip")
+        w("         fi")
+        w("      fi")
+        w("    };")
+        # receive, in sender order (the initiator: in the chosen order)
+        if x == 0 and R > 2:
+            perms = list(itertools.permutations(range(1, R)))
+            w("    if")
+            for n, perm in enumerate(perms):
+                w(f"    :: (po == {n}) ->")
+                for y in perm:
+                    self.recv_step(x, y)
+                w("      skip")
+            w("    fi;")
+        else:
+            for y in range(R):
+                if y != x:
+                    self.recv_step(x, y)
+        w(f"    d_step {{ /* robot {self.m.label(x)}: decide */")
+        w(f"      if :: lv[{x}] ->")
+        self.decide(x)
+        w("      :: else -> skip fi")
+        w("    };")
+
+    def recv_step(self, x: int, y: int) -> None:
+        self.w(f"    d_step {{ /* robot {self.m.label(x)} hears {self.m.label(y)} */")
+        self.w(f"      if :: lv[{x}] ->")
+        self.recv_channel(x, y, "         ")
+        self.w("         skip")
+        self.w("      :: else -> skip fi")
+        self.w("    };")
+
+    def recv_channel(self, x: int, y: int, ind: str) -> None:
+        c = self.chan(y, x)
+        for slot in (2 * c, 2 * c + 1):
+            self.w(f"{ind}if :: (dm[{slot}] != 0) ->")
+            self.recv(x, y, f"dm[{slot}] - 1", f"da[{slot}]", ind + "     ")
+            self.w(f"{ind}   :: else -> skip fi;")
+
+    def recv(self, x: int, y: int, msg: str, age: str, ind: str) -> None:
+        """One delivered message ``msg`` (0-based) from robot y, ``age`` ticks old."""
+        w, R, S = self.w, self.R, self.S
+        w(f"{ind}mv = {msg}; mst = mv % S; mrl = (mv / S) % {R};")
+        w(f"{ind}if")
+        w(f"{ind}:: (st[{x}] < S) ->")
+        w(f"{ind}   if")
+        w(f"{ind}   :: (mrl + 1 == rl[{x}]) -> skip")
+        if x == 0:
+            w(f"{ind}   :: (mrl + 1 != rl[{x}] && rq[{x}]) ->")
+            for i in range(R):
+                k = self.k(x, i)
+                w(f"{ind}      if :: (mrl == {i}) ->")
+                w(f"{ind}         if :: (bd[{k}] == 0) -> bd[{k}] = {y + 1} :: else -> skip fi;")
+                w(f"{ind}         if :: (bd[{k}] == {y + 1}) ->")
+                self.append_order(x, i, f"{ind}            ", f"kn[{k}] == NONE")
+                w(f"{ind}            kn[{k}] = mst; hd[{k}] = {age}")
+                w(f"{ind}            :: else -> skip fi")
+                w(f"{ind}         :: else -> skip fi;")
+            allb = " && ".join(f"bd[{self.k(x, i)}] != 0" for i in range(1, R))
+            w(f"{ind}      if :: ({allb}) -> rq[{x}] = 0; ax[{x}] = 0 :: else -> skip fi")
+        w(f"{ind}   :: else ->")
+        # committed receive: binding check, superseded, learning, known
+        for i in range(R):
+            k = self.k(x, i)
+            w(f"{ind}      if :: (mrl == {i} && !(bd[{k}] != 0 && bd[{k}] != {y + 1})) ->")
+            if i == 0 and x != 0:
+                vec = f"(mv / {S * R})"
+                mine = " : ".join(
+                    f"(rl[{x}] == {r + 1} -> {self.digit(vec, r)}" for r in range(1, R)
+                )
+                w(f"{ind}         mine = {mine} : 0{')' * (R - 1)};")
+                w(f"{ind}         if :: (mine != 0 && mine != {x + 1}) ->")
+                self.reset_fields(x, keep_role=False, indent=f"{ind}            ")
+                w(f"{ind}            st[{x}] = IDLE; fl[{x}] = fl[{x}] | 4")
+                w(f"{ind}         :: else ->")
+                for j in range(1, R):
+                    kj = self.k(x, j)
+                    w(
+                        f"{ind}            if :: (bd[{kj}] == 0) -> bd[{kj}] = {self.digit(vec, j)} :: else -> skip fi;"
+                    )
+                w(f"{ind}            skip")
+                w(f"{ind}         fi")
+                w(f"{ind}      :: else -> skip fi;")
+                w(
+                    f"{ind}      if :: (mrl == {i} && st[{x}] < S && !(bd[{k}] != 0 && bd[{k}] != {y + 1})) ->"
+                )
+            w(f"{ind}         if :: (bd[{k}] == 0) -> bd[{k}] = {y + 1} :: else -> skip fi;")
+            self.append_order(x, i, f"{ind}         ", f"kn[{k}] == NONE")
+            w(f"{ind}         kn[{k}] = mst; hd[{k}] = {age};")
+            w(f"{ind}         if :: BEHIND(mst, st[{x}]) -> rp[{x}] = 0 :: else -> skip fi")
+            w(f"{ind}      :: else -> skip fi;")
+        w(f"{ind}      skip")
+        w(f"{ind}   fi")
+        if x != 0:
+            w(f"{ind}:: (st[{x}] == IDLE && mrl == 0) ->")
+            w(f"{ind}   if")
+            w(f"{ind}   :: (mst == REQ) -> pf[{x}] = 1; ax[{x}] = {age}; pv[{self.k(x, 0)}] = 1;")
+            vec = f"(mv / {S * R})"
+            for j in range(1, R):
+                w(f"{ind}      pv[{self.k(x, j)}] = {self.digit(vec, j)};")
+            w(f"{ind}      skip")
+            w(f"{ind}   :: (mst != REQ && pf[{x}]) -> pf[{x}] = 0; ax[{x}] = 0;")
+            for j in range(R):
+                w(f"{ind}      pv[{self.k(x, j)}] = 0;")
+            w(f"{ind}      skip")
+            w(f"{ind}   :: else -> skip")
+            w(f"{ind}   fi")
+        w(f"{ind}:: else -> skip")
+        w(f"{ind}fi")
+
+    def append_order(self, x: int, role: int, ind: str, cond: str) -> None:
+        """If ``cond``: put role into robot x's first free order slot."""
+        w = self.w
+        opts = []
+        for s in range(self.R):
+            free = [f"ko[{self.k(x, t)}] != 0" for t in range(s)] + [f"ko[{self.k(x, s)}] == 0"]
+            opts.append(f":: ({' && '.join(free)}) -> ko[{self.k(x, s)}] = {role + 1}")
+        w(
+            f"{ind}if :: ({cond}) -> if "
+            + " ".join(opts)
+            + " :: else -> skip fi :: else -> skip fi;"
+        )
+
+    def reset_fields(self, x: int, keep_role: bool, indent: str) -> None:
+        """Everything but the state (and, for a crash, the role) canonical."""
+        parts = [
+            f"rp[{x}] = 0",
+            f"sn[{x}] = 0",
+            f"ax[{x}] = 0",
+            f"to[{x}] = 0",
+            f"pf[{x}] = 0",
+            f"cl[{x}] = 0",
+        ]
+        if not keep_role:
+            parts.append(f"rl[{x}] = 0")
+        for i in range(self.R):
+            k = self.k(x, i)
+            parts += [
+                f"kn[{k}] = NONE",
+                f"hd[{k}] = 0",
+                f"bd[{k}] = 0",
+                f"ko[{k}] = 0",
+                f"pv[{k}] = 0",
+            ]
+        self.w(indent + "; ".join(parts))
+
+    def left(self, x: int, q: str, indent: str) -> None:
+        self.reset_fields(x, keep_role=True, indent=indent)
+        self.w(f"{indent}st[{x}] = {q}; fl[{x}] = fl[{x}] | 4")
+
+    def decide(self, x: int) -> None:
+        w, R = self.w, self.R
+        ind = "         "
+        w(f"{ind}if")
+        w(f"{ind}:: (st[{x}] == IDLE) ->")
+        w(f"{ind}   sn[{x}] = 0; rp[{x}] = 0;")
+        if x == 0:
+            w(f"{ind}   d[{x}] = 2")
+        else:
+            w(f"{ind}   if :: (pf[{x}] && ax[{x}] > TREQ) -> pf[{x}] = 0; ax[{x}] = 0;")
+            for j in range(R):
+                w(f"{ind}         pv[{self.k(x, j)}] = 0;")
+            w(f"{ind}         skip")
+            w(f"{ind}      :: else -> skip fi;")
+            w(f"{ind}   if :: (pf[{x}] == 0) -> ax[{x}] = 0 :: else -> skip fi;")
+            cands = []
+            for r in range(1, R):
+                before = [f"pv[{self.k(x, t)}] != 0" for t in range(1, r)]
+                cands.append(
+                    f":: ({' && '.join([*before, f'pv[{self.k(x, r)}] == 0'])}) -> dc[{x}] = {r}"
+                )
+            w(
+                f"{ind}   if :: (pf[{x}] && cl[{x}] >= TGAP) -> if "
+                + " ".join(cands)
+                + " :: else -> skip fi :: else -> skip fi;"
+            )
+            w(f"{ind}   if :: (dc[{x}] != 0) -> d[{x}] = 3 :: else -> skip fi")
+        w(f"{ind}:: (st[{x}] < S && rq[{x}]) ->")
+        w(f"{ind}   if :: (ax[{x}] >= TEXP) ->")
+        self.left(x, "QN", f"{ind}         ")
+        w(
+            f"{ind}      :: else -> if :: (sn[{x}] >= TREP) -> sn[{x}] = 0; o[{x}] = {self.msg_of(x, 'REQ')}; ot[{x}] = to[{x}] :: else -> skip fi"
+        )
+        w(f"{ind}   fi")
+        w(f"{ind}:: (st[{x}] < S && !rq[{x}]) ->")
+        self.committed(x, ind + "   ")
+        w(f"{ind}:: else -> skip")
+        w(f"{ind}fi")
+
+    def committed(self, x: int, ind: str) -> None:
+        w, R = self.w, self.R
+        allend = self.all_partners(x, "ISEND(kn[{k}])")
+        allsame = self.all_partners(x, f"kn[{{k}}] == st[{x}]")
+        q = f"(st[{x}] == DONE -> QD : QF)"
+        w(f"{ind}if")
+        w(f"{ind}:: (ISEND(st[{x}]) && {allend} && (TB == 255 || {allsame})) ->")
+        self.left(x, q, ind + "   ")
+        w(f"{ind}:: (ISEND(st[{x}]) && {allend} && TB != 255 && !{allsame} && st[{x}] != TB) ->")
+        w(f"{ind}   st[{x}] = TB; sn[{x}] = 0; rp[{x}] = 0; o[{x}] = {self.msg_of(x, 'TB')}")
+        w(f"{ind}:: else ->")
+        stale = " | ".join(
+            f"((rl[{x}] != {i + 1} && hd[{self.k(x, i)}] > TTO) -> {1 << i} : 0)" for i in range(R)
+        )
+        w(f"{ind}   stale = {stale};")
+        w(f"{ind}   if")
+        w(f"{ind}   :: (stale != 0 && ISEND(st[{x}])) ->")
+        self.left(x, q, ind + "      ")
+        w(f"{ind}   :: (stale != 0 && !ISEND(st[{x}])) ->")
+        w(f"{ind}      o[{x}] = {self.msg_of(x, 'FAILED')}; stl[{x}] = stale;")
+        self.left(x, "QF", ind + "      ")
+        w(f"{ind}      fl[{x}] = fl[{x}] | 2")
+        w(f"{ind}   :: else ->")
+        w(f"{ind}      best = NONE; bany = 0;")
+        for s in range(R - 1):
+            ks = self.k(x, s)
+            w(f"{ind}      if :: (ko[{ks}] != 0) ->")
+            for i in range(R):
+                w(
+                    f"{ind}         if :: (ko[{ks}] == {i + 1}) -> i0 = kn[{self.k(x, i)}] :: else -> skip fi;"
+                )
+            w(
+                f"{ind}         if :: AHEAD(i0, st[{x}]) -> if :: (best == NONE || RANK(i0) > RANK(best)) -> best = i0 :: else -> skip fi"
+            )
+            w(f"{ind}            :: (!AHEAD(i0, st[{x}]) && BEHIND(i0, st[{x}])) -> bany = 1")
+            w(f"{ind}            :: else -> skip fi")
+            w(f"{ind}         :: else -> skip fi;")
+        w(
+            f"{ind}      if :: (best != NONE) -> pvv[{x}] = st[{x}] + 1; st[{x}] = best; rp[{x}] = 0; sd[{x}] = 1"
+        )
+        w(
+            f"{ind}         :: (best == NONE && bany && rp[{x}] < RMAX) -> rp[{x}] = rp[{x}] + 1; sd[{x}] = 1"
+        )
+        w(f"{ind}         :: else -> skip fi;")
+        w(
+            f"{ind}      if :: ISEND(st[{x}]) -> if :: (sd[{x}] || sn[{x}] >= TREP) -> sn[{x}] = 0; o[{x}] = {self.msg_of(x, f'st[{x}]')} :: else -> skip fi"
+        )
+        w(f"{ind}         :: else -> d[{x}] = 1 fi")
+        w(f"{ind}   fi")
+        w(f"{ind}fi")
+
+    # ------------------------------------------------------------------ world
+
+    def world(self, x: int) -> None:
+        m, w = self.m, self.w
+        w("    if")
+        if x == 0:
+            for rx in m.reactions(("idle", 0)):
+                if rx.kind == R_REQUEST:
+                    rule = next(s for s in m._req_rules if s.id == rx.rules[0])
+                    for to in range(1, self.R) if rule.to is not None else (-1,):
+                        w(f"    :: (d[0] == 2) -> w[0] = {2 if to < 0 else 100 + to}")
+                else:
+                    w(f"    :: (d[0] == 2) -> w[0] = {_code(rx)}")
+        else:
+            for cand in range(1, self.R):
+                rxs = m.reactions(("idle", cand))
+                if [rx.kind for rx in rxs] != [R_NONE]:
+                    for rx in rxs:
+                        w(f"    :: (d[{x}] == 3 && dc[{x}] == {cand}) -> w[{x}] = {_code(rx)}")
+        for key in self.switch_keys():
+            rxs = m.reactions(key)
+            if [rx.kind for rx in rxs] == [R_NONE]:
+                continue
+            role, st, proj, prev = key
+            cond = [
+                f"d[{x}] == 1",
+                f"st[{x}] == {st}",
+                f"rl[{x}] == {role + 1}",
+                f"pvv[{x}] == {prev + 1}",
+            ]
+            cond += [f"kn[{self.k(x, i)}] == {k}" for i, k in enumerate(proj) if i in m._tested[st]]
+            for rx in rxs:
+                w(f"    :: ({' && '.join(cond)}) -> w[{x}] = {_code(rx)}")
+        w(f"    :: else -> w[{x}] = 0")
+        w("    fi;")
+
+    def switch_keys(self):
+        """Every switch decision key a robot can meet: (role, state, known projected on
+        the roles the state's rules test, state followed from or -1)."""
+        m = self.m
+        for role in range(self.R):
+            for st in range(self.S):
+                if st in m.END:
+                    continue
+                tested = sorted(m._tested[st] - {role})
+                for vals in itertools.product(range(self.S + 1), repeat=len(tested)):
+                    kn = [m.NONE] * self.R
+                    for i, v in zip(tested, vals, strict=True):
+                        kn[i] = v
+                    for prev in [-1, *(p for p in range(self.S) if m.ahead(st, p))]:
+                        yield m._key(role, st, tuple(kn), prev)
+
+    def post(self, x: int) -> None:
+        w, R = self.w, self.R
+        w(f"      /* robot {self.m.label(x)}: the world's choice */")
+        w("      if")
+        if x == 0:
+            w("      :: (d[0] == 2 && w[0] >= 2) ->")
+            w(
+                "         st[0] = REQ; rl[0] = 1; bd[0] = 1; cl[0] = 0; to[0] = (w[0] >= 100 -> w[0] - 99 : 0);"
+            )
+            w(f"         o[0] = {self.msg_of(0, 'REQ')}; ot[0] = to[0]")
+        else:
+            w(f"      :: (d[{x}] == 3 && w[{x}] == 3) ->")
+            w(f"         st[{x}] = ACC; rl[{x}] = dc[{x}] + 1;")
+            for j in range(R):
+                k = self.k(x, j)
+                w(f"         bd[{k}] = ({j} == dc[{x}] -> {x + 1} : pv[{k}]); pv[{k}] = 0;")
+            w(
+                f"         kn[{self.k(x, 0)}] = REQ; hd[{self.k(x, 0)}] = ax[{x}]; ko[{self.k(x, 0)}] = 1;"
+            )
+            w(f"         ax[{x}] = 0; pf[{x}] = 0; cl[{x}] = 0; sn[{x}] = 0; rp[{x}] = 0;")
+            w(f"         o[{x}] = {self.msg_of(x, 'ACC')}")
+        w(f"      :: (d[{x}] == 1 && w[{x}] >= 10) ->")
+        w(
+            f"         st[{x}] = w[{x}] - 10; sn[{x}] = 0; rp[{x}] = 0; o[{x}] = {self.msg_of(x, f'st[{x}]')}"
+        )
+        w(f"      :: (d[{x}] == 1 && w[{x}] < 10) ->")
+        w(f"         if :: (w[{x}] == 1) -> fl[{x}] = fl[{x}] | 1 :: else -> skip fi;")
+        w(
+            f"         if :: (sd[{x}] || sn[{x}] >= TREP) -> sn[{x}] = 0; o[{x}] = {self.msg_of(x, f'st[{x}]')} :: else -> skip fi"
+        )
+        w("      :: else -> skip")
+        w("      fi;")
+        behind = self.partners(x, f"BEHIND(kn[{{k}}], st[{x}])")
+        w(
+            f"      if :: (st[{x}] < S && !rq[{x}] && rp[{x}] != 0 && !{behind}) -> rp[{x}] = 0 :: else -> skip fi;"
+        )
+        w(f"      if :: (st[{x}] < S && !rq[{x}]) -> to[{x}] = 0 :: else -> skip fi;")
+
+    def channels_out(self) -> None:
+        w = self.w
+        for c, (y, x) in enumerate(self.m.channels):
+            w(
+                f"      if :: (o[{y}] != 0 && (ot[{y}] == 0 || ot[{y}] == {x + 1})) -> cin[{c}] = o[{y}] :: else -> skip fi;"
+            )
+        for c, (_y, x) in enumerate(self.m.channels):
+            w(
+                f"      if :: {self.gone(x)} -> cin[{c}] = 0; clate[{c}] = 0; clost[{c}] = 0 :: else -> skip fi;"
+            )
+
+    def alone(self) -> None:
+        """Per robot: ticks committed since another robot left or crashed."""
+        R = self.R
+        for x in range(R):
+            others = " || ".join(self.gone(y) for y in range(R) if y != x)
+            self.w(
+                f"      if :: (st[{x}] < S && crashed != {x + 1} && ({others})) -> "
+                f"alone[{x}] = (alone[{x}] < ACAP -> alone[{x}] + 1 : ACAP) :: else -> alone[{x}] = 0 fi;"
+            )
+
+    # ------------------------------------------------------------------ properties
+
+    def missing_expr(self) -> str:
+        """Robot x meets a partner in a state neither ahead nor behind with no reaction."""
+        m = self.m
+        items = []
+        for role in range(self.R):
+            others = [i for i in range(self.R) if i != role]
+            for st in range(self.S):
+                if st in m.END:
+                    continue
+                for vals in itertools.product(range(self.S + 1), repeat=len(others)):
+                    kn = [m.NONE] * self.R
+                    for i, v in zip(others, vals, strict=True):
+                        kn[i] = v
+                    if m.missing((st, role, tuple(kn))):
+                        conds = [f"st[x] == {st}", f"rl[x] == {role + 1}"]
+                        conds += [f"kn[x * {self.R} + {i}] == {kn[i]}" for i in others]
+                        items.append("(" + " && ".join(conds) + ")")
+        return "(" + " || ".join(items) + ")" if items else "0"
+
+    def asserts(self) -> None:
+        w, R = self.w, self.R
+        w("#if CHK_completeness")
+        for x in range(R):
+            w(f"      assert(!(fl[{x}] & 1));")
+            w(f"      assert(!(crashed != {x + 1} && MISSING({x})));")
+        w("#endif")
+        w("#if CHK_solitude")
+        for x in range(R):
+            w(f"      assert(alone[{x}] <= BOUND);")
+        w("#endif")
+        w("#if CHK_agreement")
+        qd = " || ".join(f"(st[{x}] == QD && crashed != {x + 1})" for x in range(R))
+        qf = " || ".join(f"(st[{x}] == QF && crashed != {x + 1})" for x in range(R))
+        w(f"      assert(!(({qd}) && ({qf})));")
+        w("#endif")
+        w("#if CHK_phantom")
+        for x in range(R):
+            unc = " || ".join(
+                f"(st[{y}] == IDLE || st[{y}] == QN || (st[{y}] == REQ && rl[{y}] == 1 && ("
+                + (" || ".join(f"bd[{self.k(y, i)}] == 0" for i in range(1, R)) or "0")
+                + ")))"
+                for y in range(R)
+                if y != x
+            )
+            w(f"      assert(!(ISLOOP(st[{x}]) && ({unc})));")
+        w("#endif")
+        w("#if CHK_inform")
+        for y in range(R):
+            w(f"      assert(!{self.gap(y)});")
+        w("#endif")
+        w("#if CHK_spurious")
+        for x in range(R):
+            cands = []
+            for y in range(R):
+                if y == x:
+                    continue
+                for r in range(R):
+                    k = self.k(x, r)
+                    cands.append(
+                        f"(pst[{y}] < S && pcr != {y + 1} && prl[{y}] == {r + 1} && ((stl[{x}] >> {r}) & 1)"
+                        f" && (pbd[{k}] == 0 || pbd[{k}] == {y + 1}) && pkn[{k}] != NONE)"
+                    )
+            w(f"      assert(!((fl[{x}] & 2) && ({' || '.join(cands)})));")
+        w("#endif")
+
+    def gap(self, y: int) -> str:
+        """Robot y works on while no ended partner's end state can reach it."""
+        R = self.R
+        counted, informed = [], []
+        for x in range(R):
+            if x == y:
+                continue
+            e = f"((st[{x}] == QD || st[{x}] == DONE) -> DONE : FAILED)"
+            ended = f"(st[{x}] == QD || st[{x}] == QF || ISEND(st[{x}]))"
+            per_role = []
+            for r in range(R):
+                k = self.k(y, r)
+                c = self.chan(x, y)
+                heard = "1" if y == 0 else f"kn[{k}] != NONE"
+                base = (
+                    f"(rl[{x}] == {r + 1} && rl[{y}] != {r + 1} && (bd[{k}] == 0 || bd[{k}] == {x + 1})"
+                    f" && {heard})"
+                )
+                behind = " || ".join(f"BEHIND(kn[{self.k(x, i)}], st[{x}])" for i in range(R))
+                news = (
+                    f"(kn[{k}] == {e} || cin[{c}] != 0 || clate[{c}] != 0 || "
+                    f"(st[{x}] < S && rp[{x}] < RMAX && ({behind})))"
+                )
+                per_role.append((base, news))
+            ok = f"(crashed != {x + 1} && {ended})"
+            counted.append(f"({ok} && (" + " || ".join(b for b, _ in per_role) + "))")
+            informed.append(
+                f"({ok} && (" + " || ".join(f"({b} && {n})" for b, n in per_role) + "))"
+            )
+        working = f"(crashed != {y + 1} && st[{y}] < S && !ISEND(st[{y}]))"
+        return f"({working} && ({' || '.join(counted)}) && !({' || '.join(informed)}))"
+
+    def reset(self) -> None:
+        R, C = self.R, self.C
+        parts = [
+            "cr = 0",
+            "po = 0",
+            "pcr = 0",
+            "mst = 0",
+            "mrl = 0",
+            "mine = 0",
+            "best = 0",
+            "bany = 0",
+            "stale = 0",
+            "i0 = 0",
+            "mv = 0",
+        ]
+        for c in range(C):
+            parts.append(f"f[{c}] = 0")
+        for s in range(2 * C):
+            parts += [f"dm[{s}] = 0", f"da[{s}] = 0"]
+        for x in range(R):
+            parts += [
+                f"{v}[{x}] = 0"
+                for v in (
+                    "rq",
+                    "lv",
+                    "d",
+                    "w",
+                    "o",
+                    "ot",
+                    "fl",
+                    "sd",
+                    "pvv",
+                    "dc",
+                    "stl",
+                    "pst",
+                    "prl",
+                )
+            ]
+            for i in range(R):
+                parts += [f"pkn[{self.k(x, i)}] = 0", f"pbd[{self.k(x, i)}] = 0"]
+        for n in range(0, len(parts), 12):
+            self.w("      " + "; ".join(parts[n : n + 12]) + (";" if n + 12 < len(parts) else ""))
+
+
+def _code(rx) -> int:
+    """A reaction as a byte: 0 none, 1 conflict, 2 request, 3 accept, 10 + target."""
+    return {R_NONE: 0, R_CONFLICT: 1, R_REQUEST: 2, R_ACCEPT: 3}.get(
+        rx.kind, 10 + rx.target if rx.kind == R_SWITCH else 0
+    )
+
+
+def _table(name: str, table: dict[int, int], default: int = 0) -> str:
+    out = str(default)
+    for k in sorted(table, reverse=True):
+        if table[k] != default:
+            out = f"({name} == {k} -> {table[k]} : {out})"
+    return out
