@@ -1,4 +1,9 @@
-"""``relbeh compile FILE --format json|dot|mermaid|promela [-o OUT]``."""
+"""``relbeh compile FILE --format json|dot|mermaid|promela [-o OUT]``.
+
+Promela takes the options of ``relbeh check`` (``--loss``, ``--dup``, ``--reorder``,
+``--crash``, ``--tick``) so the exported model is the one the checker explores with
+the same options, for any number of roles.
+"""
 
 from __future__ import annotations
 
@@ -32,6 +37,12 @@ def register(app: typer.Typer) -> None:
             None, "--commitment", "-c", help="only this commitment"
         ),
         loss: int = typer.Option(1, "--loss", help="promela: the loss budget L"),
+        dup: bool = typer.Option(False, "--dup", help="promela: messages may be duplicated"),
+        reorder: bool = typer.Option(
+            False, "--reorder", help="promela: messages may arrive late / out of order"
+        ),
+        crash: bool = typer.Option(False, "--crash", help="promela: one robot may crash"),
+        tick: float = typer.Option(0.1, "--tick", help="promela: decision period in seconds"),
         output_format: OutputFormat = typer.Option(
             OutputFormat.text, "--output-format", help="diagnostics: text or json"
         ),
@@ -39,6 +50,11 @@ def register(app: typer.Typer) -> None:
         """Compile a .rb file to its IR (JSON) or a drawing of each commitment (DOT, Mermaid)."""
         from relbeh_dsl.cli.files import compile_paths, report
 
+        if format is ExportFormat.promela:
+            if loss < 0:
+                raise typer.Exit(usage_error("--loss must be >= 0", output_format))
+            if not tick > 0:
+                raise typer.Exit(usage_error("--tick must be > 0", output_format))
         outcomes = compile_paths([file])
         outcome = outcomes[0]
         if outcome.result is None or not outcome.result.ok:
@@ -67,7 +83,13 @@ def register(app: typer.Typer) -> None:
                         f"no commitment '{commitment}' in {file} (it has: {names})", output_format
                     )
                 )
-        text = _export(module, commitments, format, loss)
+        from relbeh_dsl.verify import CheckOptions, ModelError
+
+        opts = CheckOptions(loss=loss, dup=dup, reorder=reorder, crash=crash, tick=tick)
+        try:
+            text = _export(module, commitments, format, opts)
+        except ModelError as exc:
+            raise typer.Exit(usage_error(f"cannot export {file}: {exc}", output_format)) from None
         if text is None:
             raise typer.Exit(usage_error(f"{file} defines no commitment to draw", output_format))
         if output:
@@ -88,7 +110,7 @@ def register(app: typer.Typer) -> None:
         raise typer.Exit(EXIT_OK if outcome.result.ok else EXIT_PROBLEMS)
 
 
-def _export(module, commitments, format: ExportFormat, loss: int) -> str | None:
+def _export(module, commitments, format: ExportFormat, options) -> str | None:
     if format is ExportFormat.json:
         from relbeh_dsl.export.json_ir import module_json
 
@@ -100,7 +122,7 @@ def _export(module, commitments, format: ExportFormat, loss: int) -> str | None:
     if format is ExportFormat.promela:
         from relbeh_dsl.export.promela import to_promela
 
-        return "\n".join(to_promela(c, loss=loss) for c in commitments)
+        return "\n".join(to_promela(c, options) for c in commitments)
     from relbeh_dsl.export.graph import to_dot, to_mermaid
 
     render = to_dot if format is ExportFormat.dot else to_mermaid

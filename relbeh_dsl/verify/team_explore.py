@@ -119,10 +119,22 @@ class TeamLayout:
     def max_alone(self, bits: int) -> int:
         return max(bits >> sh & self.m_alone for sh in self.s_alone)
 
+    def locs_of(self, code: int) -> tuple:
+        return tuple(self.locs[code >> sh & self.m_loc] for sh in self.g_shift)
+
+    def chans_of(self, code: int) -> tuple:
+        return tuple(
+            (
+                (code >> si & self.m_msg) - 1,
+                (code >> sl & self.m_msg) - 1,
+                code >> sx & self.m_lost,
+            )
+            for si, sl, sx in self.ch_shift
+        )
+
     def decode(self, code: int) -> tuple:
         """``(locs, channels, crashed, alone per robot)`` of a packed state."""
-        m = self.model
-        locs = tuple(self.locs[code >> self.g_shift[x] & self.m_loc] for x in range(m.R))
+        locs = self.locs_of(code)
         chans = tuple(
             (
                 (code >> si & self.m_msg) - 1,
@@ -265,7 +277,7 @@ def _entries_fn(model: TeamModel, lay: TeamLayout):
                     sb = summary(nl, False)
                     lbit = gbit if sb & M_LIVE else 0
                     opts.append((code, fl, sb, gbit if sb & M_GONE else 0, k, lbit))
-            out.append((fates, blocks_t, tuple(opts)))
+            out.append((fates, blocks_t, tuple(opts), len(out)))
         got = cache[key] = tuple(out)
         return got
 
@@ -390,11 +402,7 @@ def explore_team(model: TeamModel, max_states: int | None = None) -> TeamGraph:
 
 def _choice(cr: int, per: list, ents: list, os: tuple) -> tuple:
     """The joint choice of one successor: (crash, entry index per robot, option per robot)."""
-    return (
-        cr,
-        tuple(ents[x].index(per[x]) for x in range(len(per))),
-        tuple(o[4] for o in os),
-    )
+    return (cr, tuple(e[3] for e in per), tuple(o[4] for o in os))
 
 
 def _transition_checks(model, violations, i, cr, per, ents, os, before, crashed0) -> None:
@@ -411,11 +419,12 @@ def _transition_checks(model, violations, i, cr, per, ents, os, before, crashed0
 
 
 def _state_checks(model, lay, violations, i, choice, j, code, mt) -> None:
-    locs, chans, crashed, _ = lay.decode(code)
+    locs = lay.locs_of(code)
+    crashed = code >> lay.s_crash & lay.m_crash
     if mt & M_QD and mt & M_QF and "agreement" not in violations and model.disagree(locs, crashed):
         violations["agreement"] = Witness(i, choice, j)
     if mt & M_ENDED and "inform" not in violations:
-        gap = model.inform_gap(locs, chans, crashed)
+        gap = model.inform_gap(locs, lay.chans_of(code), crashed)
         if gap is not None:
             violations["inform"] = Witness(i, choice, j, gap[0], f"partner:{gap[1]}")
     if mt & M_LOOP and mt & M_UNCOMMITTED and "phantom" not in violations:

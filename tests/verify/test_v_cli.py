@@ -196,3 +196,71 @@ def test_a_three_role_commitment_is_verified(capsys, tmp_path):
     assert set(trace[0]["robots"]) == {"A", "B", "C"} and len(trace[0]["channels"]) == 6
     ends = {r["after"]["state"] for r in trace[-1]["robots"].values()}
     assert ends == {"left(done)", "left(failed)"}
+
+
+def test_compile_promela_takes_the_options_of_check(capsys, tmp_path):
+    code, out, _ = cli(
+        capsys,
+        "compile",
+        str(SHIPPED["pass"]),
+        "--format",
+        "promela",
+        "--loss",
+        "2",
+        "--dup",
+        "--crash",
+    )
+    assert code == 0 and "loss <= 2 consecutive per direction, delay=1, crash=1, tick=0.1s" in out
+    assert "#define LOSS 2" in out and "#define DELAY 1" in out and "#define CRASH 1" in out
+    code, out, _ = cli(
+        capsys, "compile", str(SHIPPED["pass"]), "--format", "promela", "--tick", "0.05"
+    )
+    assert code == 0 and "tick=0.05s" in out and "#define TTO 30" in out
+    # three roles: the N-robot model, written atomically to a file, JSON on stdout
+    f = tmp_path / "trio.rb"
+    f.write_text(THREE_ROLES)
+    pml = tmp_path / "trio.pml"
+    code, out, _ = cli(
+        capsys,
+        "compile",
+        str(f),
+        "--format",
+        "promela",
+        "--loss",
+        "0",
+        "--reorder",
+        "-o",
+        str(pml),
+        "--output-format",
+        "json",
+    )
+    assert code == 0 and json.loads(out)["output"] == str(pml)
+    text = pml.read_text()
+    assert "3 robots" in text and "delay=1" in text and "channels: 0=A->B" in text
+
+
+@pytest.mark.parametrize("args", [["--loss", "-1"], ["--tick", "0"]])
+def test_compile_promela_bad_options_exit_2(capsys, args):
+    code, out, err = cli(capsys, "compile", str(SHIPPED["pass"]), "--format", "promela", *args)
+    assert code == 2 and "error" in err
+    code, out, _ = cli(
+        capsys,
+        "compile",
+        str(SHIPPED["pass"]),
+        "--format",
+        "promela",
+        *args,
+        "--output-format",
+        "json",
+    )
+    assert code == 2 and json.loads(out)["ok"] is False
+
+
+def test_compile_promela_of_a_model_it_cannot_encode_is_a_usage_error(capsys, tmp_path):
+    slow = tmp_path / "slow.rb"
+    slow.write_text(
+        f'import "{SHIPPED["pass"]}"\n'
+        "behaviour slow extends pass {\n  params { contact.timeout = 9000s }\n}\n"
+    )
+    code, _, err = cli(capsys, "compile", str(slow), "--format", "promela")
+    assert code == 2 and "raise --tick" in err

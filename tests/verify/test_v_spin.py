@@ -12,7 +12,7 @@ import shutil
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-from v_helpers import BUG_EXPECT, BUGS, SHIPPED, checked, commitment_of
+from v_helpers import BUG_EXPECT, BUGS, HERE, ROOT, SHIPPED, checked, commitment_of
 
 from relbeh_dsl.export.promela import ASSERTED, to_promela
 from relbeh_dsl.verify import CheckOptions, check_commitment
@@ -69,6 +69,58 @@ def test_spin_sees_the_same_state_space_with_delay_and_crash():
         tuple(p for p in ASSERTED if res.prop(p).status == "proved"),
     )
     assert not run.violated and run.states == res.states
+
+
+TRIO = {
+    "trio": ROOT / "tests" / "runtime" / "trio.rb",
+    "trio_tiebreak": HERE / "trio" / "trio_tiebreak.rb",
+    "trio_phantom": HERE / "trio" / "trio_phantom.rb",
+}
+TEAM_CASES = [(n, p, CheckOptions(loss=0)) for n, p in sorted(TRIO.items())] + [
+    ("trio_tiebreak+crash", TRIO["trio_tiebreak"], CheckOptions(loss=0, crash=True))
+]
+
+
+@pytest.mark.parametrize("name,path,opts", TEAM_CASES, ids=[c[0] for c in TEAM_CASES])
+def test_spin_agrees_with_the_checker_on_three_roles(name, path, opts):
+    """The N-robot model: the same verdicts, trail lengths and state counts."""
+    test_spin_agrees_with_the_checker(name, path, opts)
+
+
+def _exported(capsys, path, *args: str) -> str:
+    from relbeh_dsl.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["compile", str(path), "--format", "promela", *args])
+    out, err = capsys.readouterr()
+    assert exc.value.code == 0, err
+    return out
+
+
+@pytest.mark.parametrize(
+    "path,args,opts",
+    [
+        (
+            SHIPPED["pass"],
+            ("--loss", "1", "--dup", "--reorder", "--crash"),
+            CheckOptions(loss=1, dup=True, reorder=True, crash=True),
+        ),
+        (TRIO["trio"], ("--loss", "0", "--crash"), CheckOptions(loss=0, crash=True)),
+    ],
+    ids=["pass-L1-dup-reorder-crash", "trio-L0-crash"],
+)
+def test_compile_promela_options_export_what_check_explores(capsys, path, args, opts):
+    """`relbeh compile --format promela` with check's options: SPIN sees the checker's
+    state space and finds the checker's violations at the checker's lengths."""
+    text = _exported(capsys, path, *args)
+    res = check_commitment(commitment_of(path), opts)
+    violated = tuple(p.name for p in res.violated if p.name in ASSERTED)
+    proved = tuple(p for p in ASSERTED if p not in violated)
+    run = _spin(text, proved)
+    assert not run.violated and run.complete and run.states == res.states
+    for prop in violated:
+        run = _spin(text, (prop,))
+        assert run.violated and run.ticks == res.prop(prop).length, prop
 
 
 def test_long_timers_use_wider_counters():
