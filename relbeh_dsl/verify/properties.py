@@ -401,6 +401,12 @@ def _diagnostic(p: PropertyResult, c: ir.Commitment, m, file: str) -> Diagnostic
         "completeness": "help: make the rules exclusive, or add a rule reacting to the partner's state",
         "phantom": "help: move into the Loop only on the initiator's side (`me == <initiator>`)",
     }.get(p.name)
+    if p.name == "agreement" and c.tiebreak is not None and isinstance(m, TeamModel):
+        help_ = (
+            "help: the tiebreak runs only once every partner is known ended; a robot that "
+            "crashed or left early never is, so the others quit on lost contact keeping "
+            "their own end states"
+        )
     if help_:
         notes.append(help_)
     return Diagnostic(
