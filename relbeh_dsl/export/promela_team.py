@@ -20,19 +20,9 @@ from __future__ import annotations
 import itertools
 
 from relbeh_dsl import ir
-from relbeh_dsl.verify.model import (
-    R_ACCEPT,
-    R_CONFLICT,
-    R_NONE,
-    R_REQUEST,
-    R_SWITCH,
-    CheckOptions,
-    ModelError,
-)
+from relbeh_dsl.export.promela import ASSERTED, _code, _cond_expr
+from relbeh_dsl.verify.model import R_NONE, R_REQUEST, CheckOptions, ModelError
 from relbeh_dsl.verify.team import TeamModel
-
-#: Properties encoded as assertions (trap and reachability are graph properties).
-ASSERTED = ("completeness", "solitude", "agreement", "inform", "phantom", "spurious")
 
 
 def to_promela_team(commitment: ir.Commitment, options: CheckOptions) -> str:
@@ -152,8 +142,8 @@ class _Gen:
         }
         for k, v in consts.items():
             w(f"#define {k} {v}")
-        w(f"#define REACH(s) {_table('s', dict(enumerate(m.reach)))}")
-        w(f"#define RANK(s) {_table('s', dict(enumerate(m.rank)))}")
+        w(f"#define REACH(s) {_cond_expr('s', dict(enumerate(m.reach)))}")
+        w(f"#define RANK(s) {_cond_expr('s', dict(enumerate(m.rank)))}")
         w("#define AHEAD(k, s) ((k) < S && ((REACH(s) >> (k)) & 1))")
         w("#define BEHIND(k, s) ((k) < S && ((REACH(k) >> (s)) & 1))")
         w("#define ISEND(s) ((s) == DONE || (s) == FAILED)")
@@ -818,18 +808,3 @@ class _Gen:
                 parts += [f"pkn[{self.k(x, i)}] = 0", f"pbd[{self.k(x, i)}] = 0"]
         for n in range(0, len(parts), 12):
             self.w("      " + "; ".join(parts[n : n + 12]) + (";" if n + 12 < len(parts) else ""))
-
-
-def _code(rx) -> int:
-    """A reaction as a byte: 0 none, 1 conflict, 2 request, 3 accept, 10 + target."""
-    return {R_NONE: 0, R_CONFLICT: 1, R_REQUEST: 2, R_ACCEPT: 3}.get(
-        rx.kind, 10 + rx.target if rx.kind == R_SWITCH else 0
-    )
-
-
-def _table(name: str, table: dict[int, int], default: int = 0) -> str:
-    out = str(default)
-    for k in sorted(table, reverse=True):
-        if table[k] != default:
-            out = f"({name} == {k} -> {table[k]} : {out})"
-    return out
