@@ -5,8 +5,8 @@ A task is ``(kind name, root seed, {point index: params}, [(point, replicate), .
 compiled behaviours (kilobytes per batch, not per trial), so per-trial overhead stays
 tiny whatever the executor. Each trial's seed is derived here, in the worker, from
 the root and its coordinates (:mod:`runtime.sweep.seeding`): the main process of a
-million-trial sweep neither spends seconds planning seeds nor ships them. The kind's function and the parsed IR modules are cached
-per process (by digest). A trial that raises becomes an error row with its seed; it
+million-trial sweep neither spends seconds planning seeds nor ships them. The kind's
+function and the parsed IR modules are cached per process (by digest). A trial that raises becomes an error row with its seed; it
 never stops the batch.
 """
 

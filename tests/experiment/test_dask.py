@@ -55,3 +55,26 @@ def test_missing_dask_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "dask.distributed", None)
     with pytest.raises(ExecutorError, match=r"relbeh\[dask\]"):
         make_executor("pool", dask="local")
+
+
+def _worker_settings() -> tuple[bool, str]:
+    import dask
+
+    return (
+        dask.config.get("distributed.worker.profile.enabled"),
+        str(dask.config.get("distributed.admin.tick.interval")),
+    )
+
+
+def test_local_cluster_workers_run_quiet_and_the_callers_config_is_untouched() -> None:
+    dask = pytest.importorskip("dask")
+    pytest.importorskip("dask.distributed")
+    before = dask.config.get("distributed.worker.profile.enabled")
+    ex = make_executor("dask", workers=1, dask="local")
+    try:
+        settings = ex._client.run(_worker_settings)
+    finally:
+        ex.close()
+    assert list(settings.values()) == [(False, "1s")]  # the sampling profiler is off
+    # the settings reached the workers only: no global state left in this process
+    assert dask.config.get("distributed.worker.profile.enabled") == before
