@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +79,24 @@ def register(app: typer.Typer) -> None:
         raise typer.Exit(_run(files, opts, tolerance, commitment, save_trace, output_format))
 
 
+@contextmanager
+def _search_status(name: str, fmt: OutputFormat) -> Iterator[Callable[[int, int], None] | None]:
+    """A live line on a terminal's stderr while a search runs (proofs of three-role
+    commitments take tens of seconds); nothing when stderr is not a terminal or the
+    output is JSON, so pipes, CI logs and JSON documents stay clean."""
+    if fmt is not OutputFormat.text or not sys.stderr.isatty():
+        yield None
+        return
+    from rich.console import Console
+
+    with Console(stderr=True).status(f"checking {name}") as status:
+
+        def progress(expanded: int, found: int) -> None:
+            status.update(f"checking {name}: {found:,} states found, {expanded:,} expanded")
+
+        yield progress
+
+
 def _run(
     files, opts, tolerance: bool, only: str | None, save_trace: str | None, fmt: OutputFormat
 ) -> int:
@@ -103,7 +123,8 @@ def _run(
             if tolerance:
                 results.append((o.path, tolerance_search(c, opts)))
             else:
-                res = check_commitment(c, opts, o.path)
+                with _search_status(c.name, fmt) as progress:
+                    res = check_commitment(c, opts, o.path, progress)
                 diags.extend(res.diagnostics)
                 results.append((o.path, res))
     if only is not None and not found:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from array import array
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from relbeh_dsl.verify.model import F_CONFLICT, F_LOST, JointModel
@@ -36,6 +37,11 @@ class Witness:
     state: int
     robot: int = -1  # the robot concerned, when known
     detail: str = ""
+
+
+#: ``(states expanded, states found)`` during a search
+Progress = Callable[[int, int], None]
+PROGRESS_EVERY = 20_000
 
 
 class Layout:
@@ -173,8 +179,13 @@ class Graph:
         return max(self.depth) if len(self.depth) else 0
 
 
-def explore(model: JointModel, max_states: int | None = None) -> Graph:
-    """Explore every joint state reachable from the initial one (up to the budget)."""
+def explore(
+    model: JointModel, max_states: int | None = None, progress: Progress | None = None
+) -> Graph:
+    """Explore every joint state reachable from the initial one (up to the budget).
+
+    ``progress(expanded, found)`` is called every :data:`PROGRESS_EVERY` states expanded
+    (a long proof shows it is alive; the CLI draws it on a terminal)."""
     budget = model.options.max_states if max_states is None else max_states
     t0 = time.perf_counter()
     lay = Layout(model)
@@ -253,6 +264,8 @@ def explore(model: JointModel, max_states: int | None = None) -> Graph:
     i = 0
     while i < len(codes):
         c = codes[i]
+        if progress is not None and not i % PROGRESS_EVERY:
+            progress(i, len(codes))
         succ_start.append(len(succ))
         ia0, ib0 = c >> s_a & m_id, c >> s_b & m_id
         st_a, st_b = locs[ia0][0], locs[ib0][0]

@@ -23,7 +23,7 @@ from typing import Any, Literal
 
 from relbeh_dsl import ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
-from relbeh_dsl.verify.explore import PROPERTIES, Graph, explore, stuck_run, traps
+from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore, stuck_run, traps
 from relbeh_dsl.verify.model import CheckOptions, JointModel, ModelError
 from relbeh_dsl.verify.team import TeamModel
 from relbeh_dsl.verify.team_explore import explore_team, team_stuck_run, team_traps
@@ -134,9 +134,14 @@ class CheckResult:
 
 
 def check_commitment(
-    commitment: ir.Commitment, options: CheckOptions | None = None, file: str = "<ir>"
+    commitment: ir.Commitment,
+    options: CheckOptions | None = None,
+    file: str = "<ir>",
+    progress: Progress | None = None,
 ) -> CheckResult:
     """Explore the joint model of ``commitment`` and judge every property.
+
+    ``progress(expanded, found)`` is called now and then during the search.
 
     Pure: never mutates its input. A state budget overrun gives ``complete=False``,
     every unviolated property ``unknown`` and an RB609 error (never a partial proof).
@@ -158,7 +163,7 @@ def check_commitment(
         )
         return res
     team = isinstance(model, TeamModel)
-    g = explore_team(model) if team else explore(model)
+    g = explore_team(model, progress=progress) if team else explore(model, progress=progress)
     res.states, res.transitions, res.depth = len(g.states), g.transitions, g.max_depth
     res.complete = g.complete
     trap = (team_traps(g) if team else traps(g)) if g.complete else -1

@@ -23,7 +23,7 @@ import time
 from array import array
 from dataclasses import dataclass, field
 
-from relbeh_dsl.verify.explore import Witness
+from relbeh_dsl.verify.explore import PROGRESS_EVERY, Progress, Witness
 from relbeh_dsl.verify.model import F_CONFLICT, F_LOST
 from relbeh_dsl.verify.team import STALE_SHIFT, TeamModel
 
@@ -284,8 +284,11 @@ def _entries_fn(model: TeamModel, lay: TeamLayout):
     return entries
 
 
-def explore_team(model: TeamModel, max_states: int | None = None) -> TeamGraph:
-    """Explore every joint state reachable from the initial one (up to the budget)."""
+def explore_team(
+    model: TeamModel, max_states: int | None = None, progress: Progress | None = None
+) -> TeamGraph:
+    """Explore every joint state reachable from the initial one (up to the budget);
+    ``progress`` as for :func:`.explore.explore`."""
     budget = model.options.max_states if max_states is None else max_states
     t0 = time.perf_counter()
     lay = TeamLayout(model)
@@ -319,6 +322,8 @@ def explore_team(model: TeamModel, max_states: int | None = None) -> TeamGraph:
     i = 0
     while i < len(codes):
         c = codes[i]
+        if progress is not None and not i % PROGRESS_EVERY:
+            progress(i, len(codes))
         succ_start.append(len(succ))
         crashed0 = c >> s_crash & m_crash
         up = alone_up(c, cap)
