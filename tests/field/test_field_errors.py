@@ -8,8 +8,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from scenario_files import run_cli, scenario_problems, write_scenario
 
-from runtime.scenario import ScenarioError, load_scenario
+from runtime.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 GOOD = """
@@ -22,20 +23,8 @@ pose = [0.0, 0.0, "90deg"]
 """
 
 
-def _write(tmp_path, text):
-    p = tmp_path / "s.toml"
-    p.write_text(text, encoding="utf-8")
-    return p
-
-
-def _problems(tmp_path, text, overrides=()):
-    with pytest.raises(ScenarioError) as exc:
-        load_scenario(_write(tmp_path, text), overrides)
-    return exc.value.problems
-
-
 def test_good_scenario_loads_with_units(tmp_path):
-    sc = load_scenario(_write(tmp_path, GOOD + '\n[noise]\npose_sigma = "5cm"\n'))
+    sc = load_scenario(write_scenario(tmp_path, GOOD + '\n[noise]\npose_sigma = "5cm"\n'))
     assert sc.robots[0].pose[2] == pytest.approx(1.5708, abs=1e-4)
     assert sc.noise.pose_sigma == pytest.approx(0.05)
 
@@ -52,71 +41,62 @@ def test_good_scenario_loads_with_units(tmp_path):
     ],
 )
 def test_bad_value_names_the_key(tmp_path, extra, key, words):
-    problems = _problems(tmp_path, extra + GOOD)
+    problems = scenario_problems(tmp_path, extra + GOOD)
     assert any(k == key and words in m for k, m in problems), problems
 
 
 def test_robot_off_the_field_is_named(tmp_path):
-    problems = _problems(tmp_path, GOOD.replace("[0.0, 0.0,", "[7.0, 0.0,"))
+    problems = scenario_problems(tmp_path, GOOD.replace("[0.0, 0.0,", "[7.0, 0.0,"))
     assert any("off the field" in m and "(r)" in m for _, m in problems)
 
 
 def test_missing_behaviour_file_is_named(tmp_path):
-    problems = _problems(tmp_path, GOOD.replace("behaviours = []", 'behaviours = ["nope.rb"]'))
+    problems = scenario_problems(
+        tmp_path, GOOD.replace("behaviours = []", 'behaviours = ["nope.rb"]')
+    )
     assert problems[0][0] == "behaviours[0]" and "not found" in problems[0][1]
 
 
 def test_overrides_are_validated_like_the_file(tmp_path):
-    assert _problems(tmp_path, GOOD, ["radio.loss=2"])[0][0] == "radio.loss"
-    assert _problems(tmp_path, GOOD, ["robots.r.pose=[9, 0, 0]"])
-    assert _problems(tmp_path, GOOD, ["robots.zz.pose=[0, 0, 0]"])[0][0] == "robots.zz"
-    assert _problems(tmp_path, GOOD, ["noiseenabled"])[0][0] == "--set"
-    sc = load_scenario(_write(tmp_path, GOOD), ["radio.loss=0.3", "robots.r.team=red"])
+    assert scenario_problems(tmp_path, GOOD, ["radio.loss=2"])[0][0] == "radio.loss"
+    assert scenario_problems(tmp_path, GOOD, ["robots.r.pose=[9, 0, 0]"])
+    assert scenario_problems(tmp_path, GOOD, ["robots.zz.pose=[0, 0, 0]"])[0][0] == "robots.zz"
+    assert scenario_problems(tmp_path, GOOD, ["noiseenabled"])[0][0] == "--set"
+    sc = load_scenario(write_scenario(tmp_path, GOOD), ["radio.loss=0.3", "robots.r.team=red"])
     assert sc.radio.loss == 0.3 and sc.robots[0].team == "red"
 
 
 def test_not_toml(tmp_path):
-    problems = _problems(tmp_path, "name = \n")
+    problems = scenario_problems(tmp_path, "name = \n")
     assert "TOML" in problems[0][1]
 
 
-def _cli(*args):
-    code = "from relbeh_dsl.cli import main; main()"
-    return subprocess.run(
-        [sys.executable, "-c", code, "run", *args],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=120,
-    )
-
-
 def test_cli_bad_scenario_exits_2_without_traceback(tmp_path):
-    p = _write(tmp_path, "colour = 1\n" + GOOD)
-    r = _cli(str(p))
+    p = write_scenario(tmp_path, "colour = 1\n" + GOOD)
+    r = run_cli(str(p))
     assert r.returncode == 2
     assert "colour: unknown key" in r.stderr and "Traceback" not in r.stderr
-    r = _cli(str(p), "--output-format", "json")
+    r = run_cli(str(p), "--output-format", "json")
     assert r.returncode == 2
     doc = json.loads(r.stdout)
     assert doc["ok"] is False and doc["error"]["problems"][0]["key"] == "colour"
 
 
 def test_cli_missing_file_exits_2(tmp_path):
-    r = _cli(str(tmp_path / "absent.toml"))
+    r = run_cli(str(tmp_path / "absent.toml"))
     assert r.returncode == 2 and "cannot read scenario" in r.stderr
 
 
 def test_cli_behaviour_with_errors_exits_1(tmp_path):
     (tmp_path / "bad.rb").write_text("behaviour broken {\n  roles a\n", encoding="utf-8")
-    p = _write(tmp_path, GOOD.replace("behaviours = []", 'behaviours = ["bad.rb"]'))
-    r = _cli(str(p))
+    p = write_scenario(tmp_path, GOOD.replace("behaviours = []", 'behaviours = ["bad.rb"]'))
+    r = run_cli(str(p))
     assert r.returncode == 1 and "error[" in r.stderr
 
 
 def test_cli_run_writes_outputs_and_json_summary(tmp_path):
     out = {k: tmp_path / f"run.{k}" for k in ("png", "html", "jsonl")}
-    r = _cli(
+    r = run_cli(
         "scenarios/ch8_intercept.toml",
         "--seed",
         "2",
@@ -140,7 +120,7 @@ def test_cli_run_writes_outputs_and_json_summary(tmp_path):
 
 
 def test_cli_text_summary_lists_commitments_changes_radio_and_ball(tmp_path):
-    r = _cli("scenarios/pass.toml", "--until", "8")
+    r = run_cli("scenarios/pass.toml", "--until", "8")
     assert r.returncode == 0, r.stderr
     for words in ("commitment pass", "state changes:", "radio:", "ball events:", "kicked"):
         assert words in r.stdout

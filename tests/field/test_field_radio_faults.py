@@ -10,18 +10,17 @@ from __future__ import annotations
 
 import io
 import json
-import subprocess
-import sys
 from collections import namedtuple
 from pathlib import Path
 
 import numpy as np
 import pytest
+from scenario_files import run_cli, scenario_problems, write_scenario
 
 from relbeh_dsl.cli.cmd_run import prepare
 from runtime.field.run import radio_config
 from runtime.radio import Radio
-from runtime.scenario import ScenarioError, load_scenario, run_scenario
+from runtime.scenario import load_scenario, run_scenario
 from runtime.trace import TraceWriter
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -64,18 +63,6 @@ at = "7s"
 """
 
 
-def _write(tmp_path, text):
-    p = tmp_path / "s.toml"
-    p.write_text(text, encoding="utf-8")
-    return p
-
-
-def _problems(tmp_path, text, overrides=()):
-    with pytest.raises(ScenarioError) as exc:
-        load_scenario(_write(tmp_path, text), overrides)
-    return exc.value.problems
-
-
 @pytest.fixture(scope="module")
 def dropout():
     scenario, modules, _ = prepare(DROPOUT)
@@ -95,7 +82,7 @@ def _records(scenario, modules, overrides=(), until=CAP, seed=None):
 
 
 def test_every_fault_key_is_parsed_with_units(tmp_path):
-    r = load_scenario(_write(tmp_path, TWO + FAULTS)).radio
+    r = load_scenario(write_scenario(tmp_path, TWO + FAULTS)).radio
     assert (r.burst.mean_good, r.burst.mean_bad, r.burst.loss) == pytest.approx((4.0, 0.5, 0.8))
     (p,) = r.partition
     assert (p.start, p.until, p.groups) == (1.0, 3.0, (("a",), ("b",)))
@@ -105,7 +92,7 @@ def test_every_fault_key_is_parsed_with_units(tmp_path):
 
 
 def test_the_faults_reach_the_radio_config(tmp_path):
-    cfg = radio_config(load_scenario(_write(tmp_path, TWO + FAULTS)))
+    cfg = radio_config(load_scenario(write_scenario(tmp_path, TWO + FAULTS)))
     assert (cfg.burst.mean_good, cfg.burst.mean_bad, cfg.burst.loss) == pytest.approx(
         (4.0, 0.5, 0.8)
     )
@@ -117,13 +104,13 @@ def test_the_faults_reach_the_radio_config(tmp_path):
 
 
 def test_a_scenario_without_faults_has_none(tmp_path):
-    cfg = radio_config(load_scenario(_write(tmp_path, TWO)))
+    cfg = radio_config(load_scenario(write_scenario(tmp_path, TWO)))
     assert cfg.burst is None and cfg.partitions == () and cfg.crashes == ()
 
 
 def test_overrides_set_the_scalar_fault_keys(tmp_path):
     sc = load_scenario(
-        _write(tmp_path, TWO + FAULTS),
+        write_scenario(tmp_path, TWO + FAULTS),
         [
             "radio.partition.0.until=4.5",
             'radio.partition.0.from="2s"',
@@ -141,7 +128,7 @@ def test_overrides_set_the_scalar_fault_keys(tmp_path):
 
 def test_overrides_can_add_or_clear_fault_tables(tmp_path):
     added = load_scenario(
-        _write(tmp_path, TWO),
+        write_scenario(tmp_path, TWO),
         [
             "radio.burst.mean_bad=2",
             'radio.crash=[{robot="a", at=1.5, kind="deaf"}]',
@@ -150,7 +137,7 @@ def test_overrides_can_add_or_clear_fault_tables(tmp_path):
     )
     assert added.radio.burst.mean_bad == 2.0 and added.radio.burst.loss == 1.0  # defaults
     assert added.radio.crash[0].kind == "deaf" and added.radio.partition[0].until == 1.0
-    cleared = load_scenario(_write(tmp_path, TWO + FAULTS), ["radio.crash=[]"])
+    cleared = load_scenario(write_scenario(tmp_path, TWO + FAULTS), ["radio.crash=[]"])
     assert cleared.radio.crash == ()
 
 
@@ -186,7 +173,7 @@ def test_overrides_can_add_or_clear_fault_tables(tmp_path):
     ],
 )  # fmt: skip
 def test_bad_fault_names_the_key(tmp_path, extra, key, words):
-    problems = _problems(tmp_path, TWO + extra)
+    problems = scenario_problems(tmp_path, TWO + extra)
     assert any(k == key and words in m for k, m in problems), problems
 
 
@@ -206,27 +193,16 @@ def test_bad_fault_names_the_key(tmp_path, extra, key, words):
     ],
 )  # fmt: skip
 def test_overrides_of_fault_keys_are_validated_like_the_file(tmp_path, override, key, words):
-    problems = _problems(tmp_path, TWO + FAULTS, [override])
+    problems = scenario_problems(tmp_path, TWO + FAULTS, [override])
     assert any(k == key and words in m for k, m in problems), problems
 
 
-def _cli(*args):
-    code = "from relbeh_dsl.cli import main; main()"
-    return subprocess.run(
-        [sys.executable, "-c", code, "run", *args],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=120,
-    )
-
-
 def test_cli_bad_fault_exits_2_naming_the_key_without_traceback(tmp_path):
-    p = _write(tmp_path, TWO + FAULTS)
-    r = _cli(str(p), "--set", 'radio.crash.0.robot="nobody"')
+    p = write_scenario(tmp_path, TWO + FAULTS)
+    r = run_cli(str(p), "--set", 'radio.crash.0.robot="nobody"')
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "radio.crash[0].robot: names no robot: 'nobody'" in r.stderr
-    r = _cli(str(p), "--set", "radio.partition.0.until=0", "--output-format", "json")
+    r = run_cli(str(p), "--set", "radio.partition.0.until=0", "--output-format", "json")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     problems = json.loads(r.stdout)["error"]["problems"]
     assert (
@@ -262,7 +238,7 @@ def test_partition_groups_split_only_across_groups(tmp_path):
         '[[robots]]\nid = "d"\nplayer_role = "attacker"\npose = [-2.0, 0.0, 0.0]\n'
         '[[radio.partition]]\nfrom = 1.0\nuntil = 2.0\ngroups = [["a", "b"], ["c"]]\n'
     )
-    radio = Radio(radio_config(load_scenario(_write(tmp_path, four))), dict.fromkeys("abcd", "blue"), np.random.default_rng(0))  # fmt: skip
+    radio = Radio(radio_config(load_scenario(write_scenario(tmp_path, four))), dict.fromkeys("abcd", "blue"), np.random.default_rng(0))  # fmt: skip
     msg = namedtuple("msg", "sender")
     heard: dict[str, set[str]] = {}
     for now in (0.5, 1.5, 2.5):  # before, inside, after the window
@@ -376,12 +352,12 @@ def test_dropout_scenario_same_seed_same_trace_bytes(dropout):
 
 
 def test_cli_summary_names_the_fault_and_the_lost_contact():
-    r = _cli("scenarios/pass_dropout.toml")
+    r = run_cli("scenarios/pass_dropout.toml")
     assert r.returncode == 0, r.stderr
     out = r.stdout
     assert "radio faults:" in out and "partition    1.0-3.5 s  defender | attacker" in out
     assert "lost_contact" in out and "commitment pass [defender#1]: failed" in out
-    crashed = _cli(
+    crashed = run_cli(
         "scenarios/pass_dropout.toml", "--set", 'radio.crash=[{robot="attacker", at=1.6}]'
     )
     assert crashed.returncode == 0 and "crashed      attacker from 1.6 s for good" in crashed.stdout
