@@ -21,6 +21,7 @@ import itertools
 
 from relbeh_dsl import ir
 from relbeh_dsl.export.promela import ASSERTED, _code, _cond_expr
+from relbeh_dsl.export.promela_team_props import alone, asserts, missing_expr
 from relbeh_dsl.verify.model import R_NONE, R_REQUEST, CheckOptions, ModelError
 from relbeh_dsl.verify.team import TeamModel
 
@@ -28,6 +29,11 @@ from relbeh_dsl.verify.team import TeamModel
 def to_promela_team(commitment: ir.Commitment, options: CheckOptions) -> str:
     """The Promela text of ``commitment``'s N-robot joint model under ``options``."""
     return _Gen(TeamModel(commitment, options)).text()
+
+
+# the scratch variables of one tick, zeroed at its end so SPIN stores only the joint state
+_SCRATCH = ("cr", "po", "pcr", "mst", "mrl", "mine", "best", "bany", "stale", "i0", "mv")  # fmt: skip
+_SCRATCH_PER_ROBOT = ("rq", "lv", "d", "w", "o", "ot", "fl", "sd", "pvv", "dc", "stl", "pst", "prl")  # fmt: skip
 
 
 class _Gen:
@@ -164,7 +170,7 @@ class _Gen:
         )
         w(f"{mt} dm[{2 * C}], o[{R}], mv;")
         w("")
-        w(f"#define MISSING(x) {self.missing_expr()}")
+        w(f"#define MISSING(x) {missing_expr(self)}")
         w("")
         w("active proctype joint() {")
         w("  do")
@@ -187,9 +193,9 @@ class _Gen:
             w("    };")
         w("    d_step {")
         self.channels_out()
-        self.alone()
+        alone(self)
         w('      printf("TICK\\n");')
-        self.asserts()
+        asserts(self)
         self.reset()
         w("    }")
         w("  }")
@@ -657,153 +663,15 @@ class _Gen:
                 f"      if :: {self.gone(x)} -> cin[{c}] = 0; clate[{c}] = 0; clost[{c}] = 0 :: else -> skip fi;"
             )
 
-    def alone(self) -> None:
-        """Per robot: ticks committed since another robot left or crashed."""
-        R = self.R
-        for x in range(R):
-            others = " || ".join(self.gone(y) for y in range(R) if y != x)
-            self.w(
-                f"      if :: (st[{x}] < S && crashed != {x + 1} && ({others})) -> "
-                f"alone[{x}] = (alone[{x}] < ACAP -> alone[{x}] + 1 : ACAP) :: else -> alone[{x}] = 0 fi;"
-            )
-
-    # ------------------------------------------------------------------ properties
-
-    def missing_expr(self) -> str:
-        """Robot x meets a partner in a state neither ahead nor behind with no reaction."""
-        m = self.m
-        items = []
-        for role in range(self.R):
-            others = [i for i in range(self.R) if i != role]
-            for st in range(self.S):
-                if st in m.END:
-                    continue
-                for vals in itertools.product(range(self.S + 1), repeat=len(others)):
-                    kn = [m.NONE] * self.R
-                    for i, v in zip(others, vals, strict=True):
-                        kn[i] = v
-                    if m.missing((st, role, tuple(kn))):
-                        conds = [f"st[x] == {st}", f"rl[x] == {role + 1}"]
-                        conds += [f"kn[x * {self.R} + {i}] == {kn[i]}" for i in others]
-                        items.append("(" + " && ".join(conds) + ")")
-        return "(" + " || ".join(items) + ")" if items else "0"
-
-    def asserts(self) -> None:
-        w, R = self.w, self.R
-        w("#if CHK_completeness")
-        for x in range(R):
-            w(f"      assert(!(fl[{x}] & 1));")
-            w(f"      assert(!(crashed != {x + 1} && MISSING({x})));")
-        w("#endif")
-        w("#if CHK_solitude")
-        for x in range(R):
-            w(f"      assert(alone[{x}] <= BOUND);")
-        w("#endif")
-        w("#if CHK_agreement")
-        qd = " || ".join(f"(st[{x}] == QD && crashed != {x + 1})" for x in range(R))
-        qf = " || ".join(f"(st[{x}] == QF && crashed != {x + 1})" for x in range(R))
-        w(f"      assert(!(({qd}) && ({qf})));")
-        w("#endif")
-        w("#if CHK_phantom")
-        for x in range(R):
-            unc = " || ".join(
-                f"(st[{y}] == IDLE || st[{y}] == QN || (st[{y}] == REQ && rl[{y}] == 1 && ("
-                + (" || ".join(f"bd[{self.k(y, i)}] == 0" for i in range(1, R)) or "0")
-                + ")))"
-                for y in range(R)
-                if y != x
-            )
-            w(f"      assert(!(ISLOOP(st[{x}]) && ({unc})));")
-        w("#endif")
-        w("#if CHK_inform")
-        for y in range(R):
-            w(f"      assert(!{self.gap(y)});")
-        w("#endif")
-        w("#if CHK_spurious")
-        for x in range(R):
-            cands = []
-            for y in range(R):
-                if y == x:
-                    continue
-                for r in range(R):
-                    k = self.k(x, r)
-                    cands.append(
-                        f"(pst[{y}] < S && pcr != {y + 1} && prl[{y}] == {r + 1} && ((stl[{x}] >> {r}) & 1)"
-                        f" && (pbd[{k}] == 0 || pbd[{k}] == {y + 1}) && pkn[{k}] != NONE)"
-                    )
-            w(f"      assert(!((fl[{x}] & 2) && ({' || '.join(cands)})));")
-        w("#endif")
-
-    def gap(self, y: int) -> str:
-        """Robot y works on while no ended partner's end state can reach it."""
-        R = self.R
-        counted, informed = [], []
-        for x in range(R):
-            if x == y:
-                continue
-            e = f"((st[{x}] == QD || st[{x}] == DONE) -> DONE : FAILED)"
-            ended = f"(st[{x}] == QD || st[{x}] == QF || ISEND(st[{x}]))"
-            per_role = []
-            for r in range(R):
-                k = self.k(y, r)
-                c = self.chan(x, y)
-                heard = "1" if y == 0 else f"kn[{k}] != NONE"
-                base = (
-                    f"(rl[{x}] == {r + 1} && rl[{y}] != {r + 1} && (bd[{k}] == 0 || bd[{k}] == {x + 1})"
-                    f" && {heard})"
-                )
-                behind = " || ".join(f"BEHIND(kn[{self.k(x, i)}], st[{x}])" for i in range(R))
-                news = (
-                    f"(kn[{k}] == {e} || cin[{c}] != 0 || clate[{c}] != 0 || "
-                    f"(st[{x}] < S && rp[{x}] < RMAX && ({behind})))"
-                )
-                per_role.append((base, news))
-            ok = f"(crashed != {x + 1} && {ended})"
-            counted.append(f"({ok} && (" + " || ".join(b for b, _ in per_role) + "))")
-            informed.append(
-                f"({ok} && (" + " || ".join(f"({b} && {n})" for b, n in per_role) + "))"
-            )
-        working = f"(crashed != {y + 1} && st[{y}] < S && !ISEND(st[{y}]))"
-        return f"({working} && ({' || '.join(counted)}) && !({' || '.join(informed)}))"
-
     def reset(self) -> None:
         R, C = self.R, self.C
-        parts = [
-            "cr = 0",
-            "po = 0",
-            "pcr = 0",
-            "mst = 0",
-            "mrl = 0",
-            "mine = 0",
-            "best = 0",
-            "bany = 0",
-            "stale = 0",
-            "i0 = 0",
-            "mv = 0",
-        ]
+        parts = [f"{v} = 0" for v in _SCRATCH]
         for c in range(C):
             parts.append(f"f[{c}] = 0")
         for s in range(2 * C):
             parts += [f"dm[{s}] = 0", f"da[{s}] = 0"]
         for x in range(R):
-            parts += [
-                f"{v}[{x}] = 0"
-                for v in (
-                    "rq",
-                    "lv",
-                    "d",
-                    "w",
-                    "o",
-                    "ot",
-                    "fl",
-                    "sd",
-                    "pvv",
-                    "dc",
-                    "stl",
-                    "pst",
-                    "prl",
-                )
-            ]
+            parts += [f"{v}[{x}] = 0" for v in _SCRATCH_PER_ROBOT]
             for i in range(R):
                 parts += [f"pkn[{self.k(x, i)}] = 0", f"pbd[{self.k(x, i)}] = 0"]
         for n in range(0, len(parts), 12):

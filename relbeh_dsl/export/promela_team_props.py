@@ -1,0 +1,124 @@
+"""The properties in the N-robot Promela model: the solitude counters and the assertions.
+
+Split from :mod:`relbeh_dsl.export.promela_team`, which transcribes the joint tick:
+these functions write the part of each tick that judges it (completeness, solitude,
+agreement, phantom, inform, spurious), from the same generator state. Each takes the
+generator as ``self`` because it is a method of it in all but module.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from relbeh_dsl.export.promela_team import _Gen
+
+
+def alone(self: _Gen) -> None:
+    """Per robot: ticks committed since another robot left or crashed."""
+    R = self.R
+    for x in range(R):
+        others = " || ".join(self.gone(y) for y in range(R) if y != x)
+        self.w(
+            f"      if :: (st[{x}] < S && crashed != {x + 1} && ({others})) -> "
+            f"alone[{x}] = (alone[{x}] < ACAP -> alone[{x}] + 1 : ACAP) :: else -> alone[{x}] = 0 fi;"
+        )
+
+
+def missing_expr(self: _Gen) -> str:
+    """Robot x meets a partner in a state neither ahead nor behind with no reaction."""
+    m = self.m
+    items = []
+    for role in range(self.R):
+        others = [i for i in range(self.R) if i != role]
+        for st in range(self.S):
+            if st in m.END:
+                continue
+            for vals in itertools.product(range(self.S + 1), repeat=len(others)):
+                kn = [m.NONE] * self.R
+                for i, v in zip(others, vals, strict=True):
+                    kn[i] = v
+                if m.missing((st, role, tuple(kn))):
+                    conds = [f"st[x] == {st}", f"rl[x] == {role + 1}"]
+                    conds += [f"kn[x * {self.R} + {i}] == {kn[i]}" for i in others]
+                    items.append("(" + " && ".join(conds) + ")")
+    return "(" + " || ".join(items) + ")" if items else "0"
+
+
+def asserts(self: _Gen) -> None:
+    w, R = self.w, self.R
+    w("#if CHK_completeness")
+    for x in range(R):
+        w(f"      assert(!(fl[{x}] & 1));")
+        w(f"      assert(!(crashed != {x + 1} && MISSING({x})));")
+    w("#endif")
+    w("#if CHK_solitude")
+    for x in range(R):
+        w(f"      assert(alone[{x}] <= BOUND);")
+    w("#endif")
+    w("#if CHK_agreement")
+    qd = " || ".join(f"(st[{x}] == QD && crashed != {x + 1})" for x in range(R))
+    qf = " || ".join(f"(st[{x}] == QF && crashed != {x + 1})" for x in range(R))
+    w(f"      assert(!(({qd}) && ({qf})));")
+    w("#endif")
+    w("#if CHK_phantom")
+    for x in range(R):
+        unc = " || ".join(
+            f"(st[{y}] == IDLE || st[{y}] == QN || (st[{y}] == REQ && rl[{y}] == 1 && ("
+            + (" || ".join(f"bd[{self.k(y, i)}] == 0" for i in range(1, R)) or "0")
+            + ")))"
+            for y in range(R)
+            if y != x
+        )
+        w(f"      assert(!(ISLOOP(st[{x}]) && ({unc})));")
+    w("#endif")
+    w("#if CHK_inform")
+    for y in range(R):
+        w(f"      assert(!{gap(self, y)});")
+    w("#endif")
+    w("#if CHK_spurious")
+    for x in range(R):
+        cands = []
+        for y in range(R):
+            if y == x:
+                continue
+            for r in range(R):
+                k = self.k(x, r)
+                cands.append(
+                    f"(pst[{y}] < S && pcr != {y + 1} && prl[{y}] == {r + 1} && ((stl[{x}] >> {r}) & 1)"
+                    f" && (pbd[{k}] == 0 || pbd[{k}] == {y + 1}) && pkn[{k}] != NONE)"
+                )
+        w(f"      assert(!((fl[{x}] & 2) && ({' || '.join(cands)})));")
+    w("#endif")
+
+
+def gap(self: _Gen, y: int) -> str:
+    """Robot y works on while no ended partner's end state can reach it."""
+    R = self.R
+    counted, informed = [], []
+    for x in range(R):
+        if x == y:
+            continue
+        e = f"((st[{x}] == QD || st[{x}] == DONE) -> DONE : FAILED)"
+        ended = f"(st[{x}] == QD || st[{x}] == QF || ISEND(st[{x}]))"
+        per_role = []
+        for r in range(R):
+            k = self.k(y, r)
+            c = self.chan(x, y)
+            heard = "1" if y == 0 else f"kn[{k}] != NONE"
+            base = (
+                f"(rl[{x}] == {r + 1} && rl[{y}] != {r + 1} && (bd[{k}] == 0 || bd[{k}] == {x + 1})"
+                f" && {heard})"
+            )
+            behind = " || ".join(f"BEHIND(kn[{self.k(x, i)}], st[{x}])" for i in range(R))
+            news = (
+                f"(kn[{k}] == {e} || cin[{c}] != 0 || clate[{c}] != 0 || "
+                f"(st[{x}] < S && rp[{x}] < RMAX && ({behind})))"
+            )
+            per_role.append((base, news))
+        ok = f"(crashed != {x + 1} && {ended})"
+        counted.append(f"({ok} && (" + " || ".join(b for b, _ in per_role) + "))")
+        informed.append(f"({ok} && (" + " || ".join(f"({b} && {n})" for b, n in per_role) + "))")
+    working = f"(crashed != {y + 1} && st[{y}] < S && !ISEND(st[{y}]))"
+    return f"({working} && ({' || '.join(counted)}) && !({' || '.join(informed)}))"
