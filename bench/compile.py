@@ -9,7 +9,7 @@ in the same process, so that the figures survive a noisy machine:
    parse of the same files is printed alongside as the yardstick).
 3. cold: ``relbeh validate behaviours/*.rb`` in a fresh process against ``python -c
    pass``. Target: <= 8x. This plain command line runs without typer
-   (``relbeh_dsl.cli.plain``); the same check through typer (``relbeh validate --
+   (``relbeh_cli.plain``); the same check through typer (``relbeh validate --
    FILES``) is printed alongside, without a target, so that the cost of the typer path
    stays visible too.
 
@@ -146,7 +146,7 @@ def _command(*options: str) -> list[str]:
     files = [str(p) for p in sorted(BEHAVIOURS.glob("*.rb"))]
     if exe:
         return [exe, "validate", *options, *files]
-    entry = [sys.executable, "-c", "from relbeh_dsl.cli import main; main()"]
+    entry = [sys.executable, "-c", "from relbeh_cli import main; main()"]
     return [*entry, "validate", *options, *files]
 
 

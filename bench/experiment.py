@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from relbeh_dsl.cli.cmd_experiment import compile_behaviours  # noqa: E402
+from relbeh_cli.cmd_experiment import compile_behaviours  # noqa: E402
 from runtime.sweep.executors import DaskExecutor, PoolExecutor, SerialExecutor  # noqa: E402
 from runtime.sweep.runner import run_experiment  # noqa: E402
 from runtime.sweep.spec import parse_spec  # noqa: E402

@@ -33,11 +33,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from relbeh_dsl.cli.cmd_run import prepare  # noqa: E402
+from relbeh_cli.cmd_run import prepare  # noqa: E402
 from runtime.engine import RuleBook  # noqa: E402
 from runtime.field import physics as field_physics  # noqa: E402
-from runtime.field.run import build_world  # noqa: E402
-from runtime.scenario import run_scenario  # noqa: E402
+from runtime.field.run import (  # noqa: E402
+    build_world,
+    run_scenario,
+)
 
 SECONDS = 10.0
 #: CPU time of this process: what "on one core" means, and robust to the other

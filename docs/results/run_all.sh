@@ -9,7 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 # exit 1 means some trials raised: they are error rows in the results, not a failed run
-relbeh() { python -m relbeh_dsl "$@" || [[ $? == 1 ]]; }
+relbeh() { python -m relbeh_cli "$@" || [[ $? == 1 ]]; }
 EXPERIMENTS=(calibrate_aimandpass calibrate_ball_noise
              latency comm_sweep comm_random aimandpass intercept stationary
              full_pass integrated_pass integrated_pass_received dropout firsthome firsthome_comm ball_velocity ball_velocity_model)

@@ -3,7 +3,7 @@
 A trace is rebuilt from the BFS parents: for every tick, each robot's state before and
 after, the partner state it believes, the messages sent, lost, delayed and delivered on
 each channel, and the ``.rb`` rules that fired (their ids). The JSON form is what
-``relbeh run --from-trace`` replays (:mod:`relbeh_dsl.cli.replay`).
+``relbeh run --from-trace`` replays (:mod:`relbeh_cli.replay`).
 """
 
 from __future__ import annotations

@@ -1,39 +1,9 @@
-"""The simulated soccer field (pymunk): physics, sensing, and the World the engine drives.
+"""The simulated soccer field (pymunk) and everything specific to it.
 
-Public surface: :class:`FieldWorld` (a :class:`runtime.world.World`), its set-up records
-:class:`RobotSetup` and :class:`BallSetup`, the configuration models of
-:mod:`runtime.field.config`, :class:`BallEvent` (what happened to the ball), and
-:func:`runtime.field.run.run_scenario`. Names are imported lazily, so that the
-primitives can use :mod:`runtime.field.config` without a circular import.
+Physics (:mod:`~runtime.field.physics`), sensing (:mod:`~runtime.field.sensing`),
+estimation, navigation, the thesis' primitives (:mod:`~runtime.field.primitives`) and
+heuristics, scenario files (:mod:`~runtime.field.scenario`), the
+:class:`~runtime.field.fieldworld.FieldWorld` the engine drives, and running a scenario
+(:func:`runtime.field.run.run_scenario`). The generic engine in :mod:`runtime` knows
+none of it. Import from the submodules; this package re-exports nothing.
 """
-
-from __future__ import annotations
-
-from importlib import import_module
-from typing import Any
-
-_WHERE = {
-    "BallPhysics": "config",
-    "CaptureConfig": "config",
-    "ControlConfig": "config",
-    "EstimationConfig": "config",
-    "FieldGeometry": "config",
-    "KickerConfig": "config",
-    "NoiseConfig": "config",
-    "PhysicsConfig": "config",
-    "RobotPhysics": "config",
-    "BallEvent": "physics",
-    "BallSetup": "world",
-    "FieldWorld": "world",
-    "InterceptPoint": "world",
-    "RobotSetup": "world",
-}
-
-__all__ = sorted(_WHERE)
-
-
-def __getattr__(name: str) -> Any:
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module 'runtime.field' has no attribute {name!r}")
-    return getattr(import_module(f"runtime.field.{module}"), name)

@@ -17,10 +17,10 @@ import numpy as np
 
 from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook, RunSummary, Simulation
-from runtime.field.world import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
+from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
+from runtime.field.scenario import Scenario, ScenarioError, primitive_call, with_overrides
 from runtime.individual import RoleRule
 from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
-from runtime.scenario import Scenario, ScenarioError, primitive_call, with_overrides
 from runtime.trace import TickRecord
 
 _EMPTY_VOCABULARY = ir.Vocabulary(name="soccer")
@@ -298,7 +298,7 @@ def run_scenario(
 ) -> RunResult:
     """Run ``scenario`` (with ``--set`` style ``overrides``) to its stop rule.
 
-    ``modules`` are the compiled behaviour files (see :func:`runtime.scenario.load_modules`);
+    ``modules`` are the compiled behaviour files (see :func:`runtime.field.scenario.load_modules`);
     pass one ``rulebook`` to many calls to compile conditions once. ``until`` replaces the
     scenario's duration. ``trace`` receives every tick record; ``record`` keeps the world
     (paths, observed ball, intercept points) and replay frames in the result.

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.estimation import VelocityEstimator
 from runtime.field.config import EstimationConfig, NoiseConfig
+from runtime.field.estimation import VelocityEstimator
 
 
 class NoiseStream:

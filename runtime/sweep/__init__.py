@@ -12,7 +12,7 @@ Public API (what the CLI and other engineers call)::
 
 Trial kinds (``trial(params: dict, seed: int) -> dict[str, scalar]``) are registered in
 :mod:`runtime.sweep.kinds`; kinds that run ``.rb`` behaviours get the compiled modules
-(compiled by the CLI: ``relbeh_dsl.cli.cmd_experiment.compile_behaviours``) as
+(compiled by the CLI: ``relbeh_cli.cmd_experiment.compile_behaviours``) as
 ``params["_modules"]``. Seeds: :func:`runtime.sweep.seeding.trial_seed`. Intervals:
 :mod:`runtime.sweep.stats`.
 """

@@ -3,7 +3,7 @@
 Editors and CI hooks run ``relbeh validate`` on every save, so what it imports is part
 of its contract: never the simulator's stack (numpy, pymunk, pyarrow, matplotlib), never
 the runtime, and on a plain command line not even typer. A plain command line runs
-without typer (``relbeh_dsl.cli.plain``), so its parser is checked here against click's:
+without typer (``relbeh_cli.plain``), so its parser is checked here against click's:
 whatever the plain path accepts, typer must have parsed to the same call.
 """
 
@@ -21,8 +21,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from relbeh_dsl import cli
-from relbeh_dsl.cli.plain import PLAIN_COMMANDS, PlainSpec, parse_plain
+import relbeh_cli as cli
+from relbeh_cli.plain import PLAIN_COMMANDS, PlainSpec, parse_plain
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = [str(p) for p in sorted((ROOT / "behaviours").glob("*.rb"))]
@@ -34,7 +34,7 @@ TYPER = ("typer", "click")
 
 _PROBE = """\
 import json, sys
-from relbeh_dsl.cli import main
+from relbeh_cli import main
 try:
     main(sys.argv[1:])
 except SystemExit as exc:
@@ -112,7 +112,7 @@ def test_typer_is_given_only_the_named_command():
             sys.executable,
             "-c",
             _PROBE.replace(
-                "sorted(sys.modules)", "sorted(m for m in sys.modules if 'cli.cmd_' in m)"
+                "sorted(sys.modules)", "sorted(m for m in sys.modules if 'relbeh_cli.cmd_' in m)"
             ),
             "schema",
         ],
@@ -122,7 +122,7 @@ def test_typer_is_given_only_the_named_command():
         timeout=120,
     )
     report = json.loads(res.stderr.rsplit("\nMODULES ", 1)[1])
-    assert report["modules"] == ["relbeh_dsl.cli.cmd_schema"]
+    assert report["modules"] == ["relbeh_cli.cmd_schema"]
 
 
 # ------------------------------------------------------------------ typer, lazily
@@ -203,7 +203,7 @@ def _command_lines(spec: PlainSpec) -> st.SearchStrategy[list[str]]:
 
 def _typer_call(command: str, args: list[str], monkeypatch) -> dict | None:
     """The arguments typer calls the command's ``run`` with, or None if it does not."""
-    module = sys.modules[f"relbeh_dsl.cli.cmd_{command}"]
+    module = sys.modules[f"relbeh_cli.cmd_{command}"]
     calls: list[dict] = []
     original = module.run
 
@@ -223,7 +223,7 @@ def _typer_call(command: str, args: list[str], monkeypatch) -> dict | None:
 
 @pytest.mark.parametrize("command", PLAIN_COMMANDS)
 def test_what_the_plain_path_accepts_typer_parses_the_same(command, monkeypatch):
-    module = __import__(f"relbeh_dsl.cli.cmd_{command}", fromlist=["PLAIN"])
+    module = __import__(f"relbeh_cli.cmd_{command}", fromlist=["PLAIN"])
     spec: PlainSpec = module.PLAIN
     signature = inspect.signature(module.run)
     accepted = 0
@@ -266,7 +266,7 @@ def test_what_the_plain_path_accepts_typer_parses_the_same(command, monkeypatch)
     ],
 )
 def test_the_plain_validate_command_line(args, expected):
-    from relbeh_dsl.cli.cmd_validate import PLAIN
+    from relbeh_cli.cmd_validate import PLAIN
 
     got = parse_plain(PLAIN, args)
     if expected is None:
@@ -277,7 +277,7 @@ def test_the_plain_validate_command_line(args, expected):
 
 
 def test_shell_completion_always_goes_to_typer(monkeypatch):
-    from relbeh_dsl.cli.plain import plain_command
+    from relbeh_cli.plain import plain_command
 
     assert plain_command(["validate", "a.rb"]) is not None
     monkeypatch.setenv("_RELBEH_COMPLETE", "complete_bash")

@@ -8,9 +8,9 @@ from pathlib import Path
 from relbeh_dsl.compiler import compile_file, compile_source
 from runtime.engine import RobotSpec, Simulation
 from runtime.field.run import build_specs
+from runtime.field.scenario import load_scenario
 from runtime.individual import RoleRule
 from runtime.radio import RadioConfig
-from runtime.scenario import load_scenario
 from runtime.scripted import ScriptedWorld
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -15,7 +15,7 @@ BUG = ROOT / "tests" / "verify" / "bugs" / "no_tiebreak.rb"
 
 def relbeh(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "relbeh_dsl", *args],
+        [sys.executable, "-m", "relbeh_cli", *args],
         cwd=cwd,
         capture_output=True,
         text=True,

@@ -26,7 +26,7 @@ def run_cli(
     """Run ``relbeh`` in a child process, exactly as a user would."""
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1", COLUMNS="200")
     return subprocess.run(
-        [sys.executable, "-c", "from relbeh_dsl.cli import main; main()", *args],
+        [sys.executable, "-c", "from relbeh_cli import main; main()", *args],
         cwd=cwd or ROOT,
         capture_output=True,
         text=True,

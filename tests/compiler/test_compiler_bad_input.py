@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from comp_helpers import BEHAVIOURS, MINIMAL, SHIPPED
 
-from relbeh_dsl.cli import main
+from relbeh_cli import main
 from relbeh_dsl.compiler import SourceError, compile_bytes, compile_file, compile_source
 from relbeh_dsl.diagnostics import Severity
 

@@ -2,7 +2,7 @@
 every path (clean, problems, syntax errors, usage errors, unreadable paths), exit codes
 0/1/2, ``--strict``, results on stdout and diagnostics on stderr, never a traceback.
 
-Most cases run ``relbeh_dsl.cli.main`` in-process (fast); a few run the real console
+Most cases run ``relbeh_cli.main`` in-process (fast); a few run the real console
 entry point in a child process.
 """
 
@@ -14,7 +14,7 @@ import shutil
 import pytest
 from comp_helpers import BEHAVIOURS, ERRORS, MINIMAL, SHIPPED, run_cli
 
-from relbeh_dsl.cli import main
+from relbeh_cli import main
 
 
 def cli(capsys, *args: str) -> tuple[int, str, str]:

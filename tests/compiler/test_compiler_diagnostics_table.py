@@ -14,7 +14,7 @@ from relbeh_dsl.diagnostics import render_text
 
 def codes_in_source() -> set[str]:
     found: set[str] = set()
-    for path in (ROOT / "relbeh_dsl").rglob("*.py"):
+    for path in [*(ROOT / "relbeh_dsl").rglob("*.py"), *(ROOT / "relbeh_cli").rglob("*.py")]:
         found |= set(re.findall(r'"(RB\d{3})"', path.read_text("utf-8")))
     return found
 

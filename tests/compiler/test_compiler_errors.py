@@ -71,7 +71,9 @@ def test_fixture_severity_matches_the_table(path):
 
 
 def test_every_code_has_a_fixture():
-    src = "\n".join(p.read_text() for p in (ROOT / "relbeh_dsl").rglob("*.py"))
+    src = "\n".join(
+        p.read_text() for d in ("relbeh_dsl", "relbeh_cli") for p in (ROOT / d).rglob("*.py")
+    )
     used = set(re.findall(r'"(RB[0-5]\d\d)"', src))
     covered = {p.name[:5] for p in FIXTURES}
     assert used - covered == NOT_A_FIXTURE

@@ -170,7 +170,7 @@ def test_diagnostics_are_byte_identical_across_processes():
 
     fixtures = [str(p) for p in sorted(ERRORS.glob("*.rb"))]
     code = (
-        "import sys; from relbeh_dsl.cli import main;"
+        "import sys; from relbeh_cli import main;"
         "main(['validate', '--output-format', 'json', *sys.argv[1:]])"
     )
     outs = set()

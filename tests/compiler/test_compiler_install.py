@@ -2,11 +2,15 @@
 environment can run ``relbeh validate`` on a shipped file, with the grammar read from
 inside the installed package (not from the repository).
 
-The venv sees the system site-packages for the third-party dependencies (numpy,
-pyarrow, ... would take minutes to download); relbeh itself is installed into the
-venv, which comes first on its path, and the test asserts that the copy used is the
-installed one. Building needs hatchling: with ``--no-build-isolation`` when it is
-importable, else pip fetches it from the package index.
+The new venv does not see the base interpreter's packages (``--system-site-packages``
+would, and a base Python with only the standard library then fails). It sees the
+third-party dependencies of the environment running the tests through a ``.pth`` line
+naming the site-packages on the running interpreter's path (downloading numpy, pyarrow, ... again would
+take minutes); each path in a ``.pth`` file is appended after the venv's own
+site-packages and no ``.pth`` file inside it is run, so an editable relbeh there stays
+invisible. relbeh itself is installed into the venv, and the test asserts that the
+copy used is the installed one. Building needs hatchling: with
+``--no-build-isolation`` when it is importable, else pip fetches it from the index.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import os
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from comp_helpers import BEHAVIOURS, ROOT
@@ -42,11 +47,20 @@ def _clean_copy(dest):
 def test_non_editable_install_into_a_fresh_venv_runs_validate(tmp_path):
     venv = tmp_path / "venv"
     subprocess.run(
-        [sys.executable, "-m", "venv", "--system-site-packages", str(venv)],
+        [sys.executable, "-m", "venv", str(venv)],
         check=True,
         timeout=120,
     )
     py = venv / "bin" / "python"
+    inner = subprocess.run(
+        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
+    ).stdout.strip()
+    outer = [p for p in sys.path if Path(p).name == "site-packages"]
+    (Path(inner) / "_relbeh_test_deps.pth").write_text("".join(f"{p}\n" for p in outer))
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
     src = _clean_copy(tmp_path / "src")

@@ -65,7 +65,7 @@ def cli_env() -> dict[str, str]:
     return env
 
 
-CLI = [sys.executable, "-c", "from relbeh_dsl.cli import main; main()"]
+CLI = [sys.executable, "-c", "from relbeh_cli import main; main()"]
 
 
 def run_cli(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:

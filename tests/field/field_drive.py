@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from relbeh_dsl.ir import PrimitiveCall
 from runtime.blackboard import Blackboard
-from runtime.field import FieldWorld
+from runtime.field.fieldworld import FieldWorld
 from runtime.world import Status
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from runtime.scenario import ScenarioError, load_scenario
+from runtime.field.scenario import ScenarioError, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -28,7 +28,7 @@ def scenario_problems(tmp_path: Path, text: str, overrides=()) -> list[tuple[str
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
     """``relbeh run ARGS`` in a fresh interpreter, from the repository root."""
-    code = "from relbeh_dsl.cli import main; main()"
+    code = "from relbeh_cli import main; main()"
     return subprocess.run(
         [sys.executable, "-c", code, "run", *args],
         capture_output=True,

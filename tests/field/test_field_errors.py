@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from scenario_files import run_cli, scenario_problems, write_scenario
 
-from runtime.scenario import load_scenario
+from runtime.field.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 GOOD = """
@@ -127,7 +127,7 @@ def test_cli_text_summary_lists_commitments_changes_radio_and_ball(tmp_path):
 
 
 def test_same_seed_same_trace_across_processes_and_hash_seeds(tmp_path):
-    code = "from relbeh_dsl.cli import main; main()"
+    code = "from relbeh_cli import main; main()"
     outs = []
     for h in ("1", "2"):
         trace = tmp_path / f"t{h}.jsonl"

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from runtime.estimation import VelocityEstimator, velocity_fl, velocity_na, velocity_wa
+from runtime.field.estimation import VelocityEstimator, velocity_fl, velocity_na, velocity_wa
 
 
 def _track(v=(1.2, -0.4), n=6, dt=0.05, x0=(0.5, 1.0)):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from runtime.heuristics import closest_to_ball, pass_partner, pass_target, receive_position
+from runtime.field.heuristics import closest_to_ball, pass_partner, pass_target, receive_position
 
 GOAL = (4.5, 0.0)
 

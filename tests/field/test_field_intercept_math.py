@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from runtime.primitives import interception_point, interception_time
+from runtime.field.primitives import interception_point, interception_time
 
 
 def _meets(ball, vel, robot, speed, t):

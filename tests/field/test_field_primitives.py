@@ -8,14 +8,8 @@ import pytest
 from field_drive import run_primitives
 
 from relbeh_dsl.ir import PointLiteral, PrimitiveCall
-from runtime.field import (
-    BallSetup,
-    CaptureConfig,
-    FieldWorld,
-    NoiseConfig,
-    PhysicsConfig,
-    RobotSetup,
-)
+from runtime.field.config import CaptureConfig, NoiseConfig, PhysicsConfig
+from runtime.field.fieldworld import BallSetup, FieldWorld, RobotSetup
 from runtime.world import Status
 
 QUIET = NoiseConfig(enabled=False)
@@ -134,7 +128,7 @@ def test_dribble_carries_the_ball_to_the_target():
 
 def test_a_controlled_kicker_sizes_the_kick_to_arrive_slowly_at_the_target():
     """§9.2.1's bottleneck removed: with speed control the ball arrives at ~arrival_speed."""
-    from runtime.field import KickerConfig, PhysicsConfig
+    from runtime.field.config import KickerConfig, PhysicsConfig
 
     phys = PhysicsConfig(kicker=KickerConfig(controlled=True, arrival_speed=0.6))
     w = _one((0.0, 0.0, math.pi), BallSetup(held_by="r"), physics=phys)
@@ -154,7 +148,7 @@ def test_a_controlled_kicker_sizes_the_kick_to_arrive_slowly_at_the_target():
 
 
 def test_kalman_estimation_runs_the_intercept_too():
-    from runtime.field import EstimationConfig
+    from runtime.field.config import EstimationConfig
 
     a = math.radians(28.6)
     w = _one(
@@ -194,7 +188,7 @@ def test_the_springs_sometimes_let_a_turning_ball_roll_out():
 
 def test_go_to_a_pose_ends_facing_its_heading():
     from runtime.blackboard import Blackboard
-    from runtime.primitives import GoTo
+    from runtime.field.primitives import GoTo
 
     w = _one((-2.0, -1.0, 0.0))
     bb = Blackboard("r")

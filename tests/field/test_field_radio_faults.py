@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 from scenario_files import run_cli, scenario_problems, write_scenario
 
-from relbeh_dsl.cli.cmd_run import prepare
-from runtime.field.run import radio_config
+from relbeh_cli.cmd_run import prepare
+from runtime.field.run import radio_config, run_scenario
+from runtime.field.scenario import load_scenario
 from runtime.radio import Radio
-from runtime.scenario import load_scenario, run_scenario
 from runtime.trace import TraceWriter
 
 ROOT = Path(__file__).resolve().parents[2]

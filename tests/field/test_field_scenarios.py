@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from relbeh_dsl.cli.cmd_run import prepare
-from runtime.scenario import run_scenario
+from relbeh_cli.cmd_run import prepare
+from runtime.field.run import run_scenario
 from runtime.trace import TraceWriter
 
 ROOT = Path(__file__).resolve().parents[2]

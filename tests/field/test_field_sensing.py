@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from runtime.blackboard import Blackboard
-from runtime.field import BallSetup, FieldWorld, NoiseConfig, RobotSetup
-from runtime.field.config import EstimationConfig
+from runtime.field.config import EstimationConfig, NoiseConfig
+from runtime.field.fieldworld import BallSetup, FieldWorld, RobotSetup
 from runtime.field.sensing import Sensor, Truth
 
 

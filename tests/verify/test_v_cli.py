@@ -7,7 +7,7 @@ import json
 import pytest
 from v_helpers import BUGS, SHIPPED
 
-from relbeh_dsl.cli import main
+from relbeh_cli import main
 
 
 def cli(capsys, *args: str) -> tuple[int, str, str]:

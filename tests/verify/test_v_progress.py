@@ -40,8 +40,8 @@ class _Terminal(io.StringIO):
 def test_the_cli_shows_a_live_line_only_on_a_terminal_and_never_in_json(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from relbeh_dsl.cli.cmd_check import _search_status
-    from relbeh_dsl.cli.common import OutputFormat
+    from relbeh_cli.cmd_check import _search_status
+    from relbeh_cli.common import OutputFormat
 
     monkeypatch.setattr(sys, "stderr", io.StringIO())  # a pipe or a CI log
     with _search_status("pass", OutputFormat.text) as progress:

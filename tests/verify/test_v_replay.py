@@ -7,8 +7,8 @@ import json
 import pytest
 from v_helpers import BUG_EXPECT, BUGS
 
-from relbeh_dsl.cli import main
-from relbeh_dsl.cli.replay import ReplayError, render_replay, run_from_trace
+from relbeh_cli import main
+from relbeh_cli.replay import ReplayError, render_replay, run_from_trace
 
 
 def _save(capsys, tmp_path, bug: str, *extra: str):

@@ -88,7 +88,7 @@ def test_spin_agrees_with_the_checker_on_three_roles(name, path, opts):
 
 
 def _exported(capsys, path, *args: str) -> str:
-    from relbeh_dsl.cli import main
+    from relbeh_cli import main
 
     with pytest.raises(SystemExit) as exc:
         main(["compile", str(path), "--format", "promela", *args])

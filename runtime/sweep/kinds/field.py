@@ -1,7 +1,7 @@
 """Trial kinds on the simulated field: the Chapter 8 set-ups and the full behaviours.
 
 Each kind runs one scenario file (``scenarios/*.toml``, by the field engineer) with
-:func:`runtime.scenario.run_scenario`, applying the trial's ``set.<key>`` parameters as
+:func:`runtime.field.run.run_scenario`, applying the trial's ``set.<key>`` parameters as
 ``--set key=value`` overrides, and turns the run into the thesis' measures:
 
 * ``aim_and_pass`` (Tables 8.2/8.3): failed, time of the kick, signed error at the
@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 
 from runtime.engine import RuleBook
-from runtime.scenario import Scenario, load_scenario, run_scenario
+from runtime.field.run import run_scenario
+from runtime.field.scenario import Scenario, load_scenario
 
 _BOOK = RuleBook()
 _CONTACT = 0.33 + 0.12  # robot radius + ball radius + margin: the ball is at the robot
@@ -271,7 +272,7 @@ def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
     """Fig 9.2: the estimated speed of a still ball, robot still or driving past it."""
     from runtime.engine import Simulation
     from runtime.field.run import build_specs, build_world, radio_config
-    from runtime.scenario import with_overrides
+    from runtime.field.scenario import with_overrides
 
     speed = float(params["robot_speed"])
     robot = str(params["robot"])

@@ -9,7 +9,7 @@ its *self-localisation* estimate, whose position and heading errors wander as AR
 processes (correlation time ``loc_correlation``). Moving makes every error larger
 (``motion_noise`` per m/s): motion blur and odometry slip. The velocity of the ball is
 then estimated from the last ``window`` samples by the runtime's own estimator
-(:class:`runtime.estimation.VelocityEstimator`: NA, WA, FL or a constant-velocity Kalman
+(:class:`runtime.field.estimation.VelocityEstimator`: NA, WA, FL or a constant-velocity Kalman
 filter). The true velocity is zero, so every estimate is pure error. Unlike the
 ``still_ball_velocity`` kind (the whole field), this model is a few milliseconds and
 has its own, simpler noise model: a cross-check of the field's figure.
@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from runtime.estimation import VelocityEstimator
+from runtime.field.estimation import VelocityEstimator
 
 
 def _ar1(rng: np.random.Generator, t: np.ndarray, std: float, tau: float) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 Importing this module costs nothing beyond the standard library: typer is imported by
 :func:`register` only, so that a plain ``relbeh fmt`` runs :func:`run` without it
-(:mod:`relbeh_dsl.cli.plain`).
+(:mod:`relbeh_cli.plain`).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from relbeh_dsl.cli.common import (
+from relbeh_cli.common import (
     EXIT_OK,
     EXIT_PROBLEMS,
     EXIT_USAGE,
@@ -19,7 +19,7 @@ from relbeh_dsl.cli.common import (
     emit_json,
     write_atomic,
 )
-from relbeh_dsl.cli.plain import PlainSpec
+from relbeh_cli.plain import PlainSpec
 
 if TYPE_CHECKING:
     import typer

@@ -1,12 +1,12 @@
 """The ``relbeh`` command line: where the compiler and the runtime meet.
 
-Each command lives in its own module ``relbeh_dsl.cli.cmd_<name>`` exposing
+Each command lives in its own module ``relbeh_cli.cmd_<name>`` exposing
 ``register(app)``; heavy imports happen inside the command bodies so that every
 command loads only what it needs (cold start matters: ``relbeh validate`` is run by
 editors and CI hooks). Three things keep the start cheap:
 
 * a plain ``relbeh validate`` or ``relbeh fmt`` command line runs without typer at all
-  (:mod:`relbeh_dsl.cli.plain`); every other command line goes to typer;
+  (:mod:`relbeh_cli.plain`); every other command line goes to typer;
 * typer gets only the command that was named (all of them for ``relbeh --help``, an
   unknown name or no name), so no other command module is imported and no other
   command's parameters are converted;
@@ -23,8 +23,8 @@ import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from relbeh_dsl.cli.common import EXIT_OK, EXIT_USAGE
-from relbeh_dsl.cli.plain import plain_command
+from relbeh_cli.common import EXIT_OK, EXIT_USAGE
+from relbeh_cli.plain import plain_command
 
 if TYPE_CHECKING:
     import typer
@@ -64,9 +64,9 @@ def build_app(argv: Sequence[str] = ()) -> typer.Typer:
         app.callback()(_group)
     for name in (named,) if named is not None else COMMANDS:
         try:
-            module = importlib.import_module(f"relbeh_dsl.cli.cmd_{name}")
+            module = importlib.import_module(f"relbeh_cli.cmd_{name}")
         except ModuleNotFoundError as exc:  # a command still being built
-            if exc.name != f"relbeh_dsl.cli.cmd_{name}":
+            if exc.name != f"relbeh_cli.cmd_{name}":
                 raise
             continue
         module.register(app)

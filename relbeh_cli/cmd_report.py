@@ -12,7 +12,7 @@ from typing import Annotated
 
 import typer
 
-from relbeh_dsl.cli.common import EXIT_OK, OutputFormat, emit_json, usage_error
+from relbeh_cli.common import EXIT_OK, OutputFormat, emit_json, usage_error
 
 
 def report(

@@ -27,8 +27,8 @@ from relbeh_dsl.ir import (
     SymbolRef,
     TimeInState,
 )
-from runtime import heuristics
 from runtime.blackboard import Blackboard
+from runtime.field import heuristics
 from runtime.field.config import (
     ControlConfig,
     EstimationConfig,
@@ -36,10 +36,10 @@ from runtime.field.config import (
     NoiseConfig,
     PhysicsConfig,
 )
+from runtime.field.navigation import Navigator
 from runtime.field.physics import BallEvent, Physics
+from runtime.field.primitives import PRIMITIVES, FieldPrimitive
 from runtime.field.sensing import NoiseStream, Sensor, Truth
-from runtime.navigation import Navigator
-from runtime.primitives import PRIMITIVES, FieldPrimitive
 
 Point = tuple[float, float]
 
@@ -89,7 +89,7 @@ class InterceptPoint:
 
 
 class _Handle:
-    """The :class:`runtime.primitives.RobotHandle` of one robot on this field."""
+    """The :class:`runtime.field.primitives.RobotHandle` of one robot on this field."""
 
     def __init__(self, world: FieldWorld, setup: RobotSetup, rng: np.random.Generator) -> None:
         self.world = world

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from relbeh_dsl.cli.common import EXIT_OK, EXIT_PROBLEMS, OutputFormat, usage_error, write_atomic
+from relbeh_cli.common import EXIT_OK, EXIT_PROBLEMS, OutputFormat, usage_error, write_atomic
 
 
 class ExportFormat(str, Enum):
@@ -48,7 +48,7 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Compile a .rb file to its IR (JSON) or a drawing of each commitment (DOT, Mermaid)."""
-        from relbeh_dsl.cli.files import compile_paths, report
+        from relbeh_cli.files import compile_paths, report
 
         if format is ExportFormat.promela:
             if loss < 0:
@@ -65,7 +65,7 @@ def register(app: typer.Typer) -> None:
         if outcome.result.diagnostics and (output_format is OutputFormat.text or not output):
             # warnings only (errors stopped above); stdout holds the result, so they go
             # to stderr, as text or as one JSON document
-            from relbeh_dsl.cli.files import print_diagnostics
+            from relbeh_cli.files import print_diagnostics
 
             if output_format is OutputFormat.text:
                 print_diagnostics(outcomes)
@@ -102,7 +102,7 @@ def register(app: typer.Typer) -> None:
         else:
             sys.stdout.write(text)
         if output_format is OutputFormat.json and output:
-            from relbeh_dsl.cli.common import emit_json
+            from relbeh_cli.common import emit_json
 
             emit_json(
                 {"ok": True, "output": output, "format": format.value, "diagnostics": warnings}

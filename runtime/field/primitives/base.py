@@ -15,7 +15,7 @@ import numpy as np
 
 from runtime.blackboard import Blackboard
 from runtime.field.config import ControlConfig
-from runtime.navigation import Navigator
+from runtime.field.navigation import Navigator
 from runtime.world import Status
 
 Point = tuple[float, float]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from runtime.primitives.base import FieldPrimitive, Point, _wrap, as_point
+from runtime.field.primitives.base import FieldPrimitive, Point, _wrap, as_point
 from runtime.world import Status
 
 

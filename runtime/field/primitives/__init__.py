@@ -6,10 +6,10 @@
 
 from __future__ import annotations
 
-from runtime.primitives.ball import AimAndPass, Dribble, aim_subgoal
-from runtime.primitives.base import FieldPrimitive, RobotHandle
-from runtime.primitives.intercept import Intercept, interception_point, interception_time
-from runtime.primitives.motion import GetClose2Ball, GoHome, GoTo, StandBy, Wander
+from runtime.field.primitives.ball import AimAndPass, Dribble, aim_subgoal
+from runtime.field.primitives.base import FieldPrimitive, RobotHandle
+from runtime.field.primitives.intercept import Intercept, interception_point, interception_time
+from runtime.field.primitives.motion import GetClose2Ball, GoHome, GoTo, StandBy, Wander
 
 PRIMITIVES: dict[str, type[FieldPrimitive]] = {
     cls.name: cls

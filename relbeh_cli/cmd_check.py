@@ -18,7 +18,7 @@ from typing import Any
 
 import typer
 
-from relbeh_dsl.cli.common import (
+from relbeh_cli.common import (
     EXIT_OK,
     EXIT_PROBLEMS,
     EXIT_USAGE,
@@ -100,7 +100,7 @@ def _search_status(name: str, fmt: OutputFormat) -> Iterator[Callable[[int, int]
 def _run(
     files, opts, tolerance: bool, only: str | None, save_trace: str | None, fmt: OutputFormat
 ) -> int:
-    from relbeh_dsl.cli.files import all_diagnostics, compile_paths, report
+    from relbeh_cli.files import all_diagnostics, compile_paths, report
     from relbeh_dsl.diagnostics import Severity, render_text
     from relbeh_dsl.verify import check_commitment
     from relbeh_dsl.verify import tolerance as tolerance_search

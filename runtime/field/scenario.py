@@ -17,7 +17,7 @@ from __future__ import annotations
 import tomllib
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -35,9 +35,6 @@ from runtime.field.config import (
     Rate,
     Speed,
 )
-
-if TYPE_CHECKING:
-    from runtime.field.run import RunResult
 
 
 class ScenarioError(ValueError):
@@ -488,12 +485,3 @@ def primitive_call(
         else:
             raise ScenarioError([("primitive.args", f"cannot use {a!r} as a primitive argument")])
     return ir.PrimitiveCall(name=spec.name, args=tuple(args))
-
-
-def run_scenario(
-    scenario: Scenario, seed: int | None = None, overrides: Sequence[str] = (), **kwargs: Any
-) -> RunResult:
-    """Run one scenario; see :func:`runtime.field.run.run_scenario` for the keywords."""
-    from runtime.field.run import run_scenario as _run
-
-    return _run(scenario, seed, overrides, **kwargs)

@@ -22,7 +22,7 @@ from typing import Annotated, Any
 
 import typer
 
-from relbeh_dsl.cli.common import (
+from relbeh_cli.common import (
     EXIT_OK,
     EXIT_PROBLEMS,
     EXIT_USAGE,
@@ -53,10 +53,10 @@ def prepare(
 ) -> tuple[Any, list[Any], list[Any]]:
     """Load a scenario and compile its behaviour files: ``(scenario, modules, diagnostics)``.
 
-    Raises :class:`runtime.scenario.ScenarioError` for a bad scenario. This is the entry
+    Raises :class:`runtime.field.scenario.ScenarioError` for a bad scenario. This is the entry
     point for callers that run a scenario many times: prepare once, then call
-    :func:`runtime.scenario.run_scenario` with ``modules=`` per seed."""
-    from runtime.scenario import load_modules, load_scenario
+    :func:`runtime.field.scenario.run_scenario` with ``modules=`` per seed."""
+    from runtime.field.scenario import load_modules, load_scenario
 
     scenario = load_scenario(scenario_path, overrides)
     modules, diags = load_modules(scenario, compile_behaviour)
@@ -71,7 +71,8 @@ def run_file(
 ) -> Any:
     """Compile and run a scenario file once; returns a :class:`runtime.field.run.RunResult`."""
     from relbeh_dsl.diagnostics import has_errors
-    from runtime.scenario import ScenarioError, run_scenario
+    from runtime.field.run import run_scenario
+    from runtime.field.scenario import ScenarioError
 
     scenario, modules, diags = prepare(scenario_path, overrides)
     if has_errors(diags):
@@ -249,7 +250,7 @@ def run(
 
 
 def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
-    from relbeh_dsl.cli.replay import ReplayError, render_replay, run_from_trace
+    from relbeh_cli.replay import ReplayError, render_replay, run_from_trace
 
     try:
         result = run_from_trace(path)
@@ -283,7 +284,8 @@ def _run(
     fmt: OutputFormat,
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
-    from runtime.scenario import ScenarioError, run_scenario
+    from runtime.field.run import run_scenario
+    from runtime.field.scenario import ScenarioError
 
     if until is not None and until <= 0:
         return usage_error("--until must be positive", fmt)
@@ -359,12 +361,12 @@ def _run(
     written: dict[str, str] = {}
     try:
         if plot is not None:
-            from runtime.render.plot import plot_png
+            from relbeh_cli.render.plot import plot_png
 
             write_atomic(plot, plot_png(res))
             written["plot"] = str(plot)
         if replay is not None:
-            from runtime.render.replay import replay_html
+            from relbeh_cli.render.html import replay_html
 
             write_atomic(replay, replay_html(res))
             written["replay"] = str(replay)

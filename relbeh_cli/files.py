@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 
-from relbeh_dsl.cli.common import EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE, OutputFormat, emit_json
+from relbeh_cli.common import EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE, OutputFormat, emit_json
 from relbeh_dsl.compiler import CompileResult, SourceError, compile_file
 from relbeh_dsl.diagnostics import Diagnostic, Severity, error, render_text
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from runtime.primitives.base import FieldPrimitive, Point
+from runtime.field.primitives.base import FieldPrimitive, Point
 from runtime.world import Status
 
 

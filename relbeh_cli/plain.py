@@ -90,7 +90,7 @@ def plain_command(args: Sequence[str]) -> Callable[[], int] | None:
         return None
     if os.name == "nt" or "_RELBEH_COMPLETE" in os.environ:
         return None
-    module = importlib.import_module(f"relbeh_dsl.cli.cmd_{args[0]}")
+    module = importlib.import_module(f"relbeh_cli.cmd_{args[0]}")
     kwargs = parse_plain(module.PLAIN, args[1:])
     if kwargs is None:
         return None

@@ -2,7 +2,7 @@
 
 Importing this module costs nothing beyond the standard library: typer is imported by
 :func:`register` only, so that a plain ``relbeh validate`` runs :func:`run` without it
-(:mod:`relbeh_dsl.cli.plain`).
+(:mod:`relbeh_cli.plain`).
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ from __future__ import annotations
 import sys
 from typing import TYPE_CHECKING
 
-from relbeh_dsl.cli.common import EXIT_OK, OutputFormat
-from relbeh_dsl.cli.plain import PlainSpec
+from relbeh_cli.common import EXIT_OK, OutputFormat
+from relbeh_cli.plain import PlainSpec
 
 if TYPE_CHECKING:
     import typer
@@ -28,7 +28,7 @@ def run(
     files: list[str], strict: bool = False, output_format: OutputFormat = OutputFormat.text
 ) -> int:
     """Compile and check ``files``, report what was found; the exit status (0, 1 or 2)."""
-    from relbeh_dsl.cli.files import compile_paths, report, summary_counts
+    from relbeh_cli.files import compile_paths, report, summary_counts
 
     outcomes = compile_paths(files)
     code = report(outcomes, output_format, strict)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from runtime.primitives.base import FieldPrimitive, Point, as_point
+from runtime.field.primitives.base import FieldPrimitive, Point, as_point
 from runtime.world import Status
 
 

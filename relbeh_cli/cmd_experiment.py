@@ -17,7 +17,7 @@ from typing import Annotated, Any
 
 import typer
 
-from relbeh_dsl.cli.common import (
+from relbeh_cli.common import (
     EXIT_OK,
     EXIT_PROBLEMS,
     EXIT_USAGE,

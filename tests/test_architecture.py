@@ -1,0 +1,82 @@
+"""The one-way architecture, enforced (DESIGN.md §3, issue 10 §3).
+
+``relbeh_dsl`` (the compiler) imports neither the runtime nor the CLI; ``runtime``
+imports only the IR of the compiler and never the CLI; the generic engine in
+``runtime`` knows nothing of the field; only ``relbeh_cli`` sits above both halves.
+Imports are read from the source with :mod:`ast`, lazy ones inside functions included,
+so a deferred import cannot hide a wrong direction.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _imports(path: Path) -> set[str]:
+    """Every module named by an import statement anywhere in ``path``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return found
+
+
+def _modules(package: str) -> list[Path]:
+    return sorted((ROOT / package).rglob("*.py"))
+
+
+def _offenders(package: str, allowed) -> list[str]:
+    bad = []
+    for path in _modules(package):
+        for name in sorted(_imports(path)):
+            top = name.split(".")[0]
+            if top in ("relbeh_dsl", "runtime", "relbeh_cli") and not allowed(path, name):
+                bad.append(f"{path.relative_to(ROOT)} imports {name}")
+    return bad
+
+
+def test_the_compiler_imports_neither_the_runtime_nor_the_cli():
+    assert _offenders("relbeh_dsl", lambda _p, name: name.startswith("relbeh_dsl")) == []
+
+
+def _runtime_allowed(path: Path, name: str) -> bool:
+    if name.startswith("relbeh_dsl"):
+        return name == "relbeh_dsl.ir" or name.startswith("relbeh_dsl.ir.")
+    if name.startswith("relbeh_cli"):
+        return False
+    in_field = ROOT / "runtime" / "field" in path.parents
+    in_sweep_kinds = ROOT / "runtime" / "sweep" / "kinds" in path.parents
+    # the generic engine never reaches into the field; the field's trial kinds may
+    return not name.startswith("runtime.field") or in_field or in_sweep_kinds
+
+
+def test_the_runtime_imports_only_the_ir_and_the_engine_not_the_field():
+    assert _offenders("runtime", _runtime_allowed) == []
+
+
+@pytest.mark.parametrize("package", ["relbeh_dsl", "runtime", "relbeh_cli"])
+def test_no_lazy_module_getattr(package):
+    """Lazy ``__getattr__`` re-exports hid import cycles; none is left."""
+    lazy = [
+        str(path.relative_to(ROOT))
+        for path in _modules(package)
+        if any(
+            isinstance(node, ast.FunctionDef) and node.name == "__getattr__"
+            for node in ast.parse(path.read_text(encoding="utf-8")).body
+        )
+    ]
+    assert lazy == []
+
+
+def test_one_module_is_called_world():
+    assert [p.relative_to(ROOT).as_posix() for p in ROOT.glob("*/**/world.py")] == [
+        "runtime/world.py"
+    ]
