@@ -109,14 +109,16 @@ def experiment(
             )
         )
     from runtime.sweep.executors import ExecutorError
+    from runtime.sweep.kinds import default_kinds
     from runtime.sweep.runner import check_against_kind, run_experiment
     from runtime.sweep.spec import SpecError, load_spec
     from runtime.sweep.store import StoreError
 
+    kinds = default_kinds()
     try:
         spec = load_spec(file).with_trials(trials)
-        check_against_kind(spec)
-        modules = compile_behaviours(spec, file)
+        check_against_kind(spec, kinds)
+        modules = compile_behaviours(spec, file, kinds)
     except SpecError as exc:
         exc.path = str(file)
         raise typer.Exit(_spec_error(exc, fmt)) from None
@@ -135,6 +137,7 @@ def experiment(
             progress=update,
             flush_rows=flush_every,
             modules=modules,
+            kinds=kinds,
         )
     except SpecError as exc:
         exc.path = str(file)
@@ -181,7 +184,7 @@ def experiment(
     raise typer.Exit(EXIT_PROBLEMS if outcome.errors else EXIT_OK)
 
 
-def compile_behaviours(spec: Any, experiment_file: Path) -> dict[str, Any]:
+def compile_behaviours(spec: Any, experiment_file: Path, kinds: Any = None) -> dict[str, Any]:
     """Compile the ``.rb`` files an experiment's trial kind needs: ``alias -> ir.Module``.
 
     Paths in the experiment's ``behaviours`` table are relative to the experiment file;
@@ -192,10 +195,10 @@ def compile_behaviours(spec: Any, experiment_file: Path) -> dict[str, Any]:
     import relbeh_dsl
     from relbeh_dsl.compiler import SourceError, compile_file
     from relbeh_dsl.diagnostics import render_all_text
-    from runtime.sweep.kinds import get_kind
+    from runtime.sweep.kinds import default_kinds
     from runtime.sweep.spec import SpecError
 
-    kind = get_kind(spec.kind)
+    kind = (kinds if kinds is not None else default_kinds()).get(spec.kind)
     repo = Path(relbeh_dsl.__file__).resolve().parents[1]
     modules: dict[str, Any] = {}
     problems: list[str] = []

@@ -84,6 +84,21 @@ class RuleBook:
         self._comp: dict[int, tuple[ir.Vocabulary, ConditionCompiler]] = {}
         self._cc: dict[tuple[int, int], tuple[ir.Commitment, CompiledCommitment]] = {}
         self._ind: dict[tuple, tuple[ir.Vocabulary, Individual]] = {}
+        self._derived: dict[tuple[int, ...], tuple[tuple[object, ...], Any]] = {}
+
+    def derived(self, parts: tuple[object, ...], make: Callable[[], Any]) -> Any:
+        """``make()`` once per tuple of objects (by identity, references kept): IR built
+        from IR, such as a merged vocabulary, stays one object, so the caches above that
+        key on identity compile it once."""
+        key = tuple(id(p) for p in parts)
+        hit = self._derived.get(key)
+        if hit is not None and all(a is b for a, b in zip(hit[0], parts, strict=True)):
+            return hit[1]
+        if len(self._derived) >= self.LIMIT:
+            self._derived.clear()
+        value = make()
+        self._derived[key] = (parts, value)
+        return value
 
     def compiler(self, vocabulary: ir.Vocabulary) -> ConditionCompiler:
         hit = self._comp.get(id(vocabulary))

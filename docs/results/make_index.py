@@ -109,7 +109,7 @@ the pool; pool on 2 workers against serial; Dask LocalCluster against the pool o
 
 def kinds_table() -> list[str]:
     """The registered trial kinds: what each runs, its parameters and metrics."""
-    from runtime.sweep.kinds import KINDS
+    from runtime.sweep.kinds import default_kinds
 
     out = [
         "",
@@ -118,7 +118,7 @@ def kinds_table() -> list[str]:
         "| kind | what | parameters (defaults) | metrics |",
         "|---|---|---|---|",
     ]
-    for k in KINDS.values():
+    for k in default_kinds():
         params = ", ".join(f"`{n}`={v!r}" for n, v in k.params.items())
         if k.open_prefixes:
             params += ", any `" + "`/`".join(p + "<key>" for p in k.open_prefixes) + "`"

@@ -122,13 +122,13 @@ def build_world(
     )
 
 
-_MERGED: dict[tuple[int, ...], tuple[tuple[ir.Vocabulary, ...], ir.Vocabulary]] = {}
-
-
-def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
+def merged_vocabulary(
+    vocabularies: Sequence[ir.Vocabulary], rulebook: RuleBook | None = None
+) -> ir.Vocabulary:
     """One vocabulary with every name of the behaviour files' vocabularies (the first
-    definition of a name wins). The same inputs give the same object, so the engine's
-    RuleBook, which caches by identity, compiles each condition once across runs."""
+    definition of a name wins). With a ``rulebook``, the same inputs give the same object
+    (kept by the RuleBook, which caches by identity, so each condition compiles once
+    across runs); without one, a new object each call."""
     distinct: list[ir.Vocabulary] = []
     for v in vocabularies:
         if all(v is not d and v != d for d in distinct):
@@ -137,10 +137,6 @@ def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
         return _EMPTY_VOCABULARY
     if len(distinct) == 1:
         return distinct[0]
-    key = tuple(id(v) for v in distinct)
-    hit = _MERGED.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], distinct, strict=True)):
-        return hit[1]
 
     def union(field: str) -> tuple:
         seen: dict[str, object] = {}
@@ -149,24 +145,26 @@ def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
                 seen.setdefault(item if isinstance(item, str) else item.name, item)
         return tuple(seen.values())
 
-    merged = ir.Vocabulary(
-        name="+".join(v.name for v in distinct),
-        player_roles=union("player_roles"),
-        symbols=union("symbols"),
-        predicates=union("predicates"),
-        quantities=union("quantities"),
-        heuristics=union("heuristics"),
-        primitives=union("primitives"),
-    )
-    if len(_MERGED) > 64:  # bounded: scenarios are few
-        _MERGED.clear()
-    _MERGED[key] = (tuple(distinct), merged)
-    return merged
+    def make() -> ir.Vocabulary:
+        return ir.Vocabulary(
+            name="+".join(v.name for v in distinct),
+            player_roles=union("player_roles"),
+            symbols=union("symbols"),
+            predicates=union("predicates"),
+            quantities=union("quantities"),
+            heuristics=union("heuristics"),
+            primitives=union("primitives"),
+        )
+
+    return make() if rulebook is None else rulebook.derived(tuple(distinct), make)
 
 
-def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotSpec]:
-    """One engine RobotSpec per scenario robot: its commitments and its policy."""
-    vocabulary = merged_vocabulary([m.vocabulary for m in modules])
+def build_specs(
+    scenario: Scenario, modules: Sequence[ir.Module], rulebook: RuleBook | None = None
+) -> list[RobotSpec]:
+    """One engine RobotSpec per scenario robot: its commitments and its policy (the
+    merged vocabulary kept by ``rulebook``, if given)."""
+    vocabulary = merged_vocabulary([m.vocabulary for m in modules], rulebook)
     commitments = [c for m in modules for c in m.commitments]
     # the organisational layer (§3.2): the files' player-role rules, first file first;
     # the scenario's player role is what a robot keeps when no rule holds
@@ -307,9 +305,10 @@ def run_scenario(
     seed = scenario.seed if seed is None else int(seed)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build_world(scenario, world_seed, record=record, modules=modules)
+    rulebook = rulebook if rulebook is not None else RuleBook()
     sim = Simulation(
         world,
-        build_specs(scenario, modules),
+        build_specs(scenario, modules, rulebook),
         radio_config(scenario),
         engine_seed,
         1.0 / scenario.decision_rate,

@@ -10,8 +10,9 @@ Public API (what the CLI and other engineers call)::
     report = build_report("out/aimandpass")                   # Markdown + PNGs, no rerun
     manifest, table = load_results("out/aimandpass")          # dict, pyarrow.Table
 
-Trial kinds (``trial(params: dict, seed: int) -> dict[str, scalar]``) are registered in
-:mod:`runtime.sweep.kinds`; kinds that run ``.rb`` behaviours get the compiled modules
+Trial kinds (``trial(params: dict, seed: int, context) -> dict[str, scalar]``) live in a
+:class:`runtime.sweep.kinds.KindRegistry` passed to ``run_experiment(kinds=...)``
+(default: :func:`runtime.sweep.kinds.default_kinds`); kinds that run ``.rb`` behaviours get the compiled modules
 (compiled by the CLI: ``relbeh_cli.cmd_experiment.compile_behaviours``) as
 ``params["_modules"]``. Seeds: :func:`runtime.sweep.seeding.trial_seed`. Intervals:
 :mod:`runtime.sweep.stats`.
@@ -22,7 +23,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from runtime.sweep.kinds import KINDS, TrialKind, get_kind, register
+from runtime.sweep.context import TrialContext
+from runtime.sweep.kinds import KindRegistry, TrialKind, default_kinds, get_kind
 from runtime.sweep.runner import RunOutcome, run_experiment
 from runtime.sweep.spec import ExperimentSpec, SpecError, load_spec, parse_spec
 from runtime.sweep.store import StoreError, load_results
@@ -31,18 +33,19 @@ if TYPE_CHECKING:
     from runtime.sweep.report import Report
 
 __all__ = [
-    "KINDS",
     "ExperimentSpec",
+    "KindRegistry",
     "RunOutcome",
     "SpecError",
     "StoreError",
+    "TrialContext",
     "TrialKind",
     "build_report",
+    "default_kinds",
     "get_kind",
     "load_results",
     "load_spec",
     "parse_spec",
-    "register",
     "run_experiment",
 ]
 

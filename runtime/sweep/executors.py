@@ -15,9 +15,11 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
+from runtime.sweep.context import TrialContext
+from runtime.sweep.kinds import TrialKind
 from runtime.sweep.worker import Item, RowDict, run_batch
 
-Task = tuple[str, int, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
+Task = tuple[TrialKind, int, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
 
 
 class ExecutorError(Exception):
@@ -54,9 +56,12 @@ class SerialExecutor:
     min_batch = 8
     batch_fraction = 0.25
 
+    def __init__(self) -> None:
+        self._context = TrialContext()
+
     def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
         for task in tasks:
-            yield run_batch(*task)
+            yield run_batch(*task, context=self._context)
 
     def close(self) -> None:
         pass

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from runtime.sweep.executors import Executor, Task, make_executor
-from runtime.sweep.kinds import TrialKind, get_kind
+from runtime.sweep.kinds import KindRegistry, TrialKind, default_kinds
 from runtime.sweep.spec import ExperimentSpec, SpecError
 from runtime.sweep.store import ResultStore
 from runtime.sweep.worker import Item
@@ -53,10 +53,11 @@ class RunOutcome:
         }
 
 
-def check_against_kind(spec: ExperimentSpec) -> TrialKind:
-    """Check that the kind exists and accepts every parameter the spec sets."""
+def check_against_kind(spec: ExperimentSpec, kinds: KindRegistry | None = None) -> TrialKind:
+    """Check that the kind exists in ``kinds`` (default: the built-in kinds) and accepts
+    every parameter the spec sets."""
     try:
-        kind = get_kind(spec.kind)
+        kind = (kinds if kinds is not None else default_kinds()).get(spec.kind)
     except KeyError as exc:
         raise SpecError("<experiment>", [f"kind: {exc.args[0]}"]) from None
     problems = [
@@ -163,17 +164,19 @@ def run_experiment(
     flush_seconds: float = 5.0,
     pool: Executor | None = None,
     modules: Mapping[str, Any] | None = None,
+    kinds: KindRegistry | None = None,
 ) -> RunOutcome:
     """Run (or resume) ``spec`` into ``out``; return a :class:`RunOutcome`.
 
     ``modules`` maps the behaviour aliases the kind needs to compiled ``ir.Module``
     objects (the CLI compiles them: runtime never imports the compiler).
-    ``pool`` lets a caller reuse a started executor (benchmarks); it is not closed.
+    ``kinds`` is the registry the spec's kind is looked up in (default: the built-in
+    kinds). ``pool`` lets a caller reuse a started executor (benchmarks); it is not closed.
     Raises :class:`SpecError`, :class:`runtime.sweep.store.StoreError` or
     :class:`runtime.sweep.executors.ExecutorError` for problems a user can fix.
     """
     t0 = time.perf_counter()
-    kind = check_against_kind(spec)
+    kind = check_against_kind(spec, kinds)
     shipped = ship_modules(kind, modules or {})
     points = spec.points()
     store = ResultStore(
@@ -200,7 +203,7 @@ def run_experiment(
         needed: list[Task] = []
         for chunk in chunks:
             used = {p for p, _ in chunk}
-            needed.append((kind.name, spec.seed, {p: points[p] for p in used}, chunk, shipped))
+            needed.append((kind, spec.seed, {p: points[p] for p in used}, chunk, shipped))
         done = 0
         if progress:
             progress(0, len(todo))

@@ -1,13 +1,14 @@
 """Running a batch of trials: the function every executor ships to its workers.
 
-A task is ``(kind name, root seed, {point index: params}, [(point, replicate), ...],
-{alias: (digest, IR JSON)})``: a few hundred bytes for a batch of trials plus the
-compiled behaviours (kilobytes per batch, not per trial), so per-trial overhead stays
-tiny whatever the executor. Each trial's seed is derived here, in the worker, from
+A task is ``(kind, root seed, {point index: params}, [(point, replicate), ...],
+{alias: (digest, IR JSON)})``, the kind being its :class:`TrialKind` record: a few
+hundred bytes for a batch of trials plus the compiled behaviours (kilobytes per batch,
+not per trial), so per-trial overhead stays tiny whatever the executor. Each trial's seed is derived here, in the worker, from
 the root and its coordinates (:mod:`runtime.sweep.seeding`): the main process of a
 million-trial sweep neither spends seconds planning seeds nor ships them. The kind's
-function and the parsed IR modules are cached per process (by digest). A trial that raises becomes an error row with its seed; it
-never stops the batch.
+function and the parsed IR modules are kept in the caller's
+:class:`runtime.sweep.context.TrialContext` (one per worker). A trial that raises
+becomes an error row with its seed; it never stops the batch.
 """
 
 from __future__ import annotations
@@ -17,24 +18,14 @@ import time
 import traceback
 from typing import Any
 
-from runtime.sweep.kinds import TrialFn, TrialKind, get_kind
+from runtime.sweep.context import TrialContext
+from runtime.sweep.kinds import TrialKind
 from runtime.sweep.seeding import trial_seed
 
 Item = tuple[int, int]  # (point, replicate)
 RowDict = dict[str, Any]
 
-_CACHE: dict[str, tuple[TrialKind, TrialFn]] = {}
-_MODULES: dict[str, Any] = {}  # digest -> ir.Module (per-process cache)
-
 _COERCE = {"bool": bool, "int": int, "float": float, "str": str}
-
-
-def _resolve(kind: str) -> tuple[TrialKind, TrialFn]:
-    hit = _CACHE.get(kind)
-    if hit is None:
-        spec = get_kind(kind)
-        hit = _CACHE[kind] = (spec, spec.resolve())
-    return hit
 
 
 def _error_text(exc: BaseException) -> str:
@@ -59,31 +50,22 @@ def _check(kind: TrialKind, out: Any) -> dict[str, Any]:
     return row
 
 
-def _modules(shipped: dict[str, tuple[str, str]] | None) -> dict[str, Any]:
-    if not shipped:
-        return {}
-    from relbeh_dsl.ir import Module
-
-    out = {}
-    for alias, (digest, text) in shipped.items():
-        mod = _MODULES.get(digest)
-        if mod is None:
-            mod = _MODULES[digest] = Module.model_validate_json(text)
-        out[alias] = mod
-    return out
-
-
 def run_batch(
-    kind: str,
+    kind: TrialKind,
     root_seed: int,
     points: dict[int, dict[str, Any]],
     items: list[Item],
     modules: dict[str, tuple[str, str]] | None = None,
+    context: TrialContext | None = None,
 ) -> list[RowDict]:
-    """Run every trial of one batch; return one row per trial (metrics or error)."""
-    spec, fn = _resolve(kind)
+    """Run every trial of one batch; return one row per trial (metrics or error).
+
+    ``context`` is the worker's shared :class:`TrialContext` (a fresh one if omitted)."""
+    ctx = context if context is not None else TrialContext()
+    spec = kind
+    fn = ctx.trial_fn(kind)
     defaults = dict(spec.params)
-    mods = _modules(modules)
+    mods = {alias: ctx.module(digest, text) for alias, (digest, text) in (modules or {}).items()}
     if mods:
         defaults["_modules"] = mods
     rows: list[RowDict] = []
@@ -93,7 +75,7 @@ def run_batch(
         t0 = time.perf_counter()
         c0 = time.process_time()
         try:
-            metrics = _check(spec, fn(dict(merged[point]), seed))
+            metrics = _check(spec, fn(dict(merged[point]), seed, ctx))
             status, error = "ok", ""
         except Exception as exc:  # a trial's failure is data, not a crash
             metrics = {}

@@ -119,14 +119,18 @@ def test_recorded_run_keeps_paths_and_frames(prepared):
 
 
 def test_behaviour_files_with_different_vocabularies_share_one_merged_vocabulary(prepared):
+    from runtime.engine import RuleBook
     from runtime.field.run import build_specs, merged_vocabulary
 
     scenario, modules = prepared["firsthome"]
     reordered = list(reversed(modules))  # soccer policies first, firsthome's vocabulary second
-    v = merged_vocabulary([m.vocabulary for m in reordered])
+    book = RuleBook()
+    v = merged_vocabulary([m.vocabulary for m in reordered], book)
     assert v.predicate("game_started") is not None and v.predicate("has_ball") is not None
-    assert merged_vocabulary([m.vocabulary for m in reordered]) is v  # cached: one RuleBook entry
-    specs = build_specs(scenario, reordered)
+    # kept by the RuleBook: one entry per set of vocabularies, so conditions compile once
+    assert merged_vocabulary([m.vocabulary for m in reordered], book) is v
+    assert merged_vocabulary([m.vocabulary for m in reordered], RuleBook()) is not v
+    specs = build_specs(scenario, reordered, book)
     assert all(s.vocabulary is v for s in specs)
     res = run_scenario(scenario, modules=reordered)
     assert res.to_json()["commitments"][0]["outcome"] == "done"

@@ -1,27 +1,29 @@
-"""The registry of trial kinds: named functions ``trial(params, seed) -> metrics``.
+"""Trial kinds: named functions ``trial(params, seed, context) -> metrics``, and their registry.
 
 A trial kind is the one interface between the experiment machinery and whatever a
 trial runs (a pure-numpy estimator model, the commitment protocol over a lossy radio,
-a whole scenario on the simulated field). The registry is a static table of
-:class:`TrialKind` records naming their implementation as ``"module:function"``; the
-module is imported only when a trial of that kind runs, in whichever process runs it,
-so listing or validating experiments never loads physics, and worker processes need
-nothing pickled but the kind's name.
+a whole scenario on the simulated field). A :class:`TrialKind` record names its
+implementation as ``"module:function"``; the module is imported only when a trial of
+that kind runs, in whichever process runs it, so listing or validating experiments
+never loads physics, and a task ships the (small, picklable) record itself, so a worker
+needs no registry. :class:`KindRegistry` is the set of kinds one run may use
+(:func:`default_kinds`: the built-in ones); it is passed in, never a global table.
 
 A trial function must be deterministic in ``(params, seed)``, return exactly the
 declared metrics (scalars: bool, int, float or str) and may raise: the runner records
-an error row carrying the seed instead of losing the sweep.
+an error row carrying the seed instead of losing the sweep. ``context`` (a
+:class:`runtime.sweep.context.TrialContext`, optional) is what the trials of one worker
+share: a RuleBook and memoised derived values, never run state.
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 Scalar = bool | int | float | str
-TrialFn = Callable[[dict[str, Any], int], dict[str, Scalar]]
+TrialFn = Callable[..., dict[str, Scalar]]  # (params, seed, context) -> metrics
 
 MetricType = str  # "bool" | "int" | "float" | "str"
 
@@ -238,40 +240,80 @@ _FIELD_KINDS = (
     ),
 )
 
-KINDS: dict[str, TrialKind] = {
-    k.name: k
-    for k in (
-        TrialKind(
-            name="ball_velocity",
-            target="runtime.sweep.kinds.velocity:trial",
-            metrics=_VELOCITY_METRICS,
-            params=_VELOCITY_PARAMS,
-            doc="Observed velocity of a still ball from noisy vision samples (Fig 9.2, §7.3.3): "
-            "NA, WA, FL or a constant-velocity Kalman filter; robot still or moving.",
-        ),
-        TrialKind(
-            name="pass_protocol",
-            target="runtime.sweep.kinds.protocol:trial",
-            metrics=_PROTOCOL_METRICS,
-            params=_PROTOCOL_PARAMS,
-            behaviours={"pass": "behaviours/pass.rb"},
-            doc="The simple pass's joint commitment on the engine over a lossy radio, scripted "
-            "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",
-        ),
-        *_FIELD_KINDS,
-    )
-}
+BUILTIN_KINDS: tuple[TrialKind, ...] = (
+    TrialKind(
+        name="ball_velocity",
+        target="runtime.sweep.kinds.velocity:trial",
+        metrics=_VELOCITY_METRICS,
+        params=_VELOCITY_PARAMS,
+        doc="Observed velocity of a still ball from noisy vision samples (Fig 9.2, §7.3.3): "
+        "NA, WA, FL or a constant-velocity Kalman filter; robot still or moving.",
+    ),
+    TrialKind(
+        name="pass_protocol",
+        target="runtime.sweep.kinds.protocol:trial",
+        metrics=_PROTOCOL_METRICS,
+        params=_PROTOCOL_PARAMS,
+        behaviours={"pass": "behaviours/pass.rb"},
+        doc="The simple pass's joint commitment on the engine over a lossy radio, scripted "
+        "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",
+    ),
+    *_FIELD_KINDS,
+)
 
 
-def register(kind: TrialKind) -> None:
-    """Add a kind (tests, plug-ins). Worker processes started by fork inherit it; others
-    must import the module that registers it."""
-    KINDS[kind.name] = kind
+class KindRegistry:
+    """The trial kinds one run can use, by name.
+
+    An object, not a module-level table: the CLI builds one with :func:`default_kinds`
+    and passes it to :func:`runtime.sweep.runner.run_experiment`; a test or a plug-in
+    builds its own (``default_kinds().with_kind(k)``) without changing anyone else's.
+    Workers never see the registry: a task carries its :class:`TrialKind` record itself.
+    """
+
+    def __init__(self, kinds: Iterable[TrialKind] = ()) -> None:
+        self._kinds: dict[str, TrialKind] = {}
+        for kind in kinds:
+            self.add(kind)
+
+    def add(self, kind: TrialKind) -> None:
+        """Add ``kind``; a second kind of the same name is an error, not a silent swap."""
+        if kind.name in self._kinds and self._kinds[kind.name] != kind:
+            raise ValueError(f"a trial kind named {kind.name!r} is already registered")
+        self._kinds[kind.name] = kind
+
+    def with_kind(self, kind: TrialKind) -> KindRegistry:
+        """A new registry with every kind of this one and ``kind``."""
+        out = KindRegistry(self)
+        out.add(kind)
+        return out
+
+    def get(self, name: str) -> TrialKind:
+        """The kind called ``name``; ``KeyError`` naming the known kinds otherwise."""
+        try:
+            return self._kinds[name]
+        except KeyError:
+            known = ", ".join(sorted(self._kinds))
+            raise KeyError(f"unknown trial kind {name!r} (known: {known})") from None
+
+    def names(self) -> list[str]:
+        return sorted(self._kinds)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._kinds
+
+    def __iter__(self) -> Iterator[TrialKind]:
+        return iter(list(self._kinds.values()))
+
+    def __len__(self) -> int:
+        return len(self._kinds)
+
+
+def default_kinds() -> KindRegistry:
+    """A fresh registry holding the built-in kinds."""
+    return KindRegistry(BUILTIN_KINDS)
 
 
 def get_kind(name: str) -> TrialKind:
-    try:
-        return KINDS[name]
-    except KeyError:
-        known = ", ".join(sorted(KINDS))
-        raise KeyError(f"unknown trial kind {name!r} (known: {known})") from None
+    """A built-in kind by name (a shortcut for ``default_kinds().get(name)``)."""
+    return default_kinds().get(name)

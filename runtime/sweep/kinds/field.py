@@ -14,24 +14,23 @@ Each kind runs one scenario file (``scenarios/*.toml``, by the field engineer) w
 * ``still_ball_velocity`` (Fig 9.2): the velocity a robot's own sensing estimates for a
   ball that does not move, robot still or driving past it.
 
-Parsed scenarios and compiled rules are cached per process (pure data, no run state).
+Parsed scenarios, behaviour variants and compiled rules are kept in the worker's
+:class:`runtime.sweep.context.TrialContext` (pure data, no run state).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from functools import cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from runtime.engine import RuleBook
 from runtime.field.run import run_scenario
 from runtime.field.scenario import Scenario, load_scenario
+from runtime.sweep.context import TrialContext
 
-_BOOK = RuleBook()
 _CONTACT = 0.33 + 0.12  # robot radius + ball radius + margin: the ball is at the robot
 _AWAY = 0.6  # ... and has left it again
 
@@ -40,12 +39,14 @@ def _root() -> Path:
     return Path(__file__).resolve().parents[3]
 
 
-@cache
-def _scenario(path: str) -> Scenario:
-    p = Path(path)
-    if not p.is_absolute() and not p.exists():
-        p = _root() / path
-    return load_scenario(p, check_files=False)
+def _scenario(path: str, ctx: TrialContext) -> Scenario:
+    def make() -> Scenario:
+        p = Path(path)
+        if not p.is_absolute() and not p.exists():
+            p = _root() / path
+        return load_scenario(p, check_files=False)
+
+    return ctx.memo(("field.scenario", path), make)
 
 
 def _toml(value: Any) -> str:
@@ -68,12 +69,12 @@ _COMM = (
     ("request.timeout", "request_timeout"),
     ("setup.minTimeDiff", "setup_min_time_diff"),
 )
-_VARIANTS: dict[tuple[int, tuple[tuple[str, float], ...]], Any] = {}
 
 
-def _with_comm(module: Any, params: dict[str, Any]) -> Any:
+def _with_comm(module: Any, params: dict[str, Any], ctx: TrialContext) -> Any:
     """``module`` with the trial's communication parameters (those >= 0) in every
-    commitment; cached so that one variant is one object (the RuleBook compiles it once)."""
+    commitment; memoised in ``ctx`` so that one variant is one object (the RuleBook
+    compiles it once)."""
     values = tuple(
         (field, float(params[key]))
         for key, field in _COMM
@@ -81,32 +82,34 @@ def _with_comm(module: Any, params: dict[str, Any]) -> Any:
     )
     if not values or not module.commitments:
         return module
-    key = (id(module), values)
-    hit = _VARIANTS.get(key)
-    if hit is None:
+
+    def make() -> Any:
         update = {f: int(v) if f == "repeat_max" else v for f, v in values}
         commitments = tuple(
             c.model_copy(update={"params": c.params.model_copy(update=update)})
             for c in module.commitments
         )
-        hit = _VARIANTS[key] = module.model_copy(update={"commitments": commitments})
-    return hit
+        return module.model_copy(update={"commitments": commitments})
+
+    return ctx.memo(("field.comm", id(module), values), make, anchor=module)
 
 
-def _run(params: dict[str, Any], seed: int, extra: list[str] = (), **kw: Any):
-    modules = [_with_comm(m, params) for m in params.get("_modules", {}).values()]
-    sc = _scenario(str(params["scenario"]))
+def _run(params: dict[str, Any], seed: int, ctx: TrialContext, extra: list[str] = (), **kw: Any):
+    modules = [_with_comm(m, params, ctx) for m in params.get("_modules", {}).values()]
+    sc = _scenario(str(params["scenario"]), ctx)
     return run_scenario(
-        sc, seed, [*overrides(params), *extra], modules=modules, rulebook=_BOOK, **kw
+        sc, seed, [*overrides(params), *extra], modules=modules, rulebook=ctx.rulebook, **kw
     )
 
 
 # --------------------------------------------------------------------------- aimAndPass
 
 
-def aim_and_pass(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def aim_and_pass(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """Tables 8.2/8.3: turn with the ball to a target behind, then kick."""
-    res = _run(params, seed)
+    res = _run(params, seed, context or TrialContext())
     kicks = res.outcome["kicks"]
     lost = res.outcome["events"].get("lost", 0) > 0
     if not kicks:
@@ -182,11 +185,13 @@ def _classify(success: bool, bumped: bool, missed: bool) -> dict[str, Any]:
     }
 
 
-def intercept(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def intercept(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """Table 8.4 (and 8.5 with the stationary scenario): go for the ball."""
     robot = str(params["robot"])
     extra = [f"robots.{robot}.primitive.name={_toml(str(params['primitive']))}"]
-    res = _run(params, seed, extra, record=True)
+    res = _run(params, seed, context or TrialContext(), extra, record=True)
     success, bumped, missed = _ball_story(res, robot)
     cap = res.outcome["first_capture"]
     return {
@@ -215,9 +220,9 @@ def _settle_time(params: dict[str, Any]) -> float:
     return 2.0 * max(timeout, 0.0) + 1.0
 
 
-def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def _commitment_run(params: dict[str, Any], seed: int, ctx: TrialContext) -> dict[str, Any]:
     extra = [] if "set.stop.after" in params else [f"stop.after={_settle_time(params)}"]
-    res = _run(params, seed, extra)
+    res = _run(params, seed, ctx, extra)
     name = str(params["commitment"])
     ends = [e for e in res.ends if e["commitment"] == name]
     first_instance = ends[0]["instance"] if ends else None
@@ -255,21 +260,28 @@ def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
     }
 
 
-def field_pass(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def field_pass(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """The simple or integrated pass on the field, from request to both ends."""
-    return _commitment_run(params, seed)
+    return _commitment_run(params, seed, context or TrialContext())
 
 
-def firsthome(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def firsthome(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """FirstHome rounds (Tables 6.5/6.6): both home, the commitment done for both."""
-    return _commitment_run({**params, "needs_ball": False}, seed)
+    return _commitment_run({**params, "needs_ball": False}, seed, context or TrialContext())
 
 
 # --------------------------------------------------------------------------- Fig 9.2
 
 
-def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def still_ball_velocity(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """Fig 9.2: the estimated speed of a still ball, robot still or driving past it."""
+    ctx = context or TrialContext()
     from runtime.engine import Simulation
     from runtime.field.run import build_specs, build_world, radio_config
     from runtime.field.scenario import with_overrides
@@ -284,7 +296,7 @@ def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
             f"{float(params['path_y'])}]]",
             f"physics.robot.max_speed={speed}",
         ]
-    sc = with_overrides(_scenario(str(params["scenario"])), [*overrides(params), *extra])
+    sc = with_overrides(_scenario(str(params["scenario"]), ctx), [*overrides(params), *extra])
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build_world(sc, world_seed)
     sim = Simulation(
@@ -293,7 +305,7 @@ def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
         radio_config(sc),
         engine_seed,
         1.0 / sc.decision_rate,
-        rulebook=_BOOK,
+        rulebook=ctx.rulebook,
     )
     speeds, moving = [], []
     warmup = float(params["warmup"])

@@ -31,14 +31,11 @@ from typing import Any
 import numpy as np
 
 from relbeh_dsl import ir
-from runtime.engine import RobotSpec, RuleBook, Simulation
+from runtime.engine import RobotSpec, Simulation
 from runtime.radio import RadioConfig
 from runtime.scripted import Plan, ScriptedWorld
+from runtime.sweep.context import TrialContext
 from runtime.world import Status
-
-#: compiled-rule cache of this process: holds no run state (see RuleBook)
-_BOOK = RuleBook()
-_VARIANTS: dict[tuple[int, tuple[float, ...]], ir.Commitment] = {}
 
 _NOT_ACTING = (None, "request", "done", "failed")
 
@@ -51,31 +48,36 @@ _COMM = (
 )
 
 
-def _commitment(module: ir.Module, name: str, params: dict[str, Any]) -> ir.Commitment:
+def _commitment(
+    module: ir.Module, name: str, params: dict[str, Any], ctx: TrialContext
+) -> ir.Commitment:
+    """The commitment with the trial's communication parameters; one object per variant
+    in ``ctx`` (so the RuleBook compiles each variant once)."""
     base = module.commitment(name)
     if base is None:
         raise ValueError(f"the behaviour file defines no commitment {name!r}")
     values = tuple(float(params[k]) for k, _ in _COMM)
-    key = (id(base), values)
-    hit = _VARIANTS.get(key)
-    if hit is None:
-        update = {}
+
+    def make() -> ir.Commitment:
+        update: dict[str, Any] = {}
         for (_key, field), v in zip(_COMM, values, strict=True):
             if v >= 0:
                 update[field] = int(v) if field == "repeat_max" else v
         comm = base.params.model_copy(update=update)
-        hit = _VARIANTS[key] = base.model_copy(update={"params": comm})
-    return hit
+        return base.model_copy(update={"params": comm})
+
+    return ctx.memo(("protocol.commitment", id(base), values), make, anchor=base)
 
 
 def _uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return float(lo) if hi <= lo else float(rng.uniform(lo, hi))
 
 
-def trial(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def trial(params: dict[str, Any], seed: int, context: TrialContext | None = None) -> dict[str, Any]:
     """One simple pass over the radio; see the module docstring for the metrics."""
+    ctx = context if context is not None else TrialContext()
     module: ir.Module = params["_modules"]["pass"]
-    commitment = _commitment(module, str(params["commitment"]), params)
+    commitment = _commitment(module, str(params["commitment"]), params, ctx)
     ss = np.random.SeedSequence(seed)
     world_ss, sim_ss = ss.spawn(2)
     rng = np.random.default_rng(world_ss)
@@ -103,7 +105,7 @@ def trial(params: dict[str, Any], seed: int) -> dict[str, Any]:
     vocab = module.vocabulary
     specs = [RobotSpec(r, "blue", "", (commitment,), None, vocab) for r in ("k", "r")]
     dt = float(params["decision_period"])
-    sim = Simulation(world, specs, radio, seed=sim_ss, decision_period=dt, rulebook=_BOOK)
+    sim = Simulation(world, specs, radio, seed=sim_ss, decision_period=dt, rulebook=ctx.rulebook)
 
     first: dict[str, Any] = {}  # robot -> its first done/failed end
     committed = False

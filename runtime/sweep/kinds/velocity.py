@@ -53,7 +53,7 @@ def _estimate(method: str, t: np.ndarray, p: np.ndarray, window: int) -> np.ndar
     return np.asarray(out, dtype=float)
 
 
-def trial(params: dict[str, Any], seed: int) -> dict[str, float | int]:
+def trial(params: dict[str, Any], seed: int, context: object = None) -> dict[str, float | int]:
     """Observe a still ball for ``duration`` s; summarise the estimated speed."""
     rng = np.random.default_rng(seed)
     window = int(params["window"])
