@@ -285,11 +285,13 @@ def _run(
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
     from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError
+    from runtime.field.scenario import ScenarioError, check_until
 
     if until is not None and until <= 0:
         return usage_error("--until must be positive", fmt)
     try:
+        if until is not None:
+            check_until(until)
         sc, modules, diags = prepare(scenario_path, overrides)
     except ScenarioError as exc:
         if fmt is OutputFormat.json:

@@ -5,6 +5,10 @@ with one speed, passive-spring ball control, ball-velocity estimation error) is 
 here, so each bottleneck can be measured and then switched off. Values are SI; in
 scenario files a value may also carry a unit (``"50cm"``, ``"0.4s"``, ``"30deg"``,
 ``"1.2m/s"``), checked against the field's dimension.
+
+Every number is finite (``inf``/``nan`` are refused by the models, never handed to the
+physics engine, whose C code aborts the process on them) and within a sane bound per
+dimension (:data:`BOUNDS`): a 10 km field or a 1e300 kg ball is a typo, not a scenario.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ import math
 import re
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
 
 _UNITS: dict[str, dict[str, float]] = {
     "length": {"m": 1.0, "cm": 0.01, "mm": 0.001},
@@ -25,6 +29,32 @@ _UNITS: dict[str, dict[str, float]] = {
     "angular_speed": {"rad/s": 1.0, "deg/s": math.pi / 180.0},
 }
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s\d].*?)?\s*$")
+
+
+#: the largest magnitude a value of each dimension may have (SI units)
+BOUNDS: dict[str, float] = {
+    "length": 1000.0,  # m
+    "time": 86_400.0,  # s: a day of simulated time
+    "speed": 100.0,  # m/s
+    "accel": 1000.0,  # m/s²
+    "angle": 1000.0,  # rad
+    "rate": 10_000.0,  # Hz
+    "angular_speed": 1000.0,  # rad/s
+}
+
+
+def _bounded(dimension: str):
+    bound = BOUNDS[dimension]
+    unit = next(iter(_UNITS[dimension]))
+
+    def check(value: float) -> float:
+        if not math.isfinite(value):
+            raise ValueError(f"must be a finite {dimension}, got {value!r}")
+        if abs(value) > bound:
+            raise ValueError(f"must lie within ±{bound:g} {unit} (a {dimension}), got {value:g}")
+        return value
+
+    return AfterValidator(check)
 
 
 def _unit_parser(dimension: str):
@@ -49,18 +79,18 @@ def _unit_parser(dimension: str):
     return BeforeValidator(parse)
 
 
-Length = Annotated[float, _unit_parser("length")]
-Duration = Annotated[float, _unit_parser("time")]
-Speed = Annotated[float, _unit_parser("speed")]
-Accel = Annotated[float, _unit_parser("accel")]
-Angle = Annotated[float, _unit_parser("angle")]
-Rate = Annotated[float, _unit_parser("rate")]
-AngularSpeed = Annotated[float, _unit_parser("angular_speed")]
+Length = Annotated[float, _unit_parser("length"), _bounded("length")]
+Duration = Annotated[float, _unit_parser("time"), _bounded("time")]
+Speed = Annotated[float, _unit_parser("speed"), _bounded("speed")]
+Accel = Annotated[float, _unit_parser("accel"), _bounded("accel")]
+Angle = Annotated[float, _unit_parser("angle"), _bounded("angle")]
+Rate = Annotated[float, _unit_parser("rate"), _bounded("rate")]
+AngularSpeed = Annotated[float, _unit_parser("angular_speed"), _bounded("angular_speed")]
 Probability = Annotated[float, Field(ge=0.0, le=1.0)]
 
 
 class _Config(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class FieldGeometry(_Config):
@@ -81,16 +111,16 @@ class RobotPhysics(_Config):
     """A differential-drive base (Nomadic Super Scout II, round)."""
 
     radius: Annotated[Length, Field(gt=0)] = 0.22
-    mass: Annotated[float, Field(gt=0)] = 20.0
+    mass: Annotated[float, Field(gt=0, le=10_000)] = 20.0  # kg
     max_speed: Annotated[Speed, Field(gt=0)] = 0.9
     max_accel: Annotated[Accel, Field(gt=0)] = 1.5
     max_turn_rate: Annotated[AngularSpeed, Field(gt=0)] = 3.0
-    max_angular_accel: Annotated[float, Field(gt=0)] = 8.0  # rad/s²
+    max_angular_accel: Annotated[float, Field(gt=0, le=10_000)] = 8.0  # rad/s²
 
 
 class BallPhysics(_Config):
     radius: Annotated[Length, Field(gt=0)] = 0.11
-    mass: Annotated[float, Field(gt=0)] = 0.43
+    mass: Annotated[float, Field(gt=0, le=1000)] = 0.43  # kg
     rolling_decel: Annotated[Accel, Field(ge=0)] = 0.3
     wall_restitution: Annotated[float, Field(ge=0, le=1)] = 0.6
 
@@ -118,13 +148,13 @@ class CaptureConfig(_Config):
     mouth_half_angle: Angle = math.radians(35)
     bump_restitution: Annotated[float, Field(ge=0, le=1)] = 0.7
     #: the springs hold the ball with at most this force; a harder turn loses it
-    hold_force: Annotated[float, Field(gt=0)] = 1.0
+    hold_force: Annotated[float, Field(gt=0, le=1e6)] = 1.0
     #: the ball counts as lost once it sits this far from the mouth
     release_distance: Annotated[Length, Field(gt=0)] = 0.05
     #: chance per radian turned with the ball that it rolls out of the passive springs
     #: (phenomenological: what the springs cannot hold actively, §9.2.2; calibrated so
     #: that the 133 degree aimAndPass loses it about as often as Table 8.3's 2/10)
-    slip_per_radian: Annotated[float, Field(ge=0)] = 0.1
+    slip_per_radian: Annotated[float, Field(ge=0, le=1e6)] = 0.1
 
 
 class PhysicsConfig(_Config):
@@ -150,12 +180,12 @@ class NoiseConfig(_Config):
     vision_latency: Annotated[Duration, Field(ge=0)] = 0.1
     front_fov: Annotated[Angle, Field(ge=0)] = math.radians(30)
     omni_range: Annotated[Length, Field(ge=0)] = 2.5
-    omni_sigma_factor: Annotated[float, Field(ge=1)] = 2.0
+    omni_sigma_factor: Annotated[float, Field(ge=1, le=1e6)] = 2.0
     #: ball position sigma: base + per metre of distance + per m/s and rad/s of own motion
     ball_sigma: Annotated[Length, Field(ge=0)] = 0.015
-    ball_sigma_per_m: Annotated[float, Field(ge=0)] = 0.025
-    ball_sigma_per_speed: Annotated[float, Field(ge=0)] = 0.1
-    ball_sigma_per_turn: Annotated[float, Field(ge=0)] = 0.08
+    ball_sigma_per_m: Annotated[float, Field(ge=0, le=1e6)] = 0.025
+    ball_sigma_per_speed: Annotated[float, Field(ge=0, le=1e6)] = 0.1
+    ball_sigma_per_turn: Annotated[float, Field(ge=0, le=1e6)] = 0.08
     dropout: Probability = 0.05
     #: self-localisation: slowly drifting bias (Ornstein-Uhlenbeck, time constant tau)
     pose_sigma: Annotated[Length, Field(ge=0)] = 0.05
@@ -177,7 +207,7 @@ class EstimationConfig(_Config):
     method: Literal["NA", "WA", "FL", "kalman"] = "NA"
     window: Annotated[int, Field(ge=2, le=50)] = 5
     moving_threshold: Annotated[Speed, Field(ge=0)] = 0.2
-    kalman_accel_sigma: Annotated[float, Field(gt=0)] = 1.0
+    kalman_accel_sigma: Annotated[float, Field(gt=0, le=1e6)] = 1.0
     #: a ball unseen for longer than this is no longer ``visible``
     visible_timeout: Annotated[Duration, Field(gt=0)] = 0.5
 
@@ -187,10 +217,10 @@ class ControlConfig(_Config):
 
     goal_tolerance: Annotated[Length, Field(gt=0)] = 0.15
     home_tolerance: Annotated[Length, Field(gt=0)] = 0.2
-    heading_gain: Annotated[float, Field(gt=0)] = 3.0
+    heading_gain: Annotated[float, Field(gt=0, le=1e6)] = 3.0
     arrive_distance: Annotated[Length, Field(gt=0)] = 0.6
     obstacle_range: Annotated[Length, Field(gt=0)] = 0.8
-    obstacle_gain: Annotated[float, Field(ge=0)] = 0.25
+    obstacle_gain: Annotated[float, Field(ge=0, le=1e6)] = 0.25
     wall_range: Annotated[Length, Field(gt=0)] = 0.3
     #: getClose2Ball arrives at the ball with this speed (to be held, not bumped)
     approach_speed: Annotated[Speed, Field(gt=0)] = 0.35

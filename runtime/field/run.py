@@ -18,7 +18,13 @@ import numpy as np
 from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook, RunSummary, Simulation
 from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
-from runtime.field.scenario import Scenario, ScenarioError, primitive_call, with_overrides
+from runtime.field.scenario import (
+    Scenario,
+    ScenarioError,
+    check_until,
+    primitive_call,
+    with_overrides,
+)
 from runtime.individual import RoleRule
 from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
 from runtime.trace import TickRecord
@@ -302,6 +308,8 @@ def run_scenario(
     (paths, observed ball, intercept points) and replay frames in the result.
     """
     scenario = with_overrides(scenario, overrides)
+    if until is not None:
+        until = check_until(until)
     seed = scenario.seed if seed is None else int(seed)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build_world(scenario, world_seed, record=record, modules=modules)

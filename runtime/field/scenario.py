@@ -14,15 +14,25 @@ Running is :func:`run_scenario` (see :mod:`runtime.field.run`).
 
 from __future__ import annotations
 
+import math
 import tomllib
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    TypeAdapter,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from relbeh_dsl import ir
 from runtime.field.config import (
+    BOUNDS,
     Angle,
     ControlConfig,
     Duration,
@@ -35,6 +45,7 @@ from runtime.field.config import (
     Rate,
     Speed,
 )
+from runtime.finite import number_problems
 
 
 class ScenarioError(ValueError):
@@ -51,10 +62,13 @@ class ScenarioError(ValueError):
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # inf and nan are refused everywhere (the physics engine's C code aborts on them)
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 Point = tuple[Length, Length]
+#: robots in one scenario at most (an MSL team is 4-6; the integrated pass uses 4)
+MAX_ROBOTS = 64
 
 
 class PrimitiveSpec(_Model):
@@ -64,7 +78,22 @@ class PrimitiveSpec(_Model):
     ``pass_target`` or a point symbol such as ``opponent_goal``)."""
 
     name: str
-    args: tuple[Any, ...] = ()
+    args: tuple[Any, ...] = Field(default=(), max_length=16)
+
+    @field_validator("args")
+    @classmethod
+    def _finite(cls, v: tuple[Any, ...]) -> tuple[Any, ...]:
+        for a in v:
+            numbers = a if isinstance(a, list | tuple) else [a]
+            for x in numbers:
+                if isinstance(x, bool) or not isinstance(x, int | float):
+                    continue
+                if not math.isfinite(x) or abs(x) > BOUNDS["length"]:
+                    raise ValueError(
+                        f"a number argument must be finite and at most {BOUNDS['length']:g} "
+                        f"in size, got {x!r}"
+                    )
+        return v
 
 
 class RobotConfig(_Model):
@@ -232,7 +261,7 @@ class Scenario(_Model):
     description: str = ""
     behaviours: tuple[str, ...] = ()
     duration: Annotated[Duration, Field(gt=0)] = 20.0
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
     decision_rate: Annotated[Rate, Field(gt=0, le=1000)] = 10.0
     field: FieldGeometry = FieldGeometry()
     physics: PhysicsConfig = PhysicsConfig()
@@ -241,7 +270,7 @@ class Scenario(_Model):
     control: ControlConfig = ControlConfig()
     radio: RadioSection = RadioSection()
     ball: BallConfig = BallConfig()
-    robots: Annotated[tuple[RobotConfig, ...], Field(min_length=1)]
+    robots: Annotated[tuple[RobotConfig, ...], Field(min_length=1, max_length=MAX_ROBOTS)]
     stop: StopRule = StopRule()
     #: which way each team attacks: 1 towards +x (default), -1 towards -x
     attack: dict[str, Literal[1, -1]] = {}
@@ -416,6 +445,19 @@ def scenario_from_data(
     return sc
 
 
+_RUN_TIME = TypeAdapter(Annotated[Duration, Field(gt=0)])
+
+
+def check_until(value: float, key: str = "--until") -> float:
+    """A run length given outside the file (``--until``): a positive, finite time within
+    the bound of every scenario duration; raises :class:`ScenarioError` naming ``key``."""
+    try:
+        return float(_RUN_TIME.validate_python(value))
+    except ValidationError as exc:
+        msg = exc.errors()[0]["msg"].removeprefix("Value error, ")
+        raise ScenarioError([(key, msg)]) from None
+
+
 def with_overrides(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
     """A copy of a validated scenario with ``--set`` overrides, validated the same way."""
     if not overrides:
@@ -448,11 +490,15 @@ def load_modules(
     for i, p in enumerate(scenario.behaviour_paths()):
         if p.suffix == ".json":
             try:
-                modules.append(ir.Module.model_validate_json(p.read_text(encoding="utf-8")))
-            except (OSError, ValidationError) as exc:
+                module = ir.Module.model_validate_json(p.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
                 raise ScenarioError(
                     [(f"behaviours[{i}]", f"not an IR module: {p}: {exc}")]
                 ) from None
+            bad = number_problems(module)
+            if bad:
+                raise ScenarioError([(f"behaviours[{i}]", f"{p}: {m}") for m in bad[:5]])
+            modules.append(module)
             continue
         if compile_rb is None:
             raise ScenarioError(
