@@ -6,7 +6,8 @@ with exactly the results of an uninterrupted one. Executors: a process pool over
 every core (default), ``--serial``, or Dask (``--dask local`` / ``--dask tcp://HOST:PORT``).
 
 Exit codes: 0 every trial ran clean; 1 some trials raised (recorded as error rows,
-with their seeds); 2 bad experiment file, bad options, or an I/O problem.
+with their seeds) or the result is not complete; 2 bad experiment file, bad options,
+an --out in use by another run, changed inputs on --resume, or an I/O problem.
 """
 
 from __future__ import annotations
@@ -118,7 +119,8 @@ def experiment(
     try:
         spec = load_spec(file).with_trials(trials)
         check_against_kind(spec, kinds)
-        modules = compile_behaviours(spec, file, kinds)
+        inputs: dict[str, Path] = {}
+        modules = compile_behaviours(spec, file, kinds, inputs)
     except SpecError as exc:
         exc.path = str(file)
         raise typer.Exit(_spec_error(exc, fmt)) from None
@@ -138,6 +140,8 @@ def experiment(
             flush_rows=flush_every,
             modules=modules,
             kinds=kinds,
+            base_dir=file.resolve().parent,
+            input_files=inputs,
         )
     except SpecError as exc:
         exc.path = str(file)
@@ -150,7 +154,7 @@ def experiment(
         if bar is not None:
             bar.stop()
     payload: dict[str, Any] = {
-        "ok": outcome.errors == 0,
+        "ok": outcome.errors == 0 and outcome.complete,
         "experiment": spec.name,
         **outcome.as_dict(),
     }
@@ -176,30 +180,42 @@ def experiment(
             sys.stdout.write(f"report:  {target / 'report.md'}\n")
             if 0 < len(table_lines) <= 40:  # the thesis-vs-simulation table, when it is short
                 sys.stdout.write("\n" + "\n".join(table_lines) + "\n")
+        for note in outcome.dropped:
+            sys.stderr.write(
+                f"relbeh: warning: dropped a results part, its trials ran again: {note}\n"
+            )
         if outcome.errors:
             sys.stderr.write(
                 f"relbeh: {outcome.errors} trial(s) raised; see the error rows (with seeds) "
                 f"in {target / 'results.csv'}\n"
             )
-    raise typer.Exit(EXIT_PROBLEMS if outcome.errors else EXIT_OK)
+        if not outcome.complete:
+            sys.stderr.write(
+                f"relbeh: error: the result is partial: {outcome.recorded} of "
+                f"{outcome.planned} trials recorded; run again with --resume\n"
+            )
+    clean = outcome.errors == 0 and outcome.complete
+    raise typer.Exit(EXIT_OK if clean else EXIT_PROBLEMS)
 
 
-def compile_behaviours(spec: Any, experiment_file: Path, kinds: Any = None) -> dict[str, Any]:
+def compile_behaviours(
+    spec: Any, experiment_file: Path, kinds: Any = None, sources: dict[str, Path] | None = None
+) -> dict[str, Any]:
     """Compile the ``.rb`` files an experiment's trial kind needs: ``alias -> ir.Module``.
 
     Paths in the experiment's ``behaviours`` table are relative to the experiment file;
     a kind's defaults are relative to the repository (or the current directory).
     Raises :class:`runtime.sweep.spec.SpecError` naming ``behaviours.<alias>`` with the
-    rendered compiler diagnostics.
+    rendered compiler diagnostics. ``sources``, if given, receives every file compiled
+    (each behaviour and its imports) for the resume check.
     """
-    import relbeh_dsl
     from relbeh_dsl.compiler import SourceError, compile_file
     from relbeh_dsl.diagnostics import render_all_text
-    from runtime.sweep.kinds import default_kinds
+    from runtime.sweep.kinds import data_root, default_kinds
     from runtime.sweep.spec import SpecError
 
     kind = (kinds if kinds is not None else default_kinds()).get(spec.kind)
-    repo = Path(relbeh_dsl.__file__).resolve().parents[1]
+    repo = data_root()
     modules: dict[str, Any] = {}
     problems: list[str] = []
     for alias, default in kind.behaviours.items():
@@ -217,6 +233,10 @@ def compile_behaviours(spec: Any, experiment_file: Path, kinds: Any = None) -> d
             problems.append(f"behaviours.{alias}: {path} does not compile:\n{text}")
             continue
         modules[alias] = result.module
+        if sources is not None:
+            for name in sorted(result.sources):
+                if Path(name).is_file():
+                    sources[f"behaviours.{alias}:{name}"] = Path(name)
     if problems:
         raise SpecError(str(experiment_file), problems)
     return modules

@@ -40,17 +40,17 @@ AIM = [  # (metric, where, thesis k, thesis n) or (metric, where, thesis mean, N
     ("time_s", None, 3.28, None),
 ]
 BALL = {  # (scenario, primitive) -> figures
-    ("scenarios/ch8_intercept.toml", "intercept"): [
+    ("../scenarios/ch8_intercept.toml", "intercept"): [
         ("success", 5, 12),
         ("clean_success", 2, 12),
         ("success_after_bump", 2, 12),
     ],
-    ("scenarios/ch8_stationary.toml", "getClose2Ball"): [
+    ("../scenarios/ch8_stationary.toml", "getClose2Ball"): [
         ("clean_success", 4, 5),
         ("success_after_bump", 0, 5),
         ("failed", 1, 5),
     ],
-    ("scenarios/ch8_stationary.toml", "intercept"): [
+    ("../scenarios/ch8_stationary.toml", "intercept"): [
         ("clean_success", 1, 5),
         ("success_after_bump", 1, 5),
         ("failed", 3, 5),

@@ -1,6 +1,6 @@
 """Executors: where batches of trials run. Serial, a local process pool, or Dask.
 
-Every executor takes the same tasks (:func:`runtime.sweep.worker.run_batch` arguments)
+The pool lives in :mod:`runtime.sweep.pool`. Every executor takes the same tasks (:func:`runtime.sweep.worker.run_batch` arguments)
 and yields each batch's rows as it completes; the runner does the rest, so results
 are the same whichever executor runs them (each trial depends only on its params and
 seed). Dask is an optional extra (``pip install 'relbeh[dask]'``), imported only when
@@ -9,14 +9,13 @@ asked for.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections.abc import Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
 from runtime.sweep.context import TrialContext
 from runtime.sweep.kinds import TrialKind
+from runtime.sweep.pool import PoolExecutor
 from runtime.sweep.worker import Item, RowDict, run_batch
 
 Task = tuple[TrialKind, int, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
@@ -65,41 +64,6 @@ class SerialExecutor:
 
     def close(self) -> None:
         pass
-
-
-class PoolExecutor:
-    """A local process pool (default: every core). Workers are forked before any
-    progress-bar thread starts, and at most ``2 x workers`` batches are in flight, so
-    memory stays flat on big sweeps."""
-
-    name = "pool"
-    min_batch = 8
-    batch_fraction = 0.25
-
-    def __init__(self, workers: int | None = None) -> None:
-        self.workers = max(1, workers or cpu_count())
-        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        self._pool = ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=multiprocessing.get_context(method)
-        )
-
-    def run(self, tasks: Sequence[Task]) -> Iterator[list[RowDict]]:
-        pending = iter(tasks)
-        inflight = set()
-        for task in pending:
-            inflight.add(self._pool.submit(run_batch, *task))
-            if len(inflight) >= 2 * self.workers:
-                break
-        while inflight:
-            done, inflight = wait(inflight, return_when=FIRST_COMPLETED)
-            for fut in done:
-                nxt = next(pending, None)
-                if nxt is not None:
-                    inflight.add(self._pool.submit(run_batch, *nxt))
-                yield fut.result()
-
-    def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 # Settings for a LocalCluster we start ourselves. Our tasks are batches of
@@ -155,7 +119,9 @@ class DaskExecutor:
                 self._client = Client(self._cluster)
             else:
                 self._client = Client(address, timeout="10s")
-        except OSError as exc:
+        except (OSError, ValueError, TypeError) as exc:
+            # OSError/TimeoutError: nobody answers; ValueError/TypeError: not an address
+            # Dask can parse (``tcp://[::1``, a bad port)
             if self._cluster is not None:
                 self._cluster.close()
             raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {exc}") from None

@@ -17,8 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from runtime.finite import number_problems
 from runtime.sweep.executors import Executor, Task, make_executor
-from runtime.sweep.kinds import KindRegistry, TrialKind, default_kinds
+from runtime.sweep.kinds import KindRegistry, TrialKind, data_root, default_kinds
 from runtime.sweep.spec import ExperimentSpec, SpecError
 from runtime.sweep.store import ResultStore
 from runtime.sweep.worker import Item
@@ -39,6 +40,17 @@ class RunOutcome:
     errors: int  # error rows in the whole result table
     elapsed_s: float
     table: Any = field(repr=False, default=None)
+    #: trials in the result table (== planned when the run is complete)
+    recorded: int = 0
+    #: parts dropped on resume (missing, unreadable, other columns), with why
+    dropped: list[str] = field(default_factory=list)
+    #: trials the manifest counted that no part held, run again
+    recovered: int = 0
+
+    @property
+    def complete(self) -> bool:
+        """Every planned trial has its row (a partial result is never a clean run)."""
+        return self.recorded == self.planned
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -48,7 +60,11 @@ class RunOutcome:
             "planned": self.planned,
             "skipped": self.skipped,
             "ran": self.ran,
+            "recorded": self.recorded,
+            "complete": self.complete,
             "errors": self.errors,
+            "dropped_parts": self.dropped,
+            "recovered": self.recovered,
             "elapsed_s": round(self.elapsed_s, 3),
         }
 
@@ -105,10 +121,102 @@ def ship_modules(kind: TrialKind, modules: Mapping[str, Any]) -> dict[str, tuple
                 for a in missing
             ],
         )
+    bad = [
+        f"behaviours.{alias}: {msg}"
+        for alias in kind.behaviours
+        for msg in number_problems(modules[alias])[:5]
+    ]
+    if bad:
+        raise SpecError("<experiment>", bad)
     out = {}
     for alias in kind.behaviours:
         text = modules[alias].model_dump_json()
         out[alias] = (hashlib.sha256(text.encode()).hexdigest(), text)
+    return out
+
+
+def _type_name(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true/false"
+    return "a number" if isinstance(v, int | float) else "a string"
+
+
+def resolve_files(
+    kind: TrialKind, points: list[dict[str, Any]], base_dir: Path | None
+) -> list[dict[str, Any]]:
+    """The points as the trials get them: every file parameter of the kind an absolute
+    path (set by the experiment: relative to ``base_dir``, the experiment file's folder;
+    defaulted: the kind's shipped file)."""
+    if not kind.files:
+        return points
+    base = base_dir if base_dir is not None else Path.cwd()
+    out = []
+    for point in points:
+        point = dict(point)
+        for name in kind.files:
+            if name in point:
+                path = Path(str(point[name])).expanduser()
+                point[name] = str(path if path.is_absolute() else (base / path).resolve())
+            elif name in kind.params:
+                point[name] = str(data_root() / str(kind.params[name]))
+        out.append(point)
+    return out
+
+
+def check_points(kind: TrialKind, points: list[dict[str, Any]], limit: int = 20) -> None:
+    """Check every point before the first trial: parameter types against the kind's
+    defaults, input files present, and the kind's own check (a scenario that does not
+    load, a probability above 1). Raises :class:`SpecError` with the first ``limit``
+    problems, each naming its point."""
+    problems: list[str] = []
+    check = kind.checker()
+    seen: set[str] = set()
+    for i, point in enumerate(points):
+        merged = {**kind.params, **point}
+        found = [
+            f"{name}: {kind.name!r} takes {_type_name(kind.params[name])}, got {value!r}"
+            for name, value in point.items()
+            if name in kind.params
+            and _type_name(value) != _type_name(kind.params[name])
+            and not (isinstance(value, int | float) and isinstance(kind.params[name], float))
+        ]
+        for name in kind.files:
+            path = Path(str(merged.get(name, "")))
+            if not path.is_file():
+                found.append(f"{name}: no such file: {path}")
+        if not found and check is not None:
+            key = repr(sorted(merged.items()))
+            if key in seen:
+                continue
+            seen.add(key)
+            found = check(merged)
+        varied = ", ".join(f"{k}={v!r}" for k, v in point.items() if k not in kind.files)
+        where = f"point {i}" + (f" ({varied})" if varied and len(points) > 1 else "")
+        problems += [f"{where}: {msg}" for msg in found]
+        if len(problems) >= limit:
+            problems = [*problems[:limit], "(more problems not shown)"]
+            break
+    if problems:
+        raise SpecError("<experiment>", list(dict.fromkeys(problems)))
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def input_digests(
+    kind: TrialKind, points: list[dict[str, Any]], extra: Mapping[str, Path] | None = None
+) -> dict[str, str]:
+    """``file -> sha256`` of every input file: the kind's file parameters of every point,
+    and ``extra`` (the behaviour sources and their imports, named by the caller)."""
+    files = {str(p[name]) for p in points for name in kind.files if name in p}
+    out = {f"file:{f}": _sha256(Path(f)) for f in sorted(files)}
+    for label, path in sorted((extra or {}).items()):
+        out[label] = _sha256(Path(path))
     return out
 
 
@@ -165,13 +273,18 @@ def run_experiment(
     pool: Executor | None = None,
     modules: Mapping[str, Any] | None = None,
     kinds: KindRegistry | None = None,
+    base_dir: str | Path | None = None,
+    input_files: Mapping[str, Path] | None = None,
 ) -> RunOutcome:
     """Run (or resume) ``spec`` into ``out``; return a :class:`RunOutcome`.
 
     ``modules`` maps the behaviour aliases the kind needs to compiled ``ir.Module``
     objects (the CLI compiles them: runtime never imports the compiler).
     ``kinds`` is the registry the spec's kind is looked up in (default: the built-in
-    kinds). ``pool`` lets a caller reuse a started executor (benchmarks); it is not closed.
+    kinds). ``base_dir`` is where file parameters the spec sets resolve (the experiment
+    file's folder; default: the current directory). ``input_files`` (``label -> path``)
+    are further inputs whose content a ``resume`` must find unchanged (the behaviour
+    sources and their imports). Every point is checked before the first trial. ``pool`` lets a caller reuse a started executor (benchmarks); it is not closed.
     Raises :class:`SpecError`, :class:`runtime.sweep.store.StoreError` or
     :class:`runtime.sweep.executors.ExecutorError` for problems a user can fix.
     """
@@ -179,53 +292,79 @@ def run_experiment(
     kind = check_against_kind(spec, kinds)
     shipped = ship_modules(kind, modules or {})
     points = spec.points()
-    store = ResultStore(
-        Path(out),
-        spec,
-        kind,
-        points,
-        resume=resume,
-        flush_rows=flush_rows,
-        flush_seconds=flush_seconds,
-        behaviours={alias: digest for alias, (digest, _) in shipped.items()},
-    )
-    items = plan(spec, points)
-    todo = [it for it in items if not store.is_finished(it[0], it[1])]
+    runnable = resolve_files(kind, points, Path(base_dir) if base_dir is not None else None)
+    check_points(kind, runnable)
+    try:
+        inputs = input_digests(kind, runnable, input_files)
+    except OSError as exc:
+        raise SpecError("<experiment>", [f"cannot read an input file: {exc}"]) from None
+    # the executor first: one that cannot start (a Dask address nobody answers) must
+    # leave no results folder behind
     ex = pool or make_executor(executor, workers, dask)
     try:
-        chunks = batches(
-            todo,
-            ex.workers,
-            max_size=batch_size or 250,
-            min_size=ex.min_batch,
-            fraction=ex.batch_fraction,
+        store = ResultStore(
+            Path(out),
+            spec,
+            kind,
+            points,
+            resume=resume,
+            flush_rows=flush_rows,
+            flush_seconds=flush_seconds,
+            behaviours={alias: digest for alias, (digest, _) in shipped.items()},
+            inputs=inputs,
         )
-        needed: list[Task] = []
-        for chunk in chunks:
-            used = {p for p, _ in chunk}
-            needed.append((kind, spec.seed, {p: points[p] for p in used}, chunk, shipped))
-        done = 0
-        if progress:
-            progress(0, len(todo))
         try:
-            for rows in ex.run(needed):
-                store.add(rows)
-                done += len(rows)
-                if progress:
-                    progress(done, len(todo))
-        except BaseException:
-            store.flush()  # keep every finished trial for --resume (Ctrl-C, crash)
-            raise
+            return _run(spec, store, kind, runnable, shipped, t0, ex, progress, batch_size)
+        finally:
+            store.close()
     finally:
         if pool is None:
             ex.close()
+
+
+def _run(
+    spec: ExperimentSpec,
+    store: ResultStore,
+    kind: TrialKind,
+    points: list[dict[str, Any]],
+    shipped: dict[str, tuple[str, str]],
+    t0: float,
+    ex: Executor,
+    progress: ProgressFn | None,
+    batch_size: int | None,
+) -> RunOutcome:
+    items = plan(spec, points)
+    todo = [it for it in items if not store.is_finished(it[0], it[1])]
+    chunks = batches(
+        todo,
+        ex.workers,
+        max_size=batch_size or 250,
+        min_size=ex.min_batch,
+        fraction=ex.batch_fraction,
+    )
+    needed: list[Task] = []
+    for chunk in chunks:
+        used = {p for p, _ in chunk}
+        needed.append((kind, spec.seed, {p: points[p] for p in used}, chunk, shipped))
+    done = 0
+    if progress:
+        progress(0, len(todo))
+    try:
+        for rows in ex.run(needed):
+            store.add(rows)
+            done += len(rows)
+            if progress:
+                progress(done, len(todo))
+    except BaseException:
+        store.flush()  # keep every finished trial for --resume (Ctrl-C, crash)
+        raise
     elapsed = time.perf_counter() - t0
     table = store.finish(
         {"executor": ex.name, "workers": ex.workers, "ran": len(todo), "elapsed_s": elapsed}
     )
     errors = int(sum(1 for s in table.column("status").to_pylist() if s != "ok"))
     return RunOutcome(
-        out=Path(out),
+        out=store.out,
         executor=ex.name,
         workers=ex.workers,
         planned=len(items),
@@ -234,4 +373,7 @@ def run_experiment(
         errors=errors,
         elapsed_s=elapsed,
         table=table,
+        recorded=table.num_rows,
+        dropped=list(store.dropped),
+        recovered=store.recovered,
     )

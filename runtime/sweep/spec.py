@@ -37,11 +37,20 @@ import itertools
 import json
 import math
 import tomllib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 Scalar = bool | int | float | str
 
@@ -55,31 +64,96 @@ class SpecError(ValueError):
         super().__init__(f"{path}: " + "; ".join(messages))
 
 
+#: caps on the size of one experiment: parameter points, and trials in all
+MAX_POINTS = 100_000
+MAX_TRIALS = 10_000_000
+#: the largest magnitude of a number in an experiment file
+MAX_NUMBER = 1e12
+MAX_STRING = 4096
+
+
 class _Model(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # inf and nan are refused everywhere: a trial given one would abort in C or hang
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+
+def _check_scalar(v: Scalar) -> Scalar:
+    if isinstance(v, float | int) and not isinstance(v, bool) and abs(v) > MAX_NUMBER:
+        raise ValueError(f"must lie within ±{MAX_NUMBER:g}, got {v:g}")
+    if isinstance(v, str) and len(v) > MAX_STRING:
+        raise ValueError(f"a string of at most {MAX_STRING} characters")
+    return v
+
+
+def _scalar_kind(v: Scalar) -> str:
+    if isinstance(v, bool):
+        return "true/false"
+    return "a number" if isinstance(v, int | float) else "a string"
+
+
+Value = Annotated[Scalar, AfterValidator(_check_scalar)]
+
+
+def _bounds(lo: float, hi: float, what: str) -> None:
+    if lo > hi:
+        raise ValueError(f"{what} bounds are inverted: [{lo:g}, {hi:g}] (write [low, high])")
 
 
 class Uniform(_Model):
-    uniform: tuple[float, float]
+    uniform: tuple[Value, Value]
+
+    @field_validator("uniform")
+    @classmethod
+    def _ordered(cls, v: tuple[float, float]) -> tuple[float, float]:
+        if any(isinstance(x, bool | str) for x in v):
+            raise ValueError("uniform bounds must be numbers")
+        _bounds(v[0], v[1], "uniform")
+        return (float(v[0]), float(v[1]))
 
 
 class LogUniform(_Model):
-    loguniform: tuple[float, float]
+    loguniform: tuple[Value, Value]
 
     @field_validator("loguniform")
     @classmethod
     def _positive(cls, v: tuple[float, float]) -> tuple[float, float]:
+        if any(isinstance(x, bool | str) for x in v):
+            raise ValueError("loguniform bounds must be numbers")
         if v[0] <= 0 or v[1] <= 0:
             raise ValueError("loguniform bounds must be > 0")
-        return v
+        _bounds(v[0], v[1], "loguniform")
+        return (float(v[0]), float(v[1]))
 
 
 class RandInt(_Model):
     randint: tuple[int, int]  # inclusive bounds
 
+    @field_validator("randint")
+    @classmethod
+    def _ordered(cls, v: tuple[int, int]) -> tuple[int, int]:
+        for x in v:
+            _check_scalar(x)
+        _bounds(v[0], v[1], "randint")
+        return v
+
 
 class Choice(_Model):
-    choice: tuple[Scalar, ...] = Field(min_length=1)
+    choice: tuple[Value, ...] = Field(min_length=1, max_length=MAX_POINTS)
+
+    @field_validator("choice")
+    @classmethod
+    def _one_type(cls, v: tuple[Scalar, ...]) -> tuple[Scalar, ...]:
+        _one_kind(v)
+        return v
+
+
+def _one_kind(values: Sequence[Scalar]) -> None:
+    """All of one kind (numbers, true/false or strings): a results column has one type."""
+    kinds = {_scalar_kind(x) for x in values}
+    if len(kinds) > 1:
+        raise ValueError(
+            f"mixes {' and '.join(sorted(kinds))}: every value of one parameter must be of one kind"
+        )
 
 
 Distribution = Uniform | LogUniform | RandInt | Choice
@@ -89,16 +163,28 @@ class Vary(_Model):
     """What varies between points: a cartesian ``grid`` or ``random`` draws."""
 
     mode: Literal["grid", "random"] = "grid"
-    samples: int | None = Field(default=None, ge=1, le=100_000)
-    params: dict[str, list[Scalar] | Distribution] = Field(default_factory=dict)
+    samples: int | None = Field(default=None, ge=1, le=MAX_POINTS)
+    params: dict[str, list[Value] | Distribution] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _consistent(self) -> Vary:
+        size = 1
         for key, value in self.params.items():
             if self.mode == "grid" and not isinstance(value, list):
                 raise ValueError(f"vary.params.{key}: a grid needs a list of values")
             if self.mode == "grid" and not value:
                 raise ValueError(f"vary.params.{key}: the list of values is empty")
+            if isinstance(value, list):
+                try:
+                    _one_kind(value)
+                except ValueError as exc:
+                    raise ValueError(f"vary.params.{key}: {exc}") from None
+                size *= len(value)
+        if self.mode == "grid" and size > MAX_POINTS:
+            raise ValueError(
+                f"vary.params: the grid has {size:,} points, more than the cap of "
+                f'{MAX_POINTS:,}; vary fewer values, or use mode = "random"'
+            )
             if self.mode == "random" and isinstance(value, list):
                 raise ValueError(
                     f"vary.params.{key}: random mode needs a distribution "
@@ -187,18 +273,33 @@ class ExperimentSpec(_Model):
     thesis: str = ""  # where in the thesis the reference figures are
     trials: int = Field(default=100, ge=1, le=10_000_000)
     seed: int = Field(default=0, ge=0, lt=2**63)
-    params: dict[str, Scalar] = Field(default_factory=dict)
+    params: dict[str, Value] = Field(default_factory=dict)
     #: behaviour files the trials run, alias -> .rb path relative to the experiment
     #: file (default: the trial kind's own); compiled by the CLI, shipped as IR
     behaviours: dict[str, str] = Field(default_factory=dict)
     vary: Vary = Field(default_factory=Vary)
     report: ReportSpec = Field(default_factory=ReportSpec)
 
+    @model_validator(mode="after")
+    def _size(self) -> ExperimentSpec:
+        points = self.vary.samples or 1
+        if self.vary.mode == "grid":
+            for value in self.vary.params.values():
+                points *= len(value)  # type: ignore[arg-type]
+        total = points * self.trials
+        if total > MAX_TRIALS:
+            raise ValueError(
+                f"trials: {points:,} points x {self.trials:,} trials = {total:,} trials, "
+                f"more than the cap of {MAX_TRIALS:,}"
+            )
+        return self
+
     def with_trials(self, trials: int | None) -> ExperimentSpec:
-        """The same experiment with ``trials`` per point (CLI ``--trials``)."""
+        """The same experiment with ``trials`` per point (CLI ``--trials``), validated
+        (so the caps hold); raises :class:`SpecError`."""
         if trials is None or trials == self.trials:
             return self
-        return self.model_copy(update={"trials": trials})
+        return parse_spec({**self.model_dump(mode="python"), "trials": trials}, "--trials")
 
     def canonical(self) -> dict[str, Any]:
         return self.model_dump(mode="json")
@@ -270,23 +371,51 @@ def _union_message(loc: tuple[Any, ...]) -> str | None:
     return None
 
 
+_SPECIFIC = {"value_error", "finite_number"}  # our validators' messages, and inf/nan
+
+
+def _union_group(loc: tuple[Any, ...]) -> tuple[Any, ...] | None:
+    if len(loc) >= 3 and loc[0] == "params":
+        return loc[:2]
+    if len(loc) >= 4 and loc[:2] == ("vary", "params"):
+        return loc[:3]
+    return None
+
+
 def parse_spec(data: dict[str, Any], path: str = "<experiment>") -> ExperimentSpec:
     """Validate a decoded TOML document; raise :class:`SpecError` naming the keys."""
     try:
         return ExperimentSpec.model_validate(data)
     except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        # a value in a union (a scalar, a list or a distribution) fails once per member:
+        # show the member's own complaint when one names it (inverted bounds, inf), else
+        # one line saying what the value may be
+        specific = {
+            _union_group(tuple(e.get("loc", ())))
+            for e in errors
+            if e.get("type") in _SPECIFIC and _union_group(tuple(e.get("loc", ())))
+        }
         messages = []
-        for err in exc.errors(include_url=False):
+        for err in errors:
             loc = tuple(err.get("loc", ()))
+            group = _union_group(loc)
+            if group in specific and err.get("type") not in _SPECIFIC:
+                continue
             union = _union_message(loc)
-            if union is not None:  # one clear line instead of one per union member
-                messages.append(union)
+            if union is not None and group not in specific:
+                messages.append(union)  # one clear line instead of one per union member
                 continue
             key = _loc(loc)
             msg = err.get("msg", "invalid")
             if err.get("type") == "extra_forbidden":
                 msg = "unknown key"
+            if err.get("type") == "finite_number":
+                msg = "must be a finite number (not inf or nan)"
             msg = msg.removeprefix("Value error, ")
+            if key == "(top level)" and ":" in msg:
+                messages.append(msg)
+                continue
             messages.append(msg if msg.startswith(key) else f"{key}: {msg}")
         raise SpecError(path, list(dict.fromkeys(messages))) from None
 

@@ -61,9 +61,10 @@ def test_cli_end_to_end_json_and_manifest(tmp_path: Path, tiny: Path) -> None:
 
 
 def test_trial_errors_become_rows_with_their_seed(tmp_path: Path) -> None:
-    # window = 1 cannot estimate a velocity: those trials raise, the others run
+    # a 60-sample window over 3 s of 20 Hz frames (some dropped) has too few frames:
+    # those trials raise, the others run (a window below 2 is refused before any trial)
     path = write_tiny(tmp_path, trials=4)
-    text = path.read_text().replace("robot_speed = [0.0, 0.5]", "window = [1, 4]")
+    text = path.read_text().replace("robot_speed = [0.0, 0.5]", "window = [60, 4]")
     text = text.replace('x = "robot_speed"', 'x = "window"')
     path.write_text(text)
     proc = run_cli("experiment", str(path), "--out", str(tmp_path / "o"), "--serial")
@@ -73,12 +74,12 @@ def test_trial_errors_become_rows_with_their_seed(tmp_path: Path) -> None:
     bad = [r for r in rows if r["status"] == "error"]
     good = [r for r in rows if r["status"] == "ok"]
     assert len(bad) == 8 and len(good) == 8
-    assert all(r["param.window"] == 1 and "window must be at least 2" in r["error"] for r in bad)
+    assert all(r["param.window"] == 60 and "too few frames" in r["error"] for r in bad)
     assert all(r["mean_speed"] is None for r in bad) and all(r["mean_speed"] > 0 for r in good)
     # the recorded seed reproduces the failure
     fn = get_kind("ball_velocity").resolve()
-    params = {**get_kind("ball_velocity").params, "window": 1, "duration": 3.0}
-    with pytest.raises(ValueError, match="at least 2"):
+    params = {**get_kind("ball_velocity").params, "window": 60, "duration": 3.0}
+    with pytest.raises(ValueError, match="too few frames"):
         fn(params, bad[0]["seed"])
     assert "## Errors" in (tmp_path / "o" / "report.md").read_text()
 

@@ -21,6 +21,8 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 Scalar = bool | int | float | str
 TrialFn = Callable[..., dict[str, Scalar]]  # (params, seed, context) -> metrics
@@ -42,13 +44,34 @@ class TrialKind:
     #: compiled behaviours the trial needs: alias -> default .rb path (repo-relative);
     #: the trial finds them as ``params["_modules"][alias]`` (an ``ir.Module``)
     behaviours: Mapping[str, str] = field(default_factory=dict)
+    #: parameters naming input files: relative to the experiment file when the spec sets
+    #: them, to the shipped data (:func:`data_root`) when defaulted; hashed for resume
+    files: tuple[str, ...] = ()
+    #: ``"module:function"`` checking one parameter point before any trial runs
+    #: (``check(point) -> list[str]`` of ``key: message``)
+    check: str = ""
 
     def accepts(self, name: str) -> bool:
         return name in self.params or name.startswith(self.open_prefixes)
 
     def resolve(self) -> TrialFn:
-        module_name, _, attr = self.target.partition(":")
-        return getattr(importlib.import_module(module_name), attr)
+        return _load(self.target)
+
+    def checker(self) -> Callable[[dict[str, Any]], list[str]] | None:
+        return _load(self.check) if self.check else None
+
+
+def _load(target: str) -> Any:
+    module_name, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module_name), attr)
+
+
+def data_root() -> Path:
+    """Where the kinds' default files (``scenarios/``, ``behaviours/``) live: the
+    package's shipped copy after ``pip install``, else the source checkout."""
+    runtime_dir = Path(__file__).resolve().parents[2]
+    shipped = runtime_dir / "_data"
+    return shipped if shipped.is_dir() else runtime_dir.parent
 
 
 _VELOCITY_METRICS = {
@@ -116,6 +139,7 @@ _PROTOCOL_PARAMS: dict[str, Scalar] = {
 }
 
 _F = "runtime.sweep.kinds.field:"
+_FIELD = {"files": ("scenario",), "check": _F + "check_point"}
 _SET = ("set.",)  # set.<scenario key> = value: a --set override of the scenario
 
 _AIM_METRICS = {
@@ -170,6 +194,7 @@ _FIELD_KINDS = (
         metrics=_AIM_METRICS,
         params={"scenario": "scenarios/ch8_aimandpass.toml"},
         open_prefixes=_SET,
+        **_FIELD,
         doc="Tables 8.2/8.3 on the field: aimAndPass to a 4.5 m target 133 degrees behind.",
     ),
     TrialKind(
@@ -182,6 +207,7 @@ _FIELD_KINDS = (
             "primitive": "intercept",
         },
         open_prefixes=_SET,
+        **_FIELD,
         doc="Table 8.4 (ch8_intercept) and Table 8.5 (ch8_stationary, primitive "
         "intercept or getClose2Ball): success x bump/miss/ok.",
     ),
@@ -196,6 +222,7 @@ _FIELD_KINDS = (
             **_COMM_PARAMS,
         },
         open_prefixes=_SET,
+        **_FIELD,
         behaviours={"pass": "behaviours/pass.rb", **_POLICIES},
         doc="The simple pass on the field: commitment done for both and the ball received.",
     ),
@@ -210,6 +237,7 @@ _FIELD_KINDS = (
             **_COMM_PARAMS,
         },
         open_prefixes=_SET,
+        **_FIELD,
         behaviours={"pass": "behaviours/integrated_pass.rb", **_POLICIES},
         doc="The integrated pass (four robots, the kicker picks its partner) on the field.",
     ),
@@ -219,6 +247,7 @@ _FIELD_KINDS = (
         metrics=_COMMIT_METRICS,
         params={"scenario": "scenarios/firsthome.toml", "commitment": "firsthome", **_COMM_PARAMS},
         open_prefixes=_SET,
+        **_FIELD,
         behaviours={"firsthome": "behaviours/firsthome.rb", **_POLICIES},
         doc="FirstHome rounds on the field (Tables 6.5/6.6).",
     ),
@@ -236,6 +265,7 @@ _FIELD_KINDS = (
             "warmup": 0.5,  # s before the window is full
         },
         open_prefixes=_SET,
+        **_FIELD,
         doc="Fig 9.2 on the field: the field's own sensing and estimator watching a still ball.",
     ),
 )
@@ -246,6 +276,7 @@ BUILTIN_KINDS: tuple[TrialKind, ...] = (
         target="runtime.sweep.kinds.velocity:trial",
         metrics=_VELOCITY_METRICS,
         params=_VELOCITY_PARAMS,
+        check="runtime.sweep.kinds.velocity:check_point",
         doc="Observed velocity of a still ball from noisy vision samples (Fig 9.2, §7.3.3): "
         "NA, WA, FL or a constant-velocity Kalman filter; robot still or moving.",
     ),
@@ -254,6 +285,7 @@ BUILTIN_KINDS: tuple[TrialKind, ...] = (
         target="runtime.sweep.kinds.protocol:trial",
         metrics=_PROTOCOL_METRICS,
         params=_PROTOCOL_PARAMS,
+        check="runtime.sweep.kinds.protocol:check_point",
         behaviours={"pass": "behaviours/pass.rb"},
         doc="The simple pass's joint commitment on the engine over a lossy radio, scripted "
         "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",

@@ -30,23 +30,41 @@ import numpy as np
 from runtime.field.run import run_scenario
 from runtime.field.scenario import Scenario, load_scenario
 from runtime.sweep.context import TrialContext
+from runtime.sweep.kinds import data_root
 
 _CONTACT = 0.33 + 0.12  # robot radius + ball radius + margin: the ball is at the robot
 _AWAY = 0.6  # ... and has left it again
-
-
-def _root() -> Path:
-    return Path(__file__).resolve().parents[3]
 
 
 def _scenario(path: str, ctx: TrialContext) -> Scenario:
     def make() -> Scenario:
         p = Path(path)
         if not p.is_absolute() and not p.exists():
-            p = _root() / path
+            p = data_root() / path
         return load_scenario(p, check_files=False)
 
     return ctx.memo(("field.scenario", path), make)
+
+
+def check_point(params: dict[str, Any]) -> list[str]:
+    """``key: message`` problems of one parameter point, found before any trial runs:
+    the scenario must load and take the point's ``set.`` overrides (and the robot and
+    primitive a kind names)."""
+    from runtime.field.scenario import ScenarioError
+
+    path = str(params.get("scenario", ""))
+    extra = []
+    if "robot" in params and "primitive" in params:
+        extra = [f"robots.{params['robot']}.primitive.name={_toml(str(params['primitive']))}"]
+    try:
+        load_scenario(Path(path), [*overrides(params), *extra], check_files=False)
+    except ScenarioError as exc:
+        keys = {k[4:]: k for k in params if k.startswith("set.")}  # name the set.<key>
+        return [
+            f"{keys[k]}: {m}" if k in keys else f"scenario {path}: {k + ': ' if k else ''}{m}"
+            for k, m in exc.problems
+        ]
+    return []
 
 
 def _toml(value: Any) -> str:

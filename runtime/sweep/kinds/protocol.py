@@ -163,3 +163,33 @@ def trial(params: dict[str, Any], seed: int, context: TrialContext | None = None
         / commitment.params.contact_repeat,
         "conflicts": summary.conflicts,
     }
+
+
+def check_point(params: dict[str, Any]) -> list[str]:
+    """``key: message`` problems of one parameter point, found before any trial runs."""
+    out = []
+    for key in ("loss", "duplicate", "reorder", "intercept_success"):
+        if not 0 <= float(params[key]) <= 1:
+            out.append(f"{key}: a probability must lie in [0, 1], got {params[key]!r}")
+    for lo, hi in (
+        ("latency_min", "latency_max"),
+        ("aim_time_min", "aim_time_max"),
+        ("intercept_time_min", "intercept_time_max"),
+    ):
+        if not 0 <= float(params[lo]) <= float(params[hi]) <= 3600:
+            out.append(
+                f"{lo}/{hi}: must be 0 <= {lo} <= {hi} <= 3600 s, "
+                f"got {params[lo]!r} and {params[hi]!r}"
+            )
+    dt, cap = float(params["decision_period"]), float(params["max_time"])
+    if not 0 < dt <= 10:
+        out.append(f"decision_period: must be within (0, 10] s, got {dt!r}")
+    if not 0 < cap <= 86_400:
+        out.append(f"max_time: must be within (0, 86400] s, got {cap!r}")
+    elif dt > 0 and cap / dt > 1_000_000:
+        out.append(f"max_time: {cap:g} s at {dt:g} s per decision is over a million ticks")
+    for key, _ in _COMM:
+        v = float(params[key])
+        if v != -1 and not 0 < v <= 3600:
+            out.append(f"{key}: -1 (the behaviour's value) or within (0, 3600], got {v!r}")
+    return out

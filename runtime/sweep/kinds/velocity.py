@@ -107,3 +107,33 @@ def trial(params: dict[str, Any], seed: int, context: object = None) -> dict[str
         "moving_fraction": float(np.mean(s > float(params["moving_threshold"]))),
         "samples": int(s.size),
     }
+
+
+def check_point(params: dict[str, Any]) -> list[str]:
+    """``key: message`` problems of one parameter point, found before any trial runs."""
+    out = []
+    window, rate, duration = params["window"], params["rate"], params["duration"]
+    if not isinstance(window, int) or isinstance(window, bool) or not 2 <= window <= 1000:
+        out.append(f"window: must be a whole number of samples from 2 to 1000, got {window!r}")
+    if not 0 < float(rate) <= 1000:
+        out.append(f"rate: must be within (0, 1000] frames per second, got {rate!r}")
+    if not 0 < float(duration) <= 3600:
+        out.append(f"duration: must be within (0, 3600] s, got {duration!r}")
+    for key in ("frame_drop",):
+        if not 0 <= float(params[key]) <= 1:
+            out.append(f"{key}: a probability must lie in [0, 1], got {params[key]!r}")
+    for key in (
+        "frame_jitter",
+        "range_noise",
+        "bearing_noise",
+        "heading_noise",
+        "position_noise",
+        "loc_correlation",
+        "motion_noise",
+        "distance",
+    ):
+        if float(params[key]) < 0:
+            out.append(f"{key}: must be >= 0, got {params[key]!r}")
+    if params["estimator"] not in ("NA", "WA", "FL", "kalman"):
+        out.append(f"estimator: one of NA, WA, FL, kalman, got {params['estimator']!r}")
+    return out
