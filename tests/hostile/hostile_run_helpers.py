@@ -93,3 +93,17 @@ def deadly_trial(params: dict[str, Any], seed: int, context: object = None) -> d
             os._exit(7)
         os.kill(os.getpid(), signal.SIGSEGV)
     return {"value": float(seed % 1000)}
+
+
+def run_here(capsys: Any, *args: str) -> tuple[int, dict[str, Any]]:
+    """``relbeh ARGS --output-format json`` in this process (for cases that end before
+    any trial or physics step runs: no interpreter start per case)."""
+    from relbeh_cli import main
+
+    capsys.readouterr()
+    try:
+        main([*args, "--output-format", "json"])
+        code = 0
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    return code, json.loads(capsys.readouterr().out)

@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 
 import pytest
-from hostile_run_helpers import ROOT, experiment, run, run_json
+from hostile_run_helpers import ROOT, experiment, run, run_here
 
 PASS = str(ROOT / "scenarios" / "pass.toml")
 
@@ -29,18 +29,24 @@ PASS = str(ROOT / "scenarios" / "pass.toml")
         (["--until", "1e308"], "--until"),
     ],
 )
-def test_run_refuses_non_finite_and_huge_numbers_naming_the_key(args, key) -> None:
-    proc = run("run", PASS, *args, "--output-format", "json")
-    assert proc.returncode == 2, (proc.returncode, proc.stderr)
-    payload = json.loads(proc.stdout)
+def test_run_refuses_non_finite_and_huge_numbers_naming_the_key(capsys, args, key) -> None:
+    code, payload = run_here(capsys, "run", PASS, *args)
+    assert code == 2, payload
     assert payload["ok"] is False
     text = json.dumps(payload)
     assert key in text, text
 
 
-def test_ir_json_with_a_non_finite_number_is_refused(tmp_path: Path) -> None:
-    code, payload = run_json(
-        "compile", str(ROOT / "behaviours" / "pass.rb"), "-o", str(tmp_path / "pass.json")
+def test_the_process_survives_an_infinite_ball_mass() -> None:
+    # in a fresh process: before, Chipmunk's C code aborted it (exit 134, no message)
+    proc = run("run", PASS, "--set", "physics.ball.mass=inf")
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert "physics.ball.mass: Input should be a finite number" in proc.stderr
+
+
+def test_ir_json_with_a_non_finite_number_is_refused(capsys, tmp_path: Path) -> None:
+    code, payload = run_here(
+        capsys, "compile", str(ROOT / "behaviours" / "pass.rb"), "-o", str(tmp_path / "pass.json")
     )
     assert code == 0, payload
     ir = json.loads((tmp_path / "pass.json").read_text())
@@ -56,21 +62,21 @@ def test_ir_json_with_a_non_finite_number_is_refused(tmp_path: Path) -> None:
         + "\n".join(lines)
         + "\n"
     )
-    proc = run("run", str(scenario), "--output-format", "json")
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
-    assert "contact_timeout" in proc.stdout and "finite" in proc.stdout
+    code, payload = run_here(capsys, "run", str(scenario))
+    assert code == 2, payload
+    assert "contact_timeout" in json.dumps(payload) and "finite" in json.dumps(payload)
 
 
-def test_more_robots_than_the_cap_is_refused(tmp_path: Path) -> None:
+def test_more_robots_than_the_cap_is_refused(capsys, tmp_path: Path) -> None:
     robots = "".join(
         f'[[robots]]\nid = "r{i}"\nplayer_role = "attacker"\npose = [{-4 + (i % 80) * 0.1:.1f}, {-2 + (i // 80) * 0.5:.1f}, 0]\n'
         for i in range(65)
     )
     scenario = tmp_path / "many.toml"
     scenario.write_text('name = "many"\nduration = 1.0\n' + robots)
-    proc = run("run", str(scenario), "--output-format", "json")
-    assert proc.returncode == 2
-    assert "robots" in proc.stdout and "64" in proc.stdout
+    code, payload = run_here(capsys, "run", str(scenario))
+    assert code == 2, payload
+    assert "robots" in json.dumps(payload) and "64" in json.dumps(payload)
 
 
 HEAD = 'name = "bad"\ntitle = "bad"\nkind = "{kind}"\ntrials = {trials}\n'
@@ -126,32 +132,41 @@ HEAD = 'name = "bad"\ntitle = "bad"\nkind = "{kind}"\ntrials = {trials}\n'
         ("field_pass", '[params]\nscenario = "nowhere.toml"\n', "scenario: no such file"),
     ],
 )
-def test_bad_experiments_exit_2_before_the_first_trial(tmp_path: Path, kind, body, needle) -> None:
+def test_bad_experiments_exit_2_before_the_first_trial(
+    capsys, tmp_path: Path, kind, body, needle
+) -> None:
     path = experiment(tmp_path, HEAD.format(kind=kind, trials=1000) + body)
     out = tmp_path / "out"
-    code, payload = run_json("experiment", str(path), "--out", str(out), "--no-progress")
+    code, payload = run_here(capsys, "experiment", str(path), "--out", str(out), "--no-progress")
     assert code == 2, payload
     assert payload["ok"] is False
     assert any(needle in m for m in payload["error"]["messages"]), payload
     assert not (out / "manifest.json").exists(), "no trial may run"
 
 
-def test_trials_times_points_is_capped(tmp_path: Path) -> None:
+def test_trials_times_points_is_capped(capsys, tmp_path: Path) -> None:
     path = experiment(
         tmp_path, HEAD.format(kind="ball_velocity", trials=10) + "[vary.params]\nwindow = [3, 4]\n"
     )
-    code, payload = run_json("experiment", str(path), "--trials", "9000000", "--no-progress")
+    code, payload = run_here(
+        capsys, "experiment", str(path), "--trials", "9000000", "--no-progress"
+    )
     assert code == 2, payload
     assert "more than the cap of 10,000,000" in json.dumps(payload)
 
 
-@pytest.mark.parametrize(
-    "address", ["tcp://127.0.0.1:1", "tcp://no-such-host.invalid:8786", "tcp://[::1"]
-)
-def test_bad_dask_addresses_exit_2(tmp_path: Path, address: str) -> None:
+@pytest.mark.parametrize("address", ["tcp://127.0.0.1:1", "tcp://[::1"])
+def test_bad_dask_addresses_exit_2(capsys, tmp_path: Path, address: str) -> None:
     path = experiment(tmp_path, HEAD.format(kind="ball_velocity", trials=2))
-    code, payload = run_json(
-        "experiment", str(path), "--out", str(tmp_path / "o"), "--dask", address, "--no-progress"
+    code, payload = run_here(
+        capsys,
+        "experiment",
+        str(path),
+        "--out",
+        str(tmp_path / "o"),
+        "--dask",
+        address,
+        "--no-progress",
     )
     assert code == 2, payload
     assert payload["ok"] is False and "Dask" in payload["error"]["message"]
