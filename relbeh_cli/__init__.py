@@ -18,12 +18,13 @@ editors and CI hooks). Three things keep the start cheap:
 from __future__ import annotations
 
 import importlib
-import json
+import os
+import signal
 import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from relbeh_cli.common import EXIT_OK, EXIT_USAGE
+from relbeh_cli.common import EXIT_OK, EXIT_USAGE, OutputFormat, emit_json, fail
 from relbeh_cli.plain import plain_command
 
 if TYPE_CHECKING:
@@ -86,30 +87,76 @@ def _wants_json(argv: list[str]) -> bool:
     return False
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks (temporary files,
+    pool workers) run before the process ends, as for SIGINT's KeyboardInterrupt."""
+
+
+def _on_sigterm(pid: int):
+    def handler(signum: int, frame: object) -> None:
+        if os.getpid() != pid:  # a forked worker: die as the signal says
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        raise Terminated
+
+    return handler
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: exit 0 clean, 1 problems found, 2 usage or I/O error.
 
-    Usage errors are reported by click in text, or as JSON when ``--output-format json``
-    was asked for; no traceback ever reaches the user.
+    An interrupt (SIGINT, SIGTERM) and an internal error exit 2 too, after removing any
+    temporary file; with ``--output-format json`` every one of these is a JSON document
+    ``{"ok": false, "error": {"kind": ..., "message": ...}}``. No traceback ever reaches
+    the user.
     """
     args = sys.argv[1:] if argv is None else argv
+    fmt = OutputFormat.json if _wants_json(args) else OutputFormat.text
+    previous = signal.signal(signal.SIGTERM, _on_sigterm(os.getpid()))
     try:
-        plain = plain_command(args)
-        code = plain() if plain is not None else _typer_main(args)
+        if args[:1] in (["--version"], ["-V"]):
+            code = _version(fmt)
+        else:
+            plain = plain_command(args)
+            code = plain() if plain is not None else _typer_main(args)
     except KeyboardInterrupt:
-        sys.stderr.write("interrupted\n")
-        sys.exit(130)
+        code = fail("interrupted", "interrupted (SIGINT)", fmt)
+    except Terminated:
+        code = fail("interrupted", "terminated (SIGTERM)", fmt)
     except BrokenPipeError:  # `relbeh ... | head`: the reader left; not an error of ours
         _silence_stdout()
-        sys.exit(EXIT_OK)
+        code = EXIT_OK
     except Exception as exc:  # last line of defence: never a traceback for users
-        sys.stderr.write(f"relbeh: internal error: {type(exc).__name__}: {exc}\n")
-        sys.exit(3)
+        code = fail("internal", f"{type(exc).__name__}: {exc}", fmt)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if code != EXIT_OK:
+        # an exception's traceback holds the frames of the failed command in a cycle;
+        # free them now, while every extension module (pymunk's Chipmunk space) still
+        # works, rather than during interpreter shutdown, where freeing a space crashed
+        import gc
+
+        gc.collect()
     try:
         sys.stdout.flush()
     except BrokenPipeError:
         _silence_stdout()
     sys.exit(code if isinstance(code, int) else 0)
+
+
+def _version(fmt: OutputFormat) -> int:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        number = version("relbeh")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        number = "unknown"
+    if fmt is OutputFormat.json:
+        emit_json({"ok": True, "version": number})
+    else:
+        sys.stdout.write(f"relbeh {number}\n")
+    return EXIT_OK
 
 
 def _typer_main(args: list[str]) -> int:
@@ -123,27 +170,22 @@ def _typer_main(args: list[str]) -> int:
         code = build_app(args)(args=args, prog_name="relbeh", standalone_mode=False)
     except click.exceptions.UsageError as exc:
         if _wants_json(args):
-            sys.stdout.write(
-                json.dumps(
-                    {"ok": False, "error": {"kind": "usage", "message": exc.format_message()}},
-                    indent=2,
-                )
-                + "\n"
-            )
+            emit_json({"ok": False, "error": {"kind": "usage", "message": exc.format_message()}})
         else:
             exc.show()
         return EXIT_USAGE
     except click.exceptions.ClickException as exc:
-        exc.show()
-        return exc.exit_code
+        if _wants_json(args):
+            emit_json({"ok": False, "error": {"kind": "usage", "message": exc.format_message()}})
+        else:
+            exc.show()
+        return exc.exit_code if exc.exit_code in (EXIT_OK, 1, EXIT_USAGE) else EXIT_USAGE
     return code if isinstance(code, int) else EXIT_OK
 
 
 def _silence_stdout() -> None:
     """After a closed pipe, point stdout at /dev/null so the interpreter's final flush
     does not print a BrokenPipeError of its own."""
-    import os
-
     try:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

@@ -9,7 +9,6 @@ is exceeded (never a silent partial proof) or when a commitment cannot be modell
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -23,10 +22,13 @@ from relbeh_cli.common import (
     EXIT_PROBLEMS,
     EXIT_USAGE,
     OutputFormat,
+    dumps,
     emit_json,
+    output_problem,
     usage_error,
     write_atomic,
 )
+from relbeh_cli.files import IMPORTS_ANYWHERE_HELP
 
 
 def register(app: typer.Typer) -> None:
@@ -63,6 +65,9 @@ def register(app: typer.Typer) -> None:
         output_format: OutputFormat = typer.Option(
             OutputFormat.text, "--output-format", help="text or json"
         ),
+        imports_anywhere: bool = typer.Option(
+            False, "--imports-anywhere", help=IMPORTS_ANYWHERE_HELP
+        ),
     ) -> None:
         """Prove every commitment sound under loss, or print the shortest run where it breaks."""
         if loss < 0:
@@ -76,7 +81,9 @@ def register(app: typer.Typer) -> None:
         opts = CheckOptions(
             loss=loss, dup=dup, reorder=reorder, crash=crash, max_states=max_states, tick=tick
         )
-        raise typer.Exit(_run(files, opts, tolerance, commitment, save_trace, output_format))
+        raise typer.Exit(
+            _run(files, opts, tolerance, commitment, save_trace, output_format, imports_anywhere)
+        )
 
 
 @contextmanager
@@ -98,19 +105,29 @@ def _search_status(name: str, fmt: OutputFormat) -> Iterator[Callable[[int, int]
 
 
 def _run(
-    files, opts, tolerance: bool, only: str | None, save_trace: str | None, fmt: OutputFormat
+    files,
+    opts,
+    tolerance: bool,
+    only: str | None,
+    save_trace: str | None,
+    fmt: OutputFormat,
+    imports_anywhere: bool = False,
 ) -> int:
     from relbeh_cli.files import all_diagnostics, compile_paths, report
     from relbeh_dsl.diagnostics import Severity, render_text
     from relbeh_dsl.verify import check_commitment
     from relbeh_dsl.verify import tolerance as tolerance_search
 
-    outcomes = compile_paths(files)
+    outcomes = compile_paths(files, imports_anywhere)
     if any(o.result is None or not o.result.ok for o in outcomes):
         return report(outcomes, fmt, strict=False)
     sources: dict[str, str] = {}
     for o in outcomes:
         sources.update(o.result.sources)
+    if save_trace:
+        problem = output_problem(save_trace, sources)
+        if problem is not None:
+            return usage_error(problem, fmt)
     diags = list(all_diagnostics(outcomes))
     results: list[tuple[str, Any]] = []
     found = False
@@ -154,7 +171,7 @@ def _run(
         doc = _first_trace(results)
         if doc is not None:
             try:
-                write_atomic(Path(save_trace), json.dumps(doc, indent=1) + "\n")
+                write_atomic(Path(save_trace), dumps(doc, indent=1) + "\n")
             except OSError as exc:
                 return usage_error(f"cannot write {save_trace}: {exc.strerror or exc}", fmt)
     if fmt is OutputFormat.json:

@@ -13,7 +13,15 @@ from pathlib import Path
 
 import typer
 
-from relbeh_cli.common import EXIT_OK, EXIT_PROBLEMS, OutputFormat, usage_error, write_atomic
+from relbeh_cli.common import (
+    EXIT_OK,
+    EXIT_PROBLEMS,
+    OutputFormat,
+    output_problem,
+    usage_error,
+    write_atomic,
+)
+from relbeh_cli.files import IMPORTS_ANYWHERE_HELP
 
 
 class ExportFormat(str, Enum):
@@ -46,6 +54,9 @@ def register(app: typer.Typer) -> None:
         output_format: OutputFormat = typer.Option(
             OutputFormat.text, "--output-format", help="diagnostics: text or json"
         ),
+        imports_anywhere: bool = typer.Option(
+            False, "--imports-anywhere", help=IMPORTS_ANYWHERE_HELP
+        ),
     ) -> None:
         """Compile a .rb file to its IR (JSON) or a drawing of each commitment (DOT, Mermaid)."""
         from relbeh_cli.files import compile_paths, report
@@ -55,7 +66,7 @@ def register(app: typer.Typer) -> None:
                 raise typer.Exit(usage_error("--loss must be >= 0", output_format))
             if not tick > 0:
                 raise typer.Exit(usage_error("--tick must be > 0", output_format))
-        outcomes = compile_paths([file])
+        outcomes = compile_paths([file], imports_anywhere)
         outcome = outcomes[0]
         if outcome.result is None or not outcome.result.ok:
             raise typer.Exit(report(outcomes, output_format, strict=False))
@@ -93,6 +104,9 @@ def register(app: typer.Typer) -> None:
         if text is None:
             raise typer.Exit(usage_error(f"{file} defines no commitment to draw", output_format))
         if output:
+            problem = output_problem(output, outcome.result.sources)
+            if problem is not None:
+                raise typer.Exit(usage_error(problem, output_format))
             try:
                 write_atomic(Path(output), text)
             except OSError as exc:

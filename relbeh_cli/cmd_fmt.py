@@ -1,5 +1,10 @@
 """``relbeh fmt FILE... [--check]``: canonical formatting, comments kept.
 
+A file is rewritten through :class:`relbeh_cli.common.AtomicFile`: a symlink is followed
+(the file it names is rewritten, the link stays a link), the file keeps its permission
+bits, and a file with several hard links is rewritten in place so that every link sees
+the new text. Line ends become ``\n``.
+
 Importing this module costs nothing beyond the standard library: typer is imported by
 :func:`register` only, so that a plain ``relbeh fmt`` runs :func:`run` without it
 (:mod:`relbeh_cli.plain`).
@@ -66,7 +71,7 @@ def run(
             diags += d
             continue
         new = format_file(syn, text)
-        if new != text:
+        if new.encode("utf-8") != data:  # CRLF, CR-only line ends or a BOM count as changes
             changed.append(f)
             if not check:
                 try:

@@ -16,7 +16,6 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -26,41 +25,66 @@ from relbeh_cli.common import (
     EXIT_OK,
     EXIT_PROBLEMS,
     EXIT_USAGE,
+    AtomicFile,
     OutputFormat,
     emit_json,
+    output_problem,
+    printable,
     usage_error,
     write_atomic,
 )
+from relbeh_cli.files import IMPORTS_ANYWHERE_HELP
+
+#: The longest run ``--until`` may ask for, in simulated seconds (a day: the longest
+#: shipped scenario lasts a minute; beyond this a tick count stops being meaningful).
+MAX_UNTIL = 86_400.0
 
 
-@lru_cache(maxsize=64)
-def _compile_cached(path: str, mtime_ns: int) -> tuple[Any, tuple[Any, ...]]:
-    from relbeh_dsl.compiler import compile_file
+class _Compiler:
+    """Compiles the behaviour files of a scenario and remembers every file read
+    (behaviours and their imports), so that no output may overwrite one of them."""
 
-    result = compile_file(path)
-    return result.module, tuple(result.diagnostics)
+    def __init__(self, imports_anywhere: bool = False) -> None:
+        self.imports_anywhere = imports_anywhere
+        self.sources: list[str] = []
 
+    def __call__(self, path: Path) -> tuple[Any, list[Any]]:
+        from relbeh_dsl.compiler import compile_file
 
-def compile_behaviour(path: Path) -> tuple[Any, list[Any]]:
-    """Compile one ``.rb`` file (cached by path and modification time)."""
-    p = Path(path).resolve()
-    module, diags = _compile_cached(str(p), p.stat().st_mtime_ns)
-    return module, list(diags)
+        result = compile_file(path, imports_anywhere=self.imports_anywhere)
+        self.sources += result.sources
+        return result.module, list(result.diagnostics)
 
 
 def prepare(
-    scenario_path: str | Path, overrides: tuple[str, ...] = ()
+    scenario_path: str | Path, overrides: tuple[str, ...] = (), imports_anywhere: bool = False
 ) -> tuple[Any, list[Any], list[Any]]:
     """Load a scenario and compile its behaviour files: ``(scenario, modules, diagnostics)``.
 
     Raises :class:`runtime.field.scenario.ScenarioError` for a bad scenario. This is the entry
     point for callers that run a scenario many times: prepare once, then call
     :func:`runtime.field.scenario.run_scenario` with ``modules=`` per seed."""
-    from runtime.field.scenario import load_modules, load_scenario
-
-    scenario = load_scenario(scenario_path, overrides)
-    modules, diags = load_modules(scenario, compile_behaviour)
+    scenario, modules, diags, _ = _prepare(scenario_path, overrides, imports_anywhere)
     return scenario, modules, diags
+
+
+def _prepare(
+    scenario_path: str | Path, overrides: tuple[str, ...], imports_anywhere: bool
+) -> tuple[Any, list[Any], list[Any], list[str]]:
+    """:func:`prepare`, and every file it read."""
+    from relbeh_dsl.compiler import SourceError, read_source
+    from runtime.field.scenario import ScenarioError, load_modules, load_scenario
+
+    try:
+        content = read_source(scenario_path)
+    except SourceError as exc:
+        reason = str(exc).rsplit(": ", 1)[-1]
+        raise ScenarioError([("", f"cannot read scenario: {reason}")], str(scenario_path)) from None
+    scenario = load_scenario(scenario_path, overrides, content=content)
+    compiler = _Compiler(imports_anywhere)
+    modules, diags = load_modules(scenario, compiler)
+    inputs = [str(scenario_path), *map(str, scenario.behaviour_paths()), *compiler.sources]
+    return scenario, modules, diags, inputs
 
 
 def run_file(
@@ -224,6 +248,9 @@ def run(
             help="Replay a counterexample of `relbeh check --save-trace` in the runtime.",
         ),
     ] = None,
+    imports_anywhere: Annotated[
+        bool, typer.Option("--imports-anywhere", help=IMPORTS_ANYWHERE_HELP)
+    ] = False,
 ) -> None:
     """Run a scenario on the simulated field and print what happened.
 
@@ -241,7 +268,15 @@ def run(
             code = usage_error("missing SCENARIO (a scenario .toml file)", output_format)
         else:
             code = _run(
-                scenario, seed, tuple(set_ or ()), trace, plot, replay, until, output_format
+                scenario,
+                seed,
+                tuple(set_ or ()),
+                trace,
+                plot,
+                replay,
+                until,
+                output_format,
+                imports_anywhere,
             )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -252,20 +287,24 @@ def run(
 def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
     from relbeh_cli.replay import ReplayError, render_replay, run_from_trace
 
+    if trace is not None:
+        problem = output_problem(trace, [path])
+        if problem is not None:
+            return usage_error(problem, fmt)
     try:
         result = run_from_trace(path)
-    except (ReplayError, OSError, KeyError, ValueError) as exc:
+    except (ReplayError, OSError) as exc:
         return usage_error(f"cannot replay {path}: {exc}", fmt)
     if trace is not None:
         from runtime.trace import TraceWriter
 
         try:
-            writer = TraceWriter.open(trace, {"replay_of": str(path)})
-            for rec in result.records:
-                writer.write(rec)
-            writer.close()
+            with AtomicFile(trace) as out:
+                writer = TraceWriter(out.stream, {"replay_of": str(path)})
+                for rec in result.records:
+                    writer.write(rec)
         except OSError as exc:
-            return usage_error(f"cannot write the trace: {exc}", fmt)
+            return usage_error(f"cannot write the trace: {exc.strerror or exc}", fmt)
     if fmt is OutputFormat.json:
         emit_json({"ok": result.reproduced, **result.to_json()})
     else:
@@ -282,15 +321,19 @@ def _run(
     replay: Path | None,
     until: float | None,
     fmt: OutputFormat,
+    imports_anywhere: bool = False,
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
     from runtime.field.run import run_scenario
     from runtime.field.scenario import ScenarioError
 
-    if until is not None and until <= 0:
-        return usage_error("--until must be positive", fmt)
+    if until is not None and not 0 < until <= MAX_UNTIL:
+        return usage_error(f"--until must be a number of seconds in (0, {MAX_UNTIL:g}]", fmt)
+    outputs = {k: v for k, v in (("--trace", trace), ("--plot", plot), ("--replay", replay)) if v}
+    if len({os.path.realpath(v) for v in outputs.values()}) < len(outputs):
+        return usage_error(f"{', '.join(outputs)} name the same file", fmt)
     try:
-        sc, modules, diags = prepare(scenario_path, overrides)
+        sc, modules, diags, inputs = _prepare(scenario_path, overrides, imports_anywhere)
     except ScenarioError as exc:
         if fmt is OutputFormat.json:
             emit_json(
@@ -305,10 +348,14 @@ def _run(
             )
         else:
             for line in exc.lines():
-                sys.stderr.write(f"relbeh: error: {line}\n")
+                sys.stderr.write(f"relbeh: error: {printable(line)}\n")
         return EXIT_USAGE
     except OSError as exc:
         return usage_error(f"cannot read a behaviour file: {exc}", fmt)
+    for path in outputs.values():
+        problem = output_problem(path, inputs)
+        if problem is not None:
+            return usage_error(problem, fmt)
     if has_errors(diags):
         if fmt is OutputFormat.json:
             sys.stdout.write(render_json(diags, ok=False) + "\n")
@@ -321,19 +368,19 @@ def _run(
         return EXIT_PROBLEMS
     from runtime.trace import TraceWriter
 
-    writer = None
+    out = None
     duration = until if until is not None else sc.duration
     progress, report = _progress(sys.stderr.isatty() and fmt is OutputFormat.text, duration)
     try:
+        writer = None
         if trace is not None:
-            writer = TraceWriter.open(
-                trace,
-                {
-                    "scenario": sc.name,
-                    "seed": sc.seed if seed is None else seed,
-                    "overrides": list(overrides),
-                },
-            )
+            out = AtomicFile(trace)
+            meta = {
+                "scenario": sc.name,
+                "seed": sc.seed if seed is None else seed,
+                "overrides": list(overrides),
+            }
+            writer = TraceWriter(out.stream, meta)
         res = run_scenario(
             sc,
             seed,
@@ -343,19 +390,17 @@ def _run(
             record=plot is not None or replay is not None,
             progress=report,
         )
-        if writer is not None:
-            writer.close()
-            writer = None
+        if out is not None:
+            out.commit()
+            out = None
     except OSError as exc:
-        if writer is not None:
-            writer.abort()
-        return usage_error(f"cannot write the trace: {exc}", fmt)
+        return usage_error(f"cannot write the trace: {exc.strerror or exc}", fmt)
     except (ScenarioError, ValueError) as exc:  # e.g. a primitive the field lacks
-        if writer is not None:
-            writer.abort()
         lines = exc.lines() if isinstance(exc, ScenarioError) else [str(exc)]
         return usage_error("; ".join(lines), fmt)
-    finally:
+    finally:  # an error, SIGINT or SIGTERM: no temporary trace is left behind
+        if out is not None:
+            out.abort()
         if progress is not None:
             progress.stop()
     written: dict[str, str] = {}
@@ -371,15 +416,15 @@ def _run(
             write_atomic(replay, replay_html(res))
             written["replay"] = str(replay)
     except OSError as exc:
-        return usage_error(f"cannot write an output file: {exc}", fmt)
+        return usage_error(f"cannot write an output file: {exc.strerror or exc}", fmt)
     if trace is not None:
         written["trace"] = str(trace)
     if fmt is OutputFormat.json:
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
-        sys.stdout.write(_summary_text(res) + "\n")
+        sys.stdout.write(printable(_summary_text(res)) + "\n")
         for kind, path in written.items():
-            sys.stdout.write(f"wrote {kind}: {path}\n")
+            sys.stdout.write(printable(f"wrote {kind}: {path}") + "\n")
     return EXIT_OK
 
 

@@ -19,18 +19,21 @@ if TYPE_CHECKING:
 #: The command line of :func:`register`'s ``validate`` as the typer-free path takes it.
 PLAIN = PlainSpec(
     arguments="files",
-    flags={"--strict": "strict"},
+    flags={"--strict": "strict", "--imports-anywhere": "imports_anywhere"},
     choices={"--output-format": ("output_format", OutputFormat)},
 )
 
 
 def run(
-    files: list[str], strict: bool = False, output_format: OutputFormat = OutputFormat.text
+    files: list[str],
+    strict: bool = False,
+    output_format: OutputFormat = OutputFormat.text,
+    imports_anywhere: bool = False,
 ) -> int:
     """Compile and check ``files``, report what was found; the exit status (0, 1 or 2)."""
     from relbeh_cli.files import compile_paths, report, summary_counts
 
-    outcomes = compile_paths(files)
+    outcomes = compile_paths(files, imports_anywhere)
     code = report(outcomes, output_format, strict)
     if output_format is OutputFormat.text:
         errors, warnings = summary_counts(outcomes)
@@ -46,6 +49,8 @@ def run(
 def register(app: typer.Typer) -> None:
     import typer
 
+    from relbeh_cli.files import IMPORTS_ANYWHERE_HELP
+
     @app.command()
     def validate(
         files: list[str] = typer.Argument(..., help=".rb files to check"),
@@ -53,9 +58,12 @@ def register(app: typer.Typer) -> None:
         output_format: OutputFormat = typer.Option(
             OutputFormat.text, "--output-format", help="text or json"
         ),
+        imports_anywhere: bool = typer.Option(
+            False, "--imports-anywhere", help=IMPORTS_ANYWHERE_HELP
+        ),
     ) -> None:
         """Check .rb files: syntax, names, types, units, table, state graph, rules.
 
         Exit 0 when clean, 1 when problems were found, 2 when a path cannot be read.
         """
-        raise typer.Exit(run(files, strict, output_format))
+        raise typer.Exit(run(files, strict, output_format, imports_anywhere))

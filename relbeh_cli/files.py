@@ -17,11 +17,19 @@ class FileOutcome:
     io_error: Diagnostic | None = None
 
 
-def compile_paths(paths: list[str]) -> list[FileOutcome]:
+#: help text of the ``--imports-anywhere`` option of every command that compiles
+IMPORTS_ANYWHERE_HELP = (
+    "allow imports from outside the project tree (the nearest directory above the "
+    "file holding .git, pyproject.toml or relbeh.toml)"
+)
+
+
+def compile_paths(paths: list[str], imports_anywhere: bool = False) -> list[FileOutcome]:
+    """Compile each path; an unreadable one becomes an RB000 outcome (exit 2)."""
     out = []
     for p in paths:
         try:
-            out.append(FileOutcome(p, compile_file(p)))
+            out.append(FileOutcome(p, compile_file(p, imports_anywhere=imports_anywhere)))
         except SourceError as exc:
             out.append(FileOutcome(p, None, error("RB000", str(exc).split(": ", 1)[-1], p)))
     return out

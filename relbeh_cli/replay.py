@@ -74,20 +74,96 @@ class ReplayResult:
         }
 
 
+#: The longest trace replayed, in ticks (the checker's shortest counterexamples are
+#: tens of ticks long), and the decision periods a trace may name, in seconds.
+MAX_TICKS = 100_000
+TICK_RANGE = (1e-3, 60.0)
+
+
 def load_trace(path: str | Path) -> dict[str, Any]:
+    """The counterexample at ``path``, checked to have the shape ``relbeh check
+    --save-trace`` writes; anything else raises :class:`ReplayError` naming the place."""
+    from relbeh_dsl.compiler import SourceError, read_source
+
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
+        doc = json.loads(read_source(path).decode("utf-8"), parse_constant=_no_constant)
+    except (SourceError, ValueError, RecursionError) as exc:
         raise ReplayError(f"cannot read trace {path}: {exc}") from None
-    if (
-        not isinstance(doc, dict)
-        or doc.get("relbeh_trace") != 1
-        or not isinstance(doc.get("ticks"), list)
-    ):
+    if not isinstance(doc, dict) or doc.get("relbeh_trace") != 1:
         raise ReplayError(
             f"{path} is not a relbeh counterexample trace (relbeh check --save-trace)"
         )
+    problem = _shape_problem(doc)
+    if problem is not None:
+        raise ReplayError(f"{path} is not a well-formed counterexample trace: {problem}")
     return doc
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a number a trace may hold")
+
+
+_SCALAR = (str, int, float, bool, type(None))
+
+
+def _shape_problem(doc: dict[str, Any]) -> str | None:
+    """What is wrong with the shape of a trace document, or None."""
+    for key in ("file", "commitment"):
+        if not isinstance(doc.get(key), str):
+            return f"'{key}' must be a string"
+    if not isinstance(doc.get("property", ""), str):
+        return "'property' must be a string"
+    options = doc.get("options")
+    tick = options.get("tick") if isinstance(options, dict) else None
+    if type(tick) not in (int, float) or not TICK_RANGE[0] <= tick <= TICK_RANGE[1]:
+        return f"'options.tick' must be a number of seconds in [{TICK_RANGE[0]}, {TICK_RANGE[1]}]"
+    ticks = doc.get("ticks")
+    if not isinstance(ticks, list) or not 0 < len(ticks) <= MAX_TICKS:
+        return f"'ticks' must be a list of 1 to {MAX_TICKS} ticks"
+    for i, t in enumerate(ticks):
+        where = f"ticks[{i}]"
+        if not isinstance(t, dict) or type(t.get("tick")) is not int:
+            return f"{where} must be an object with an integer 'tick'"
+        if not 0 <= t["tick"] <= MAX_TICKS + 1:
+            return f"{where}.tick is out of range"
+        robots, channels = t.get("robots"), t.get("channels", {})
+        if not isinstance(robots, dict) or not isinstance(channels, dict):
+            return f"{where} must have 'robots' and 'channels' objects"
+        for role, rec in robots.items():
+            problem = _robot_problem(rec)
+            if problem is not None:
+                return f"{where}.robots.{role}: {problem}"
+        for name, ch in channels.items():
+            if not isinstance(ch, dict) or not all(
+                isinstance(ch.get(k, []), list) and all(isinstance(m, str) for m in ch.get(k, []))
+                for k in ("lost", "delayed", "delivered")
+            ):
+                return f"{where}.channels.{name}: lists of message names expected"
+    return None
+
+
+def _robot_problem(rec: Any) -> str | None:
+    if not isinstance(rec, dict):
+        return "an object expected"
+    after = rec.get("after")
+    if not isinstance(after, dict) or not isinstance(after.get("state"), str):
+        return "'after.state' must be a string"
+    events = rec.get("events", [])
+    if not isinstance(events, list) or not all(isinstance(e, str) for e in events):
+        return "'events' must be a list of strings"
+    world = rec.get("world") or []
+    if not isinstance(world, list):
+        return "'world' must be a list"
+    for a in world:
+        atom = a.get("atom") if isinstance(a, dict) else None
+        if (
+            not isinstance(atom, list)
+            or not atom
+            or not all(isinstance(x, str) for x in atom)
+            or not isinstance(a.get("value"), _SCALAR)
+        ):
+            return "each 'world' entry must be {atom: [names...], value: scalar}"
+    return None
 
 
 class _Script:
@@ -217,7 +293,7 @@ def _replay_radio(script: _Script, config, teams: dict[str, str], rng, dt: float
             k = round(now / dt)
             nxt = script.ticks[k + 1] if k + 1 < len(script.ticks) else None
             if type(payload) is SyncMsg and nxt is not None:
-                ch = nxt["channels"].get(f"{sender}->{dst}", {})
+                ch = nxt.get("channels", {}).get(f"{sender}->{dst}", {})
                 if payload.state in ch.get("lost", ()):
                     return ()
                 if payload.state in ch.get("delayed", ()):
@@ -298,13 +374,18 @@ def run_from_trace(
             f"replay covers two-role commitments; {c.name!r} has {len(c.roles)} roles"
         )
     roles = (c.initiator, next(r for r in c.roles if r != c.initiator))
+    missing = [
+        f"tick {t['tick']}: {r}" for t in doc["ticks"] for r in roles if r not in t["robots"]
+    ]
+    if missing:
+        raise ReplayError(f"the trace has no record of {missing[0]} (roles of {c.name!r})")
     dt = float(doc["options"]["tick"])
     script = _Script(doc, roles, res.module.vocabulary)
     out = ReplayResult(c.name, doc.get("property", ""), problems=list(script.problems))
     crashes = []
     for t in doc["ticks"]:
         for role, rec in t["robots"].items():
-            if any(e.startswith("crashed (silent") for e in rec["events"]):
+            if any(e.startswith("crashed (silent") for e in rec.get("events", ())):
                 crashes.append(Crash(role, at=round((t["tick"] - 1) * dt, 9)))
     config = RadioConfig(latency=(dt, dt), crashes=tuple(crashes))
     world = _replay_world(script, dt)

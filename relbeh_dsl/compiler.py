@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import gc
 import os
+import stat
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -31,7 +32,16 @@ from relbeh_dsl.vocabulary import BUILTIN_VOCABULARY, builtin_vocabulary, lower_
 
 
 class SourceError(OSError):
-    """A path that cannot be read (missing, a directory, no permission)."""
+    """A path that cannot be read (missing, a directory, no permission, not a regular
+    file, too large)."""
+
+
+#: The largest file read as input (a ``.rb`` source, an import, a scenario, a trace):
+#: the biggest shipped file is a few kB and a generated 10,000-line file about 400 kB.
+MAX_INPUT_BYTES = 16 * 1024 * 1024
+
+#: Files whose presence marks the root of a project tree (see :func:`project_root`).
+PROJECT_MARKERS = (".git", "pyproject.toml", "relbeh.toml")
 
 
 @dataclass(frozen=True)
@@ -65,43 +75,104 @@ class _Session:
     units: dict[Path, _Unit] = field(default_factory=dict)
     stack: list[Path] = field(default_factory=list)
     diags: list[Diagnostic] = field(default_factory=list)
+    #: imports must resolve inside this directory (None: anywhere)
+    import_root: Path | None = None
 
 
-def read_source(path: str | Path) -> bytes:
+def read_source(path: str | Path, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of the regular file at ``path``, at most ``limit`` of them.
+
+    Raises :class:`SourceError` for anything else: a missing path, a directory, a FIFO
+    or device (``/dev/zero`` would never end, a FIFO would block: the file is opened
+    non-blocking and checked before a byte is read), a file larger than ``limit``.
+    """
     p = Path(path)
     try:
-        if p.is_dir():
-            raise SourceError(f"{path}: is a directory, not a .rb file")
-        return p.read_bytes()
-    except SourceError:
-        raise
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
         raise SourceError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise SourceError(f"{path}: is a directory, not a file") from None
     except ValueError:  # a NUL byte in the path (e.g. from an 'import "..."')
         raise SourceError(f"{path!r}: not a valid path") from None
     except OSError as exc:
         raise SourceError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    try:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise SourceError(f"{path}: is a directory, not a file")
+        if not stat.S_ISREG(info.st_mode):
+            raise SourceError(f"{path}: not a regular file (a device, FIFO or socket)")
+        if info.st_size > limit:
+            raise SourceError(f"{path}: larger than the {_size(limit)} an input may have")
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            data = fh.read(limit + 1)
+    except SourceError:
+        raise
+    except OSError as exc:
+        raise SourceError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+    if len(data) > limit:  # it grew while we read it
+        raise SourceError(f"{path}: larger than the {_size(limit)} an input may have")
+    return data
 
 
-def compile_file(path: str | Path) -> CompileResult:
-    """Compile the file at ``path``; raises :class:`SourceError` if it cannot be read."""
+def _size(n: int) -> str:
+    return f"{n // (1024 * 1024)} MiB" if n >= 1024 * 1024 else f"{n} bytes"
+
+
+def project_root(path: str | Path) -> Path:
+    """The root of the project tree that the file at ``path`` belongs to.
+
+    It is the nearest directory, from the file's own upwards, that holds one of
+    :data:`PROJECT_MARKERS` (a Git checkout, a Python project, or a ``relbeh.toml`` a
+    user puts there to mark one); a file with none above it is a project of its own
+    directory. Imports may not leave this tree unless the caller allows it.
+    """
+    try:
+        start = Path(path).resolve().parent
+    except (OSError, RuntimeError, ValueError):
+        start = Path(path).absolute().parent
+    for d in (start, *start.parents):
+        if any((d / m).exists() for m in PROJECT_MARKERS):
+            return d
+    return start
+
+
+def compile_file(path: str | Path, *, imports_anywhere: bool = False) -> CompileResult:
+    """Compile the file at ``path``; raises :class:`SourceError` if it cannot be read.
+
+    Its imports must stay inside its :func:`project_root` unless ``imports_anywhere``.
+    """
     data = read_source(path)
-    return compile_bytes(data, str(path), base_dir=Path(path).resolve().parent)
+    try:
+        base = Path(path).resolve().parent
+    except (OSError, RuntimeError) as exc:  # a symlink loop
+        raise SourceError(f"{path}: cannot resolve ({exc})") from None
+    root = None if imports_anywhere else project_root(path)
+    return compile_bytes(data, str(path), base_dir=base, import_root=root)
 
 
-def compile_bytes(data: bytes, file: str, base_dir: Path | None = None) -> CompileResult:
+def compile_bytes(
+    data: bytes, file: str, base_dir: Path | None = None, import_root: Path | None = None
+) -> CompileResult:
     text, diags = decode(data, file)
     if text is None:
         return CompileResult(None, tuple(diags), {})
-    return compile_source(text, file, base_dir=base_dir)
+    return compile_source(text, file, base_dir=base_dir, import_root=import_root)
 
 
 def compile_source(
-    text: str, file: str = "<string>", base_dir: Path | None = None
+    text: str,
+    file: str = "<string>",
+    base_dir: Path | None = None,
+    import_root: Path | None = None,
 ) -> CompileResult:
-    """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths."""
+    """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths; when
+    ``import_root`` is given, an import resolving outside it is an error (RB012)."""
     with _no_gc():
-        return _compile_source(text, file, base_dir)
+        return _compile_source(text, file, base_dir, import_root)
 
 
 @contextmanager
@@ -122,11 +193,13 @@ def _no_gc() -> Iterator[None]:
             gc.enable()
 
 
-def _compile_source(text: str, file: str, base_dir: Path | None) -> CompileResult:
-    session = _Session()
+def _compile_source(
+    text: str, file: str, base_dir: Path | None, import_root: Path | None
+) -> CompileResult:
+    session = _Session(import_root=import_root)
     try:  # the key an import of this very file resolves to
         key = Path(file).resolve()
-    except (ValueError, OSError):
+    except (ValueError, OSError, RuntimeError):
         key = Path(file)
     module, syn = _compile(text, file, base_dir or Path.cwd(), session, key)
     diags = tuple(sorted(_dedupe(session.diags), key=sort_key))
@@ -322,10 +395,35 @@ def _import(imp: s.ImportSyn, file: str, base_dir: Path, session: _Session) -> _
             )
         )
         return None
+    if not imp.path.endswith(".rb"):
+        session.diags.append(
+            error(
+                "RB010",
+                f"cannot import '{imp.path}': only .rb files can be imported",
+                file,
+                imp.loc,
+            )
+        )
+        return None
     try:
         target = (base_dir / imp.path).resolve()
-    except (ValueError, OSError) as exc:  # a NUL byte, a symlink loop
-        session.diags.append(error("RB010", f"cannot import '{imp.path}': {exc}", file, imp.loc))
+    except (ValueError, OSError, RuntimeError) as exc:  # a NUL byte, a symlink loop
+        reason = "a symlink loop" if isinstance(exc, RuntimeError) else str(exc)
+        session.diags.append(error("RB010", f"cannot import '{imp.path}': {reason}", file, imp.loc))
+        return None
+    root = session.import_root
+    if root is not None and not target.is_relative_to(root):
+        session.diags.append(
+            error(
+                "RB012",
+                f"'{imp.path}' is outside the project tree {root}",
+                file,
+                imp.loc,
+                "help: the project tree is the nearest directory above the importing file "
+                "holding .git, pyproject.toml or relbeh.toml; pass --imports-anywhere "
+                "to allow imports from elsewhere",
+            )
+        )
         return None
     if target in session.stack:
         chain = " -> ".join(p.name for p in [*session.stack, target])
@@ -334,18 +432,10 @@ def _import(imp: s.ImportSyn, file: str, base_dir: Path, session: _Session) -> _
     if target in session.units:
         return session.units[target]
     try:
-        special = target.exists() and not target.is_dir() and not target.is_file()
-    except OSError:  # e.g. a name too long: read_source below reports it
-        special = False
-    if special:  # a FIFO or a device (/dev/zero) would block or never end
-        session.diags.append(
-            error("RB010", f"cannot import '{imp.path}': not a regular file", file, imp.loc)
-        )
-        return None
-    try:
         data = read_source(target)
     except SourceError as exc:
-        session.diags.append(error("RB010", f"cannot import '{imp.path}': {exc}", file, imp.loc))
+        reason = str(exc).rsplit(": ", 1)[-1]
+        session.diags.append(error("RB010", f"cannot import '{imp.path}': {reason}", file, imp.loc))
         return None
     shown = os.path.normpath(Path(file).parent / imp.path) if file != "<string>" else imp.path
     text, diags = decode(data, shown)

@@ -9,10 +9,13 @@ diagnostic (see :meth:`Diagnostic.to_json`). The codes are listed in
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
+
+from relbeh_dsl.codes import CODES
 
 #: the widest source excerpt shown under a diagnostic
 MAX_SHOWN = 120
@@ -73,6 +76,9 @@ def _make(
     location: Location | None,
     notes: tuple[str, ...],
 ) -> Diagnostic:
+    known = CODES.get(code)
+    if known is None or known[0] != severity.value:
+        raise ValueError(f"{code} is not a {severity.value} code of relbeh_dsl.codes")
     if location is not None and location.file:
         file = location.file
     return Diagnostic(code, severity, message, file, location, tuple(n for n in notes if n))
@@ -95,12 +101,37 @@ def sort_key(d: Diagnostic) -> tuple:
     return (d.file, loc.line if loc else 0, loc.column if loc else 0, d.code)
 
 
+#: C0 and C1 control characters (tab and newline excepted), DEL, and the Unicode
+#: bidirectional controls that can make a terminal show text other than it is
+_UNPRINTABLE = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+
+def printable(text: str) -> str:
+    """``text`` safe for a terminal: control characters and escape sequences escaped
+    (``\x1b[31m`` is shown as the eight characters ``\\x1b[31m``)."""
+    return _UNPRINTABLE.sub(lambda m: m.group().encode("unicode_escape").decode("ascii"), text)
+
+
+def shows_source(file: str) -> bool:
+    """Whether a diagnostic may quote lines of ``file`` (a ``.rb`` source, or ``<...>``)."""
+    return file.endswith(".rb") or file.startswith("<")
+
+
 def render_text(diag: Diagnostic, source: str | None = None) -> str:
-    """Render one diagnostic as text, with the source line and carets when known."""
+    """Render one diagnostic as text, with the source line and carets when known.
+
+    Everything that came from the user (file name, message, source line, notes) is
+    passed through :func:`printable`. Lines are quoted only from ``.rb`` sources (and
+    text given directly, ``<string>``): never from some other file that was named by
+    mistake or malice (``import "/etc/shadow"``, ``relbeh check ir.json``)."""
+    return printable(_render_text(diag, source))
+
+
+def _render_text(diag: Diagnostic, source: str | None) -> str:
     loc = diag.location
     where = f"{diag.file}:{loc.line}:{loc.column}" if loc else diag.file
     out = [f"{where}: {diag.severity.value}[{diag.code}]: {diag.message}"]
-    if loc is not None and source is not None:
+    if loc is not None and source is not None and shows_source(diag.file):
         lines = source.splitlines()
         if 1 <= loc.line <= len(lines):
             text = lines[loc.line - 1].expandtabs(4)

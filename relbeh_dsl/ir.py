@@ -363,6 +363,18 @@ class CommParams(_Frozen):
     setup_min_time_diff: float = 0.4
 
 
+#: The one table of communication parameters: the name a ``params`` block (and an
+#: experiment) gives each one -> its :class:`CommParams` field. A count (``int``
+#: field) has no unit; every other parameter is a time.
+COMM_PARAMS: dict[str, str] = {
+    "contact.repeat": "contact_repeat",
+    "contact.timeout": "contact_timeout",
+    "repeat.max": "repeat_max",
+    "request.timeout": "request_timeout",
+    "setup.minTimeDiff": "setup_min_time_diff",
+}
+
+
 class PrimitiveCall(_Frozen):
     name: str
     args: tuple[Value, ...] = ()
@@ -481,3 +493,22 @@ class Module(_Frozen):
 
     def policy(self, player_role: str) -> IndividualPolicy | None:
         return next((p for p in self.policies if p.player_role == player_role), None)
+
+
+def name_problem(module: Module) -> str | None:
+    """What a module read from JSON names without declaring it, or None.
+
+    The compiler's output of a file without errors never does; a hand-edited IR file
+    may (a bad ``initiator``), and the runtime must refuse it rather than fail mid-run."""
+    for c in module.commitments:
+        if len(set(c.roles)) < 2 or c.initiator not in c.roles:
+            return f"commitment {c.name!r}: initiator {c.initiator!r} is not one of its roles"
+        states = {s.name for s in c.states}
+        for cell in c.table:
+            if cell.role not in c.roles or cell.state not in states:
+                return f"commitment {c.name!r}: table cell ({cell.role}, {cell.state}) names no role or state"
+        for s in c.states:
+            unknown = set(s.predecessors) - states
+            if unknown:
+                return f"commitment {c.name!r}: state {s.name!r} follows unknown {sorted(unknown)}"
+    return None

@@ -15,13 +15,12 @@ from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
 from relbeh_dsl.units import to_si
 
-#: parameter name in the text -> (IR field, dimension, is integer)
+#: parameter name in the text -> (IR field, dimension, is integer), from the IR's table
 PARAMS: dict[str, tuple[str, ir.Dimension, bool]] = {
-    "contact.repeat": ("contact_repeat", ir.Dimension.TIME, False),
-    "contact.timeout": ("contact_timeout", ir.Dimension.TIME, False),
-    "repeat.max": ("repeat_max", ir.Dimension.NONE, True),
-    "request.timeout": ("request_timeout", ir.Dimension.TIME, False),
-    "setup.minTimeDiff": ("setup_min_time_diff", ir.Dimension.TIME, False),
+    name: (field, ir.Dimension.NONE, True)
+    if ir.CommParams.model_fields[field].annotation is int
+    else (field, ir.Dimension.TIME, False)
+    for name, field in ir.COMM_PARAMS.items()
 }
 FIXED_STATES = (*ir.SETUP_STATES, *ir.END_STATES)
 

@@ -71,7 +71,8 @@ def parser() -> Lark:
 
 
 def decode(data: bytes, file: str) -> tuple[str | None, list[Diagnostic]]:
-    """Bytes -> text, or a diagnostic for binary or non-UTF-8 input."""
+    """Bytes -> text with ``\n`` line ends, or a diagnostic for binary or non-UTF-8
+    input."""
     if b"\x00" in data:
         return None, [error("RB004", "this is a binary file, not a .rb text file", file)]
     try:
@@ -89,6 +90,8 @@ def decode(data: bytes, file: str) -> tuple[str | None, list[Diagnostic]]:
         ]
     if text.startswith("\ufeff"):
         text = text[1:]
+    if "\r" in text:  # CRLF (Windows) and CR-only (old Mac) line ends are line breaks too
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
     return text, []
 
 

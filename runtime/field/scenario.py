@@ -364,15 +364,29 @@ def apply_override(data: dict[str, Any], path: list[str], value: Any) -> None:
 
 
 def load_scenario(
-    path: str | Path, overrides: Sequence[str] = (), check_files: bool = True
+    path: str | Path,
+    overrides: Sequence[str] = (),
+    check_files: bool = True,
+    content: bytes | None = None,
 ) -> Scenario:
-    """Read, override and validate a scenario file; raises :class:`ScenarioError`."""
+    """Read, override and validate a scenario file; raises :class:`ScenarioError`.
+
+    ``content``: the file's bytes, when the caller has read them already (the CLI reads
+    every input through one size-capped reader). CRLF and CR-only line ends are read
+    as line breaks."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes() if content is None else content
     except OSError as exc:
         raise ScenarioError(
             [("", f"cannot read scenario: {exc.strerror or exc}")], str(path)
+        ) from None
+    try:
+        text = raw.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            [("", f"not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})")],
+            str(path),
         ) from None
     try:
         data = tomllib.loads(text)
@@ -448,11 +462,21 @@ def load_modules(
     for i, p in enumerate(scenario.behaviour_paths()):
         if p.suffix == ".json":
             try:
-                modules.append(ir.Module.model_validate_json(p.read_text(encoding="utf-8")))
-            except (OSError, ValidationError) as exc:
+                module = ir.Module.model_validate_json(p.read_bytes())
+            except OSError as exc:
                 raise ScenarioError(
-                    [(f"behaviours[{i}]", f"not an IR module: {p}: {exc}")]
+                    [(f"behaviours[{i}]", f"cannot read {p}: {exc.strerror or exc}")]
                 ) from None
+            except ValidationError as exc:
+                first = exc.errors()[0]
+                where = ".".join(str(x) for x in first["loc"])
+                raise ScenarioError(
+                    [(f"behaviours[{i}]", f"not an IR module: {p}: {where}: {first['msg']}")]
+                ) from None
+            problem = ir.name_problem(module)
+            if problem is not None:
+                raise ScenarioError([(f"behaviours[{i}]", f"not an IR module: {p}: {problem}")])
+            modules.append(module)
             continue
         if compile_rb is None:
             raise ScenarioError(

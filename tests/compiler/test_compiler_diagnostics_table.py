@@ -30,6 +30,23 @@ def test_every_code_in_the_source_is_in_the_table_and_back():
     assert in_table - source == set(), "codes in docs/diagnostics.md that nothing emits"
 
 
+def test_the_codes_module_lists_exactly_the_table_with_its_severities():
+    from relbeh_dsl.codes import CODES
+
+    assert {code: sev for code, (sev, _) in CODES.items()} == dict(table_rows())
+
+
+def test_an_unknown_code_or_a_wrong_severity_is_refused():
+    import pytest
+
+    from relbeh_dsl.diagnostics import error, warning
+
+    with pytest.raises(ValueError):
+        error("RB999", "no such code", "x.rb")
+    with pytest.raises(ValueError):
+        warning("RB104", "RB104 is an error", "x.rb")
+
+
 def test_each_code_appears_once_with_a_known_severity():
     rows = table_rows()
     codes = [code for code, _ in rows]

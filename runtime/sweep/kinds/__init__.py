@@ -20,6 +20,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from relbeh_dsl import ir
+
 Scalar = bool | int | float | str
 TrialFn = Callable[[dict[str, Any], int], dict[str, Scalar]]
 
@@ -154,11 +156,7 @@ _COMMIT_METRICS = {
 _POLICIES = {"policies": "behaviours/soccer_policies.rb"}
 #: the communication parameters of §5.4 (Table 8.1); -1 keeps the behaviour file's value
 _COMM_PARAMS: dict[str, Scalar] = {
-    "contact.repeat": -1.0,
-    "contact.timeout": -1.0,
-    "repeat.max": -1,
-    "request.timeout": -1.0,
-    "setup.minTimeDiff": -1.0,
+    name: -1 if field == "repeat_max" else -1.0 for name, field in ir.COMM_PARAMS.items()
 }
 
 _FIELD_KINDS = (

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from relbeh_dsl import ir
 from runtime.engine import RuleBook
 from runtime.field.run import run_scenario
 from runtime.field.scenario import Scenario, load_scenario
@@ -61,13 +62,7 @@ def overrides(params: dict[str, Any]) -> list[str]:
     return [f"{k[4:]}={_toml(v)}" for k, v in sorted(params.items()) if k.startswith("set.")]
 
 
-_COMM = (
-    ("contact.repeat", "contact_repeat"),
-    ("contact.timeout", "contact_timeout"),
-    ("repeat.max", "repeat_max"),
-    ("request.timeout", "request_timeout"),
-    ("setup.minTimeDiff", "setup_min_time_diff"),
-)
+_COMM = tuple(ir.COMM_PARAMS.items())
 _VARIANTS: dict[tuple[int, tuple[tuple[str, float], ...]], Any] = {}
 
 

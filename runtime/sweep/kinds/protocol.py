@@ -42,13 +42,7 @@ _VARIANTS: dict[tuple[int, tuple[float, ...]], ir.Commitment] = {}
 
 _NOT_ACTING = (None, "request", "done", "failed")
 
-_COMM = (
-    ("contact.repeat", "contact_repeat"),
-    ("contact.timeout", "contact_timeout"),
-    ("repeat.max", "repeat_max"),
-    ("request.timeout", "request_timeout"),
-    ("setup.minTimeDiff", "setup_min_time_diff"),
-)
+_COMM = tuple(ir.COMM_PARAMS.items())
 
 
 def _commitment(module: ir.Module, name: str, params: dict[str, Any]) -> ir.Commitment:
