@@ -180,6 +180,8 @@ def _typer_main(args: list[str]) -> int:
         else:
             exc.show()
         return exc.exit_code if exc.exit_code in (EXIT_OK, 1, EXIT_USAGE) else EXIT_USAGE
+    if code == 130:  # typer's rendering of a KeyboardInterrupt; report it as ours
+        raise KeyboardInterrupt
     return code if isinstance(code, int) else EXIT_OK
 
 
