@@ -53,8 +53,8 @@ def test_resume_after_kill_gives_identical_results(tmp_path: Path, sig: signal.S
         time.sleep(0.05)
     os.killpg(proc.pid, sig)
     rc = proc.wait(timeout=60)
-    if sig == signal.SIGINT:  # Ctrl-C: finished trials are flushed, exit 130
-        assert rc == 130
+    if sig == signal.SIGINT:  # Ctrl-C: finished trials are flushed; an interrupt exits 2
+        assert rc == 2
     done_at_kill = _finished(killed)
     assert 0 < done_at_kill < total, "the run must be killed mid-way"
     assert not (killed / "results.parquet").exists()
