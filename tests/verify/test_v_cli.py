@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from v_helpers import BUGS, SHIPPED
@@ -258,9 +259,9 @@ def test_compile_promela_bad_options_exit_2(capsys, args):
 
 def test_compile_promela_of_a_model_it_cannot_encode_is_a_usage_error(capsys, tmp_path):
     slow = tmp_path / "slow.rb"
+    (tmp_path / "pass.rb").write_text(Path(SHIPPED["pass"]).read_text())  # imports stay in the tree
     slow.write_text(
-        f'import "{SHIPPED["pass"]}"\n'
-        "behaviour slow extends pass {\n  params { contact.timeout = 9000s }\n}\n"
+        'import "pass.rb"\nbehaviour slow extends pass {\n  params { contact.timeout = 9000s }\n}\n'
     )
     code, _, err = cli(capsys, "compile", str(slow), "--format", "promela")
     assert code == 2 and "raise --tick" in err
