@@ -20,10 +20,8 @@ from runtime.engine import RobotSpec, RuleBook, RunSummary, Simulation
 from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
 from runtime.field.scenario import Scenario, ScenarioError, primitive_call, with_overrides
 from runtime.individual import RoleRule
-from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
+from runtime.scenario import merged_vocabulary, radio_config, radio_faults
 from runtime.trace import TickRecord
-
-_EMPTY_VOCABULARY = ir.Vocabulary(name="soccer")
 
 
 @dataclass
@@ -122,48 +120,6 @@ def build_world(
     )
 
 
-_MERGED: dict[tuple[int, ...], tuple[tuple[ir.Vocabulary, ...], ir.Vocabulary]] = {}
-
-
-def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
-    """One vocabulary with every name of the behaviour files' vocabularies (the first
-    definition of a name wins). The same inputs give the same object, so the engine's
-    RuleBook, which caches by identity, compiles each condition once across runs."""
-    distinct: list[ir.Vocabulary] = []
-    for v in vocabularies:
-        if all(v is not d and v != d for d in distinct):
-            distinct.append(v)
-    if not distinct:
-        return _EMPTY_VOCABULARY
-    if len(distinct) == 1:
-        return distinct[0]
-    key = tuple(id(v) for v in distinct)
-    hit = _MERGED.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], distinct, strict=True)):
-        return hit[1]
-
-    def union(field: str) -> tuple:
-        seen: dict[str, object] = {}
-        for v in distinct:
-            for item in getattr(v, field):
-                seen.setdefault(item if isinstance(item, str) else item.name, item)
-        return tuple(seen.values())
-
-    merged = ir.Vocabulary(
-        name="+".join(v.name for v in distinct),
-        player_roles=union("player_roles"),
-        symbols=union("symbols"),
-        predicates=union("predicates"),
-        quantities=union("quantities"),
-        heuristics=union("heuristics"),
-        primitives=union("primitives"),
-    )
-    if len(_MERGED) > 64:  # bounded: scenarios are few
-        _MERGED.clear()
-    _MERGED[key] = (tuple(distinct), merged)
-    return merged
-
-
 def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotSpec]:
     """One engine RobotSpec per scenario robot: its commitments and its policy."""
     vocabulary = merged_vocabulary([m.vocabulary for m in modules])
@@ -212,41 +168,6 @@ def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotS
             )
         )
     return specs
-
-
-def radio_faults(scenario: Scenario) -> list[dict[str, Any]]:
-    """The scenario's radio faults, one dict each: ``{"kind": "burst", "mean_good",
-    "mean_bad", "loss"}``, ``{"kind": "partition", "from", "until", "groups"}``,
-    ``{"kind": "crashed" | "silent" | "deaf", "robot", "at", "until"}``."""
-    r = scenario.radio
-    out: list[dict[str, Any]] = []
-    if r.burst is not None:
-        out.append({"kind": "burst", **r.burst.model_dump()})
-    for p in r.partition:
-        groups = [list(g) for g in p.groups]
-        out.append({"kind": "partition", "from": p.start, "until": p.until, "groups": groups})
-    for c in r.crash:
-        out.append({"kind": c.kind, "robot": c.robot, "at": c.at, "until": c.until})
-    return out
-
-
-def radio_config(scenario: Scenario) -> RadioConfig:
-    """The engine's radio for a scenario's ``[radio]`` section, faults included."""
-    r = scenario.radio
-    b = r.burst
-    return RadioConfig(
-        latency=tuple(r.latency),
-        loss=r.loss,
-        duplicate=r.duplicate,
-        reorder=r.reorder,
-        reorder_delay=tuple(r.reorder_delay),
-        burst=None if b is None else BurstLoss(b.mean_good, b.mean_bad, b.loss),
-        partitions=tuple(Partition(p.start, p.until, tuple(p.groups)) for p in r.partition),
-        crashes=tuple(
-            Crash(c.robot, c.at, c.until, silent=c.kind == "silent", deaf=c.kind == "deaf")
-            for c in r.crash
-        ),
-    )
 
 
 class _Stopper:

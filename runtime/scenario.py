@@ -1,0 +1,442 @@
+"""What every world's scenario file shares: errors, the radio and its faults, overrides.
+
+A scenario file is TOML validated by pydantic. Each world (the field, the scripted
+world, a plug-in's) has its own model for its own keys; this module holds the parts
+they share, so a radio fault or a ``--set`` override means the same everywhere:
+:class:`ScenarioError` (``key: message`` problems, never a traceback), the ``[radio]``
+section and its faults (:class:`RadioSection`, :func:`radio_config`,
+:func:`radio_faults`), reading a file (:func:`read_toml`), validating raw data with
+overrides (:func:`validate`), and compiling the behaviour files (:func:`load_modules`,
+:func:`merged_vocabulary`).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Annotated, Any, Literal, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from relbeh_dsl import ir
+from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
+from runtime.units import Duration, Probability
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used; ``problems`` are ``(key, message)`` pairs."""
+
+    def __init__(self, problems: Sequence[tuple[str, str]], file: str = "") -> None:
+        self.problems = list(problems)
+        self.file = file
+        super().__init__("; ".join(f"{k}: {m}" if k else m for k, m in self.problems))
+
+    def lines(self) -> list[str]:
+        where = f"{self.file}: " if self.file else ""
+        return [f"{where}{k}: {m}" if k else f"{where}{m}" for k, m in self.problems]
+
+
+class Model(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class KeyedProblems(ValueError):
+    """Problems found by a model validator, each with the key it concerns (relative
+    to the model validated), so that :func:`_problems` can name the exact key."""
+
+    def __init__(self, problems: Sequence[tuple[str, str]]) -> None:
+        self.problems = list(problems)
+        super().__init__("; ".join(f"{k}: {m}" if k else m for k, m in self.problems))
+
+
+class BurstSection(Model):
+    """Gilbert-Elliott burst loss (:class:`runtime.radio.BurstLoss`), one channel for
+    the whole team: good for ``mean_good`` seconds on average, then bad for
+    ``mean_bad`` seconds, losing each copy with probability ``loss`` while bad."""
+
+    mean_good: Annotated[Duration, Field(gt=0)] = 10.0
+    mean_bad: Annotated[Duration, Field(gt=0)] = 1.0
+    loss: Probability = 1.0
+
+
+class PartitionSection(Model):
+    """From ``from`` until ``until`` (seconds) robots in different ``groups`` cannot
+    hear each other (:class:`runtime.radio.Partition`); a robot in no group is alone.
+    Whether a copy crosses is decided when it is sent."""
+
+    start: Annotated[Duration, Field(ge=0, alias="from")]
+    until: Annotated[Duration, Field(ge=0)]
+    groups: tuple[tuple[str, ...], ...]
+
+    @model_validator(mode="after")
+    def _window(self) -> PartitionSection:
+        problems = []
+        if self.until <= self.start:
+            problems.append(
+                ("until", f"must be after from ({self.start:g} s), got {self.until:g} s")
+            )
+        if not self.groups:
+            problems.append(("groups", "must name at least one group of robots"))
+        seen: set[str] = set()
+        for i, g in enumerate(self.groups):
+            if not g:
+                problems.append((f"groups[{i}]", "a group must name at least one robot"))
+            twice = sorted({r for r in g if r in seen or g.count(r) > 1})
+            if twice:
+                problems.append(
+                    (f"groups[{i}]", f"a robot can be in one group only: {', '.join(twice)}")
+                )
+            seen.update(g)
+        if problems:
+            raise KeyedProblems(problems)
+        return self
+
+
+CrashKind = Literal["crashed", "silent", "deaf"]
+
+
+class CrashSection(Model):
+    """Robot ``robot``'s radio fails at ``at`` until ``until`` (absent: for good), see
+    :class:`runtime.radio.Crash`. ``kind``: ``crashed`` (the robot stops deciding,
+    sending and receiving), ``silent`` (it decides and hears but its transmitter is
+    dead) or ``deaf`` (it decides and sends but hears nothing)."""
+
+    robot: Annotated[str, Field(min_length=1)]
+    at: Annotated[Duration, Field(ge=0)]
+    kind: CrashKind = "crashed"
+    until: Annotated[Duration, Field(ge=0)] | None = None
+
+    @model_validator(mode="after")
+    def _window(self) -> CrashSection:
+        if self.until is not None and self.until <= self.at:
+            raise KeyedProblems(
+                [("until", f"must be after at ({self.at:g} s), got {self.until:g} s")]
+            )
+        return self
+
+
+class RadioSection(Model):
+    """The engine's radio (:class:`runtime.radio.RadioConfig`): latency range, loss,
+    duplication, reordering, and the correlated faults: burst loss (``[radio.burst]``),
+    timed partitions (``[[radio.partition]]``) and failing robots (``[[radio.crash]]``)."""
+
+    latency: tuple[Duration, Duration] = (0.1, 0.2)
+    loss: Probability = 0.0
+    duplicate: Probability = 0.0
+    reorder: Probability = 0.0
+    reorder_delay: tuple[Duration, Duration] = (0.2, 0.6)
+    burst: BurstSection | None = None
+    partition: tuple[PartitionSection, ...] = ()
+    crash: tuple[CrashSection, ...] = ()
+
+    @field_validator("latency", "reorder_delay")
+    @classmethod
+    def _range(cls, v: tuple[float, float]) -> tuple[float, float]:
+        if v[0] < 0 or v[1] < v[0]:
+            raise ValueError("must be [low, high] with 0 <= low <= high")
+        return v
+
+    def fault_problems(self, ids: Sequence[str]) -> list[tuple[str, str]]:
+        """``(key, message)`` for every robot the faults name that is not in ``ids``,
+        and for partitions that split nobody (every robot in one group)."""
+        known = set(ids)
+        out = []
+        for i, p in enumerate(self.partition):
+            for j, g in enumerate(p.groups):
+                unknown = [r for r in g if r not in known]
+                if unknown:
+                    out.append(
+                        (
+                            f"radio.partition[{i}].groups[{j}]",
+                            f"names no robot: {', '.join(map(repr, unknown))}",
+                        )
+                    )
+            if any(known <= set(g) for g in p.groups):
+                out.append(
+                    (
+                        f"radio.partition[{i}].groups",
+                        "every robot is in one group: the partition splits nobody",
+                    )
+                )
+        for i, c in enumerate(self.crash):
+            if c.robot not in known:
+                out.append((f"radio.crash[{i}].robot", f"names no robot: {c.robot!r}"))
+        return out
+
+
+def _format_loc(loc: Iterable[Any]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif str(part).startswith(("function-", "tagged-union")):
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def problems_of(exc: ValidationError) -> list[tuple[str, str]]:
+    out = []
+    for err in exc.errors():
+        key = _format_loc(err["loc"])
+        cause = err.get("ctx", {}).get("error")
+        if isinstance(cause, KeyedProblems):  # a model validator naming its keys
+            for sub, msg in cause.problems:
+                out.append((f"{key}.{sub}" if key and sub else key or sub, msg))
+            continue
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+        out.append((key, msg))
+    return out
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``a.b.c=VALUE`` -> (["a", "b", "c"], value); VALUE is read as TOML when it can
+    be (``0.3``, ``true``, ``[1, 2]``, ``"x"``), else taken as a bare string."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ScenarioError([("--set", f"expected KEY=VALUE, got {text!r}")])
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key.split("."), value
+
+
+def apply_override(data: dict[str, Any], path: list[str], value: Any) -> None:
+    """Set ``value`` at ``path`` in the raw scenario data; ``robots.<id or index>.key``
+    addresses one robot."""
+    node: Any = data
+    for i, part in enumerate(path):
+        last = i == len(path) - 1
+        where = ".".join(path[: i + 1])
+        if isinstance(node, list):
+            idx = next(
+                (k for k, r in enumerate(node) if isinstance(r, dict) and r.get("id") == part), None
+            )
+            if idx is None and part.isdigit() and int(part) < len(node):
+                idx = int(part)
+            if idx is None:
+                if path[:i] == ["robots"]:
+                    raise ScenarioError([(where, "no such robot (use its id or index)")])
+                span = f"an index from 0 to {len(node) - 1}" if node else "the list is empty"
+                raise ScenarioError([(where, f"no such entry ({span})")])
+            if last:
+                node[idx] = value
+            else:
+                node = node[idx]
+            continue
+        if not isinstance(node, dict):
+            raise ScenarioError([(where, "cannot set a key inside a value")])
+        if last:
+            node[part] = value
+        else:  # an absent table (None in a validated scenario's dump) is created
+            if node.get(part) is None:
+                node[part] = {}
+            node = node[part]
+
+
+def deepcopy(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: deepcopy(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [deepcopy(v) for v in x]
+    return x
+
+
+# --------------------------------------------------------------------------- behaviours
+
+Compiler = Callable[[Path], tuple[ir.Module | None, list[Any]]]
+
+
+def load_modules(
+    scenario: BehaviourFiles, compile_rb: Compiler | None = None
+) -> tuple[list[ir.Module], list[Any]]:
+    """The IR modules of the scenario's behaviour files, and the compile diagnostics.
+
+    ``.json`` files are IR modules; ``.rb`` files need ``compile_rb`` (the compiler)."""
+    modules: list[ir.Module] = []
+    diags: list[Any] = []
+    for i, p in enumerate(scenario.behaviour_paths()):
+        if p.suffix == ".json":
+            try:
+                modules.append(ir.Module.model_validate_json(p.read_text(encoding="utf-8")))
+            except (OSError, ValidationError) as exc:
+                raise ScenarioError(
+                    [(f"behaviours[{i}]", f"not an IR module: {p}: {exc}")]
+                ) from None
+            continue
+        if compile_rb is None:
+            raise ScenarioError(
+                [(f"behaviours[{i}]", f"{p}: .rb files need the compiler (use relbeh run)")]
+            )
+        module, d = compile_rb(p)
+        diags.extend(d)
+        if module is not None:
+            modules.append(module)
+    return modules, diags
+
+
+class BehaviourFiles(Model):
+    """The keys a scenario of any world has: a name, the behaviour files (paths relative
+    to the scenario file's folder, ``base_dir``, set by the loader)."""
+
+    name: str
+    description: str = ""
+    behaviours: tuple[str, ...] = ()
+    #: where relative behaviour paths are resolved (the scenario file's folder)
+    base_dir: str = ""
+
+    def behaviour_paths(self) -> list[Path]:
+        base = Path(self.base_dir) if self.base_dir else Path.cwd()
+        return [(base / b) if not Path(b).is_absolute() else Path(b) for b in self.behaviours]
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """A scenario file's raw TOML table; raises :class:`ScenarioError` naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(
+            [("", f"cannot read scenario: {exc.strerror or exc}")], str(path)
+        ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError([("", f"not valid TOML: {exc}")], str(path)) from None
+
+
+S = TypeVar("S", bound=BehaviourFiles)
+
+
+def validate(
+    model: type[S],
+    data: dict[str, Any],
+    overrides: Sequence[str] = (),
+    *,
+    base_dir: str | Path = "",
+    file: str = "",
+    check_files: bool = True,
+) -> S:
+    """Raw scenario data (a parsed TOML table) with ``overrides`` applied, validated as
+    ``model``; the input is not changed. Raises :class:`ScenarioError`."""
+    data = deepcopy(data)
+    try:
+        for text in overrides:
+            apply_override(data, *parse_override(text))
+    except ScenarioError as exc:
+        raise ScenarioError(exc.problems, file) from None
+    if "base_dir" in data:
+        raise ScenarioError([("base_dir", "unknown key")], file)
+    data["base_dir"] = str(base_dir)
+    try:
+        sc = model.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(problems_of(exc), file) from None
+    if check_files:
+        missing = [
+            (f"behaviours[{i}]", f"behaviour file not found: {p}")
+            for i, p in enumerate(sc.behaviour_paths())
+            if not p.is_file()
+        ]
+        if missing:
+            raise ScenarioError(missing, file)
+    return sc
+
+
+def with_overrides(scenario: S, overrides: Sequence[str]) -> S:
+    """A copy of a validated scenario with ``--set`` overrides, validated the same way."""
+    if not overrides:
+        return scenario
+    data = scenario.model_dump(mode="python", by_alias=True, exclude={"base_dir"})
+    return validate(type(scenario), data, overrides, base_dir=scenario.base_dir, check_files=False)
+
+
+# --------------------------------------------------------------------------- the radio
+
+
+def radio_config(scenario: Any) -> RadioConfig:
+    """The engine's radio for a scenario's ``[radio]`` section, faults included."""
+    r: RadioSection = scenario.radio
+    b = r.burst
+    return RadioConfig(
+        latency=tuple(r.latency),
+        loss=r.loss,
+        duplicate=r.duplicate,
+        reorder=r.reorder,
+        reorder_delay=tuple(r.reorder_delay),
+        burst=None if b is None else BurstLoss(b.mean_good, b.mean_bad, b.loss),
+        partitions=tuple(Partition(p.start, p.until, tuple(p.groups)) for p in r.partition),
+        crashes=tuple(
+            Crash(c.robot, c.at, c.until, silent=c.kind == "silent", deaf=c.kind == "deaf")
+            for c in r.crash
+        ),
+    )
+
+
+def radio_faults(scenario: Any) -> list[dict[str, Any]]:
+    """The scenario's radio faults, one dict each: ``{"kind": "burst", "mean_good",
+    "mean_bad", "loss"}``, ``{"kind": "partition", "from", "until", "groups"}``,
+    ``{"kind": "crashed" | "silent" | "deaf", "robot", "at", "until"}``."""
+    r: RadioSection = scenario.radio
+    out: list[dict[str, Any]] = []
+    if r.burst is not None:
+        out.append({"kind": "burst", **r.burst.model_dump()})
+    for p in r.partition:
+        groups = [list(g) for g in p.groups]
+        out.append({"kind": "partition", "from": p.start, "until": p.until, "groups": groups})
+    for c in r.crash:
+        out.append({"kind": c.kind, "robot": c.robot, "at": c.at, "until": c.until})
+    return out
+
+
+# --------------------------------------------------------------------------- behaviours
+
+_EMPTY_VOCABULARY = ir.Vocabulary(name="soccer")
+_MERGED: dict[tuple[int, ...], tuple[tuple[ir.Vocabulary, ...], ir.Vocabulary]] = {}
+
+
+def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
+    """One vocabulary with every name of the behaviour files' vocabularies (the first
+    definition of a name wins). The same inputs give the same object, so the engine's
+    RuleBook, which caches by identity, compiles each condition once across runs."""
+    distinct: list[ir.Vocabulary] = []
+    for v in vocabularies:
+        if all(v is not d and v != d for d in distinct):
+            distinct.append(v)
+    if not distinct:
+        return _EMPTY_VOCABULARY
+    if len(distinct) == 1:
+        return distinct[0]
+    key = tuple(id(v) for v in distinct)
+    hit = _MERGED.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], distinct, strict=True)):
+        return hit[1]
+
+    def union(field: str) -> tuple:
+        seen: dict[str, object] = {}
+        for v in distinct:
+            for item in getattr(v, field):
+                seen.setdefault(item if isinstance(item, str) else item.name, item)
+        return tuple(seen.values())
+
+    merged = ir.Vocabulary(
+        name="+".join(v.name for v in distinct),
+        player_roles=union("player_roles"),
+        symbols=union("symbols"),
+        predicates=union("predicates"),
+        quantities=union("quantities"),
+        heuristics=union("heuristics"),
+        primitives=union("primitives"),
+    )
+    if len(_MERGED) > 64:  # bounded: scenarios are few
+        _MERGED.clear()
+    _MERGED[key] = (tuple(distinct), merged)
+    return merged
