@@ -53,14 +53,46 @@ def prepare(
 ) -> tuple[Any, list[Any], list[Any]]:
     """Load a scenario and compile its behaviour files: ``(scenario, modules, diagnostics)``.
 
-    Raises :class:`runtime.field.scenario.ScenarioError` for a bad scenario. This is the entry
-    point for callers that run a scenario many times: prepare once, then call
-    :func:`runtime.field.scenario.run_scenario` with ``modules=`` per seed."""
-    from runtime.field.scenario import load_modules, load_scenario
-
-    scenario = load_scenario(scenario_path, overrides)
-    modules, diags = load_modules(scenario, compile_behaviour)
+    Raises :class:`runtime.scenario.ScenarioError` for a bad scenario, or one whose
+    world lacks what the behaviour needs. This is the entry point for callers that run
+    a scenario many times: prepare once, then call the world's ``run`` with
+    ``modules=`` per seed (:func:`prepare_any` also returns the world kind)."""
+    _kind, scenario, modules, diags = prepare_any(scenario_path, overrides)
     return scenario, modules, diags
+
+
+def prepare_any(
+    scenario_path: str | Path, overrides: tuple[str, ...] = (), registry: Any = None
+) -> tuple[Any, Any, list[Any], list[Any]]:
+    """``(world kind, scenario, modules, diagnostics)`` of a scenario of any world: the
+    top-level ``world`` key names it (absent: the field), looked up in ``registry``
+    (default: :func:`runtime.field.kind.standard_registry`)."""
+    from relbeh_dsl.diagnostics import has_errors
+    from runtime.plugins import check_world
+    from runtime.scenario import ScenarioError, load_modules, read_toml
+
+    path = Path(scenario_path)
+    data = read_toml(path)
+    name = data.get("world", "field")
+    if not isinstance(name, str):
+        raise ScenarioError([("world", 'must be the name of a world, e.g. "scripted"')], str(path))
+    if registry is None:
+        from runtime.field.kind import standard_registry
+
+        registry = standard_registry()
+    try:
+        kind = registry.world(name)
+    except KeyError as exc:
+        raise ScenarioError([("world", exc.args[0])], str(path)) from None
+    if name == "field":
+        data = {k: v for k, v in data.items() if k != "world"}
+    scenario = kind.load(data, overrides, base_dir=path.parent, file=str(path))
+    modules, diags = load_modules(scenario, compile_behaviour)
+    if not has_errors(diags):
+        problems = check_world(kind, scenario, modules, registry)
+        if problems:
+            raise ScenarioError(problems, str(path))
+    return kind, scenario, modules, diags
 
 
 def run_file(
@@ -69,17 +101,17 @@ def run_file(
     overrides: tuple[str, ...] = (),
     **kwargs: Any,
 ) -> Any:
-    """Compile and run a scenario file once; returns a :class:`runtime.field.run.RunResult`."""
+    """Compile and run a scenario file of any world once; returns a
+    :class:`runtime.running.RunResult`."""
     from relbeh_dsl.diagnostics import has_errors
-    from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError
+    from runtime.scenario import ScenarioError
 
-    scenario, modules, diags = prepare(scenario_path, overrides)
+    kind, scenario, modules, diags = prepare_any(scenario_path, overrides)
     if has_errors(diags):
         raise ScenarioError(
             [("behaviours", d.message) for d in diags if d.severity.value == "error"]
         )
-    return run_scenario(scenario, seed, modules=modules, **kwargs)
+    return kind.run(scenario, seed, modules=modules, **kwargs)
 
 
 class _LazyProgress:
@@ -159,6 +191,8 @@ def _summary_text(res: Any) -> str:
         out.append("radio faults:")
     for f in faults:
         out.append("  " + _fault_text(f, list(j["changes"])))
+    if j.get("world", "field") != "field":
+        return "\n".join(out)
     out.append("ball events:" if j["events"] else "ball events: none")
     for e in j["events"]:
         extra = ""
@@ -208,6 +242,13 @@ def run(
     replay: Annotated[
         Path | None, typer.Option("--replay", help="Write a self-contained HTML replay.")
     ] = None,
+    timeline: Annotated[
+        Path | None,
+        typer.Option(
+            "--timeline",
+            help="Write a PNG state timeline (one lane per robot: states and primitives).",
+        ),
+    ] = None,
     until: Annotated[
         float | None,
         typer.Option(
@@ -225,7 +266,8 @@ def run(
         ),
     ] = None,
 ) -> None:
-    """Run a scenario on the simulated field and print what happened.
+    """Run a scenario (on the simulated field, or a scripted or plug-in world) and
+    print what happened.
 
     With --from-trace, replay a verifier counterexample in the real runtime instead (a
     scripted world and radio make the trace's rules fire and its messages get lost), and
@@ -241,7 +283,15 @@ def run(
             code = usage_error("missing SCENARIO (a scenario .toml file)", output_format)
         else:
             code = _run(
-                scenario, seed, tuple(set_ or ()), trace, plot, replay, until, output_format
+                scenario,
+                seed,
+                tuple(set_ or ()),
+                trace,
+                plot,
+                replay,
+                until,
+                output_format,
+                timeline,
             )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -282,15 +332,15 @@ def _run(
     replay: Path | None,
     until: float | None,
     fmt: OutputFormat,
+    timeline: Path | None = None,
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
-    from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError
+    from runtime.scenario import ScenarioError
 
     if until is not None and until <= 0:
         return usage_error("--until must be positive", fmt)
     try:
-        sc, modules, diags = prepare(scenario_path, overrides)
+        kind, sc, modules, diags = prepare_any(scenario_path, overrides)
     except ScenarioError as exc:
         if fmt is OutputFormat.json:
             emit_json(
@@ -331,16 +381,17 @@ def _run(
                 {
                     "scenario": sc.name,
                     "seed": sc.seed if seed is None else seed,
+                    "world": kind.name,
                     "overrides": list(overrides),
                 },
             )
-        res = run_scenario(
+        res = kind.run(
             sc,
             seed,
             modules=modules,
             until=until,
             trace=writer,
-            record=plot is not None or replay is not None,
+            record=(plot is not None or replay is not None) and kind.name == "field",
             progress=report,
         )
         if writer is not None:
@@ -359,16 +410,32 @@ def _run(
         if progress is not None:
             progress.stop()
     written: dict[str, str] = {}
+    on_field = kind.name == "field"
     try:
         if plot is not None:
-            from relbeh_cli.render.plot import plot_png
+            if on_field:
+                from relbeh_cli.render.plot import plot_png
 
-            write_atomic(plot, plot_png(res))
+                write_atomic(plot, plot_png(res))
+            else:  # no field to draw: one lane per robot, states and primitives over time
+                from relbeh_cli.render.timeline import timeline_png
+
+                write_atomic(plot, timeline_png(res))
             written["plot"] = str(plot)
-        if replay is not None:
-            from relbeh_cli.render.html import replay_html
+        if timeline is not None:
+            from relbeh_cli.render.timeline import timeline_png
 
-            write_atomic(replay, replay_html(res))
+            write_atomic(timeline, timeline_png(res))
+            written["timeline"] = str(timeline)
+        if replay is not None:
+            if on_field:
+                from relbeh_cli.render.html import replay_html
+
+                write_atomic(replay, replay_html(res))
+            else:
+                from relbeh_cli.render.timeline import timeline_html
+
+                write_atomic(replay, timeline_html(res))
             written["replay"] = str(replay)
     except OSError as exc:
         return usage_error(f"cannot write an output file: {exc}", fmt)

@@ -15,11 +15,13 @@ from __future__ import annotations
 import tomllib
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal, TypeVar
+from typing import Annotated, Any, Literal, NamedTuple, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from relbeh_dsl import ir
+from runtime.engine import RobotSpec
+from runtime.individual import RoleRule
 from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
 from runtime.units import Duration, Probability
 
@@ -440,3 +442,67 @@ def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
         _MERGED.clear()
     _MERGED[key] = (tuple(distinct), merged)
     return merged
+
+
+class RobotEntry(NamedTuple):
+    """What a scenario says of one robot for the engine: ``commitments`` None means
+    all of the behaviour files'; ``primitive`` replaces its policy by one primitive."""
+
+    id: str
+    team: str
+    player_role: str
+    commitments: tuple[str, ...] | None = None
+    primitive: ir.PrimitiveCall | None = None
+
+
+def robot_specs(
+    robots: Sequence[RobotEntry], modules: Sequence[ir.Module], global_keys: tuple[str, ...] = ()
+) -> list[RobotSpec]:
+    """One engine :class:`~runtime.engine.RobotSpec` per robot: its commitments, its
+    policy and the organisational layer of the behaviour files. Raises
+    :class:`ScenarioError` for a commitment no file defines."""
+    vocabulary = merged_vocabulary([m.vocabulary for m in modules])
+    commitments = [c for m in modules for c in m.commitments]
+    # the organisational layer (§3.2): the files' player-role rules, first file first;
+    # the scenario's player role is what a robot keeps when no rule holds
+    role_rules = tuple(
+        RoleRule(x.player_role, x.condition) for m in modules for x in m.organisation
+    )
+    policies = tuple(p for m in modules for p in m.policies) if role_rules else ()
+    names = {c.name for c in commitments}
+    specs = []
+    for i, r in enumerate(robots):
+        if r.commitments is not None:
+            unknown = [c for c in r.commitments if c not in names]
+            if unknown:
+                raise ScenarioError(
+                    [
+                        (
+                            f"robots[{i}].commitments",
+                            f"no commitment {', '.join(map(repr, unknown))} in the behaviour files",
+                        )
+                    ]
+                )
+            mine = tuple(c for c in commitments if c.name in r.commitments)
+        else:
+            mine = tuple(commitments)
+        if r.primitive is not None:
+            policy = ir.IndividualPolicy(
+                player_role=r.player_role, entries=(ir.PolicyEntry(primitive=r.primitive),)
+            )
+        else:
+            policy = next((p for m in modules if (p := m.policy(r.player_role)) is not None), None)
+        specs.append(
+            RobotSpec(
+                id=r.id,
+                team=r.team,
+                player_role=r.player_role,
+                commitments=mine,
+                policy=policy,
+                vocabulary=vocabulary,
+                policies=policies,
+                role_rules=role_rules,
+                global_keys=global_keys,
+            )
+        )
+    return specs

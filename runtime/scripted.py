@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,6 +36,20 @@ class Plan:
     hook: Callable[[ScriptedWorld, str, float], None] | None = None
 
 
+@dataclass(frozen=True)
+class Trigger:
+    """When ``event`` happens to ``robot``, set ``values`` in what ``target`` (default:
+    ``robot``) senses ``after`` seconds later (from the first tick at or after it);
+    ``once``: only the first time."""
+
+    robot: str
+    event: str
+    values: Effect
+    after: float = 0.0
+    target: str | None = None
+    once: bool = True
+
+
 class ScriptedPrimitive:
     """A primitive that follows a :class:`Plan`; records its lifecycle if asked."""
 
@@ -53,6 +67,7 @@ class ScriptedPrimitive:
         self.world._log(self.robot, "initialise", self.name)
         for k, v in self.plan.on_start.items():
             self.world.set(self.robot, k, v)
+        self.world.notify(self.robot, f"start:{self.name}")
 
     def update(self, now: float) -> Status:
         if self._t0 is None:
@@ -63,6 +78,8 @@ class ScriptedPrimitive:
                 self.world.set(self.robot, k, v)
             if plan.hook is not None:
                 plan.hook(self.world, self.robot, now)
+            if plan.result is not Status.RUNNING:
+                self.world.notify(self.robot, f"{plan.result.value}:{self.name}")
             return plan.result
         return Status.RUNNING
 
@@ -80,6 +97,16 @@ class ScriptedWorld:
     * ``heuristics``: name -> ``f(world, robot, blackboard)``; ``predicates``: native
       predicate name -> ``f(world, robot, args, blackboard)``.
     * ``script``: ``f(world, t)`` called after every ``advance``.
+    * ``planner``: ``f(robot, call) -> Plan`` replaces ``plans`` (a scenario's plans,
+      durations and outcomes drawn per start); ``primitives``: name ->
+      ``f(world, robot, call, blackboard) -> Primitive`` for primitives that are code
+      (plug-ins), tried first.
+    * ``triggers``: :class:`Trigger` s, changes of sensed values on events:
+      ``start:<primitive>``, ``success:<primitive>``, ``failure:<primitive>`` (the
+      robot's primitive lifecycle) and ``state:<state>`` (the robot's commitment state,
+      read from its synchronisation variable ``current.commitment.state``).
+    * ``sensed_natives=True``: a native predicate or heuristic with no function reads
+      the robot's sensed value of its own name (what a scenario file can say).
     * ``log=True`` keeps a lifecycle log in :attr:`events` (leave off for long runs).
     """
 
@@ -92,6 +119,11 @@ class ScriptedWorld:
         predicates: Mapping[str, Callable[..., bool]] | None = None,
         script: Callable[[ScriptedWorld, float], None] | None = None,
         log: bool = False,
+        *,
+        planner: Callable[[str, PrimitiveCall], Plan] | None = None,
+        primitives: Mapping[str, Callable[..., Primitive]] | None = None,
+        triggers: Sequence[Trigger] = (),
+        sensed_natives: bool = False,
     ) -> None:
         self.robot_ids = tuple(robots)
         self._roles = dict(robots)
@@ -109,6 +141,14 @@ class ScriptedWorld:
         self._n = 0
         self.logging = log
         self.events: list[tuple[float, str, str, str]] = []
+        self.planner = planner
+        self.primitives = dict(primitives or {})
+        self._triggers: dict[tuple[str, str], list[Trigger]] = {}
+        for tr in triggers:
+            self._triggers.setdefault((tr.robot, tr.event), []).append(tr)
+        self._fired: set[int] = set()
+        self._state: dict[str, Any] = {}
+        self.sensed_natives = sensed_natives
 
     # ------------------------------------------------------------------ test controls
 
@@ -124,6 +164,16 @@ class ScriptedWorld:
         self._n += 1
         heapq.heappush(self._schedule, (t, self._n, robot, key, value))
 
+    def notify(self, robot: str, event: str) -> None:
+        """``event`` happened to ``robot``: schedule the changes of matching triggers."""
+        for tr in self._triggers.get((robot, event), ()):
+            if tr.once and id(tr) in self._fired:
+                continue
+            self._fired.add(id(tr))
+            target = tr.target or robot
+            for k, v in tr.values.items():
+                self.at(self.now + tr.after, target, k, v)
+
     def _log(self, robot: str, what: str, name: str) -> None:
         if self.logging:
             self.events.append((self.now, robot, what, name))
@@ -134,6 +184,11 @@ class ScriptedWorld:
         return self._roles[robot]
 
     def observe(self, robot: str, blackboard: Blackboard, now: float) -> None:
+        if self._triggers:
+            state = blackboard.get("current.commitment.state")
+            if state is not None and state != self._state.get(robot):
+                self.notify(robot, f"state:{state}")
+            self._state[robot] = state
         sched = self._schedule
         while sched and sched[0][0] <= now + 1e-9:
             _, _, r, k, v = heapq.heappop(sched)
@@ -141,17 +196,26 @@ class ScriptedWorld:
         blackboard.set_many(self.values[robot], now)
 
     def make_primitive(self, robot: str, call: PrimitiveCall, blackboard: Blackboard) -> Primitive:
+        code = self.primitives.get(call.name)
+        if code is not None:
+            return code(self, robot, call, blackboard)
+        if self.planner is not None:
+            return ScriptedPrimitive(self, robot, call, self.planner(robot, call))
         return ScriptedPrimitive(self, robot, call, self.plans.get(call.name, Plan()))
 
     def heuristic(self, robot: str, name: str, blackboard: Blackboard) -> Any:
         f = self.heuristics.get(name)
-        return None if f is None else f(self, robot, blackboard)
+        if f is None:
+            return self.values[robot].get(name) if self.sensed_natives else None
+        return f(self, robot, blackboard)
 
     def predicate(
         self, robot: str, name: str, args: tuple[Any, ...], blackboard: Blackboard
     ) -> bool:
         f = self.predicates.get(name)
-        return False if f is None else bool(f(self, robot, args, blackboard))
+        if f is None:
+            return self.sensed_natives and bool(self.values[robot].get(name))
+        return bool(f(self, robot, args, blackboard))
 
     def advance(self, dt: float) -> None:
         self._k += 1

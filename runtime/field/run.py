@@ -10,81 +10,23 @@ independent streams, one for the engine (radio, robots) and one for the world
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from relbeh_dsl import ir
-from runtime.engine import RobotSpec, RuleBook, RunSummary, Simulation
+from runtime.engine import RobotSpec, RuleBook, Simulation
 from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
-from runtime.field.scenario import Scenario, ScenarioError, primitive_call, with_overrides
-from runtime.individual import RoleRule
-from runtime.scenario import merged_vocabulary, radio_config, radio_faults
+from runtime.field.scenario import Scenario, primitive_call, with_overrides
+from runtime.running import RunResult, Stopper, run_world
+from runtime.scenario import (
+    RobotEntry,
+    merged_vocabulary,
+    radio_config,
+    radio_faults,
+    robot_specs,
+)
 from runtime.trace import TickRecord
-
-
-@dataclass
-class RunResult:
-    """What one run did: its summary, the ball's events and the per-robot story."""
-
-    scenario: str
-    seed: int
-    t_end: float
-    #: the stop rule's event that ended the run, or "duration" (the scenario's time
-    #: limit) or "until" (the caller's)
-    stopped_by: str
-    summary: RunSummary
-    #: ball events (kicked, captured, bumped, lost, out, goal) as JSON-ready dicts
-    events: list[dict[str, Any]]
-    #: per robot: (t, commitment, state, primitive) at every change
-    changes: dict[str, list[tuple[float, str | None, str | None, str | None]]]
-    #: per commitment end: the engine's Ended records as dicts
-    ends: list[dict[str, Any]]
-    outcome: dict[str, Any]
-    #: the scenario's radio faults (burst, partitions, crashes) as JSON-ready dicts, so
-    #: that a summary can say what the radio did to the commitment
-    radio_faults: list[dict[str, Any]] = field(default_factory=list)
-    world: FieldWorld | None = None  # only when record=True
-    frames: list[dict[str, Any]] = field(default_factory=list)
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "scenario": self.scenario,
-            "seed": self.seed,
-            "t_end": round(self.t_end, 4),
-            "stopped_by": self.stopped_by,
-            "ticks": self.summary.ticks,
-            "commitments": _commitment_summary(self.ends),
-            "changes": {r: [list(c) for c in cs] for r, cs in self.changes.items()},
-            "radio": self.summary.radio,
-            "radio_faults": self.radio_faults,
-            "conflicts": self.summary.conflicts,
-            "events": self.events,
-            "outcome": self.outcome,
-        }
-
-
-def _commitment_summary(ends: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    by_instance: dict[tuple[str, str], dict[str, Any]] = {}
-    for e in ends:
-        key = (e["commitment"], e["instance"])
-        entry = by_instance.setdefault(
-            key, {"commitment": e["commitment"], "instance": e["instance"], "robots": {}}
-        )
-        entry["robots"][e["robot"]] = {
-            "role": e["role"],
-            "outcome": e["outcome"],
-            "reason": e["reason"],
-            "started": round(e["started"], 4),
-            "t": round(e["t"], 4),
-        }
-    out = []
-    for entry in by_instance.values():
-        outcomes = {r["outcome"] for r in entry["robots"].values()}
-        entry["outcome"] = outcomes.pop() if len(outcomes) == 1 else "mixed"
-        out.append(entry)
-    return out
 
 
 def build_world(
@@ -121,88 +63,20 @@ def build_world(
 
 
 def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotSpec]:
-    """One engine RobotSpec per scenario robot: its commitments and its policy."""
+    """One engine RobotSpec per scenario robot: its commitments and its policy (or the
+    one primitive a Chapter 8 set-up gives it)."""
     vocabulary = merged_vocabulary([m.vocabulary for m in modules])
-    commitments = [c for m in modules for c in m.commitments]
-    # the organisational layer (§3.2): the files' player-role rules, first file first;
-    # the scenario's player role is what a robot keeps when no rule holds
-    role_rules = tuple(
-        RoleRule(x.player_role, x.condition) for m in modules for x in m.organisation
-    )
-    policies = tuple(p for m in modules for p in m.policies) if role_rules else ()
-    names = {c.name for c in commitments}
-    specs = []
-    for i, r in enumerate(scenario.robots):
-        if r.commitments is not None:
-            unknown = [c for c in r.commitments if c not in names]
-            if unknown:
-                raise ScenarioError(
-                    [
-                        (
-                            f"robots[{i}].commitments",
-                            f"no commitment {', '.join(map(repr, unknown))} in the behaviour files",
-                        )
-                    ]
-                )
-            mine = tuple(c for c in commitments if c.name in r.commitments)
-        else:
-            mine = tuple(commitments)
-        if r.primitive is not None:
-            call = primitive_call(r.primitive, vocabulary)
-            policy = ir.IndividualPolicy(
-                player_role=r.player_role, entries=(ir.PolicyEntry(primitive=call),)
-            )
-        else:
-            policy = next((p for m in modules if (p := m.policy(r.player_role)) is not None), None)
-        specs.append(
-            RobotSpec(
-                id=r.id,
-                team=r.team,
-                player_role=r.player_role,
-                commitments=mine,
-                policy=policy,
-                vocabulary=vocabulary,
-                policies=policies,
-                role_rules=role_rules,
-                global_keys=(TEAM_POSE_KEY,),
-            )
+    entries = [
+        RobotEntry(
+            r.id,
+            r.team,
+            r.player_role,
+            r.commitments,
+            None if r.primitive is None else primitive_call(r.primitive, vocabulary),
         )
-    return specs
-
-
-class _Stopper:
-    """The scenario's stop rule over tick records and the world's ball events."""
-
-    def __init__(self, scenario: Scenario, world: FieldWorld) -> None:
-        self.rule = scenario.stop
-        self.world = world
-        self.seen_events = 0
-        self.fired_at: float | None = None
-        self.reason: str | None = None
-
-    def __call__(self, rec: TickRecord) -> bool:
-        if self.fired_at is None:
-            self.reason = self._check(rec)
-            if self.reason is not None:
-                self.fired_at = rec.t
-        return self.fired_at is not None and rec.t >= self.fired_at + self.rule.after - 1e-9
-
-    def _check(self, rec: TickRecord) -> str | None:
-        on, robot = self.rule.on, self.rule.robot
-        events = self.world.events
-        for e in events[self.seen_events :]:
-            if e.kind in on and (robot is None or e.robot in (robot, None)):
-                self.seen_events = len(events)
-                return e.kind
-        self.seen_events = len(events)
-        for r in rec.robots:
-            if robot is not None and r.id != robot:
-                continue
-            if "commitment_end" in on and r.ended:
-                return "commitment_end"
-            if "primitive_end" in on and r.status in ("success", "failure"):
-                return "primitive_end"
-        return None
+        for r in scenario.robots
+    ]
+    return robot_specs(entries, modules, global_keys=(TEAM_POSE_KEY,))
 
 
 def run_scenario(
@@ -236,35 +110,17 @@ def run_scenario(
         1.0 / scenario.decision_rate,
         rulebook=rulebook,
     )
-    stopper = _Stopper(scenario, world)
-    changes: dict[str, list[tuple[float, str | None, str | None, str | None]]] = {
-        r: [] for r in world.robot_ids
-    }
-    last: dict[str, tuple[str | None, str | None, str | None]] = {}
-    ends: list[dict[str, Any]] = []
-    frames: list[dict[str, Any]] = []
-    next_report = [0.0]
-
-    def sink(rec: TickRecord) -> None:
-        for r in rec.robots:
-            now = (r.commitment, r.state, r.primitive)
-            if last.get(r.id) != now:
-                last[r.id] = now
-                changes[r.id].append((round(rec.t, 4), *now))
-            for e in r.ended:
-                ends.append(e._asdict())
-        if record:
-            frames.append(_frame(rec, world))
-        if trace is not None:
-            trace(rec)
-        if progress is not None and rec.t >= next_report[0]:
-            next_report[0] = rec.t + 0.5
-            progress(rec.t)
-
-    summary = sim.run(until if until is not None else scenario.duration, sink=sink, stop=stopper)
-    if progress is not None:
-        progress(summary.t_end)
-    outcome = world.outcome()
+    rule = scenario.stop
+    stopper = Stopper(rule.on, rule.after, rule.robot, lambda: world.events)
+    story = run_world(
+        sim,
+        until if until is not None else scenario.duration,
+        stopper,
+        trace=trace,
+        frame=(lambda rec: _frame(rec, world)) if record else None,
+        progress=progress,
+    )
+    summary = story.summary
     return RunResult(
         scenario=scenario.name,
         seed=seed,
@@ -274,12 +130,12 @@ def run_scenario(
         else ("duration" if until is None else "until"),
         summary=summary,
         events=[e.to_json() for e in world.events],
-        changes=changes,
-        ends=ends,
-        outcome=outcome,
+        changes=story.changes,
+        ends=story.ends,
+        outcome=world.outcome(),
         radio_faults=radio_faults(scenario),
         world=world if record else None,
-        frames=frames,
+        frames=story.frames,
     )
 
 

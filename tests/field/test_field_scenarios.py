@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -12,7 +13,12 @@ from runtime.field.run import run_scenario
 from runtime.trace import TraceWriter
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+# the field's scenarios (scripted and plug-in worlds' ones: tests/worlds)
+SCENARIOS = sorted(
+    p
+    for p in (ROOT / "scenarios").glob("*.toml")
+    if tomllib.loads(p.read_text(encoding="utf-8")).get("world", "field") == "field"
+)
 # scenarios whose stop rule must fire (eight.toml runs for its duration by design)
 STOPPING = [p for p in SCENARIOS if p.stem != "eight"]
 

@@ -1,0 +1,154 @@
+"""Worlds and primitives by name: the :class:`Registry` a run is given, and plug-ins.
+
+A scenario names its world (``world = "warehouse"``) and a plan may name a primitive
+(``plans.lift.primitive = "warehouse.lift"``); TOML never imports code. The names are
+resolved in a :class:`Registry` object passed to whoever loads or runs the scenario;
+there is no module-level registry. :meth:`Registry.installed` adds what installed
+packages declare as entry points (:mod:`importlib.metadata`):
+
+* group ``relbeh.worlds``: the object is a :class:`WorldKind` (or a function returning
+  one), e.g. ``warehouse = "relbeh_warehouse:WORLD"``;
+* group ``relbeh.primitives``: the object is a factory
+  ``f(world, robot, call, blackboard) -> Primitive`` (:class:`runtime.world.Primitive`).
+
+A plug-in that fails to load is not fatal: its name and the error are kept in
+:attr:`Registry.problems` and reported when a scenario names it.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from importlib import metadata
+from typing import Any
+
+from runtime.needs import Provides, missing, needs
+
+WORLDS_GROUP = "relbeh.worlds"
+PRIMITIVES_GROUP = "relbeh.primitives"
+
+PrimitiveFactory = Callable[..., Any]
+
+
+@dataclass(frozen=True)
+class WorldKind:
+    """A kind of world a scenario can name.
+
+    * ``load(data, overrides, *, base_dir, file, check_files) -> scenario`` validates a
+      parsed TOML table (raising :class:`runtime.scenario.ScenarioError`);
+    * ``provides(scenario, registry) -> Provides`` says what the world offers, so a
+      behaviour needing more is refused at load time;
+    * ``run(scenario, seed, overrides, *, modules, registry, until, trace, record,
+      rulebook, progress) -> RunResult`` runs it to its stop rule;
+    * ``build(scenario, seed, modules, registry) -> Simulation`` (optional) gives the
+      run's parts without running it (for a world run as its own process).
+    """
+
+    name: str
+    load: Callable[..., Any]
+    provides: Callable[[Any, Registry], Provides]
+    run: Callable[..., Any]
+    build: Callable[..., Any] | None = None
+    doc: str = ""
+    #: ``lint(scenario, needs) -> problems``: scenario keys the behaviour never uses
+    lint: Callable[..., list[tuple[str, str]]] | None = None
+
+
+class Registry:
+    """Worlds and primitives by name, for one program (pass it in; never global)."""
+
+    def __init__(
+        self,
+        worlds: Iterable[WorldKind] = (),
+        primitives: Mapping[str, PrimitiveFactory] | None = None,
+        problems: Iterable[tuple[str, str]] = (),
+    ) -> None:
+        self.worlds: dict[str, WorldKind] = {}
+        for w in worlds:
+            self.worlds[w.name] = w
+        self.primitives: dict[str, PrimitiveFactory] = dict(primitives or {})
+        #: (entry point, error) for plug-ins that could not be loaded
+        self.problems: list[tuple[str, str]] = list(problems)
+
+    @classmethod
+    def installed(
+        cls,
+        builtins: Iterable[WorldKind] = (),
+        entry_points: Callable[[str], Iterable[Any]] | None = None,
+    ) -> Registry:
+        """``builtins`` plus every world and primitive installed packages declare.
+        ``entry_points(group)`` defaults to :func:`importlib.metadata.entry_points`."""
+        find = entry_points or (lambda group: metadata.entry_points(group=group))
+        worlds = list(builtins)
+        primitives: dict[str, PrimitiveFactory] = {}
+        problems: list[tuple[str, str]] = []
+        taken = {w.name for w in worlds}
+        for ep in find(WORLDS_GROUP):
+            try:
+                obj = ep.load()
+                kind = obj if isinstance(obj, WorldKind) else obj()
+                if not isinstance(kind, WorldKind):
+                    raise TypeError(f"{ep.value} is not a runtime.plugins.WorldKind")
+                if kind.name in taken:
+                    raise ValueError(f"world {kind.name!r} is already registered")
+            except Exception as exc:  # a broken plug-in must not break the program
+                problems.append((f"{WORLDS_GROUP}:{ep.name}", f"{type(exc).__name__}: {exc}"))
+                continue
+            taken.add(kind.name)
+            worlds.append(kind)
+        for ep in find(PRIMITIVES_GROUP):
+            try:
+                f = ep.load()
+                if not callable(f):
+                    raise TypeError(f"{ep.value} is not callable")
+            except Exception as exc:
+                problems.append((f"{PRIMITIVES_GROUP}:{ep.name}", f"{type(exc).__name__}: {exc}"))
+                continue
+            primitives.setdefault(ep.name, f)
+        return cls(worlds, primitives, problems)
+
+    def world(self, name: str) -> WorldKind:
+        """The world kind ``name``; a ``KeyError`` whose message names the known ones,
+        a close match, and the plug-in's load error if it failed to load."""
+        kind = self.worlds.get(name)
+        if kind is not None:
+            return kind
+        raise KeyError(self._unknown("world", name, self.worlds, WORLDS_GROUP))
+
+    def primitive(self, name: str) -> PrimitiveFactory:
+        f = self.primitives.get(name)
+        if f is not None:
+            return f
+        raise KeyError(self._unknown("primitive", name, self.primitives, PRIMITIVES_GROUP))
+
+    def _unknown(self, kind: str, name: str, known: Mapping[str, Any], group: str) -> str:
+        msg = f"no {kind} {name!r} is registered (known: {', '.join(sorted(known)) or 'none'})"
+        close = difflib.get_close_matches(name, list(known), n=1)
+        if close:
+            msg += f"; did you mean {close[0]!r}?"
+        broken = [e for ep, e in self.problems if ep == f"{group}:{name}"]
+        if broken:
+            msg += f"; the installed plug-in failed to load: {broken[0]}"
+        else:
+            msg += f"; install a package declaring it in the entry-point group {group!r}"
+        return msg
+
+
+def check_world(
+    kind: WorldKind, scenario: Any, modules: Any, registry: Registry
+) -> list[tuple[str, str]]:
+    """``(key, message)`` for everything the behaviour files need that ``kind``'s world
+    does not provide (and what its ``lint`` finds): empty means the run may start."""
+    robots = getattr(scenario, "robots", ())
+    roles = {r.player_role for r in robots}
+    need = needs(modules, roles)
+    try:
+        have = kind.provides(scenario, registry)
+    except ValueError as exc:
+        return [("plans", str(exc))]
+    commitments = [c.name for m in modules for c in m.commitments]
+    out = missing(need, have, commitments)
+    if kind.lint is not None:
+        out += kind.lint(scenario, need)
+    return out
