@@ -20,7 +20,7 @@ from typing import Annotated, Any, Literal, NamedTuple, TypeVar
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from relbeh_dsl import ir
-from runtime.engine import RobotSpec
+from runtime.engine import RobotSpec, RuleBook
 from runtime.individual import RoleRule
 from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
 from runtime.units import Duration, Probability
@@ -402,13 +402,15 @@ def radio_faults(scenario: Any) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------- behaviours
 
 _EMPTY_VOCABULARY = ir.Vocabulary(name="soccer")
-_MERGED: dict[tuple[int, ...], tuple[tuple[ir.Vocabulary, ...], ir.Vocabulary]] = {}
 
 
-def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
+def merged_vocabulary(
+    vocabularies: Sequence[ir.Vocabulary], rulebook: RuleBook | None = None
+) -> ir.Vocabulary:
     """One vocabulary with every name of the behaviour files' vocabularies (the first
-    definition of a name wins). The same inputs give the same object, so the engine's
-    RuleBook, which caches by identity, compiles each condition once across runs."""
+    definition of a name wins). With a ``rulebook``, the same inputs give the same object
+    (kept by the RuleBook, which caches by identity, so each condition compiles once
+    across runs); without one, a new object each call."""
     distinct: list[ir.Vocabulary] = []
     for v in vocabularies:
         if all(v is not d and v != d for d in distinct):
@@ -417,10 +419,6 @@ def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
         return _EMPTY_VOCABULARY
     if len(distinct) == 1:
         return distinct[0]
-    key = tuple(id(v) for v in distinct)
-    hit = _MERGED.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], distinct, strict=True)):
-        return hit[1]
 
     def union(field: str) -> tuple:
         seen: dict[str, object] = {}
@@ -429,19 +427,18 @@ def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
                 seen.setdefault(item if isinstance(item, str) else item.name, item)
         return tuple(seen.values())
 
-    merged = ir.Vocabulary(
-        name="+".join(v.name for v in distinct),
-        player_roles=union("player_roles"),
-        symbols=union("symbols"),
-        predicates=union("predicates"),
-        quantities=union("quantities"),
-        heuristics=union("heuristics"),
-        primitives=union("primitives"),
-    )
-    if len(_MERGED) > 64:  # bounded: scenarios are few
-        _MERGED.clear()
-    _MERGED[key] = (tuple(distinct), merged)
-    return merged
+    def make() -> ir.Vocabulary:
+        return ir.Vocabulary(
+            name="+".join(v.name for v in distinct),
+            player_roles=union("player_roles"),
+            symbols=union("symbols"),
+            predicates=union("predicates"),
+            quantities=union("quantities"),
+            heuristics=union("heuristics"),
+            primitives=union("primitives"),
+        )
+
+    return make() if rulebook is None else rulebook.derived(tuple(distinct), make)
 
 
 class RobotEntry(NamedTuple):
@@ -456,12 +453,16 @@ class RobotEntry(NamedTuple):
 
 
 def robot_specs(
-    robots: Sequence[RobotEntry], modules: Sequence[ir.Module], global_keys: tuple[str, ...] = ()
+    robots: Sequence[RobotEntry],
+    modules: Sequence[ir.Module],
+    global_keys: tuple[str, ...] = (),
+    rulebook: RuleBook | None = None,
 ) -> list[RobotSpec]:
     """One engine :class:`~runtime.engine.RobotSpec` per robot: its commitments, its
-    policy and the organisational layer of the behaviour files. Raises
-    :class:`ScenarioError` for a commitment no file defines."""
-    vocabulary = merged_vocabulary([m.vocabulary for m in modules])
+    policy and the organisational layer of the behaviour files (the merged vocabulary
+    kept by ``rulebook``, if given). Raises :class:`ScenarioError` for a commitment no
+    file defines."""
+    vocabulary = merged_vocabulary([m.vocabulary for m in modules], rulebook)
     commitments = [c for m in modules for c in m.commitments]
     # the organisational layer (§3.2): the files' player-role rules, first file first;
     # the scenario's player role is what a robot keeps when no rule holds

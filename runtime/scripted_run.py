@@ -64,9 +64,10 @@ def parts(
         raise ScenarioError(problems)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build(scenario, np.random.default_rng(world_seed), registry)
+    rulebook = rulebook if rulebook is not None else RuleBook()
     return Simulation(
         world,
-        build_specs(scenario, modules),
+        build_specs(scenario, modules, rulebook),
         radio_config(scenario),
         engine_seed,
         1.0 / scenario.decision_rate,

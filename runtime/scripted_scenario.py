@@ -47,7 +47,7 @@ import numpy as np
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
 from relbeh_dsl import ir
-from runtime.engine import RobotSpec
+from runtime.engine import RobotSpec, RuleBook
 from runtime.needs import Needs, Provides
 from runtime.scenario import (
     BehaviourFiles,
@@ -312,11 +312,14 @@ def _unknown(kind: str, name: str, known: Any) -> str:
     return f"the behaviour uses no {kind} {name!r}{hint}"
 
 
-def build_specs(scenario: ScriptedScenario, modules: Sequence[ir.Module]) -> list[RobotSpec]:
+def build_specs(
+    scenario: ScriptedScenario, modules: Sequence[ir.Module], rulebook: RuleBook | None = None
+) -> list[RobotSpec]:
     """One engine RobotSpec per scenario robot (its commitments and its policy)."""
     return robot_specs(
         [RobotEntry(r.id, r.team, r.player_role, r.commitments) for r in scenario.robots],
         modules,
+        rulebook=rulebook,
     )
 
 

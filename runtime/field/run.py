@@ -62,10 +62,13 @@ def build_world(
     )
 
 
-def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotSpec]:
+def build_specs(
+    scenario: Scenario, modules: Sequence[ir.Module], rulebook: RuleBook | None = None
+) -> list[RobotSpec]:
     """One engine RobotSpec per scenario robot: its commitments and its policy (or the
-    one primitive a Chapter 8 set-up gives it)."""
-    vocabulary = merged_vocabulary([m.vocabulary for m in modules])
+    one primitive a Chapter 8 set-up gives it; the merged vocabulary kept by
+    ``rulebook``, if given)."""
+    vocabulary = merged_vocabulary([m.vocabulary for m in modules], rulebook)
     entries = [
         RobotEntry(
             r.id,
@@ -76,7 +79,7 @@ def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotS
         )
         for r in scenario.robots
     ]
-    return robot_specs(entries, modules, global_keys=(TEAM_POSE_KEY,))
+    return robot_specs(entries, modules, global_keys=(TEAM_POSE_KEY,), rulebook=rulebook)
 
 
 def run_scenario(
@@ -102,9 +105,10 @@ def run_scenario(
     seed = scenario.seed if seed is None else int(seed)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build_world(scenario, world_seed, record=record, modules=modules)
+    rulebook = rulebook if rulebook is not None else RuleBook()
     sim = Simulation(
         world,
-        build_specs(scenario, modules),
+        build_specs(scenario, modules, rulebook),
         radio_config(scenario),
         engine_seed,
         1.0 / scenario.decision_rate,
