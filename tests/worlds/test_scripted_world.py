@@ -209,3 +209,34 @@ def test_prepare_raises_for_the_field_refusal(tmp_path):
                 '[[robots]]\nid = "a"\nplayer_role = "porter"\npose = [0, 0, 0]\n',
             )
         )
+
+
+def test_relbeh_experiment_runs_a_scripted_scenario_as_a_trial_kind(tmp_path):
+    out = tmp_path / "out"
+    r = relbeh(
+        "experiment",
+        "experiments/firsthome_scripted.toml",
+        "-n",
+        "4",
+        "--serial",
+        "--no-progress",
+        "--no-report",
+        "-o",
+        str(out),
+        "--output-format",
+        "json",
+    )
+    assert r.returncode == 0, r.stderr
+    import csv
+
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert len(rows) == 8 and all(row["status"] == "ok" for row in rows)
+    lossless = [row for row in rows if float(row["param.set.radio.loss"]) == 0.0]
+    assert len(lossless) == 4 and all(row["success"] == "true" for row in lossless)
+
+
+def test_the_scripted_trial_kind_refuses_a_field_scenario():
+    from runtime.sweep.kinds.scripted import trial
+
+    with pytest.raises(ValueError, match="field scenario"):
+        trial({"scenario": "scenarios/pass.toml"}, 0)

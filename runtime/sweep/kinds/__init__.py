@@ -259,6 +259,28 @@ BUILTIN_KINDS: tuple[TrialKind, ...] = (
         "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",
     ),
     *_FIELD_KINDS,
+    TrialKind(
+        name="scripted",
+        target="runtime.sweep.kinds.scripted:trial",
+        metrics={
+            "committed": "bool",
+            "done": "bool",
+            "agreement": "bool",
+            "success": "bool",
+            "time_s": "float",
+            "lost_contact": "bool",
+            "messages_per_s": "float",
+        },
+        params={
+            "scenario": "scenarios/firsthome_scripted.toml",
+            "commitment": "",  # "": the first commitment of the behaviour
+            **_COMM_PARAMS,
+        },
+        open_prefixes=_SET,
+        behaviours={"behaviour": "behaviours/firsthome.rb"},
+        doc="A scenario of a world with no field (scripted or a plug-in's), any vocabulary: "
+        "the commitment committed, done and agreed by both, its time, messages/s.",
+    ),
 )
 
 
