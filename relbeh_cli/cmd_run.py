@@ -104,14 +104,16 @@ def run_file(
     """Compile and run a scenario file of any world once; returns a
     :class:`runtime.running.RunResult`."""
     from relbeh_dsl.diagnostics import has_errors
+    from runtime.field.kind import standard_registry
     from runtime.scenario import ScenarioError
 
-    kind, scenario, modules, diags = prepare_any(scenario_path, overrides)
+    registry = standard_registry()
+    kind, scenario, modules, diags = prepare_any(scenario_path, overrides, registry)
     if has_errors(diags):
         raise ScenarioError(
             [("behaviours", d.message) for d in diags if d.severity.value == "error"]
         )
-    return kind.run(scenario, seed, modules=modules, **kwargs)
+    return kind.run(scenario, seed, modules=modules, registry=registry, **kwargs)
 
 
 class _LazyProgress:
@@ -339,8 +341,11 @@ def _run(
 
     if until is not None and until <= 0:
         return usage_error("--until must be positive", fmt)
+    from runtime.field.kind import standard_registry
+
+    registry = standard_registry()
     try:
-        kind, sc, modules, diags = prepare_any(scenario_path, overrides)
+        kind, sc, modules, diags = prepare_any(scenario_path, overrides, registry)
     except ScenarioError as exc:
         if fmt is OutputFormat.json:
             emit_json(
@@ -389,6 +394,7 @@ def _run(
             sc,
             seed,
             modules=modules,
+            registry=registry,
             until=until,
             trace=writer,
             record=(plot is not None or replay is not None) and kind.name == "field",

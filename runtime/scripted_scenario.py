@@ -290,8 +290,11 @@ def _sensed_names(scenario: ScriptedScenario) -> set[str]:
 
 
 def unused_problems(scenario: ScriptedScenario, need: Needs) -> list[tuple[str, str]]:
-    """Plans and sensed keys the behaviour never uses (typos, with did-you-mean)."""
+    """Plans and sensed keys the behaviour never uses (typos, with did-you-mean). A
+    scenario running registered primitives (code, which may read any sensed key) is
+    not checked for unused keys."""
     out = []
+    code = any(p.primitive is not None for p in _all_plans(scenario))
     used_keys = set(need.keys) | set(need.natives) | set(need.heuristics)
     for where, plans in [("plans", scenario.plans)] + [
         (f"robots[{i}].plans", r.plans) for i, r in enumerate(scenario.robots)
@@ -300,7 +303,7 @@ def unused_problems(scenario: ScriptedScenario, need: Needs) -> list[tuple[str, 
             if name not in need.primitives:
                 out.append((f"{where}.{name}", _unknown("primitive", name, need.primitives)))
     for i, r in enumerate(scenario.robots):
-        for k in r.sensed:
+        for k in () if code else r.sensed:
             if k not in used_keys:
                 out.append((f"robots[{i}].sensed.{k}", _unknown("key", k, used_keys)))
     return out
