@@ -39,6 +39,8 @@ COMMANDS = (
     "run",
     "experiment",
     "report",
+    "robot",
+    "team",
 )
 
 

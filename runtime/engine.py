@@ -233,6 +233,15 @@ class Simulation:
     def ctx(self, robot_id: str) -> Ctx:
         return self._by_id[robot_id].ctx
 
+    def align(self, tick: int) -> None:
+        """Make ``tick`` the next tick to run (``now = tick * decision_period``): a robot
+        process on its team's wall clock (:mod:`runtime.deploy`) skips the ticks it was
+        too late for. Never backwards."""
+        if tick < self._k:
+            raise ValueError(f"cannot go back from tick {self._k} to {tick}")
+        self._k = tick
+        self._now = round(tick * self.dt, 9)
+
     # ------------------------------------------------------------------ stepping
 
     def step(self) -> TickRecord:

@@ -1,0 +1,254 @@
+"""``relbeh team SCENARIO --transport zenoh``: one process per robot, plus the world.
+
+Starts ``relbeh robot`` once per robot of the scenario (each its own process, its own
+Zenoh peer connecting to this one), waits until every robot is set up, gives them all
+one epoch (tick 0 of the team's clock), and serves the world (scripted or a plug-in's)
+from this process on the same tick grid. When every robot has stopped (or the duration
+and a grace period have passed) it stops the stragglers (SIGTERM, then SIGKILL), so no
+process outlives the team, and merges the robots' traces into one (``--trace``).
+
+The team key comes from ``--key-file`` or ``RELBEH_TEAM_KEY``; without either a fresh
+random key is written to a private temporary file for this run. Exit 0 when the team
+ran; 2 for a scenario, key or transport problem.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import secrets
+import selectors
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from relbeh_cli.common import EXIT_OK, OutputFormat, emit_json, usage_error
+
+READY_TIMEOUT = 60.0  # s for every robot process to start, compile and connect
+SETTLE = 0.5  # s between "all ready" and tick 0 (Zenoh peers find each other)
+
+
+def team(
+    scenario: Annotated[Path, typer.Argument(help="Scenario file (TOML).", show_default=False)],
+    transport: Annotated[str, typer.Option("--transport", help="zenoh.")] = "zenoh",
+    trace: Annotated[Path | None, typer.Option("--trace", help="The merged trace.")] = None,
+    key_file: Annotated[
+        Path | None, typer.Option("--key-file", help="Team key file (else RELBEH_TEAM_KEY).")
+    ] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="Override a scenario key: KEY=VALUE.")
+    ] = None,
+    seed: Annotated[int | None, typer.Option("--seed", min=0, help="The world's seed.")] = None,
+    output_format: Annotated[
+        OutputFormat, typer.Option("--output-format", help="text or json.")
+    ] = OutputFormat.text,
+) -> None:
+    """Run a scenario's robots as one process each, over Zenoh, and merge their traces."""
+    if transport != "zenoh":
+        raise typer.Exit(
+            usage_error(f"--transport {transport!r}: only 'zenoh' runs processes", output_format)
+        )
+    raise typer.Exit(_team(scenario, trace, key_file, tuple(set_ or ()), seed, output_format))
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Robots:
+    """The robot processes of a team: started, made ready, stopped, reaped."""
+
+    def __init__(self, argv_of: dict[str, list[str]], env: dict[str, str]) -> None:
+        self.procs: dict[str, subprocess.Popen] = {}
+        for rid, argv in argv_of.items():
+            self.procs[rid] = subprocess.Popen(
+                argv,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+                env=env,
+            )
+
+    def wait_ready(self, timeout: float) -> list[str]:
+        """Robots that did not say ``ready`` in time (empty: all did)."""
+        sel = selectors.DefaultSelector()
+        for rid, p in self.procs.items():
+            sel.register(p.stdout, selectors.EVENT_READ, rid)
+        waiting = set(self.procs)
+        end = time.monotonic() + timeout
+        while waiting and time.monotonic() < end:
+            for key, _ in sel.select(timeout=0.2):
+                line = key.fileobj.readline()
+                if line.strip() == "ready" or not line:
+                    waiting.discard(key.data)
+                    sel.unregister(key.fileobj)
+            if any(self.procs[r].poll() is not None for r in waiting):
+                break
+        sel.close()
+        return sorted(r for r in self.procs if r in waiting or self.procs[r].poll() is not None)
+
+    def start(self, epoch: float) -> None:
+        for p in self.procs.values():
+            with contextlib.suppress(BrokenPipeError, OSError):
+                p.stdin.write(f"{epoch!r}\n")
+                p.stdin.flush()
+
+    def alive(self) -> bool:
+        return any(p.poll() is None for p in self.procs.values())
+
+    def stop(self, grace: float = 2.0) -> None:
+        """SIGTERM the living, SIGKILL whoever is left after ``grace``, reap all."""
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.terminate()
+        end = time.monotonic() + grace
+        for p in self.procs.values():
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                p.wait(timeout=max(0.0, end - time.monotonic()))
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+    def reports(self) -> dict[str, Any]:
+        out = {}
+        for rid, p in self.procs.items():
+            text = p.stdout.read() if p.stdout else ""
+            err = p.stderr.read() if p.stderr else ""
+            rep: Any = None
+            for line in reversed(text.splitlines()):
+                with contextlib.suppress(ValueError):
+                    rep = json.loads(line)
+                    break
+            out[rid] = {"exit": p.returncode, "report": rep, "stderr": err[-2000:]}
+        return out
+
+
+def _team(
+    path: Path,
+    trace: Path | None,
+    key_file: Path | None,
+    overrides: tuple[str, ...],
+    seed: int | None,
+    fmt: OutputFormat,
+) -> int:
+    from relbeh_cli.deploy import TeamError, load_team
+    from runtime.deploy.merge import merge_traces
+    from runtime.deploy.node import WORLD, WorldServer
+    from runtime.deploy.transport import ZenohTransport
+    from runtime.deploy.wire import Codec, Verifier, read_key
+    from runtime.running import commitment_summary
+    from runtime.scenario import ScenarioError
+
+    try:
+        tm = load_team(path, overrides)
+    except ScenarioError as exc:
+        return usage_error("; ".join(exc.lines()), fmt)
+    except (TeamError, OSError) as exc:
+        return usage_error(str(exc), fmt)
+    work = Path(tempfile.mkdtemp(prefix="relbeh-team-"))
+    env = dict(os.environ)
+    try:
+        if key_file is None and not env.get("RELBEH_TEAM_KEY"):
+            key_file = work / "team.key"
+            fd = os.open(key_file, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            with os.fdopen(fd, "w") as fh:
+                fh.write(secrets.token_hex(32))
+        key = read_key(str(key_file) if key_file else None, env)
+    except (ValueError, OSError) as exc:
+        return usage_error(str(exc), fmt)
+    sc = tm.scenario
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    try:
+        net = ZenohTransport(tm.name, WORLD, [endpoint], [], clock=time.time)
+    except Exception as exc:
+        return usage_error(f"cannot open the Zenoh session on {endpoint}: {exc}", fmt)
+    ids = [r.id for r in sc.robots]
+    traces = {r: work / f"{r}.jsonl" for r in ids}
+    base = [sys.executable, "-m", "relbeh_cli", "robot", str(path)]
+    extra = [a for o in overrides for a in ("--set", o)]
+    key_args = ["--key-file", str(key_file)] if key_file else []
+    argv = {
+        r: [*base, "--id", r, "--connect", endpoint, *key_args, "--trace", str(traces[r]), *extra]
+        for r in ids
+    }
+    robots = Robots(argv, env)
+    t_start = time.time()
+    try:
+        late = robots.wait_ready(READY_TIMEOUT)
+        if late:
+            robots.stop()
+            errs = {r: v["stderr"].strip().splitlines()[-1:] for r, v in robots.reports().items()}
+            return usage_error(f"robot processes not ready: {', '.join(late)} {errs}", fmt)
+        epoch = time.time() + SETTLE
+        world = tm.world_server_parts(sc.seed if seed is None else seed)
+        server = WorldServer(
+            world,
+            net,
+            Codec(tm.name, key, int(time.time() * 1000)),
+            Verifier(tm.name, key, frozenset(ids)),
+            tm.period,
+            epoch,
+            heuristics=tm.heuristics,
+            natives=tm.natives,
+        )
+        robots.start(epoch)
+        server.run(sc.duration + 1.0, running=robots.alive)
+    finally:
+        robots.stop()
+        net.close()
+    reports = robots.reports()
+    out = trace or work / "team.jsonl"
+    meta = {
+        "scenario": sc.name,
+        "world": tm.kind.name,
+        "transport": "zenoh",
+        "robots": ids,
+        "period": tm.period,
+    }
+    records = merge_traces([traces[r] for r in ids], ids, tm.period, out, meta)
+    ends = [e._asdict() for rec in records for row in rec.robots for e in row.ended]
+    result = {
+        "ok": True,
+        "scenario": sc.name,
+        "transport": "zenoh",
+        "wall_s": round(time.time() - t_start, 3),
+        "ticks": len(records),
+        "commitments": commitment_summary(ends),
+        "robots": {r: {"exit": v["exit"], **(v["report"] or {})} for r, v in reports.items()},
+        "trace": str(out) if trace else None,
+    }
+    if fmt is OutputFormat.json:
+        emit_json(result)
+    else:
+        lines = [f"team {sc.name}: {len(ids)} robot processes over zenoh, {len(records)} ticks"]
+        for c in result["commitments"]:
+            lines.append(f"commitment {c['commitment']} [{c['instance']}]: {c['outcome']}")
+            for rid, r in c["robots"].items():
+                lines.append(f"  {rid:<12} {r['role']:<10} {r['outcome']:<7} {r['reason']}")
+        for rid, r in result["robots"].items():
+            lat = r.get("lateness_ms", {})
+            lines.append(
+                f"  {rid:<12} exit {r['exit']}  ticks {r.get('ticks', '?')}"
+                f"  lateness p99 {lat.get('p99', float('nan')):.1f} ms"
+                f"  dropped {sum((r.get('dropped') or {}).values())}"
+            )
+        if trace:
+            lines.append(f"wrote trace: {trace}")
+        sys.stdout.write("\n".join(lines) + "\n")
+    return EXIT_OK
+
+
+def register(app: typer.Typer) -> None:
+    app.command("team")(team)

@@ -1,0 +1,83 @@
+"""What ``relbeh robot`` and ``relbeh team`` share: a scenario's team, ready to deploy.
+
+:func:`load_team` loads and checks a scenario (any world but the field, which cannot
+yet run as its own process), and gives each robot's engine spec, the radio faults the
+transport injects, the decision period, and the names the world process evaluates for
+the robots (heuristics, native predicates without arguments).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+
+class TeamError(ValueError):
+    """A scenario that cannot be deployed (exit 2)."""
+
+
+@dataclass
+class Team:
+    kind: Any
+    scenario: Any
+    modules: list[Any]
+    registry: Any
+    specs: dict[str, Any]
+    radio: Any
+    period: float
+    heuristics: tuple[str, ...]
+    natives: tuple[str, ...]
+    name: str
+
+    def world_server_parts(self, seed: int) -> Any:
+        """The world of the scenario, built as ``relbeh run`` would (seeded)."""
+        return self.kind.build(self.scenario, seed, self.modules, self.registry).world
+
+
+def load_team(path: str | Path, overrides: tuple[str, ...] = ()) -> Team:
+    from relbeh_cli.cmd_run import prepare_any
+    from relbeh_dsl.diagnostics import has_errors
+    from runtime.field.kind import standard_registry
+    from runtime.needs import needs
+    from runtime.scenario import RobotEntry, radio_config, robot_specs
+
+    registry = standard_registry()
+    kind, sc, modules, diags = prepare_any(path, overrides, registry)
+    if has_errors(diags):
+        raise TeamError("; ".join(d.message for d in diags if d.severity.value == "error"))
+    if kind.name == "field" or kind.build is None:
+        raise TeamError(
+            f"the {kind.name} world cannot run as its own process yet "
+            "(scripted and plug-in worlds can; see docs/deploy.md)"
+        )
+    teams = {r.team for r in sc.robots}
+    if len(teams) != 1:
+        raise TeamError(f"one team per deployment; this scenario has {sorted(teams)}")
+    specs = robot_specs(
+        [RobotEntry(r.id, r.team, r.player_role, r.commitments) for r in sc.robots], modules
+    )
+    need = needs(modules, {r.player_role for r in sc.robots})
+    natives_with_args = sorted(
+        p.name
+        for m in modules
+        for p in m.vocabulary.predicates
+        if p.name in need.natives and p.params
+    )
+    if natives_with_args:
+        raise TeamError(
+            "native predicates with arguments cannot be evaluated across processes yet: "
+            + ", ".join(natives_with_args)
+        )
+    return Team(
+        kind=kind,
+        scenario=sc,
+        modules=modules,
+        registry=registry,
+        specs={s.id: s for s in specs},
+        radio=radio_config(sc),
+        period=1.0 / sc.decision_rate,
+        heuristics=tuple(sorted(need.heuristics)),
+        natives=tuple(sorted(need.natives)),
+        name=teams.pop(),
+    )
