@@ -147,7 +147,10 @@ def _robot(
             fh.flush()  # line by line: a killed robot leaves what it did
 
     def stop(rec) -> bool:
-        if rec.robots[0].ended and not ended_at and "commitment_end" in team.scenario.stop.on:
+        # its own commitment over (done or failed; a superseded request is not an end of
+        # the robot's part), then `stop.after` more
+        over = any(e.outcome != "none" for e in rec.robots[0].ended)
+        if over and not ended_at and "commitment_end" in team.scenario.stop.on:
             ended_at.append(rec.t)
         return bool(ended_at) and rec.t >= ended_at[0] + after - 1e-9
 
@@ -176,6 +179,7 @@ def _robot(
         "accepted": verifier.accepted,
         "dropped": dict(verifier.dropped),
         "injected_lost": transport.faults.lost if transport.faults else 0,
+        "max_loss_run": dict(transport.faults.max_run) if transport.faults else {},
         "cpu_s": time.process_time() - cpu0,
         "sent": node.radio.counts[robot_id].sent,
     }

@@ -19,6 +19,7 @@ import json
 import os
 import secrets
 import selectors
+import shutil
 import socket
 import subprocess
 import sys
@@ -203,8 +204,24 @@ def _team(
             heuristics=tm.heuristics,
             natives=tm.natives,
         )
+        sys.stderr.write(
+            "".join(f"relbeh team: robot {r} pid {p.pid}\n" for r, p in robots.procs.items())
+        )
+        sys.stderr.flush()
         robots.start(epoch)
-        server.run(sc.duration + 1.0, running=robots.alive)
+        kills = dict(tm.kills)
+        killed: dict[str, float] = {}
+
+        def running() -> bool:
+            now = time.time() - epoch
+            for r, at in list(kills.items()):
+                if now >= at:
+                    robots.procs[r].kill()  # kill -9: the robot gets no say
+                    killed[r] = round(now, 4)
+                    del kills[r]
+            return robots.alive()
+
+        server.run(sc.duration + 1.0, running=running)
     finally:
         robots.stop()
         net.close()
@@ -218,6 +235,7 @@ def _team(
         "period": tm.period,
     }
     records = merge_traces([traces[r] for r in ids], ids, tm.period, out, meta)
+    shutil.rmtree(work, ignore_errors=True)
     ends = [e._asdict() for rec in records for row in rec.robots for e in row.ended]
     result = {
         "ok": True,
@@ -226,7 +244,12 @@ def _team(
         "wall_s": round(time.time() - t_start, 3),
         "ticks": len(records),
         "commitments": commitment_summary(ends),
-        "robots": {r: {"exit": v["exit"], **(v["report"] or {})} for r, v in reports.items()},
+        "robots": {
+            r: {"pid": robots.procs[r].pid, "exit": v["exit"], **(v["report"] or {})}
+            for r, v in reports.items()
+        },
+        "killed": killed,
+        "epoch": epoch,
         "trace": str(out) if trace else None,
     }
     if fmt is OutputFormat.json:

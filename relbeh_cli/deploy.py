@@ -29,6 +29,9 @@ class Team:
     heuristics: tuple[str, ...]
     natives: tuple[str, ...]
     name: str
+    #: robot -> team time at which ``relbeh team`` kills its process (kill -9): the
+    #: scenario's ``[[radio.crash]]`` entries of kind ``crashed`` with no ``until``
+    kills: dict[str, float]
 
     def world_server_parts(self, seed: int) -> Any:
         """The world of the scenario, built as ``relbeh run`` would (seeded)."""
@@ -69,6 +72,16 @@ def load_team(path: str | Path, overrides: tuple[str, ...] = ()) -> Team:
             "native predicates with arguments cannot be evaluated across processes yet: "
             + ", ".join(natives_with_args)
         )
+    kills: dict[str, float] = {}
+    for c in sc.radio.crash:
+        if c.kind != "crashed" or c.until is not None:
+            raise TeamError(
+                f"radio.crash for {c.robot}: only a crash for good (kind crashed, no until) "
+                "can be done to a process (it is killed with SIGKILL)"
+            )
+        kills[c.robot] = min(c.at, kills.get(c.robot, c.at))
+    if sc.radio.burst is not None or sc.radio.partition:
+        raise TeamError("burst loss and partitions are not injected across processes yet")
     return Team(
         kind=kind,
         scenario=sc,
@@ -80,4 +93,5 @@ def load_team(path: str | Path, overrides: tuple[str, ...] = ()) -> Team:
         heuristics=tuple(sorted(need.heuristics)),
         natives=tuple(sorted(need.natives)),
         name=teams.pop(),
+        kills=kills,
     )

@@ -71,7 +71,7 @@ def merge_traces(
         TickRecord(round(k * period, 9), tuple(rows[r][k] for r in robots if k in rows.get(r, {})))
         for k in ticks
     ]
-    with TraceWriter.open(out, {**meta, "merged_from": [str(p) for p in paths]}) as w:
+    with TraceWriter.open(out, {**meta, "merged_from": [p.name for p in paths]}) as w:
         for rec in records:
             w.write(rec)
     return records

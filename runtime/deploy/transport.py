@@ -57,12 +57,19 @@ class Faults:
         self._n = 0
         self.lost = 0
         self.duplicated = 0
+        self._run: dict[str, int] = {}
+        #: per sender, the longest run of consecutive copies lost (what `relbeh check -L`
+        #: bounds)
+        self.max_run: dict[str, int] = {}
 
     def admit(self, sender: str, frame: bytes, now: float) -> None:
         cfg, u = self.config, self.rng.random
         if cfg.loss and u() < cfg.loss:
             self.lost += 1
+            run = self._run[sender] = self._run.get(sender, 0) + 1
+            self.max_run[sender] = max(self.max_run.get(sender, 0), run)
             return
+        self._run[sender] = 0
         copies = 2 if cfg.duplicate and u() < cfg.duplicate else 1
         self.duplicated += copies - 1
         lo, hi = cfg.latency
