@@ -281,9 +281,8 @@ class RobotNode:
         if self.sim.summary.ticks and k > self.sim._k:
             self.times.skipped += k - self.sim._k
         self.sim.align(k)
+        self.times.add(self.clock() - (self.epoch + k * self.period))  # how late it starts
         self.pump()
-        late = self.clock() - (self.epoch + k * self.period)
-        self.times.add(late)
         return self.sim.step()
 
     def wait_next(self) -> None:
