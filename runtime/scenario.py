@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook
+from runtime.finite import number_problems
 from runtime.individual import RoleRule
 from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
 from runtime.units import Duration, Probability
@@ -40,7 +41,8 @@ class ScenarioError(ValueError):
 
 
 class Model(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # inf and nan are refused everywhere (the physics engine's C code aborts on them)
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class KeyedProblems(ValueError):
@@ -268,11 +270,24 @@ def load_modules(
     for i, p in enumerate(scenario.behaviour_paths()):
         if p.suffix == ".json":
             try:
-                modules.append(ir.Module.model_validate_json(p.read_text(encoding="utf-8")))
-            except (OSError, ValidationError) as exc:
+                module = ir.Module.model_validate_json(p.read_bytes())
+            except OSError as exc:
                 raise ScenarioError(
-                    [(f"behaviours[{i}]", f"not an IR module: {p}: {exc}")]
+                    [(f"behaviours[{i}]", f"cannot read {p}: {exc.strerror or exc}")]
                 ) from None
+            except ValidationError as exc:
+                first = exc.errors()[0]
+                where = ".".join(str(x) for x in first["loc"])
+                raise ScenarioError(
+                    [(f"behaviours[{i}]", f"not an IR module: {p}: {where}: {first['msg']}")]
+                ) from None
+            problem = ir.name_problem(module)
+            if problem is not None:
+                raise ScenarioError([(f"behaviours[{i}]", f"not an IR module: {p}: {problem}")])
+            bad = number_problems(module)
+            if bad:
+                raise ScenarioError([(f"behaviours[{i}]", f"{p}: {m}") for m in bad[:5]])
+            modules.append(module)
             continue
         if compile_rb is None:
             raise ScenarioError(
@@ -300,14 +315,23 @@ class BehaviourFiles(Model):
         return [(base / b) if not Path(b).is_absolute() else Path(b) for b in self.behaviours]
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """A scenario file's raw TOML table; raises :class:`ScenarioError` naming the file."""
+def read_toml(path: str | Path, content: bytes | None = None) -> dict[str, Any]:
+    """A scenario file's raw TOML table (``content``: its bytes, if already read);
+    raises :class:`ScenarioError` naming the file. CRLF and CR-only line ends are read
+    as line breaks."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes() if content is None else content
     except OSError as exc:
         raise ScenarioError(
             [("", f"cannot read scenario: {exc.strerror or exc}")], str(path)
+        ) from None
+    try:
+        text = raw.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            [("", f"not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})")],
+            str(path),
         ) from None
     try:
         return tomllib.loads(text)

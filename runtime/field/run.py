@@ -17,7 +17,7 @@ import numpy as np
 from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook, Simulation
 from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
-from runtime.field.scenario import Scenario, primitive_call, with_overrides
+from runtime.field.scenario import Scenario, check_until, primitive_call, with_overrides
 from runtime.running import RunResult, Stopper, run_world
 from runtime.scenario import (
     RobotEntry,
@@ -102,6 +102,8 @@ def run_scenario(
     (paths, observed ball, intercept points) and replay frames in the result.
     """
     scenario = with_overrides(scenario, overrides)
+    if until is not None:
+        until = check_until(until)
     seed = scenario.seed if seed is None else int(seed)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build_world(scenario, world_seed, record=record, modules=modules)

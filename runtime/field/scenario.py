@@ -14,14 +14,16 @@ Running is :func:`run_scenario` (see :mod:`runtime.field.run`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, TypeAdapter, ValidationError, field_validator, model_validator
 
 from relbeh_dsl import ir
 from runtime.field.config import (
+    BOUNDS,
     Angle,
     ControlConfig,
     Duration,
@@ -51,6 +53,8 @@ from runtime.scenario import (  # noqa: F401  (re-exported: the field's callers 
 )
 
 Point = tuple[Length, Length]
+#: robots in one scenario at most (an MSL team is 4-6; the integrated pass uses 4)
+MAX_ROBOTS = 64
 
 
 class PrimitiveSpec(Model):
@@ -60,7 +64,22 @@ class PrimitiveSpec(Model):
     ``pass_target`` or a point symbol such as ``opponent_goal``)."""
 
     name: str
-    args: tuple[Any, ...] = ()
+    args: tuple[Any, ...] = Field(default=(), max_length=16)
+
+    @field_validator("args")
+    @classmethod
+    def _finite(cls, v: tuple[Any, ...]) -> tuple[Any, ...]:
+        for a in v:
+            numbers = a if isinstance(a, list | tuple) else [a]
+            for x in numbers:
+                if isinstance(x, bool) or not isinstance(x, int | float):
+                    continue
+                if not math.isfinite(x) or abs(x) > BOUNDS["length"]:
+                    raise ValueError(
+                        f"a number argument must be finite and at most {BOUNDS['length']:g} "
+                        f"in size, got {x!r}"
+                    )
+        return v
 
 
 class RobotConfig(Model):
@@ -104,7 +123,7 @@ class Scenario(BehaviourFiles):
     description: str = ""
     behaviours: tuple[str, ...] = ()
     duration: Annotated[Duration, Field(gt=0)] = 20.0
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
     decision_rate: Annotated[Rate, Field(gt=0, le=1000)] = 10.0
     field: FieldGeometry = FieldGeometry()
     physics: PhysicsConfig = PhysicsConfig()
@@ -113,7 +132,7 @@ class Scenario(BehaviourFiles):
     control: ControlConfig = ControlConfig()
     radio: RadioSection = RadioSection()
     ball: BallConfig = BallConfig()
-    robots: Annotated[tuple[RobotConfig, ...], Field(min_length=1)]
+    robots: Annotated[tuple[RobotConfig, ...], Field(min_length=1, max_length=MAX_ROBOTS)]
     stop: StopRule = StopRule()
     #: which way each team attacks: 1 towards +x (default), -1 towards -x
     attack: dict[str, Literal[1, -1]] = Field(default_factory=dict)
@@ -153,12 +172,22 @@ class Scenario(BehaviourFiles):
 
 
 def load_scenario(
-    path: str | Path, overrides: Sequence[str] = (), check_files: bool = True
+    path: str | Path,
+    overrides: Sequence[str] = (),
+    check_files: bool = True,
+    content: bytes | None = None,
 ) -> Scenario:
-    """Read, override and validate a field scenario file; raises :class:`ScenarioError`."""
+    """Read, override and validate a field scenario file; raises :class:`ScenarioError`.
+
+    ``content``: the file's bytes, when the caller has read them already (the CLI reads
+    every input through one size-capped reader)."""
     path = Path(path)
     return scenario_from_data(
-        read_toml(path), overrides, base_dir=path.parent, file=str(path), check_files=check_files
+        read_toml(path, content),
+        overrides,
+        base_dir=path.parent,
+        file=str(path),
+        check_files=check_files,
     )
 
 
@@ -174,6 +203,19 @@ def scenario_from_data(
     return validate(
         Scenario, data, overrides, base_dir=base_dir, file=file, check_files=check_files
     )
+
+
+_RUN_TIME = TypeAdapter(Annotated[Duration, Field(gt=0)])
+
+
+def check_until(value: float, key: str = "--until") -> float:
+    """A run length given outside the file (``--until``): a positive, finite time within
+    the bound of every scenario duration; raises :class:`ScenarioError` naming ``key``."""
+    try:
+        return float(_RUN_TIME.validate_python(value))
+    except ValidationError as exc:
+        msg = exc.errors()[0]["msg"].removeprefix("Value error, ")
+        raise ScenarioError([(key, msg)]) from None
 
 
 _HEURISTIC_NAMES = ("pass_target", "pass_partner", "receive_position")

@@ -17,7 +17,8 @@ from typing import Any
 
 from runtime.scenario import read_toml
 from runtime.sweep.context import TrialContext
-from runtime.sweep.kinds.field import _root, _settle_time, _with_comm, overrides
+from runtime.sweep.kinds import data_root
+from runtime.sweep.kinds.field import _settle_time, _with_comm, overrides
 
 METRICS = {
     "committed": "bool",
@@ -40,7 +41,7 @@ def _scenario(path: str, ctx: TrialContext) -> tuple[Any, Any]:
     def make() -> tuple[Any, Any]:
         p = Path(path)
         if not p.is_absolute() and not p.exists():
-            p = _root() / path
+            p = data_root() / path
         data = read_toml(p)
         kind = _registry(ctx).world(str(data.get("world", "field")))
         if kind.name == "field":
@@ -48,6 +49,26 @@ def _scenario(path: str, ctx: TrialContext) -> tuple[Any, Any]:
         return kind, kind.load(data, base_dir=p.parent, file=str(p), check_files=False)
 
     return ctx.memo(("scripted.scenario", path), make)
+
+
+def check_point(params: dict[str, Any]) -> list[str]:
+    """``key: message`` problems of one parameter point, before any trial runs: the
+    scenario loads (a world with no field) and takes the point's ``set.`` overrides."""
+    from runtime.scenario import ScenarioError, with_overrides
+
+    path = str(params.get("scenario", ""))
+    try:
+        _kind, sc = _scenario(path, TrialContext())
+        with_overrides(sc, overrides(params))
+    except ScenarioError as exc:
+        keys = {k[4:]: k for k in params if k.startswith("set.")}
+        return [
+            f"{keys[k]}: {m}" if k in keys else f"scenario {path}: {k + ': ' if k else ''}{m}"
+            for k, m in exc.problems
+        ]
+    except (KeyError, ValueError) as exc:
+        return [f"scenario {path}: {exc.args[0] if exc.args else exc}"]
+    return []
 
 
 def trial(params: dict[str, Any], seed: int, context: TrialContext | None = None) -> dict[str, Any]:
