@@ -60,6 +60,22 @@ def relbeh(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     )
 
 
+class _Done:
+    def __init__(self, returncode: int, stdout: str, stderr: str) -> None:
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+
+
+def cli(capsys, *args: str) -> _Done:
+    """``relbeh ARGS`` in this process (no interpreter start-up): exit code and output."""
+    from relbeh_cli import main
+
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        main(list(args))
+    out = capsys.readouterr()
+    return _Done(exc.value.code, out.out, out.err)
+
+
 def write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
     p = tmp_path / name
     p.write_text(text, encoding="utf-8")
@@ -122,7 +138,7 @@ def test_same_seed_same_trace_bytes_and_a_different_seed_differs(tmp_path):
     assert any(r["robots"][0]["primitive"] == "lift" for r in records)
 
 
-def test_run_writes_the_timeline_png_and_the_replay_page(tmp_path):
+def test_run_writes_the_timeline_png_and_the_replay_page(tmp_path, capsys):
     p = write(tmp_path, LIFT.replace('id = "b"', 'id = "b<i>"'))
     png, page = tmp_path / "t.png", tmp_path / "r.html"
     r = relbeh("run", str(p), "--plot", str(png), "--replay", str(page), "--output-format", "json")
@@ -169,14 +185,14 @@ def test_every_shipped_scenario_without_a_field_stops_by_its_rule_deterministica
         (lambda t: t.replace("t = 0.5", "t = -1"), "robots[0].at[0].t"),
     ],
 )
-def test_bad_scripted_scenarios_are_refused_with_exit_2(tmp_path, edit, expect):
-    r = relbeh("run", str(write(tmp_path, edit(LIFT))))
+def test_bad_scripted_scenarios_are_refused_with_exit_2(tmp_path, capsys, edit, expect):
+    r = cli(capsys, "run", str(write(tmp_path, edit(LIFT))))
     assert r.returncode == 2, r.stdout + r.stderr
     assert expect in r.stderr
     assert "Traceback" not in r.stderr
 
 
-def test_the_field_refuses_a_behaviour_it_cannot_run_listing_what_it_lacks(tmp_path):
+def test_the_field_refuses_a_behaviour_it_cannot_run_listing_what_it_lacks(tmp_path, capsys):
     field = f"""
 name = "lift_on_field"
 behaviours = ["{HERE / "lift.rb"}"]
@@ -189,7 +205,7 @@ id = "b"
 player_role = "porter"
 pose = [1, 0, 0]
 """
-    r = relbeh("run", str(write(tmp_path, field)), "--output-format", "json")
+    r = cli(capsys, "run", str(write(tmp_path, field)), "--output-format", "json")
     assert r.returncode == 2
     problems = [p["message"] for p in json.loads(r.stdout)["error"]["problems"]]
     text = " ".join(problems)
@@ -211,11 +227,12 @@ def test_prepare_raises_for_the_field_refusal(tmp_path):
         )
 
 
-def test_relbeh_experiment_runs_a_scripted_scenario_as_a_trial_kind(tmp_path):
+def test_relbeh_experiment_runs_a_scripted_scenario_as_a_trial_kind(tmp_path, capsys):
     out = tmp_path / "out"
-    r = relbeh(
+    r = cli(
+        capsys,
         "experiment",
-        "experiments/firsthome_scripted.toml",
+        str(ROOT / "experiments" / "firsthome_scripted.toml"),
         "-n",
         "4",
         "--serial",
