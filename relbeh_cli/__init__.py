@@ -40,6 +40,8 @@ COMMANDS = (
     "run",
     "experiment",
     "report",
+    "robot",
+    "team",
 )
 
 

@@ -57,30 +57,72 @@ def prepare(
 ) -> tuple[Any, list[Any], list[Any]]:
     """Load a scenario and compile its behaviour files: ``(scenario, modules, diagnostics)``.
 
-    Raises :class:`runtime.field.scenario.ScenarioError` for a bad scenario. This is the entry
-    point for callers that run a scenario many times: prepare once, then call
-    :func:`runtime.field.scenario.run_scenario` with ``modules=`` per seed."""
-    scenario, modules, diags, _ = _prepare(scenario_path, overrides, imports_anywhere)
+    Raises :class:`runtime.scenario.ScenarioError` for a bad scenario, or one whose
+    world lacks what the behaviour needs. This is the entry point for callers that run
+    a scenario many times: prepare once, then call the world's ``run`` with
+    ``modules=`` per seed (:func:`prepare_any` also returns the world kind)."""
+    _kind, scenario, modules, diags = prepare_any(
+        scenario_path, overrides, imports_anywhere=imports_anywhere
+    )
     return scenario, modules, diags
 
 
+def prepare_any(
+    scenario_path: str | Path,
+    overrides: tuple[str, ...] = (),
+    registry: Any = None,
+    imports_anywhere: bool = False,
+) -> tuple[Any, Any, list[Any], list[Any]]:
+    """``(world kind, scenario, modules, diagnostics)`` of a scenario of any world: the
+    top-level ``world`` key names it (absent: the field), looked up in ``registry``
+    (default: :func:`runtime.field.kind.standard_registry`)."""
+    kind, scenario, modules, diags, _ = _prepare(
+        scenario_path, overrides, imports_anywhere, registry
+    )
+    return kind, scenario, modules, diags
+
+
 def _prepare(
-    scenario_path: str | Path, overrides: tuple[str, ...], imports_anywhere: bool
-) -> tuple[Any, list[Any], list[Any], list[str]]:
-    """:func:`prepare`, and every file it read."""
+    scenario_path: str | Path,
+    overrides: tuple[str, ...],
+    imports_anywhere: bool,
+    registry: Any = None,
+) -> tuple[Any, Any, list[Any], list[Any], list[str]]:
+    """:func:`prepare_any`, and every file it read."""
     from relbeh_dsl.compiler import SourceError, read_source
-    from runtime.field.scenario import ScenarioError, load_modules, load_scenario
+    from relbeh_dsl.diagnostics import has_errors
+    from runtime.plugins import check_world
+    from runtime.scenario import ScenarioError, load_modules, read_toml
 
     try:
         content = read_source(scenario_path)
     except SourceError as exc:
         reason = str(exc).rsplit(": ", 1)[-1]
         raise ScenarioError([("", f"cannot read scenario: {reason}")], str(scenario_path)) from None
-    scenario = load_scenario(scenario_path, overrides, content=content)
+    path = Path(scenario_path)
+    data = read_toml(path, content)
+    name = data.get("world", "field")
+    if not isinstance(name, str):
+        raise ScenarioError([("world", 'must be the name of a world, e.g. "scripted"')], str(path))
+    if registry is None:
+        from runtime.field.kind import standard_registry
+
+        registry = standard_registry()
+    try:
+        kind = registry.world(name)
+    except KeyError as exc:
+        raise ScenarioError([("world", exc.args[0])], str(path)) from None
+    if name == "field":
+        data = {k: v for k, v in data.items() if k != "world"}
+    scenario = kind.load(data, overrides, base_dir=path.parent, file=str(path))
     compiler = _Compiler(imports_anywhere)
     modules, diags = load_modules(scenario, compiler)
+    if not has_errors(diags):
+        problems = check_world(kind, scenario, modules, registry)
+        if problems:
+            raise ScenarioError(problems, str(path))
     inputs = [str(scenario_path), *map(str, scenario.behaviour_paths()), *compiler.sources]
-    return scenario, modules, diags, inputs
+    return kind, scenario, modules, diags, inputs
 
 
 def run_file(
@@ -89,17 +131,19 @@ def run_file(
     overrides: tuple[str, ...] = (),
     **kwargs: Any,
 ) -> Any:
-    """Compile and run a scenario file once; returns a :class:`runtime.field.run.RunResult`."""
+    """Compile and run a scenario file of any world once; returns a
+    :class:`runtime.running.RunResult`."""
     from relbeh_dsl.diagnostics import has_errors
-    from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError
+    from runtime.field.kind import standard_registry
+    from runtime.scenario import ScenarioError
 
-    scenario, modules, diags = prepare(scenario_path, overrides)
+    registry = standard_registry()
+    kind, scenario, modules, diags = prepare_any(scenario_path, overrides, registry)
     if has_errors(diags):
         raise ScenarioError(
             [("behaviours", d.message) for d in diags if d.severity.value == "error"]
         )
-    return run_scenario(scenario, seed, modules=modules, **kwargs)
+    return kind.run(scenario, seed, modules=modules, registry=registry, **kwargs)
 
 
 class _LazyProgress:
@@ -179,6 +223,8 @@ def _summary_text(res: Any) -> str:
         out.append("radio faults:")
     for f in faults:
         out.append("  " + _fault_text(f, list(j["changes"])))
+    if j.get("world", "field") != "field":
+        return "\n".join(out)
     out.append("ball events:" if j["events"] else "ball events: none")
     for e in j["events"]:
         extra = ""
@@ -228,6 +274,13 @@ def run(
     replay: Annotated[
         Path | None, typer.Option("--replay", help="Write a self-contained HTML replay.")
     ] = None,
+    timeline: Annotated[
+        Path | None,
+        typer.Option(
+            "--timeline",
+            help="Write a PNG state timeline (one lane per robot: states and primitives).",
+        ),
+    ] = None,
     until: Annotated[
         float | None,
         typer.Option(
@@ -248,7 +301,8 @@ def run(
         bool, typer.Option("--imports-anywhere", help=IMPORTS_ANYWHERE_HELP)
     ] = False,
 ) -> None:
-    """Run a scenario on the simulated field and print what happened.
+    """Run a scenario (on the simulated field, or a scripted or plug-in world) and
+    print what happened.
 
     With --from-trace, replay a verifier counterexample in the real runtime instead (a
     scripted world and radio make the trace's rules fire and its messages get lost), and
@@ -273,6 +327,7 @@ def run(
                 until,
                 output_format,
                 imports_anywhere,
+                timeline,
             )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -318,18 +373,24 @@ def _run(
     until: float | None,
     fmt: OutputFormat,
     imports_anywhere: bool = False,
+    timeline: Path | None = None,
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
-    from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError, check_until
+    from runtime.field.kind import standard_registry
+    from runtime.field.scenario import check_until
+    from runtime.scenario import ScenarioError
 
-    outputs = {k: v for k, v in (("--trace", trace), ("--plot", plot), ("--replay", replay)) if v}
+    registry = standard_registry()
+    named = (("--trace", trace), ("--plot", plot), ("--replay", replay), ("--timeline", timeline))
+    outputs = {k: v for k, v in named if v}
     if len({os.path.realpath(v) for v in outputs.values()}) < len(outputs):
         return usage_error(f"{', '.join(outputs)} name the same file", fmt)
     try:
         if until is not None:
             check_until(until)
-        sc, modules, diags, inputs = _prepare(scenario_path, overrides, imports_anywhere)
+        kind, sc, modules, diags, inputs = _prepare(
+            scenario_path, overrides, imports_anywhere, registry
+        )
     except ScenarioError as exc:
         if fmt is OutputFormat.json:
             emit_json(
@@ -375,15 +436,17 @@ def _run(
                 "scenario": sc.name,
                 "seed": sc.seed if seed is None else seed,
                 "overrides": list(overrides),
+                "world": kind.name,
             }
             writer = TraceWriter(out.stream, meta)
-        res = run_scenario(
+        res = kind.run(
             sc,
             seed,
             modules=modules,
+            registry=registry,
             until=until,
             trace=writer,
-            record=plot is not None or replay is not None,
+            record=(plot is not None or replay is not None) and kind.name == "field",
             progress=report,
         )
         if out is not None:
@@ -400,16 +463,32 @@ def _run(
         if progress is not None:
             progress.stop()
     written: dict[str, str] = {}
+    on_field = kind.name == "field"
     try:
         if plot is not None:
-            from relbeh_cli.render.plot import plot_png
+            if on_field:
+                from relbeh_cli.render.plot import plot_png
 
-            write_atomic(plot, plot_png(res))
+                write_atomic(plot, plot_png(res))
+            else:  # no field to draw: one lane per robot, states and primitives over time
+                from relbeh_cli.render.timeline import timeline_png
+
+                write_atomic(plot, timeline_png(res))
             written["plot"] = str(plot)
-        if replay is not None:
-            from relbeh_cli.render.html import replay_html
+        if timeline is not None:
+            from relbeh_cli.render.timeline import timeline_png
 
-            write_atomic(replay, replay_html(res))
+            write_atomic(timeline, timeline_png(res))
+            written["timeline"] = str(timeline)
+        if replay is not None:
+            if on_field:
+                from relbeh_cli.render.html import replay_html
+
+                write_atomic(replay, replay_html(res))
+            else:
+                from relbeh_cli.render.timeline import timeline_html
+
+                write_atomic(replay, timeline_html(res))
             written["replay"] = str(replay)
     except OSError as exc:
         return usage_error(f"cannot write an output file: {exc.strerror or exc}", fmt)
@@ -419,8 +498,8 @@ def _run(
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
         sys.stdout.write(printable(_summary_text(res)) + "\n")
-        for kind, path in written.items():
-            sys.stdout.write(printable(f"wrote {kind}: {path}") + "\n")
+        for what, path in written.items():
+            sys.stdout.write(printable(f"wrote {what}: {path}") + "\n")
     return EXIT_OK
 
 
