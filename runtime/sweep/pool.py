@@ -2,8 +2,10 @@
 
 Each worker is a process running :func:`_worker_main`: it owns a
 :class:`runtime.sweep.context.TrialContext` (so compiled rules and parsed IR are shared
-by the batches it runs, with no module-level cache) and answers one batch at a time
-over its own pipe.
+by the batches it runs, with no module-level cache) and answers the batches sent over
+its own pipe in order. Two batches are in flight per worker, so a worker never waits
+while the parent writes a results part; a reader thread in the worker takes each task
+off the pipe as it comes, so neither side can block the other on a full pipe.
 
 * **No orphans.** On Linux a worker asks the kernel for SIGKILL when its parent dies
   (``prctl(PR_SET_PDEATHSIG)``); elsewhere a watch thread exits when the parent is gone.
@@ -20,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import queue
 import signal
 import sys
 import threading
@@ -64,11 +67,21 @@ def _worker_main(conn: Connection, parent: int) -> None:
     from runtime.sweep.context import TrialContext
 
     context = TrialContext()
+    inbox: queue.SimpleQueue[Any] = queue.SimpleQueue()
+
+    def read() -> None:
+        while True:
+            try:
+                task = conn.recv()
+            except (EOFError, OSError):
+                task = None
+            inbox.put(task)
+            if task is None:
+                return
+
+    threading.Thread(target=read, name="relbeh-worker-inbox", daemon=True).start()
     while True:
-        try:
-            task = conn.recv()
-        except (EOFError, OSError):
-            return
+        task = inbox.get()
         if task is None:
             return
         conn.send(run_batch(*task, context=context))
@@ -108,11 +121,12 @@ class _Worker:
         )
         self.proc.start()
         child.close()
-        self.task: tuple[Any, ...] | None = None
-        self.single = False  # the task is one trial split off a batch whose worker died
+        #: tasks sent and not answered, oldest (the running one) first, each with
+        #: whether it is one trial split off a batch whose worker died
+        self.tasks: deque[tuple[tuple[Any, ...], bool]] = deque()
 
     def stop(self, timeout: float = 5.0) -> None:
-        if self.task is not None:  # interrupted mid-batch: its rows are not wanted
+        if self.tasks:  # interrupted mid-batch: its rows are not wanted
             self.proc.kill()
         with contextlib.suppress(OSError, ValueError):
             self.conn.send(None)
@@ -144,17 +158,24 @@ class PoolExecutor:
         while len(self._pool) < self.workers:
             self._pool.append(_Worker(self._ctx))
 
+    #: batches sent to one worker before its first answer
+    DEPTH = 2
+
     def run(self, tasks: Sequence[tuple[Any, ...]]) -> Iterator[list[RowDict]]:
-        queue: deque[tuple[tuple[Any, ...], bool]] = deque((t, False) for t in tasks)
-        if not queue:
+        todo: deque[tuple[tuple[Any, ...], bool]] = deque((t, False) for t in tasks)
+        if not todo:
             return
         self._start()
         while True:
             for w in self._pool:
-                if w.task is None and queue:
-                    w.task, w.single = queue.popleft()
-                    w.conn.send(w.task)
-            busy = [w for w in self._pool if w.task is not None]
+                while todo and len(w.tasks) < (1 if todo[0][1] else self.DEPTH):
+                    entry = todo.popleft()
+                    w.tasks.append(entry)
+                    try:
+                        w.conn.send(entry[0])
+                    except OSError:  # the worker died: its sentinel says so below
+                        break
+            busy = [w for w in self._pool if w.tasks]
             if not busy:
                 return
             ready = wait([w.conn for w in busy] + [w.proc.sentinel for w in busy])
@@ -165,27 +186,35 @@ class PoolExecutor:
                     except (EOFError, OSError):
                         rows = None  # died while sending: handled as a death below
                     if rows is not None:
-                        w.task = None
+                        w.tasks.popleft()
                         yield rows
                         continue
-                if w.task is not None and (w.proc.sentinel in ready or w.conn in ready):
-                    w.proc.join(5.0)
-                    if w.proc.is_alive():  # the pipe broke but the process lives on
-                        w.proc.kill()
-                        w.proc.join(5.0)
-                    task, single = w.task, w.single
-                    code = w.proc.exitcode
-                    self.deaths += 1
-                    w.conn.close()
-                    self._pool[self._pool.index(w)] = _Worker(self._ctx)
-                    kind, root, points, items, mods = task
-                    if single or len(items) == 1:
-                        yield _death_rows(task, code)
-                    else:  # find the trial that kills: each one alone, first in line
-                        for item in reversed(items):
-                            queue.appendleft(
-                                ((kind, root, {item[0]: points[item[0]]}, [item], mods), True)
-                            )
+                if w.tasks and (w.proc.sentinel in ready or w.conn in ready):
+                    yield from self._bury(w, todo)
+
+    def _bury(
+        self, w: _Worker, todo: deque[tuple[tuple[Any, ...], bool]]
+    ) -> Iterator[list[RowDict]]:
+        """A worker died: replace it; the batch it was running is split into single
+        trials (first in line), a single trial becomes its error row, and the batches
+        it had not started go back as they were."""
+        w.proc.join(5.0)
+        if w.proc.is_alive():  # the pipe broke but the process lives on
+            w.proc.kill()
+            w.proc.join(5.0)
+        code = w.proc.exitcode
+        self.deaths += 1
+        w.conn.close()
+        self._pool[self._pool.index(w)] = _Worker(self._ctx)
+        (task, single), *unstarted = w.tasks
+        todo.extendleft(reversed(unstarted))
+        kind, root, points, items, mods = task
+        if single or len(items) == 1:
+            yield _death_rows(task, code)
+        else:  # find the trial that kills: each one alone, first in line
+            todo.extendleft(
+                ((kind, root, {it[0]: points[it[0]]}, [it], mods), True) for it in reversed(items)
+            )
 
     def close(self) -> None:
         for w in self._pool:
