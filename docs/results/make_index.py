@@ -79,17 +79,28 @@ relbeh report out/x                                      # rebuild report.md + P
 An experiment file (TOML, every key checked) names a trial `kind` (see
 `runtime/sweep/kinds/__init__.py`: `ball_velocity`, `pass_protocol`, `aim_and_pass`,
 `intercept`, `field_pass`, `integrated_pass`, `firsthome`, `still_ball_velocity`), fixed
-`[params]` (field kinds take any scenario key as `"set.<key>" = value`), what varies
+`[params]` (field kinds take any scenario key as `"set.<key>" = value`; a `scenario`
+path is relative to the experiment file), what varies
 (`[vary] mode = "grid"` with lists, or `mode = "random"` with `samples` and
 `{uniform = [a, b]}`, `{loguniform = [a, b]}`, `{randint = [a, b]}`, `{choice = [...]}`),
 `trials` per point, the root `seed` (trial seeds: `SeedSequence(seed).spawn` per point
 and per trial, recorded in the results), and the `[report]`: `[[report.rows]]` (metric,
 `proportion` or `mean`, optional `where` filter, the thesis' figure) and
 `[[report.plots]]` (`bar`, `line`, `hist`, `tradeoff`; `fixed` selects points).
+Every number must be finite; a grid holds at most 100,000 points and an experiment at
+most 10,000,000 trials; every point is checked before the first trial (parameter
+types, the kind's bounds, the scenario loading with the point's `set.` overrides), so
+a bad value is one message naming its key, not an error row per trial.
 Results: `DIR/manifest.json`, `DIR/parts/*.parquet` (streamed), `DIR/results.parquet`
 and `results.csv` (sorted by point and replicate; identical whatever the executor and
-after `--resume`); a trial that raises is an error row with its seed. Exit status: 0
-clean, 1 some trials raised, 2 bad file or options.
+after `--resume`); a trial that raises is an error row with its seed, and so is a trial
+whose worker process dies (a crash in C code): the sweep goes on. One run at a time
+writes into `DIR` (a second one exits 2 naming the first one's pid; a killed run leaves
+no stale lock). `--resume` reads the stored parts back and reruns every trial that no
+readable part holds, and refuses (exit 2, naming the files) when an input file changed:
+the scenarios, the behaviour files and their imports. Killing the run (SIGKILL,
+SIGTERM, Ctrl-C) takes its pool workers with it. Exit status: 0 clean, 1 some trials
+raised or the result is partial, 2 bad file or options, folder in use, changed inputs.
 
 ### Executors
 
