@@ -224,7 +224,7 @@ def compile_behaviours(
         else:
             path = repo / default if (repo / default).exists() else Path(default)
         try:
-            result = compile_file(path)
+            result = compile_file(path, pause_gc=True)
         except SourceError as exc:
             problems.append(f"behaviours.{alias}: cannot read {path}: {exc}")
             continue

@@ -37,7 +37,7 @@ from relbeh_cli.common import (
 def _compile_cached(path: str, mtime_ns: int) -> tuple[Any, tuple[Any, ...]]:
     from relbeh_dsl.compiler import compile_file
 
-    result = compile_file(path)
+    result = compile_file(path, pause_gc=True)
     return result.module, tuple(result.diagnostics)
 
 

@@ -21,7 +21,7 @@ def compile_paths(paths: list[str]) -> list[FileOutcome]:
     out = []
     for p in paths:
         try:
-            out.append(FileOutcome(p, compile_file(p)))
+            out.append(FileOutcome(p, compile_file(p, pause_gc=True)))
         except SourceError as exc:
             out.append(FileOutcome(p, None, error("RB000", str(exc).split(": ", 1)[-1], p)))
     return out

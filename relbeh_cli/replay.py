@@ -287,7 +287,7 @@ def run_from_trace(
         if not alt.is_file():
             raise ReplayError(f"cannot find the behaviour file {src} named by the trace")
         src = alt
-    res = compile_file(src)
+    res = compile_file(src, pause_gc=True)
     if res.module is None or not res.ok:
         raise ReplayError(f"{src} does not compile")
     c = res.module.commitment(doc["commitment"])

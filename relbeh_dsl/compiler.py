@@ -83,23 +83,31 @@ def read_source(path: str | Path) -> bytes:
         raise SourceError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
 
-def compile_file(path: str | Path) -> CompileResult:
+def compile_file(path: str | Path, *, pause_gc: bool = False) -> CompileResult:
     """Compile the file at ``path``; raises :class:`SourceError` if it cannot be read."""
     data = read_source(path)
-    return compile_bytes(data, str(path), base_dir=Path(path).resolve().parent)
+    return compile_bytes(data, str(path), base_dir=Path(path).resolve().parent, pause_gc=pause_gc)
 
 
-def compile_bytes(data: bytes, file: str, base_dir: Path | None = None) -> CompileResult:
+def compile_bytes(
+    data: bytes, file: str, base_dir: Path | None = None, *, pause_gc: bool = False
+) -> CompileResult:
     text, diags = decode(data, file)
     if text is None:
         return CompileResult(None, tuple(diags), {})
-    return compile_source(text, file, base_dir=base_dir)
+    return compile_source(text, file, base_dir=base_dir, pause_gc=pause_gc)
 
 
 def compile_source(
-    text: str, file: str = "<string>", base_dir: Path | None = None
+    text: str, file: str = "<string>", base_dir: Path | None = None, *, pause_gc: bool = False
 ) -> CompileResult:
-    """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths."""
+    """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths.
+
+    ``pause_gc``: pause the process's cyclic garbage collector while compiling (see
+    :func:`_no_gc`). The collector is the process's, so only its owner should ask: the
+    command line does; a library caller's process is left as it is."""
+    if not pause_gc:
+        return _compile_source(text, file, base_dir)
     with _no_gc():
         return _compile_source(text, file, base_dir)
 

@@ -87,10 +87,10 @@ def bare() -> Lark:
 def test_compile_cost_grows_linearly(shape, bare):
     make, n = SHAPES[shape]
     small, large = make(n), make(4 * n)
-    assert compile_source(small, "s.rb").module is not None  # warm caches, sanity
+    assert compile_source(small, "s.rb", pause_gc=True).module is not None  # warm caches, sanity
     relative = []
     for text in (small, large):
-        t_compile = _best(lambda text=text: compile_source(text, "s.rb"))
+        t_compile = _best(lambda text=text: compile_source(text, "s.rb", pause_gc=True))
         t_parse = _best(lambda text=text: bare.parse(text))
         relative.append(t_compile / t_parse)
     # linear: the compile/parse ratio stays put; quadratic would multiply it by ~4

@@ -169,3 +169,18 @@ def test_two_registries_do_not_see_each_others_kinds():
     assert "hostile_extra" in mine and "hostile_extra" not in default_kinds()
     with pytest.raises(ValueError, match="already registered"):
         mine.add(TrialKind("hostile_extra", "other:trial", {}, {}))
+
+
+def test_the_compiler_leaves_the_garbage_collector_alone_unless_asked(monkeypatch):
+    import gc
+
+    from relbeh_dsl.compiler import compile_file
+
+    calls = []
+    monkeypatch.setattr(gc, "disable", lambda: calls.append("disable"))
+    monkeypatch.setattr(gc, "enable", lambda: calls.append("enable"))
+    monkeypatch.setattr(gc, "isenabled", lambda: True)
+    assert compile_file(ROOT / "behaviours" / "pass.rb").ok
+    assert calls == [], "a library call switched the process's collector"
+    assert compile_file(ROOT / "behaviours" / "pass.rb", pause_gc=True).ok
+    assert calls == ["disable", "enable"]  # asked for: paused, then restored
