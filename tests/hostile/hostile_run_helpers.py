@@ -107,3 +107,14 @@ def run_here(capsys: Any, *args: str) -> tuple[int, dict[str, Any]]:
     except SystemExit as exc:
         code = int(exc.code or 0)
     return code, json.loads(capsys.readouterr().out)
+
+
+def part_eating_trial(params: dict[str, Any], seed: int, context: object = None) -> dict[str, Any]:
+    """A trial that deletes the first results part of ``params["out"]`` once (as another
+    process or a user cleaning up might), then behaves."""
+    parts = sorted(Path(params["out"], "parts").glob("part-*.parquet"))
+    marker = Path(params["out"], "eaten")
+    if parts and not marker.exists():
+        parts[0].unlink()
+        marker.write_text("1")
+    return {"value": float(seed % 1000)}

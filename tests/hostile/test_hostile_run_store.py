@@ -178,3 +178,23 @@ def test_a_damaged_manifest_exits_2(tmp_path: Path, text: str) -> None:
         "experiment", str(path), "--out", str(out), "--resume", "--no-progress"
     )
     assert code == 2 and payload["ok"] is False, payload
+
+
+def test_a_part_lost_during_the_run_is_never_a_clean_result(tmp_path: Path) -> None:
+    from runtime.sweep import default_kinds, parse_spec, run_experiment
+    from runtime.sweep.kinds import TrialKind
+
+    out = tmp_path / "out"
+    eater = TrialKind(
+        "eater", "hostile_run_helpers:part_eating_trial", {"value": "float"}, {"out": ""}
+    )
+    kinds = default_kinds().with_kind(eater)
+    spec = parse_spec(
+        {"name": "eater", "title": "t", "kind": "eater", "trials": 40, "params": {"out": str(out)}}
+    )
+    with pytest.raises(StoreError, match="unreadable results part"):
+        run_experiment(spec, out, executor="serial", flush_rows=10, kinds=kinds, batch_size=10)
+    assert json.loads((out / "manifest.json").read_text())["status"] == "running"
+    assert not (out / "results.parquet").exists()
+    res = run_experiment(spec, out, executor="serial", flush_rows=10, kinds=kinds, resume=True)
+    assert res.complete and res.recorded == 40 and res.dropped and res.ran == 10
