@@ -47,7 +47,7 @@ class _Compiler:
     def __call__(self, path: Path) -> tuple[Any, list[Any]]:
         from relbeh_dsl.compiler import compile_file
 
-        result = compile_file(path, imports_anywhere=self.imports_anywhere)
+        result = compile_file(path, imports_anywhere=self.imports_anywhere, pause_gc=True)
         self.sources += result.sources
         return result.module, list(result.diagnostics)
 

@@ -29,7 +29,9 @@ def compile_paths(paths: list[str], imports_anywhere: bool = False) -> list[File
     out = []
     for p in paths:
         try:
-            out.append(FileOutcome(p, compile_file(p, imports_anywhere=imports_anywhere)))
+            out.append(
+                FileOutcome(p, compile_file(p, imports_anywhere=imports_anywhere, pause_gc=True))
+            )
         except SourceError as exc:
             out.append(FileOutcome(p, None, error("RB000", str(exc).split(": ", 1)[-1], p)))
     return out

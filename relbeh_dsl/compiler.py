@@ -140,10 +140,13 @@ def project_root(path: str | Path) -> Path:
     return start
 
 
-def compile_file(path: str | Path, *, imports_anywhere: bool = False) -> CompileResult:
+def compile_file(
+    path: str | Path, *, imports_anywhere: bool = False, pause_gc: bool = False
+) -> CompileResult:
     """Compile the file at ``path``; raises :class:`SourceError` if it cannot be read.
 
     Its imports must stay inside its :func:`project_root` unless ``imports_anywhere``.
+    ``pause_gc``: see :func:`compile_source`.
     """
     data = read_source(path)
     try:
@@ -151,16 +154,21 @@ def compile_file(path: str | Path, *, imports_anywhere: bool = False) -> Compile
     except (OSError, RuntimeError) as exc:  # a symlink loop
         raise SourceError(f"{path}: cannot resolve ({exc})") from None
     root = None if imports_anywhere else project_root(path)
-    return compile_bytes(data, str(path), base_dir=base, import_root=root)
+    return compile_bytes(data, str(path), base_dir=base, import_root=root, pause_gc=pause_gc)
 
 
 def compile_bytes(
-    data: bytes, file: str, base_dir: Path | None = None, import_root: Path | None = None
+    data: bytes,
+    file: str,
+    base_dir: Path | None = None,
+    import_root: Path | None = None,
+    *,
+    pause_gc: bool = False,
 ) -> CompileResult:
     text, diags = decode(data, file)
     if text is None:
         return CompileResult(None, tuple(diags), {})
-    return compile_source(text, file, base_dir=base_dir, import_root=import_root)
+    return compile_source(text, file, base_dir=base_dir, import_root=import_root, pause_gc=pause_gc)
 
 
 def compile_source(
@@ -168,9 +176,17 @@ def compile_source(
     file: str = "<string>",
     base_dir: Path | None = None,
     import_root: Path | None = None,
+    *,
+    pause_gc: bool = False,
 ) -> CompileResult:
     """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths; when
-    ``import_root`` is given, an import resolving outside it is an error (RB012)."""
+    ``import_root`` is given, an import resolving outside it is an error (RB012).
+
+    ``pause_gc``: pause the process's cyclic garbage collector while compiling (see
+    :func:`_no_gc`). The collector is the process's, so only its owner should ask: the
+    command line does; a library caller's process is left as it is."""
+    if not pause_gc:
+        return _compile_source(text, file, base_dir, import_root)
     with _no_gc():
         return _compile_source(text, file, base_dir, import_root)
 
