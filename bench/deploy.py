@@ -79,16 +79,22 @@ def latency() -> dict:
         rx = subprocess.Popen([sys.executable, __file__, "_receiver", ep, "9.0", out], cwd=ROOT)
         time.sleep(1.5)  # the receiver is up
         tx = ZenohTransport("bench", "tx", ["tcp/127.0.0.1:0"], [ep], clock=time.time)
-        codec = Codec("bench", KEY, int(time.time() * 1000))
-        time.sleep(1.0)  # routes settle
-        t_end = time.time() + 5.5
-        i = 0
-        while time.time() < t_end:
-            i += 1
-            tx.send(codec.encode(VarMsg("tx", "ping", i, time.time() - T0)))
-            time.sleep(0.037)  # incommensurate with the period: sends land anywhere in it
-        tx.close()
-        rx.wait(timeout=30)
+        try:  # a failure here must not leave the receiver or Zenoh's threads behind
+            codec = Codec("bench", KEY, int(time.time() * 1000))
+            time.sleep(1.0)  # routes settle
+            t_end = time.time() + 5.5
+            i = 0
+            while time.time() < t_end:
+                i += 1
+                tx.send(codec.encode(VarMsg("tx", "ping", i, time.time() - T0)))
+                time.sleep(0.037)  # incommensurate with the period: sends land anywhere
+        finally:
+            tx.close()
+            try:
+                rx.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                rx.kill()
+                rx.wait()
         rows = json.loads(Path(out).read_text())
     reaction = sorted(h - s for s, h in rows)
     return {
