@@ -124,6 +124,8 @@ class Physics:
         rolling.max_bias = 0.0
         rolling.max_force = bp.mass * bp.rolling_decel
         space.add(self.ball, shape, rolling)
+        self._ball_ptr = self.ball._body if _lib is not None else None
+        self._limits = (rp.max_speed, rp.max_turn_rate)
         self._sub = config.substeps
         self._half_dt = self.dt / 2
         self._steps = 0
@@ -187,6 +189,13 @@ class Physics:
             robot.body_ptr, robot.control_ptr = body._body, control._body
         return robot
 
+    def ball_position(self) -> tuple[float, float]:
+        """Where the ball is (what ``ball.position`` gives, without the Vec2d)."""
+        if self._ball_ptr is not None:
+            p = _lib.cpBodyGetPosition(self._ball_ptr)
+            return (p.x, p.y)
+        return tuple(self.ball.position)
+
     @staticmethod
     def read_body(body: pymunk.Body) -> tuple[float, float, float, float, float, float]:
         """(x, y, angle, vx, vy, angular velocity) of a body, read in one go."""
@@ -210,11 +219,24 @@ class Physics:
     def command(self, rid: str, v: float, w: float) -> None:
         """Set the wheel command of ``rid``: forward speed (m/s) and turn rate (rad/s),
         clipped to the robot's limits."""
-        rp = self.config.robot
+        vmax, wmax = self._limits
         r = self.robots[rid]
-        r.v_cmd = max(-rp.max_speed, min(rp.max_speed, v))
-        r.w_cmd = max(-rp.max_turn_rate, min(rp.max_turn_rate, w))
-        r.control.angular_velocity = r.w_cmd
+        # max(-vmax, min(vmax, v)) spelt out (the builtins cost more than the rest here)
+        v = v if v < vmax else vmax
+        r.v_cmd = v if v > -vmax else -vmax
+        w = w if w < wmax else wmax
+        w = w if w > -wmax else -wmax
+        last = r.w_cmd
+        r.w_cmd = w
+        # the control body keeps its turn rate until told otherwise (it is kinematic:
+        # nothing else sets it), so an unchanged command need not reach pymunk; a zero
+        # is resent unless its sign is the same too
+        if w == last and (w != 0.0 or math.copysign(1.0, w) == math.copysign(1.0, last)):
+            return
+        if r.control_ptr is not None:  # what the property setter calls
+            _lib.cpBodySetAngularVelocity(r.control_ptr, w)
+        else:
+            r.control.angular_velocity = w
 
     def can_kick(self, rid: str) -> bool:
         """Whether the ball lies against ``rid``'s kicker plate (held or touching)."""
@@ -280,21 +302,27 @@ class Physics:
 
     def advance(self, steps: int) -> None:
         """``steps`` fixed physics steps (the hot loop: locals hoisted on purpose)."""
-        lib = _lib
         robots = self._robot_list
         half, h, sub, dt = self._half_dt, self._h, self._sub, self.dt
         cos, sin = math.cos, math.sin
-        space = self.space._space if lib is not None else None
+        lib = _lib
+        if lib is not None:  # the calls the public properties make, minus two layers
+            get_angle, set_velocity, space_step = (
+                lib.cpBodyGetAngle,
+                lib.cpBodySetVelocity,
+                lib.cpSpaceStep,
+            )
+            space = self.space._space
         for _ in range(steps):
-            if lib is not None:  # the calls the public properties make, minus two layers
+            if lib is not None:
                 for r in robots:
                     v = r.v_cmd
                     if v != 0.0 or r.moving:
-                        a = lib.cpBodyGetAngle(r.body_ptr) + r.w_cmd * half  # mid-step heading
-                        lib.cpBodySetVelocity(r.control_ptr, (v * cos(a), v * sin(a)))
+                        a = get_angle(r.body_ptr) + r.w_cmd * half  # mid-step heading
+                        set_velocity(r.control_ptr, (v * cos(a), v * sin(a)))
                         r.moving = v != 0.0
                 for _ in range(sub):
-                    lib.cpSpaceStep(space, h)
+                    space_step(space, h)
             else:
                 for r in robots:
                     v = r.v_cmd
@@ -314,7 +342,7 @@ class Physics:
     def _checks(self) -> None:
         if self.holder is not None:
             self._check_hold()
-        bx, by = self.ball.position
+        bx, by = self.ball_position()
         out = bx > self._out_x or bx < -self._out_x or by > self._out_y or by < -self._out_y
         if out != self._out:
             self._ball_out(out, bx, by)
@@ -387,16 +415,23 @@ class Physics:
             self.events.append(BallEvent(self.t, "captured", rid, bx, by))
 
     def _check_hold(self) -> None:
-        body = self.robots[self.holder].body
-        mx, my = body.local_to_world(self._anchor)
-        bx, by = self.ball.position
+        r = self.robots[self.holder]
+        body = r.body
+        if r.body_ptr is not None:  # what local_to_world and the properties call
+            m = _lib.cpBodyLocalToWorld(r.body_ptr, self._anchor)
+            mx, my = m.x, m.y
+            w = _lib.cpBodyGetAngularVelocity(r.body_ptr)
+        else:
+            mx, my = body.local_to_world(self._anchor)
+            w = body.angular_velocity
+        bx, by = self.ball_position()
         cap = self.config.capture
         if math.hypot(bx - mx, by - my) > cap.release_distance:
             self._release(event="lost")
             return
         # the springs cannot hold the ball actively: turning with it, it may roll out
         if cap.slip_per_radian > 0.0 and self._uniform is not None:
-            turned = abs(body.angular_velocity) * 4 * self.dt  # checked every 4 steps
+            turned = abs(w) * 4 * self.dt  # checked every 4 steps
             if turned > 0.0 and self._uniform() < -math.expm1(-cap.slip_per_radian * turned):
                 rid = self.holder
                 self._release(event="lost")
