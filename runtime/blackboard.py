@@ -59,6 +59,16 @@ class Blackboard:
             if key in glob:
                 self._outbox.append((key, value, stamp))
 
+    def update(self, entries: Mapping[str, tuple[Any, float]]) -> None:
+        """Write many ``key: (value, stamp)`` entries at once, in their order: what
+        ``set`` does for each, in one dict update (a world's bulk write per tick)."""
+        self._data.update(entries)
+        glob = self._global_keys
+        if glob and not glob.isdisjoint(entries):
+            for key, (value, stamp) in entries.items():
+                if key in glob:
+                    self._outbox.append((key, value, stamp))
+
     def get(self, key: str, default: Any = None) -> Any:
         entry = self._data.get(key)
         return default if entry is None else entry[0]

@@ -27,7 +27,7 @@ from relbeh_dsl.ir import (
     SymbolRef,
     TimeInState,
 )
-from runtime.blackboard import Blackboard
+from runtime.blackboard import Blackboard, peer_key
 from runtime.field import heuristics
 from runtime.field.config import (
     ControlConfig,
@@ -42,6 +42,8 @@ from runtime.field.primitives import PRIMITIVES, FieldPrimitive
 from runtime.field.sensing import NoiseStream, Sensor, Truth
 
 Point = tuple[float, float]
+
+_new_truth = tuple.__new__  # a Truth from read_body's tuple, no Python-level __new__
 
 #: The global blackboard variable carrying a robot's believed position to team mates.
 TEAM_POSE_KEY = "team.pose"
@@ -100,9 +102,10 @@ class _Handle:
         self.navigator = Navigator(world.control, world.physics_config.robot, world.geometry)
         self.standoff = world.physics_config.robot.radius + world.physics_config.ball.radius
         self.blackboard: Blackboard | None = None
+        self._physics = world.physics
 
     def command(self, v: float, w: float) -> None:
-        self.world.physics.command(self.id, v, w)
+        self._physics.command(self.id, v, w)
 
     def kick(
         self, target: Point | None, speed: float | None = None, data: dict[str, Any] | None = None
@@ -136,9 +139,14 @@ class _Handle:
         g = self.world.geometry
         r = self.control.wander_radius
         x, y = self.blackboard.get("self.position", (0.0, 0.0)) if self.blackboard else (0.0, 0.0)
-        px = float(np.clip(x + self.rng.uniform(-r, r), -g.length / 2 + 0.4, g.length / 2 - 0.4))
-        py = float(np.clip(y + self.rng.uniform(-r, r), -g.width / 2 + 0.4, g.width / 2 - 0.4))
+        px = _clip(x + self.rng.uniform(-r, r), -g.length / 2 + 0.4, g.length / 2 - 0.4)
+        py = _clip(y + self.rng.uniform(-r, r), -g.width / 2 + 0.4, g.width / 2 - 0.4)
         return (px, py)
+
+
+def _clip(v: float, lo: float, hi: float) -> float:
+    """``float(np.clip(v, lo, hi))`` for ``lo <= hi``, without numpy's call overhead."""
+    return float(min(max(v, lo), hi))
 
 
 class FieldWorld:
@@ -225,6 +233,14 @@ class FieldWorld:
         self._mates_of = {
             r.id: tuple(o.id for o in robots if o.id != r.id and o.team == r.team) for r in robots
         }
+        self._mate_keys = {
+            r: tuple((m, peer_key(m, TEAM_POSE_KEY)) for m in mates)
+            for r, mates in self._mates_of.items()
+        }
+        #: what observe needs of each robot, in one lookup
+        self._per_robot = {
+            r.id: (self.sensors[r.id], self.handles[r.id], *self._static[r.id]) for r in robots
+        }
         if record:
             self._record_paths()
 
@@ -244,47 +260,64 @@ class FieldWorld:
     def observe(self, robot: str, blackboard: Blackboard, now: float) -> None:
         """Write this tick's beliefs of ``robot`` into its blackboard (soccer vocabulary)."""
         truth = self._truth_at(now)[robot]
-        sensor = self.sensors[robot]
-        self.handles[robot].blackboard = bb = blackboard
-        bset = bb.set
-        sign, home, home_tol = self._static[robot]
-        x, y, h = sensor.believed_pose(truth, now)
-        bset("self.pose", (x, y, h), now)
-        bset("self.position", (x, y), now)
-        bset("self.heading", h, now)
-        bset("self.on_own_half", x * sign < 0.0, now)
+        sensor, handle, sign, home, home_tol = self._per_robot[robot]
+        handle.blackboard = bb = blackboard
+        pose = sensor.believed_pose(truth, now)
+        x, y, h = pose
+        me = (x, y)
+        own = {
+            "self.pose": (pose, now),
+            "self.position": (me, now),
+            "self.heading": (h, now),
+            "self.on_own_half": (x * sign < 0.0, now),
+        }
         if home is not None:
             if "self.home" not in bb:  # a constant: written once
-                bset("self.home", home, now)
+                own["self.home"] = (home, now)
             dx, dy = home[0] - x, home[1] - y
-            bset("self.at_home", dx * dx + dy * dy <= home_tol, now)
+            own["self.at_home"] = (dx * dx + dy * dy <= home_tol, now)
         else:
-            bset("self.at_home", False, now)
-        positions = self._team_radio(robot, (x, y), now, bb)
-        bset("team.positions", positions, now)
+            own["self.at_home"] = (False, now)
+        bb.update(own)
+        positions = self._team_radio(robot, me, now, bb)
         # the ball
-        sensor.sample_ball(truth, (x, y, h), self._ball_truth, now)
-        if now - sensor.last_seen <= self._visible_timeout:
-            bset("ball.visible", True, now)
+        sensor.sample_ball(truth, pose, self._ball_truth, now)
+        phys = self.physics
+        kicked = phys.last_kick(robot)
+        seen = sensor.last_seen
+        if now - seen <= self._visible_timeout:
             est = sensor.estimator
             pos = est.position()
-            vx, vy = est.velocity()
-            speed = math.hypot(vx, vy)
-            bset("ball.position", pos, sensor.last_seen)
-            bset("ball.velocity", (vx, vy), now)
-            bset("ball.speed", speed, now)
-            bset("ball.distance", math.hypot(pos[0] - x, pos[1] - y), now)
-            bset("ball.moving", speed > self._moving_threshold, now)
-            bset("team.closest_to_ball", heuristics.closest_to_ball(robot, positions, pos), now)
+            vel = est.velocity()
+            speed = math.hypot(vel[0], vel[1])
+            closest = heuristics.closest_to_ball(robot, positions, pos)
+            bb.update(
+                {
+                    "team.positions": (positions, now),
+                    "ball.visible": (True, now),
+                    "ball.position": (pos, seen),
+                    "ball.velocity": (vel, now),
+                    "ball.speed": (speed, now),
+                    "ball.distance": (math.hypot(pos[0] - x, pos[1] - y), now),
+                    "ball.moving": (speed > self._moving_threshold, now),
+                    "team.closest_to_ball": (closest, now),
+                    "ball.out": (phys.ball_out, now),  # the referee's call, known to all
+                    "ball.controlled": (phys.holder == robot, now),
+                    "ball.kicked": (kicked is not None and now - kicked <= 1.0, now),
+                }
+            )
         else:
-            bset("ball.visible", False, now)
-            bset("ball.moving", False, now)
-            bset("team.closest_to_ball", False, now)
-        phys = self.physics
-        bset("ball.out", phys.ball_out, now)  # the referee's call, known to every robot
-        bset("ball.controlled", phys.holder == robot, now)
-        kicked = phys.last_kick(robot)
-        bset("ball.kicked", kicked is not None and now - kicked <= 1.0, now)
+            bb.update(
+                {
+                    "team.positions": (positions, now),
+                    "ball.visible": (False, now),
+                    "ball.moving": (False, now),
+                    "team.closest_to_ball": (False, now),
+                    "ball.out": (phys.ball_out, now),
+                    "ball.controlled": (phys.holder == robot, now),
+                    "ball.kicked": (kicked is not None and now - kicked <= 1.0, now),
+                }
+            )
 
     def make_primitive(
         self, robot: str, call: PrimitiveCall, blackboard: Blackboard
@@ -350,6 +383,11 @@ class FieldWorld:
 
     def resolve(self, robot: str, value: Any, blackboard: Blackboard) -> Any:
         """The runtime value of a primitive/predicate argument (IR value or plain)."""
+        kind = type(value)  # the two a primitive resolves every tick, first
+        if kind is HeuristicRef:
+            return self.heuristic(robot, value.name, blackboard)
+        if kind is SymbolRef:
+            return self.symbol(robot, value.name)
         if isinstance(value, PointLiteral):
             return (value.x, value.y)
         if isinstance(value, Number):
@@ -401,13 +439,17 @@ class FieldWorld:
         return out
 
     def _truth_at(self, now: float) -> dict[str, Truth]:
+        """Every robot's true state and the ball's, read once per physics instant (the
+        same for every robot of a tick)."""
         t = self.physics.t
         if t != self._truth_t:
             self._truth_t = t
             read = self.physics.read_body
+            truth = self._truth
             for rid, r in self.physics.robots.items():
-                self._truth[rid] = Truth(*read(r.body))
-            self._ball_truth = read(self.physics.ball)[:2] + read(self.physics.ball)[3:5]
+                truth[rid] = _new_truth(Truth, read(r.body))
+            bx, by, _, bvx, bvy, _ = read(self.physics.ball)
+            self._ball_truth = (bx, by, bvx, bvy)
         return self._truth
 
     def _team_radio(self, robot: str, me: Point, now: float, bb: Blackboard) -> dict[str, Point]:
@@ -420,10 +462,11 @@ class FieldWorld:
             if due:  # a global variable: the engine's radio carries it (§5.1)
                 bb.set(TEAM_POSE_KEY, me, now)
             out = {robot: me}
-            for mate in self._mates_of[robot]:
-                entry = bb.entry(f"{TEAM_POSE_KEY}@{mate}")  # runtime.blackboard.peer_key
-                if entry is not None:
-                    out[mate] = entry.value
+            get = bb.get
+            for mate, key in self._mate_keys[robot]:
+                pos = get(key)  # only ever a position (written above by the mate)
+                if pos is not None:
+                    out[mate] = pos
             return out
         if due:
             for other in self._mates_of[robot]:

@@ -20,7 +20,7 @@ batches (cheap, and deterministic for a given seed and call order).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -52,8 +52,7 @@ class NoiseStream:
         return self._u[self._ui - 1]
 
 
-@dataclass(slots=True)
-class Truth:
+class Truth(NamedTuple):
     """Ground truth of one robot at one instant (read from the physics)."""
 
     x: float
@@ -65,7 +64,32 @@ class Truth:
 
 
 class Sensor:
-    """The sensing state of one robot: localisation bias, vision clock, estimator."""
+    """The sensing state of one robot: localisation bias, vision clock, estimator.
+
+    The configuration's numbers are copied into slots once: this runs for every robot
+    every tick, and a local or slot read costs a fraction of a model attribute's."""
+
+    __slots__ = (
+        "_ab",
+        "_enabled",
+        "_front_fov",
+        "_heading_sigma",
+        "_latency",
+        "_omni_range",
+        "_pose_sigma",
+        "_sigma",
+        "_tau",
+        "_vision_range",
+        "bias",
+        "estimator",
+        "last_bias_t",
+        "last_seen",
+        "next_sample",
+        "noise",
+        "observed",
+        "period",
+        "stream",
+    )
 
     def __init__(
         self,
@@ -85,6 +109,22 @@ class Sensor:
         self.last_bias_t = start
         self.last_seen = -math.inf
         self.observed: list[tuple[float, float, float]] | None = None  # when recording
+        self._enabled = noise.enabled
+        self._pose_sigma, self._heading_sigma = noise.pose_sigma, noise.heading_sigma
+        self._tau = noise.pose_tau
+        self._ab = (math.nan, 0.0, 0.0)  # (dt, a, b) of the last bias step
+        # a frame is seen this long after it is shot (perfect perception: at once)
+        self._latency = noise.vision_latency if noise.enabled else 0.0
+        self._vision_range, self._omni_range = noise.vision_range, noise.omni_range
+        self._front_fov = noise.front_fov
+        self._sigma = (
+            noise.ball_sigma,
+            noise.ball_sigma_per_m,
+            noise.ball_sigma_per_speed,
+            noise.ball_sigma_per_turn,
+            noise.omni_sigma_factor,
+            noise.dropout,
+        )
         if noise.enabled:  # start from a stationary bias, not from zero
             s = self.stream
             self.bias = [
@@ -95,21 +135,23 @@ class Sensor:
 
     def believed_pose(self, truth: Truth, now: float) -> tuple[float, float, float]:
         """Advance the localisation bias to ``now`` and return the believed pose."""
-        nz = self.noise
-        if not nz.enabled:
-            return (truth.x, truth.y, truth.heading)
+        if not self._enabled:
+            return (truth[0], truth[1], truth[2])
+        bias = self.bias
         dt = now - self.last_bias_t
         if dt > 0.0:
             self.last_bias_t = now
-            a = math.exp(-dt / nz.pose_tau)
-            b = math.sqrt(max(0.0, 1.0 - a * a))
-            s = self.stream
-            bias = self.bias
-            bias[0] = a * bias[0] + b * nz.pose_sigma * s.normal()
-            bias[1] = a * bias[1] + b * nz.pose_sigma * s.normal()
-            bias[2] = a * bias[2] + b * nz.heading_sigma * s.normal()
-        bx, by, bh = self.bias
-        return (truth.x + bx, truth.y + by, truth.heading + bh)
+            last_dt, a, b = self._ab
+            if dt != last_dt:  # the decay over dt, recomputed only when dt changes
+                a = math.exp(-dt / self._tau)
+                b = math.sqrt(max(0.0, 1.0 - a * a))
+                self._ab = (dt, a, b)
+            normal = self.stream.normal
+            ps = self._pose_sigma
+            bias[0] = a * bias[0] + b * ps * normal()
+            bias[1] = a * bias[1] + b * ps * normal()
+            bias[2] = a * bias[2] + b * self._heading_sigma * normal()
+        return (truth[0] + bias[0], truth[1] + bias[1], truth[2] + bias[2])
 
     def sample_ball(
         self,
@@ -122,51 +164,59 @@ class Sensor:
 
         The ball and the robot are moved back linearly from ``now`` to each sample
         time (samples fall between decision ticks)."""
+        horizon = now - self._latency + 1e-9
+        ts = self.next_sample
+        if ts > horizon:
+            return 0
         seen = 0
-        nz = self.noise
+        enabled = self._enabled
         bx, by, bvx, bvy = ball
         px, py, ph = believed
-        # a frame is seen this long after it is shot (perfect perception: at once)
-        horizon = now - (nz.vision_latency if nz.enabled else 0.0) + 1e-9
-        while self.next_sample <= horizon:
-            ts = self.next_sample
-            self.next_sample = ts + self.period
+        tx, ty, th0, tvx, tvy, tw = truth
+        vision_range, omni_range, front_fov = self._vision_range, self._omni_range, self._front_fov
+        cos, sin, hypot, atan2 = math.cos, math.sin, math.hypot, math.atan2
+        period = self.period
+        while ts <= horizon:
+            self.next_sample = ts + period
             back = now - ts
             # true ball relative to the true robot, at the sample time
-            rx = (bx - bvx * back) - (truth.x - truth.vx * back)
-            ry = (by - bvy * back) - (truth.y - truth.vy * back)
-            th = truth.heading - truth.w * back
-            dist = math.hypot(rx, ry)
-            if dist > nz.vision_range:
+            rx = (bx - bvx * back) - (tx - tvx * back)
+            ry = (by - bvy * back) - (ty - tvy * back)
+            th = th0 - tw * back
+            dist = hypot(rx, ry)
+            if dist > vision_range:
+                ts = self.next_sample
                 continue
-            c, s = math.cos(th), math.sin(th)
+            c, s = cos(th), sin(th)
             lx, ly = c * rx + s * ry, -s * rx + c * ry  # in the robot frame
             # the front camera sees within its field of view; the omni camera all round
             # but only near and less precisely (§7.3.3: two cameras, fused)
-            front = lx > 0.0 and abs(math.atan2(ly, lx)) <= nz.front_fov
-            if not front and dist > nz.omni_range and nz.enabled:
+            front = lx > 0.0 and abs(atan2(ly, lx)) <= front_fov
+            if not front and dist > omni_range and enabled:
+                ts = self.next_sample
                 continue
             sigma = 0.0
-            if nz.enabled:
-                if self.stream.uniform() < nz.dropout:
+            if enabled:
+                stream = self.stream
+                base, per_m, per_speed, per_turn, omni_factor, dropout = self._sigma
+                if stream.uniform() < dropout:
+                    ts = self.next_sample
                     continue
-                speed = math.hypot(truth.vx, truth.vy)
-                sigma = (
-                    nz.ball_sigma
-                    + nz.ball_sigma_per_m * dist
-                    + nz.ball_sigma_per_speed * speed
-                    + nz.ball_sigma_per_turn * abs(truth.w)
-                ) * (1.0 if front else nz.omni_sigma_factor)
-                lx += sigma * self.stream.normal()
-                ly += sigma * self.stream.normal()
+                speed = hypot(tvx, tvy)
+                sigma = (base + per_m * dist + per_speed * speed + per_turn * abs(tw)) * (
+                    1.0 if front else omni_factor
+                )
+                lx += sigma * stream.normal()
+                ly += sigma * stream.normal()
             # back onto the field with the believed pose (at the sample time)
-            bh = ph - truth.w * back
-            c, s = math.cos(bh), math.sin(bh)
-            ox = px - truth.vx * back + c * lx - s * ly
-            oy = py - truth.vy * back + s * lx + c * ly
+            bh = ph - tw * back
+            c, s = cos(bh), sin(bh)
+            ox = px - tvx * back + c * lx - s * ly
+            oy = py - tvy * back + s * lx + c * ly
             self.estimator.add(ts, ox, oy, sigma or None)
             self.last_seen = ts
             seen += 1
             if self.observed is not None:
                 self.observed.append((round(ts, 4), round(ox, 4), round(oy, 4)))
+            ts = self.next_sample
         return seen
