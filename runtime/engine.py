@@ -65,7 +65,7 @@ class VarMsg(NamedTuple):
         return 12 + len(self.sender) + len(self.key) + 8
 
 
-_new_tick = tuple.__new__  # a RobotTick without NamedTuple's Python-level __new__
+_new_tick = tuple.__new__  # a RobotTick (or VarMsg) without NamedTuple's Python-level __new__
 
 
 class RuleBook:
@@ -267,7 +267,7 @@ class Simulation:
             rb.runner.step(rb.ind.select(ctx, rel), now)
             if bb._outbox:
                 for key, value, stamp in bb.drain_outbox():
-                    vm = VarMsg(rid, key, value, stamp)
+                    vm = _new_tick(VarMsg, (rid, key, value, stamp))
                     send(rid, None, vm, vm.nbytes())
         radio.flush(now)
         rows = [] if record else None

@@ -31,7 +31,7 @@ def heading_command(error: float, gain: float, max_rate: float) -> float:
 class Navigator:
     """Potential-field controller bound to one robot's limits and the field geometry."""
 
-    __slots__ = ("_hx", "_hy", "control", "geometry", "robot")
+    __slots__ = ("_hx", "_hy", "_k", "control", "geometry", "robot")
 
     def __init__(
         self, control: ControlConfig, robot: RobotPhysics, geometry: FieldGeometry
@@ -41,6 +41,17 @@ class Navigator:
         self.geometry = geometry
         self._hx = geometry.length / 2 + geometry.wall_margin - robot.radius
         self._hy = geometry.width / 2 + geometry.wall_margin - robot.radius
+        # the numbers read every tick, out of the models once
+        self._k = (
+            control.obstacle_range,
+            control.obstacle_gain,
+            robot.radius * 2,
+            control.wall_range,
+            control.heading_gain,
+            control.arrive_distance,
+            robot.max_speed,
+            robot.max_turn_rate,
+        )
 
     def direction(
         self, pose: Pose, goal: Point, obstacles: Iterable[Point]
@@ -52,9 +63,7 @@ class Navigator:
         if dist < 1e-9:
             return (0.0, 0.0, 0.0)
         fx, fy = gx / dist, gy / dist
-        c = self.control
-        rng, k = c.obstacle_range, c.obstacle_gain
-        reach = self.robot.radius * 2
+        rng, k, reach, wr = self._k[:4]
         for ox, oy in obstacles:
             dx, dy = x - ox, y - oy
             d = math.hypot(dx, dy) - reach
@@ -64,7 +73,6 @@ class Navigator:
                 n = math.hypot(dx, dy) or 1.0
                 fx += push * dx / n
                 fy += push * dy / n
-        wr = c.wall_range
         if self._hx - abs(x) < wr:
             fx -= math.copysign((wr - (self._hx - abs(x))) / wr, x)
         if self._hy - abs(y) < wr:
@@ -89,15 +97,15 @@ class Navigator:
         fx, fy, dist = self.direction(pose, goal, obstacles)
         if dist == 0.0:
             return (0.0, 0.0)
-        c = self.control
-        vmax = self.robot.max_speed if max_speed is None else max_speed
+        _, _, _, _, gain, arrive_distance, top_speed, max_turn = self._k
+        vmax = top_speed if max_speed is None else max_speed
         error = wrap(math.atan2(fy, fx) - pose[2])
-        w = heading_command(error, c.heading_gain, self.robot.max_turn_rate)
+        w = heading_command(error, gain, max_turn)
         align = math.cos(error)
         if align <= 0.0:
             return (0.0, w)
         v = vmax * align
         gap = max(0.0, dist - standoff)
-        if arrive and gap < c.arrive_distance:
-            v = min(v, final_speed + (vmax - final_speed) * gap / c.arrive_distance)
+        if arrive and gap < arrive_distance:
+            v = min(v, final_speed + (vmax - final_speed) * gap / arrive_distance)
         return (v, w)

@@ -30,24 +30,27 @@ class GoTo(FieldPrimitive):
     name = "goTo"
     tolerance_key = "goal_tolerance"
 
-    def target(self) -> Point | None:
-        return as_point(self.arg(0))
+    def target(self, goal: object) -> Point | None:
+        """The point to go to, given the resolved argument ``goal``."""
+        return as_point(goal)
 
-    def heading(self) -> float | None:
-        value = self.arg(0)
-        if isinstance(value, (tuple, list)) and len(value) >= 3:
-            return float(value[2])
+    @staticmethod
+    def heading(goal: object) -> float | None:
+        """The heading to end with, given the resolved argument ``goal`` (a pose)."""
+        if isinstance(goal, (tuple, list)) and len(goal) >= 3:
+            return float(goal[2])
         return None
 
     def tick(self, now: float) -> Status:
-        target = self.target()
+        goal = self.arg(0)  # resolved once a tick (it may be a heuristic)
+        target = self.target(goal)
         if target is None:
             return Status.FAILURE
         x, y, h = pose = self.pose()
         if math.hypot(target[0] - x, target[1] - y) <= getattr(
             self.handle.control, self.tolerance_key
         ):
-            want = self.heading()
+            want = self.heading(goal)
             err = 0.0 if want is None else (want - h + math.pi) % (2 * math.pi) - math.pi
             if abs(err) <= math.radians(5):
                 self.handle.command(0.0, 0.0)
@@ -65,7 +68,7 @@ class GoHome(GoTo):
     name = "goHome"
     tolerance_key = "home_tolerance"
 
-    def target(self) -> Point | None:
+    def target(self, goal: object) -> Point | None:
         return as_point(self.bb.get("self.home"))
 
 
