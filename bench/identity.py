@@ -18,6 +18,7 @@ output into ``DIR``:
   executor (timing columns dropped), and its report. ``full_pass`` runs once more on a
   two-worker pool (``<name>.pool.rows.jsonl``), which must give the same rows.
 
+``--what scenarios`` (or ``experiments``) records and compares only that part.
 ``check DIR`` records this tree into a temporary directory and compares it with
 ``DIR`` file by file (exit 1 and the first differing line of each file on a
 difference). ``compare --base REV`` does both in one go: it extracts ``REV`` (default
@@ -117,15 +118,20 @@ def _record_experiments(root: Path, out: Path, trials: int) -> None:
                 (out / f"{spec.name}.pool.rows.jsonl").write_text(_rows(pooled.table))
 
 
-def record(root: Path, out: Path, trials: int) -> None:
+def record(root: Path, out: Path, trials: int, what: str = "all") -> None:
     """Record the golden outputs of the tree ``root`` into ``out`` (in a subprocess, so
-    that the tree's own modules are the ones imported)."""
+    that the tree's own modules are the ones imported); ``what``: ``all``,
+    ``scenarios`` or ``experiments``."""
     code = (
         f"import sys; sys.path.insert(0, {str(root)!r}); sys.path.insert(0, {str(HERE / 'bench')!r}); "
         f"import identity; from pathlib import Path; "
-        f"identity._record_scenarios(Path({str(root)!r}), Path({str(out)!r}) / 'scenario'); "
-        f"identity._record_experiments(Path({str(root)!r}), Path({str(out)!r}) / 'experiment', {trials})"
     )
+    if what in ("all", "scenarios"):
+        code += (
+            f"identity._record_scenarios(Path({str(root)!r}), Path({str(out)!r}) / 'scenario'); "
+        )
+    if what in ("all", "experiments"):
+        code += f"identity._record_experiments(Path({str(root)!r}), Path({str(out)!r}) / 'experiment', {trials})"
     res = subprocess.run(
         [sys.executable, "-c", code], cwd=root, env={**os.environ, "PYTHONHASHSEED": "0"}
     )
@@ -133,8 +139,11 @@ def record(root: Path, out: Path, trials: int) -> None:
         raise SystemExit(f"recording {root} failed ({res.returncode})")
 
 
-def compare(a: Path, b: Path) -> int:
+def compare(a: Path, b: Path, what: str = "all") -> int:
     """Compare two recordings file by file; print each difference; the number of them."""
+    if what != "all":  # only the part recorded
+        sub = what[:-1]
+        a, b = a / sub, b / sub
     names = sorted(
         {p.relative_to(a) for p in a.rglob("*") if p.is_file()}
         | {p.relative_to(b) for p in b.rglob("*") if p.is_file()}
@@ -173,23 +182,24 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--base", default="main")
     for p in (r, c, b):
         p.add_argument("--trials", type=int, default=3)
+        p.add_argument("--what", choices=("all", "scenarios", "experiments"), default="all")
     args = ap.parse_args(argv)
     if args.cmd == "record":
-        record(args.root.resolve(), args.dir.resolve(), args.trials)
+        record(args.root.resolve(), args.dir.resolve(), args.trials, args.what)
         return 0
     with tempfile.TemporaryDirectory(prefix="relbeh-identity-") as tmp:
         here = Path(tmp) / "here"
         if args.cmd == "check":
-            record(HERE, here, args.trials)
-            return 1 if compare(args.dir.resolve(), here) else 0
+            record(HERE, here, args.trials, args.what)
+            return 1 if compare(args.dir.resolve(), here, args.what) else 0
         base_tree, base = Path(tmp) / "tree", Path(tmp) / "base"
         base_tree.mkdir()
         archive = subprocess.run(
             ["git", "archive", args.base], cwd=HERE, capture_output=True, check=True
         ).stdout
         subprocess.run(["tar", "-x", "-C", str(base_tree)], input=archive, check=True)
-        record(base_tree, base, args.trials)
-        record(HERE, here, args.trials)
+        record(base_tree, base, args.trials, args.what)
+        record(HERE, here, args.trials, args.what)
         return 1 if compare(base, here) else 0
 
 
