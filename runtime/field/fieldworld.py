@@ -103,6 +103,8 @@ class _Handle:
         self.standoff = world.physics_config.robot.radius + world.physics_config.ball.radius
         self.blackboard: Blackboard | None = None
         self._physics = world.physics
+        g = world.geometry
+        self._in_field = (g.length / 2 - -0.15, g.width / 2 - -0.15)
 
     def command(self, v: float, w: float) -> None:
         self._physics.command(self.id, v, w)
@@ -133,7 +135,9 @@ class _Handle:
         self.world.intercepts.append(InterceptPoint(t, self.id, point[0], point[1], kind))
 
     def in_field(self, point: Point) -> bool:
-        return self.world.geometry.inside(point[0], point[1], margin=-0.15)
+        # geometry.inside(x, y, margin=-0.15) with the bounds computed once
+        hx, hy = self._in_field
+        return abs(point[0]) <= hx and abs(point[1]) <= hy
 
     def random_point(self) -> Point:
         g = self.world.geometry

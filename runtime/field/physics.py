@@ -301,11 +301,20 @@ class Physics:
         self.advance(1)
 
     def advance(self, steps: int) -> None:
-        """``steps`` fixed physics steps (the hot loop: locals hoisted on purpose)."""
+        """``steps`` fixed physics steps (the hot loop: locals hoisted on purpose).
+
+        The commands cannot change during the call (primitives act between calls), so
+        the robots to drive are listed once: the moving ones every step, one that was
+        told to stop once more (its control body then rests at the zero velocity)."""
+        if steps <= 0:
+            return
         robots = self._robot_list
         half, h, sub, dt = self._half_dt, self._h, self._sub, self.dt
         cos, sin = math.cos, math.sin
         lib = _lib
+        driven = [r for r in robots if r.v_cmd != 0.0 or r.moving]
+        for r in driven:
+            r.moving = r.v_cmd != 0.0
         if lib is not None:  # the calls the public properties make, minus two layers
             get_angle, set_velocity, space_step = (
                 lib.cpBodyGetAngle,
@@ -313,23 +322,20 @@ class Physics:
                 lib.cpSpaceStep,
             )
             space = self.space._space
-        for _ in range(steps):
+            first = [(r.body_ptr, r.control_ptr, r.v_cmd, r.w_cmd * half) for r in driven]
+            later = [d for d in first if d[2] != 0.0]
+        for i in range(steps):
             if lib is not None:
-                for r in robots:
-                    v = r.v_cmd
-                    if v != 0.0 or r.moving:
-                        a = get_angle(r.body_ptr) + r.w_cmd * half  # mid-step heading
-                        set_velocity(r.control_ptr, (v * cos(a), v * sin(a)))
-                        r.moving = v != 0.0
+                for body, control, v, turn in first if i == 0 else later:
+                    a = get_angle(body) + turn  # mid-step heading
+                    set_velocity(control, (v * cos(a), v * sin(a)))
                 for _ in range(sub):
                     space_step(space, h)
             else:
-                for r in robots:
+                for r in driven if i == 0 else [r for r in driven if r.v_cmd != 0.0]:
                     v = r.v_cmd
-                    if v != 0.0 or r.moving:
-                        a = r.body.angle + r.w_cmd * half
-                        r.control.velocity = (v * cos(a), v * sin(a))
-                        r.moving = v != 0.0
+                    a = r.body.angle + r.w_cmd * half
+                    r.control.velocity = (v * cos(a), v * sin(a))
                 for _ in range(sub):
                     self.space.step(h)
             self.t += dt

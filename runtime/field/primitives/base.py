@@ -115,13 +115,14 @@ class FieldPrimitive:
     def ball_lost(self, now: float) -> bool:
         """The ball is out of play (the referee's ``ball.out``), has been out of sight
         for too long, or is seen off the field (§7.3.2: chase until it leaves)."""
-        if self.bb.get("ball.out", False):
+        bb = self.bb
+        if bb.get("ball.out", False):
             return True
-        entry = self.bb.entry("ball.position")
+        entry = bb.entry("ball.position")
         seen = self.started_at if entry is None else max(entry.stamp, self.started_at or 0.0)
         if now - (seen if seen is not None else now) > self.handle.control.ball_lost_timeout:
             return True
-        pos = self.bb.get("ball.position")
+        pos = None if entry is None else entry.value
         return pos is not None and not self.handle.in_field(pos)
 
     def face(self, point: Point) -> None:
