@@ -40,8 +40,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parents[1]
 #: columns of a result row that measure the machine, not the simulation
 TIMING = ("wall_s", "cpu_s")
-#: the report's line naming the wall time of the last run
+#: the report's lines naming the wall time of the last run and the source's commit
 _LAST_RUN = re.compile(r"^(- Last run: .* in )[0-9.]+ s$", re.MULTILINE)
+_COMMIT = re.compile(r"^(- Versions: .*git )[0-9a-f]+(\+local-edits)?", re.MULTILINE)
 
 
 def _cli(root: Path, args: list[str]) -> subprocess.CompletedProcess:
@@ -108,7 +109,9 @@ def _record_experiments(root: Path, out: Path, trials: int) -> None:
             result = run_experiment(spec, target, pool=SerialExecutor(), modules=modules)
             (out / f"{spec.name}.rows.jsonl").write_text(_rows(result.table))
             report = build_report(target).markdown
-            (out / f"{spec.name}.report.md").write_text(_LAST_RUN.sub(r"\1<seconds>", report))
+            (out / f"{spec.name}.report.md").write_text(
+                _COMMIT.sub(r"\1<commit>", _LAST_RUN.sub(r"\1<seconds>", report))
+            )
             if spec.name == "full_pass":
                 pool = PoolExecutor(2)
                 try:

@@ -284,6 +284,33 @@ class _Stopper:
         return None
 
 
+@dataclass(frozen=True)
+class RunSetup:
+    """Everything of a run that does not depend on its seed: the scenario with its
+    overrides applied, the engine's robot specs, the radio. Built by
+    :func:`prepare_run`; a sweep runs thousands of seeds from one (:func:`run_prepared`)."""
+
+    scenario: Scenario
+    modules: tuple[ir.Module, ...]
+    specs: tuple[RobotSpec, ...]
+    radio: RadioConfig
+    radio_faults: tuple[dict[str, Any], ...]
+
+
+def prepare_run(
+    scenario: Scenario, overrides: Sequence[str] = (), modules: Sequence[ir.Module] = ()
+) -> RunSetup:
+    """The seed-independent part of running ``scenario`` with ``overrides``."""
+    scenario = with_overrides(scenario, overrides)
+    return RunSetup(
+        scenario,
+        tuple(modules),
+        tuple(build_specs(scenario, modules)),
+        radio_config(scenario),
+        tuple(radio_faults(scenario)),
+    )
+
+
 def run_scenario(
     scenario: Scenario,
     seed: int | None = None,
@@ -303,14 +330,39 @@ def run_scenario(
     scenario's duration. ``trace`` receives every tick record; ``record`` keeps the world
     (paths, observed ball, intercept points) and replay frames in the result.
     """
-    scenario = with_overrides(scenario, overrides)
+    return run_prepared(
+        prepare_run(scenario, overrides, modules),
+        seed,
+        until=until,
+        trace=trace,
+        record=record,
+        rulebook=rulebook,
+        progress=progress,
+    )
+
+
+def run_prepared(
+    setup: RunSetup,
+    seed: int | None = None,
+    *,
+    until: float | None = None,
+    trace: Callable[[TickRecord], Any] | None = None,
+    record: bool = False,
+    rulebook: RuleBook | None = None,
+    progress: Callable[[float], Any] | None = None,
+) -> RunResult:
+    """:func:`run_scenario` for a :class:`RunSetup` (the same run, without redoing the
+    seed-independent work). The field itself is built afresh for each seed: a pymunk
+    space numbers its shapes as they are added and orders its collision pairs by those
+    numbers, so a reset space would not step bit for bit like a new one."""
+    scenario = setup.scenario
     seed = scenario.seed if seed is None else int(seed)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
-    world = build_world(scenario, world_seed, record=record, modules=modules)
+    world = build_world(scenario, world_seed, record=record, modules=setup.modules)
     sim = Simulation(
         world,
-        build_specs(scenario, modules),
-        radio_config(scenario),
+        setup.specs,
+        setup.radio,
         engine_seed,
         1.0 / scenario.decision_rate,
         rulebook=rulebook,
@@ -356,7 +408,7 @@ def run_scenario(
         changes=changes,
         ends=ends,
         outcome=outcome,
-        radio_faults=radio_faults(scenario),
+        radio_faults=[dict(f) for f in setup.radio_faults],
         world=world if record else None,
         frames=frames,
     )

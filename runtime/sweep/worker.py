@@ -86,6 +86,9 @@ def run_batch(
     mods = _modules(modules)
     if mods:
         defaults["_modules"] = mods
+    shared = spec.make_shared()  # one per batch: what its trials have in common
+    if shared is not None:
+        defaults["_shared"] = shared
     rows: list[RowDict] = []
     merged = {p: {**defaults, **params} for p, params in points.items()}
     for point, replicate in items:

@@ -22,7 +22,7 @@ def _runner(kind_name: str):
     modules = {a: compile_file(ROOT / p).module for a, p in kind.behaviours.items()}
 
     def run(seeds, **over):
-        params = {**kind.params, **over}
+        params = {**kind.params, **over, "_shared": kind.make_shared()}  # as a worker does
         if modules:
             params["_modules"] = modules
         return [fn(dict(params), s) for s in seeds]
@@ -101,3 +101,18 @@ def test_field_kinds_take_the_communication_parameters() -> None:
     short = run(range(2), **{"contact.timeout": 0.3})
     assert all(r["lost_contact"] and not r["success"] for r in short)
     assert all(r["success"] for r in run(range(2)))  # -1: the behaviour file's 1.5 s
+
+
+def test_a_prepared_field_gives_each_trial_what_a_fresh_one_would() -> None:
+    """A worker's PreparedField is shared by the trials of a batch: which trials share
+    it (and in what order they run) must not change any of them."""
+    kind = get_kind("field_pass")
+    fn = kind.resolve()
+    modules = {a: compile_file(ROOT / p).module for a, p in kind.behaviours.items()}
+    params = {**kind.params, "_modules": modules, "set.radio.loss": 0.1}
+    shared = kind.make_shared()
+    together = [fn({**params, "_shared": shared}, s) for s in (3, 4, 3)]
+    alone = [fn({**params, "_shared": kind.make_shared()}, s) for s in (3, 4, 3)]
+    assert repr(together) == repr(alone)  # repr: a NaN time compares equal to itself
+    assert repr(together[0]) == repr(together[2])
+    assert len(shared._setups) == 1 and len(shared.book._cc) >= 1  # prepared once

@@ -40,13 +40,25 @@ class TrialKind:
     #: compiled behaviours the trial needs: alias -> default .rb path (repo-relative);
     #: the trial finds them as ``params["_modules"][alias]`` (an ``ir.Module``)
     behaviours: Mapping[str, str] = field(default_factory=dict)
+    #: ``"package.module:Class"`` of what the trials of one batch share (parsed
+    #: scenarios, compiled rules, ...): the worker makes one per batch and passes it
+    #: to every trial as ``params["_shared"]``; "" for none
+    shared: str = ""
 
     def accepts(self, name: str) -> bool:
         return name in self.params or name.startswith(self.open_prefixes)
 
     def resolve(self) -> TrialFn:
-        module_name, _, attr = self.target.partition(":")
-        return getattr(importlib.import_module(module_name), attr)
+        return _attribute(self.target)
+
+    def make_shared(self) -> Any:
+        """A fresh instance of :attr:`shared` (None when the kind declares none)."""
+        return _attribute(self.shared)() if self.shared else None
+
+
+def _attribute(target: str) -> Any:
+    module_name, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module_name), attr)
 
 
 _VELOCITY_METRICS = {
@@ -114,6 +126,7 @@ _PROTOCOL_PARAMS: dict[str, Scalar] = {
 }
 
 _F = "runtime.sweep.kinds.field:"
+_PREPARED = _F + "PreparedField"
 _SET = ("set.",)  # set.<scenario key> = value: a --set override of the scenario
 
 _AIM_METRICS = {
@@ -165,6 +178,7 @@ _FIELD_KINDS = (
     TrialKind(
         name="aim_and_pass",
         target=_F + "aim_and_pass",
+        shared=_PREPARED,
         metrics=_AIM_METRICS,
         params={"scenario": "scenarios/ch8_aimandpass.toml"},
         open_prefixes=_SET,
@@ -173,6 +187,7 @@ _FIELD_KINDS = (
     TrialKind(
         name="intercept",
         target=_F + "intercept",
+        shared=_PREPARED,
         metrics=_BALL_METRICS,
         params={
             "scenario": "scenarios/ch8_intercept.toml",
@@ -186,6 +201,7 @@ _FIELD_KINDS = (
     TrialKind(
         name="field_pass",
         target=_F + "field_pass",
+        shared=_PREPARED,
         metrics=_COMMIT_METRICS,
         params={
             "scenario": "scenarios/pass.toml",
@@ -200,6 +216,7 @@ _FIELD_KINDS = (
     TrialKind(
         name="integrated_pass",
         target=_F + "field_pass",
+        shared=_PREPARED,
         metrics=_COMMIT_METRICS,
         params={
             "scenario": "scenarios/integrated_pass.toml",
@@ -214,6 +231,7 @@ _FIELD_KINDS = (
     TrialKind(
         name="firsthome",
         target=_F + "firsthome",
+        shared=_PREPARED,
         metrics=_COMMIT_METRICS,
         params={"scenario": "scenarios/firsthome.toml", "commitment": "firsthome", **_COMM_PARAMS},
         open_prefixes=_SET,
@@ -223,6 +241,7 @@ _FIELD_KINDS = (
     TrialKind(
         name="still_ball_velocity",
         target=_F + "still_ball_velocity",
+        shared=_PREPARED,
         metrics=_VELOCITY_METRICS,
         params={
             "scenario": "experiments/scenarios/fig92_still_ball.toml",

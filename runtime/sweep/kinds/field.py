@@ -14,24 +14,23 @@ Each kind runs one scenario file (``scenarios/*.toml``, by the field engineer) w
 * ``still_ball_velocity`` (Fig 9.2): the velocity a robot's own sensing estimates for a
   ball that does not move, robot still or driving past it.
 
-Parsed scenarios and compiled rules are cached per process (pure data, no run state).
+Parsed scenarios, behaviour variants, compiled rules and the seed-independent part of
+each run are kept by a :class:`PreparedField` that the worker builds once per batch.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from functools import cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from runtime.engine import RuleBook
-from runtime.field.run import run_scenario
+from runtime.field.run import RunResult, RunSetup, prepare_run, run_prepared
 from runtime.field.scenario import Scenario, load_scenario
 
-_BOOK = RuleBook()
 _CONTACT = 0.33 + 0.12  # robot radius + ball radius + margin: the ball is at the robot
 _AWAY = 0.6  # ... and has left it again
 
@@ -40,8 +39,7 @@ def _root() -> Path:
     return Path(__file__).resolve().parents[3]
 
 
-@cache
-def _scenario(path: str) -> Scenario:
+def _load(path: str) -> Scenario:
     p = Path(path)
     if not p.is_absolute() and not p.exists():
         p = _root() / path
@@ -68,37 +66,78 @@ _COMM = (
     ("request.timeout", "request_timeout"),
     ("setup.minTimeDiff", "setup_min_time_diff"),
 )
-_VARIANTS: dict[tuple[int, tuple[tuple[str, float], ...]], Any] = {}
 
 
-def _with_comm(module: Any, params: dict[str, Any]) -> Any:
-    """``module`` with the trial's communication parameters (those >= 0) in every
-    commitment; cached so that one variant is one object (the RuleBook compiles it once)."""
-    values = tuple(
-        (field, float(params[key]))
-        for key, field in _COMM
-        if key in params and float(params[key]) >= 0
-    )
-    if not values or not module.commitments:
-        return module
-    key = (id(module), values)
-    hit = _VARIANTS.get(key)
-    if hit is None:
-        update = {f: int(v) if f == "repeat_max" else v for f, v in values}
-        commitments = tuple(
-            c.model_copy(update={"params": c.params.model_copy(update=update)})
-            for c in module.commitments
+class PreparedField:
+    """What the trials of one batch share, built once and handed to each of them.
+
+    A sweep worker makes one per batch (:attr:`runtime.sweep.kinds.TrialKind.shared`)
+    and gives it to every trial as ``params["_shared"]``: the parsed scenario files, one
+    object per behaviour variant (communication parameters), the rule book that compiles
+    each variant's conditions once, and the :class:`~runtime.field.run.RunSetup` of each
+    (scenario, overrides, behaviours): a trial then only does its seed's part (the field,
+    the random streams, the run). Pure data, no run state; each table is bounded.
+    """
+
+    #: entries kept per table before it starts afresh (memory stays bounded)
+    LIMIT = 256
+
+    def __init__(self) -> None:
+        self.book = RuleBook()
+        self._scenarios: dict[str, Scenario] = {}
+        # (alias, comm values) -> (module, variant); the module kept to check identity
+        self._variants: dict[tuple[str, tuple[tuple[str, float], ...]], tuple[Any, Any]] = {}
+        self._setups: dict[tuple[Any, ...], RunSetup] = {}
+
+    def scenario(self, path: str) -> Scenario:
+        """The scenario file ``path`` (repo-relative or absolute), parsed once."""
+        hit = self._scenarios.get(path)
+        if hit is None:
+            if len(self._scenarios) >= self.LIMIT:
+                self._scenarios.clear()
+            hit = self._scenarios[path] = _load(path)
+        return hit
+
+    def variant(self, alias: str, module: Any, params: dict[str, Any]) -> Any:
+        """``module`` with the trial's communication parameters (those >= 0) in every
+        commitment; one object per variant, so that the rule book compiles it once."""
+        values = tuple(
+            (field, float(params[key]))
+            for key, field in _COMM
+            if key in params and float(params[key]) >= 0
         )
-        hit = _VARIANTS[key] = module.model_copy(update={"commitments": commitments})
-    return hit
+        if not values or not module.commitments:
+            return module
+        key = (alias, values)
+        hit = self._variants.get(key)
+        if hit is None or hit[0] is not module:
+            if len(self._variants) >= self.LIMIT:
+                self._variants.clear()
+            update = {f: int(v) if f == "repeat_max" else v for f, v in values}
+            commitments = tuple(
+                c.model_copy(update={"params": c.params.model_copy(update=update)})
+                for c in module.commitments
+            )
+            hit = (module, module.model_copy(update={"commitments": commitments}))
+            self._variants[key] = hit
+        return hit[1]
+
+    def setup(self, path: str, overrides: list[str], modules: list[Any]) -> RunSetup:
+        """The seed-independent part of a run of scenario ``path`` with ``overrides``."""
+        key = (path, tuple(overrides), tuple(id(m) for m in modules))
+        hit = self._setups.get(key)
+        if hit is None or any(a is not b for a, b in zip(hit.modules, modules, strict=True)):
+            if len(self._setups) >= self.LIMIT:
+                self._setups.clear()
+            hit = self._setups[key] = prepare_run(self.scenario(path), overrides, modules)
+        return hit
 
 
-def _run(params: dict[str, Any], seed: int, extra: list[str] = (), **kw: Any):
-    modules = [_with_comm(m, params) for m in params.get("_modules", {}).values()]
-    sc = _scenario(str(params["scenario"]))
-    return run_scenario(
-        sc, seed, [*overrides(params), *extra], modules=modules, rulebook=_BOOK, **kw
-    )
+def _run(params: dict[str, Any], seed: int, extra: list[str] = (), **kw: Any) -> RunResult:
+    field = params.get("_shared") or PreparedField()
+    modules = [field.variant(a, m, params) for a, m in params.get("_modules", {}).items()]
+    setup = field.setup(str(params["scenario"]), [*overrides(params), *extra], modules)
+    return run_prepared(setup, seed, rulebook=field.book, **kw)
 
 
 # --------------------------------------------------------------------------- aimAndPass
@@ -284,7 +323,8 @@ def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
             f"{float(params['path_y'])}]]",
             f"physics.robot.max_speed={speed}",
         ]
-    sc = with_overrides(_scenario(str(params["scenario"])), [*overrides(params), *extra])
+    field = params.get("_shared") or PreparedField()
+    sc = with_overrides(field.scenario(str(params["scenario"])), [*overrides(params), *extra])
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build_world(sc, world_seed)
     sim = Simulation(
@@ -293,7 +333,7 @@ def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
         radio_config(sc),
         engine_seed,
         1.0 / sc.decision_rate,
-        rulebook=_BOOK,
+        rulebook=field.book,
     )
     speeds, moving = [], []
     warmup = float(params["warmup"])
