@@ -5,7 +5,7 @@ Each command lives in its own module ``relbeh_cli.cmd_<name>`` exposing
 command loads only what it needs (cold start matters: ``relbeh validate`` is run by
 editors and CI hooks). Three things keep the start cheap:
 
-* a plain ``relbeh validate`` or ``relbeh fmt`` command line runs without typer at all
+* a plain ``relbeh validate``, ``relbeh fmt`` or ``relbeh run`` command line runs without typer at all
   (:mod:`relbeh_cli.plain`); every other command line goes to typer;
 * typer gets only the command that was named (all of them for ``relbeh --help``, an
   unknown name or no name), so no other command module is imported and no other

@@ -18,9 +18,7 @@ import os
 import sys
 from functools import lru_cache
 from pathlib import Path
-from typing import Annotated, Any
-
-import typer
+from typing import TYPE_CHECKING, Any
 
 from relbeh_cli.common import (
     EXIT_OK,
@@ -30,6 +28,27 @@ from relbeh_cli.common import (
     emit_json,
     usage_error,
     write_atomic,
+)
+from relbeh_cli.plain import PlainSpec, plain_float, plain_int, plain_path
+
+if TYPE_CHECKING:
+    import typer
+
+#: The command line of :func:`register`'s ``run`` as the typer-free path takes it (a
+#: plain ``relbeh run SCENARIO ...`` never imports typer: its start-up is the cost of
+#: a short run, see bench/sim.py).
+PLAIN = PlainSpec(
+    arguments="scenario",
+    single=plain_path,
+    choices={"--output-format": ("output_format", OutputFormat)},
+    values={
+        "--seed": ("seed", plain_int),
+        "--trace": ("trace", plain_path),
+        "--plot": ("plot", plain_path),
+        "--replay": ("replay", plain_path),
+        "--until": ("until", plain_float),
+    },
+    lists={"--set": "set_"},
 )
 
 
@@ -189,47 +208,21 @@ def _fault_text(f: dict[str, Any], robots: list[str]) -> str:
 
 
 def run(
-    scenario: Annotated[
-        Path | None, typer.Argument(help="Scenario file (TOML).", show_default=False)
-    ] = None,
-    seed: Annotated[
-        int | None, typer.Option("--seed", min=0, help="Seed (default: the scenario's).")
-    ] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="Override a scenario key: KEY=VALUE (repeatable)."),
-    ] = None,
-    trace: Annotated[
-        Path | None, typer.Option("--trace", help="Write the tick records (JSON Lines).")
-    ] = None,
-    plot: Annotated[
-        Path | None, typer.Option("--plot", help="Write a PNG of paths, ball and intercept points.")
-    ] = None,
-    replay: Annotated[
-        Path | None, typer.Option("--replay", help="Write a self-contained HTML replay.")
-    ] = None,
-    until: Annotated[
-        float | None,
-        typer.Option(
-            "--until", min=0.0, help="Simulated seconds (default: the scenario's duration)."
-        ),
-    ] = None,
-    output_format: Annotated[
-        OutputFormat, typer.Option("--output-format", help="text or json.")
-    ] = OutputFormat.text,
-    from_trace: Annotated[
-        Path | None,
-        typer.Option(
-            "--from-trace",
-            help="Replay a counterexample of `relbeh check --save-trace` in the runtime.",
-        ),
-    ] = None,
-) -> None:
-    """Run a scenario on the simulated field and print what happened.
+    scenario: Path | None = None,
+    seed: int | None = None,
+    set_: list[str] | None = None,
+    trace: Path | None = None,
+    plot: Path | None = None,
+    replay: Path | None = None,
+    until: float | None = None,
+    output_format: OutputFormat = OutputFormat.text,
+    from_trace: Path | None = None,
+) -> int:
+    """Run a scenario on the simulated field and print what happened; the exit status.
 
-    With --from-trace, replay a verifier counterexample in the real runtime instead (a
+    With ``from_trace``, replay a verifier counterexample in the real runtime instead (a
     scripted world and radio make the trace's rules fire and its messages get lost), and
-    compare the runtime's states with the trace's tick by tick: exit 0 when reproduced.
+    compare the runtime's states with the trace's tick by tick: 0 when reproduced.
     """
     try:
         if from_trace is not None:
@@ -246,7 +239,7 @@ def run(
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = EXIT_OK
-    raise typer.Exit(code)
+    return code
 
 
 def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
@@ -384,4 +377,46 @@ def _run(
 
 
 def register(app: typer.Typer) -> None:
-    app.command("run")(run)
+    import typer
+
+    @app.command("run")
+    def run_command(
+        scenario: Path | None = typer.Argument(
+            None, help="Scenario file (TOML).", show_default=False
+        ),
+        seed: int | None = typer.Option(
+            None, "--seed", min=0, help="Seed (default: the scenario's)."
+        ),
+        set_: list[str] | None = typer.Option(
+            None, "--set", help="Override a scenario key: KEY=VALUE (repeatable)."
+        ),
+        trace: Path | None = typer.Option(
+            None, "--trace", help="Write the tick records (JSON Lines)."
+        ),
+        plot: Path | None = typer.Option(
+            None, "--plot", help="Write a PNG of paths, ball and intercept points."
+        ),
+        replay: Path | None = typer.Option(
+            None, "--replay", help="Write a self-contained HTML replay."
+        ),
+        until: float | None = typer.Option(
+            None, "--until", min=0.0, help="Simulated seconds (default: the scenario's duration)."
+        ),
+        output_format: OutputFormat = typer.Option(
+            OutputFormat.text, "--output-format", help="text or json."
+        ),
+        from_trace: Path | None = typer.Option(
+            None,
+            "--from-trace",
+            help="Replay a counterexample of `relbeh check --save-trace` in the runtime.",
+        ),
+    ) -> None:
+        """Run a scenario on the simulated field and print what happened.
+
+        With --from-trace, replay a verifier counterexample in the real runtime instead (a
+        scripted world and radio make the trace's rules fire and its messages get lost), and
+        compare the runtime's states with the trace's tick by tick: exit 0 when reproduced.
+        """
+        raise typer.Exit(
+            run(scenario, seed, set_, trace, plot, replay, until, output_format, from_trace)
+        )

@@ -1,6 +1,7 @@
 """The typer-free path for plain command lines of the commands editors run on every save.
 
-``relbeh validate FILE...`` is run by editors and CI hooks, where start-up time is the
+``relbeh validate FILE...`` is run by editors and CI hooks (and a short ``relbeh run
+SCENARIO`` costs more in start-up than in simulation), where start-up time is the
 whole cost: importing typer, its vendored click and the pydantic adapters typer builds
 for each parameter took about a third of a cold ``relbeh validate`` (measured with
 ``python -X importtime``; see ``bench/compile.py``). A command that offers a
@@ -17,13 +18,33 @@ from __future__ import annotations
 
 import importlib
 import os
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
+from pathlib import Path
 from typing import Any
 
 #: The commands with a typer-free path; each module defines ``PLAIN`` and ``run``.
-PLAIN_COMMANDS = ("validate", "fmt")
+PLAIN_COMMANDS = ("validate", "fmt", "run")
+
+_DIGITS = re.compile(r"[0-9]{1,18}")
+_DECIMAL = re.compile(r"[0-9]{1,18}(\.[0-9]{1,18})?")
+
+
+def plain_int(text: str) -> int | None:
+    """A count as click's ``IntRange(min=0)`` reads it, for plain digits only."""
+    return int(text) if _DIGITS.fullmatch(text) else None
+
+
+def plain_float(text: str) -> float | None:
+    """A non-negative number as click's ``FloatRange(min=0)`` reads it (plain decimals)."""
+    return float(text) if _DECIMAL.fullmatch(text) else None
+
+
+def plain_path(text: str) -> Path | None:
+    """A path as click's ``Path()`` gives it (not empty, not starting with a dash)."""
+    return Path(text) if text and not text.startswith("-") else None
 
 
 @dataclass(frozen=True)
@@ -32,13 +53,19 @@ class PlainSpec:
 
     ``flags`` maps each boolean option (default False) to its parameter name;
     ``choices`` maps each option taking one value to its parameter and the Enum the
-    value must be (exactly, case included); ``arguments`` names the parameter that
-    receives the one or more positional arguments.
+    value must be (exactly, case included); ``values`` maps an option taking one value
+    to its parameter and the converter of the value (``plain_int`` ...: None when the
+    value is not plain); ``lists`` maps a repeatable option to its parameter (a list,
+    in command-line order); ``arguments`` names the parameter that receives the one or
+    more positional arguments, or exactly one converted by ``single`` when it is set.
     """
 
     arguments: str
     flags: Mapping[str, str] = field(default_factory=dict)
     choices: Mapping[str, tuple[str, type[Enum]]] = field(default_factory=dict)
+    values: Mapping[str, tuple[str, Callable[[str], Any]]] = field(default_factory=dict)
+    lists: Mapping[str, str] = field(default_factory=dict)
+    single: Callable[[str], Any] | None = None
 
 
 def parse_plain(spec: PlainSpec, args: Sequence[str]) -> dict[str, Any] | None:
@@ -58,24 +85,43 @@ def parse_plain(spec: PlainSpec, args: Sequence[str]) -> dict[str, Any] | None:
             name, eq, value = arg.partition("=")
             if name in spec.flags and not eq:
                 kwargs[spec.flags[name]] = True
-            elif name in spec.choices and name not in given:
+            elif (name in spec.choices or name in spec.values) and name not in given:
                 if not eq:
                     if i + 1 == len(args):
                         return None
                     i += 1
                     value = args[i]
-                param, enum = spec.choices[name]
-                chosen = next((m for m in enum if m.value == value), None)
+                if name in spec.choices:
+                    param, enum = spec.choices[name]
+                    chosen = next((m for m in enum if m.value == value), None)
+                else:
+                    param, convert = spec.values[name]
+                    chosen = convert(value)
                 if chosen is None:
                     return None
                 kwargs[param] = chosen
                 given.add(name)
+            elif name in spec.lists:
+                if not eq:
+                    if i + 1 == len(args):
+                        return None
+                    i += 1
+                    value = args[i]
+                if value.startswith("-"):
+                    return None
+                kwargs.setdefault(spec.lists[name], []).append(value)
             else:  # '-', '--', '--help', an unknown, misspelt or repeated option
                 return None
         i += 1
-    if not arguments:
+    if not arguments or (spec.single is not None and len(arguments) != 1):
         return None
-    kwargs[spec.arguments] = arguments
+    if spec.single is not None:
+        chosen = spec.single(arguments[0])
+        if chosen is None:
+            return None
+        kwargs[spec.arguments] = chosen
+    else:
+        kwargs[spec.arguments] = arguments
     return kwargs
 
 

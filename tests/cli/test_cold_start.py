@@ -188,6 +188,12 @@ def _pieces(spec: PlainSpec) -> tuple[list[tuple[str, ...]], list[tuple[str, ...
         for member in enum:
             good += [(option, member.value), (f"{option}={member.value}",)]
             bad += [(option, member.value.upper())]
+    for option in spec.values:
+        good += [(option, "5"), (f"{option}=2.5",), (option, "out.json")]
+        bad += [(option,), (option, "-1"), (option, "1e3"), (f"{option}=",), (option, " 7")]
+    for option in spec.lists:
+        good += [(option, "a.b=1"), (f"{option}=c=[2]",)]
+        bad += [(option,), (option, "-x"), (f"{option}=",)]
     return good, bad
 
 
@@ -198,6 +204,16 @@ def _command_lines(spec: PlainSpec) -> st.SearchStrategy[list[str]]:
         st.lists(st.sampled_from(good), max_size=5),
         st.lists(st.sampled_from(good + bad), max_size=5),
     )
+    if spec.single is not None:  # one argument exactly: most lines get one, somewhere
+        pieces = st.one_of(
+            pieces,
+            st.tuples(pieces, st.integers(0, 5)).map(
+                lambda p: [*p[0][: p[1]], ("a.toml",), *p[0][p[1] :]]
+            ),
+            st.tuples(pieces, st.integers(0, 5)).map(
+                lambda p: [*p[0][: p[1]], ("a.toml",), *p[0][p[1] :]]
+            ),
+        )
     return pieces.map(lambda chosen: [word for piece in chosen for word in piece])
 
 
@@ -282,3 +298,34 @@ def test_shell_completion_always_goes_to_typer(monkeypatch):
     assert plain_command(["validate", "a.rb"]) is not None
     monkeypatch.setenv("_RELBEH_COMPLETE", "complete_bash")
     assert plain_command(["validate", "a.rb"]) is None
+
+
+# ------------------------------------------------------------------ relbeh run
+
+#: what a plain ``relbeh run`` never needs: the CLI framework, plots, Parquet, Dask
+RUN_NEVER = (*TYPER, "matplotlib", "pyarrow", "rich", "dask", "distributed")
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "scenarios/pass.toml"],
+        ["run", "scenarios/pass.toml", "--until", "1", "--seed=3", "--output-format", "json"],
+        ["run", "--set", "noise.enabled=false", "scenarios/pass.toml", "--until=0.5"],
+    ],
+    ids=["run", "run-json-options", "run-set"],
+)
+def test_a_plain_run_loads_only_the_simulator(args):
+    code, packages = imported_by(*args)
+    assert code == 0
+    assert not packages & set(RUN_NEVER), packages & set(RUN_NEVER)
+    assert {"runtime", "pymunk", "numpy", "relbeh_dsl"} <= packages  # it did run
+
+
+def test_run_loads_matplotlib_only_for_a_plot(tmp_path):
+    code, packages = imported_by(
+        "run", "scenarios/pass.toml", "--until", "0.5", "--plot", str(tmp_path / "p.png")
+    )
+    assert code == 0 and (tmp_path / "p.png").stat().st_size > 0
+    assert "matplotlib" in packages
+    assert not packages & {"pyarrow", "dask", *TYPER}
