@@ -63,11 +63,13 @@ class Blackboard:
         """Write many ``key: (value, stamp)`` entries at once, in their order: what
         ``set`` does for each, in one dict update (a world's bulk write per tick)."""
         self._data.update(entries)
-        glob = self._global_keys
-        if glob and not glob.isdisjoint(entries):
-            for key, (value, stamp) in entries.items():
-                if key in glob:
-                    self._outbox.append((key, value, stamp))
+        for key in self._global_keys:  # few: test them, not every entry
+            if key in entries:
+                glob = self._global_keys
+                for k, (value, stamp) in entries.items():  # queued in the entries' order
+                    if k in glob:
+                        self._outbox.append((k, value, stamp))
+                return
 
     def get(self, key: str, default: Any = None) -> Any:
         entry = self._data.get(key)

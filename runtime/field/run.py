@@ -269,11 +269,12 @@ class _Stopper:
     def _check(self, rec: TickRecord) -> str | None:
         on, robot = self.rule.on, self.rule.robot
         events = self.world.events
-        for e in events[self.seen_events :]:
-            if e.kind in on and (robot is None or e.robot in (robot, None)):
-                self.seen_events = len(events)
-                return e.kind
-        self.seen_events = len(events)
+        if len(events) > self.seen_events:
+            for e in events[self.seen_events :]:
+                if e.kind in on and (robot is None or e.robot in (robot, None)):
+                    self.seen_events = len(events)
+                    return e.kind
+            self.seen_events = len(events)
         for r in rec.robots:
             if robot is not None and r.id != robot:
                 continue

@@ -45,6 +45,15 @@ class NoiseStream:
         self._ni += 1
         return self._n[self._ni - 1]
 
+    def normals3(self) -> tuple[float, float, float]:
+        """Three ``normal()`` draws in one call (the same numbers, in the same order)."""
+        i = self._ni
+        if i <= 253:
+            self._ni = i + 3
+            n = self._n
+            return (n[i], n[i + 1], n[i + 2])
+        return (self.normal(), self.normal(), self.normal())
+
     def uniform(self) -> float:
         if self._ui == 256:
             self._u, self._ui = self._rng.random(256).tolist(), 0
@@ -146,11 +155,11 @@ class Sensor:
                 a = math.exp(-dt / self._tau)
                 b = math.sqrt(max(0.0, 1.0 - a * a))
                 self._ab = (dt, a, b)
-            normal = self.stream.normal
+            n0, n1, n2 = self.stream.normals3()
             ps = self._pose_sigma
-            bias[0] = a * bias[0] + b * ps * normal()
-            bias[1] = a * bias[1] + b * ps * normal()
-            bias[2] = a * bias[2] + b * self._heading_sigma * normal()
+            bias[0] = a * bias[0] + b * ps * n0
+            bias[1] = a * bias[1] + b * ps * n1
+            bias[2] = a * bias[2] + b * self._heading_sigma * n2
         return (truth[0] + bias[0], truth[1] + bias[1], truth[2] + bias[2])
 
     def sample_ball(

@@ -138,3 +138,13 @@ def test_vision_latency_delays_what_the_robot_knows():
     assert s.last_seen == -math.inf  # the frame shot at t = 0 is not in yet
     s.sample_ball(Truth(0, 0, 0, 0, 0, 0), (0, 0, 0), (1.0, 0.0, 0.0, 0.0), 0.2)
     assert s.last_seen == pytest.approx(0.1)
+
+
+def test_three_normals_at_once_are_three_normals_in_a_row():
+    from runtime.field.sensing import NoiseStream
+
+    a, b = NoiseStream(np.random.default_rng(4)), NoiseStream(np.random.default_rng(4))
+    for k in range(300):  # across several refills of the 256-number buffer
+        if k % 7 == 0:
+            assert a.uniform() == b.uniform()
+        assert a.normals3() == (b.normal(), b.normal(), b.normal())

@@ -34,6 +34,22 @@ def test_only_global_variables_are_queued_and_set_many_agrees_with_set():
     assert a.drain_outbox() == []
 
 
+def test_update_agrees_with_set_in_values_stamps_key_order_and_outbox():
+    entries = {"a.x": (1, 0.5), "g.one": ((1.0, 2.0), 0.6), "b.y": (True, 0.7), "g.two": (3, 0.8)}
+    a, b = Blackboard("a"), Blackboard("b")
+    for bb in (a, b):
+        bb.set("b.y", False, 0.1)  # an existing key keeps its place
+        bb.declare_global("g.two")
+        bb.declare_global("g.one")
+    for key, (value, stamp) in entries.items():
+        a.set(key, value, stamp)
+    b.update(entries)
+    assert list(a._data.items()) == list(b._data.items())
+    assert a.drain_outbox() == b.drain_outbox() == [("g.one", (1.0, 2.0), 0.6), ("g.two", 3, 0.8)]
+    b.update({"a.x": (2, 1.0)})  # no global key among them: nothing queued
+    assert b.drain_outbox() == []
+
+
 def test_peer_keys_name_the_sender():
     assert peer_key("r2", "self.position") == "self.position@r2"
 
