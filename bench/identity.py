@@ -29,6 +29,7 @@ and compares. Each tree is recorded in its own interpreter.
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import os
 import re
@@ -42,7 +43,7 @@ HERE = Path(__file__).resolve().parents[1]
 TIMING = ("wall_s", "cpu_s")
 #: the report's lines naming the wall time of the last run and the source's commit
 _LAST_RUN = re.compile(r"^(- Last run: .* in )[0-9.]+ s$", re.MULTILINE)
-_COMMIT = re.compile(r"^(- Versions: .*git )[0-9a-f]+(\+local-edits)?", re.MULTILINE)
+_COMMIT = re.compile(r"^(- Versions: .*?)git [0-9a-f]+(\+local-edits)?, ", re.MULTILINE)
 
 
 def _cli(root: Path, args: list[str]) -> subprocess.CompletedProcess:
@@ -100,22 +101,27 @@ def _record_experiments(root: Path, out: Path, trials: int) -> None:
     from runtime.sweep.runner import run_experiment
     from runtime.sweep.spec import load_spec
 
+    takes = inspect.signature(run_experiment).parameters
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="relbeh-identity-") as tmp:
         for path in sorted((root / "experiments").glob("*.toml")):
             spec = load_spec(path).with_trials(trials)
+            # file parameters resolve next to the experiment file (where a tree knows it)
+            where = {"base_dir": path.parent} if "base_dir" in takes else {}
             modules = compile_behaviours(spec, path)
             target = Path(tmp) / spec.name
-            result = run_experiment(spec, target, pool=SerialExecutor(), modules=modules)
+            result = run_experiment(spec, target, pool=SerialExecutor(), modules=modules, **where)
             (out / f"{spec.name}.rows.jsonl").write_text(_rows(result.table))
             report = build_report(target).markdown
             (out / f"{spec.name}.report.md").write_text(
-                _COMMIT.sub(r"\1<commit>", _LAST_RUN.sub(r"\1<seconds>", report))
+                _COMMIT.sub(r"\1", _LAST_RUN.sub(r"\1<seconds>", report))
             )
             if spec.name == "full_pass":
                 pool = PoolExecutor(2)
                 try:
-                    pooled = run_experiment(spec, target / "pool", pool=pool, modules=modules)
+                    pooled = run_experiment(
+                        spec, target / "pool", pool=pool, modules=modules, **where
+                    )
                 finally:
                     pool.close()
                 (out / f"{spec.name}.pool.rows.jsonl").write_text(_rows(pooled.table))

@@ -18,7 +18,13 @@ import numpy as np
 from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook, RunSummary, Simulation
 from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
-from runtime.field.scenario import Scenario, ScenarioError, primitive_call, with_overrides
+from runtime.field.scenario import (
+    Scenario,
+    ScenarioError,
+    check_until,
+    primitive_call,
+    with_overrides,
+)
 from runtime.individual import RoleRule
 from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
 from runtime.trace import TickRecord
@@ -122,13 +128,13 @@ def build_world(
     )
 
 
-_MERGED: dict[tuple[int, ...], tuple[tuple[ir.Vocabulary, ...], ir.Vocabulary]] = {}
-
-
-def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
+def merged_vocabulary(
+    vocabularies: Sequence[ir.Vocabulary], rulebook: RuleBook | None = None
+) -> ir.Vocabulary:
     """One vocabulary with every name of the behaviour files' vocabularies (the first
-    definition of a name wins). The same inputs give the same object, so the engine's
-    RuleBook, which caches by identity, compiles each condition once across runs."""
+    definition of a name wins). With a ``rulebook``, the same inputs give the same object
+    (kept by the RuleBook, which caches by identity, so each condition compiles once
+    across runs); without one, a new object each call."""
     distinct: list[ir.Vocabulary] = []
     for v in vocabularies:
         if all(v is not d and v != d for d in distinct):
@@ -137,10 +143,6 @@ def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
         return _EMPTY_VOCABULARY
     if len(distinct) == 1:
         return distinct[0]
-    key = tuple(id(v) for v in distinct)
-    hit = _MERGED.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], distinct, strict=True)):
-        return hit[1]
 
     def union(field: str) -> tuple:
         seen: dict[str, object] = {}
@@ -149,24 +151,26 @@ def merged_vocabulary(vocabularies: Sequence[ir.Vocabulary]) -> ir.Vocabulary:
                 seen.setdefault(item if isinstance(item, str) else item.name, item)
         return tuple(seen.values())
 
-    merged = ir.Vocabulary(
-        name="+".join(v.name for v in distinct),
-        player_roles=union("player_roles"),
-        symbols=union("symbols"),
-        predicates=union("predicates"),
-        quantities=union("quantities"),
-        heuristics=union("heuristics"),
-        primitives=union("primitives"),
-    )
-    if len(_MERGED) > 64:  # bounded: scenarios are few
-        _MERGED.clear()
-    _MERGED[key] = (tuple(distinct), merged)
-    return merged
+    def make() -> ir.Vocabulary:
+        return ir.Vocabulary(
+            name="+".join(v.name for v in distinct),
+            player_roles=union("player_roles"),
+            symbols=union("symbols"),
+            predicates=union("predicates"),
+            quantities=union("quantities"),
+            heuristics=union("heuristics"),
+            primitives=union("primitives"),
+        )
+
+    return make() if rulebook is None else rulebook.derived(tuple(distinct), make)
 
 
-def build_specs(scenario: Scenario, modules: Sequence[ir.Module]) -> list[RobotSpec]:
-    """One engine RobotSpec per scenario robot: its commitments and its policy."""
-    vocabulary = merged_vocabulary([m.vocabulary for m in modules])
+def build_specs(
+    scenario: Scenario, modules: Sequence[ir.Module], rulebook: RuleBook | None = None
+) -> list[RobotSpec]:
+    """One engine RobotSpec per scenario robot: its commitments and its policy (the
+    merged vocabulary kept by ``rulebook``, if given)."""
+    vocabulary = merged_vocabulary([m.vocabulary for m in modules], rulebook)
     commitments = [c for m in modules for c in m.commitments]
     # the organisational layer (§3.2): the files' player-role rules, first file first;
     # the scenario's player role is what a robot keeps when no rule holds
@@ -299,14 +303,18 @@ class RunSetup:
 
 
 def prepare_run(
-    scenario: Scenario, overrides: Sequence[str] = (), modules: Sequence[ir.Module] = ()
+    scenario: Scenario,
+    overrides: Sequence[str] = (),
+    modules: Sequence[ir.Module] = (),
+    rulebook: RuleBook | None = None,
 ) -> RunSetup:
-    """The seed-independent part of running ``scenario`` with ``overrides``."""
+    """The seed-independent part of running ``scenario`` with ``overrides`` (the merged
+    vocabulary of the specs kept by ``rulebook``, if given)."""
     scenario = with_overrides(scenario, overrides)
     return RunSetup(
         scenario,
         tuple(modules),
-        tuple(build_specs(scenario, modules)),
+        tuple(build_specs(scenario, modules, rulebook)),
         radio_config(scenario),
         tuple(radio_faults(scenario)),
     )
@@ -331,8 +339,9 @@ def run_scenario(
     scenario's duration. ``trace`` receives every tick record; ``record`` keeps the world
     (paths, observed ball, intercept points) and replay frames in the result.
     """
+    rulebook = rulebook if rulebook is not None else RuleBook()
     return run_prepared(
-        prepare_run(scenario, overrides, modules),
+        prepare_run(scenario, overrides, modules, rulebook),
         seed,
         until=until,
         trace=trace,
@@ -353,13 +362,17 @@ def run_prepared(
     progress: Callable[[float], Any] | None = None,
 ) -> RunResult:
     """:func:`run_scenario` for a :class:`RunSetup` (the same run, without redoing the
-    seed-independent work). The field itself is built afresh for each seed: a pymunk
-    space numbers its shapes as they are added and orders its collision pairs by those
-    numbers, so a reset space would not step bit for bit like a new one."""
+    seed-independent work; pass the ``rulebook`` the setup was prepared with). The field
+    itself is built afresh for each seed: a pymunk space numbers its shapes as they are
+    added and orders its collision pairs by those numbers, so a reset space would not
+    step bit for bit like a new one."""
     scenario = setup.scenario
+    if until is not None:
+        until = check_until(until)
     seed = scenario.seed if seed is None else int(seed)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build_world(scenario, world_seed, record=record, modules=setup.modules)
+    rulebook = rulebook if rulebook is not None else RuleBook()
     sim = Simulation(
         world,
         setup.specs,

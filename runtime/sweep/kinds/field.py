@@ -14,8 +14,8 @@ Each kind runs one scenario file (``scenarios/*.toml``, by the field engineer) w
 * ``still_ball_velocity`` (Fig 9.2): the velocity a robot's own sensing estimates for a
   ball that does not move, robot still or driving past it.
 
-Parsed scenarios, behaviour variants, compiled rules and the seed-independent part of
-each run are kept by a :class:`PreparedField` that the worker builds once per batch.
+Parsed scenarios, behaviour variants and compiled rules are kept in the worker's
+:class:`runtime.sweep.context.TrialContext` (pure data, no run state).
 """
 
 from __future__ import annotations
@@ -27,23 +27,45 @@ from typing import Any
 
 import numpy as np
 
-from runtime.engine import RuleBook
-from runtime.field.run import RunResult, RunSetup, prepare_run, run_prepared
+from relbeh_dsl import ir
+from runtime.field.run import prepare_run, run_prepared
 from runtime.field.scenario import Scenario, load_scenario
+from runtime.sweep.context import TrialContext
+from runtime.sweep.kinds import data_root
 
 _CONTACT = 0.33 + 0.12  # robot radius + ball radius + margin: the ball is at the robot
 _AWAY = 0.6  # ... and has left it again
 
 
-def _root() -> Path:
-    return Path(__file__).resolve().parents[3]
+def _scenario(path: str, ctx: TrialContext) -> Scenario:
+    def make() -> Scenario:
+        p = Path(path)
+        if not p.is_absolute() and not p.exists():
+            p = data_root() / path
+        return load_scenario(p, check_files=False)
+
+    return ctx.memo(("field.scenario", path), make)
 
 
-def _load(path: str) -> Scenario:
-    p = Path(path)
-    if not p.is_absolute() and not p.exists():
-        p = _root() / path
-    return load_scenario(p, check_files=False)
+def check_point(params: dict[str, Any]) -> list[str]:
+    """``key: message`` problems of one parameter point, found before any trial runs:
+    the scenario must load and take the point's ``set.`` overrides (and the robot and
+    primitive a kind names)."""
+    from runtime.field.scenario import ScenarioError
+
+    path = str(params.get("scenario", ""))
+    extra = []
+    if "robot" in params and "primitive" in params:
+        extra = [f"robots.{params['robot']}.primitive.name={_toml(str(params['primitive']))}"]
+    try:
+        load_scenario(Path(path), [*overrides(params), *extra], check_files=False)
+    except ScenarioError as exc:
+        keys = {k[4:]: k for k in params if k.startswith("set.")}  # name the set.<key>
+        return [
+            f"{keys[k]}: {m}" if k in keys else f"scenario {path}: {k + ': ' if k else ''}{m}"
+            for k, m in exc.problems
+        ]
+    return []
 
 
 def _toml(value: Any) -> str:
@@ -59,93 +81,53 @@ def overrides(params: dict[str, Any]) -> list[str]:
     return [f"{k[4:]}={_toml(v)}" for k, v in sorted(params.items()) if k.startswith("set.")]
 
 
-_COMM = (
-    ("contact.repeat", "contact_repeat"),
-    ("contact.timeout", "contact_timeout"),
-    ("repeat.max", "repeat_max"),
-    ("request.timeout", "request_timeout"),
-    ("setup.minTimeDiff", "setup_min_time_diff"),
-)
+_COMM = tuple(ir.COMM_PARAMS.items())
 
 
-class PreparedField:
-    """What the trials of one batch share, built once and handed to each of them.
+def _with_comm(module: Any, params: dict[str, Any], ctx: TrialContext) -> Any:
+    """``module`` with the trial's communication parameters (those >= 0) in every
+    commitment; memoised in ``ctx`` so that one variant is one object (the RuleBook
+    compiles it once)."""
+    values = tuple(
+        (field, float(params[key]))
+        for key, field in _COMM
+        if key in params and float(params[key]) >= 0
+    )
+    if not values or not module.commitments:
+        return module
 
-    A sweep worker makes one per batch (:attr:`runtime.sweep.kinds.TrialKind.shared`)
-    and gives it to every trial as ``params["_shared"]``: the parsed scenario files, one
-    object per behaviour variant (communication parameters), the rule book that compiles
-    each variant's conditions once, and the :class:`~runtime.field.run.RunSetup` of each
-    (scenario, overrides, behaviours): a trial then only does its seed's part (the field,
-    the random streams, the run). Pure data, no run state; each table is bounded.
-    """
-
-    #: entries kept per table before it starts afresh (memory stays bounded)
-    LIMIT = 256
-
-    def __init__(self) -> None:
-        self.book = RuleBook()
-        self._scenarios: dict[str, Scenario] = {}
-        # (alias, comm values) -> (module, variant); the module kept to check identity
-        self._variants: dict[tuple[str, tuple[tuple[str, float], ...]], tuple[Any, Any]] = {}
-        self._setups: dict[tuple[Any, ...], RunSetup] = {}
-
-    def scenario(self, path: str) -> Scenario:
-        """The scenario file ``path`` (repo-relative or absolute), parsed once."""
-        hit = self._scenarios.get(path)
-        if hit is None:
-            if len(self._scenarios) >= self.LIMIT:
-                self._scenarios.clear()
-            hit = self._scenarios[path] = _load(path)
-        return hit
-
-    def variant(self, alias: str, module: Any, params: dict[str, Any]) -> Any:
-        """``module`` with the trial's communication parameters (those >= 0) in every
-        commitment; one object per variant, so that the rule book compiles it once."""
-        values = tuple(
-            (field, float(params[key]))
-            for key, field in _COMM
-            if key in params and float(params[key]) >= 0
+    def make() -> Any:
+        update = {f: int(v) if f == "repeat_max" else v for f, v in values}
+        commitments = tuple(
+            c.model_copy(update={"params": c.params.model_copy(update=update)})
+            for c in module.commitments
         )
-        if not values or not module.commitments:
-            return module
-        key = (alias, values)
-        hit = self._variants.get(key)
-        if hit is None or hit[0] is not module:
-            if len(self._variants) >= self.LIMIT:
-                self._variants.clear()
-            update = {f: int(v) if f == "repeat_max" else v for f, v in values}
-            commitments = tuple(
-                c.model_copy(update={"params": c.params.model_copy(update=update)})
-                for c in module.commitments
-            )
-            hit = (module, module.model_copy(update={"commitments": commitments}))
-            self._variants[key] = hit
-        return hit[1]
+        return module.model_copy(update={"commitments": commitments})
 
-    def setup(self, path: str, overrides: list[str], modules: list[Any]) -> RunSetup:
-        """The seed-independent part of a run of scenario ``path`` with ``overrides``."""
-        key = (path, tuple(overrides), tuple(id(m) for m in modules))
-        hit = self._setups.get(key)
-        if hit is None or any(a is not b for a, b in zip(hit.modules, modules, strict=True)):
-            if len(self._setups) >= self.LIMIT:
-                self._setups.clear()
-            hit = self._setups[key] = prepare_run(self.scenario(path), overrides, modules)
-        return hit
+    return ctx.memo(("field.comm", id(module), values), make, anchor=module)
 
 
-def _run(params: dict[str, Any], seed: int, extra: list[str] = (), **kw: Any) -> RunResult:
-    field = params.get("_shared") or PreparedField()
-    modules = [field.variant(a, m, params) for a, m in params.get("_modules", {}).items()]
-    setup = field.setup(str(params["scenario"]), [*overrides(params), *extra], modules)
-    return run_prepared(setup, seed, rulebook=field.book, **kw)
+def _run(params: dict[str, Any], seed: int, ctx: TrialContext, extra: list[str] = (), **kw: Any):
+    """One run of the trial's scenario: its seed-independent part (the scenario with the
+    overrides, the robot specs, the radio: a RunSetup) is prepared once per context and
+    reused by every trial of the same point; the trial builds only its seed's field."""
+    modules = [_with_comm(m, params, ctx) for m in params.get("_modules", {}).values()]
+    path = str(params["scenario"])
+    changes = [*overrides(params), *extra]
+    # the setup holds the modules, so their ids in the key cannot be reused while it lives
+    key = ("field.setup", path, tuple(changes), tuple(id(m) for m in modules))
+    setup = ctx.memo(key, lambda: prepare_run(_scenario(path, ctx), changes, modules, ctx.rulebook))
+    return run_prepared(setup, seed, rulebook=ctx.rulebook, **kw)
 
 
 # --------------------------------------------------------------------------- aimAndPass
 
 
-def aim_and_pass(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def aim_and_pass(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """Tables 8.2/8.3: turn with the ball to a target behind, then kick."""
-    res = _run(params, seed)
+    res = _run(params, seed, context or TrialContext())
     kicks = res.outcome["kicks"]
     lost = res.outcome["events"].get("lost", 0) > 0
     if not kicks:
@@ -221,11 +203,13 @@ def _classify(success: bool, bumped: bool, missed: bool) -> dict[str, Any]:
     }
 
 
-def intercept(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def intercept(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """Table 8.4 (and 8.5 with the stationary scenario): go for the ball."""
     robot = str(params["robot"])
     extra = [f"robots.{robot}.primitive.name={_toml(str(params['primitive']))}"]
-    res = _run(params, seed, extra, record=True)
+    res = _run(params, seed, context or TrialContext(), extra, record=True)
     success, bumped, missed = _ball_story(res, robot)
     cap = res.outcome["first_capture"]
     return {
@@ -254,9 +238,9 @@ def _settle_time(params: dict[str, Any]) -> float:
     return 2.0 * max(timeout, 0.0) + 1.0
 
 
-def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def _commitment_run(params: dict[str, Any], seed: int, ctx: TrialContext) -> dict[str, Any]:
     extra = [] if "set.stop.after" in params else [f"stop.after={_settle_time(params)}"]
-    res = _run(params, seed, extra)
+    res = _run(params, seed, ctx, extra)
     name = str(params["commitment"])
     ends = [e for e in res.ends if e["commitment"] == name]
     first_instance = ends[0]["instance"] if ends else None
@@ -294,21 +278,28 @@ def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
     }
 
 
-def field_pass(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def field_pass(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """The simple or integrated pass on the field, from request to both ends."""
-    return _commitment_run(params, seed)
+    return _commitment_run(params, seed, context or TrialContext())
 
 
-def firsthome(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def firsthome(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """FirstHome rounds (Tables 6.5/6.6): both home, the commitment done for both."""
-    return _commitment_run({**params, "needs_ball": False}, seed)
+    return _commitment_run({**params, "needs_ball": False}, seed, context or TrialContext())
 
 
 # --------------------------------------------------------------------------- Fig 9.2
 
 
-def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def still_ball_velocity(
+    params: dict[str, Any], seed: int, context: TrialContext | None = None
+) -> dict[str, Any]:
     """Fig 9.2: the estimated speed of a still ball, robot still or driving past it."""
+    ctx = context or TrialContext()
     from runtime.engine import Simulation
     from runtime.field.run import build_specs, build_world, radio_config
     from runtime.field.scenario import with_overrides
@@ -323,8 +314,7 @@ def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
             f"{float(params['path_y'])}]]",
             f"physics.robot.max_speed={speed}",
         ]
-    field = params.get("_shared") or PreparedField()
-    sc = with_overrides(field.scenario(str(params["scenario"])), [*overrides(params), *extra])
+    sc = with_overrides(_scenario(str(params["scenario"]), ctx), [*overrides(params), *extra])
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
     world = build_world(sc, world_seed)
     sim = Simulation(
@@ -333,7 +323,7 @@ def still_ball_velocity(params: dict[str, Any], seed: int) -> dict[str, Any]:
         radio_config(sc),
         engine_seed,
         1.0 / sc.decision_rate,
-        rulebook=field.book,
+        rulebook=ctx.rulebook,
     )
     speeds, moving = [], []
     warmup = float(params["warmup"])
