@@ -10,6 +10,7 @@ independent streams, one for the engine (radio, robots) and one for the world
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,6 +19,7 @@ from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook, Simulation
 from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
 from runtime.field.scenario import Scenario, check_until, primitive_call, with_overrides
+from runtime.radio import RadioConfig
 from runtime.running import RunResult, Stopper, run_world
 from runtime.scenario import (
     RobotEntry,
@@ -82,6 +84,37 @@ def build_specs(
     return robot_specs(entries, modules, global_keys=(TEAM_POSE_KEY,), rulebook=rulebook)
 
 
+@dataclass(frozen=True)
+class RunSetup:
+    """Everything of a run that does not depend on its seed: the scenario with its
+    overrides applied, the engine's robot specs, the radio. Built by
+    :func:`prepare_run`; a sweep runs thousands of seeds from one (:func:`run_prepared`)."""
+
+    scenario: Scenario
+    modules: tuple[ir.Module, ...]
+    specs: tuple[RobotSpec, ...]
+    radio: RadioConfig
+    radio_faults: tuple[dict[str, Any], ...]
+
+
+def prepare_run(
+    scenario: Scenario,
+    overrides: Sequence[str] = (),
+    modules: Sequence[ir.Module] = (),
+    rulebook: RuleBook | None = None,
+) -> RunSetup:
+    """The seed-independent part of running ``scenario`` with ``overrides`` (the merged
+    vocabulary of the specs kept by ``rulebook``, if given)."""
+    scenario = with_overrides(scenario, overrides)
+    return RunSetup(
+        scenario,
+        tuple(modules),
+        tuple(build_specs(scenario, modules, rulebook)),
+        radio_config(scenario),
+        tuple(radio_faults(scenario)),
+    )
+
+
 def run_scenario(
     scenario: Scenario,
     seed: int | None = None,
@@ -101,17 +134,44 @@ def run_scenario(
     scenario's duration. ``trace`` receives every tick record; ``record`` keeps the world
     (paths, observed ball, intercept points) and replay frames in the result.
     """
-    scenario = with_overrides(scenario, overrides)
+    rulebook = rulebook if rulebook is not None else RuleBook()
+    return run_prepared(
+        prepare_run(scenario, overrides, modules, rulebook),
+        seed,
+        until=until,
+        trace=trace,
+        record=record,
+        rulebook=rulebook,
+        progress=progress,
+    )
+
+
+def run_prepared(
+    setup: RunSetup,
+    seed: int | None = None,
+    *,
+    until: float | None = None,
+    trace: Callable[[TickRecord], Any] | None = None,
+    record: bool = False,
+    rulebook: RuleBook | None = None,
+    progress: Callable[[float], Any] | None = None,
+) -> RunResult:
+    """:func:`run_scenario` for a :class:`RunSetup` (the same run, without redoing the
+    seed-independent work; pass the ``rulebook`` the setup was prepared with). The field
+    itself is built afresh for each seed: a pymunk space numbers its shapes as they are
+    added and orders its collision pairs by those numbers, so a reset space would not
+    step bit for bit like a new one."""
+    scenario = setup.scenario
     if until is not None:
         until = check_until(until)
     seed = scenario.seed if seed is None else int(seed)
     engine_seed, world_seed = np.random.SeedSequence(seed).spawn(2)
-    world = build_world(scenario, world_seed, record=record, modules=modules)
+    world = build_world(scenario, world_seed, record=record, modules=setup.modules)
     rulebook = rulebook if rulebook is not None else RuleBook()
     sim = Simulation(
         world,
-        build_specs(scenario, modules, rulebook),
-        radio_config(scenario),
+        setup.specs,
+        setup.radio,
         engine_seed,
         1.0 / scenario.decision_rate,
         rulebook=rulebook,
@@ -139,7 +199,7 @@ def run_scenario(
         changes=story.changes,
         ends=story.ends,
         outcome=world.outcome(),
-        radio_faults=radio_faults(scenario),
+        radio_faults=[dict(f) for f in setup.radio_faults],
         world=world if record else None,
         frames=story.frames,
     )

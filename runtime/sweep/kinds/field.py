@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from relbeh_dsl import ir
-from runtime.field.run import run_scenario
+from runtime.field.run import prepare_run, run_prepared
 from runtime.field.scenario import Scenario, load_scenario
 from runtime.sweep.context import TrialContext
 from runtime.sweep.kinds import data_root
@@ -108,11 +108,16 @@ def _with_comm(module: Any, params: dict[str, Any], ctx: TrialContext) -> Any:
 
 
 def _run(params: dict[str, Any], seed: int, ctx: TrialContext, extra: list[str] = (), **kw: Any):
+    """One run of the trial's scenario: its seed-independent part (the scenario with the
+    overrides, the robot specs, the radio: a RunSetup) is prepared once per context and
+    reused by every trial of the same point; the trial builds only its seed's field."""
     modules = [_with_comm(m, params, ctx) for m in params.get("_modules", {}).values()]
-    sc = _scenario(str(params["scenario"]), ctx)
-    return run_scenario(
-        sc, seed, [*overrides(params), *extra], modules=modules, rulebook=ctx.rulebook, **kw
-    )
+    path = str(params["scenario"])
+    changes = [*overrides(params), *extra]
+    # the setup holds the modules, so their ids in the key cannot be reused while it lives
+    key = ("field.setup", path, tuple(changes), tuple(id(m) for m in modules))
+    setup = ctx.memo(key, lambda: prepare_run(_scenario(path, ctx), changes, modules, ctx.rulebook))
+    return run_prepared(setup, seed, rulebook=ctx.rulebook, **kw)
 
 
 # --------------------------------------------------------------------------- aimAndPass
