@@ -79,6 +79,10 @@ class _Builder:
             return s.OrCond(tuple(self.cond(c, depth + 1) for c in node.children), self._loc(node))
         if kind == "negation":
             return s.NotCond(self.cond(node.children[0], depth + 1), self._loc(node))
+        if kind == "barrier":
+            _all, roles, arg = node.children
+            names = tuple(self._name(t) for t in roles.children) if roles is not None else None
+            return s.BarrierCond(names, self.cond(arg, depth + 1), self._loc(node))
         if kind == "true":
             return s.BoolLit(True, self._loc(node))
         if kind == "false":
@@ -159,15 +163,16 @@ class _Builder:
         )
 
     def state_decl(self, tree: Tree) -> s.StateDecl:
-        names, preds = tree.children
+        names, again, preds = tree.children
         return s.StateDecl(
             tuple(self._name(t) for t in names.children),
             tuple(self._name(t) for t in preds.children),
             self._loc(tree),
+            again=again is not None,
         )
 
     def switch_rule(self, tree: Tree) -> s.SwitchRuleSyn:
-        target, sources, cond = tree.children
+        target, sources, prio, cond = tree.children
         srcs: tuple[s.Name, ...] | None = None
         star = None
         if sources is not None:
@@ -177,7 +182,14 @@ class _Builder:
                 srcs = ()
             else:
                 srcs = tuple(self._name(t) for t in toks)
-        return s.SwitchRuleSyn(self._name(target), srcs, star, self.cond(cond), self._loc(tree))
+        return s.SwitchRuleSyn(
+            self._name(target),
+            srcs,
+            star,
+            self.cond(cond),
+            self._loc(tree),
+            priority=self.qty(prio.children[0]) if prio is not None else None,
+        )
 
     def table(self, tree: Tree) -> s.TableSyn:
         header, *rows = tree.children

@@ -96,7 +96,9 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                 "the states form a cycle: " + " -> ".join(cycle),
                 file,
                 _loc(st.span if st else c.span),
-                "note: states form a DAG so that 'ahead' is defined",
+                "note: forward edges form a DAG so that 'ahead' is defined",
+                f"help: to repeat, declare the edge that closes the cycle with 'again': "
+                f"'{cycle[-1]} again after {cycle[-2]}' (a new phase)",
             )
         )
         return diags

@@ -26,7 +26,7 @@ class _Line:
 
 # ------------------------------------------------------------------ conditions
 
-_PREC = {s.OrCond: 1, s.AndCond: 2, s.NotCond: 3}
+_PREC = {s.OrCond: 1, s.AndCond: 2, s.NotCond: 3, s.BarrierCond: 3}
 
 
 def expr(e: s.Expr) -> str:
@@ -46,6 +46,9 @@ def cond(c: s.Cond, parent: int = 0) -> str:
         text = " and ".join(cond(a, prec) for a in c.args)
     elif isinstance(c, s.NotCond):
         text = "not " + cond(c.arg, prec)
+    elif isinstance(c, s.BarrierCond):
+        roles = "[" + ", ".join(r.text for r in c.roles) + "]" if c.roles is not None else ""
+        text = f"all{roles} " + cond(c.arg, prec)
     elif isinstance(c, s.BoolLit):
         text = "true" if c.value else "false"
     elif isinstance(c, s.Comparison):
@@ -118,6 +121,7 @@ class _Printer:
                         b.loop,
                         lambda st: (
                             " | ".join(n.text for n in st.names)
+                            + (" again" if st.again else "")
                             + " after "
                             + ", ".join(n.text for n in st.after),
                             st.loc,
@@ -198,6 +202,8 @@ def _switch_line(r: s.SwitchRuleSyn) -> tuple[str, object]:
         text += " from *"
     elif r.sources:
         text += " from " + ", ".join(n.text for n in r.sources)
+    if r.priority is not None:
+        text += f" priority {r.priority.text}"
     return text + " when " + cond(r.cond), r.loc
 
 

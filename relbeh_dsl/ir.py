@@ -26,7 +26,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-IR_VERSION = "1.1"
+IR_VERSION = "1.2"
 
 #: The fixed states of every commitment (§4.1.2): setup and end phases.
 REQUEST = "request"
@@ -228,6 +228,16 @@ class AddressedToMe(_Frozen):
     kind: Literal["addressed_to_me"] = "addressed_to_me"
 
 
+class Barrier(_Frozen):
+    """``all C`` / ``all[r1, r2] C`` (since IR 1.2): ``condition`` has held for every
+    role in ``roles`` (empty: every role) since each entered the current position, as
+    far as this robot knows (docs/protocol.md, "Barriers")."""
+
+    kind: Literal["barrier"] = "barrier"
+    roles: tuple[str, ...] = ()
+    condition: Condition
+
+
 Condition = Annotated[
     BoolConst
     | And
@@ -240,11 +250,13 @@ Condition = Annotated[
     | StateIs
     | BehaviourIs
     | BehaviourEnded
-    | AddressedToMe,
+    | AddressedToMe
+    | Barrier,
     Field(discriminator="kind"),
 ]
 
 And.model_rebuild()
+Barrier.model_rebuild()
 Or.model_rebuild()
 Not.model_rebuild()
 
@@ -344,13 +356,15 @@ class Phase(str, Enum):
 class CommitmentState(_Frozen):
     """One commitment state. ``predecessors`` are the explicit DAG edges into it;
     ``alternatives`` names the parallel states it excludes (FirstHome's
-    waiting1 | waiting2, §6.3)."""
+    waiting1 | waiting2, §6.3). ``again`` (since IR 1.2) are the predecessors by a back
+    edge (``X again after Y``): entering this state from them starts a new phase."""
 
     name: str
     phase: Phase
     predecessors: tuple[str, ...] = ()
     alternatives: tuple[str, ...] = ()
     span: Span | None = None
+    again: tuple[str, ...] = ()
 
 
 class CommParams(_Frozen):
@@ -383,13 +397,17 @@ class SetupRule(_Frozen):
 
 
 class SwitchRule(_Frozen):
-    """Switch to ``target`` from any of ``sources`` when ``condition`` holds."""
+    """Switch to ``target`` from any of ``sources`` when ``condition`` holds.
+
+    ``priority`` (since IR 1.2): among rules from one state that hold at once, only
+    those of the highest priority count (docs/protocol.md, "Rule priority")."""
 
     id: str
     target: str
     sources: tuple[str, ...]
     condition: Condition
     span: Span | None = None
+    priority: int = 0
 
 
 class TableCell(_Frozen):
@@ -422,6 +440,17 @@ class Commitment(_Frozen):
     def loop_states(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.states if s.phase is Phase.LOOP)
 
+    def back_edges(self) -> frozenset[tuple[str, str]]:
+        """The ``(source, target)`` edges declared with ``again`` (new phase)."""
+        return frozenset((p, s.name) for s in self.states for p in s.again)
+
+    def barriers(self) -> tuple[Barrier, ...]:
+        """The distinct barriers of the rules, in rule order: their latch numbers."""
+        out: dict[Barrier, None] = {}
+        for r in self.rules:
+            _collect_barriers(r.condition, out)
+        return tuple(out)
+
     def state(self, name: str) -> CommitmentState | None:
         return next((s for s in self.states if s.name == name), None)
 
@@ -430,6 +459,16 @@ class Commitment(_Frozen):
             if c.role == role and c.state == state:
                 return c.primitive
         return None
+
+
+def _collect_barriers(cond: Condition, out: dict[Barrier, None]) -> None:
+    if isinstance(cond, Barrier):
+        out[cond] = None
+    elif isinstance(cond, And | Or):
+        for a in cond.args:
+            _collect_barriers(a, out)
+    elif isinstance(cond, Not):
+        _collect_barriers(cond.arg, out)
 
 
 # --------------------------------------------------------------------------- individual

@@ -9,6 +9,8 @@ shape. Whole-machine properties (the state graph, rules that can never fire, the
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from relbeh_dsl import ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
@@ -24,6 +26,21 @@ PARAMS: dict[str, tuple[str, ir.Dimension, bool]] = {
     "setup.minTimeDiff": ("setup_min_time_diff", ir.Dimension.TIME, False),
 }
 FIXED_STATES = (*ir.SETUP_STATES, *ir.END_STATES)
+#: the highest ``priority N`` of a switch rule
+MAX_PRIORITY = 1000
+
+
+def _forward_reach(succ: dict[str, list[str]], start: str) -> set[str]:
+    """The states reachable from ``start`` by ``succ`` (``start`` itself excluded)."""
+    seen: set[str] = set()
+    stack = list(succ.get(start, ()))
+    while stack:
+        n = stack.pop()
+        if n not in seen:
+            seen.add(n)
+            stack.extend(succ.get(n, ()))
+    seen.discard(start)
+    return seen
 
 
 def span(loc: Location | None) -> ir.Span | None:
@@ -142,7 +159,11 @@ class _Lowering:
                 syn.name.loc,
                 "help: add e.g. 'loop { preparing after accept }'",
             )
+        again: dict[str, s.StateDecl] = {}
         for d in syn.loop or ():
+            if d.again:
+                self._again_decl(d, again)
+                continue
             for n in d.names:
                 if n.text in FIXED_STATES:
                     self.err(
@@ -183,7 +204,12 @@ class _Lowering:
                         "note: loop states follow 'accept' or other loop states",
                     )
                 elif p.text in [n.text for n in d.names]:
-                    self.err("RB162", f"state '{p.text}' cannot come after itself", p.loc)
+                    self.err(
+                        "RB162",
+                        f"state '{p.text}' cannot come after itself",
+                        p.loc,
+                        f"help: to repeat it, declare '{p.text} again after {p.text}' (a new phase)",
+                    )
                 elif p.text not in preds:
                     preds.append(p.text)
             alternatives = tuple(n.text for n in d.names if n.text != name)
@@ -196,7 +222,87 @@ class _Lowering:
                     span=span(names[name].loc),
                 )
             )
+        if again:
+            states = self._back_edges(states, again)
         return states, decls
+
+    def _again_decl(self, d: s.StateDecl, again: dict[str, s.StateDecl]) -> None:
+        if len(d.names) != 1:
+            self.err(
+                "RB172",
+                "'again' declares the back edges of one state, not of parallel alternatives",
+                d.names[1].loc,
+            )
+            return
+        n = d.names[0]
+        if n.text in FIXED_STATES:
+            self.err("RB124", f"'{n.text}' is a fixed state; it cannot be repeated", n.loc)
+        elif n.text in again:
+            self.err(
+                "RB120",
+                f"the back edges of '{n.text}' are declared twice",
+                n.loc,
+                f"note: first declared at line {again[n.text].loc.line}",
+            )
+        else:
+            again[n.text] = d
+
+    def _back_edges(
+        self, states: list[ir.CommitmentState], again: dict[str, s.StateDecl]
+    ) -> list[ir.CommitmentState]:
+        """Attach ``X again after Y`` edges; each must close a cycle of forward edges."""
+        by_name = {st.name: st for st in states}
+        succ: dict[str, list[str]] = {}
+        for st in states:
+            for p in st.predecessors:
+                succ.setdefault(p, []).append(st.name)
+        out = {st.name: st for st in states}
+        for name, d in again.items():
+            st = by_name.get(name)
+            if st is None or st.phase is not ir.Phase.LOOP:
+                self.err(
+                    "RB172",
+                    f"'{name}' is declared only with 'again'",
+                    d.names[0].loc,
+                    f"help: declare '{name} after ...' first; 'again' adds edges back into it",
+                )
+                continue
+            ahead = _forward_reach(succ, name)
+            preds: list[str] = []
+            for p in d.after:
+                src = by_name.get(p.text)
+                if src is None and p.text not in FIXED_STATES:
+                    self.err(
+                        "RB102",
+                        f"unknown state '{p.text}'",
+                        p.loc,
+                        *did_you_mean(p.text, sorted(by_name)),
+                    )
+                elif src is None or src.phase is not ir.Phase.LOOP:
+                    self.err(
+                        "RB172",
+                        f"a back edge comes from a loop state, not from '{p.text}'",
+                        p.loc,
+                    )
+                elif p.text in st.predecessors:
+                    self.err(
+                        "RB172",
+                        f"'{name}' is declared both after and again after '{p.text}'",
+                        p.loc,
+                        f"help: keep one: '{name} again after {p.text}' if it starts a new round",
+                    )
+                elif p.text != name and p.text not in ahead:
+                    self.err(
+                        "RB172",
+                        f"'{name} again after {p.text}' closes no cycle: "
+                        f"'{p.text}' does not come after '{name}'",
+                        p.loc,
+                        f"help: write '{name} after {', '.join((*st.predecessors, p.text))}'",
+                    )
+                elif p.text not in preds:
+                    preds.append(p.text)
+            out[name] = st.model_copy(update={"again": tuple(preds)})
+        return [out[st.name] for st in states]
 
     def setup(self, scope: Scope, roles: tuple[str, ...]) -> tuple[ir.SetupRule, ...]:
         out = []
@@ -281,26 +387,63 @@ class _Lowering:
             rid = f"{self.syn.name.text}.{target}.{counts[target]}"
             out.append(
                 ir.SwitchRule(
-                    id=rid, target=target, sources=sources, condition=cond, span=span(r.loc)
+                    id=rid,
+                    target=target,
+                    sources=sources,
+                    condition=cond,
+                    span=span(r.loc),
+                    priority=self._priority(r.priority),
                 )
             )
         return tuple(out)
 
+    def _priority(self, q: s.Qty | None) -> int:
+        if q is None:
+            return 0
+        if q.unit is not None or q.value != int(q.value) or not 0 <= q.value <= MAX_PRIORITY:
+            self.err(
+                "RB174",
+                f"a priority is a whole number from 0 to {MAX_PRIORITY}, not '{q.text}'",
+                q.loc,
+                "note: higher first; rules without one have priority 0",
+            )
+            return 0
+        return int(q.value)
+
     def _loop_sources(self, r: s.SwitchRuleSyn, st: ir.CommitmentState) -> tuple[str, ...] | None:
         if not r.sources:  # none given, or '*': the declared predecessors
-            return st.predecessors
+            return st.predecessors + st.again
         out = []
         for src in r.sources:
-            if src.text not in st.predecessors:
+            if src.text not in st.predecessors and src.text not in st.again:
+                if src.text == st.name or st.name in self._before(src.text):
+                    help_ = (
+                        f"help: '{src.text}' comes after '{st.name}', so 'after' would make a "
+                        f"cycle; to repeat, declare '{st.name} again after {src.text}' "
+                        "(a new phase)"
+                    )
+                else:
+                    help_ = (
+                        f"help: declare '{st.name} after {', '.join((*st.predecessors, src.text))}'"
+                    )
                 self.err(
                     "RB164",
                     f"no edge {src.text} -> {st.name}: '{st.name}' is not declared after '{src.text}'",
                     src.loc,
-                    f"help: declare '{st.name} after {', '.join((*st.predecessors, src.text))}'",
+                    help_,
                 )
                 return None
             out.append(src.text)
         return tuple(out)
+
+    def _before(self, name: str) -> set[str]:
+        """The states that come before ``name`` by declared forward edges (lazy: RB164 only)."""
+        back: dict[str, list[str]] = {}
+        for d in self.syn.loop or ():
+            if not d.again:
+                for n in d.names:
+                    back.setdefault(n.text, []).extend(p.text for p in d.after)
+        return _forward_reach(back, name)
 
     def _end_sources(self, r: s.SwitchRuleSyn, by_name, loop_states) -> tuple[str, ...] | None:
         if not r.sources:  # none given or '*': every loop state
@@ -445,7 +588,7 @@ class _Lowering:
             diags=self.diags,
         )
         setup = self.setup(scope, roles)
-        rules = self.rules(scope, states)
+        rules = self.rules(replace(scope, barriers=True), states)
         # end states' predecessors are the sources of the rules into them
         ends = {}
         for end in ir.END_STATES:

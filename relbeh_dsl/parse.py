@@ -44,6 +44,11 @@ _TERMINAL_NAMES = {
     "TRUE": "'true'",
     "FALSE": "'false'",
     "PASSIVE": "'passive'",
+    "AGAIN": "'again'",
+    "ALL": "'all'",
+    "PRIORITY": "'priority'",
+    "LSQB": "'['",
+    "RSQB": "']'",
     "$END": "end of file",
 }
 

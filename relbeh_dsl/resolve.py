@@ -52,6 +52,8 @@ class Scope:
     states: tuple[str, ...] = ()
     in_commitment: bool = False
     diags: list[Diagnostic] = field(default_factory=list)
+    #: a switch rule's condition: ``all C`` (a barrier) is meaningful here only
+    barriers: bool = False
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
         self.diags.append(error(code, message, self.file, loc, *notes))
@@ -208,15 +210,17 @@ class Scope:
         return False
 
     # ------------------------------------------------------------------ conditions
-    def condition(self, c: s.Cond) -> ir.Condition:
+    def condition(self, c: s.Cond, negated: bool = False) -> ir.Condition:
         if isinstance(c, s.BoolLit):
             return ir.BoolConst(value=c.value)
         if isinstance(c, s.AndCond):
-            return ir.And(args=tuple(self.condition(a) for a in c.args))
+            return ir.And(args=tuple(self.condition(a, negated) for a in c.args))
         if isinstance(c, s.OrCond):
-            return ir.Or(args=tuple(self.condition(a) for a in c.args))
+            return ir.Or(args=tuple(self.condition(a, negated) for a in c.args))
         if isinstance(c, s.NotCond):
-            return ir.Not(arg=self.condition(c.arg))
+            return ir.Not(arg=self.condition(c.arg, True))
+        if isinstance(c, s.BarrierCond):
+            return self.barrier(c, negated)
         if isinstance(c, s.Qty):
             self.err(
                 "RB142",
@@ -228,6 +232,54 @@ class Scope:
         if isinstance(c, s.Comparison):
             return self.comparison(c)
         return self.predicate(c)
+
+    def barrier(self, c: s.BarrierCond, negated: bool) -> ir.Condition:
+        """``all[roles] C``: only in a switch rule, never negated or nested (RB173)."""
+        inner = self.condition(c.arg, negated)
+        placeholder = ir.BoolConst(value=True)
+        if not self.barriers:
+            self.err(
+                "RB173",
+                "'all' (a barrier) is only meaningful in a switch rule",
+                c.loc,
+                "note: a barrier waits for the partners of a commitment",
+            )
+            return placeholder
+        if negated:
+            self.err(
+                "RB173",
+                "a barrier cannot be negated: 'all' waits until everyone has got there",
+                c.loc,
+                "help: negate inside it, e.g. 'all not holding'",
+            )
+            return placeholder
+        for sub in _walk(inner):
+            if isinstance(sub, ir.Barrier):
+                self.err("RB173", "a barrier cannot contain another barrier", c.loc)
+                return placeholder
+            if isinstance(sub, ir.StateIs):
+                self.err(
+                    "RB173",
+                    f"a barrier's condition is what each robot knows of itself; "
+                    f"'{sub.role}.state' is not",
+                    c.arg.loc,
+                    "help: test the partner's state outside the barrier",
+                )
+                return placeholder
+        roles: list[str] = []
+        for r in c.roles or ():
+            if r.text not in self.roles:
+                self.err(
+                    "RB101", f"unknown role '{r.text}'", r.loc, *did_you_mean(r.text, self.roles)
+                )
+                return placeholder
+            if r.text in roles:
+                self.err("RB120", f"role '{r.text}' is named twice in the barrier", r.loc)
+                return placeholder
+            roles.append(r.text)
+        if c.roles is not None and len(roles) == len(self.roles):
+            roles = []  # every role, written out: one barrier, one latch
+        return ir.Barrier(roles=tuple(r for r in self.roles if r in roles), condition=inner)
 
     def predicate(self, c: s.Call) -> ir.Condition:
         name = c.dotted
@@ -414,6 +466,18 @@ class Scope:
         if len(args) != len(prim.params):
             return None
         return ir.PrimitiveCall(name=name, args=args)
+
+
+def _walk(cond: ir.Condition):
+    """Every node of a condition tree, the root first."""
+    yield cond
+    if isinstance(cond, ir.And | ir.Or):
+        for a in cond.args:
+            yield from _walk(a)
+    elif isinstance(cond, ir.Not):
+        yield from _walk(cond.arg)
+    elif isinstance(cond, ir.Barrier):
+        yield from _walk(cond.condition)
 
 
 def _subject(e: s.Expr) -> str | None:

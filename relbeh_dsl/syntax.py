@@ -79,7 +79,16 @@ class NotCond:
     loc: Location
 
 
-Cond = Comparison | BoolLit | AndCond | OrCond | NotCond | Call | Qty
+@dataclass(frozen=True, slots=True)
+class BarrierCond:
+    """``all C`` / ``all[r1, r2] C``: C has held for every (named) role (a barrier)."""
+
+    roles: tuple[Name, ...] | None  # None: every role
+    arg: Cond
+    loc: Location
+
+
+Cond = Comparison | BoolLit | AndCond | OrCond | NotCond | BarrierCond | Call | Qty
 
 
 # ----------------------------------------------------------------------- behaviours
@@ -105,6 +114,7 @@ class StateDecl:
     names: tuple[Name, ...]  # more than one: parallel alternatives
     after: tuple[Name, ...]
     loc: Location
+    again: bool = False  # 'X again after Y': back edges, entering X starts a new phase
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,6 +124,7 @@ class SwitchRuleSyn:
     star: Location | None  # set for ``from *``
     cond: Cond
     loc: Location
+    priority: Qty | None = None  # 'priority N': higher first (None: 0)
 
 
 @dataclass(frozen=True, slots=True)

@@ -8,7 +8,8 @@ never copied:
 * ``params``: per parameter;
 * ``setup``: per kind — writing any ``request`` rule replaces all of the base's request
   rules, likewise ``accept``;
-* ``loop``: states are added; a redeclared state replaces the base's declaration;
+* ``loop``: states are added; a redeclared state replaces the base's declaration (its
+  ``again`` declaration separately from its forward one);
 * ``switch``: per target state — the variant's rules into a state replace all of the
   base's rules into that state;
 * ``table``: per cell (role x state).
@@ -64,10 +65,10 @@ def _merge_loop(base: tuple[s.StateDecl, ...] | None, new: tuple[s.StateDecl, ..
         return base
     if base is None:
         return new
-    redeclared = {n.text for d in new for n in d.names}
+    redeclared = {(n.text, d.again) for d in new for n in d.names}
     kept = []
     for d in base:
-        names = tuple(n for n in d.names if n.text not in redeclared)
+        names = tuple(n for n in d.names if (n.text, d.again) not in redeclared)
         if names:
             kept.append(d if len(names) == len(d.names) else replace(d, names=names))
     return tuple(kept) + new

@@ -53,13 +53,22 @@ class SyncMsg(NamedTuple):
     to: str | None
     seq: int
     stamp: float
+    #: the sender's phase, for a commitment with back edges ('again'); else None
+    phase: int | None = None
+    #: the sender's latched barriers as a bit mask, for a commitment with barriers
+    bits: int | None = None
 
     def nbytes(self) -> int:
-        """Size on the air of a compact binary encoding (strings + 12 bytes of header)."""
+        """Size on the air of a compact binary encoding (strings + 12 bytes of header;
+        the phase as a varint and the barrier bits, when the commitment has them)."""
         n = 12 + len(self.commitment) + len(self.instance) + len(self.sender)
         n += len(self.sender_role) + len(self.state) + (len(self.to) + 1 if self.to else 1)
         for r in self.roles:
             n += len(r) + 1 if r else 1
+        if self.phase is not None:
+            n += max(1, (self.phase.bit_length() + 6) // 7)
+        if self.bits is not None:
+            n += max(1, (self.bits.bit_length() + 7) // 8)
         return n
 
 
@@ -99,6 +108,9 @@ class CompiledCommitment:
         self.loop_states = frozenset(c.loop_states)
         self.end_states = frozenset(END_STATES)
 
+        #: back edges ('X again after Y'): taking one starts a new phase
+        self.back = c.back_edges()
+        self.phased = bool(self.back)
         edges: dict[str, set[str]] = {s: set() for s in self.states}
         for s in (REQUEST, ACCEPT, DONE, FAILED):
             edges.setdefault(s, set())
@@ -108,20 +120,41 @@ class CompiledCommitment:
                 edges.setdefault(pred, set()).add(s.name)
         for r in c.rules:
             for src in r.sources:
-                edges.setdefault(src, set()).add(r.target)
+                if (src, r.target) not in self.back:
+                    edges.setdefault(src, set()).add(r.target)
         self.edges = {k: frozenset(v) for k, v in edges.items()}
         self.ahead = {s: _reachable(self.edges, s) for s in self.edges}
         self.behind = {
             s: frozenset(x for x in self.edges if s in self.ahead[x]) for s in self.edges
         }
         self.rank = _ranks(self.edges)
+        if self.phased:  # an end state is ahead of a loop state it is reachable from
+            moves = {k: set(v) for k, v in self.edges.items()}
+            for src, dst in self.back:
+                moves[src].add(dst)
+            frozen = {k: frozenset(v) for k, v in moves.items()}
+            self.end_ahead = {
+                s: frozenset(_reachable(frozen, s) & self.end_states) for s in self.edges
+            }
 
-        by_src: dict[str, list[tuple[str, str, Cond]]] = {}
+        self.barriers = c.barriers()
+        self.nbar = len(self.barriers)
+        bits = {b: (1 << i, b.roles or self.roles) for i, b in enumerate(self.barriers)}
+        by_src: dict[str, list[tuple[str, str, Cond, int, bool]]] = {}
+        latch: dict[str, dict[int, Cond]] = {}
         for r in c.rules:
-            f = comp.condition(r.condition)
+            f = comp.condition(r.condition, bits)
             for src in r.sources:
-                by_src.setdefault(src, []).append((r.id, r.target, f))
-        self.rules_from = {k: tuple(v) for k, v in by_src.items()}
+                by_src.setdefault(src, []).append(
+                    (r.id, r.target, f, r.priority, (src, r.target) in self.back)
+                )
+            for b in _rule_barriers(r.condition):
+                for src in r.sources:
+                    latch.setdefault(src, {}).setdefault(bits[b][0], comp.condition(b.condition))
+        # highest priority first; a stable sort keeps the written order within one
+        self.rules_from = {k: tuple(sorted(v, key=lambda x: -x[3])) for k, v in by_src.items()}
+        #: per state, the barriers to latch there: (bit, condition)
+        self.latch_from = {k: tuple(v.items()) for k, v in latch.items()}
         self.request_rules = tuple(
             (s.id, comp.condition(s.condition), s.to) for s in c.setup if s.kind == "request"
         )
@@ -143,6 +176,28 @@ class CompiledCommitment:
     def is_ahead(self, other: str, mine: str) -> bool:
         """``other`` is ahead of ``mine``: reachable from it in the DAG, and not equal."""
         return other in self.ahead.get(mine, ())
+
+    def position_ahead(self, s: str, p: int, x: str, m: int) -> bool:
+        """Position ``(p, s)`` is ahead of ``(m, x)`` (docs/protocol.md, "Repeatable
+        phases"); for a commitment without back edges, every phase is 0 and this is
+        :meth:`is_ahead`."""
+        if s in self.end_states:
+            return s in self.end_ahead[x] if self.phased else s in self.ahead[x]
+        if x in self.end_states:
+            return False
+        if p != m:
+            return p > m
+        return s in self.ahead[x]
+
+
+def _rule_barriers(cond: ir.Condition) -> list[ir.Barrier]:
+    if cond.kind == "barrier":
+        return [cond]
+    if cond.kind in ("and", "or"):
+        return [b for a in cond.args for b in _rule_barriers(a)]
+    if cond.kind == "not":
+        return _rule_barriers(cond.arg)
+    return []
 
 
 def _reachable(edges: dict[str, frozenset[str]], start: str) -> frozenset[str]:
@@ -303,6 +358,7 @@ class Relational:
             if roles[ri] != m.sender:
                 return  # a later acceptor: it will hear my roles and quit (superseded)
             ctx.known[role] = m.state
+            self._heard_phase(role, m)
             self.heard[role] = m.stamp
             self._oldest = min(self.heard.values())
             self._sync = True
@@ -332,11 +388,27 @@ class Relational:
             known[role] = state
             self.dirty = True
             self._sync = True
+        if (m.phase is not None or m.bits is not None) and self._heard_phase(role, m):
+            self.dirty = True
+            self._sync = True
         heard = self.heard
         heard[role] = m.stamp  # seq order makes stamps non-decreasing per sender
         self._oldest = m.stamp if len(heard) == 1 else min(heard.values())
-        if state in cc.behind[ctx.state]:
+        if cc.phased:
+            if cc.position_ahead(ctx.state, ctx.phase, state, m.phase or 0):
+                self.repeat_count = 0
+        elif state in cc.behind[ctx.state]:
             self.repeat_count = 0  # §5.4: a partner shows a previous state
+
+    def _heard_phase(self, role: str, m: SyncMsg) -> bool:
+        """Record a partner's phase and latches; True when either changed."""
+        ctx = self.ctx
+        ph, bits = m.phase or 0, m.bits or 0
+        if ctx.known_phase.get(role, 0) == ph and ctx.known_bits.get(role, 0) == bits:
+            return False
+        ctx.known_phase[role] = ph
+        ctx.known_bits[role] = bits
+        return True
 
     # ------------------------------------------------------------------ decide
 
@@ -399,6 +471,7 @@ class Relational:
         self.roles[cc.role_index[role]] = self.robot
         ctx.role = role
         ctx.known = {cc.initiator: REQUEST}
+        self._reset_phase()
         self.heard = {r: (m.stamp if r == cc.initiator else now) for r in cc.roles if r != role}
         self._oldest = min(self.heard.values())
         self._requesting = False
@@ -416,6 +489,7 @@ class Relational:
         self.roles = [None] * len(cc.roles)
         self.roles[cc.role_index[cc.initiator]] = self.robot
         ctx.role, ctx.known = cc.initiator, {}
+        self._reset_phase()
         self.heard = {}
         self._requesting = True
         self._tiebroke = False
@@ -457,21 +531,27 @@ class Relational:
         # 3. Follow the partner furthest ahead / 4. else resend to a partner behind
         send = False
         best = None
+        best_phase = 0
         if self._sync:  # a known state or mine changed: look again
             self._sync = False
             behind_any = False
             rank = cc.rank
-            for k in ctx.known.values():
-                if k in ahead:
-                    if best is None or rank[k] > rank[best]:
-                        best = k
-                elif k in behind:
-                    behind_any = True
+            if cc.phased:
+                best, best_phase, behind_any = self._furthest(cc, st)
+            else:
+                for k in ctx.known.values():
+                    if k in ahead:
+                        if best is None or rank[k] > rank[best]:
+                            best = k
+                    elif k in behind:
+                        behind_any = True
             self._behind_any = behind_any
         else:
             behind_any = self._behind_any
         if best is not None:
             self._enter(best, now)
+            if cc.phased and best not in cc.end_states:
+                ctx.phase = best_phase
             self.events.append(f"follow:{best}")
             send = True
             st = best
@@ -480,13 +560,19 @@ class Relational:
             self.repeat_count += 1
             self.events.append("resend")
             send = True
-        # 5. Switch: every rule from my state; two targets at once is a conflict
+        # 5. Switch: every rule from my state, highest priority first; two targets of
+        # the deciding priority at once is a conflict
         if rules:
             ctx.now = now
+            latch = cc.latch_from.get(st)
+            if latch is not None and self._latch(latch):
+                send = True
             hit = None
             conflict = None
             for rule in rules:
-                if rule[2](ctx):
+                if hit is not None and rule[3] < hit[3]:
+                    break  # a lower priority never conflicts with the rule that decides
+                if rule[2](ctx) and (not rule[4] or self._phase_guard()):
                     if hit is None:
                         hit = rule
                     elif rule[1] != hit[1]:
@@ -494,7 +580,10 @@ class Relational:
             if conflict is not None:
                 self.events.append("conflict:" + ",".join(conflict))
             elif hit is not None:
+                phase = ctx.phase
                 self._enter(hit[1], now)
+                if hit[4]:  # a back edge: a new phase
+                    ctx.phase = phase + 1
                 self.events.append(f"switch:{hit[0]}")
                 send = True
         # 6. Keep-alive
@@ -503,6 +592,40 @@ class Relational:
                 self.events.append("keepalive")
             return self._send(now)
         return None
+
+    def _furthest(self, cc: CompiledCommitment, st: str) -> tuple[str | None, int, bool]:
+        """Phased follow: the partner position furthest ahead by (end, phase, rank),
+        its phase, and whether some partner is behind."""
+        ctx = self.ctx
+        mine = ctx.phase
+        kph = ctx.known_phase
+        best, best_key, best_phase, behind_any = None, None, 0, False
+        for role, k in ctx.known.items():
+            kp = kph.get(role, 0)
+            if cc.position_ahead(k, kp, st, mine):
+                key = (k in cc.end_states, kp, cc.rank[k])
+                if best_key is None or key > best_key:
+                    best, best_key, best_phase = k, key, kp
+            elif cc.position_ahead(st, mine, k, kp):
+                behind_any = True
+        return best, best_phase, behind_any
+
+    def _phase_guard(self) -> bool:
+        """A back edge is taken only when every partner is known in my phase."""
+        ctx = self.ctx
+        kph, mine = ctx.known_phase, ctx.phase
+        return all(kph.get(role, 0) == mine for role in ctx.known)
+
+    def _latch(self, latch: tuple[tuple[int, Cond], ...]) -> bool:
+        """Set the latches whose barrier condition holds now; True when one was set."""
+        ctx = self.ctx
+        new = False
+        for bit, f in latch:
+            if not ctx.latched & bit and f(ctx):
+                ctx.latched |= bit
+                self.events.append(f"latch:{bit.bit_length() - 1}")
+                new = True
+        return new
 
     def _end_step(self, cc: CompiledCommitment, st: str, now: float) -> tuple[bool, SyncMsg | None]:
         """Step 3.1: quit when every partner is known ended (with the tiebreak rule)."""
@@ -538,6 +661,7 @@ class Relational:
         ctx = self.ctx
         ctx.state = state
         ctx.entered_at = now
+        ctx.latched = 0
         self.repeat_count = 0
         self.dirty = True
         self._sync = True
@@ -558,6 +682,8 @@ class Relational:
             self.request_to if self._requesting else None,
             self._seq,
             now,
+            ctx.phase if cc.phased else None,
+            ctx.latched if cc.nbar else None,
         )
 
     def _quit(self, reason: str, outcome: str, now: float) -> None:
@@ -588,8 +714,18 @@ class Relational:
         ctx.state = None
         ctx.known = {}
         ctx.entered_at = now
+        self._reset_phase()
         self.repeat_count = 0
         self.dirty = True
+
+    def _reset_phase(self) -> None:
+        ctx = self.ctx
+        ctx.phase = 0
+        ctx.latched = 0
+        if ctx.known_phase:
+            ctx.known_phase = {}
+        if ctx.known_bits:
+            ctx.known_bits = {}
 
     def publish(self, bb: Any, now: float) -> None:
         """Write the §5.3 synchronisation variables into the blackboard (on change)."""

@@ -43,7 +43,11 @@ class Ctx:
         "data",
         "entered_at",
         "known",
+        "known_bits",
+        "known_phase",
+        "latched",
         "now",
+        "phase",
         "player_role",
         "primitive",
         "robot",
@@ -67,6 +71,12 @@ class Ctx:
         self.entered_at = 0.0
         self.addressed = False
         self.player_role: str | None = None
+        # repeatable phases and barriers (docs/protocol.md): my phase and latches, and
+        # what the partners last said of theirs; untouched by thesis commitments
+        self.phase = 0
+        self.latched = 0
+        self.known_phase: dict[str, int] = {}
+        self.known_bits: dict[str, int] = {}
 
 
 class ConditionError(ValueError):
@@ -94,19 +104,26 @@ class ConditionCompiler:
 
     # ------------------------------------------------------------------ conditions
 
-    def condition(self, cond: ir.Condition) -> Cond:
-        """Compile one condition tree to a closure ``f(ctx) -> bool``."""
+    def condition(self, cond: ir.Condition, barriers: Barriers | None = None) -> Cond:
+        """Compile one condition tree to a closure ``f(ctx) -> bool``.
+
+        ``barriers`` maps each barrier of the commitment to its latch bit and the roles
+        it waits for (built by the relational layer); a barrier needs it."""
         k = cond.kind
         if k == "const":
             v = bool(cond.value)
             return (lambda c: True) if v else (lambda c: False)
         if k == "and":
-            return self._chain([self.condition(a) for a in cond.args], conj=True)
+            return self._chain([self.condition(a, barriers) for a in cond.args], conj=True)
         if k == "or":
-            return self._chain([self.condition(a) for a in cond.args], conj=False)
+            return self._chain([self.condition(a, barriers) for a in cond.args], conj=False)
         if k == "not":
-            f = self.condition(cond.arg)
+            f = self.condition(cond.arg, barriers)
             return lambda c: not f(c)
+        if k == "barrier":
+            if barriers is None or cond not in barriers:
+                raise ConditionError("a barrier outside a commitment's switch rules")
+            return _barrier(*barriers[cond])
         if k == "predicate":
             return self._predicate(cond)
         if k == "compare":
@@ -238,6 +255,27 @@ class ConditionCompiler:
 
 
 _NOCONST = object()
+
+#: barrier -> (latch bit, the roles it waits for)
+Barriers = dict[ir.Barrier, tuple[int, tuple[str, ...]]]
+
+
+def _barrier(bit: int, roles: tuple[str, ...]) -> Cond:
+    """``all[roles] C``: my latch (if my role is named) and every named partner known at
+    my (phase, state) with its latch set (docs/protocol.md, "Barriers")."""
+
+    def barrier(c: Ctx) -> bool:
+        me = c.role
+        if me in roles and not c.latched & bit:
+            return False
+        st, ph, known = c.state, c.phase, c.known
+        kp, kb = c.known_phase, c.known_bits
+        for q in roles:
+            if q != me and (known.get(q) != st or kp.get(q, 0) != ph or not kb.get(q, 0) & bit):
+                return False
+        return True
+
+    return barrier
 
 
 def _const_of(v: ir.Value, comp: ConditionCompiler) -> Any:

@@ -16,7 +16,7 @@ behaviour b {
   switch {
     go when me == kicker and receiver.state == accept
     shoot when me == kicker and has_ball
-    go from shoot when has_ball  # expect: RB164
+    go from shoot when has_ball  # expect: RB164 declare 'go again after shoot'
     done when me == receiver and succeeded(intercept)
     failed from * when failed
   }

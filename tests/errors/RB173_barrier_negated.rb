@@ -1,0 +1,29 @@
+# a negated barrier
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+    shoot after go
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    shoot when me == kicker and has_ball
+    failed from shoot when not all has_ball  # expect: RB173
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go, shoot
+    kicker:   standBy, standBy
+    receiver: intercept, intercept
+  }
+}

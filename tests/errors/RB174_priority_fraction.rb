@@ -1,0 +1,29 @@
+# a priority that is not a whole number
+behaviour b {
+  roles kicker, receiver
+  initiator kicker
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+    shoot after go
+  }
+
+  switch {
+    go when me == kicker and receiver.state == accept
+    shoot when me == kicker and has_ball
+    failed from shoot priority 1.5 when has_ball  # expect: RB174
+    done when me == receiver and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:   go, shoot
+    kicker:   standBy, standBy
+    receiver: intercept, intercept
+  }
+}
