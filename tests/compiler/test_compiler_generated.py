@@ -1,5 +1,6 @@
 """Generated *valid* behaviours, built from parts (roles, a DAG of Loop states with
-parallel alternatives, switch rules, setup rules, a lookup table, parameters, a
+parallel alternatives, a repeated state with a barrier and priorities, switch rules,
+setup rules, a lookup table, parameters, a
 variant, individual policies, a file-declared vocabulary, comments and free layout):
 each compiles cleanly, and IR -> ``fmt`` text -> compile gives the same IR (spans
 stripped); ``fmt`` is idempotent and keeps every comment."""
@@ -125,6 +126,7 @@ def behaviour(
     out.append("  loop {")
     for group, preds in decls:
         out.append(f"    {' | '.join(group)} after {', '.join(preds)}{comment()}")
+    loop_end = len(out)
     out += ["  }", "  switch {"]
     for group, _ in decls:
         for st_name in group:
@@ -133,9 +135,18 @@ def behaviour(
             partner = draw(st.sampled_from([a for a in state_atoms if st_name not in a]))
             cond = draw(condition((*plain, partner)))
             out.append(f"    {st_name} when me == {mover} and ({cond}){comment()}")
+    singles = [g[0] for g, _ in decls if len(g) == 1]
+    again = draw(st.sampled_from(singles)) if singles and draw(st.booleans()) else None
+    if again is not None:  # a repeatable phase: a barrier on the back edge, a priority
+        barrier = draw(st.sampled_from(plain))
+        roles_sel = draw(st.sampled_from(["", f"[{roles[0]}]", f"[{', '.join(roles)}]"]))
+        prio = draw(st.sampled_from(["", " priority 0", " priority 3"]))
+        out.append(f"    {again} from {again}{prio} when all{roles_sel} {barrier}{comment()}")
+        out.insert(loop_end, f"    {again} again after {again}")
     last = [g for g, _ in decls][-1]
     out.append(f"    done from {', '.join(last)} when succeeded(any)")
-    out.append("    failed from * when failed or time_in_state > 10s")
+    prio = draw(st.sampled_from(["", " priority 1"]))
+    out.append(f"    failed from *{prio} when failed or time_in_state > 10s")
     out += ["  }", "  table {"]
     header = draw(st.permutations(declared))
     out.append("    states: " + ", ".join(header))
@@ -217,6 +228,7 @@ def test_generated_behaviours_round_trip_through_fmt(case):
 def test_the_generator_covers_parallel_states_variants_and_policies():
     """A guard that the strategy really builds what the docstring says."""
     seen = {"parallel": False, "variant": False, "policy": False, "to": False, "vocab": False}
+    seen |= {"again": False, "barrier": False, "priority": False}
 
     @settings(max_examples=60, deadline=None, derandomize=True)
     @given(program())
@@ -227,6 +239,9 @@ def test_the_generator_covers_parallel_states_variants_and_policies():
         seen["policy"] |= "individual attacker" in text
         seen["to"] |= "request to pass_partner" in text
         seen["vocab"] |= "vocabulary couch" in text and ("lift(" in text or "ready" in text)
+        seen["again"] |= " again after " in text
+        seen["barrier"] |= " when all" in text
+        seen["priority"] |= " priority " in text
 
     probe()
     assert all(seen.values()), seen

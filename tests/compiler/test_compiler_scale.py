@@ -35,6 +35,17 @@ def chain(n: int) -> str:
     )
 
 
+def phased(n: int) -> str:
+    """A chain whose every state repeats (``again``), with barriers and priorities."""
+    text = chain(n)
+    again = "\n".join(f"    s{i} again after s{i}" for i in range(n))
+    rules = "\n".join(
+        f"    s{i} from s{i} priority {i % 7} when all[receiver] ball_visible" for i in range(n)
+    )
+    text = text.replace("    s0 after go", f"    s0 after go\n{again}")
+    return text.replace("    failed from *", rules + "\n    failed from *")
+
+
 def disjunction(n: int) -> str:
     terms = " or ".join(f"ball_distance < {i}m" for i in range(n))
     return MINIMAL.replace("request when has_ball", f"request when {terms}")
@@ -60,6 +71,7 @@ def behaviours(n: int) -> str:
 
 SHAPES = {
     "chain": (chain, 150),
+    "phased": (phased, 100),
     "disjunction": (disjunction, 250),
     "conjunction": (conjunction, 150),
     "roles": (roles, 1000),
