@@ -35,7 +35,7 @@ behaviour carry {
     carrying after lifting
     resting after carrying
     carrying again after resting
-    lowering after carrying
+    lowering after carrying, resting
   }
 
   switch {
@@ -48,7 +48,7 @@ behaviour carry {
     # arriving beats resting when both hold in one tick
     lowering priority 1 when load_at_goal
     # a barrier: done once both ends are on the ground
-    done when all succeeded(putDown)
+    done from lowering when all succeeded(putDown)
     # a failure wins over every other rule
     failed from * priority 2 when failed
   }

@@ -70,7 +70,7 @@ def to_promela(
     """
     if options is None:
         options = CheckOptions(loss=loss if loss is not None else 0)
-    if len(commitment.roles) != 2:
+    if len(commitment.roles) != 2 or commitment.back_edges() or commitment.barriers():
         from relbeh_dsl.export.promela_team import to_promela_team
 
         return to_promela_team(commitment, options)

@@ -27,7 +27,16 @@ from relbeh_dsl.verify.team import TeamModel
 
 
 def to_promela_team(commitment: ir.Commitment, options: CheckOptions) -> str:
-    """The Promela text of ``commitment``'s N-robot joint model under ``options``."""
+    """The Promela text of ``commitment``'s N-robot joint model under ``options``.
+
+    Rule priorities come with the shared reaction analysis; repeatable phases and
+    barriers (IR 1.2) are not transcribed yet: :class:`ModelError`."""
+    c = commitment
+    if c.back_edges() or c.barriers():
+        raise ModelError(
+            f"{c.name!r} has repeatable phases or barriers, which the Promela export does "
+            "not model yet; 'relbeh check' verifies it"
+        )
     return _Gen(TeamModel(commitment, options)).text()
 
 

@@ -37,6 +37,12 @@ class Situation:
     #: N roles: (role, last heard state or None) for every partner role; when given,
     #: ``partner_role`` / ``known`` are unused
     partners: tuple[tuple[str, str | None], ...] = ()
+    #: barriers (docs/protocol.md): the commitment's barriers in latch order, my latches
+    #: set before this tick, and the barriers whose partner part holds (each named
+    #: partner known at my position with that latch set)
+    barriers: tuple[ir.Barrier, ...] = ()
+    latched: int = 0
+    partners_latched: int = 0
 
 
 def _key(obj: ir.BaseModel) -> str:
@@ -51,6 +57,8 @@ def _atoms(cond: ir.Condition, sit: Situation, out: dict[tuple, tuple]) -> None:
             _atoms(a, sit, out)
     elif kind == "not":
         _atoms(cond.arg, sit, out)
+    elif kind == "barrier":
+        _atoms(cond.condition, sit, out)
     elif kind == "predicate":
         out[("pred", cond.name, _key(cond))] = (False, True)
     elif kind == "compare":
@@ -136,6 +144,13 @@ def evaluate(cond: ir.Condition, sit: Situation, val: dict[tuple, object]) -> bo
         return val[("prole",)] == cond.player_role
     if kind == "addressed_to_me":
         return bool(val[("addressed",)])
+    if kind == "barrier":  # my latch (set now if its condition holds) and the partners'
+        bit = 1 << sit.barriers.index(cond)
+        if not sit.partners_latched & bit:
+            return False
+        if cond.roles and sit.role not in cond.roles:
+            return True
+        return bool(sit.latched & bit) or evaluate(cond.condition, sit, val)
     raise ValueError(f"unknown condition kind {kind!r}")
 
 
@@ -164,6 +179,38 @@ def outcomes(conds: tuple[ir.Condition, ...], sit: Situation) -> tuple[frozenset
         val = dict(zip(names, values, strict=True))
         held = frozenset(i for i, c in enumerate(conds) if evaluate(c, sit, val))
         seen.setdefault(held, None)
+    return tuple(seen)
+
+
+def latched_outcomes(
+    conds: tuple[ir.Condition, ...], latch: tuple[tuple[int, ir.Condition], ...], sit: Situation
+) -> tuple[tuple[frozenset[int], int], ...]:
+    """:func:`outcomes` with the barriers' latches: every distinct (set of indices of
+    ``conds`` that hold, latches set after this tick). ``latch`` lists the barriers to
+    latch in this state as (bit, condition); a latch already set stays set."""
+    if not latch:
+        return tuple((held, sit.latched) for held in outcomes(conds, sit))
+    atoms: dict[tuple, tuple] = {}
+    for c in conds:
+        _atoms(c, sit, atoms)
+    for _, c in latch:
+        _atoms(c, sit, atoms)
+    names = sorted(atoms, key=repr)
+    domains = [atoms[n] for n in names]
+    total = 1
+    for d in domains:
+        total *= len(d)
+    if total > MAX_VALUATIONS:
+        raise ValueError("too many free atoms in a state with barriers for the verifier")
+    seen: dict[tuple[frozenset[int], int], None] = {}
+    for values in itertools.product(*domains):
+        val = dict(zip(names, values, strict=True))
+        bits = sit.latched
+        for bit, c in latch:
+            if not bits & bit and evaluate(c, sit, val):
+                bits |= bit
+        held = frozenset(i for i, c in enumerate(conds) if evaluate(c, sit, val))
+        seen.setdefault((held, bits), None)
     return tuple(seen)
 
 

@@ -74,6 +74,7 @@ class Reaction:
     kind: int
     target: int = -1  # state index for R_SWITCH
     rules: tuple[str, ...] = ()  # rule ids that hold
+    latch: int = 0  # the barrier latches after the tick (a commitment with barriers)
 
 
 @dataclass
@@ -174,10 +175,29 @@ class CommitmentIndex:
     def behind(self, k: int, s: int) -> bool:
         return k < self.N and bool(self.reach[k] >> s & 1)
 
-    def _switch_reactions(self, held_sets, rules) -> tuple[Reaction, ...]:
+    def _switch_reactions(self, held_sets, rules, latches=None) -> tuple[Reaction, ...]:
+        """The distinct reactions to the rule sets that can hold; only the rules of the
+        highest priority among those holding count (docs/protocol.md). ``latches``,
+        aligned with ``held_sets``, gives the barrier latches after each."""
         seen: dict[tuple, Reaction] = {}
-        for held in held_sets:
+        for n, held in enumerate(held_sets):
+            if held:
+                top = max(rules[i].priority for i in held)
+                held = [i for i in held if rules[i].priority == top]
             ordered = [rules[i] for i in sorted(held)]
+            if latches is not None:
+                lt = latches[n]
+                targets = {rl.target for rl in ordered}
+                if not targets:
+                    key, rx = (R_NONE, -1, lt), Reaction(R_NONE, -1, (), lt)
+                elif len(targets) == 1:
+                    t = self.index[ordered[0].target]
+                    key, rx = (R_SWITCH, t, 0), Reaction(R_SWITCH, t, (ordered[0].id,))
+                else:
+                    ids = tuple(rl.id for rl in ordered)
+                    key, rx = (R_CONFLICT, -1, lt), Reaction(R_CONFLICT, -1, ids, lt)
+                seen.setdefault(key, rx)
+                continue
             targets = {rl.target for rl in ordered}
             if not targets:
                 key, rx = (R_NONE,), Reaction(R_NONE)
@@ -187,7 +207,7 @@ class CommitmentIndex:
             else:
                 key, rx = (R_CONFLICT,), Reaction(R_CONFLICT, -1, tuple(rl.id for rl in ordered))
             seen.setdefault(key, rx)
-        return tuple(sorted(seen.values(), key=lambda x: (x.kind, x.target)))
+        return tuple(sorted(seen.values(), key=lambda x: (x.kind, x.target, x.latch)))
 
     def committed(self, st: int) -> bool:
         return st < self.N
@@ -212,6 +232,11 @@ class JointModel(CommitmentIndex):
         if len(c.roles) != 2:
             raise ModelError(
                 f"the joint model covers two-role commitments; {c.name!r} has {len(c.roles)}"
+            )
+        if c.back_edges() or c.barriers():
+            raise ModelError(
+                f"{c.name!r} has repeatable phases or barriers: the N-robot model "
+                "(relbeh_dsl.verify.team) checks it"
             )
         self.roles = (c.initiator, next(r for r in c.roles if r != c.initiator))
         self._index()

@@ -191,9 +191,14 @@ def check_commitment(
 def make_model(commitment: ir.Commitment, options: CheckOptions) -> JointModel | TeamModel:
     """The joint model for ``commitment``: the two-robot one for two roles, else the
     N-robot one (:mod:`.team`, which gives the same graph for two)."""
-    if len(commitment.roles) == 2:
+    if len(commitment.roles) == 2 and not _extended(commitment):
         return JointModel(commitment, options)
     return TeamModel(commitment, options)
+
+
+def _extended(c: ir.Commitment) -> bool:
+    """Repeatable phases or barriers (IR 1.2): only the N-robot model has them."""
+    return bool(c.back_edges() or c.barriers())
 
 
 def _trace_to(g, j: int) -> list[dict[str, Any]]:

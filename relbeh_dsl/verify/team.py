@@ -42,7 +42,13 @@ import itertools
 from typing import Any
 
 from relbeh_dsl import ir
-from relbeh_dsl.verify.conditions import Situation, outcomes, roles_tested, tests_partner_state
+from relbeh_dsl.verify.conditions import (
+    Situation,
+    latched_outcomes,
+    outcomes,
+    roles_tested,
+    tests_partner_state,
+)
 from relbeh_dsl.verify.model import (
     F_CONFLICT,
     F_LOST,
@@ -113,6 +119,73 @@ class TeamModel(CommitmentIndex):
         self._fates: dict[tuple, tuple] = {}
         self._req_rules = tuple(s for s in c.setup if s.kind == "request")
         self._acc_rules = tuple(s for s in c.setup if s.kind == "accept")
+        self._phases_and_barriers()
+
+    # ----------------------------------------------------------------- phases, barriers
+
+    def _phases_and_barriers(self) -> None:
+        """Repeatable phases and barriers (docs/protocol.md, IR 1.2). A commitment that
+        has either is *extended*: each local state gains ``(ph, kph, lat, kb)`` -- my
+        phase, the phase last heard per role, my latches, the latches last heard per
+        role -- and each message ``(phase, latches)``. Phases are kept modulo 4: partners
+        are at most one phase apart (protocol.md), so a difference of 0, 1 or -1 is
+        read exactly, and a difference of 2 is reported as a broken invariant."""
+        c, R, idx = self.commitment, self.R, self.index
+        self.back = frozenset((idx[a], idx[b]) for a, b in c.back_edges())
+        self.barrier_list = c.barriers()
+        self.ext = bool(self.back or self.barrier_list)
+        self.zero_ext = (0, (0,) * R, 0, (0,) * R) if self.ext else ()
+        succ = self._successors()
+        for a, b in self.back:
+            succ[a].add(b)
+        self.end_reach = []
+        for s in range(self.N):
+            seen, todo = 0, list(succ[s])
+            while todo:
+                x = todo.pop()
+                if not seen >> x & 1:
+                    seen |= 1 << x
+                    todo.extend(succ[x])
+            self.end_reach.append(seen & sum(1 << e for e in self.END) & ~(1 << s))
+        bits = {b: 1 << i for i, b in enumerate(self.barrier_list)}
+        self.bar_roles = {
+            bits[b]: tuple(self.role_index[r] for r in (b.roles or self.roles))
+            for b in self.barrier_list
+        }
+        self.latch_at: dict[int, tuple] = {}
+        self.back_from: dict[int, bool] = {}
+        for st in range(self.N):
+            name = self.names[st]
+            lt: dict[int, ir.Condition] = {}
+            for rl in c.rules:
+                if name in rl.sources:
+                    for b in _barriers_of(rl.condition):
+                        lt.setdefault(bits[b], b.condition)
+            self.latch_at[st] = tuple(lt.items())
+            self.back_from[st] = any(
+                (st, idx[rl.target]) in self.back for rl in c.rules if name in rl.sources
+            )
+
+    def pos_ahead(self, k: int, kp: int, s: int, p: int) -> bool:
+        """Position ``(kp, k)`` is ahead of ``(p, s)`` (phases modulo 4)."""
+        if k >= self.N:
+            return False
+        if k in self.END:
+            return s not in self.END and bool(self.end_reach[s] >> k & 1)
+        if s in self.END:
+            return False
+        d = (kp - p) % 4
+        if d == 2:
+            raise ModelError(
+                f"{self.commitment.name}: partners two phases apart; the phase invariant "
+                "of docs/protocol.md does not hold"
+            )
+        if d:
+            return d == 1
+        return self.ahead(k, s)
+
+    def pos_behind(self, k: int, kp: int, s: int, p: int) -> bool:
+        return k < self.N and self.pos_ahead(s, p, k, kp)
 
     # ----------------------------------------------------------------- statics
 
@@ -138,8 +211,10 @@ class TeamModel(CommitmentIndex):
     def role_name(self, i: int) -> str:
         return self.roles[i] if i >= 0 else "-"
 
-    def msg(self, state: int, role: int, roles: tuple[int, ...] | None) -> int:
-        key = (state, role, roles)
+    def msg(
+        self, state: int, role: int, roles: tuple[int, ...] | None, ph: int = 0, lat: int = 0
+    ) -> int:
+        key = (state, role, roles, ph, lat) if self.ext else (state, role, roles)
         i = self._msg_ids.get(key)
         if i is None:
             i = self._msg_ids[key] = len(self.msgs)
@@ -166,11 +241,13 @@ class TeamModel(CommitmentIndex):
             -1,
             None,
             T.min_gap,
+            *self.zero_ext,
         )
 
     def left_loc(self, q: int, role: int) -> tuple:
         R = self.R
-        return (q, role, (self.NONE,) * R, (0,) * R, 0, 0, 0, (-1,) * R, (), -1, None, 0)
+        base = (q, role, (self.NONE,) * R, (0,) * R, 0, 0, 0, (-1,) * R, (), -1, None, 0)
+        return base + self.zero_ext
 
     def frozen_loc(self, loc: tuple) -> tuple:
         """A crashed robot: stopped where it was, nothing else matters."""
@@ -193,9 +270,12 @@ class TeamModel(CommitmentIndex):
 
     # ----------------------------------------------------------------- reactions
 
-    def situation(self, role: int, st: int, kn: tuple, prev: int = -1) -> Situation:
+    def situation(
+        self, role: int, st: int, kn: tuple, prev: int = -1, lat: int = 0, plat: int = 0
+    ) -> Situation:
         """What a robot in role ``role`` knows in state ``st`` hearing ``kn``; the
-        primitive running is the table's for ``st`` (``prev`` in the tick of a follow)."""
+        primitive running is the table's for ``st`` (``prev`` in the tick of a follow);
+        ``lat`` / ``plat``: my latches and the barriers whose partner part holds."""
         c = self.commitment
         state = "idle" if st == self.IDLE else self.names[st]
         run = st if prev < 0 else prev
@@ -208,12 +288,24 @@ class TeamModel(CommitmentIndex):
             for i in range(self.R)
             if i != role
         )
-        return Situation(self.roles[role], "", state, None, prim, partners or (("", None),))
+        return Situation(
+            self.roles[role],
+            "",
+            state,
+            None,
+            prim,
+            partners or (("", None),),
+            self.barrier_list,
+            lat,
+            plat,
+        )
 
-    def _key(self, role: int, st: int, kn: tuple, prev: int) -> tuple:
+    def _key(self, role: int, st: int, kn: tuple, prev: int, ext: tuple = ()) -> tuple:
+        """The decision key; ``ext`` (extended commitments): (my latches, barriers whose
+        partner part holds, back-edge guard)."""
         tested = self._tested[st]
         proj = tuple(k if i in tested else self.NONE for i, k in enumerate(kn))
-        return (role, st, proj, prev)
+        return (role, st, proj, prev, *ext)
 
     def reactions(self, key: tuple) -> tuple[Reaction, ...]:
         """The reactions the free world may choose at decision ``key``: ``("idle",
@@ -222,11 +314,17 @@ class TeamModel(CommitmentIndex):
         got = self._react.get(key)
         if got is None:
             rules, sit = self.decision(key)
-            held = outcomes(tuple(r.condition for r in rules), sit)
             if key[0] == "idle":
+                held = outcomes(tuple(r.condition for r in rules), sit)
                 kind = R_REQUEST if key[1] == 0 else R_ACCEPT
                 got = _setup_reactions(held, rules, kind)
+            elif len(key) > 4:
+                pairs = latched_outcomes(
+                    tuple(r.condition for r in rules), self.latch_at[key[1]], sit
+                )
+                got = self._switch_reactions([h for h, _ in pairs], rules, [lt for _, lt in pairs])
             else:
+                held = outcomes(tuple(r.condition for r in rules), sit)
                 got = self._switch_reactions(held, rules)
             self._react[key] = got
         return got
@@ -242,8 +340,13 @@ class TeamModel(CommitmentIndex):
                 kn[0] = self.REQ
                 return self._acc_rules, self.situation(role, self.IDLE, tuple(kn))
             return self._req_rules, self.situation(0, self.IDLE, tuple(kn))
-        role, st, kn, prev = key
+        role, st, kn, prev = key[:4]
         rules = tuple(rl for rl in c.rules if self.names[st] in rl.sources)
+        if len(key) > 4:
+            lat, plat, guard = key[4:]
+            if not guard:  # the back-edge guard: no new phase before every partner's
+                rules = tuple(rl for rl in rules if (st, self.index[rl.target]) not in self.back)
+            return rules, self.situation(role, st, kn, prev, lat, plat)
         return rules, self.situation(role, st, kn, prev)
 
     def missing(self, loc: tuple) -> int:
@@ -252,7 +355,8 @@ class TeamModel(CommitmentIndex):
         st, role, kn = loc[0], loc[1], loc[2]
         if st >= self.N or st in self.END:
             return 0
-        key = (st, role, kn)
+        ph, kph = (loc[12], loc[13]) if self.ext else (0, (0,) * self.R)
+        key = (st, role, kn, ph, kph)
         got = self._miss.get(key)
         if got is None:
             got = 0
@@ -260,7 +364,9 @@ class TeamModel(CommitmentIndex):
             sit = None
             for p in range(self.R):
                 k = kn[p]
-                if p == role or k >= self.N or k == st or self.ahead(k, st) or self.behind(k, st):
+                if p == role or k >= self.N or (k == st and kph[p] == ph):
+                    continue
+                if self.pos_ahead(k, kph[p], st, ph) or self.pos_behind(k, kph[p], st, ph):
                     continue
                 sit = sit or self.situation(role, st, kn)
                 if not any(
@@ -344,8 +450,11 @@ class TeamModel(CommitmentIndex):
         return tuple(out)
 
     def _step(self, x: int, loc: tuple, blocks: list, log: list | None) -> tuple:
-        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool = loc
+        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool = loc[:12]
         N, NONE, T, R = self.N, self.NONE, self.timers, self.R
+        ext = self.ext
+        ph, kph, lat, kb = loc[12:] if ext else (0, (), 0, ())
+        kph, kb = list(kph), list(kb)
         if st > N:  # left: deaf for good
             if log is not None:
                 log.append([])
@@ -369,7 +478,7 @@ class TeamModel(CommitmentIndex):
         names = self.names
         for blk in blocks:
             for y, mid, age in blk:
-                mst, mrole, mroles = self.msgs[mid]
+                mst, mrole, mroles = self.msgs[mid][:3]
                 late = " (late)" if age > 1 else ""
                 if st < N:  # a message of my instance (the model has one)
                     if mrole == role:
@@ -383,6 +492,8 @@ class TeamModel(CommitmentIndex):
                         if kn[mrole] == NONE:
                             order.append(mrole)
                         kn[mrole], hd[mrole] = mst, age
+                        if ext:
+                            kph[mrole], kb[mrole] = self.msgs[mid][3:]
                         ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
                         if -1 not in bind:
                             requesting, aux = False, 0
@@ -399,6 +510,8 @@ class TeamModel(CommitmentIndex):
                             st, role = self.IDLE, -1
                             kn, hd, bind, order = [NONE] * R, [0] * R, [-1] * R, []
                             rep, aux, pend, cool, to = 0, 0, None, 0, -1
+                            if ext:
+                                ph, kph, lat, kb = 0, [0] * R, 0, [0] * R
                             flags |= F_QUIT
                             continue
                         if -1 in bind:
@@ -411,7 +524,11 @@ class TeamModel(CommitmentIndex):
                         order.append(mrole)
                     kn[mrole], hd[mrole] = mst, age
                     ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
-                    if self.behind(mst, st):
+                    if ext:
+                        kph[mrole], kb[mrole] = self.msgs[mid][3:]
+                        if self.pos_behind(mst, kph[mrole], st, ph):
+                            rep = 0
+                    elif self.behind(mst, st):
                         rep = 0
                 elif x != 0:  # idle: only the initiator's requests matter
                     if mrole != 0:
@@ -429,12 +546,15 @@ class TeamModel(CommitmentIndex):
                 ev.append("request expired")
                 return _one(log, ev, self.left_loc(self.Q_NONE, 0), -1, -1, flags | F_QUIT)
             new = (st, role, tuple(kn), tuple(hd), sent, rep, aux, tuple(bind), tuple(order), to)
+            xt = (0, tuple(kph), 0, tuple(kb)) if ext else ()
             if sent >= T.repeat:
                 ev.append("keep-alive")
                 m = self.msg(st, 0, tuple(bind))
-                return _one(log, ev, (*new[:4], 0, *new[5:], None, 0), m, to, flags | F_SEND)
-            return _one(log, ev, (*new, None, 0), -1, -1, flags)
-        return self._committed(x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log)
+                return _one(log, ev, (*new[:4], 0, *new[5:], None, 0, *xt), m, to, flags | F_SEND)
+            return _one(log, ev, (*new, None, 0, *xt), -1, -1, flags)
+        return self._committed(
+            x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log, (ph, kph, lat, kb)
+        )
 
     def _setup(self, x, ev, aux, pend, cool, flags, log) -> tuple:
         """Step 2 of protocol.md for an idle robot: request (robot 0), accept (others)."""
@@ -456,6 +576,7 @@ class TeamModel(CommitmentIndex):
                 for to in range(1, R) if rule.to is not None else (-1,):
                     _key_log(log, ("idle", 0))
                     new = (self.REQ, 0, (NONE,) * R, (0,) * R, 0, 0, 0, bind, (), to, None, 0)
+                    new += self.zero_ext
                     opts.append((new, m, to, flags | F_SEND, rx))
                     if log is not None:
                         e = [*ev, f"request [{rx.rules[0]}]"]
@@ -464,7 +585,7 @@ class TeamModel(CommitmentIndex):
         if pend is not None and aux > T.request:
             pend, aux = None, 0
             ev.append("request forgotten")
-        here = (*idle[:6], aux if pend is not None else 0, *idle[7:10], pend, cool)
+        here = (*idle[:6], aux if pend is not None else 0, *idle[7:10], pend, cool, *idle[12:])
         cand = next((i for i in range(1, R) if pend is not None and pend[i] < 0), -1)
         if cand < 0 or cool < T.min_gap:
             return _one(log, ev, here, -1, -1, flags)
@@ -493,6 +614,7 @@ class TeamModel(CommitmentIndex):
                     -1,
                     None,
                     0,
+                    *self.zero_ext,
                 )
                 opts.append((new, self.msg(self.ACC, cand, None), -1, flags | F_SEND, rx))
             else:
@@ -501,21 +623,30 @@ class TeamModel(CommitmentIndex):
                 log.append(e)
         return tuple(opts)
 
-    def _committed(self, x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log) -> tuple:
-        """Step 3 of protocol.md: end, lost contact, follow, resend, switch, keep-alive."""
-        T, END = self.timers, self.END
+    def _committed(self, x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log, xt) -> tuple:
+        """Step 3 of protocol.md: end, lost contact, follow, resend, switch, keep-alive
+        (``xt``: phase, partners' phases, latches, partners' latches when extended)."""
+        T, END, ext = self.timers, self.END, self.ext
         partners = [i for i in range(self.R) if i != role]
         tbind = tuple(bind)
+        ph, kph, lat, kb = xt
+        tkph, tkb = tuple(kph), tuple(kb)
 
-        def out(state: int) -> int:
-            return self.msg(state, role, tbind if role == 0 else None)
+        def out(state: int, p: int = 0, lt: int = 0) -> int:
+            return self.msg(state, role, tbind if role == 0 else None, p % 4, lt)
 
-        def loc_of(s: int, snt: int, rp: int) -> tuple:
-            if rp and self.reduce and not any(self.behind(kn[i], s) for i in order):
+        def behind(s: int, p: int) -> bool:
+            if ext:
+                return any(self.pos_behind(kn[i], kph[i], s, p) for i in order)
+            return any(self.behind(kn[i], s) for i in order)
+
+        def loc_of(s: int, snt: int, rp: int, p: int = 0, lt: int = 0) -> tuple:
+            if rp and self.reduce and not behind(s, p):
                 # nobody behind: the counter is reset before it is read again (a
                 # message showing a partner behind resets it, so does a state change)
                 rp = 0
-            return (s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0)
+            base = (s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0)
+            return (*base, p % 4, tkph, lt, tkb) if ext else base
 
         if st in END and all(kn[i] in END for i in partners):
             tb = self.tiebreak
@@ -525,7 +656,7 @@ class TeamModel(CommitmentIndex):
                 return _one(log, ev, self.left_loc(q, role), -1, -1, flags | F_QUIT)
             if st != tb:
                 ev.append(f"tiebreak -> {self.names[tb]}")
-                return _one(log, ev, loc_of(tb, 0, 0), out(tb), -1, flags | F_SEND)
+                return _one(log, ev, loc_of(tb, 0, 0, ph), out(tb, ph), -1, flags | F_SEND)
         stale = 0
         for i in partners:
             if hd[i] > T.timeout:
@@ -538,19 +669,36 @@ class TeamModel(CommitmentIndex):
                 return _one(log, ev, self.left_loc(q, role), -1, -1, flags | F_QUIT)
             ev.append(f"lost contact with {who} -> failed (sent once), quit")
             fl = flags | F_QUIT | F_LOST | F_SEND | stale << STALE_SHIFT
-            return _one(log, ev, self.left_loc(self.Q_FAILED, role), out(self.FAILED), -1, fl)
+            failed = out(self.FAILED, ph)
+            return _one(log, ev, self.left_loc(self.Q_FAILED, role), failed, -1, fl)
         best, behind_any, rank = -1, False, self.rank
-        for i in order:
-            k = kn[i]
-            if self.ahead(k, st):
-                if best < 0 or rank[k] > rank[best]:
-                    best = k
-            elif self.behind(k, st):
-                behind_any = True
+        if ext:
+            best_key: tuple = ()
+            best_ph = ph
+            for i in order:
+                k, kp = kn[i], kph[i]
+                if self.pos_ahead(k, kp, st, ph):
+                    bk = (k in END, (kp - ph) % 4 == 1, rank[k])
+                    if best < 0 or bk > best_key:
+                        best, best_key, best_ph = k, bk, kp
+                elif self.pos_behind(k, kp, st, ph):
+                    behind_any = True
+        else:
+            for i in order:
+                k = kn[i]
+                if self.ahead(k, st):
+                    if best < 0 or rank[k] > rank[best]:
+                        best = k
+                elif self.behind(k, st):
+                    behind_any = True
         send, prev = False, -1
         if best >= 0:
             ev.append(f"follow -> {self.names[best]}")
             prev, st, rep, send = st, best, 0, True
+            if ext:
+                lat = 0
+                if best not in END:
+                    ph = best_ph
         elif behind_any and rep < T.repeat_max:
             rep += 1
             send = True
@@ -560,9 +708,21 @@ class TeamModel(CommitmentIndex):
                 send = True
                 ev.append("keep-alive")
             if send:
-                return _one(log, ev, loc_of(st, 0, rep), out(st), -1, flags | F_SEND)
-            return _one(log, ev, loc_of(st, sent, rep), -1, -1, flags)
-        key = self._key(role, st, tuple(kn), prev)
+                return _one(log, ev, loc_of(st, 0, rep, ph), out(st, ph), -1, flags | F_SEND)
+            return _one(log, ev, loc_of(st, sent, rep, ph), -1, -1, flags)
+        xkey: tuple = ()
+        if ext:
+            plat = 0
+            for bit, _ in self.latch_at[st]:
+                if all(
+                    kn[q] == st and kph[q] == ph and kb[q] & bit
+                    for q in self.bar_roles[bit]
+                    if q != role
+                ):
+                    plat |= bit
+            guard = not self.back_from[st] or all(kph[i] == ph for i in partners)
+            xkey = (lat, plat, guard)
+        key = self._key(role, st, tuple(kn), prev, xkey)
         opts = []
         for rx in self.reactions(key):
             e = list(ev)
@@ -570,22 +730,30 @@ class TeamModel(CommitmentIndex):
             fl = flags
             if rx.kind == R_SWITCH:
                 e.append(f"switch -> {self.names[rx.target]} [{rx.rules[0]}]")
-                opts.append((loc_of(rx.target, 0, 0), out(rx.target), -1, fl | F_SEND, rx))
+                p2 = ph + 1 if (st, rx.target) in self.back else ph
+                opts.append((loc_of(rx.target, 0, 0, p2), out(rx.target, p2), -1, fl | F_SEND, rx))
             else:
                 if rx.kind == R_CONFLICT:
                     e.append("conflict: " + ", ".join(rx.rules))
                     fl |= F_CONFLICT
+                lt = rx.latch if ext else 0
                 s2 = send
+                if lt != lat:
+                    s2 = True
+                    e.append("latched " + ", ".join(self._latched_names(lt & ~lat)))
                 if not s2 and sent >= T.repeat:
                     s2 = True
                     e.append("keep-alive")
                 if s2:
-                    opts.append((loc_of(st, 0, rep), out(st), -1, fl | F_SEND, rx))
+                    opts.append((loc_of(st, 0, rep, ph, lt), out(st, ph, lt), -1, fl | F_SEND, rx))
                 else:
-                    opts.append((loc_of(st, sent, rep), -1, -1, fl, rx))
+                    opts.append((loc_of(st, sent, rep, ph, lt), -1, -1, fl, rx))
             if log is not None:
                 log.append(e)
         return tuple(opts)
+
+    def _latched_names(self, bits: int) -> list[str]:
+        return [f"barrier {i}" for i in range(len(self.barrier_list)) if bits >> i & 1]
 
     # ----------------------------------------------------------------- properties
 
@@ -619,9 +787,11 @@ class TeamModel(CommitmentIndex):
         return (st, False) if st in self.END else (-1, False)
 
     def _will_resend(self, loc: tuple) -> bool:
-        return loc[5] < self.timers.repeat_max and any(
-            self.behind(loc[2][i], loc[0]) for i in loc[8]
-        )
+        if loc[5] >= self.timers.repeat_max:
+            return False
+        if self.ext:
+            return any(self.pos_behind(loc[2][i], loc[13][i], loc[0], loc[12]) for i in loc[8])
+        return any(self.behind(loc[2][i], loc[0]) for i in loc[8])
 
     def inform_gap(self, locs: tuple, chans: tuple, crashed: int) -> tuple[int, int] | None:
         """``(x, y)``: robot y still works in the commitment while its partner x ended,
@@ -672,6 +842,16 @@ class TeamModel(CommitmentIndex):
     def out(self, locs: tuple, crashed: int) -> bool:
         """Every robot is outside the commitment (idle, left or crashed)."""
         return all(loc[0] >= self.N or crashed == x + 1 for x, loc in enumerate(locs))
+
+
+def _barriers_of(cond: ir.Condition) -> list[ir.Barrier]:
+    if cond.kind == "barrier":
+        return [cond]
+    if cond.kind in ("and", "or"):
+        return [b for a in cond.args for b in _barriers_of(a)]
+    if cond.kind == "not":
+        return _barriers_of(cond.arg)
+    return []
 
 
 def _one(log: list | None, ev: list, loc: tuple, m: int, to: int, flags: int) -> tuple:

@@ -39,6 +39,8 @@ class TeamLayout:
         R, S = model.R, model.N
         self.model = model
         nmsg = S * (R - 1) + S * R ** (R - 1)  # acceptors' and the initiator's messages
+        if model.ext:  # with a phase (modulo 4) and the barrier latches
+            nmsg *= 4 << len(model.barrier_list)
         self.msg_bits = (nmsg + 1).bit_length()
         self.lost_bits = max(1, (model.options.loss or 0).bit_length())
         self.alone_bits = (model.solitude_bound + 1).bit_length()
@@ -95,6 +97,47 @@ class TeamLayout:
             self.keep.append(m)
         self.locs: list[tuple] = []
         self.ids: dict[tuple, int] = {}
+        #: repeatable phases: states equal up to a shift of every phase are one state
+        self.phased = bool(model.ext and model.back)
+        self._loc_shift: dict[tuple[int, int], int] = {}
+        self._msg_shift: dict[tuple[int, int], int] = {}
+
+    def canon(self, code: int) -> int:
+        """``code`` with every phase (the robots', the ones they heard, the ones on the
+        air) shifted so that the first committed robot is in phase 0. The model only
+        compares phases, so this merges states that behave alike (docs/protocol.md:
+        store the difference, not the counter)."""
+        if not self.phased:
+            return code
+        m, locs, m_loc, N = self.model, self.locs, self.m_loc, self.model.N
+        d = 0
+        for sh in self.g_shift:
+            loc = locs[code >> sh & m_loc]
+            if loc[0] < N:
+                d = loc[12]
+                break
+        if not d:
+            return code
+        out = code
+        for sh in self.g_shift:
+            k = code >> sh & m_loc
+            nk = self._loc_shift.get((k, d))
+            if nk is None:
+                nk = self._loc_shift[(k, d)] = self.intern(_shift_loc(m, locs[k], d))
+            out = out & ~(m_loc << sh) | nk << sh
+        m_msg = self.m_msg
+        for si, sl, _ in self.ch_shift:
+            for s in (si, sl):
+                v = code >> s & m_msg
+                if v:
+                    nv = self._msg_shift.get((v, d))
+                    if nv is None:
+                        mst, mrole, mroles, mph, mlat = m.msgs[v - 1]
+                        nv = self._msg_shift[(v, d)] = 1 + m.msg(
+                            mst, mrole, mroles, (mph - d) % 4, mlat
+                        )
+                    out = out & ~(m_msg << s) | nv << s
+        return out
 
     def intern(self, loc: tuple) -> int:
         i = self.ids.get(loc)
@@ -156,6 +199,15 @@ class TeamLayout:
         for (inflight, late, lost), (si, sl, sx) in zip(chans, self.ch_shift, strict=True):
             code |= (inflight + 1) << si | (late + 1) << sl | lost << sx
         return code
+
+
+def _shift_loc(m: TeamModel, loc: tuple, d: int) -> tuple:
+    """A committed robot's local state with every phase it holds ``d`` phases earlier."""
+    if loc[0] >= m.N:
+        return loc
+    role, kn = loc[1], loc[2]
+    kph = tuple((p - d) % 4 if i != role and kn[i] != m.NONE else p for i, p in enumerate(loc[13]))
+    return (*loc[:12], (loc[12] - d) % 4, kph, *loc[14:])
 
 
 class _States:
@@ -311,6 +363,7 @@ def explore_team(
     counting, alone_up, alone_max = lay.counting, lay.alone_up, lay.max_alone
     keep = lay.keep
     reduce = model.reduce
+    phased, canon = lay.phased, lay.canon
     crash_on = model.options.crash
     bound = model.solitude_bound
     cap = bound + 1
@@ -353,6 +406,8 @@ def explore_team(
                         live |= o[5]
                     if reduce and gone:
                         code &= keep[gone]
+                    if phased:
+                        code = canon(code)
                     na = 0
                     if gone and live:
                         bits = up & counting[gone][live]
@@ -461,7 +516,7 @@ def successor_code(g: TeamGraph, code: int, choice: tuple) -> int:
         out &= lay.keep[gone]
     if gone and live:
         out |= lay.alone_up(code, m.solitude_bound + 1) & lay.counting[gone][live]
-    return out
+    return lay.canon(out)
 
 
 def choices_of(g: TeamGraph, code: int):

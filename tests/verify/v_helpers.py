@@ -18,9 +18,18 @@ def _declares_a_commitment(path: Path) -> bool:
     return res.module is not None and bool(res.module.commitments)
 
 
+def _extended(path: Path) -> bool:
+    """Repeatable phases or barriers (IR 1.2): test_v_phases checks these files (the
+    Promela export does not model them yet, and their proofs have their own budget)."""
+    c = compile_file(path).module.commitments[0]
+    return bool(c.back_edges() or c.barriers())
+
+
 #: every shipped file that declares a commitment (policies and organisation have none)
 SHIPPED = {
-    p.stem: p for p in sorted((ROOT / "behaviours").glob("*.rb")) if _declares_a_commitment(p)
+    p.stem: p
+    for p in sorted((ROOT / "behaviours").glob("*.rb"))
+    if _declares_a_commitment(p) and not _extended(p)
 }
 BUGS = {p.stem: p for p in sorted((HERE / "bugs").glob("*.rb"))}
 #: seeded bugs for the graph properties (not SPIN assertions)

@@ -1,0 +1,316 @@
+"""Repeatable phases, barriers and rule priority in ``relbeh check`` (issue 12).
+
+The shipped carry example is proved; seeded bugs, one per feature, are refuted with the
+property they break; and the real runtime, on randomized seeds with loss, duplication,
+reordering and a crash, takes only transitions that are edges of the N-robot model
+extended with phases and latches (the observer maps each tick to a joint state, as
+test_v_team_conformance does for three robots). Every run has a tick cap.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from v_helpers import ROOT
+
+from relbeh_dsl.compiler import compile_file
+from relbeh_dsl.verify import CheckOptions, check_commitment
+from relbeh_dsl.verify.team import TeamModel
+from relbeh_dsl.verify.team_explore import TeamStepper
+from runtime.commitment import SyncMsg
+from runtime.engine import RobotSpec, Simulation
+from runtime.radio import RadioConfig
+from runtime.scripted import Plan, ScriptedWorld
+from runtime.world import Status
+
+HERE = Path(__file__).resolve().parent
+CARRY = ROOT / "behaviours" / "carry.rb"
+DT = 0.1
+TICKS = 80
+IDS = ("F", "B")
+#: sensed key -> probability it is true on a tick (the goal rarely: runs go round)
+KEYS = {"self.tired": 0.3, "self.rested": 0.6, "load.at_goal": 0.03}
+
+
+def _commitment(path: Path):
+    res = compile_file(path)
+    assert res.ok, [d.message for d in res.diagnostics]
+    return res.module.commitments[0], res.module.vocabulary
+
+
+def test_carry_is_proved_with_phases_barriers_and_priority():
+    c, _ = _commitment(CARRY)
+    res = check_commitment(c, CheckOptions(loss=0), str(CARRY))
+    assert res.complete and len(res.properties) == 8
+    assert {p.name: p.status for p in res.properties} == dict.fromkeys(
+        (p.name for p in res.properties), "proved"
+    )
+
+
+#: seeded bug -> (the property it breaks, a phrase of the verdict)
+BUGS = {
+    "carry_no_priority": ("completeness", "conflict"),
+    "carry_parallel": ("completeness", "missing reaction"),
+    "carry_barrier_never": ("reachability", "done"),
+}
+
+
+@pytest.mark.parametrize("bug", sorted(BUGS))
+def test_seeded_bugs_are_refuted(bug):
+    path = HERE / "phases" / f"{bug}.rb"
+    c, _ = _commitment(path)
+    res = check_commitment(c, CheckOptions(loss=0), str(path))
+    verdicts = {p.name: p for p in res.properties}
+    prop, phrase = BUGS[bug]
+    assert verdicts[prop].status == "violated", verdicts[prop]
+    assert phrase in verdicts[prop].message
+    assert [p.name for p in res.properties if p.status == "violated"] == [prop]
+
+
+def test_the_model_keeps_phases_modulo_four_and_refuses_a_gap_of_two():
+    c, _ = _commitment(CARRY)
+    m = TeamModel(c, CheckOptions(loss=0))
+    carrying, resting = m.index["carrying"], m.index["resting"]
+    assert m.pos_ahead(carrying, 1, resting, 0) and m.pos_ahead(carrying, 0, resting, 3)
+    assert m.pos_ahead(resting, 0, carrying, 0) and not m.pos_ahead(carrying, 0, resting, 0)
+    assert m.pos_ahead(m.DONE, 0, resting, 2)  # an end state is ahead in any phase
+    with pytest.raises(ValueError, match="two phases apart"):
+        m.pos_ahead(carrying, 2, resting, 0)
+
+
+# ------------------------------------------------------------------ SPIN
+
+
+@pytest.mark.spin
+@pytest.mark.skipif(shutil.which("spin") is None or shutil.which("gcc") is None, reason="no spin")
+@pytest.mark.parametrize("name", ["pass_priority", "pass_priority_tie"])
+def test_spin_agrees_on_rule_priority(name):
+    from test_v_spin import _spin
+
+    from relbeh_dsl.export.promela import ASSERTED, to_promela
+
+    path = HERE / "phases" / f"{name}.rb"
+    c, _ = _commitment(path)
+    opts = CheckOptions(loss=1)
+    res = check_commitment(c, opts, str(path))
+    violated = tuple(p.name for p in res.violated if p.name in ASSERTED)
+    assert violated == (() if name == "pass_priority" else ("completeness",))
+    text = to_promela(c, opts)
+    proved = tuple(p for p in ASSERTED if p not in violated)
+    run = _spin(text, proved)
+    assert not run.violated and run.complete and run.states == res.states
+    for prop in violated:
+        run = _spin(text, (prop,))
+        assert run.violated and run.ticks == res.prop(prop).length
+
+
+def test_promela_export_refuses_phases_and_barriers():
+    from relbeh_dsl.export.promela import to_promela
+    from relbeh_dsl.verify import ModelError
+
+    c, _ = _commitment(CARRY)
+    with pytest.raises(ModelError, match="repeatable phases or barriers"):
+        to_promela(c, CheckOptions(loss=0))
+
+
+# ------------------------------------------------------------------ conformance
+
+
+def _world(rng: np.random.Generator) -> ScriptedWorld:
+    def script(w: ScriptedWorld, t: float) -> None:
+        for r in w.robot_ids:
+            for k, p in KEYS.items():
+                w.set(r, k, bool(rng.random() < p))
+
+    plans = {
+        name: Plan(
+            float(rng.integers(1, 6)) * DT, Status.SUCCESS if rng.random() < 0.9 else Status.FAILURE
+        )
+        for name in ("lift", "carryTo", "putDown", "hold")
+    }
+    w = ScriptedWorld(
+        {"F": "defender", "B": "defender"},
+        values={"F": {"self.leads": True}, "B": {"self.leads": False}},
+        plans=plans,
+        script=script,
+    )
+    script(w, 0.0)
+    return w
+
+
+class _Observer:
+    """Maps the runtime after a tick to a joint state of the extended model."""
+
+    def __init__(self, model: TeamModel, sim: Simulation) -> None:
+        self.m, self.sim = model, sim
+        self.idx = {r: i for i, r in enumerate(IDS)}
+        self.left: list[tuple | None] = [None, None]
+        self.instance: str | None = None
+        self.alone = [0, 0]
+        self.crashed = 0
+        self.frozen: tuple | None = None
+        self.sent: dict[str, SyncMsg] = {}
+        send = sim.radio.send
+
+        def recording_send(sender, to, payload, nbytes):
+            if type(payload) is SyncMsg:
+                self.sent[sender] = payload
+            send(sender, to, payload, nbytes)
+
+        sim.radio.send = recording_send
+
+    def _ids(self, roles) -> tuple[int, ...]:
+        return tuple(self.idx[r] if r is not None else -1 for r in roles)
+
+    def msg(self, p: SyncMsg) -> int:
+        m = self.m
+        role = m.role_index[p.sender_role]
+        roles = self._ids(p.roles) if role == 0 else None
+        return m.msg(m.index[p.state], role, roles, (p.phase or 0) % 4, p.bits or 0)
+
+    def robot(self, x: int, now: float) -> tuple:
+        m, T = self.m, self.m.timers
+        if self.left[x] is not None:
+            return self.left[x]
+        if self.crashed == x + 1:
+            return self.frozen  # type: ignore[return-value]
+        rel, ctx = self.sim.relational(IDS[x]), self.sim.ctx(IDS[x])
+        age = lambda t: round((now - t) / DT)  # noqa: E731
+        if rel.cur is None:
+            loc = list(m.idle_loc(x))
+            if x != 0:
+                loc[11] = (
+                    min(age(rel.last_end_at), T.min_gap) if rel.last_end_at > -1e17 else T.min_gap
+                )
+                if rel.pending:
+                    (p,) = rel.pending.values()
+                    if age(p.msg.stamp) <= T.request:
+                        loc[6], loc[10] = age(p.msg.stamp), self._ids(p.msg.roles)
+            return tuple(loc)
+        R = m.R
+        role = m.role_index[ctx.role]
+        kn, hd, kph, kb = [m.NONE] * R, [0] * R, [0] * R, [0] * R
+        for r, st in ctx.known.items():
+            i = m.role_index[r]
+            kn[i] = m.index[st]
+            kph[i] = ctx.known_phase.get(r, 0) % 4
+            kb[i] = ctx.known_bits.get(r, 0)
+        for r, t in rel.heard.items():
+            hd[m.role_index[r]] = min(age(t), m.heard_cap)
+        order = tuple(m.role_index[r] for r in ctx.known)
+        bind = self._ids(rel.roles)
+        sent = min(age(rel.last_sent_at), T.repeat)
+        xt = (ctx.phase % 4, tuple(kph), ctx.latched, tuple(kb))
+        if rel.requesting:
+            aux = min(age(rel.started_at), m.heard_cap)
+            base = (m.REQ, 0, tuple(kn), tuple(hd), sent, rel.repeat_count, aux, bind, order)
+            return (*base, -1, None, 0, *xt)
+        st = m.index[ctx.state]
+        rep = rel.repeat_count
+        if rep and not any(m.pos_behind(kn[i], kph[i], st, xt[0]) for i in order):
+            rep = 0  # the model's canonical counter (nobody behind)
+        return (st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0, *xt)
+
+    def channels(self, locs: tuple, now: float) -> tuple:
+        m, out = self.m, []
+        for y, x in m.channels:
+            if locs[x][0] > m.N or self.crashed == x + 1:
+                out.append((-1, -1, 0))
+                continue
+            p = self.sent.get(IDS[y])
+            inflight = self.msg(p) if p is not None and (p.to is None or p.to == IDS[x]) else -1
+            seen = self.sim.relational(IDS[x]).last_seq.get(IDS[y], -1)
+            late = -1
+            for _, _, payload, _ in self.sim.radio._inbox[IDS[x]]:  # introspection: on the air
+                if (
+                    type(payload) is SyncMsg
+                    and payload.sender == IDS[y]
+                    and abs(payload.stamp - (now - DT)) < 1e-6
+                    and payload.seq > seen
+                ):
+                    late = self.msg(payload)
+            out.append((inflight, late, 0))
+        return tuple(out)
+
+    def after(self, rec) -> tuple | None:
+        m, now = self.m, rec.t
+        for x, row in enumerate(rec.robots):
+            if row.instance is not None:
+                if self.instance is None:
+                    self.instance = row.instance
+                elif row.instance != self.instance:
+                    return None
+            for e in row.ended:
+                if e.instance != self.instance or self.left[x] is not None:
+                    continue
+                q = {"done": m.Q_DONE, "failed": m.Q_FAILED}.get(e.outcome, m.Q_NONE)
+                self.left[x] = m.left_loc(q, m.role_index[e.role])
+        locs = tuple(self.robot(x, now) for x in range(m.R))
+        gone = [loc[0] > m.N or self.crashed == x + 1 for x, loc in enumerate(locs)]
+        for x, loc in enumerate(locs):
+            live = loc[0] < m.N and self.crashed != x + 1
+            others = any(g for y, g in enumerate(gone) if y != x)
+            self.alone[x] = min(self.alone[x] + 1, m.solitude_bound + 1) if live and others else 0
+        out = (locs, self.channels(locs, now), self.crashed, tuple(self.alone))
+        self.sent.clear()
+        return out
+
+
+def _run(c, vocabulary, stepper, seed: int, loss: float, delay: bool, crash: bool):
+    model = stepper.graph.model
+    rng = np.random.default_rng(seed)
+    crash_rng = np.random.default_rng(30_000 + seed)
+    sim = Simulation(
+        _world(rng),
+        [RobotSpec(r, "blue", "", (c,), None, vocabulary) for r in IDS],
+        RadioConfig(
+            latency=(DT, DT),
+            loss=loss,
+            duplicate=0.2,
+            reorder=0.3 if delay else 0.0,
+            reorder_delay=(DT, DT),
+        ),
+        seed=seed,
+        decision_period=DT,
+    )
+    obs = _Observer(model, sim)
+    s = model.initial()
+    bad, steps, phases = [], 0, set()
+    for _ in range(TICKS):
+        if crash and not obs.crashed and crash_rng.random() < 0.04:
+            cands = [x for x in range(model.R) if s[0][x][0] < model.N]
+            if cands:
+                x = cands[int(crash_rng.integers(len(cands)))]
+                sim.radio._down[IDS[x]] = True  # introspection: the radio's crash switch
+                obs.crashed = x + 1
+                obs.frozen = model.frozen_loc(s[0][x])
+        ns = obs.after(sim.step())
+        if ns is None:
+            break
+        if ns not in stepper.successors(s):
+            bad.append(f"seed {seed} t={sim.now:.1f}: {s}\n  -> {ns}")
+            break
+        phases |= {sim.ctx(r).phase for r in IDS}
+        s, steps = ns, steps + 1
+    return steps, bad, phases
+
+
+@pytest.mark.parametrize(
+    "delay,crash", [(False, False), (True, False), (False, True)], ids=["plain", "delayed", "crash"]
+)
+def test_runtime_transitions_are_edges_of_the_extended_model(delay, crash):
+    c, vocabulary = _commitment(CARRY)
+    stepper = TeamStepper(TeamModel(c, CheckOptions(loss=None, reorder=delay, crash=crash)))
+    total, problems, phases = 0, [], set()
+    for seed in range(10):
+        steps, bad, seen = _run(
+            c, vocabulary, stepper, seed, 0.25 if seed % 2 else 0.0, delay, crash
+        )
+        total += steps
+        problems += bad
+        phases |= seen
+    assert not problems, problems[:2]
+    assert total > 300 and max(phases) >= 3, (total, phases)  # rests repeated: new phases
