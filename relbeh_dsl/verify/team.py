@@ -187,6 +187,17 @@ class TeamModel(CommitmentIndex):
     def pos_behind(self, k: int, kp: int, s: int, p: int) -> bool:
         return k < self.N and self.pos_ahead(s, p, k, kp)
 
+    def heard_latches(self, kn, kph, kb, s: int, p: int) -> tuple[int, ...]:
+        """The latches heard per role, canonical: a partner's latches are read only at
+        my position, so they are kept only while its known position is mine or ahead
+        (positions only advance, and a new message replaces them)."""
+        if not any(kb):
+            return tuple(kb)
+        return tuple(
+            b if b and ((kn[i] == s and kph[i] == p) or self.pos_ahead(kn[i], kph[i], s, p)) else 0
+            for i, b in enumerate(kb)
+        )
+
     # ----------------------------------------------------------------- statics
 
     def _ranks(self) -> tuple[int, ...]:
@@ -630,10 +641,11 @@ class TeamModel(CommitmentIndex):
         partners = [i for i in range(self.R) if i != role]
         tbind = tuple(bind)
         ph, kph, lat, kb = xt
-        tkph, tkb = tuple(kph), tuple(kb)
+        tkph = tuple(kph)
 
         def out(state: int, p: int = 0, lt: int = 0) -> int:
-            return self.msg(state, role, tbind if role == 0 else None, p % 4, lt)
+            p = 0 if state in END else p % 4  # an end state is ahead in every phase
+            return self.msg(state, role, tbind if role == 0 else None, p, lt)
 
         def behind(s: int, p: int) -> bool:
             if ext:
@@ -646,7 +658,10 @@ class TeamModel(CommitmentIndex):
                 # message showing a partner behind resets it, so does a state change)
                 rp = 0
             base = (s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0)
-            return (*base, p % 4, tkph, lt, tkb) if ext else base
+            if not ext:
+                return base
+            p = 0 if s in END else p % 4  # an end state is ahead in every phase
+            return (*base, p, tkph, lt, self.heard_latches(kn, kph, kb, s, p))
 
         if st in END and all(kn[i] in END for i in partners):
             tb = self.tiebreak

@@ -104,22 +104,26 @@ class TeamLayout:
 
     def canon(self, code: int) -> int:
         """``code`` with every phase (the robots', the ones they heard, the ones on the
-        air) shifted so that the first committed robot is in phase 0. The model only
-        compares phases, so this merges states that behave alike (docs/protocol.md:
-        store the difference, not the counter)."""
+        air) shifted so that the first robot committed in a setup or Loop state is in
+        phase 0. The model only compares phases (an end state's is always 0), so this
+        merges states that behave alike (docs/protocol.md: store the difference, not
+        the counter)."""
         if not self.phased:
             return code
-        m, locs, m_loc, N = self.model, self.locs, self.m_loc, self.model.N
-        d = 0
-        for sh in self.g_shift:
+        m, locs, m_loc, N, END = self.model, self.locs, self.m_loc, self.model.N, self.model.END
+        crashed = code >> self.s_crash & self.m_crash  # a crashed robot's phases stay 0
+        d = -1  # none in a setup or Loop state: no phase is ever compared again, zero them
+        for x, sh in enumerate(self.g_shift):
             loc = locs[code >> sh & m_loc]
-            if loc[0] < N:
+            if loc[0] < N and loc[0] not in END and crashed != x + 1:
                 d = loc[12]
                 break
         if not d:
             return code
         out = code
-        for sh in self.g_shift:
+        for x, sh in enumerate(self.g_shift):
+            if crashed == x + 1:
+                continue
             k = code >> sh & m_loc
             nk = self._loc_shift.get((k, d))
             if nk is None:
@@ -133,9 +137,11 @@ class TeamLayout:
                     nv = self._msg_shift.get((v, d))
                     if nv is None:
                         mst, mrole, mroles, mph, mlat = m.msgs[v - 1]
-                        nv = self._msg_shift[(v, d)] = 1 + m.msg(
-                            mst, mrole, mroles, (mph - d) % 4, mlat
-                        )
+                        if d < 0:
+                            mph = 0
+                        elif mst not in END:
+                            mph = (mph - d) % 4
+                        nv = self._msg_shift[(v, d)] = 1 + m.msg(mst, mrole, mroles, mph, mlat)
                     out = out & ~(m_msg << s) | nv << s
         return out
 
@@ -202,12 +208,19 @@ class TeamLayout:
 
 
 def _shift_loc(m: TeamModel, loc: tuple, d: int) -> tuple:
-    """A committed robot's local state with every phase it holds ``d`` phases earlier."""
+    """A committed robot's local state with every phase it holds ``d`` phases earlier
+    (``d`` < 0: every phase 0)."""
     if loc[0] >= m.N:
         return loc
-    role, kn = loc[1], loc[2]
-    kph = tuple((p - d) % 4 if i != role and kn[i] != m.NONE else p for i, p in enumerate(loc[13]))
-    return (*loc[:12], (loc[12] - d) % 4, kph, *loc[14:])
+    if d < 0:
+        return (*loc[:12], 0, (0,) * len(loc[13]), *loc[14:])
+    role, kn, end = loc[1], loc[2], m.END
+    kph = tuple(
+        (p - d) % 4 if i != role and kn[i] != m.NONE and kn[i] not in end else p
+        for i, p in enumerate(loc[13])
+    )
+    ph = loc[12] if loc[0] in end else (loc[12] - d) % 4
+    return (*loc[:12], ph, kph, *loc[14:])
 
 
 class _States:

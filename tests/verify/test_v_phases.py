@@ -169,7 +169,9 @@ class _Observer:
         m = self.m
         role = m.role_index[p.sender_role]
         roles = self._ids(p.roles) if role == 0 else None
-        return m.msg(m.index[p.state], role, roles, (p.phase or 0) % 4, p.bits or 0)
+        st = m.index[p.state]
+        ph = 0 if st in m.END else (p.phase or 0) % 4  # the model's canonical form
+        return m.msg(st, role, roles, ph, p.bits or 0)
 
     def robot(self, x: int, now: float) -> tuple:
         m, T = self.m, self.m.timers
@@ -196,7 +198,7 @@ class _Observer:
         for r, st in ctx.known.items():
             i = m.role_index[r]
             kn[i] = m.index[st]
-            kph[i] = ctx.known_phase.get(r, 0) % 4
+            kph[i] = 0 if kn[i] in m.END else ctx.known_phase.get(r, 0) % 4
             kb[i] = ctx.known_bits.get(r, 0)
         for r, t in rel.heard.items():
             hd[m.role_index[r]] = min(age(t), m.heard_cap)
@@ -212,6 +214,8 @@ class _Observer:
         rep = rel.repeat_count
         if rep and not any(m.pos_behind(kn[i], kph[i], st, xt[0]) for i in order):
             rep = 0  # the model's canonical counter (nobody behind)
+        ph = 0 if st in m.END else xt[0]
+        xt = (ph, xt[1], xt[2], m.heard_latches(kn, kph, kb, st, ph))  # the canonical form
         return (st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0, *xt)
 
     def channels(self, locs: tuple, now: float) -> tuple:
@@ -290,6 +294,8 @@ def _run(c, vocabulary, stepper, seed: int, loss: float, delay: bool, crash: boo
         ns = obs.after(sim.step())
         if ns is None:
             break
+        lay = stepper.graph.layout
+        ns = lay.decode(lay.canon(lay.encode(ns)))  # phases relative, as the model keeps them
         if ns not in stepper.successors(s):
             bad.append(f"seed {seed} t={sim.now:.1f}: {s}\n  -> {ns}")
             break
