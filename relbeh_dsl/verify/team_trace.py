@@ -26,6 +26,8 @@ def _robot(m: TeamModel, loc: tuple, crashed: bool) -> dict[str, Any]:
             if i != role
         }
         out.update(sent_ticks=loc[4], repeat_count=loc[5])
+        if m.ext:  # phases relative to the first robot at work (the model's canonical form)
+            out.update(phase=loc[12], latches=loc[14])
     if crashed:
         out["crashed"] = True
     return out

@@ -188,6 +188,8 @@ def render_text(ticks: list[dict[str, Any]]) -> str:
                     if knows
                     else "(outside)"
                 )
+                if "phase" in r["after"]:  # repeatable phases: the position's phase
+                    move = f"{move} #{r['after']['phase']}"
             else:
                 belief = f"(believes partner {r['after'].get('knows_partner')})"
             lines.append(f"      {who:<10} {move:<26} {belief}{sent}" + (f"  [{ev}]" if ev else ""))
