@@ -28,8 +28,8 @@ class ReplayError(ValueError):
 class ReplayTick:
     tick: int
     time: float
-    runtime: dict[str, str]  # role -> state in the runtime after the tick
-    expected: dict[str, str]  # role -> state in the trace after the tick
+    runtime: dict[str, str]  # robot -> state in the runtime after the tick
+    expected: dict[str, str]  # robot -> state in the trace after the tick
 
     @property
     def ok(self) -> bool:
@@ -93,16 +93,21 @@ def load_trace(path: str | Path) -> dict[str, Any]:
 class _Script:
     """The trace's world valuations, indexed by (role, trace tick)."""
 
-    def __init__(self, doc: dict[str, Any], roles: tuple[str, str], vocab: ir.Vocabulary) -> None:
-        self.roles = roles
+    def __init__(self, doc: dict[str, Any], robots: tuple[str, ...], vocab: ir.Vocabulary) -> None:
+        self.robots = robots
         self.ticks = doc["ticks"]
         self.vocab = vocab
         self.problems: list[str] = []
         self.player_role: dict[str, str] = {}
         self.individual: set[str] = set()  # primitives the individual layer must run
         self.world: dict[tuple[str, int], dict[tuple, Any]] = {}
+        #: the robot a request with a `to` heuristic names (trace event "addressed to X")
+        self.addressee: dict[str, str] = {}
         for t in self.ticks:
             for role, rec in t["robots"].items():
+                for e in rec["events"]:
+                    if e.startswith("addressed to "):
+                        self.addressee[role] = e[len("addressed to ") :]
                 val = {tuple(a["atom"]): a["value"] for a in rec.get("world") or ()}
                 self.world[(role, t["tick"])] = val
                 self._check(role, t["tick"], val)
@@ -150,7 +155,7 @@ class _Script:
 def _replay_world(script: _Script, dt: float):
     from runtime.world import Status
 
-    roles = script.roles
+    robots = script.robots
     keys = {p.name: p.key for p in script.vocab.predicates if p.key}
     default_role = script.vocab.player_roles[0] if script.vocab.player_roles else ""
 
@@ -172,7 +177,7 @@ def _replay_world(script: _Script, dt: float):
             pass
 
     class ReplayWorld:
-        robot_ids = roles
+        robot_ids = robots
 
         def __init__(self) -> None:
             self.now = 0.0
@@ -191,7 +196,9 @@ def _replay_world(script: _Script, dt: float):
         def heuristic(self, robot: str, name: str, blackboard) -> Any:
             h = script.vocab.heuristic(name)
             if h is not None and h.type.type is ir.ValueType.ROBOT:
-                return roles[1] if robot == roles[0] else roles[0]
+                if robot in script.addressee:
+                    return script.addressee[robot]
+                return next(r for r in robots if r != robot)
             return (0.0, 0.0)
 
         def predicate(self, robot: str, name: str, args: tuple, blackboard) -> bool:
@@ -293,13 +300,14 @@ def run_from_trace(
     c = res.module.commitment(doc["commitment"])
     if c is None:
         raise ReplayError(f"no commitment {doc['commitment']!r} in {src}")
-    if len(c.roles) != 2:
+    # the trace's robot labels, the initiator first: the roles (two roles), A, B, ...
+    robots = tuple(doc["ticks"][0]["robots"]) if doc["ticks"] else (c.initiator,)
+    if len(robots) != len(c.roles):
         raise ReplayError(
-            f"replay covers two-role commitments; {c.name!r} has {len(c.roles)} roles"
+            f"the trace has {len(robots)} robots but {c.name!r} has {len(c.roles)} roles"
         )
-    roles = (c.initiator, next(r for r in c.roles if r != c.initiator))
     dt = float(doc["options"]["tick"])
-    script = _Script(doc, roles, res.module.vocabulary)
+    script = _Script(doc, robots, res.module.vocabulary)
     out = ReplayResult(c.name, doc.get("property", ""), problems=list(script.problems))
     crashes = []
     for t in doc["ticks"]:
@@ -309,12 +317,12 @@ def run_from_trace(
     config = RadioConfig(latency=(dt, dt), crashes=tuple(crashes))
     world = _replay_world(script, dt)
     specs = []
-    for r in roles:
+    for r in robots:
         vocab, policy = _individual(script, r)
         specs.append(RobotSpec(r, "team", "", (c,), policy, vocab))
     sim = Simulation(world, specs, config, seed=seed, decision_period=dt)
     sim.radio = _replay_radio(
-        script, config, {r: "team" for r in roles}, np.random.default_rng(seed), dt
+        script, config, {r: "team" for r in robots}, np.random.default_rng(seed), dt
     )
     left: dict[str, str] = {}
     instance = None
@@ -327,8 +335,8 @@ def run_from_trace(
             for e in row.ended:
                 if e.instance == instance:
                     left.setdefault(row.id, f"left({e.outcome})")
-        got = {r: _runtime_state(sim, r, left) for r in roles}
-        want = {r: t["robots"][r]["after"]["state"] for r in roles}
+        got = {r: _runtime_state(sim, r, left) for r in robots}
+        want = {r: t["robots"][r]["after"]["state"] for r in robots}
         out.ticks.append(ReplayTick(t["tick"], round(rec.t, 6), got, want))
     return out
 

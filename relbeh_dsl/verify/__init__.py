@@ -1,6 +1,6 @@
 """Exhaustive verification of commitments under message loss (``relbeh check``).
 
-The joint model (:mod:`.model` for two roles, :mod:`.team` for N >= 2) is the product of
+The joint model (:mod:`.team`, any number of roles >= 2) is the product of
 the robots' commitment machines, one robot per role, as docs/protocol.md defines them,
 with world predicates free, one lossy channel per ordered pair of robots (at most
 ``loss`` consecutive losses each, optional one-tick delay and a crash) and the timers
@@ -15,7 +15,7 @@ Public API::
     tolerance(commitment, CheckOptions(loss=2)) -> Tolerance
 """
 
-from relbeh_dsl.verify.model import CheckOptions, JointModel, ModelError
+from relbeh_dsl.verify.model import CheckOptions, ModelError
 from relbeh_dsl.verify.properties import CODES, CheckResult, PropertyResult, check_commitment
 from relbeh_dsl.verify.team import TeamModel
 from relbeh_dsl.verify.tolerance import Tolerance, tolerance
@@ -24,7 +24,6 @@ __all__ = [
     "CODES",
     "CheckOptions",
     "CheckResult",
-    "JointModel",
     "ModelError",
     "PropertyResult",
     "TeamModel",

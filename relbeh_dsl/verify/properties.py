@@ -24,10 +24,8 @@ from typing import Any, Literal
 from relbeh_dsl import ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
 from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore, stuck_run, traps
-from relbeh_dsl.verify.model import CheckOptions, JointModel, ModelError
-from relbeh_dsl.verify.team import TeamModel
-from relbeh_dsl.verify.team_explore import explore_team, team_stuck_run, team_traps
-from relbeh_dsl.verify.team_trace import build_team_trace, team_tick_of
+from relbeh_dsl.verify.model import CheckOptions, ModelError
+from relbeh_dsl.verify.team import Joint, TeamModel
 from relbeh_dsl.verify.trace import build_trace, tick_of
 
 Status = Literal["proved", "violated", "not applicable", "unknown"]
@@ -162,11 +160,10 @@ def check_commitment(
             )
         )
         return res
-    team = isinstance(model, TeamModel)
-    g = explore_team(model, progress=progress) if team else explore(model, progress=progress)
+    g = explore(model, progress=progress)
     res.states, res.transitions, res.depth = len(g.states), g.transitions, g.max_depth
     res.complete = g.complete
-    trap = (team_traps(g) if team else traps(g)) if g.complete else -1
+    trap = traps(g) if g.complete else -1
     res.seconds = g.seconds
     for name in PROPERTIES:
         res.properties.append(_judge(name, model, g, trap))
@@ -188,49 +185,30 @@ def check_commitment(
     return res
 
 
-def make_model(commitment: ir.Commitment, options: CheckOptions) -> JointModel | TeamModel:
-    """The joint model for ``commitment``: the two-robot one for two roles, else the
-    N-robot one (:mod:`.team`, which gives the same graph for two)."""
-    if len(commitment.roles) == 2:
-        return JointModel(commitment, options)
+def make_model(commitment: ir.Commitment, options: CheckOptions) -> TeamModel:
+    """The joint model for ``commitment`` (:mod:`.team`, any number of roles >= 2)."""
     return TeamModel(commitment, options)
 
 
-def _trace_to(g, j: int) -> list[dict[str, Any]]:
-    return build_team_trace(g, j) if isinstance(g.model, TeamModel) else build_trace(g, j)
-
-
-def _tick(g, k: int, i: int, choice: tuple) -> dict[str, Any]:
-    if isinstance(g.model, TeamModel):
-        return team_tick_of(g, k, g.codes[i], choice)
-    return tick_of(g.model, k, g.states[i], choice)
-
-
 def _path_trace(g: Graph, w) -> list[dict[str, Any]]:
-    head = _trace_to(g, w.parent)
-    return [*head, _tick(g, len(head) + 1, w.parent, w.choice)]
+    head = build_trace(g, w.parent)
+    return [*head, tick_of(g, len(head) + 1, g.codes[w.parent], w.choice)]
 
 
-def _robot_states(m, s: tuple) -> list[int]:
-    """The commitment state of every robot in decoded state ``s``."""
-    if isinstance(m, TeamModel):
-        return [loc[0] for loc in s[0]]
-    return [s[5 * x] for x in (0, 1)]
+def _who(m: TeamModel, x: int, s: Joint | None = None) -> str:
+    """Robot ``x`` in a message: its label, and with more than two roles the role it
+    holds in decoded state ``s``."""
+    role = s.locs[x].role if s is not None else -1
+    if m.R == 2 or role < 0:
+        return m.label(x)
+    return f"{m.label(x)} ({m.roles[role]})"
 
 
-def _who(m, x: int, s: tuple | None = None) -> str:
-    """Robot ``x`` in a message: its role (two roles), else label and role held."""
-    if not isinstance(m, TeamModel):
-        return m.roles[x]
-    role = s[0][x][1] if s is not None else -1
-    return f"{m.label(x)} ({m.roles[role]})" if role >= 0 else m.label(x)
-
-
-def _judge(name: str, m, g: Graph, trap: int) -> PropertyResult:
+def _judge(name: str, m: TeamModel, g: Graph, trap: int) -> PropertyResult:
     c = m.commitment
     w = g.violations.get(name)
     tick = m.options.tick
-    two = not isinstance(m, TeamModel)
+    two = m.R == 2  # wording only: "both robots", "the partner"
     if name == "reachability":
         entered = {st for _, st in g.entered}
         missing = [n for i, n in enumerate(m.names) if i not in entered]
@@ -248,12 +226,15 @@ def _judge(name: str, m, g: Graph, trap: int) -> PropertyResult:
         if trap < 0:
             return PropertyResult(name, "proved", f"from every reachable state {both} can leave")
         s = g.states[trap]
-        sts = _robot_states(m, s)
-        stuck = [_who(m, x, s) + " in " + m.state_name(st) for x, st in enumerate(sts) if st < m.N]
-        trace = _trace_to(g, trap)
+        stuck = [
+            _who(m, x, s) + " in " + m.state_name(loc.st)
+            for x, loc in enumerate(s.locs)
+            if loc.st < m.N
+        ]
+        trace = build_trace(g, trap)
         prev = trap
-        for k, choice in stuck_run(g, trap) if two else team_stuck_run(g, trap):
-            trace.append(_tick(g, len(trace) + 1, prev, choice))
+        for k, choice in stuck_run(g, trap):
+            trace.append(tick_of(g, len(trace) + 1, g.codes[prev], choice))
             prev = k
         msg = (
             f"trapped after tick {g.depth[trap]}: from there ({', '.join(stuck)}) no run lets "
@@ -268,9 +249,7 @@ def _judge(name: str, m, g: Graph, trap: int) -> PropertyResult:
             "completeness": "no conflict, and every partner state is met by a reaction",
             "solitude": f"tight bound {g.max_alone * tick:.1f}s after {partner} left "
             f"(contact.timeout {c.params.contact_timeout:g}s)",
-            "agreement": "both robots always end in the same end state"
-            if two
-            else "all robots always end in the same end state",
+            "agreement": f"{'both' if two else 'all'} robots always end in the same end state",
             "inform": "every end switch reaches a partner still at work",
             "phantom": "nobody runs a Loop state without a committed partner",
             "spurious": "contact is never lost with a committed partner",
@@ -287,36 +266,32 @@ def _judge(name: str, m, g: Graph, trap: int) -> PropertyResult:
         r = last[m.label(w.robot)]
         if w.detail == "conflict":
             rules = tuple(r["rules"])
-            msg = f"conflict: {_who(m, w.robot, end)} in {r['before']['state']} has rules to different targets holding at once ({', '.join(rules)})"
-        elif two:
-            s = g.states[w.state]
-            st, kn = s[5 * w.robot], s[5 * w.robot + 1]
             msg = (
-                f"missing reaction: {roles[w.robot]} in {m.names[st]} sees {roles[1 - w.robot]} in "
-                f"{m.names[kn]} (neither ahead nor behind) and no rule from {m.names[st]} reacts to it"
+                f"conflict: {_who(m, w.robot, end)} in {r['before']['state']} has rules to "
+                f"different targets holding at once ({', '.join(rules)})"
             )
-            rules = (m.names[st],)
         else:
-            loc = end[0][w.robot]
-            st, kn = loc[0], loc[2][other]
+            loc = end.locs[w.robot]
+            st, kn = loc.st, loc.kn[other]
+            seen = roles[other] if two else f"{roles[other]}"
             msg = (
-                f"missing reaction: {_who(m, w.robot, end)} in {m.names[st]} sees {roles[other]} "
+                f"missing reaction: {_who(m, w.robot, end)} in {m.names[st]} sees {seen} "
                 f"in {m.names[kn]} (neither ahead nor behind) and no rule from {m.names[st]} "
                 "reacts to it"
             )
             rules = (m.names[st],)
     elif name == "agreement":
-        ends = _end_rules(trace)
-        rules = tuple(ends)
+        rules = tuple(_end_rules(trace))
         if two:
-            msg = f"{roles[0]} ends in {last[roles[0]]['after']['state']} but {roles[1]} in {last[roles[1]]['after']['state']}"
+            a, b = (last[m.label(x)]["after"]["state"] for x in (0, 1))
+            msg = f"{roles[0]} ends in {a} but {roles[1]} in {b}"
         else:
             msg = "the robots end in different end states: " + ", ".join(
                 f"{_who(m, x, end)} {last[m.label(x)]['after']['state']}" for x in range(m.R)
             )
     elif name == "solitude":
         partner = "its partner" if two else "a partner"
-        msg = f"a robot stayed committed more than {(m.solitude_bound) * tick:.1f}s after {partner} left"
+        msg = f"a robot stayed committed more than {m.solitude_bound * tick:.1f}s after {partner} left"
     elif name == "inform":
         x = m.label(w.robot)
         rules = tuple(_end_rules(trace, x))
@@ -326,11 +301,6 @@ def _judge(name: str, m, g: Graph, trap: int) -> PropertyResult:
             msg = (
                 f"{who} left in {after[5:-1]} and its last message was lost: {peer} "
                 "still works in the commitment without knowing"
-            )
-        elif two:
-            msg = (
-                f"{who}'s end state never reached {peer} (still working): all "
-                f"{m.timers.repeat_max + 1} sends of the burst can be lost with loss <= {m.options.loss}"
             )
         else:
             msg = (
@@ -381,7 +351,7 @@ def _loc(span: ir.Span | None) -> Location | None:
     return Location(span.line, span.column, span.end_line, span.end_column, span.file)
 
 
-def _diagnostic(p: PropertyResult, c: ir.Commitment, m, file: str) -> Diagnostic:
+def _diagnostic(p: PropertyResult, c: ir.Commitment, m: TeamModel, file: str) -> Diagnostic:
     span = c.span
     by_id = {r.id: r for r in c.rules} | {s.id: s for s in c.setup}
     for rid in p.rules:
@@ -406,7 +376,7 @@ def _diagnostic(p: PropertyResult, c: ir.Commitment, m, file: str) -> Diagnostic
         "completeness": "help: make the rules exclusive, or add a rule reacting to the partner's state",
         "phantom": "help: move into the Loop only on the initiator's side (`me == <initiator>`)",
     }.get(p.name)
-    if p.name == "agreement" and c.tiebreak is not None and isinstance(m, TeamModel):
+    if p.name == "agreement" and c.tiebreak is not None:
         help_ = (
             "help: the tiebreak runs only once every partner is known ended; a robot that "
             "crashed or left early never is, so the others quit on lost contact keeping "

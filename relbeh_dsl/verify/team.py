@@ -39,7 +39,7 @@ it ignores them, so they only multiply states.
 from __future__ import annotations
 
 import itertools
-from typing import Any
+from typing import Any, NamedTuple
 
 from relbeh_dsl import ir
 from relbeh_dsl.verify.conditions import Situation, outcomes, roles_tested, tests_partner_state
@@ -66,6 +66,41 @@ from relbeh_dsl.verify.model import (
 #: the stale-role mask of a lost contact sits above the option flags
 STALE_SHIFT = 8
 LABELS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+
+
+class Local(NamedTuple):
+    """One robot's local state (fields as in the module doc). Fields that cannot matter
+    in a state are canonical, so equal behaviour is one state."""
+
+    st: int  # commitment state index, IDLE, or Q_DONE / Q_FAILED / Q_NONE (left)
+    role: int  # role index held, -1: none
+    kn: tuple[int, ...]  # per role: the state last heard (NONE: never)
+    hd: tuple[int, ...]  # per role: age in ticks of that message's send stamp
+    sent: int  # ticks since the last send (saturating at contact.repeat)
+    rep: int  # repeat counter
+    aux: int  # age of a pending request (idle acceptor) or of the own request
+    bind: tuple[int, ...]  # per role: the robot believed to fill it (-1: unknown)
+    order: tuple[int, ...]  # roles in the order first heard
+    to: int  # the addressee of a pending request (-1: broadcast)
+    pend: tuple[int, ...] | None  # roles shown by the request an idle acceptor heard
+    cool: int  # ticks since a superseded robot left (saturating at minTimeDiff)
+
+
+class Channel(NamedTuple):
+    """One directed channel: message ids (-1: empty) and the run of losses."""
+
+    inflight: int  # sent last tick
+    late: int  # held back one tick (--dup / --reorder)
+    lost: int  # consecutive losses so far
+
+
+class Joint(NamedTuple):
+    """A decoded joint state."""
+
+    locs: tuple[Local, ...]  # per robot
+    chans: tuple[Channel, ...]  # per channel of :attr:`TeamModel.channels`
+    crashed: int  # 1 + the crashed robot, 0: none
+    alone: tuple[int, ...]  # per robot: ticks committed since another left or crashed
 
 
 class TeamModel(CommitmentIndex):
@@ -132,8 +167,9 @@ class TeamModel(CommitmentIndex):
         return tuple(rank)
 
     def label(self, x: int) -> str:
-        """How traces and messages name robot ``x``: a letter, A the initiator."""
-        return LABELS[x]
+        """How traces and messages name robot ``x``: with two roles its role (robot 1
+        can only take the one other role), else a letter, A the initiator."""
+        return self.roles[x] if self.R == 2 else LABELS[x]
 
     def role_name(self, i: int) -> str:
         return self.roles[i] if i >= 0 else "-"
@@ -151,9 +187,9 @@ class TeamModel(CommitmentIndex):
 
     # ----------------------------------------------------------------- states
 
-    def idle_loc(self, x: int) -> tuple:
+    def idle_loc(self, x: int) -> Local:
         R, T = self.R, self.timers
-        return (
+        return Local(
             self.IDLE,
             -1,
             (self.NONE,) * R,
@@ -168,28 +204,28 @@ class TeamModel(CommitmentIndex):
             T.min_gap,
         )
 
-    def left_loc(self, q: int, role: int) -> tuple:
+    def left_loc(self, q: int, role: int) -> Local:
         R = self.R
-        return (q, role, (self.NONE,) * R, (0,) * R, 0, 0, 0, (-1,) * R, (), -1, None, 0)
+        return Local(q, role, (self.NONE,) * R, (0,) * R, 0, 0, 0, (-1,) * R, (), -1, None, 0)
 
-    def frozen_loc(self, loc: tuple) -> tuple:
+    def frozen_loc(self, loc: Local) -> Local:
         """A crashed robot: stopped where it was, nothing else matters."""
-        return self.left_loc(loc[0], loc[1])
+        return self.left_loc(loc.st, loc.role)
 
-    def initial(self) -> tuple:
+    def initial(self) -> Joint:
         """(locs, channels, crashed, alone per robot): every robot idle, every channel
         empty. A robot's alone counter runs while it is committed and another robot has
         left or crashed (so a robot that joins late counts from its own commit)."""
-        return (
+        return Joint(
             tuple(self.idle_loc(x) for x in range(self.R)),
-            tuple((-1, -1, 0) for _ in self.channels),
+            tuple(Channel(-1, -1, 0) for _ in self.channels),
             0,
             (0,) * self.R,
         )
 
-    def requesting(self, loc: tuple) -> bool:
+    def requesting(self, loc: Local) -> bool:
         """The initiator in request with a role still unfilled (not committed yet)."""
-        return loc[0] == self.REQ and loc[1] == 0 and -1 in loc[7]
+        return loc.st == self.REQ and loc.role == 0 and -1 in loc.bind
 
     # ----------------------------------------------------------------- reactions
 
@@ -278,8 +314,7 @@ class TeamModel(CommitmentIndex):
     def channel_fates(self, ch: tuple[int, int, int]) -> tuple[tuple, ...]:
         """Fates of one channel ``(in flight, held back, loss run)``: ``(fate, delivered
         ((message, age), ...) in arrival order, new held back, new loss run)``. The same
-        fates as :meth:`.model.JointModel.channel_options`; an overtaken older copy is
-        dropped by the seq filter, so it is not delivered."""
+        an overtaken older copy is dropped by the seq filter, so it is not delivered."""
         got = self._fates.get(ch)
         if got is not None:
             return got
@@ -305,7 +340,7 @@ class TeamModel(CommitmentIndex):
 
     # ----------------------------------------------------------------- robot step
 
-    def robot_options(self, x: int, loc: tuple, blocks: tuple, log: list | None = None) -> tuple:
+    def robot_options(self, x: int, loc: Local, blocks: tuple, log: list | None = None) -> tuple:
         """Robot ``x``'s tick in local state ``loc`` on the delivered ``blocks`` (per
         sender, in sender order: ``(sender, message, age), ...``): a tuple of options
         ``(new local state, message sent or -1, addressee or -1, flags, reaction)``.
@@ -343,7 +378,7 @@ class TeamModel(CommitmentIndex):
                     log.extend(per[k])
         return tuple(out)
 
-    def _step(self, x: int, loc: tuple, blocks: list, log: list | None) -> tuple:
+    def _step(self, x: int, loc: Local, blocks: list, log: list | None) -> tuple:
         st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool = loc
         N, NONE, T, R = self.N, self.NONE, self.timers, self.R
         if st > N:  # left: deaf for good
@@ -377,7 +412,7 @@ class TeamModel(CommitmentIndex):
                     if requesting:
                         if bind[mrole] < 0:
                             bind[mrole] = y
-                            ev.append(f"{self.roles[mrole]} is {LABELS[y]}")
+                            ev.append(f"{self.roles[mrole]} is {self.label(y)}")
                         if bind[mrole] != y:
                             continue
                         if kn[mrole] == NONE:
@@ -394,7 +429,7 @@ class TeamModel(CommitmentIndex):
                         mine = mroles[role]
                         if mine >= 0 and mine != x:
                             ev.append(
-                                f"superseded: {self.roles[role]} is {LABELS[mine]}, back to idle"
+                                f"superseded: {self.roles[role]} is {self.label(mine)}, back to idle"
                             )
                             st, role = self.IDLE, -1
                             kn, hd, bind, order = [NONE] * R, [0] * R, [-1] * R, []
@@ -428,12 +463,15 @@ class TeamModel(CommitmentIndex):
             if aux >= T.expire:
                 ev.append("request expired")
                 return _one(log, ev, self.left_loc(self.Q_NONE, 0), -1, -1, flags | F_QUIT)
-            new = (st, role, tuple(kn), tuple(hd), sent, rep, aux, tuple(bind), tuple(order), to)
+            new = Local(
+                st, role, tuple(kn), tuple(hd), sent, rep, aux, tuple(bind), tuple(order), to,
+                None, 0,
+            )  # fmt: skip
             if sent >= T.repeat:
                 ev.append("keep-alive")
                 m = self.msg(st, 0, tuple(bind))
-                return _one(log, ev, (*new[:4], 0, *new[5:], None, 0), m, to, flags | F_SEND)
-            return _one(log, ev, (*new, None, 0), -1, -1, flags)
+                return _one(log, ev, new._replace(sent=0), m, to, flags | F_SEND)
+            return _one(log, ev, new, -1, -1, flags)
         return self._committed(x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log)
 
     def _setup(self, x, ev, aux, pend, cool, flags, log) -> tuple:
@@ -455,16 +493,16 @@ class TeamModel(CommitmentIndex):
                 # a `to` heuristic may name any team mate: the request goes to it alone
                 for to in range(1, R) if rule.to is not None else (-1,):
                     _key_log(log, ("idle", 0))
-                    new = (self.REQ, 0, (NONE,) * R, (0,) * R, 0, 0, 0, bind, (), to, None, 0)
+                    new = Local(self.REQ, 0, (NONE,) * R, (0,) * R, 0, 0, 0, bind, (), to, None, 0)
                     opts.append((new, m, to, flags | F_SEND, rx))
                     if log is not None:
                         e = [*ev, f"request [{rx.rules[0]}]"]
-                        log.append(e if to < 0 else [*e, f"addressed to {LABELS[to]}"])
+                        log.append(e if to < 0 else [*e, f"addressed to {self.label(to)}"])
             return tuple(opts)
         if pend is not None and aux > T.request:
             pend, aux = None, 0
             ev.append("request forgotten")
-        here = (*idle[:6], aux if pend is not None else 0, *idle[7:10], pend, cool)
+        here = idle._replace(aux=aux if pend is not None else 0, pend=pend, cool=cool)
         cand = next((i for i in range(1, R) if pend is not None and pend[i] < 0), -1)
         if cand < 0 or cool < T.min_gap:
             return _one(log, ev, here, -1, -1, flags)
@@ -480,7 +518,7 @@ class TeamModel(CommitmentIndex):
                 kn[0] = self.REQ
                 hd = [0] * R
                 hd[0] = aux
-                new = (
+                new = Local(
                     self.ACC,
                     cand,
                     tuple(kn),
@@ -515,7 +553,9 @@ class TeamModel(CommitmentIndex):
                 # nobody behind: the counter is reset before it is read again (a
                 # message showing a partner behind resets it, so does a state change)
                 rp = 0
-            return (s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0)
+            return Local(
+                s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0
+            )
 
         if st in END and all(kn[i] in END for i in partners):
             tb = self.tiebreak
@@ -589,41 +629,43 @@ class TeamModel(CommitmentIndex):
 
     # ----------------------------------------------------------------- properties
 
-    def partner_of(self, y: tuple, x: int, xrole: int) -> bool:
+    def partner_of(self, y: Local, x: int, xrole: int) -> bool:
         """Robot ``y`` (local state) takes robot ``x`` in role ``xrole`` as a partner:
         another role, and y binds that role to x or to nobody yet."""
-        return xrole >= 0 and xrole != y[1] and y[7][xrole] in (-1, x)
+        return xrole >= 0 and xrole != y.role and y.bind[xrole] in (-1, x)
 
     def disagree(self, locs: tuple, crashed: int) -> bool:
         """Two robots that did not crash left in different end states."""
-        ends = {loc[0] for x, loc in enumerate(locs) if crashed != x + 1}
+        ends = {loc.st for x, loc in enumerate(locs) if crashed != x + 1}
         return self.Q_DONE in ends and self.Q_FAILED in ends
 
     def phantom(self, locs: tuple) -> int:
         """1 + a robot running a Loop state while another robot never committed (idle,
         left with no outcome, or the initiator still requesting); or 0."""
         for x, loc in enumerate(locs):
-            if loc[0] in self.LOOP:
+            if loc.st in self.LOOP:
                 for y, other in enumerate(locs):
-                    if y != x and (other[0] in (self.IDLE, self.Q_NONE) or self.requesting(other)):
+                    if y != x and (other.st in (self.IDLE, self.Q_NONE) or self.requesting(other)):
                         return x + 1
         return 0
 
-    def _ended(self, loc: tuple) -> tuple[int, bool]:
+    def _ended(self, loc: Local) -> tuple[int, bool]:
         """(end state, left) of a robot that ended or sits in an end state; (-1, _) else."""
-        st = loc[0]
+        st = loc.st
         if st == self.Q_DONE:
             return self.DONE, True
         if st == self.Q_FAILED:
             return self.FAILED, True
         return (st, False) if st in self.END else (-1, False)
 
-    def _will_resend(self, loc: tuple) -> bool:
-        return loc[5] < self.timers.repeat_max and any(
-            self.behind(loc[2][i], loc[0]) for i in loc[8]
+    def _will_resend(self, loc: Local) -> bool:
+        return loc.rep < self.timers.repeat_max and any(
+            self.behind(loc.kn[i], loc.st) for i in loc.order
         )
 
-    def inform_gap(self, locs: tuple, chans: tuple, crashed: int) -> tuple[int, int] | None:
+    def inform_gap(
+        self, locs: tuple[Local, ...], chans: tuple[Channel, ...], crashed: int
+    ) -> tuple[int, int] | None:
         """``(x, y)``: robot y still works in the commitment while its partner x ended,
         and the news of no ended partner can reach y any more: y knows none of their end
         states, none is on the air to y, and none of them will resend it. For two robots
@@ -631,20 +673,20 @@ class TeamModel(CommitmentIndex):
         if y takes it as the robot of its role and, y being an acceptor, y heard it (an
         acceptor that joined after a robot left is not owed its end state)."""
         for y, ys in enumerate(locs):
-            if crashed == y + 1 or ys[0] >= self.N or ys[0] in self.END:
+            if crashed == y + 1 or ys.st >= self.N or ys.st in self.END:
                 continue
             first = -1
             for x, xs in enumerate(locs):
                 if x == y or crashed == x + 1:
                     continue
                 e, left = self._ended(xs)
-                xrole = xs[1]
+                xrole = xs.role
                 if e < 0 or not self.partner_of(ys, x, xrole):
                     continue
-                if ys[1] != 0 and ys[2][xrole] == self.NONE:
+                if ys.role != 0 and ys.kn[xrole] == self.NONE:
                     continue
                 ch = chans[self.outgoing[x][y]]
-                if ys[2][xrole] == e or ch[0] >= 0 or ch[1] >= 0:
+                if ys.kn[xrole] == e or ch.inflight >= 0 or ch.late >= 0:
                     first = -2  # informed, or about to be
                     break
                 if not left and self._will_resend(xs):
@@ -662,16 +704,16 @@ class TeamModel(CommitmentIndex):
         had heard it (a role nobody filled in time is the timeout doing its job); or 0."""
         xs = before[x]
         for y, ys in enumerate(before):
-            if y == x or crashed0 == y + 1 or ys[0] >= self.N:
+            if y == x or crashed0 == y + 1 or ys.st >= self.N:
                 continue
-            r = ys[1]
-            if r >= 0 and stale >> r & 1 and xs[7][r] in (-1, y) and xs[2][r] != self.NONE:
+            r = ys.role
+            if r >= 0 and stale >> r & 1 and xs.bind[r] in (-1, y) and xs.kn[r] != self.NONE:
                 return y + 1
         return 0
 
     def out(self, locs: tuple, crashed: int) -> bool:
         """Every robot is outside the commitment (idle, left or crashed)."""
-        return all(loc[0] >= self.N or crashed == x + 1 for x, loc in enumerate(locs))
+        return all(loc.st >= self.N or crashed == x + 1 for x, loc in enumerate(locs))
 
 
 def _one(log: list | None, ev: list, loc: tuple, m: int, to: int, flags: int) -> tuple:

@@ -1,46 +1,46 @@
 """Counterexample traces: a shortest violating run, tick by tick, in text and JSON.
 
 A trace is rebuilt from the BFS parents: for every tick, each robot's state before and
-after, the partner state it believes, the messages sent, lost, delayed and delivered on
-each channel, and the ``.rb`` rules that fired (their ids). The JSON form is what
-``relbeh run --from-trace`` replays (:mod:`relbeh_cli.replay`).
+after, the state it last heard for every partner role (``knows``), the messages sent,
+lost, delayed and delivered on each channel, the ``.rb`` rules that fired (their ids)
+and one valuation of the free world atoms that makes them fire (``world``). Robots are
+keyed by label (:meth:`.team.TeamModel.label`): the role itself for two roles, ``A``
+(the initiator), ``B``, ... for more, because which role an acceptor holds is part of
+the run; each record carries its ``role``. Channels are named ``A->B`` and so on. The
+JSON form is what ``relbeh run --from-trace`` replays (:mod:`relbeh_cli.replay`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from relbeh_dsl.verify.explore import Graph, path_to
-from relbeh_dsl.verify.model import (
-    FATE_DELAY,
-    FATE_DELIVER,
-    FATE_LOSE,
-    FATE_OVERTAKE,
-    R_SWITCH,
-    JointModel,
-)
+from relbeh_dsl.verify.explore import Graph, path_to, successor_code
+from relbeh_dsl.verify.model import FATE_DELAY, FATE_DELIVER, FATE_LOSE, FATE_OVERTAKE, R_SWITCH
+from relbeh_dsl.verify.team import Channel, Local, TeamModel
 
 TRACE_VERSION = 1
 
 
-def _robot(model: JointModel, loc: tuple, crashed: bool) -> dict[str, Any]:
-    st, kn = loc[0], loc[1]
-    out = {
-        "state": model.state_name(st),
-        "knows_partner": model.state_name(kn) if kn < model.N else None,
-    }
-    if st < model.N:
-        out.update(heard_ticks=loc[2], sent_ticks=loc[3], repeat_count=loc[4])
+def _robot(m: TeamModel, loc: Local, crashed: bool) -> dict[str, Any]:
+    st, role = loc.st, loc.role
+    out: dict[str, Any] = {"state": m.state_name(st), "role": m.roles[role] if role >= 0 else None}
+    if st < m.N and not crashed:
+        out["knows"] = {
+            m.roles[i]: (m.state_name(loc.kn[i]) if loc.kn[i] < m.N else None)
+            for i in range(m.R)
+            if i != role
+        }
+        out.update(sent_ticks=loc.sent, repeat_count=loc.rep)
     if crashed:
         out["crashed"] = True
     return out
 
 
-def _channel(model: JointModel, s: tuple, off: int, fate: int) -> dict[str, Any]:
-    inflight, late = s[off], s[off + 1]
+def _channel(m: TeamModel, ch: Channel, fate: int) -> dict[str, Any]:
+    inflight, late = ch.inflight, ch.late
     ev: dict[str, Any] = {}
     if inflight >= 0:
-        name = model.state_name(inflight)
+        name = m.msg_name(inflight)
         if fate in (FATE_DELIVER, FATE_OVERTAKE):
             ev["delivered"] = [name]
         elif fate == FATE_LOSE:
@@ -49,81 +49,82 @@ def _channel(model: JointModel, s: tuple, off: int, fate: int) -> dict[str, Any]
             ev["delayed"] = [name]
     if late >= 0:
         if inflight >= 0 and fate == FATE_OVERTAKE:
-            ev["overtaken"] = [model.state_name(late) + " (late, stale)"]
+            ev["overtaken"] = [m.msg_name(late) + " (late, stale)"]
         else:
-            ev.setdefault("delivered", []).insert(0, model.state_name(late) + " (late)")
+            ev.setdefault("delivered", []).insert(0, m.msg_name(late) + " (late)")
     return ev
+
+
+def _per_option(log: list) -> list[tuple[tuple | None, list[str]]]:
+    out: list[tuple[tuple | None, list[str]]] = []
+    key = None
+    for e in log:
+        if isinstance(e, tuple):
+            key = e[1]
+        else:
+            out.append((key, e))
+            key = None
+    return out
 
 
 def build_trace(g: Graph, j: int) -> list[dict[str, Any]]:
     """The ticks of the shortest run from the initial state to state ``j``."""
-    m = g.model
-    path = path_to(g, j)
-    ticks = []
-    for k in range(1, len(path)):
-        s, ns = g.states[path[k - 1]], g.states[path[k]]
-        cr, fab, fba, ia, ib = g.choice[path[k]]
-        ticks.append(_tick(m, k, s, ns, (cr, fab, fba, ia, ib)))
-    return ticks
+    path = path_to(g, j)  # type: ignore[arg-type]
+    return [tick_of(g, k, g.codes[path[k - 1]], g.choice[path[k]]) for k in range(1, len(path))]
 
 
-def tick_of(m: JointModel, k: int, s: tuple, choice: tuple) -> dict[str, Any]:
-    """One tick record for ``s --choice-->`` (used for transition witnesses)."""
-    from relbeh_dsl.verify.explore import successor
-
-    return _tick(m, k, s, successor(m, s, choice), choice)
-
-
-def _tick(m: JointModel, k: int, s: tuple, ns: tuple, choice: tuple) -> dict[str, Any]:
-    cr, fab, fba, ia, ib = choice
-    crashed = s[16] or cr
-    robots = {}
-    chans = {
-        f"{m.roles[0]}->{m.roles[1]}": _channel(m, s, 10, fab),
-        f"{m.roles[1]}->{m.roles[0]}": _channel(m, s, 13, fba),
-    }
-    delivered = {0: _delivered(m, s, 13, fba), 1: _delivered(m, s, 10, fab)}
-    for x, idx in ((0, ia), (1, ib)):
-        loc = s[5 * x : 5 * x + 5]
+def tick_of(g: Graph, k: int, code: int, choice: tuple) -> dict[str, Any]:
+    """One tick record for ``code --choice-->``."""
+    m, lay = g.model, g.layout
+    locs, chans, crashed0, _ = lay.decode(code)
+    nlocs, _, _, _ = lay.decode(successor_code(g, code, choice))
+    cr, eidx, oidx = choice
+    crashed = crashed0 or cr
+    robots: dict[str, Any] = {}
+    fate_of: dict[int, int] = {}
+    for x in range(m.R):
+        e = g.entries(x, lay.group(code, x), crashed == x + 1)[eidx[x]]  # type: ignore[operator]
+        for c, f in zip(m.incoming[x], e[0], strict=True):
+            fate_of[c] = f
+        loc = locs[x]
         events: list[str] = []
         rules: list[str] = []
         world = None
+        sent = None
         if crashed == x + 1:
             events = ["crashed (silent for good)"] if cr == x + 1 else ["crashed"]
         else:
             log: list = []
-            opts = m.robot_options(x, loc, delivered[x], log)
-            keys = [e[1] for e in log if isinstance(e, tuple)]
-            evs = [e for e in log if not isinstance(e, tuple)]
-            events = evs[idx] if idx < len(evs) else []
-            rx = opts[idx][3]
+            opts = m.robot_options(x, loc, e[1], log)
+            key, events = _per_option(log)[oidx[x]]
+            _, mid, to, _, rx = opts[oidx[x]]
             if rx is not None and rx.rules:
                 rules = list(rx.rules) if rx.kind != R_SWITCH else [rx.rules[0]]
-            if rx is not None and idx < len(keys):
-                world = _witness(m, x, keys[idx], rx)
-        out = ns[10] if x == 0 else ns[13]
-        robots[m.roles[x]] = {
-            "before": _robot(m, loc, s[16] == x + 1),
-            "after": _robot(m, ns[5 * x : 5 * x + 5], crashed == x + 1),
+            if rx is not None and key is not None:
+                rl, sit = m.decision(key)
+                world = _world_witness(m.names, rl, sit, rx)
+            if mid >= 0:
+                sent = m.msg_name(mid) + (f" to {m.label(to)}" if to >= 0 else "")
+        rec: dict[str, Any] = {
+            "before": _robot(m, loc, crashed0 == x + 1),
+            "after": _robot(m, nlocs[x], crashed == x + 1),
             "events": events,
             "rules": rules,
-            "sent": m.state_name(out) if out >= 0 else None,
+            "sent": sent,
         }
         if world is not None:
-            robots[m.roles[x]]["world"] = world
+            rec["world"] = world
+        robots[m.label(x)] = rec
+    channels = {
+        f"{m.label(y)}->{m.label(x)}": _channel(m, chans[c], fate_of[c])
+        for c, (y, x) in enumerate(m.channels)
+    }
     return {
         "tick": k,
         "time": round((k - 1) * m.options.tick, 6),
         "robots": robots,
-        "channels": chans,
+        "channels": channels,
     }
-
-
-def _witness(m: JointModel, x: int, key: tuple, rx) -> list[dict[str, Any]] | None:
-    """Values of the free world atoms that make the robot choose ``rx`` at ``key``:
-    what ``relbeh run --from-trace`` scripts (None if no valuation was found)."""
-    rules, sit = m.decision(x, key)
-    return _world_witness(m.names, rules, sit, rx)
 
 
 def _world_witness(names, rules, sit, rx) -> list[dict[str, Any]] | None:
@@ -156,13 +157,6 @@ def _world_witness(names, rules, sit, rx) -> list[dict[str, Any]] | None:
     ]
 
 
-def _delivered(m: JointModel, s: tuple, off: int, fate: int) -> int:
-    for f in m.channel_options(s[off : off + 3]):
-        if f[0] == fate:
-            return f[1]
-    return -1
-
-
 def render_text(ticks: list[dict[str, Any]]) -> str:
     """A compact tick-by-tick rendering, one line per robot per tick."""
     lines = []
@@ -179,16 +173,14 @@ def render_text(ticks: list[dict[str, Any]]) -> str:
             move = b if a == b else f"{b} -> {a}"
             ev = "; ".join(r["events"])
             sent = f" sends {r['sent']}" if r["sent"] else ""
-            if "role" in r["after"]:  # N roles: robot label and the role it holds
-                role = r["after"]["role"] or r["before"]["role"] or "-"
+            role = r["after"]["role"] or r["before"]["role"] or "-"
+            if role != who:  # N roles: the robot's label and the role it holds
                 who = f"{who}:{role}"
-                knows = r["after"].get("knows")
-                belief = (
-                    "(believes " + ", ".join(f"{k}={v}" for k, v in knows.items()) + ")"
-                    if knows
-                    else "(outside)"
-                )
-            else:
-                belief = f"(believes partner {r['after'].get('knows_partner')})"
+            knows = r["after"].get("knows")
+            belief = (
+                "(believes " + ", ".join(f"{k}={v}" for k, v in knows.items()) + ")"
+                if knows
+                else "(outside)"
+            )
             lines.append(f"      {who:<10} {move:<26} {belief}{sent}" + (f"  [{ev}]" if ev else ""))
     return "\n".join(lines)

@@ -24,7 +24,8 @@ from rt_fixtures import (
 )
 
 from relbeh_dsl.verify.explore import explore
-from relbeh_dsl.verify.model import CheckOptions, JointModel
+from relbeh_dsl.verify.model import CheckOptions
+from relbeh_dsl.verify.team import TeamModel
 from runtime.engine import RuleBook, Simulation
 from runtime.radio import Crash, RadioConfig
 from runtime.scripted import Plan, ScriptedPrimitive, ScriptedWorld
@@ -33,10 +34,10 @@ from runtime.world import Status
 
 def _edges(commitment, options: CheckOptions) -> set:
     """The model's graph projected on the two robots' states: a set of (from, to) pairs."""
-    model = JointModel(commitment, options)
+    model = TeamModel(commitment, options)
     g = explore(model)
     assert g.complete
-    proj = [(model.state_name(s[0]), model.state_name(s[5])) for s in g.states]
+    proj = [tuple(model.state_name(loc.st) for loc in s.locs) for s in g.states]
     starts = [*g.succ_start, len(g.succ)]
     succ = g.succ
     return {(proj[i], proj[j]) for i in range(len(proj)) for j in succ[starts[i] : starts[i + 1]]}

@@ -210,7 +210,7 @@ def test_compile_promela_takes_the_options_of_check(capsys, tmp_path):
         "--dup",
         "--crash",
     )
-    assert code == 0 and "loss <= 2 consecutive per direction, delay=1, crash=1, tick=0.1s" in out
+    assert code == 0 and "loss <= 2 consecutive per channel, delay=1, crash=1, tick=0.1s" in out
     assert "#define LOSS 2" in out and "#define DELAY 1" in out and "#define CRASH 1" in out
     code, out, _ = cli(
         capsys, "compile", str(SHIPPED["pass"]), "--format", "promela", "--tick", "0.05"

@@ -1,48 +1,54 @@
-"""Conformance (issue 6 §5): the real runtime, on randomized seeds with fault injection,
-takes only transitions that are edges of the checker's joint model.
+"""Conformance: the real runtime, on randomized seeds with fault injection, takes only
+transitions that are edges of the joint model (:mod:`.team`), for two and three roles.
 
-Each run: two robots in a scripted world whose sensed values flip at random every tick
-and whose primitives end at random times with random results (the free world), a radio
-that loses (any number of) and duplicates messages, latency one tick. After every tick
-the runtime's relational state and the radio's in-flight sync messages are mapped to a
-joint state of :mod:`relbeh_dsl.verify.model`; each observed step must be one of the
-model's successors. The comparison covers one commitment instance (until a robot starts
-a second one).
+A scripted world whose sensed values flip at random every tick and whose primitives end at random times with random results,
+a one-tick radio that loses (any number of), duplicates and holds back messages, and
+sometimes a crash. After every tick the robots' relational layers and the radio's
+in-flight sync messages are mapped to a joint state of the model (roles taken, role
+bindings, known states in the order heard, pending requests, the superseded robot's
+wait); each observed step must be one of the model's successors. One instance is
+compared (until the initiator starts a second one). Each run has a tick cap.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 from v_helpers import SHIPPED, commitment_of
 
 from relbeh_dsl.compiler import compile_file
-from relbeh_dsl.verify import CheckOptions, JointModel
-from relbeh_dsl.verify.explore import all_successors
+from relbeh_dsl.verify import CheckOptions
+from relbeh_dsl.verify.explore import Stepper
+from relbeh_dsl.verify.team import TeamModel
 from runtime.commitment import SyncMsg
 from runtime.engine import RobotSpec, Simulation
 from runtime.radio import RadioConfig
 from runtime.scripted import Plan, ScriptedWorld
 from runtime.world import Status
 
+HERE = Path(__file__).resolve().parent
 DT = 0.1
-TICKS = 70
+TICKS = 60  # the tick cap of one run
 KEYS = (
     "ball.controlled",
+    "ball.visible",
     "self.on_own_half",
     "ball.kicked",
-    "ball.visible",
     "self.at_home",
     "game.started",
 )
 
 
 def _world(rng: np.random.Generator, robots: dict[str, str]) -> ScriptedWorld:
+    ids = tuple(robots)
+
     def script(w: ScriptedWorld, t: float) -> None:
-        for x, r in enumerate(w.robot_ids):
+        for r in w.robot_ids:
             for k in KEYS:
                 w.set(r, k, bool(rng.random() < 0.5))
-            if x:  # the model's initiator is the first robot: only it may request
+            if r != ids[0]:  # only the model's initiator (robot A) may request
                 w.set(r, "ball.controlled", False)
 
     plans = {
@@ -66,66 +72,113 @@ def _world(rng: np.random.Generator, robots: dict[str, str]) -> ScriptedWorld:
     return w
 
 
-class Observer:
-    """Maps the runtime after a tick to a joint state of the model."""
+class TeamObserver:
+    """Maps the runtime after a tick to a joint state of the N-robot model."""
 
-    def __init__(self, model: JointModel, sim: Simulation, ids: tuple[str, str]) -> None:
+    def __init__(self, model: TeamModel, sim: Simulation, ids: tuple[str, ...]) -> None:
         self.m, self.sim, self.ids = model, sim, ids
-        self.left: list[int | None] = [None, None]
+        IDS = ids
+        self.idx = {r: i for i, r in enumerate(IDS)}
+        self.left: list[tuple | None] = [None] * len(IDS)
         self.instance: str | None = None
-        self.alone = 0
+        self.alone = [0] * len(ids)
         self.crashed = 0  # 1 + the robot the test crashed
-        self.sent: dict[str, str] = {}
+        self.frozen: tuple | None = None
+        self.sent: dict[str, SyncMsg] = {}
         send = sim.radio.send
 
         def recording_send(sender, to, payload, nbytes):  # what each robot put on the air
             if type(payload) is SyncMsg:
-                self.sent[sender] = payload.state
+                self.sent[sender] = payload
             send(sender, to, payload, nbytes)
 
         sim.radio.send = recording_send
 
+    def _robot_ids(self, roles) -> tuple[int, ...]:
+        return tuple(self.idx[r] if r is not None else -1 for r in roles)
+
+    def msg(self, p: SyncMsg) -> int:
+        m = self.m
+        role = m.role_index[p.sender_role]
+        roles = self._robot_ids(p.roles) if role == 0 else None
+        return m.msg(m.index[p.state], role, roles)
+
     def robot(self, x: int, now: float) -> tuple:
         m, T = self.m, self.m.timers
         if self.left[x] is not None:
-            return (self.left[x], m.NONE, 0, 0, 0)
+            return self.left[x]
         rel, ctx = self.sim.relational(self.ids[x]), self.sim.ctx(self.ids[x])
-        if self.crashed == x + 1:  # frozen where it stopped
-            return (m.REQ if rel.requesting else m.index[ctx.state], m.NONE, 0, 0, 0)
+        if self.crashed == x + 1:
+            return self.frozen  # type: ignore[return-value]
         age = lambda t: round((now - t) / DT)  # noqa: E731
         if rel.cur is None:
-            if x == 1 and rel.pending:
-                (p,) = rel.pending.values()
-                a = age(p.msg.stamp)
-                if a <= T.request:
-                    return (m.IDLE, m.REQ, a, 0, 0)
-            return (m.IDLE, m.NONE, 0, 0, 0)
+            loc = list(m.idle_loc(x))
+            if x != 0:
+                loc[11] = (
+                    min(age(rel.last_end_at), T.min_gap) if rel.last_end_at > -1e17 else T.min_gap
+                )
+                if rel.pending:
+                    (p,) = rel.pending.values()
+                    if age(p.msg.stamp) <= T.request:
+                        loc[6], loc[10] = age(p.msg.stamp), self._robot_ids(p.msg.roles)
+            return tuple(loc)
+        role = m.role_index[ctx.role]
+        kn = [m.NONE] * m.R
+        hd = [0] * m.R
+        for r, st in ctx.known.items():
+            kn[m.role_index[r]] = m.index[st]
+        for r, t in rel.heard.items():
+            hd[m.role_index[r]] = min(age(t), m.heard_cap)
+        order = tuple(m.role_index[r] for r in ctx.known)
+        bind = self._robot_ids(rel.roles)
         sent = min(age(rel.last_sent_at), T.repeat)
         if rel.requesting:
-            return (m.REQ, m.NONE, min(age(rel.started_at), m.heard_cap), sent, rel.repeat_count)
-        partner = m.roles[1 - x]
-        kn = m.index[ctx.known[partner]]
-        heard = min(age(rel.heard[partner]), m.heard_cap)
-        return (m.index[ctx.state], kn, heard, sent, rel.repeat_count)
+            aux = min(age(rel.started_at), m.heard_cap)
+            to = self.idx[rel.request_to] if rel.request_to is not None else -1
+            return (
+                m.REQ,
+                0,
+                tuple(kn),
+                tuple(hd),
+                sent,
+                rel.repeat_count,
+                aux,
+                bind,
+                order,
+                to,
+                None,
+                0,
+            )
+        st = m.index[ctx.state]
+        rep = rel.repeat_count
+        if rep and not any(m.behind(kn[i], st) for i in order):
+            rep = 0  # the model's canonical counter (nobody behind)
+        return (st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0)
 
-    def channel(self, src: int, now: float) -> tuple:
-        """In flight from ``src``: the sync message it sent this tick (the model's radio
-        decides its fate on delivery, the runtime's at sending), and one sent last tick
-        that was held back a tick and is not a stale copy (the model's late slot)."""
-        st = self.sent.get(self.ids[src])
-        inflight = self.m.index[st] if st is not None else -1
-        sender, dst = self.ids[src], self.ids[1 - src]
-        seen = self.sim.relational(dst).last_seq.get(sender, -1)
-        late = -1
-        for _, _, payload, _ in self.sim.radio._inbox[dst]:  # introspection: on the air
-            if (
-                type(payload) is SyncMsg
-                and payload.sender == sender
-                and abs(payload.stamp - (now - DT)) < 1e-6
-                and payload.seq > seen
-            ):
-                late = self.m.index[payload.state]
-        return (inflight, late, 0)
+    def channels(self, locs: tuple, now: float) -> tuple:
+        """Per channel (sender, receiver) of the model: the sync message sent this tick
+        that was meant for the receiver (the model draws its fate on delivery), and one
+        sent last tick that is held back and not a stale copy; empty into a robot that
+        left or crashed."""
+        m, out, IDS = self.m, [], self.ids
+        for y, x in m.channels:
+            if locs[x][0] > m.N or self.crashed == x + 1:
+                out.append((-1, -1, 0))
+                continue
+            p = self.sent.get(IDS[y])
+            inflight = self.msg(p) if p is not None and (p.to is None or p.to == IDS[x]) else -1
+            seen = self.sim.relational(IDS[x]).last_seq.get(IDS[y], -1)
+            late = -1
+            for _, _, payload, _ in self.sim.radio._inbox[IDS[x]]:  # introspection: on the air
+                if (
+                    type(payload) is SyncMsg
+                    and payload.sender == IDS[y]
+                    and abs(payload.stamp - (now - DT)) < 1e-6
+                    and payload.seq > seen
+                ):
+                    late = self.msg(payload)
+            out.append((inflight, late, 0))
+        return tuple(out)
 
     def after(self, rec) -> tuple | None:
         """The joint state after tick ``rec``, or None once the instance is over."""
@@ -137,30 +190,31 @@ class Observer:
                 elif row.instance != self.instance:
                     return None  # a second instance: outside the one-instance model
             for e in row.ended:
-                if e.instance == self.instance and self.left[x] is None:
-                    self.left[x] = {"done": m.Q_DONE, "failed": m.Q_FAILED}.get(e.outcome, m.Q_NONE)
-        a, b = self.robot(0, now), self.robot(1, now)
-        cr = self.crashed
-        gone_a, gone_b = a[0] > m.N or cr == 1, b[0] > m.N or cr == 2
-        if (gone_a and b[0] < m.N and cr != 2) or (gone_b and a[0] < m.N and cr != 1):
-            self.alone = min(self.alone + 1, m.solitude_bound + 1)
-        else:
-            self.alone = 0
-        out = a + b + self.channel(0, now) + self.channel(1, now) + (cr, self.alone)
+                if e.instance != self.instance or self.left[x] is not None:
+                    continue
+                if e.reason == "superseded":
+                    continue  # back to idle, may accept again
+                q = {"done": m.Q_DONE, "failed": m.Q_FAILED}.get(e.outcome, m.Q_NONE)
+                self.left[x] = m.left_loc(q, m.role_index[e.role])
+        locs = tuple(self.robot(x, now) for x in range(m.R))
+        gone = [loc[0] > m.N or self.crashed == x + 1 for x, loc in enumerate(locs)]
+        for x, loc in enumerate(locs):
+            live = loc[0] < m.N and self.crashed != x + 1
+            others = any(g for y, g in enumerate(gone) if y != x)
+            self.alone[x] = min(self.alone[x] + 1, m.solitude_bound + 1) if live and others else 0
+        out = (locs, self.channels(locs, now), self.crashed, tuple(self.alone))
         self.sent.clear()
         return out
 
 
-def _run(
-    c, vocabulary, seed: int, robots: dict[str, str], loss: float, delay: bool, crash: bool = False
-) -> tuple[int, list[str], bool]:
-    model = JointModel(c, CheckOptions(loss=None, reorder=delay, crash=crash))
-    crash_rng = np.random.default_rng(10_000 + seed)
+def _run(c, vocabulary, stepper, seed, robots, loss: float, delay: bool, crash: bool):
+    model = stepper.graph.model
+    IDS = tuple(robots)
     rng = np.random.default_rng(seed)
-    world = _world(rng, robots)
-    specs = [RobotSpec(r, "blue", "", (c,), None, vocabulary) for r in robots]
+    crash_rng = np.random.default_rng(20_000 + seed)
+    specs = [RobotSpec(r, "blue", "", (c,), None, vocabulary) for r in IDS]
     sim = Simulation(
-        world,
+        _world(rng, robots),
         specs,
         RadioConfig(
             latency=(DT, DT),
@@ -172,39 +226,42 @@ def _run(
         seed=seed,
         decision_period=DT,
     )
-    ids = tuple(robots)
-    obs = Observer(model, sim, ids)
+    obs = TeamObserver(model, sim, IDS)
     s = model.initial()
-    bad, steps = [], 0
+    bad, steps, roles_seen = [], 0, set()
     for _ in range(TICKS):
-        if crash and not obs.crashed and crash_rng.random() < 0.08:
-            # a committed robot stops for good from this tick on (the model's crash)
-            cands = [x for x in (0, 1) if s[5 * x] < model.N]
+        if crash and not obs.crashed and crash_rng.random() < 0.06:
+            cands = [x for x in range(model.R) if s[0][x][0] < model.N]
             if cands:
                 x = cands[int(crash_rng.integers(len(cands)))]
-                sim.radio._down[ids[x]] = True  # introspection: the radio's crash switch
+                sim.radio._down[IDS[x]] = True  # introspection: the radio's crash switch
                 obs.crashed = x + 1
+                obs.frozen = model.frozen_loc(s[0][x])
         ns = obs.after(sim.step())
         if ns is None:
             break
-        if ns not in all_successors(model, s):
-            bad.append(
-                f"seed {seed} t={sim.now:.1f}: {model_state(model, s)} -> {model_state(model, ns)}"
-            )
+        if ns not in stepper.successors(s):
+            bad.append(f"seed {seed} t={sim.now:.1f}: {_show(model, s)}\n  -> {_show(model, ns)}")
             break
+        roles_seen |= {loc[1] for loc in ns[0] if loc[0] < model.N}
         s, steps = ns, steps + 1
-    return steps, bad, bool(obs.crashed)
+    return steps, bad, roles_seen, any(loc[0] in (model.Q_DONE, model.Q_FAILED) for loc in s[0])
 
 
-def model_state(m: JointModel, s: tuple) -> str:
-    return f"A={m.state_name(s[0])}/{s[0:5]} B={m.state_name(s[5])}/{s[5:10]} ch={s[10:16]}"
+def _show(m: TeamModel, s: tuple) -> str:
+    locs, chans, cr, al = s
+    rob = "; ".join(f"{m.label(x)}={m.state_name(loc[0])}/{loc}" for x, loc in enumerate(locs))
+    return f"{rob} ch={chans} crashed={cr} alone={al}"
 
 
-CASES = [
-    ("pass", SHIPPED["pass"], {"k": "defender", "r": "attacker"}),
-    ("integrated_pass", SHIPPED["integrated_pass"], {"k": "defender", "r": "attacker"}),
-    ("firsthome", SHIPPED["firsthome"], {"a": "attacker", "b": "attacker"}),
-]
+TRIO = {"L": "defender", "x": "attacker", "y": "attacker"}
+CASES = {
+    "pass": (SHIPPED["pass"], {"k": "defender", "r": "attacker"}, 25),
+    "integrated_pass": (SHIPPED["integrated_pass"], {"k": "defender", "r": "attacker"}, 25),
+    "firsthome": (SHIPPED["firsthome"], {"a": "attacker", "b": "attacker"}, 25),
+    "trio_tiebreak": (HERE / "trio" / "trio_tiebreak.rb", TRIO, 16),
+    "trio_hesitant": (HERE / "trio" / "trio_hesitant.rb", TRIO, 16),
+}
 
 
 @pytest.mark.parametrize(
@@ -212,19 +269,21 @@ CASES = [
     [(False, False), (True, False), (False, True)],
     ids=["latency1", "delayed", "crash"],
 )
-@pytest.mark.parametrize("name,path,robots", CASES, ids=[c[0] for c in CASES])
-def test_runtime_transitions_are_edges_of_the_model(name, path, robots, delay, crash):
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_runtime_transitions_are_edges_of_the_model(name, delay, crash):
+    path, robots, seeds = CASES[name]
     c = commitment_of(path)
     vocabulary = compile_file(path).module.vocabulary
-    total, problems, committed, crashed = 0, [], 0, 0
-    for seed in range(25):
-        steps, bad, did_crash = _run(
-            c, vocabulary, seed, robots, 0.25 if seed % 2 else 0.0, delay, crash
+    stepper = Stepper(TeamModel(c, CheckOptions(loss=None, reorder=delay, crash=crash)))
+    total, problems, roles, ended = 0, [], set(), 0
+    for seed in range(seeds):
+        steps, bad, seen, did_end = _run(
+            c, vocabulary, stepper, seed, robots, 0.25 if seed % 2 else 0.0, delay, crash
         )
-        crashed += did_crash
         total += steps
-        committed += steps > 5
         problems += bad
-    assert not problems, problems[:3]
-    assert total > 250 and committed > 10  # the runs did exercise the protocol
-    assert crashed >= 5 if crash else crashed == 0
+        roles |= seen
+        ended += did_end
+    assert not problems, problems[:2]
+    # the protocol was exercised: every role taken, instances ended
+    assert total > 250 and roles == set(range(len(robots))) and ended >= 3

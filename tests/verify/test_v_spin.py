@@ -128,6 +128,6 @@ def test_long_timers_use_wider_counters():
     slow = c.model_copy(update={"params": c.params.model_copy(update={"contact_timeout": 30.0})})
     opts = CheckOptions(loss=0)
     text = to_promela(slow, opts)
-    assert "short hA, tA;" in text
+    assert "short hd[" in text
     run = _spin(text, ("solitude", "phantom"))
     assert not run.violated and run.states == check_commitment(slow, opts).states

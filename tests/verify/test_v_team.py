@@ -1,18 +1,17 @@
-"""The N-robot model (:mod:`relbeh_dsl.verify.team`): equal to the two-robot model for
-two roles, the N-ary protocol rules one by one, and the three-role fixtures' verdicts."""
+"""The joint model (:mod:`relbeh_dsl.verify.team`): its reductions, the N-ary protocol
+rules one by one, and the three-role fixtures' verdicts."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
-from v_helpers import BUGS, SHIPPED, commitment_of
+from v_helpers import commitment_of
 
-from relbeh_dsl.verify import CheckOptions, JointModel, check_commitment
-from relbeh_dsl.verify.explore import explore
+from relbeh_dsl.verify import CheckOptions, check_commitment
+from relbeh_dsl.verify.explore import Stepper, explore
 from relbeh_dsl.verify.model import F_SEND
-from relbeh_dsl.verify.team import TeamModel
-from relbeh_dsl.verify.team_explore import TeamStepper, explore_team
+from relbeh_dsl.verify.team import Local, TeamModel
 
 HERE = Path(__file__).resolve().parent
 TRIO = HERE.parent / "runtime" / "trio.rb"
@@ -20,38 +19,11 @@ TRIO_FIXED = HERE / "trio" / "trio_tiebreak.rb"
 TRIO_PHANTOM = HERE / "trio" / "trio_phantom.rb"
 
 
-def _same_graph(c, opts: CheckOptions) -> None:
-    a = explore(JointModel(c, opts))
-    b = explore_team(TeamModel(c, opts, reduce=False))
-    assert (len(a.codes), a.transitions, a.max_depth, a.max_alone) == (
-        len(b.codes),
-        b.transitions,
-        b.max_depth,
-        b.max_alone,
-    )
-    assert list(a.parent) == list(b.parent)  # the same BFS tree, state for state
-    depth = {k: a.depth[w.state] for k, w in a.violations.items()}
-    assert depth == {k: b.depth[w.state] for k, w in b.violations.items()}
-
-
-@pytest.mark.parametrize("name", sorted(SHIPPED) + sorted(BUGS))
-def test_for_two_roles_the_n_robot_model_is_the_two_robot_model(name):
-    """Written independently of it, the N-robot step gives the same graph for two roles
-    (without the reductions the two-robot model does not make)."""
-    path = SHIPPED.get(name) or BUGS[name]
-    _same_graph(commitment_of(path), CheckOptions(loss=1))
-
-
-@pytest.mark.parametrize("name", ["pass", "firsthome"])
-def test_equal_graphs_with_every_fault(name):
-    _same_graph(commitment_of(SHIPPED[name]), CheckOptions(loss=1, reorder=True, crash=True))
-
-
 def test_the_reductions_keep_every_verdict():
     c = commitment_of(TRIO)
     for opts in (CheckOptions(loss=0), CheckOptions(loss=0, crash=True)):
-        full = explore_team(TeamModel(c, opts, reduce=False))
-        small = explore_team(TeamModel(c, opts))
+        full = explore(TeamModel(c, opts, reduce=False))
+        small = explore(TeamModel(c, opts))
         assert len(small.codes) < len(full.codes)
         assert {k: full.depth[w.state] for k, w in full.violations.items()} == {
             k: small.depth[w.state] for k, w in small.violations.items()
@@ -68,13 +40,13 @@ def _model(path=TRIO_FIXED, **kw) -> TeamModel:
 
 def _requesting(m: TeamModel, bind=(0, -1, -1), kn=None) -> tuple:
     kn = kn or (m.NONE,) * 3
-    return (m.REQ, 0, kn, (0, 0, 0), 1, 0, 2, bind, (), -1, None, 0)
+    return Local(m.REQ, 0, kn, (0, 0, 0), 1, 0, 2, bind, (), -1, None, 0)
 
 
 def test_an_acceptor_takes_the_first_role_the_request_shows_unfilled():
     m = _model()
     pend = (0, 1, -1)  # role a already filled by robot B
-    idle = (
+    idle = Local(
         m.IDLE,
         -1,
         (m.NONE,) * 3,
@@ -106,7 +78,9 @@ def test_a_superseded_robot_waits_min_time_diff_before_accepting_again():
     m = _model()
     g = m.timers.min_gap
     assert g == 4  # setup.minTimeDiff 0.4 s
-    mine = (m.ACC, 1, (m.REQ, m.NONE, m.NONE), (3, 3, 3), 1, 0, 0, (0, 2, -1), (0,), -1, None, 0)
+    mine = Local(
+        m.ACC, 1, (m.REQ, m.NONE, m.NONE), (3, 3, 3), 1, 0, 0, (0, 2, -1), (0,), -1, None, 0
+    )
     req = m.msg(m.REQ, 0, (0, 1, -1))  # the initiator names B for role a; I am C
     (o,) = m.robot_options(2, mine, (((0, req, 1),),))
     idle = o[0]
@@ -132,7 +106,7 @@ def test_a_request_with_a_to_heuristic_goes_to_the_addressee_alone():
         }
     )
     m = TeamModel(addressed, CheckOptions(loss=0))
-    step = TeamStepper(m)
+    step = Stepper(m)
     first = {s for s in step.successors(m.initial()) if s[0][0][0] == m.REQ}
     assert len(first) == 2  # to B or to C
     for s in first:
@@ -151,7 +125,7 @@ def test_follow_takes_the_furthest_ahead_and_breaks_ties_by_the_partner_heard_fi
     assert m.rank[done] == m.rank[failed]
     for order, want in (((0, 2), done), ((2, 0), failed)):
         kn = (done, m.NONE, failed)
-        loc = (go, 1, kn, (1, 1, 1), 1, 0, 0, (0, 1, 2), order, -1, None, 0)
+        loc = Local(go, 1, kn, (1, 1, 1), 1, 0, 0, (0, 1, 2), order, -1, None, 0)
         (o,) = m.robot_options(1, loc, ())
         assert o[0][0] == want
 

@@ -1,0 +1,101 @@
+"""The verdict table of ``relbeh check`` on every shipped behaviour and seeded bug.
+
+For each file and each configuration: every property's verdict and, for a violation,
+the length in ticks of its shortest counterexample. Run it before and after a change of
+the verifier; the two tables must agree on verdicts and lengths (state counts may
+shrink). Usage::
+
+    python bench/verdicts.py [--json OUT] [--compare BEFORE.json]
+
+``--compare`` exits 1 when a verdict or length differs from the saved table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from relbeh_dsl.compiler import compile_file  # noqa: E402
+from relbeh_dsl.verify import CheckOptions, check_commitment  # noqa: E402
+
+TWO = sorted([*(ROOT / "behaviours").glob("*.rb"), *(ROOT / "tests/verify/bugs").glob("*.rb")])
+THREE = [ROOT / "tests/runtime/trio.rb", *sorted((ROOT / "tests/verify/trio").glob("*.rb"))]
+CONFIGS_TWO = {
+    "L0": CheckOptions(loss=0),
+    "L1": CheckOptions(loss=1),
+    "L2": CheckOptions(loss=2),
+    "L1 crash": CheckOptions(loss=1, crash=True),
+    "L1 dup": CheckOptions(loss=1, dup=True, reorder=True),
+}
+CONFIGS_THREE = {
+    "L0": CheckOptions(loss=0),
+    "L0 crash": CheckOptions(loss=0, crash=True),
+    "L0 dup": CheckOptions(loss=0, dup=True),
+}
+
+
+def cell(p) -> str:
+    if p.status == "violated":
+        return f"V{p.length}"
+    return {"proved": "ok", "unknown": "?", "not applicable": "n/a"}[p.status]
+
+
+def table() -> list[dict]:
+    rows = []
+    for files, configs in ((TWO, CONFIGS_TWO), (THREE, CONFIGS_THREE)):
+        for f in files:
+            res = compile_file(f)
+            if not res.ok:
+                continue
+            for c in res.module.commitments:
+                for name, opts in configs.items():
+                    t0 = time.perf_counter()
+                    r = check_commitment(c, opts)
+                    rows.append(
+                        {
+                            "file": str(f.relative_to(ROOT)),
+                            "commitment": c.name,
+                            "config": name,
+                            "states": r.states,
+                            "seconds": round(time.perf_counter() - t0, 2),
+                            "verdicts": {p.name: cell(p) for p in r.properties},
+                        }
+                    )
+    return rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", help="write the table here")
+    ap.add_argument("--compare", help="a saved table: exit 1 on any verdict difference")
+    args = ap.parse_args()
+    rows = table()
+    for r in rows:
+        v = " ".join(f"{k[:5]}={x}" for k, x in r["verdicts"].items())
+        print(f"{r['file']:42} {r['commitment']:22} {r['config']:9} {r['states']:>8} {v}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
+    if args.compare:
+        before = {
+            (r["file"], r["commitment"], r["config"]): r
+            for r in json.loads(Path(args.compare).read_text())
+        }
+        bad = 0
+        for r in rows:
+            b = before.get((r["file"], r["commitment"], r["config"]))
+            if b is None or b["verdicts"] != r["verdicts"]:
+                bad += 1
+                print(f"DIFF {r['file']} {r['config']}: {b and b['verdicts']} -> {r['verdicts']}")
+        print(f"{len(rows)} rows, {bad} differ")
+        return 1 if bad else 0
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
