@@ -39,7 +39,7 @@ it ignores them, so they only multiply states.
 from __future__ import annotations
 
 import itertools
-from typing import Any
+from typing import Any, NamedTuple
 
 from relbeh_dsl import ir
 from relbeh_dsl.verify.conditions import (
@@ -72,6 +72,46 @@ from relbeh_dsl.verify.model import (
 #: the stale-role mask of a lost contact sits above the option flags
 STALE_SHIFT = 8
 LABELS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+
+
+class Local(NamedTuple):
+    """One robot's local state (fields as in the module doc). Fields that cannot matter
+    in a state are canonical, so equal behaviour is one state."""
+
+    st: int  # commitment state index, IDLE, or Q_DONE / Q_FAILED / Q_NONE (left)
+    role: int  # role index held, -1: none
+    kn: tuple[int, ...]  # per role: the state last heard (NONE: never)
+    hd: tuple[int, ...]  # per role: age in ticks of that message's send stamp
+    sent: int  # ticks since the last send (saturating at contact.repeat)
+    rep: int  # repeat counter
+    aux: int  # age of a pending request (idle acceptor) or of the own request
+    bind: tuple[int, ...]  # per role: the robot believed to fill it (-1: unknown)
+    order: tuple[int, ...]  # roles in the order first heard
+    to: int  # the addressee of a pending request (-1: broadcast)
+    pend: tuple[int, ...] | None  # roles shown by the request an idle acceptor heard
+    cool: int  # ticks since a superseded robot left (saturating at minTimeDiff)
+    # repeatable phases and barriers (IR 1.2; only for a commitment that has them):
+    ph: int = 0  # my phase, modulo 4
+    kph: tuple[int, ...] = ()  # per role: the phase last heard (0 for an end state)
+    lat: int = 0  # my barrier latches
+    kb: tuple[int, ...] = ()  # per role: the latches last heard (canonical, see below)
+
+
+class Channel(NamedTuple):
+    """One directed channel: message ids (-1: empty) and the run of losses."""
+
+    inflight: int  # sent last tick
+    late: int  # held back one tick (--dup / --reorder)
+    lost: int  # consecutive losses so far
+
+
+class Joint(NamedTuple):
+    """A decoded joint state."""
+
+    locs: tuple[Local, ...]  # per robot
+    chans: tuple[Channel, ...]  # per channel of :attr:`TeamModel.channels`
+    crashed: int  # 1 + the crashed robot, 0: none
+    alone: tuple[int, ...]  # per robot: ticks committed since another left or crashed
 
 
 class TeamModel(CommitmentIndex):
@@ -125,19 +165,20 @@ class TeamModel(CommitmentIndex):
 
     def _phases_and_barriers(self) -> None:
         """Repeatable phases and barriers (docs/protocol.md, IR 1.2). A commitment that
-        has either is *extended*: each local state gains ``(ph, kph, lat, kb)`` -- my
-        phase, the phase last heard per role, my latches, the latches last heard per
-        role -- and each message ``(phase, latches)``. Phases are kept modulo 4: partners
-        are at most one phase apart (protocol.md), so a difference of 0, 1 or -1 is
-        read exactly, and a difference of 2 is reported as a broken invariant."""
+        has either is *extended*: each local state has ``ph, kph, lat, kb`` -- my phase,
+        the phase last heard per role, my latches, the latches last heard per role --
+        and each message ``(phase, latches)``. Phases are kept modulo 4: partners are at
+        most one phase apart (protocol.md), so a difference of 0, 1 or -1 is read
+        exactly, and a difference of 2 is reported as a broken invariant."""
         c, R, idx = self.commitment, self.R, self.index
         self.back = frozenset((idx[a], idx[b]) for a, b in c.back_edges())
         self.barrier_list = c.barriers()
         self.ext = bool(self.back or self.barrier_list)
-        self.zero_ext = (0, (0,) * R, 0, (0,) * R) if self.ext else ()
+        self.zero_ext = {"ph": 0, "kph": (0,) * R, "lat": 0, "kb": (0,) * R} if self.ext else {}
         succ = self._successors()
         for a, b in self.back:
             succ[a].add(b)
+        ends = sum(1 << e for e in self.END)
         self.end_reach = []
         for s in range(self.N):
             seen, todo = 0, list(succ[s])
@@ -146,7 +187,7 @@ class TeamModel(CommitmentIndex):
                 if not seen >> x & 1:
                     seen |= 1 << x
                     todo.extend(succ[x])
-            self.end_reach.append(seen & sum(1 << e for e in self.END) & ~(1 << s))
+            self.end_reach.append(seen & ends & ~(1 << s))
         bits = {b: 1 << i for i, b in enumerate(self.barrier_list)}
         self.bar_roles = {
             bits[b]: tuple(self.role_index[r] for r in (b.roles or self.roles))
@@ -216,8 +257,9 @@ class TeamModel(CommitmentIndex):
         return tuple(rank)
 
     def label(self, x: int) -> str:
-        """How traces and messages name robot ``x``: a letter, A the initiator."""
-        return LABELS[x]
+        """How traces and messages name robot ``x``: with two roles its role (robot 1
+        can only take the one other role), else a letter, A the initiator."""
+        return self.roles[x] if self.R == 2 else LABELS[x]
 
     def role_name(self, i: int) -> str:
         return self.roles[i] if i >= 0 else "-"
@@ -237,9 +279,9 @@ class TeamModel(CommitmentIndex):
 
     # ----------------------------------------------------------------- states
 
-    def idle_loc(self, x: int) -> tuple:
+    def idle_loc(self, x: int) -> Local:
         R, T = self.R, self.timers
-        return (
+        return Local(
             self.IDLE,
             -1,
             (self.NONE,) * R,
@@ -252,32 +294,34 @@ class TeamModel(CommitmentIndex):
             -1,
             None,
             T.min_gap,
-            *self.zero_ext,
+            **self.zero_ext,
         )
 
-    def left_loc(self, q: int, role: int) -> tuple:
+    def left_loc(self, q: int, role: int) -> Local:
         R = self.R
-        base = (q, role, (self.NONE,) * R, (0,) * R, 0, 0, 0, (-1,) * R, (), -1, None, 0)
-        return base + self.zero_ext
+        return Local(
+            q, role, (self.NONE,) * R, (0,) * R, 0, 0, 0, (-1,) * R, (), -1, None, 0,
+            **self.zero_ext,
+        )  # fmt: skip
 
-    def frozen_loc(self, loc: tuple) -> tuple:
+    def frozen_loc(self, loc: Local) -> Local:
         """A crashed robot: stopped where it was, nothing else matters."""
-        return self.left_loc(loc[0], loc[1])
+        return self.left_loc(loc.st, loc.role)
 
-    def initial(self) -> tuple:
+    def initial(self) -> Joint:
         """(locs, channels, crashed, alone per robot): every robot idle, every channel
         empty. A robot's alone counter runs while it is committed and another robot has
         left or crashed (so a robot that joins late counts from its own commit)."""
-        return (
+        return Joint(
             tuple(self.idle_loc(x) for x in range(self.R)),
-            tuple((-1, -1, 0) for _ in self.channels),
+            tuple(Channel(-1, -1, 0) for _ in self.channels),
             0,
             (0,) * self.R,
         )
 
-    def requesting(self, loc: tuple) -> bool:
+    def requesting(self, loc: Local) -> bool:
         """The initiator in request with a role still unfilled (not committed yet)."""
-        return loc[0] == self.REQ and loc[1] == 0 and -1 in loc[7]
+        return loc.st == self.REQ and loc.role == 0 and -1 in loc.bind
 
     # ----------------------------------------------------------------- reactions
 
@@ -312,8 +356,8 @@ class TeamModel(CommitmentIndex):
         )
 
     def _key(self, role: int, st: int, kn: tuple, prev: int, ext: tuple = ()) -> tuple:
-        """The decision key; ``ext`` (extended commitments): (my latches, barriers whose
-        partner part holds, back-edge guard)."""
+        """The decision key; ``ext`` (phases or barriers): (my latches, the barriers whose
+        partner part holds, the back-edge guard)."""
         tested = self._tested[st]
         proj = tuple(k if i in tested else self.NONE for i, k in enumerate(kn))
         return (role, st, proj, prev, *ext)
@@ -330,10 +374,9 @@ class TeamModel(CommitmentIndex):
                 kind = R_REQUEST if key[1] == 0 else R_ACCEPT
                 got = _setup_reactions(held, rules, kind)
             elif len(key) > 4:
-                pairs = latched_outcomes(
-                    tuple(r.condition for r in rules), self.latch_at[key[1]], sit
-                )
-                got = self._switch_reactions([h for h, _ in pairs], rules, [lt for _, lt in pairs])
+                conds = tuple(r.condition for r in rules)
+                pairs = latched_outcomes(conds, self.latch_at[key[1]], sit)
+                got = self._switch_reactions([h for h, _ in pairs], rules, [x for _, x in pairs])
             else:
                 held = outcomes(tuple(r.condition for r in rules), sit)
                 got = self._switch_reactions(held, rules)
@@ -366,7 +409,7 @@ class TeamModel(CommitmentIndex):
         st, role, kn = loc[0], loc[1], loc[2]
         if st >= self.N or st in self.END:
             return 0
-        ph, kph = (loc[12], loc[13]) if self.ext else (0, (0,) * self.R)
+        ph, kph = (loc.ph, loc.kph) if self.ext else (0, (0,) * self.R)
         key = (st, role, kn, ph, kph)
         got = self._miss.get(key)
         if got is None:
@@ -395,8 +438,7 @@ class TeamModel(CommitmentIndex):
     def channel_fates(self, ch: tuple[int, int, int]) -> tuple[tuple, ...]:
         """Fates of one channel ``(in flight, held back, loss run)``: ``(fate, delivered
         ((message, age), ...) in arrival order, new held back, new loss run)``. The same
-        fates as :meth:`.model.JointModel.channel_options`; an overtaken older copy is
-        dropped by the seq filter, so it is not delivered."""
+        an overtaken older copy is dropped by the seq filter, so it is not delivered."""
         got = self._fates.get(ch)
         if got is not None:
             return got
@@ -422,7 +464,7 @@ class TeamModel(CommitmentIndex):
 
     # ----------------------------------------------------------------- robot step
 
-    def robot_options(self, x: int, loc: tuple, blocks: tuple, log: list | None = None) -> tuple:
+    def robot_options(self, x: int, loc: Local, blocks: tuple, log: list | None = None) -> tuple:
         """Robot ``x``'s tick in local state ``loc`` on the delivered ``blocks`` (per
         sender, in sender order: ``(sender, message, age), ...``): a tuple of options
         ``(new local state, message sent or -1, addressee or -1, flags, reaction)``.
@@ -460,11 +502,10 @@ class TeamModel(CommitmentIndex):
                     log.extend(per[k])
         return tuple(out)
 
-    def _step(self, x: int, loc: tuple, blocks: list, log: list | None) -> tuple:
-        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool = loc[:12]
+    def _step(self, x: int, loc: Local, blocks: list, log: list | None) -> tuple:
+        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool, ph, kph, lat, kb = loc
         N, NONE, T, R = self.N, self.NONE, self.timers, self.R
         ext = self.ext
-        ph, kph, lat, kb = loc[12:] if ext else (0, (), 0, ())
         kph, kb = list(kph), list(kb)
         if st > N:  # left: deaf for good
             if log is not None:
@@ -497,7 +538,7 @@ class TeamModel(CommitmentIndex):
                     if requesting:
                         if bind[mrole] < 0:
                             bind[mrole] = y
-                            ev.append(f"{self.roles[mrole]} is {LABELS[y]}")
+                            ev.append(f"{self.roles[mrole]} is {self.label(y)}")
                         if bind[mrole] != y:
                             continue
                         if kn[mrole] == NONE:
@@ -516,7 +557,7 @@ class TeamModel(CommitmentIndex):
                         mine = mroles[role]
                         if mine >= 0 and mine != x:
                             ev.append(
-                                f"superseded: {self.roles[role]} is {LABELS[mine]}, back to idle"
+                                f"superseded: {self.roles[role]} is {self.label(mine)}, back to idle"
                             )
                             st, role = self.IDLE, -1
                             kn, hd, bind, order = [NONE] * R, [0] * R, [-1] * R, []
@@ -536,7 +577,7 @@ class TeamModel(CommitmentIndex):
                     kn[mrole], hd[mrole] = mst, age
                     ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
                     if ext:
-                        kph[mrole], kb[mrole] = self.msgs[mid][3:]
+                        kph[mrole], kb[mrole] = self.msgs[mid][3:]  # 0 for an end state
                         if self.pos_behind(mst, kph[mrole], st, ph):
                             rep = 0
                     elif self.behind(mst, st):
@@ -556,13 +597,17 @@ class TeamModel(CommitmentIndex):
             if aux >= T.expire:
                 ev.append("request expired")
                 return _one(log, ev, self.left_loc(self.Q_NONE, 0), -1, -1, flags | F_QUIT)
-            new = (st, role, tuple(kn), tuple(hd), sent, rep, aux, tuple(bind), tuple(order), to)
-            xt = (0, tuple(kph), 0, tuple(kb)) if ext else ()
+            new = Local(
+                st, role, tuple(kn), tuple(hd), sent, rep, aux, tuple(bind), tuple(order), to,
+                None, 0, **self.zero_ext,
+            )  # fmt: skip
+            if ext:
+                new = new._replace(kph=tuple(kph), kb=tuple(kb))
             if sent >= T.repeat:
                 ev.append("keep-alive")
                 m = self.msg(st, 0, tuple(bind))
-                return _one(log, ev, (*new[:4], 0, *new[5:], None, 0, *xt), m, to, flags | F_SEND)
-            return _one(log, ev, (*new, None, 0, *xt), -1, -1, flags)
+                return _one(log, ev, new._replace(sent=0), m, to, flags | F_SEND)
+            return _one(log, ev, new, -1, -1, flags)
         return self._committed(
             x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log, (ph, kph, lat, kb)
         )
@@ -586,17 +631,19 @@ class TeamModel(CommitmentIndex):
                 # a `to` heuristic may name any team mate: the request goes to it alone
                 for to in range(1, R) if rule.to is not None else (-1,):
                     _key_log(log, ("idle", 0))
-                    new = (self.REQ, 0, (NONE,) * R, (0,) * R, 0, 0, 0, bind, (), to, None, 0)
-                    new += self.zero_ext
+                    new = Local(
+                        self.REQ, 0, (NONE,) * R, (0,) * R, 0, 0, 0, bind, (), to, None, 0,
+                        **self.zero_ext,
+                    )  # fmt: skip
                     opts.append((new, m, to, flags | F_SEND, rx))
                     if log is not None:
                         e = [*ev, f"request [{rx.rules[0]}]"]
-                        log.append(e if to < 0 else [*e, f"addressed to {LABELS[to]}"])
+                        log.append(e if to < 0 else [*e, f"addressed to {self.label(to)}"])
             return tuple(opts)
         if pend is not None and aux > T.request:
             pend, aux = None, 0
             ev.append("request forgotten")
-        here = (*idle[:6], aux if pend is not None else 0, *idle[7:10], pend, cool, *idle[12:])
+        here = idle._replace(aux=aux if pend is not None else 0, pend=pend, cool=cool)
         cand = next((i for i in range(1, R) if pend is not None and pend[i] < 0), -1)
         if cand < 0 or cool < T.min_gap:
             return _one(log, ev, here, -1, -1, flags)
@@ -612,7 +659,7 @@ class TeamModel(CommitmentIndex):
                 kn[0] = self.REQ
                 hd = [0] * R
                 hd[0] = aux
-                new = (
+                new = Local(
                     self.ACC,
                     cand,
                     tuple(kn),
@@ -625,7 +672,7 @@ class TeamModel(CommitmentIndex):
                     -1,
                     None,
                     0,
-                    *self.zero_ext,
+                    **self.zero_ext,
                 )
                 opts.append((new, self.msg(self.ACC, cand, None), -1, flags | F_SEND, rx))
             else:
@@ -652,16 +699,18 @@ class TeamModel(CommitmentIndex):
                 return any(self.pos_behind(kn[i], kph[i], s, p) for i in order)
             return any(self.behind(kn[i], s) for i in order)
 
-        def loc_of(s: int, snt: int, rp: int, p: int = 0, lt: int = 0) -> tuple:
+        def loc_of(s: int, snt: int, rp: int, p: int = 0, lt: int = 0) -> Local:
             if rp and self.reduce and not behind(s, p):
                 # nobody behind: the counter is reset before it is read again (a
                 # message showing a partner behind resets it, so does a state change)
                 rp = 0
-            base = (s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0)
+            base = Local(
+                s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0
+            )
             if not ext:
                 return base
             p = 0 if s in END else p % 4  # an end state is ahead in every phase
-            return (*base, p, tkph, lt, self.heard_latches(kn, kph, kb, s, p))
+            return base._replace(ph=p, kph=tkph, lat=lt, kb=self.heard_latches(kn, kph, kb, s, p))
 
         if st in END and all(kn[i] in END for i in partners):
             tb = self.tiebreak
@@ -684,8 +733,7 @@ class TeamModel(CommitmentIndex):
                 return _one(log, ev, self.left_loc(q, role), -1, -1, flags | F_QUIT)
             ev.append(f"lost contact with {who} -> failed (sent once), quit")
             fl = flags | F_QUIT | F_LOST | F_SEND | stale << STALE_SHIFT
-            failed = out(self.FAILED, ph)
-            return _one(log, ev, self.left_loc(self.Q_FAILED, role), failed, -1, fl)
+            return _one(log, ev, self.left_loc(self.Q_FAILED, role), out(self.FAILED), -1, fl)
         best, behind_any, rank = -1, False, self.rank
         if ext:
             best_key: tuple = ()
@@ -772,43 +820,45 @@ class TeamModel(CommitmentIndex):
 
     # ----------------------------------------------------------------- properties
 
-    def partner_of(self, y: tuple, x: int, xrole: int) -> bool:
+    def partner_of(self, y: Local, x: int, xrole: int) -> bool:
         """Robot ``y`` (local state) takes robot ``x`` in role ``xrole`` as a partner:
         another role, and y binds that role to x or to nobody yet."""
-        return xrole >= 0 and xrole != y[1] and y[7][xrole] in (-1, x)
+        return xrole >= 0 and xrole != y.role and y.bind[xrole] in (-1, x)
 
     def disagree(self, locs: tuple, crashed: int) -> bool:
         """Two robots that did not crash left in different end states."""
-        ends = {loc[0] for x, loc in enumerate(locs) if crashed != x + 1}
+        ends = {loc.st for x, loc in enumerate(locs) if crashed != x + 1}
         return self.Q_DONE in ends and self.Q_FAILED in ends
 
     def phantom(self, locs: tuple) -> int:
         """1 + a robot running a Loop state while another robot never committed (idle,
         left with no outcome, or the initiator still requesting); or 0."""
         for x, loc in enumerate(locs):
-            if loc[0] in self.LOOP:
+            if loc.st in self.LOOP:
                 for y, other in enumerate(locs):
-                    if y != x and (other[0] in (self.IDLE, self.Q_NONE) or self.requesting(other)):
+                    if y != x and (other.st in (self.IDLE, self.Q_NONE) or self.requesting(other)):
                         return x + 1
         return 0
 
-    def _ended(self, loc: tuple) -> tuple[int, bool]:
+    def _ended(self, loc: Local) -> tuple[int, bool]:
         """(end state, left) of a robot that ended or sits in an end state; (-1, _) else."""
-        st = loc[0]
+        st = loc.st
         if st == self.Q_DONE:
             return self.DONE, True
         if st == self.Q_FAILED:
             return self.FAILED, True
         return (st, False) if st in self.END else (-1, False)
 
-    def _will_resend(self, loc: tuple) -> bool:
-        if loc[5] >= self.timers.repeat_max:
+    def _will_resend(self, loc: Local) -> bool:
+        if loc.rep >= self.timers.repeat_max:
             return False
         if self.ext:
-            return any(self.pos_behind(loc[2][i], loc[13][i], loc[0], loc[12]) for i in loc[8])
-        return any(self.behind(loc[2][i], loc[0]) for i in loc[8])
+            return any(self.pos_behind(loc.kn[i], loc.kph[i], loc.st, loc.ph) for i in loc.order)
+        return any(self.behind(loc.kn[i], loc.st) for i in loc.order)
 
-    def inform_gap(self, locs: tuple, chans: tuple, crashed: int) -> tuple[int, int] | None:
+    def inform_gap(
+        self, locs: tuple[Local, ...], chans: tuple[Channel, ...], crashed: int
+    ) -> tuple[int, int] | None:
         """``(x, y)``: robot y still works in the commitment while its partner x ended,
         and the news of no ended partner can reach y any more: y knows none of their end
         states, none is on the air to y, and none of them will resend it. For two robots
@@ -816,20 +866,20 @@ class TeamModel(CommitmentIndex):
         if y takes it as the robot of its role and, y being an acceptor, y heard it (an
         acceptor that joined after a robot left is not owed its end state)."""
         for y, ys in enumerate(locs):
-            if crashed == y + 1 or ys[0] >= self.N or ys[0] in self.END:
+            if crashed == y + 1 or ys.st >= self.N or ys.st in self.END:
                 continue
             first = -1
             for x, xs in enumerate(locs):
                 if x == y or crashed == x + 1:
                     continue
                 e, left = self._ended(xs)
-                xrole = xs[1]
+                xrole = xs.role
                 if e < 0 or not self.partner_of(ys, x, xrole):
                     continue
-                if ys[1] != 0 and ys[2][xrole] == self.NONE:
+                if ys.role != 0 and ys.kn[xrole] == self.NONE:
                     continue
                 ch = chans[self.outgoing[x][y]]
-                if ys[2][xrole] == e or ch[0] >= 0 or ch[1] >= 0:
+                if ys.kn[xrole] == e or ch.inflight >= 0 or ch.late >= 0:
                     first = -2  # informed, or about to be
                     break
                 if not left and self._will_resend(xs):
@@ -847,16 +897,16 @@ class TeamModel(CommitmentIndex):
         had heard it (a role nobody filled in time is the timeout doing its job); or 0."""
         xs = before[x]
         for y, ys in enumerate(before):
-            if y == x or crashed0 == y + 1 or ys[0] >= self.N:
+            if y == x or crashed0 == y + 1 or ys.st >= self.N:
                 continue
-            r = ys[1]
-            if r >= 0 and stale >> r & 1 and xs[7][r] in (-1, y) and xs[2][r] != self.NONE:
+            r = ys.role
+            if r >= 0 and stale >> r & 1 and xs.bind[r] in (-1, y) and xs.kn[r] != self.NONE:
                 return y + 1
         return 0
 
     def out(self, locs: tuple, crashed: int) -> bool:
         """Every robot is outside the commitment (idle, left or crashed)."""
-        return all(loc[0] >= self.N or crashed == x + 1 for x, loc in enumerate(locs))
+        return all(loc.st >= self.N or crashed == x + 1 for x, loc in enumerate(locs))
 
 
 def _barriers_of(cond: ir.Condition) -> list[ir.Barrier]:

@@ -4,7 +4,7 @@ The shipped carry example is proved; seeded bugs, one per feature, are refuted w
 property they break; and the real runtime, on randomized seeds with loss, duplication,
 reordering and a crash, takes only transitions that are edges of the N-robot model
 extended with phases and latches (the observer maps each tick to a joint state, as
-test_v_team_conformance does for three robots). Every run has a tick cap.
+test_v_conformance does for the other behaviours, with its observer). Every run has a tick cap.
 """
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_v_conformance import TeamObserver
 from v_helpers import ROOT
 
 from relbeh_dsl.compiler import compile_file
 from relbeh_dsl.verify import CheckOptions, check_commitment
+from relbeh_dsl.verify.explore import Stepper
 from relbeh_dsl.verify.team import TeamModel
-from relbeh_dsl.verify.team_explore import TeamStepper
-from runtime.commitment import SyncMsg
 from runtime.engine import RobotSpec, Simulation
 from runtime.radio import RadioConfig
 from runtime.scripted import Plan, ScriptedWorld
@@ -141,128 +141,6 @@ def _world(rng: np.random.Generator) -> ScriptedWorld:
     return w
 
 
-class _Observer:
-    """Maps the runtime after a tick to a joint state of the extended model."""
-
-    def __init__(self, model: TeamModel, sim: Simulation) -> None:
-        self.m, self.sim = model, sim
-        self.idx = {r: i for i, r in enumerate(IDS)}
-        self.left: list[tuple | None] = [None, None]
-        self.instance: str | None = None
-        self.alone = [0, 0]
-        self.crashed = 0
-        self.frozen: tuple | None = None
-        self.sent: dict[str, SyncMsg] = {}
-        send = sim.radio.send
-
-        def recording_send(sender, to, payload, nbytes):
-            if type(payload) is SyncMsg:
-                self.sent[sender] = payload
-            send(sender, to, payload, nbytes)
-
-        sim.radio.send = recording_send
-
-    def _ids(self, roles) -> tuple[int, ...]:
-        return tuple(self.idx[r] if r is not None else -1 for r in roles)
-
-    def msg(self, p: SyncMsg) -> int:
-        m = self.m
-        role = m.role_index[p.sender_role]
-        roles = self._ids(p.roles) if role == 0 else None
-        st = m.index[p.state]
-        ph = 0 if st in m.END else (p.phase or 0) % 4  # the model's canonical form
-        return m.msg(st, role, roles, ph, p.bits or 0)
-
-    def robot(self, x: int, now: float) -> tuple:
-        m, T = self.m, self.m.timers
-        if self.left[x] is not None:
-            return self.left[x]
-        if self.crashed == x + 1:
-            return self.frozen  # type: ignore[return-value]
-        rel, ctx = self.sim.relational(IDS[x]), self.sim.ctx(IDS[x])
-        age = lambda t: round((now - t) / DT)  # noqa: E731
-        if rel.cur is None:
-            loc = list(m.idle_loc(x))
-            if x != 0:
-                loc[11] = (
-                    min(age(rel.last_end_at), T.min_gap) if rel.last_end_at > -1e17 else T.min_gap
-                )
-                if rel.pending:
-                    (p,) = rel.pending.values()
-                    if age(p.msg.stamp) <= T.request:
-                        loc[6], loc[10] = age(p.msg.stamp), self._ids(p.msg.roles)
-            return tuple(loc)
-        R = m.R
-        role = m.role_index[ctx.role]
-        kn, hd, kph, kb = [m.NONE] * R, [0] * R, [0] * R, [0] * R
-        for r, st in ctx.known.items():
-            i = m.role_index[r]
-            kn[i] = m.index[st]
-            kph[i] = 0 if kn[i] in m.END else ctx.known_phase.get(r, 0) % 4
-            kb[i] = ctx.known_bits.get(r, 0)
-        for r, t in rel.heard.items():
-            hd[m.role_index[r]] = min(age(t), m.heard_cap)
-        order = tuple(m.role_index[r] for r in ctx.known)
-        bind = self._ids(rel.roles)
-        sent = min(age(rel.last_sent_at), T.repeat)
-        xt = (ctx.phase % 4, tuple(kph), ctx.latched, tuple(kb))
-        if rel.requesting:
-            aux = min(age(rel.started_at), m.heard_cap)
-            base = (m.REQ, 0, tuple(kn), tuple(hd), sent, rel.repeat_count, aux, bind, order)
-            return (*base, -1, None, 0, *xt)
-        st = m.index[ctx.state]
-        rep = rel.repeat_count
-        if rep and not any(m.pos_behind(kn[i], kph[i], st, xt[0]) for i in order):
-            rep = 0  # the model's canonical counter (nobody behind)
-        ph = 0 if st in m.END else xt[0]
-        xt = (ph, xt[1], xt[2], m.heard_latches(kn, kph, kb, st, ph))  # the canonical form
-        return (st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0, *xt)
-
-    def channels(self, locs: tuple, now: float) -> tuple:
-        m, out = self.m, []
-        for y, x in m.channels:
-            if locs[x][0] > m.N or self.crashed == x + 1:
-                out.append((-1, -1, 0))
-                continue
-            p = self.sent.get(IDS[y])
-            inflight = self.msg(p) if p is not None and (p.to is None or p.to == IDS[x]) else -1
-            seen = self.sim.relational(IDS[x]).last_seq.get(IDS[y], -1)
-            late = -1
-            for _, _, payload, _ in self.sim.radio._inbox[IDS[x]]:  # introspection: on the air
-                if (
-                    type(payload) is SyncMsg
-                    and payload.sender == IDS[y]
-                    and abs(payload.stamp - (now - DT)) < 1e-6
-                    and payload.seq > seen
-                ):
-                    late = self.msg(payload)
-            out.append((inflight, late, 0))
-        return tuple(out)
-
-    def after(self, rec) -> tuple | None:
-        m, now = self.m, rec.t
-        for x, row in enumerate(rec.robots):
-            if row.instance is not None:
-                if self.instance is None:
-                    self.instance = row.instance
-                elif row.instance != self.instance:
-                    return None
-            for e in row.ended:
-                if e.instance != self.instance or self.left[x] is not None:
-                    continue
-                q = {"done": m.Q_DONE, "failed": m.Q_FAILED}.get(e.outcome, m.Q_NONE)
-                self.left[x] = m.left_loc(q, m.role_index[e.role])
-        locs = tuple(self.robot(x, now) for x in range(m.R))
-        gone = [loc[0] > m.N or self.crashed == x + 1 for x, loc in enumerate(locs)]
-        for x, loc in enumerate(locs):
-            live = loc[0] < m.N and self.crashed != x + 1
-            others = any(g for y, g in enumerate(gone) if y != x)
-            self.alone[x] = min(self.alone[x] + 1, m.solitude_bound + 1) if live and others else 0
-        out = (locs, self.channels(locs, now), self.crashed, tuple(self.alone))
-        self.sent.clear()
-        return out
-
-
 def _run(c, vocabulary, stepper, seed: int, loss: float, delay: bool, crash: bool):
     model = stepper.graph.model
     rng = np.random.default_rng(seed)
@@ -280,7 +158,7 @@ def _run(c, vocabulary, stepper, seed: int, loss: float, delay: bool, crash: boo
         seed=seed,
         decision_period=DT,
     )
-    obs = _Observer(model, sim)
+    obs = TeamObserver(model, sim, IDS)
     s = model.initial()
     bad, steps, phases = [], 0, set()
     for _ in range(TICKS):
@@ -309,7 +187,7 @@ def _run(c, vocabulary, stepper, seed: int, loss: float, delay: bool, crash: boo
 )
 def test_runtime_transitions_are_edges_of_the_extended_model(delay, crash):
     c, vocabulary = _commitment(CARRY)
-    stepper = TeamStepper(TeamModel(c, CheckOptions(loss=None, reorder=delay, crash=crash)))
+    stepper = Stepper(TeamModel(c, CheckOptions(loss=None, reorder=delay, crash=crash)))
     total, problems, phases = 0, [], set()
     for seed in range(10):
         steps, bad, seen = _run(
