@@ -1,27 +1,33 @@
-"""The registry of trial kinds: named functions ``trial(params, seed) -> metrics``.
+"""Trial kinds: named functions ``trial(params, seed, context) -> metrics``, and their registry.
 
 A trial kind is the one interface between the experiment machinery and whatever a
 trial runs (a pure-numpy estimator model, the commitment protocol over a lossy radio,
-a whole scenario on the simulated field). The registry is a static table of
-:class:`TrialKind` records naming their implementation as ``"module:function"``; the
-module is imported only when a trial of that kind runs, in whichever process runs it,
-so listing or validating experiments never loads physics, and worker processes need
-nothing pickled but the kind's name.
+a whole scenario on the simulated field). A :class:`TrialKind` record names its
+implementation as ``"module:function"``; the module is imported only when a trial of
+that kind runs, in whichever process runs it, so listing or validating experiments
+never loads physics, and a task ships the (small, picklable) record itself, so a worker
+needs no registry. :class:`KindRegistry` is the set of kinds one run may use
+(:func:`default_kinds`: the built-in ones); it is passed in, never a global table.
 
 A trial function must be deterministic in ``(params, seed)``, return exactly the
 declared metrics (scalars: bool, int, float or str) and may raise: the runner records
-an error row carrying the seed instead of losing the sweep.
+an error row carrying the seed instead of losing the sweep. ``context`` (a
+:class:`runtime.sweep.context.TrialContext`, optional) is what the trials of one worker
+share: a RuleBook and memoised derived values, never run state.
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+from relbeh_dsl import ir
+
 Scalar = bool | int | float | str
-TrialFn = Callable[[dict[str, Any], int], dict[str, Scalar]]
+TrialFn = Callable[..., dict[str, Scalar]]  # (params, seed, context) -> metrics
 
 MetricType = str  # "bool" | "int" | "float" | "str"
 
@@ -40,13 +46,34 @@ class TrialKind:
     #: compiled behaviours the trial needs: alias -> default .rb path (repo-relative);
     #: the trial finds them as ``params["_modules"][alias]`` (an ``ir.Module``)
     behaviours: Mapping[str, str] = field(default_factory=dict)
+    #: parameters naming input files: relative to the experiment file when the spec sets
+    #: them, to the shipped data (:func:`data_root`) when defaulted; hashed for resume
+    files: tuple[str, ...] = ()
+    #: ``"module:function"`` checking one parameter point before any trial runs
+    #: (``check(point) -> list[str]`` of ``key: message``)
+    check: str = ""
 
     def accepts(self, name: str) -> bool:
         return name in self.params or name.startswith(self.open_prefixes)
 
     def resolve(self) -> TrialFn:
-        module_name, _, attr = self.target.partition(":")
-        return getattr(importlib.import_module(module_name), attr)
+        return _load(self.target)
+
+    def checker(self) -> Callable[[dict[str, Any]], list[str]] | None:
+        return _load(self.check) if self.check else None
+
+
+def _load(target: str) -> Any:
+    module_name, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module_name), attr)
+
+
+def data_root() -> Path:
+    """Where the kinds' default files (``scenarios/``, ``behaviours/``) live: the
+    package's shipped copy after ``pip install``, else the source checkout."""
+    runtime_dir = Path(__file__).resolve().parents[2]
+    shipped = runtime_dir / "_data"
+    return shipped if shipped.is_dir() else runtime_dir.parent
 
 
 _VELOCITY_METRICS = {
@@ -114,6 +141,7 @@ _PROTOCOL_PARAMS: dict[str, Scalar] = {
 }
 
 _F = "runtime.sweep.kinds.field:"
+_FIELD = {"files": ("scenario",), "check": _F + "check_point"}
 _SET = ("set.",)  # set.<scenario key> = value: a --set override of the scenario
 
 _AIM_METRICS = {
@@ -154,11 +182,7 @@ _COMMIT_METRICS = {
 _POLICIES = {"policies": "behaviours/soccer_policies.rb"}
 #: the communication parameters of §5.4 (Table 8.1); -1 keeps the behaviour file's value
 _COMM_PARAMS: dict[str, Scalar] = {
-    "contact.repeat": -1.0,
-    "contact.timeout": -1.0,
-    "repeat.max": -1,
-    "request.timeout": -1.0,
-    "setup.minTimeDiff": -1.0,
+    name: -1 if field == "repeat_max" else -1.0 for name, field in ir.COMM_PARAMS.items()
 }
 
 _FIELD_KINDS = (
@@ -168,6 +192,7 @@ _FIELD_KINDS = (
         metrics=_AIM_METRICS,
         params={"scenario": "scenarios/ch8_aimandpass.toml"},
         open_prefixes=_SET,
+        **_FIELD,
         doc="Tables 8.2/8.3 on the field: aimAndPass to a 4.5 m target 133 degrees behind.",
     ),
     TrialKind(
@@ -180,6 +205,7 @@ _FIELD_KINDS = (
             "primitive": "intercept",
         },
         open_prefixes=_SET,
+        **_FIELD,
         doc="Table 8.4 (ch8_intercept) and Table 8.5 (ch8_stationary, primitive "
         "intercept or getClose2Ball): success x bump/miss/ok.",
     ),
@@ -194,6 +220,7 @@ _FIELD_KINDS = (
             **_COMM_PARAMS,
         },
         open_prefixes=_SET,
+        **_FIELD,
         behaviours={"pass": "behaviours/pass.rb", **_POLICIES},
         doc="The simple pass on the field: commitment done for both and the ball received.",
     ),
@@ -208,6 +235,7 @@ _FIELD_KINDS = (
             **_COMM_PARAMS,
         },
         open_prefixes=_SET,
+        **_FIELD,
         behaviours={"pass": "behaviours/integrated_pass.rb", **_POLICIES},
         doc="The integrated pass (four robots, the kicker picks its partner) on the field.",
     ),
@@ -217,6 +245,7 @@ _FIELD_KINDS = (
         metrics=_COMMIT_METRICS,
         params={"scenario": "scenarios/firsthome.toml", "commitment": "firsthome", **_COMM_PARAMS},
         open_prefixes=_SET,
+        **_FIELD,
         behaviours={"firsthome": "behaviours/firsthome.rb", **_POLICIES},
         doc="FirstHome rounds on the field (Tables 6.5/6.6).",
     ),
@@ -234,44 +263,87 @@ _FIELD_KINDS = (
             "warmup": 0.5,  # s before the window is full
         },
         open_prefixes=_SET,
+        **_FIELD,
         doc="Fig 9.2 on the field: the field's own sensing and estimator watching a still ball.",
     ),
 )
 
-KINDS: dict[str, TrialKind] = {
-    k.name: k
-    for k in (
-        TrialKind(
-            name="ball_velocity",
-            target="runtime.sweep.kinds.velocity:trial",
-            metrics=_VELOCITY_METRICS,
-            params=_VELOCITY_PARAMS,
-            doc="Observed velocity of a still ball from noisy vision samples (Fig 9.2, §7.3.3): "
-            "NA, WA, FL or a constant-velocity Kalman filter; robot still or moving.",
-        ),
-        TrialKind(
-            name="pass_protocol",
-            target="runtime.sweep.kinds.protocol:trial",
-            metrics=_PROTOCOL_METRICS,
-            params=_PROTOCOL_PARAMS,
-            behaviours={"pass": "behaviours/pass.rb"},
-            doc="The simple pass's joint commitment on the engine over a lossy radio, scripted "
-            "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",
-        ),
-        *_FIELD_KINDS,
-    )
-}
+BUILTIN_KINDS: tuple[TrialKind, ...] = (
+    TrialKind(
+        name="ball_velocity",
+        target="runtime.sweep.kinds.velocity:trial",
+        metrics=_VELOCITY_METRICS,
+        params=_VELOCITY_PARAMS,
+        check="runtime.sweep.kinds.velocity:check_point",
+        doc="Observed velocity of a still ball from noisy vision samples (Fig 9.2, §7.3.3): "
+        "NA, WA, FL or a constant-velocity Kalman filter; robot still or moving.",
+    ),
+    TrialKind(
+        name="pass_protocol",
+        target="runtime.sweep.kinds.protocol:trial",
+        metrics=_PROTOCOL_METRICS,
+        params=_PROTOCOL_PARAMS,
+        check="runtime.sweep.kinds.protocol:check_point",
+        behaviours={"pass": "behaviours/pass.rb"},
+        doc="The simple pass's joint commitment on the engine over a lossy radio, scripted "
+        "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",
+    ),
+    *_FIELD_KINDS,
+)
 
 
-def register(kind: TrialKind) -> None:
-    """Add a kind (tests, plug-ins). Worker processes started by fork inherit it; others
-    must import the module that registers it."""
-    KINDS[kind.name] = kind
+class KindRegistry:
+    """The trial kinds one run can use, by name.
+
+    An object, not a module-level table: the CLI builds one with :func:`default_kinds`
+    and passes it to :func:`runtime.sweep.runner.run_experiment`; a test or a plug-in
+    builds its own (``default_kinds().with_kind(k)``) without changing anyone else's.
+    Workers never see the registry: a task carries its :class:`TrialKind` record itself.
+    """
+
+    def __init__(self, kinds: Iterable[TrialKind] = ()) -> None:
+        self._kinds: dict[str, TrialKind] = {}
+        for kind in kinds:
+            self.add(kind)
+
+    def add(self, kind: TrialKind) -> None:
+        """Add ``kind``; a second kind of the same name is an error, not a silent swap."""
+        if kind.name in self._kinds and self._kinds[kind.name] != kind:
+            raise ValueError(f"a trial kind named {kind.name!r} is already registered")
+        self._kinds[kind.name] = kind
+
+    def with_kind(self, kind: TrialKind) -> KindRegistry:
+        """A new registry with every kind of this one and ``kind``."""
+        out = KindRegistry(self)
+        out.add(kind)
+        return out
+
+    def get(self, name: str) -> TrialKind:
+        """The kind called ``name``; ``KeyError`` naming the known kinds otherwise."""
+        try:
+            return self._kinds[name]
+        except KeyError:
+            known = ", ".join(sorted(self._kinds))
+            raise KeyError(f"unknown trial kind {name!r} (known: {known})") from None
+
+    def names(self) -> list[str]:
+        return sorted(self._kinds)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._kinds
+
+    def __iter__(self) -> Iterator[TrialKind]:
+        return iter(list(self._kinds.values()))
+
+    def __len__(self) -> int:
+        return len(self._kinds)
+
+
+def default_kinds() -> KindRegistry:
+    """A fresh registry holding the built-in kinds."""
+    return KindRegistry(BUILTIN_KINDS)
 
 
 def get_kind(name: str) -> TrialKind:
-    try:
-        return KINDS[name]
-    except KeyError:
-        known = ", ".join(sorted(KINDS))
-        raise KeyError(f"unknown trial kind {name!r} (known: {known})") from None
+    """A built-in kind by name (a shortcut for ``default_kinds().get(name)``)."""
+    return default_kinds().get(name)
