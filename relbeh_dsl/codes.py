@@ -7,7 +7,7 @@ two, and the codes the source emits, the same.
 
 Ranges: ``RB0xx`` input and files, ``RB10x`` unknown names, ``RB12x`` duplicates and
 reserved names, ``RB13x`` the lookup table, ``RB14x`` arity and types, ``RB15x`` units,
-``RB16x`` the state graph, ``RB17x`` rules, ``RB18x`` communication parameters,
+``RB16x`` the state graph, ``RB17x`` rules (phases, barriers, priority), ``RB18x`` communication parameters,
 ``RB19x`` roles, ``RB6xx`` the protocol verifier (``relbeh check``).
 """
 
@@ -77,10 +77,10 @@ CODES = MappingProxyType(
         "RB161": (ERROR, "A Loop state from which neither done nor failed can be reached"),
         "RB162": (
             ERROR,
-            "The declared states form a cycle (a state after itself, or two after each other)",
+            "The declared forward states form a cycle (the help names the 'again' declaration)",
         ),
         "RB163": (ERROR, "A switch rule into request or accept"),
-        "RB164": (ERROR, "A switch rule x from y where x is not declared after y"),
+        "RB164": (ERROR, "A switch rule x from y where x is not declared after (or again after) y"),
         "RB165": (
             ERROR,
             "Parallel alternatives that do not exclude each other (one after the other, ...",
@@ -94,6 +94,9 @@ CODES = MappingProxyType(
         "RB169": (ERROR, "An individual policy that lists no primitive"),
         "RB170": (ERROR, "A rule that can never fire"),
         "RB171": (WARNING, "Thesis §9.1.1 caveat"),
+        "RB172": (ERROR, "A wrong 'again' declaration (a repeatable phase)"),
+        "RB173": (ERROR, "A barrier (all C) where it has no meaning"),
+        "RB174": (ERROR, "A rule priority that is not a whole number from 0 to 1000"),
         "RB180": (ERROR, "contact.timeout does not exceed contact.repeat (thesis §5.4)"),
         "RB181": (
             ERROR,
