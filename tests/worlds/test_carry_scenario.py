@@ -1,18 +1,13 @@
 """scenarios/carry.toml runs behaviours/carry.rb (the everyday-language issue's carrying
 behaviour: repeatable phase, barriers, priority) in the scripted world: lift, carry,
-rest, carry again, put down, both done. Skipped only while behaviours/carry.rb is
-absent (it lands with the language helper's branch)."""
+rest, carry again, put down, both done."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[2]
 CARRY = ROOT / "behaviours" / "carry.rb"
-
-pytestmark = pytest.mark.skipif(not CARRY.is_file(), reason="behaviours/carry.rb not merged yet")
 
 
 def test_the_carry_scenario_rests_once_and_ends_done_for_both():

@@ -166,10 +166,6 @@ SHIPPED = sorted(
 def test_every_shipped_scenario_without_a_field_stops_by_its_rule_deterministically(path):
     from relbeh_cli.cmd_run import prepare_any
 
-    behaviours = tomllib.loads(path.read_text(encoding="utf-8")).get("behaviours", [])
-    absent = [b for b in behaviours if not (path.parent / b).is_file()]
-    if absent:  # scenarios/carry.toml until behaviours/carry.rb is merged
-        pytest.skip(f"{path.name}: behaviour file not merged yet: {absent}")
     kind, sc, modules, _ = prepare_any(path)
     a, b = (kind.run(sc, 5, modules=modules).to_json() for _ in range(2))
     assert a == b
