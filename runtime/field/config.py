@@ -125,6 +125,10 @@ class CaptureConfig(_Config):
     #: (phenomenological: what the springs cannot hold actively, §9.2.2; calibrated so
     #: that the 133 degree aimAndPass loses it about as often as Table 8.3's 2/10)
     slip_per_radian: Annotated[float, Field(ge=0)] = 0.1
+    #: the §9.2.2 bottleneck switched off: springs that hold any ball meeting the front,
+    #: however fast, and never let it slip (``speed_threshold`` and ``slip_per_radian``
+    #: are then ignored)
+    ideal: bool = False
 
 
 class PhysicsConfig(_Config):
@@ -138,12 +142,30 @@ class PhysicsConfig(_Config):
     capture: CaptureConfig = CaptureConfig()
 
 
+class NoiseSwitches(_Config):
+    """One switch per imperfection of perception; unset (None) follows ``noise.enabled``.
+
+    ``localisation`` is the §9.2.1 bottleneck (self-localisation, and with it the
+    team-mate positions the robots broadcast); the others are not named by §9.2:
+    ``vision`` (ball position noise), ``latency`` (``vision_latency``), ``dropout``
+    (lost frames) and ``field_of_view`` (front camera cone and short omni range; off:
+    the ball seen all round within ``vision_range``)."""
+
+    localisation: bool | None = None
+    vision: bool | None = None
+    latency: bool | None = None
+    dropout: bool | None = None
+    field_of_view: bool | None = None
+
+
 class NoiseConfig(_Config):
     """Vision and self-localisation error. ``enabled = false`` is perfect perception:
     no noise, dropout, latency or localisation error, the ball seen all round within
-    ``vision_range``."""
+    ``vision_range``. ``enabled`` is the preset of the switches in ``on``: each switch
+    left unset takes its value."""
 
     enabled: bool = True
+    on: NoiseSwitches = NoiseSwitches()
     vision_rate: Annotated[Rate, Field(gt=0)] = 20.0
     vision_range: Annotated[Length, Field(gt=0)] = 6.0
     #: a frame reaches the world model this long after it was taken
@@ -170,6 +192,11 @@ class NoiseConfig(_Config):
     teammate_latency: Annotated[Duration, Field(ge=0)] = 0.15
     teammate_loss: Probability = 0.0
 
+    def active(self, imperfection: str) -> bool:
+        """Whether one imperfection (a field of :class:`NoiseSwitches`) is in play."""
+        value = getattr(self.on, imperfection)
+        return self.enabled if value is None else value
+
 
 class EstimationConfig(_Config):
     """Ball-velocity estimation (§7.3.3) from the last ``window`` vision samples."""
@@ -178,6 +205,12 @@ class EstimationConfig(_Config):
     window: Annotated[int, Field(ge=2, le=50)] = 5
     moving_threshold: Annotated[Speed, Field(ge=0)] = 0.2
     kalman_accel_sigma: Annotated[float, Field(gt=0)] = 1.0
+    #: the Kalman filter's measurement noise: a configured prior (the robot does not
+    #: know the simulator's per-frame sigma)
+    kalman_meas_sigma: Annotated[Length, Field(gt=0)] = 0.1
+    #: the §9.2.2 bottleneck switched off: ``ball.velocity`` is the ball's true velocity
+    #: (at the decision tick); the observed position stays as perceived
+    ideal: bool = False
     #: a ball unseen for longer than this is no longer ``visible``
     visible_timeout: Annotated[Duration, Field(gt=0)] = 0.5
 

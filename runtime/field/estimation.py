@@ -117,18 +117,17 @@ class VelocityEstimator:
         self._kx = self._ky = None
         self._cache = None
 
-    def add(self, t: float, x: float, y: float, meas_sigma: float | None = None) -> None:
-        """Add one vision sample; ``meas_sigma`` refines the Kalman measurement noise."""
+    def add(self, t: float, x: float, y: float) -> None:
+        """Add one vision sample. The Kalman filter weighs it by its configured prior
+        ``meas_sigma``: the robot does not know the true noise of a frame."""
         self.samples.append((t, x, y))
         self._cache = None
         if self.method != "kalman":
             return
         if self._kx is None or self._ky is None:
-            self._kx = _Kalman1D(x, self._accel, meas_sigma or self._meas)
-            self._ky = _Kalman1D(y, self._accel, meas_sigma or self._meas)
+            self._kx = _Kalman1D(x, self._accel, self._meas)
+            self._ky = _Kalman1D(y, self._accel, self._meas)
         else:
-            if meas_sigma:
-                self._kx.r = self._ky.r = max(meas_sigma, 1e-4) ** 2
             dt = max(t - self._last_t, 1e-3)
             self._kx.update(dt, x)
             self._ky.update(dt, y)

@@ -168,6 +168,7 @@ class FieldWorld:
         self.setups = {r.id: r for r in robots}
         self._visible_timeout = estimation.visible_timeout
         self._moving_threshold = estimation.moving_threshold
+        self._ideal_velocity = estimation.ideal
         #: the roles of each commitment the robots may take part in (for the heuristics)
         self.commitment_roles = dict(commitment_roles or {})
         #: point symbols of the vocabulary beyond the field's own goals and centre
@@ -268,7 +269,7 @@ class FieldWorld:
             bset("ball.visible", True, now)
             est = sensor.estimator
             pos = est.position()
-            vx, vy = est.velocity()
+            vx, vy = self._ball_truth[2:] if self._ideal_velocity else est.velocity()
             speed = math.hypot(vx, vy)
             bset("ball.position", pos, sensor.last_seen)
             bset("ball.velocity", (vx, vy), now)

@@ -344,7 +344,7 @@ class Physics:
             front
             and self.holder is None
             and self.t >= r.kick_cooldown_until
-            and closing < cap.speed_threshold
+            and (closing < cap.speed_threshold or cap.ideal)
         ):
             self._pending_capture = rid
             return
@@ -395,7 +395,7 @@ class Physics:
             self._release(event="lost")
             return
         # the springs cannot hold the ball actively: turning with it, it may roll out
-        if cap.slip_per_radian > 0.0 and self._uniform is not None:
+        if cap.slip_per_radian > 0.0 and self._uniform is not None and not cap.ideal:
             turned = abs(body.angular_velocity) * 4 * self.dt  # checked every 4 steps
             if turned > 0.0 and self._uniform() < -math.expm1(-cap.slip_per_radian * turned):
                 rid = self.holder

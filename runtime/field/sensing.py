@@ -78,14 +78,25 @@ class Sensor:
         self.stream = NoiseStream(rng)
         self.bias = [0.0, 0.0, 0.0]
         self.estimator = VelocityEstimator(
-            estimation.method, estimation.window, estimation.kalman_accel_sigma, noise.ball_sigma
+            estimation.method,
+            estimation.window,
+            estimation.kalman_accel_sigma,
+            estimation.kalman_meas_sigma,
         )
         self.period = 1.0 / noise.vision_rate
         self.next_sample = start
         self.last_bias_t = start
         self.last_seen = -math.inf
         self.observed: list[tuple[float, float, float]] | None = None  # when recording
-        if noise.enabled:  # start from a stationary bias, not from zero
+        # the imperfections in play (NoiseConfig.on; noise.enabled is their preset)
+        self.localisation = noise.active("localisation")
+        self.latency = noise.vision_latency if noise.active("latency") else 0.0
+        self.fov = noise.active("field_of_view")
+        self.vision = noise.active("vision")
+        self.dropout = noise.active("dropout")
+        # the bias is drawn even when localisation is off (and then unused), so that
+        # switching it leaves the vision noise of a seed as it was (paired ablations)
+        if self.localisation or self.vision:  # a stationary bias, not zero
             s = self.stream
             self.bias = [
                 noise.pose_sigma * s.normal(),
@@ -96,7 +107,7 @@ class Sensor:
     def believed_pose(self, truth: Truth, now: float) -> tuple[float, float, float]:
         """Advance the localisation bias to ``now`` and return the believed pose."""
         nz = self.noise
-        if not nz.enabled:
+        if not (self.localisation or self.vision):
             return (truth.x, truth.y, truth.heading)
         dt = now - self.last_bias_t
         if dt > 0.0:
@@ -108,6 +119,8 @@ class Sensor:
             bias[0] = a * bias[0] + b * nz.pose_sigma * s.normal()
             bias[1] = a * bias[1] + b * nz.pose_sigma * s.normal()
             bias[2] = a * bias[2] + b * nz.heading_sigma * s.normal()
+        if not self.localisation:
+            return (truth.x, truth.y, truth.heading)
         bx, by, bh = self.bias
         return (truth.x + bx, truth.y + by, truth.heading + bh)
 
@@ -127,7 +140,7 @@ class Sensor:
         bx, by, bvx, bvy = ball
         px, py, ph = believed
         # a frame is seen this long after it is shot (perfect perception: at once)
-        horizon = now - (nz.vision_latency if nz.enabled else 0.0) + 1e-9
+        horizon = now - self.latency + 1e-9
         while self.next_sample <= horizon:
             ts = self.next_sample
             self.next_sample = ts + self.period
@@ -144,12 +157,11 @@ class Sensor:
             # the front camera sees within its field of view; the omni camera all round
             # but only near and less precisely (§7.3.3: two cameras, fused)
             front = lx > 0.0 and abs(math.atan2(ly, lx)) <= nz.front_fov
-            if not front and dist > nz.omni_range and nz.enabled:
+            if not front and dist > nz.omni_range and self.fov:
                 continue
-            sigma = 0.0
-            if nz.enabled:
-                if self.stream.uniform() < nz.dropout:
-                    continue
+            if self.dropout and self.stream.uniform() < nz.dropout:
+                continue
+            if self.vision:
                 speed = math.hypot(truth.vx, truth.vy)
                 sigma = (
                     nz.ball_sigma
@@ -164,7 +176,7 @@ class Sensor:
             c, s = math.cos(bh), math.sin(bh)
             ox = px - truth.vx * back + c * lx - s * ly
             oy = py - truth.vy * back + s * lx + c * ly
-            self.estimator.add(ts, ox, oy, sigma or None)
+            self.estimator.add(ts, ox, oy)
             self.last_seen = ts
             seen += 1
             if self.observed is not None:

@@ -101,3 +101,26 @@ def test_field_kinds_take_the_communication_parameters() -> None:
     short = run(range(2), **{"contact.timeout": 0.3})
     assert all(r["lost_contact"] and not r["success"] for r in short)
     assert all(r["success"] for r in run(range(2)))  # -1: the behaviour file's 1.5 s
+
+
+def test_a_pass_succeeds_only_when_the_receiver_holds_the_ball_for_a_second() -> None:
+    # issue 16: with perfect sensing but the fixed 2.2 m/s kick the receiver catches the
+    # ball and loses it at once -- received, but transient, not a success
+    run = _runner("field_pass")
+    fast = run(range(2), **{"set.noise.enabled": False})
+    assert all(r["done"] and r["received"] and r["transient"] for r in fast)
+    assert not any(r["success"] or r["held"] for r in fast)
+
+
+def test_held_for_stops_at_a_loss_or_kick_by_the_holder() -> None:
+    from runtime.sweep.kinds.field import held_for
+
+    cap = {"t": 2.0, "kind": "captured", "robot": "a"}
+    events = [
+        {"t": 1.0, "kind": "kicked", "robot": "k"},
+        cap,
+        {"t": 2.5, "kind": "lost", "robot": "k"},
+        {"t": 2.8, "kind": "lost", "robot": "a"},
+    ]
+    assert held_for(events, cap, 9.0) == pytest.approx(0.8)
+    assert held_for(events[:3], cap, 9.0) == pytest.approx(7.0)

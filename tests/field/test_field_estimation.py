@@ -58,7 +58,7 @@ def test_a_still_ball_seen_with_noise_appears_to_move_and_kalman_smooths_it():
     for k in range(400):
         x, y = 0.03 * rng.standard_normal(), 0.03 * rng.standard_normal()
         for name, est in (("NA", na), ("kalman", kf)):
-            est.add(0.05 * k, x, y, 0.03)
+            est.add(0.05 * k, x, y)
             if k > 20:
                 errs[name].append(math.hypot(*est.velocity()))
     assert np.mean(errs["NA"]) > 0.1

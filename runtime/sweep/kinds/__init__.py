@@ -146,6 +146,8 @@ _COMMIT_METRICS = {
     "agreement": "bool",
     "kicked": "bool",
     "received": "bool",
+    "held": "bool",
+    "transient": "bool",
     "success": "bool",
     "time_s": "float",
     "lost_contact": "bool",
@@ -195,7 +197,8 @@ _FIELD_KINDS = (
         },
         open_prefixes=_SET,
         behaviours={"pass": "behaviours/pass.rb", **_POLICIES},
-        doc="The simple pass on the field: commitment done for both and the ball received.",
+        doc="The simple pass on the field: success = commitment done for both and the "
+        "receiver holding the ball for at least 1 s (a shorter capture is transient).",
     ),
     TrialKind(
         name="integrated_pass",

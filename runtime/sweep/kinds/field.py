@@ -10,7 +10,8 @@ Each kind runs one scenario file (``scenarios/*.toml``, by the field engineer) w
   ends holding the ball), and whether it bumped the ball away, missed it first, or
   took it cleanly;
 * ``field_pass``, ``integrated_pass``, ``firsthome``: the whole commitment on the field:
-  both robots done, the ball received, time;
+  both robots done, the ball received, held for at least 1 s (``success``; a capture
+  lost sooner is ``transient``), time;
 * ``still_ball_velocity`` (Fig 9.2): the velocity a robot's own sensing estimates for a
   ball that does not move, robot still or driving past it.
 
@@ -215,6 +216,20 @@ def _settle_time(params: dict[str, Any]) -> float:
     return 2.0 * max(timeout, 0.0) + 1.0
 
 
+#: a pass is complete when the receiver holds the ball at least this long (issue 16)
+HOLD_S = 1.0
+
+
+def held_for(events: list[dict[str, Any]], capture: dict[str, Any], t_end: float) -> float:
+    """How long the robot of ``capture`` kept the ball: until it lost or kicked it, or
+    the run's end (a hold still going at the end counts only up to there)."""
+    robot, t0 = capture["robot"], capture["t"]
+    for e in events:
+        if e["t"] > t0 and e["robot"] == robot and e["kind"] in ("lost", "kicked"):
+            return e["t"] - t0
+    return t_end - t0
+
+
 def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
     extra = [] if "set.stop.after" in params else [f"stop.after={_settle_time(params)}"]
     res = _run(params, seed, extra)
@@ -232,22 +247,30 @@ def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
     # received: a team mate captured the kicked ball as part of the pass, i.e. before the
     # commitment's end plus ``receive_window`` (not a later pick-up by its own policy)
     deadline = (ended if mine else res.t_end) + float(params.get("receive_window", 0.5))
-    received = bool(
-        kick
-        and any(
-            e["kind"] == "captured"
-            and e["robot"] != kick["robot"]
-            and kick["t"] < e["t"] <= deadline + 1e-9
-            for e in events
+    capture = (
+        next(
+            (
+                e
+                for e in events
+                if e["kind"] == "captured"
+                and e["robot"] != kick["robot"]
+                and kick["t"] < e["t"] <= deadline + 1e-9
+            ),
+            None,
         )
+        if kick
+        else None
     )
+    held = capture is not None and held_for(events, capture, res.t_end) >= HOLD_S
     return {
         "committed": bool(mine),
         "done": done,
         "agreement": agree,
         "kicked": kick is not None,
-        "received": received,
-        "success": done and (received if params.get("needs_ball", True) else True),
+        "received": capture is not None,
+        "held": held,
+        "transient": capture is not None and not held,
+        "success": done and (held if params.get("needs_ball", True) else True),
         "time_s": ended - started if mine else math.nan,
         "lost_contact": any(e["reason"] == "lost_contact" for e in mine),
         "messages_per_s": sum(v.get("sent", 0) for v in res.summary.radio.values())
