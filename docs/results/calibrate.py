@@ -3,12 +3,9 @@
     python docs/results/calibrate.py     # reads docs/results/calibrate_*/, writes calibration.md
 
 The field's defaults were calibrated once by the field (docs/field.md, 30 trials per
-set-up). The two calibration-check sweeps here re-run them with 100-200 trials per
-grid point. Rule (fixed before looking at the Chapter 8 reports): a thesis figure is
-hit when our estimate lies in the 95 % Wilson interval of the thesis' own count (means:
-within 10 %); per grid point we count hits and the sum of squared differences of the
-proportions (SSE). The report says where the field's defaults stand and which point
-the rule would pick; nothing is written back: the experiments use the field defaults.
+set-up). The two calibration sweeps here re-run them with 300 trials per grid point
+and judge them by :data:`RULE` (written down before that run): the report says where
+the field's defaults stand, which point the rule picks, and whether the defaults stand.
 """
 
 from __future__ import annotations
@@ -24,6 +21,32 @@ from runtime.sweep.store import load_results  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SCORES: dict[str, tuple[int, float]] = {}
+
+#: The rule, written down (and committed, issue 16) before the 300-seed run it judges.
+RULE = """\
+## The rule (written down before the 300-seed run)
+
+This rule was committed before the runs below were made (issue 16; the earlier check
+of this page had 100-200 trials per point and no rule in the history before it).
+
+1. **Set-ups**: Table 8.3 (aimAndPass, `scenarios/ch8_aimandpass.toml`), Table 8.4
+   (intercept of the 1.2 m/s ball passing diagonally in front,
+   `scenarios/ch8_intercept.toml`) and Table 8.5 (the still ball 2.25 m behind,
+   `scenarios/ch8_stationary.toml`, with getClose2Ball and with intercept).
+2. **Grids** (as the earlier check): springs' slip per radian {0, 0.05, 0.1, 0.15} x
+   kick direction spread {0, 0.02 rad}; ball vision noise per metre {0.015, 0.025,
+   0.05} x per m/s of own speed {0.04, 0.1, 0.2}. **300 trials per point**, root seeds
+   8901 and 8902, every other parameter at the field's default.
+3. **Score of a point**: a thesis figure is *hit* (✓) when our estimate lies in the
+   95 % Wilson interval of the thesis' own count (a mean: within 10 % of the thesis'
+   mean); a point's score is its number of hits, ties broken by the smaller sum of
+   squared differences of the proportions (SSE).
+4. **Decision**: the best point replaces the field's defaults only if it hits at least
+   **two** more figures than the defaults do (with 5-12 thesis trials per figure, one
+   hit more or less is within the thesis' own sampling error). Otherwise the defaults
+   stand. Either way the outcome is stated below and nothing is tuned afterwards; a
+   change of defaults means every report is rerun.
+"""
 
 #: the field's defaults (runtime/field/config.py) for the swept parameters
 DEFAULTS = {
@@ -166,13 +189,14 @@ def ball_table() -> tuple[list[str], dict]:
 def _margin(which: str) -> str:
     dh, ds = SCORES[f"{which}_default"]
     bh, bs = SCORES[f"{which}_best"]
+    verdict = (
+        f" By rule 4 the defaults stand ({bh - dh} hit(s) more, fewer than two)."
+        if bh - dh < 2
+        else f" By rule 4 the defaults are replaced by the best point ({bh - dh} hits more)."
+    )
     return (
         f"The field's defaults hit {dh} figures (SSE {ds:.3f}); the best point {bh} (SSE {bs:.3f})."
-        + (
-            " The defaults stand: as many hits, and 5-12 thesis trials cannot tell the SSEs apart."
-            if dh >= bh
-            else " A recalibration would gain hits."
-        )
+        + verdict
     )
 
 
@@ -188,17 +212,13 @@ def main() -> int:
         "cannot know was calibrated once, by the field, against the controlled tests of",
         'Chapter 8 with 30 trials per set-up (docs/field.md, "Calibration against Chapter 8"):',
         "the springs' slip per radian turned with the ball, the ball vision noise growing with",
-        "distance and with the robot's own motion and turn rate. Every experiment here uses",
-        "those defaults unchanged. The two sweeps below re-check them with 100-200 trials per",
-        "grid point, so that the thesis' small samples (5-12 trials) are compared with",
-        "estimates whose own error is small.",
+        "distance and with the robot's own motion and turn rate. The two sweeps below re-check",
+        "them with 300 trials per grid point by the rule that follows, so that the thesis'",
+        "small samples (5-12 trials) are compared with estimates whose own error is small.",
         "",
-        "Rule, fixed before the Chapter 8 runs: a thesis figure is *hit* (✓) when our estimate",
-        "lies in the 95 % Wilson interval of the thesis' own count (means: within 10 %); per",
-        "point, hits and the sum of squared differences of the proportions (SSE). (The",
-        "reports are stricter for means: where Table 8.2 lists the values they use the thesis'",
-        "own t interval, e.g. [3.20, 3.36] s for the time, which 3.39 s misses.) Produced by",
-        "`python docs/results/calibrate.py` from",
+        RULE,
+        "(The reports are stricter for means: where Table 8.2 lists the values they use the",
+        "thesis' own t interval.) Produced by `python docs/results/calibrate.py` from",
         "[calibrate_aimandpass](calibrate_aimandpass/report.md) and",
         "[calibrate_ball_noise](calibrate_ball_noise/report.md)"
         f" (code {manifest.get('versions', {}).get('git', '?')}).",
