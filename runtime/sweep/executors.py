@@ -15,9 +15,10 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
-from runtime.sweep.worker import Item, RowDict, run_batch
+from runtime.sweep.worker import RowDict, run_batch
 
-Task = tuple[str, int, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
+#: run_batch's arguments: kind, root seed, points, items, modules[, paired]
+Task = tuple[Any, ...]
 
 
 class ExecutorError(Exception):

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from runtime.sweep import ablation
 from runtime.sweep.spec import ExperimentSpec, Plot, Row
 from runtime.sweep.stats import Interval, mean_t, proportion, wilson
 from runtime.sweep.store import MANIFEST, StoreError, _atomic_bytes, load_results
@@ -336,6 +337,29 @@ def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> t
 # --------------------------------------------------------------------------- report
 
 
+def _ablation(
+    spec: ExperimentSpec, data: _Data, files: list[tuple[str, bytes]], summary: list[dict]
+) -> list[str]:
+    """The ablation section: cells, per-factor effects with paired intervals, a plot."""
+    ab_spec = spec.report.ablation
+    assert ab_spec is not None
+    md = ["## Ablation: paired differences and Shapley values", ""]
+    if not spec.paired:
+        md += ["*The experiment is not paired: the differences below are not paired.*", ""]
+    try:
+        ab = ablation.build(data.points, data.cols, ab_spec.metric, dict(ab_spec.removed))
+    except (ValueError, KeyError) as exc:
+        return [*md, f"*The ablation could not be computed: {exc}*", ""]
+    lines, figures = ablation.tables(ab, ab_spec.labels)
+    summary.extend({"ablation": ab_spec.metric, **f} for f in figures)
+    md += [*lines, ""]
+    fig = _figure()
+    ablation.plot(ab, ab_spec.labels, ab_spec.title or f"{spec.title}: {ab_spec.metric}", fig)
+    name = f"{spec.name}-ablation-{ab_spec.metric}.png"
+    files.append((name, _png(fig)))
+    return [*md, f"![ablation of {ab_spec.metric}]({name})", ""]
+
+
 def render(manifest: dict[str, Any], table: Any) -> tuple[str, list[tuple[str, bytes]], list[dict]]:
     """Markdown text, PNG files (name, bytes) and the table's figures as data."""
     spec = ExperimentSpec.model_validate(manifest["spec"])
@@ -375,9 +399,11 @@ def render(manifest: dict[str, Any], table: Any) -> tuple[str, list[tuple[str, b
             " whether our estimate lies inside it."
         )
         md += ["", *lines, ""]
+    files: list[tuple[str, bytes]] = []
+    if spec.report.ablation is not None:
+        md += _ablation(spec, data, files, summary)
     if spec.report.notes:
         md += ["## Notes", "", spec.report.notes.strip(), ""]
-    files: list[tuple[str, bytes]] = []
     if spec.report.plots:
         md += ["## Plots", ""]
         for i, plot in enumerate(spec.report.plots, 1):

@@ -200,7 +200,8 @@ def run_experiment(
         needed: list[Task] = []
         for chunk in chunks:
             used = {p for p, _ in chunk}
-            needed.append((kind.name, spec.seed, {p: points[p] for p in used}, chunk, shipped))
+            task = (kind.name, spec.seed, {p: points[p] for p in used}, chunk, shipped)
+            needed.append((*task, True) if spec.paired else task)
         done = 0
         if progress:
             progress(0, len(todo))

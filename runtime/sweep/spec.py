@@ -166,14 +166,27 @@ class Plot(_Model):
         return self
 
 
+class AblationSpec(_Model):
+    """An ablation over on/off factors (:mod:`runtime.sweep.ablation`): ``removed``
+    maps each factor (a varied parameter) to the value that removes its imperfection;
+    the grid must hold every combination once, and the experiment should be
+    ``paired``. ``labels`` name the factors in the tables and the plot."""
+
+    metric: str
+    removed: dict[str, Scalar] = Field(min_length=1, max_length=6)
+    labels: dict[str, str] = Field(default_factory=dict)
+    title: str = ""
+
+
 class ReportSpec(_Model):
     rows: tuple[Row, ...] = ()
     plots: tuple[Plot, ...] = ()
+    ablation: AblationSpec | None = None
     notes: str = ""  # Markdown shown under the table (calibration, caveats)
 
 
 #: the fields that decide a trial's results, and the ones that only present them
-RESULT_FIELDS = {"name", "kind", "trials", "seed", "params", "behaviours", "vary"}
+RESULT_FIELDS = {"name", "kind", "trials", "seed", "params", "behaviours", "vary", "paired"}
 PRESENTATION_FIELDS = ("title", "description", "thesis", "report")
 
 
@@ -187,6 +200,9 @@ class ExperimentSpec(_Model):
     thesis: str = ""  # where in the thesis the reference figures are
     trials: int = Field(default=100, ge=1, le=10_000_000)
     seed: int = Field(default=0, ge=0, lt=2**63)
+    #: paired seeds: replicate r has the same seed at every point (common random
+    #: numbers), so differences between points are paired differences
+    paired: bool = False
     params: dict[str, Scalar] = Field(default_factory=dict)
     #: behaviour files the trials run, alias -> .rb path relative to the experiment
     #: file (default: the trial kind's own); compiled by the CLI, shipped as IR
@@ -207,6 +223,8 @@ class ExperimentSpec(_Model):
         """Stable hash of everything that decides the results (not the presentation:
         title, description and the report section may change without a rerun)."""
         data = self.model_dump(mode="json", include=RESULT_FIELDS)
+        if not self.paired:  # unpaired experiments keep the digest they always had
+            data.pop("paired")
         blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
 

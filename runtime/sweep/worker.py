@@ -79,8 +79,12 @@ def run_batch(
     points: dict[int, dict[str, Any]],
     items: list[Item],
     modules: dict[str, tuple[str, str]] | None = None,
+    paired: bool = False,
 ) -> list[RowDict]:
-    """Run every trial of one batch; return one row per trial (metrics or error)."""
+    """Run every trial of one batch; return one row per trial (metrics or error).
+
+    ``paired``: replicate r of every point gets the same seed (that of point 0), so
+    points differ only by their parameters (paired comparisons, ablations)."""
     spec, fn = _resolve(kind)
     defaults = dict(spec.params)
     mods = _modules(modules)
@@ -89,7 +93,7 @@ def run_batch(
     rows: list[RowDict] = []
     merged = {p: {**defaults, **params} for p, params in points.items()}
     for point, replicate in items:
-        seed = trial_seed(root_seed, point, replicate)
+        seed = trial_seed(root_seed, 0 if paired else point, replicate)
         t0 = time.perf_counter()
         c0 = time.process_time()
         try:
