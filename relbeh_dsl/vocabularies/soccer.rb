@@ -31,6 +31,8 @@ vocabulary soccer {
   heuristic pass_target: point "receiver position moved 0.5 m towards the kicker-goal line (7.4)"
   heuristic pass_partner: robot "the team mate closest to the opponent goal (7.4)"
   heuristic receive_position: point "the nearer of (1.2, 3) and (-1.2, 3) on the receiver's side (7.4)"
+  # Not in the thesis (issue 16): software for the thesis' hardware
+  heuristic pass_target_direct: point "the receiver's believed position itself (for receive)"
 
   primitive standBy passive "stay, rotate to face the ball"
   primitive goTo(target: point) "navigate to a point (potential fields)"
@@ -40,4 +42,7 @@ vocabulary soccer {
   primitive intercept "drive to the predicted interception point (7.3, eq. 7.5)"
   primitive aimAndPass(target: point) "turn with the ball towards a target, kick when aligned (7.2)"
   primitive dribble(target: point) "move with the ball towards a point"
+  # Not in the thesis (issue 16): software for the thesis' hardware
+  primitive softPass(target: point) "aimAndPass, then kick from a reversing base so the ball arrives slowly"
+  primitive receive "active reception: onto the ball's path, closing speed under the springs' limit, settle"
 }

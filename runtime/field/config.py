@@ -215,6 +215,39 @@ class EstimationConfig(_Config):
     visible_timeout: Annotated[Duration, Field(gt=0)] = 0.5
 
 
+class PassSoftware(_Config):
+    """Software beyond the thesis, for the thesis' hardware (issue 16): the settings of
+    the primitives ``softPass`` and ``receive`` and the heuristic ``pass_target_direct``
+    (runtime/field/primitives/reception.py, runtime/field/pass_planning.py). They act
+    only where a behaviour names them; each switch turns one idea off (that piece then
+    behaves as the thesis' own), for the ablation in experiments/beyond_pass.toml."""
+
+    #: softPass: reverse the base while kicking, so the fixed kick leaves the ground at
+    #: kick_speed - reverse speed and arrives at the receiver at ``arrival_speed``
+    reverse_kick: bool = True
+    #: softPass: align to ``aim_tolerance`` on the spot before kicking (not while turning)
+    fine_aim: bool = True
+    #: receive: active reception (move onto the ball's path, face it, and keep the
+    #: closing speed at ``closing_speed``, backing off if need be); off: intercept
+    active_reception: bool = True
+    #: receive: report success only once the ball has been held ``settle`` seconds
+    settle_ball: bool = True
+    #: pass_target_direct: aim at the receiver itself; off: the thesis' pass_target
+    direct_target: bool = True
+    #: what the software knows of its hardware: the kick's speed (2.2 m/s, §9.2.1),
+    #: the ball's rolling deceleration (measured once), how long the base needs to reach
+    #: a reversing speed
+    kick_speed: Annotated[Speed, Field(gt=0)] = 2.2
+    rolling_decel: Annotated[Accel, Field(ge=0)] = 0.3
+    reverse_time: Annotated[Duration, Field(gt=0)] = 0.8
+    arrival_speed: Annotated[Speed, Field(ge=0)] = 0.35
+    aim_tolerance: Annotated[Angle, Field(gt=0)] = math.radians(0.5)
+    closing_speed: Annotated[Speed, Field(gt=0)] = 0.3
+    #: receive: the ball's track is a least-squares line over this much of its history
+    track_window: Annotated[Duration, Field(gt=0)] = 0.6
+    settle: Annotated[Duration, Field(ge=0)] = 1.0
+
+
 class ControlConfig(_Config):
     """Gains and tolerances of the primitives and the navigation controller (§7)."""
 
@@ -239,3 +272,4 @@ class ControlConfig(_Config):
     #: a primitive needing the ball fails once it has been unseen/uncontrolled this long
     ball_lost_timeout: Annotated[Duration, Field(gt=0)] = 2.0
     wander_radius: Annotated[Length, Field(gt=0)] = 1.5
+    software: PassSoftware = PassSoftware()

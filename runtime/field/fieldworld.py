@@ -28,7 +28,7 @@ from relbeh_dsl.ir import (
     TimeInState,
 )
 from runtime.blackboard import Blackboard
-from runtime.field import heuristics
+from runtime.field import heuristics, pass_planning
 from runtime.field.config import (
     ControlConfig,
     EstimationConfig,
@@ -313,6 +313,12 @@ class FieldWorld:
             partner = self._partner(robot, bb, positions, goal, kicker=True)
             kicker = positions.get(partner) if partner else None
             return heuristics.receive_position(me, kicker, goal, self.receive_positions)
+        planner = pass_planning.PARTNER_HEURISTICS.get(name)
+        if planner is not None:
+            partner = self._partner(robot, bb, positions, goal)
+            if partner is None or partner not in positions:
+                return None
+            return planner(me, positions[partner], goal, self.control.software)
         raise ValueError(f"the field has no heuristic {name!r}")
 
     def predicate(

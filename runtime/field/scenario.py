@@ -465,7 +465,7 @@ def load_modules(
     return modules, diags
 
 
-_HEURISTIC_NAMES = ("pass_target", "pass_partner", "receive_position")
+_HEURISTIC_NAMES = ("pass_target", "pass_partner", "receive_position", "pass_target_direct")
 
 
 def primitive_call(

@@ -10,11 +10,13 @@ from runtime.field.primitives.ball import AimAndPass, Dribble, aim_subgoal
 from runtime.field.primitives.base import FieldPrimitive, RobotHandle
 from runtime.field.primitives.intercept import Intercept, interception_point, interception_time
 from runtime.field.primitives.motion import GetClose2Ball, GoHome, GoTo, StandBy, Wander
+from runtime.field.primitives.reception import Receive, fit_track
+from runtime.field.primitives.softpass import SoftPass, reverse_speed
 
 PRIMITIVES: dict[str, type[FieldPrimitive]] = {
     cls.name: cls
     for cls in (StandBy, GoTo, GoHome, Wander, GetClose2Ball, Intercept, AimAndPass, Dribble)
-}
+} | {cls.name: cls for cls in (SoftPass, Receive)}  # beyond the thesis (issue 16)
 
 __all__ = [
     "PRIMITIVES",
@@ -25,10 +27,14 @@ __all__ = [
     "GoHome",
     "GoTo",
     "Intercept",
+    "Receive",
     "RobotHandle",
+    "SoftPass",
     "StandBy",
     "Wander",
     "aim_subgoal",
+    "fit_track",
     "interception_point",
     "interception_time",
+    "reverse_speed",
 ]

@@ -247,21 +247,18 @@ def _commitment_run(params: dict[str, Any], seed: int) -> dict[str, Any]:
     # received: a team mate captured the kicked ball as part of the pass, i.e. before the
     # commitment's end plus ``receive_window`` (not a later pick-up by its own policy)
     deadline = (ended if mine else res.t_end) + float(params.get("receive_window", 0.5))
-    capture = (
-        next(
-            (
-                e
-                for e in events
-                if e["kind"] == "captured"
-                and e["robot"] != kick["robot"]
-                and kick["t"] < e["t"] <= deadline + 1e-9
-            ),
-            None,
-        )
+    captures = [
+        e
+        for e in events
         if kick
-        else None
-    )
-    held = capture is not None and held_for(events, capture, res.t_end) >= HOLD_S
+        and e["kind"] == "captured"
+        and e["robot"] != kick["robot"]
+        and kick["t"] < e["t"] <= deadline + 1e-9
+    ]
+    # held: one of those captures kept the ball for HOLD_S (a ball that bounced out of
+    # the springs and was taken again counts, as Table 8.4's successes after a bump)
+    held = any(held_for(events, e, res.t_end) >= HOLD_S for e in captures)
+    capture = captures[0] if captures else None
     return {
         "committed": bool(mine),
         "done": done,
