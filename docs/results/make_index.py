@@ -8,6 +8,7 @@ the same code as ``relbeh report`` and lists every report row that has a thesis 
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -34,6 +35,10 @@ ORDER = [
     "dropout",
     "firsthome",
     "firsthome_comm",
+    "bottlenecks",
+    "beyond_pass",
+    "beyond_ablation",
+    "beyond_integrated",
     "calibrate_aimandpass",
     "calibrate_ball_noise",
 ]
@@ -52,7 +57,10 @@ FINDINGS = """## Beyond the thesis
   `behaviours/integrated_pass_received.rb`, proved by `relbeh check` like the original)
   makes that set-up succeed almost always
   ([integrated_pass_received](integrated_pass_received/report.md)); with the thesis'
-  sensing noise the pass still fails nearly always, the bottleneck §9.2 names.
+  imperfections in play it still fails nearly always. What each of the four §9.2
+  bottlenecks costs, alone and together, is measured on paired seeds in
+  [bottlenecks](bottlenecks/report.md); the software that makes the pass work on the
+  same hardware is in the table above.
 - **A radio dropout during the pass** ([dropout](dropout/report.md)): a silence longer
   than about contact.timeout - contact.repeat - latency ends the commitment with lost
   contact (contact counts from the last message's send stamp); a shorter one keeps it but releases the receiver late, and how late matters non-monotonically
@@ -128,6 +136,95 @@ def kinds_table() -> list[str]:
     return [*out, ""]
 
 
+SUMMARIES: dict[str, list[dict]] = {}
+SUCCESS = "Complete success (done + held 1 s)"
+#: (set-up, thesis, reproduction (experiment, point), improvement experiment or None)
+BEYOND = [
+    (
+        "Simple pass (Tables 6.1/6.2)",
+        '"only exceptionally" (§8.1; no count given)',
+        ("full_pass", {"set.physics.kicker.controlled": False, "set.noise.enabled": True}),
+        "beyond_pass",
+    ),
+    (
+        "Integrated pass, committed until received (Table 6.2's done rule)",
+        '"only exceptionally" (§8.1)',
+        (
+            "integrated_pass_received",
+            {"set.physics.kicker.controlled": False, "set.noise.enabled": True},
+        ),
+        "beyond_integrated",
+    ),
+    (
+        "Integrated pass, Table 6.4's done rule",
+        '"only exceptionally" (§8.1)',
+        ("integrated_pass", {"set.physics.kicker.controlled": False, "set.noise.enabled": True}),
+        None,
+    ),
+]
+
+
+def _figure(name: str, label: str, params: dict) -> str:
+    for r in SUMMARIES.get(name, []):
+        if r.get("label") == label and all(r["params"].get(k) == v for k, v in params.items()):
+            iv = Interval(r["estimate"], r["low"], r["high"], r["n"], r["method"])
+            return f"{_fmt(iv, r['stat'], 1.0, '')} ([{name}]({name}/report.md))"
+    return "not run"
+
+
+def _shapley(name: str) -> list[str]:
+    out = []
+    for r in SUMMARIES.get(name, []):
+        if "shapley" in r:
+            sh = r["shapley"]
+            spec = json.loads((HERE / name / "manifest.json").read_text())["spec"]
+            label = spec["report"]["ablation"]["labels"].get(r["factor"], r["factor"])
+            out.append(
+                f"{label} {100 * sh['estimate']:+.1f} [{100 * sh['low']:+.1f},"
+                f" {100 * sh['high']:+.1f}]"
+            )
+    return out
+
+
+def beyond_table() -> list[str]:
+    """Thesis, reproduction, software-only improvement: each with its interval."""
+    lines = [
+        "## Beyond the thesis: the same hardware, better software",
+        "",
+        "The reproduction runs the thesis' software on the calibrated field; the",
+        "improvement changes only software (behaviours/pass_beyond.rb and",
+        "behaviours/integrated_pass_beyond.rb name softPass, receive and",
+        "pass_target_direct) and keeps the fixed 2.2 m/s kick, the springs that hold only",
+        "below 0.55 m/s and the thesis' sensing noise. Success: both done and the receiver",
+        "holds the ball >= 1 s. Reproduce a figure with `relbeh experiment",
+        "experiments/NAME.toml --out out/NAME` (NAME as linked), or all with",
+        "`docs/results/run_all.sh`.",
+        "",
+        "| set-up | thesis | reproduction | software-only improvement |",
+        "|---|---|---|---|",
+    ]
+    for setup, thesis, (rep, params), better in BEYOND:
+        improved = _figure(better, SUCCESS, {}) if better else "–"
+        lines.append(f"| {setup} | {thesis} | {_figure(rep, SUCCESS, params)} | {improved} |")
+    lines.append(
+        '| FirstHome (Tables 6.5/6.6), clean radio | "good" (§8.1) | '
+        + _figure("firsthome", "Round success (both done)", {"set.radio.loss": 0.0})
+        + " | – (no ball: nothing for the pass software to change) |"
+    )
+    lines.append("")
+    for name, what in (
+        ("bottlenecks", "Shapley values of the four §9.2 bottlenecks (removing each)"),
+        ("beyond_ablation", "Shapley values of the pieces of the new software"),
+    ):
+        values = _shapley(name)
+        if values:
+            lines.append(
+                f"- {what}, percentage points of complete success, paired 95 % intervals"
+                f" ([{name}]({name}/report.md)): " + "; ".join(values) + "."
+            )
+    return [*lines, ""]
+
+
 def main() -> int:
     lines = [
         "# Chapter 8 in simulation: the thesis' figures and ours",
@@ -154,7 +251,8 @@ def main() -> int:
         index.append(f"- [{spec['title']}]({name}/report.md)")
         if name.startswith("calibrate"):
             continue
-        rows = {(r["label"], r["point"]): r for r in summary}
+        SUMMARIES[name] = summary
+        rows = {(r["label"], r["point"]): r for r in summary if "label" in r}
         want = SHOW.get(name, {})
         for (label, _point), r in rows.items():
             if not r["thesis"] or any(r["params"].get(k, v) != v for k, v in want.items()):
@@ -171,7 +269,8 @@ def main() -> int:
                 k = 100.0 if r["stat"] == "proportion" else scale
                 thesis += f" [{ti['low'] * k:.3g}, {ti['high'] * k:.3g}]"
             lines.append(f"| [{name}]({name}/report.md) | {label} | {point} | {thesis} | {ours} |")
-    lines += ["", *FINDINGS, "", "## Reports", "", *index, "", *USAGE, *kinds_table()]
+    lines += ["", *beyond_table(), *FINDINGS, "", "## Reports", "", *index, "", *USAGE]
+    lines += kinds_table()
     (HERE / "README.md").write_text("\n".join(lines), encoding="utf-8")
     return 0
 

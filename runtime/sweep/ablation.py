@@ -108,15 +108,18 @@ def _pct(iv: Interval) -> str:
     return f"{100 * iv.estimate:+.1f} [{100 * iv.low:+.1f}, {100 * iv.high:+.1f}]"
 
 
-def tables(ab: Ablation, labels: dict[str, str]) -> tuple[list[str], list[dict[str, Any]]]:
-    """Markdown for the cells and the per-factor effects, and the figures as data."""
+def tables(
+    ab: Ablation, labels: dict[str, str], metric: str = "success", word: str = "removed"
+) -> tuple[list[str], list[dict[str, Any]]]:
+    """Markdown for the cells and the per-factor effects, and the figures as data.
+    ``word`` says what a factor's second value does (``removed``, ``switched on``)."""
     name = {f: labels.get(f, f) for f in ab.factors}
     base = ab.v([])
     lines = [
         f"Paired on {ab.n} replicates complete at every point. Differences are in "
         "percentage points with Student t 95 % intervals over the replicates.",
         "",
-        "| removed | success | paired difference to nothing removed |",
+        f"| {word} | {metric} | paired difference to nothing {word} |",
         "|---|---|---|",
     ]
     summary: list[dict[str, Any]] = []
@@ -124,15 +127,14 @@ def tables(ab: Ablation, labels: dict[str, str]) -> tuple[list[str], list[dict[s
     for s in order:
         iv = proportion(ab.cells[s])
         diff = mean_t(ab.values[s] - base)
-        label = ", ".join(name[f] for f in ab.factors if f in s) or "nothing (all in play)"
+        label = ", ".join(name[f] for f in ab.factors if f in s) or "nothing"
         shown = f"{round(iv.estimate * iv.n)}/{iv.n} = {100 * iv.estimate:.1f} % "
         shown += f"[{100 * iv.low:.1f}, {100 * iv.high:.1f}]"
         lines.append(f"| {label} | {shown} | {_pct(diff) if s else '–'} |")
         summary.append({"removed": sorted(s), "value": iv.as_dict(), "difference": diff.as_dict()})
     lines += [
         "",
-        "| factor | alone (from nothing removed) | last (with all others removed) "
-        "| Shapley value |",
+        f"| factor | alone (from nothing {word}) | last (with all others {word}) | Shapley value |",
         "|---|---|---|---|",
     ]
     total = mean_t(ab.v(ab.factors) - base)
@@ -151,12 +153,12 @@ def tables(ab: Ablation, labels: dict[str, str]) -> tuple[list[str], list[dict[s
                 "shapley": sh.as_dict(),
             }
         )
-    lines += ["", f"Sum of the Shapley values = all removed - nothing removed = {_pct(total)}."]
+    lines += ["", f"Sum of the Shapley values = all {word} - nothing {word} = {_pct(total)}."]
     summary.append({"total": total.as_dict()})
     return lines, summary
 
 
-def plot(ab: Ablation, labels: dict[str, str], title: str, fig: Any) -> None:
+def plot(ab: Ablation, labels: dict[str, str], title: str, fig: Any, word: str = "removed") -> None:
     """Grouped bars per factor: alone, Shapley, last; 95 % intervals as error bars."""
     ax = fig.add_subplot(1, 1, 1)
     xs = np.arange(len(ab.factors))
@@ -173,7 +175,7 @@ def plot(ab: Ablation, labels: dict[str, str], title: str, fig: Any) -> None:
         ax.bar(xs + (j - 1) * width, est, width, yerr=err, capsize=3, label=what)
     ax.axhline(0.0, color="black", linewidth=0.8)
     ax.set_xticks(xs, [labels.get(f, f).replace(" ", "\n", 1) for f in ab.factors], fontsize=7)
-    ax.set_ylabel("effect of removing it (percentage points)")
+    ax.set_ylabel(f"effect, {word} (percentage points)")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, axis="y")

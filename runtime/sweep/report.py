@@ -350,11 +350,12 @@ def _ablation(
         ab = ablation.build(data.points, data.cols, ab_spec.metric, dict(ab_spec.removed))
     except (ValueError, KeyError) as exc:
         return [*md, f"*The ablation could not be computed: {exc}*", ""]
-    lines, figures = ablation.tables(ab, ab_spec.labels)
+    lines, figures = ablation.tables(ab, ab_spec.labels, ab_spec.metric, ab_spec.word)
     summary.extend({"ablation": ab_spec.metric, **f} for f in figures)
     md += [*lines, ""]
     fig = _figure()
-    ablation.plot(ab, ab_spec.labels, ab_spec.title or f"{spec.title}: {ab_spec.metric}", fig)
+    title = ab_spec.title or f"{spec.title}: {ab_spec.metric}"
+    ablation.plot(ab, ab_spec.labels, title, fig, ab_spec.word)
     name = f"{spec.name}-ablation-{ab_spec.metric}.png"
     files.append((name, _png(fig)))
     return [*md, f"![ablation of {ab_spec.metric}]({name})", ""]

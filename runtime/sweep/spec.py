@@ -176,6 +176,8 @@ class AblationSpec(_Model):
     removed: dict[str, Scalar] = Field(min_length=1, max_length=6)
     labels: dict[str, str] = Field(default_factory=dict)
     title: str = ""
+    #: what a factor's value in ``removed`` does, for the tables ("switched on", ...)
+    word: str = "removed"
 
 
 class ReportSpec(_Model):

@@ -124,3 +124,20 @@ def test_held_for_stops_at_a_loss_or_kick_by_the_holder() -> None:
     ]
     assert held_for(events, cap, 9.0) == pytest.approx(0.8)
     assert held_for(events[:3], cap, 9.0) == pytest.approx(7.0)
+
+
+def test_the_software_beyond_the_thesis_passes_on_the_thesis_hardware() -> None:
+    # issue 16: the fixed 2.2 m/s kick, passive springs, the thesis' noise; software only
+    kind = get_kind("field_pass")
+    fn = kind.resolve()
+    modules = {
+        "pass": compile_file(ROOT / "behaviours/pass_beyond.rb").module,
+        "policies": compile_file(ROOT / "behaviours/soccer_policies.rb").module,
+    }
+    rows = [fn({**kind.params, "_modules": modules}, s) for s in range(4)]
+    assert sum(r["success"] for r in rows) >= 3
+    thesis = [fn({**kind.params, "_modules": {**modules, "pass": _PASS}}, s) for s in range(4)]
+    assert sum(r["success"] for r in thesis) <= 1
+
+
+_PASS = compile_file(ROOT / "behaviours/pass.rb").module
