@@ -123,7 +123,7 @@ def tables(
         "|---|---|---|",
     ]
     summary: list[dict[str, Any]] = []
-    order = sorted(ab.values, key=lambda s: (len(s), [ab.factors.index(f) for f in s]))
+    order = sorted(ab.values, key=lambda s: (len(s), sorted(ab.factors.index(f) for f in s)))
     for s in order:
         iv = proportion(ab.cells[s])
         diff = mean_t(ab.values[s] - base)
