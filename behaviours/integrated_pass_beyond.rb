@@ -14,8 +14,8 @@ behaviour integrated_pass_beyond extends integrated_pass_received {
   }
 
   table {
-    states:   preparing,                     intercept
-    kicker:   softPass(pass_target_direct),  standBy
-    receiver: goTo(receive_position),        receive
+    states:   preparing,                    intercept
+    kicker:   softPass(pass_target_direct), standBy
+    receiver: goTo(receive_position),       receive
   }
 }

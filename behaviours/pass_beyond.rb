@@ -42,8 +42,8 @@ behaviour pass {
   tiebreak done
 
   table {
-    states:   preparing,                       intercept
-    kicker:   softPass(pass_target_direct),    standBy
-    receiver: standBy,                         receive
+    states:   preparing,                    intercept
+    kicker:   softPass(pass_target_direct), standBy
+    receiver: standBy,                      receive
   }
 }
