@@ -15,10 +15,10 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
-from runtime.sweep.worker import RowDict, run_batch
+from runtime.sweep.seeding import Root
+from runtime.sweep.worker import Item, RowDict, run_batch
 
-#: run_batch's arguments: kind, root seed, points, items, modules[, paired]
-Task = tuple[Any, ...]
+Task = tuple[str, Root, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
 
 
 class ExecutorError(Exception):

@@ -200,8 +200,8 @@ def run_experiment(
         needed: list[Task] = []
         for chunk in chunks:
             used = {p for p, _ in chunk}
-            task = (kind.name, spec.seed, {p: points[p] for p in used}, chunk, shipped)
-            needed.append((*task, True) if spec.paired else task)
+            root = (spec.seed, True) if spec.paired else spec.seed
+            needed.append((kind.name, root, {p: points[p] for p in used}, chunk, shipped))
         done = 0
         if progress:
             progress(0, len(todo))

@@ -18,7 +18,7 @@ import traceback
 from typing import Any
 
 from runtime.sweep.kinds import TrialFn, TrialKind, get_kind
-from runtime.sweep.seeding import trial_seed
+from runtime.sweep.seeding import Root, seed_for
 
 Item = tuple[int, int]  # (point, replicate)
 RowDict = dict[str, Any]
@@ -75,16 +75,15 @@ def _modules(shipped: dict[str, tuple[str, str]] | None) -> dict[str, Any]:
 
 def run_batch(
     kind: str,
-    root_seed: int,
+    root_seed: Root,
     points: dict[int, dict[str, Any]],
     items: list[Item],
     modules: dict[str, tuple[str, str]] | None = None,
-    paired: bool = False,
 ) -> list[RowDict]:
     """Run every trial of one batch; return one row per trial (metrics or error).
 
-    ``paired``: replicate r of every point gets the same seed (that of point 0), so
-    points differ only by their parameters (paired comparisons, ablations)."""
+    ``root_seed`` is a :data:`runtime.sweep.seeding.Root`: ``(root, True)`` pairs the
+    seeds (replicate r has one seed at every point)."""
     spec, fn = _resolve(kind)
     defaults = dict(spec.params)
     mods = _modules(modules)
@@ -93,7 +92,7 @@ def run_batch(
     rows: list[RowDict] = []
     merged = {p: {**defaults, **params} for p, params in points.items()}
     for point, replicate in items:
-        seed = trial_seed(root_seed, 0 if paired else point, replicate)
+        seed = seed_for(root_seed, point, replicate)
         t0 = time.perf_counter()
         c0 = time.process_time()
         try:
