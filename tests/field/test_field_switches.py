@@ -117,3 +117,29 @@ def test_ideal_velocity_estimation_reports_the_true_velocity():
     vx, vy = bb.get("ball.velocity")
     speed = math.hypot(-0.7, 0.2) - 0.3 * w.now  # rolling deceleration
     assert math.hypot(vx, vy) == pytest.approx(speed, abs=0.02)
+
+
+def test_old_scenarios_mean_the_same_with_the_switches_unset():
+    """noise.enabled is a preset: setting every switch to what it presets gives the
+    same trace, byte for byte, for noise on and for noise off."""
+    import io
+    from pathlib import Path
+
+    from relbeh_cli.cmd_run import prepare
+    from runtime.field.run import run_scenario
+    from runtime.field.scenario import with_overrides
+    from runtime.trace import TraceWriter
+
+    scenario, modules = prepare(Path(__file__).resolve().parents[2] / "scenarios/pass.toml")[:2]
+
+    def trace(sets):
+        buf = io.StringIO()
+        sc = with_overrides(scenario, sets)
+        run_scenario(sc, 3, modules=modules, trace=TraceWriter(buf), until=5.0)
+        return buf.getvalue()
+
+    for enabled in ("true", "false"):
+        preset = [f"noise.enabled={enabled}"]
+        explicit = preset + [f"noise.on.{name}={enabled}" for name in SWITCHES]
+        assert trace(preset) == trace(explicit)
+    assert trace(["noise.enabled=true"]) != trace(["noise.enabled=false"])
