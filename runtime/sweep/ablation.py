@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -174,7 +175,7 @@ def plot(ab: Ablation, labels: dict[str, str], title: str, fig: Any, word: str =
         ]
         ax.bar(xs + (j - 1) * width, est, width, yerr=err, capsize=3, label=what)
     ax.axhline(0.0, color="black", linewidth=0.8)
-    ax.set_xticks(xs, [labels.get(f, f).replace(" ", "\n", 1) for f in ab.factors], fontsize=7)
+    ax.set_xticks(xs, [textwrap.fill(labels.get(f, f), 14) for f in ab.factors], fontsize=7)
     ax.set_ylabel(f"effect, {word} (percentage points)")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
