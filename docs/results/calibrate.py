@@ -63,17 +63,17 @@ AIM = [  # (metric, where, thesis k, thesis n) or (metric, where, thesis mean, N
     ("time_s", None, 3.28, None),
 ]
 BALL = {  # (scenario, primitive) -> figures
-    ("scenarios/ch8_intercept.toml", "intercept"): [
+    ("../scenarios/ch8_intercept.toml", "intercept"): [
         ("success", 5, 12),
         ("clean_success", 2, 12),
         ("success_after_bump", 2, 12),
     ],
-    ("scenarios/ch8_stationary.toml", "getClose2Ball"): [
+    ("../scenarios/ch8_stationary.toml", "getClose2Ball"): [
         ("clean_success", 4, 5),
         ("success_after_bump", 0, 5),
         ("failed", 1, 5),
     ],
-    ("scenarios/ch8_stationary.toml", "intercept"): [
+    ("../scenarios/ch8_stationary.toml", "intercept"): [
         ("clean_success", 1, 5),
         ("success_after_bump", 1, 5),
         ("failed", 3, 5),
@@ -160,7 +160,7 @@ def ball_table() -> tuple[list[str], dict]:
             p = next(
                 i
                 for i, pt in enumerate(points)
-                if pt["scenario"] == scenario
+                if Path(pt["scenario"]).name == Path(scenario).name  # the file, not its spelling
                 and pt["primitive"] == prim
                 and pt["set.noise.ball_sigma_per_m"] == pm
                 and pt["set.noise.ball_sigma_per_speed"] == ps
