@@ -28,7 +28,7 @@ from relbeh_dsl.ir import (
     TimeInState,
 )
 from runtime.blackboard import Blackboard, peer_key
-from runtime.field import heuristics
+from runtime.field import heuristics, pass_planning
 from runtime.field.config import (
     ControlConfig,
     EstimationConfig,
@@ -180,6 +180,7 @@ class FieldWorld:
         self.setups = {r.id: r for r in robots}
         self._visible_timeout = estimation.visible_timeout
         self._moving_threshold = estimation.moving_threshold
+        self._ideal_velocity = estimation.ideal
         #: the roles of each commitment the robots may take part in (for the heuristics)
         self.commitment_roles = dict(commitment_roles or {})
         #: point symbols of the vocabulary beyond the field's own goals and centre
@@ -292,8 +293,9 @@ class FieldWorld:
         if now - seen <= self._visible_timeout:
             est = sensor.estimator
             pos = est.position()
-            vel = est.velocity()
-            speed = math.hypot(vel[0], vel[1])
+            vx, vy = self._ball_truth[2:] if self._ideal_velocity else est.velocity()
+            vel = (vx, vy)
+            speed = math.hypot(vx, vy)
             closest = heuristics.closest_to_ball(robot, positions, pos)
             bb.update(
                 {
@@ -349,6 +351,12 @@ class FieldWorld:
             partner = self._partner(robot, bb, positions, goal, kicker=True)
             kicker = positions.get(partner) if partner else None
             return heuristics.receive_position(me, kicker, goal, self.receive_positions)
+        planner = pass_planning.PARTNER_HEURISTICS.get(name)
+        if planner is not None:
+            partner = self._partner(robot, bb, positions, goal)
+            if partner is None or partner not in positions:
+                return None
+            return planner(me, positions[partner], goal, self.control.software)
         raise ValueError(f"the field has no heuristic {name!r}")
 
     def predicate(

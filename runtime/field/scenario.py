@@ -218,7 +218,7 @@ def check_until(value: float, key: str = "--until") -> float:
         raise ScenarioError([(key, msg)]) from None
 
 
-_HEURISTIC_NAMES = ("pass_target", "pass_partner", "receive_position")
+_HEURISTIC_NAMES = ("pass_target", "pass_partner", "receive_position", "pass_target_direct")
 
 
 def primitive_call(

@@ -32,7 +32,7 @@ from collections.abc import Iterator, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from runtime.sweep.seeding import trial_seed
+from runtime.sweep.seeding import seed_for
 from runtime.sweep.worker import RowDict, run_batch
 
 _PR_SET_PDEATHSIG = 1
@@ -103,7 +103,7 @@ def _death_rows(task: tuple[Any, ...], code: int | None) -> list[RowDict]:
         {
             "point": p,
             "replicate": r,
-            "seed": trial_seed(root, p, r),
+            "seed": seed_for(root, p, r),
             "status": "error",
             "error": _death_text(code),
             "wall_s": 0.0,
