@@ -37,6 +37,7 @@ COMMANDS = (
     "schema",
     "check",
     "run",
+    "diff",
     "experiment",
     "report",
 )

@@ -157,14 +157,17 @@ class TraceError(ValueError):
 
 
 def read_trace(path: str | Path) -> tuple[dict[str, Any], Iterator[dict[str, Any]]]:
-    """The header of a trace file and a lazy iterator over its tick records (dicts)."""
+    """The header of a trace file and a lazy iterator over its tick records (dicts).
+
+    Raises :class:`TraceError` (naming the file and line) for a file that is not a trace,
+    and the iterator raises it for a line that is not a tick record."""
     fh = open(path, encoding="utf-8")  # noqa: SIM115 - closed by the iterator
-    first = fh.readline()
     try:
+        first = fh.readline(_MAX_LINE)
         header = json.loads(first)
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         fh.close()
-        raise TraceError(f"{path}: not a JSON Lines trace ({exc})") from exc
+        raise TraceError(f"{path}: not a JSON Lines trace ({exc})") from None
     if not isinstance(header, dict) or header.get("trace") != TRACE_FORMAT:
         fh.close()
         raise TraceError(f"{path}: missing relbeh trace header")
@@ -173,11 +176,51 @@ def read_trace(path: str | Path) -> tuple[dict[str, Any], Iterator[dict[str, Any
         raise TraceError(
             f"{path}: trace version {header.get('version')!r}, expected {TRACE_VERSION}"
         )
+    if not isinstance(header.get("meta", {}), dict):
+        fh.close()
+        raise TraceError(f"{path}:1: the header's meta is not an object")
 
     def records() -> Iterator[dict[str, Any]]:
         with fh:
-            for line in fh:
-                if line.strip():
-                    yield json.loads(line)
+            lineno = 1
+            while True:
+                try:
+                    line = fh.readline(_MAX_LINE)
+                except UnicodeDecodeError:
+                    raise TraceError(f"{path}:{lineno + 1}: not UTF-8 text") from None
+                if not line:
+                    return
+                lineno += 1
+                if not line.strip():
+                    continue
+                if not line.endswith("\n") and len(line) >= _MAX_LINE:
+                    raise TraceError(f"{path}:{lineno}: line longer than {_MAX_LINE} characters")
+                try:
+                    rec = json.loads(line)
+                except json.JSONDecodeError as exc:
+                    raise TraceError(f"{path}:{lineno}: not JSON ({exc.msg})") from None
+                problem = _record_problem(rec)
+                if problem:
+                    raise TraceError(f"{path}:{lineno}: not a tick record: {problem}")
+                yield rec
 
     return header, records()
+
+
+#: the longest line a trace reader accepts (a tick of many robots is a few kB)
+_MAX_LINE = 1 << 22
+
+
+def _record_problem(rec: Any) -> str | None:
+    if not isinstance(rec, dict):
+        return "not an object"
+    t = rec.get("t")
+    if isinstance(t, bool) or not isinstance(t, (int, float)) or t != t:
+        return "'t' is not a number"
+    robots = rec.get("robots")
+    if not isinstance(robots, list):
+        return "'robots' is not a list"
+    for r in robots:
+        if not isinstance(r, dict) or not isinstance(r.get("id"), str):
+            return "a robot without a string 'id'"
+    return None
