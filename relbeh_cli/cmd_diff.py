@@ -54,13 +54,6 @@ def diff_text(result: Any) -> str:
     return "\n".join(out)
 
 
-def open_trace(path: Path) -> tuple[dict[str, Any], Any]:
-    """The header and records of a trace file, JSON Lines or MCAP (by its magic bytes)."""
-    from runtime.trace import read_trace
-
-    return read_trace(path)
-
-
 def diff(
     a: Annotated[Path, typer.Argument(help="The first trace (before).", show_default=False)],
     b: Annotated[Path, typer.Argument(help="The second trace (after).", show_default=False)],
@@ -80,6 +73,7 @@ def diff(
 
 
 def _diff(a: Path, b: Path, ignore: tuple[str, ...], fmt: OutputFormat) -> int:
+    from relbeh_cli.mcaplog.reader import open_trace
     from runtime.trace import TraceError
     from runtime.trace_diff import ROBOT_FIELDS, diff_traces
 

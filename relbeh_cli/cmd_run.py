@@ -5,7 +5,8 @@ every state change per robot; messages sent and lost; the scenario's radio fault
 (bursts, partitions, crashes); and the ball's events. Optional
 outputs (each written atomically): ``--trace`` (JSON Lines tick records), ``--plot``
 (PNG like thesis Figs 8.1-8.3), ``--replay`` (a self-contained HTML page to scrub the
-run tick by tick).
+run tick by tick), ``--mcap`` (an MCAP log for Foxglove: per robot its state, radio and
+blackboard, and the field as a 3D scene).
 
 Exit codes: 0 the run completed; 1 a behaviour file has errors; 2 bad scenario,
 bad options or an I/O problem.
@@ -18,7 +19,7 @@ import os
 import sys
 from functools import lru_cache
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, NamedTuple
 
 import typer
 
@@ -208,6 +209,10 @@ def run(
     replay: Annotated[
         Path | None, typer.Option("--replay", help="Write a self-contained HTML replay.")
     ] = None,
+    mcap: Annotated[
+        Path | None,
+        typer.Option("--mcap", help="Write an MCAP log (states, radio, blackboards, scene)."),
+    ] = None,
     until: Annotated[
         float | None,
         typer.Option(
@@ -241,7 +246,12 @@ def run(
             code = usage_error("missing SCENARIO (a scenario .toml file)", output_format)
         else:
             code = _run(
-                scenario, seed, tuple(set_ or ()), trace, plot, replay, until, output_format
+                scenario,
+                seed,
+                tuple(set_ or ()),
+                _Outputs(trace, plot, replay, mcap),
+                until,
+                output_format,
             )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -273,16 +283,24 @@ def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
     return EXIT_OK if result.reproduced else EXIT_PROBLEMS
 
 
+class _Outputs(NamedTuple):
+    """The files a run writes (None: not asked for)."""
+
+    trace: Path | None = None
+    plot: Path | None = None
+    replay: Path | None = None
+    mcap: Path | None = None
+
+
 def _run(
     scenario_path: Path,
     seed: int | None,
     overrides: tuple[str, ...],
-    trace: Path | None,
-    plot: Path | None,
-    replay: Path | None,
+    outputs: _Outputs,
     until: float | None,
     fmt: OutputFormat,
 ) -> int:
+    trace, plot, replay = outputs.trace, outputs.plot, outputs.replay
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
     from runtime.field.run import run_scenario
     from runtime.field.scenario import ScenarioError
@@ -321,19 +339,19 @@ def _run(
         return EXIT_PROBLEMS
     from runtime.trace import TraceWriter
 
-    writer = None
+    writer = log = None
     duration = until if until is not None else sc.duration
     progress, report = _progress(sys.stderr.isatty() and fmt is OutputFormat.text, duration)
+    meta = {
+        "scenario": sc.name,
+        "seed": sc.seed if seed is None else seed,
+        "overrides": list(overrides),
+    }
     try:
         if trace is not None:
-            writer = TraceWriter.open(
-                trace,
-                {
-                    "scenario": sc.name,
-                    "seed": sc.seed if seed is None else seed,
-                    "overrides": list(overrides),
-                },
-            )
+            writer = TraceWriter.open(trace, meta)
+        if outputs.mcap is not None:
+            log = _open_mcap(outputs.mcap, meta, sc)
         res = run_scenario(
             sc,
             seed,
@@ -342,20 +360,21 @@ def _run(
             trace=writer,
             record=plot is not None or replay is not None,
             progress=report,
+            observer=None if log is None else log.observe,
         )
-        if writer is not None:
-            writer.close()
-            writer = None
+        for out in (writer, log):
+            if out is not None:
+                out.close()
+        writer = log = None
     except OSError as exc:
-        if writer is not None:
-            writer.abort()
         return usage_error(f"cannot write the trace: {exc}", fmt)
     except (ScenarioError, ValueError) as exc:  # e.g. a primitive the field lacks
-        if writer is not None:
-            writer.abort()
         lines = exc.lines() if isinstance(exc, ScenarioError) else [str(exc)]
         return usage_error("; ".join(lines), fmt)
     finally:
+        for out in (writer, log):
+            if out is not None:
+                out.abort()
         if progress is not None:
             progress.stop()
     written: dict[str, str] = {}
@@ -374,6 +393,8 @@ def _run(
         return usage_error(f"cannot write an output file: {exc}", fmt)
     if trace is not None:
         written["trace"] = str(trace)
+    if outputs.mcap is not None:
+        written["mcap"] = str(outputs.mcap)
     if fmt is OutputFormat.json:
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
@@ -381,6 +402,18 @@ def _run(
         for kind, path in written.items():
             sys.stdout.write(f"wrote {kind}: {path}\n")
     return EXIT_OK
+
+
+def _open_mcap(path: Path, meta: dict[str, Any], scenario: Any) -> Any:
+    """An MCAP log for a field run of ``scenario`` (robots in the scenario's order)."""
+    from relbeh_cli.mcaplog.writer import McapLog
+    from relbeh_cli.render.html import field_meta
+    from runtime.field.run import build_world
+
+    # the drawing meta needs the field's geometry and radii: a world of the scenario gives
+    # them (cheap: no run)
+    world = build_world(scenario, 0)
+    return McapLog.open(path, meta, list(world.robot_ids), field_meta(world))
 
 
 def register(app: typer.Typer) -> None:

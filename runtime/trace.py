@@ -119,7 +119,11 @@ class TraceWriter:
         return w
 
     def write(self, record: TickRecord) -> None:
-        self._stream.write(_DUMPS(record.to_json()))
+        self.write_json(record.to_json())
+
+    def write_json(self, record: dict[str, Any]) -> None:
+        """One tick record in its JSON form (as :func:`read_trace` gives it back)."""
+        self._stream.write(_DUMPS(record))
         self._stream.write("\n")
         self.records += 1
 

@@ -295,6 +295,7 @@ def run_scenario(
     record: bool = False,
     rulebook: RuleBook | None = None,
     progress: Callable[[float], Any] | None = None,
+    observer: Callable[[TickRecord, Simulation, FieldWorld], Any] | None = None,
 ) -> RunResult:
     """Run ``scenario`` (with ``--set`` style ``overrides``) to its stop rule.
 
@@ -302,6 +303,9 @@ def run_scenario(
     pass one ``rulebook`` to many calls to compile conditions once. ``until`` replaces the
     scenario's duration. ``trace`` receives every tick record; ``record`` keeps the world
     (paths, observed ball, intercept points) and replay frames in the result.
+    ``observer`` is called after every tick with its record, the simulation and the world
+    (for read-only use: an MCAP log of the blackboards, a live view; it may block to pause
+    the run).
     """
     scenario = with_overrides(scenario, overrides)
     seed = scenario.seed if seed is None else int(seed)
@@ -333,9 +337,11 @@ def run_scenario(
             for e in r.ended:
                 ends.append(e._asdict())
         if record:
-            frames.append(_frame(rec, world))
+            frames.append(frame_of(rec, world))
         if trace is not None:
             trace(rec)
+        if observer is not None:
+            observer(rec, sim, world)
         if progress is not None and rec.t >= next_report[0]:
             next_report[0] = rec.t + 0.5
             progress(rec.t)
@@ -362,7 +368,10 @@ def run_scenario(
     )
 
 
-def _frame(rec: TickRecord, world: FieldWorld) -> dict[str, Any]:
+def frame_of(rec: TickRecord, world: FieldWorld) -> dict[str, Any]:
+    """What the field looks like after the tick of ``rec``: ``{"t", "ball": [x, y],
+    "holder", "robots": [[id, x, y, heading, commitment, role, state, primitive,
+    status], ...]}`` (the frames of a replay)."""
     phys = world.physics
     bx, by = phys.ball.position
     robots = []

@@ -1,0 +1,218 @@
+"""The channels of a relbeh MCAP log and their JSON schemas (all messages JSON-encoded).
+
+Per robot ``<id>`` (the channel's metadata names the robot and the kind, so no reader
+parses topic names)::
+
+    /ticks                   relbeh.Tick           one message per decision tick
+    /robots/<id>/state       relbeh.RobotState     commitment, instance, role, state,
+                                                   primitive, status, events, ended, up
+                                                   (when any changed, or on events)
+    /robots/<id>/radio       relbeh.RobotRadio     messages sent, lost, delivered this tick
+                                                   and in all (only for ticks with traffic)
+    /robots/<id>/blackboard  relbeh.Blackboard     every blackboard entry after the tick
+    /field/scene             foxglove.SceneUpdate  the field, robots and ball (Foxglove's
+                                                   3D panel draws it)
+
+The file's ``relbeh`` metadata record names the log format and its version, the
+trace header's ``meta`` and the robots in order. A reader refuses another major
+version. The relbeh schemas carry their version in ``$id``; ``foxglove.SceneUpdate`` is
+written as the subset of Foxglove's schema that relbeh uses, under Foxglove's name, so
+Foxglove recognises it.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+#: the MCAP profile and the version of this log layout (major.minor: a reader accepts
+#: any minor version of its major)
+PROFILE = "relbeh"
+LOG_FORMAT = "relbeh-mcap"
+LOG_VERSION = "1.0"
+
+TICKS, STATE, RADIO, BLACKBOARD, SCENE = "ticks", "state", "radio", "blackboard", "scene"
+
+
+def topic(kind: str, robot: str | None = None) -> str:
+    """The topic of a channel: ``/ticks``, ``/robots/<id>/<kind>`` or ``/field/scene``."""
+    if kind == SCENE:
+        return "/field/scene"
+    return "/ticks" if kind == TICKS else f"/robots/{robot}/{kind}"
+
+
+_NULLABLE_STR = {"type": ["string", "null"]}
+_COUNT = {"type": "integer", "minimum": 0}
+_TIME = {"type": "number", "description": "simulated seconds"}
+
+
+def _schema(name: str, version: int, description: str, props: dict[str, Any]) -> dict:
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": f"relbeh/{name}/{version}",
+        "title": name,
+        "description": description,
+        "type": "object",
+        "properties": props,
+        "required": sorted(props),
+    }
+
+
+ROBOT_STATE = _schema(
+    "relbeh.RobotState",
+    1,
+    "One robot after one decision tick: its commitment, role, commitment state and "
+    "primitive, and the relational layer's events (see runtime/trace.py). Written when "
+    "any of these changed or the tick has events; it holds until the next one.",
+    {
+        "t": _TIME,
+        "commitment": _NULLABLE_STR,
+        "instance": _NULLABLE_STR,
+        "role": _NULLABLE_STR,
+        "state": _NULLABLE_STR,
+        "primitive": _NULLABLE_STR,
+        "status": {"type": "string"},
+        "events": {"type": "array", "items": {"type": "string"}},
+        "ended": {"type": "array", "items": {"type": "object"}},
+        "up": {"type": "boolean"},
+    },
+)
+
+TICK = _schema(
+    "relbeh.Tick",
+    1,
+    "One decision tick (the clock that the sparse robot channels refer to).",
+    {"t": _TIME, "tick": _COUNT},
+)
+
+ROBOT_RADIO = _schema(
+    "relbeh.RobotRadio",
+    1,
+    "What one robot's radio did in one tick (sent, lost, delivered) and in all so far.",
+    {
+        "t": _TIME,
+        "sent": _COUNT,
+        "lost": _COUNT,
+        "delivered": _COUNT,
+        "total_sent": _COUNT,
+        "total_lost": _COUNT,
+        "total_delivered": _COUNT,
+    },
+)
+
+BLACKBOARD_SCHEMA = _schema(
+    "relbeh.Blackboard",
+    1,
+    "Every entry of one robot's blackboard after one tick (a non-finite number is null).",
+    {"t": _TIME, "values": {"type": "object"}},
+)
+
+
+def _obj(props: dict[str, Any]) -> dict[str, Any]:
+    return {"type": "object", "properties": props, "required": sorted(props)}
+
+
+_NUM = {"type": "number"}
+_VEC3 = _obj({"x": _NUM, "y": _NUM, "z": _NUM})
+_POSE = _obj({"position": _VEC3, "orientation": _obj({"x": _NUM, "y": _NUM, "z": _NUM, "w": _NUM})})
+_COLOR = _obj({"r": _NUM, "g": _NUM, "b": _NUM, "a": _NUM})
+_STAMP = _obj({"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0}})
+
+
+def _list(item: dict[str, Any]) -> dict[str, Any]:
+    return {"type": "array", "items": item}
+
+
+SCENE_UPDATE = {
+    "title": "foxglove.SceneUpdate",
+    "description": "An update to the entities of a 3D scene (the subset relbeh writes).",
+    "$comment": "relbeh scene schema version 1; field names follow Foxglove's SceneUpdate",
+    "type": "object",
+    "properties": {
+        "deletions": _list(
+            _obj({"timestamp": _STAMP, "type": {"type": "integer"}, "id": {"type": "string"}})
+        ),
+        "entities": _list(
+            {
+                "type": "object",
+                "properties": {
+                    "timestamp": _STAMP,
+                    "frame_id": {"type": "string"},
+                    "id": {"type": "string"},
+                    "lifetime": _STAMP,
+                    "frame_locked": {"type": "boolean"},
+                    "metadata": _list(
+                        _obj({"key": {"type": "string"}, "value": {"type": "string"}})
+                    ),
+                    "cubes": _list(_obj({"pose": _POSE, "size": _VEC3, "color": _COLOR})),
+                    "spheres": _list(_obj({"pose": _POSE, "size": _VEC3, "color": _COLOR})),
+                    "cylinders": _list(
+                        _obj(
+                            {
+                                "pose": _POSE,
+                                "size": _VEC3,
+                                "bottom_scale": _NUM,
+                                "top_scale": _NUM,
+                                "color": _COLOR,
+                            }
+                        )
+                    ),
+                    "arrows": _list(
+                        _obj(
+                            {
+                                "pose": _POSE,
+                                "shaft_length": _NUM,
+                                "shaft_diameter": _NUM,
+                                "head_length": _NUM,
+                                "head_diameter": _NUM,
+                                "color": _COLOR,
+                            }
+                        )
+                    ),
+                    "lines": _list(
+                        _obj(
+                            {
+                                "type": {"type": "integer"},
+                                "pose": _POSE,
+                                "thickness": _NUM,
+                                "scale_invariant": {"type": "boolean"},
+                                "points": _list(_VEC3),
+                                "color": _COLOR,
+                                "colors": _list(_COLOR),
+                                "indices": _list({"type": "integer"}),
+                            }
+                        )
+                    ),
+                    "texts": _list(
+                        _obj(
+                            {
+                                "pose": _POSE,
+                                "billboard": {"type": "boolean"},
+                                "font_size": _NUM,
+                                "scale_invariant": {"type": "boolean"},
+                                "color": _COLOR,
+                                "text": {"type": "string"},
+                            }
+                        )
+                    ),
+                },
+                "required": ["timestamp", "frame_id", "id", "lifetime", "frame_locked"],
+            }
+        ),
+    },
+    "required": ["deletions", "entities"],
+}
+
+#: kind -> (schema name, schema)
+SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
+    TICKS: ("relbeh.Tick", TICK),
+    STATE: ("relbeh.RobotState", ROBOT_STATE),
+    RADIO: ("relbeh.RobotRadio", ROBOT_RADIO),
+    BLACKBOARD: ("relbeh.Blackboard", BLACKBOARD_SCHEMA),
+    SCENE: ("foxglove.SceneUpdate", SCENE_UPDATE),
+}
+
+
+def schema_bytes(kind: str) -> bytes:
+    """The schema of a channel kind as MCAP stores it (``jsonschema`` encoding)."""
+    return json.dumps(SCHEMAS[kind][1], separators=(",", ":")).encode("utf-8")

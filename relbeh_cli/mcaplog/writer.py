@@ -1,0 +1,489 @@
+"""Write a run as an MCAP log while it goes on: :class:`McapLog`.
+
+Each tick gives one message per robot on its state and radio channels and, for a run on
+the field, one on its blackboard channel and one scene update; every message is JSON
+(see :mod:`.schemas`). The file is written to a temporary name and renamed into place
+by :meth:`McapLog.close`, so no reader ever sees a torn log.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import IO, Any
+
+import orjson
+from mcap.writer import CompressionType, Writer
+
+from relbeh_cli.mcaplog import schemas as S
+
+_DUMPS = json.JSONEncoder(separators=(",", ":"), ensure_ascii=False, allow_nan=False).encode
+_COLOURS = (
+    (0.12, 0.47, 0.71),
+    (0.84, 0.15, 0.16),
+    (0.17, 0.63, 0.17),
+    (0.58, 0.40, 0.74),
+    (1.00, 0.50, 0.05),
+    (0.55, 0.34, 0.29),
+    (0.89, 0.47, 0.76),
+    (0.74, 0.74, 0.13),
+)
+
+
+def _ns(t: float) -> int:
+    return max(0, round(t * 1e9))
+
+
+def finite(value: Any, depth: int = 0) -> Any:
+    """``value`` as plain JSON data: tuples as lists, non-finite numbers as None, numpy
+    scalars and arrays as numbers and lists, anything else as its ``str``."""
+    if value is None or isinstance(value, (bool, str, int)):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if depth > 16:
+        return str(value)
+    if isinstance(value, dict):
+        return {str(k): finite(v, depth + 1) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite(v, depth + 1) for v in value]
+    tolist = getattr(value, "tolist", None)  # numpy
+    if callable(tolist):
+        return finite(tolist(), depth + 1)
+    return str(value)
+
+
+_ORJSON_OPTS = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
+
+
+def _encode(payload: dict[str, Any]) -> bytes:
+    """JSON bytes of a message (orjson writes a NaN or an infinity as null)."""
+    try:
+        return orjson.dumps(payload, option=_ORJSON_OPTS)
+    except TypeError:  # a foreign type somewhere, or nesting too deep
+        return orjson.dumps(finite(payload), option=_ORJSON_OPTS)
+
+
+class McapLog:
+    """An MCAP log of one run for the robots ``robots`` (in their trace order).
+
+    ``meta`` is the trace header's meta (scenario, seed, overrides). ``field`` -- the
+    drawing meta of :func:`relbeh_cli.render.html.field_meta` -- adds the blackboard
+    channels and the scene; without it (a trace converted from JSON Lines) the log has
+    state and radio channels only.
+    """
+
+    def __init__(
+        self,
+        stream: IO[bytes],
+        meta: dict[str, Any],
+        robots: Sequence[str],
+        field: dict[str, Any] | None = None,
+    ) -> None:
+        self._stream = stream
+        self._final: tuple[str, str] | None = None
+        self.robots = tuple(robots)
+        self.field = field
+        self.messages = 0
+        w = Writer(stream, compression=CompressionType.ZSTD)
+        w.start(profile=S.PROFILE, library=f"relbeh {_version()}")
+        self._w = w
+        kinds = (S.TICKS, S.STATE, S.RADIO) + ((S.BLACKBOARD, S.SCENE) if field is not None else ())
+        schema_ids = {
+            k: w.register_schema(S.SCHEMAS[k][0], "jsonschema", S.schema_bytes(k)) for k in kinds
+        }
+        self._channels: dict[tuple[str, str | None], int] = {}
+        self._channels[(S.TICKS, None)] = w.register_channel(
+            S.topic(S.TICKS), "json", schema_ids[S.TICKS], {"kind": S.TICKS}
+        )
+        for rid in self.robots:
+            for k in kinds:
+                if k not in (S.SCENE, S.TICKS):
+                    self._channels[(k, rid)] = w.register_channel(
+                        S.topic(k, rid), "json", schema_ids[k], {"robot": rid, "kind": k}
+                    )
+        if field is not None:
+            self._channels[(S.SCENE, None)] = w.register_channel(
+                S.topic(S.SCENE), "json", schema_ids[S.SCENE], {"kind": S.SCENE}
+            )
+        w.add_metadata(
+            "relbeh",
+            {
+                "format": S.LOG_FORMAT,
+                "version": S.LOG_VERSION,
+                "meta": _DUMPS(finite(meta)),
+                "robots": _DUMPS(list(self.robots)),
+            },
+        )
+        self._totals = {rid: [0, 0, 0] for rid in self.robots}
+        self._last_state: dict[str, tuple] = {}
+        self.ticks = 0
+        self._scene_started = False
+        self._labels: dict[tuple, tuple[str, str]] = {}
+        if field is not None:
+            rr = field["robot_radius"]
+            self._robot_template = [
+                _robot_template(_COLOURS[i % len(_COLOURS)], rr) for i in range(len(self.robots))
+            ]
+            self._ball_template = _ball_template(2 * field["ball_radius"])
+
+    @classmethod
+    def open(
+        cls,
+        path: str | Path,
+        meta: dict[str, Any],
+        robots: Sequence[str],
+        field: dict[str, Any] | None = None,
+    ) -> McapLog:
+        """A log written atomically to ``path`` (renamed into place by :meth:`close`)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        stream = os.fdopen(fd, "wb")
+        try:
+            log = cls(stream, meta, robots, field)
+        except BaseException:
+            stream.close()
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        log._final = (tmp, str(path))
+        return log
+
+    # ------------------------------------------------------------------ messages
+
+    def _add(self, kind: str, robot: str | None, t: float, payload: dict[str, Any]) -> None:
+        ns = _ns(t)
+        self._w.add_message(self._channels[(kind, robot)], ns, _encode(payload), ns)
+        self.messages += 1
+
+    def write(self, record: Any) -> None:
+        """One tick record: a :class:`runtime.trace.TickRecord` or its JSON form.
+
+        The tick goes on ``/ticks``; a robot's state only when it differs from the last
+        one written or the tick has events or ends (readers carry the state forward);
+        its radio only when it sent, lost or got something (readers take zeros)."""
+        if isinstance(record, dict):
+            t, robots = record["t"], [_robot_row(r) for r in record["robots"]]
+        else:
+            t, robots = record.t, record.robots
+        self._add(S.TICKS, None, t, {"t": t, "tick": self.ticks})
+        self.ticks += 1
+        last = self._last_state
+        for r in robots:
+            rid, events, ended = r[0], r[7], r[11]
+            key = (r[1], r[2], r[3], r[4], r[5], r[6], r[12])
+            if events or ended or last.get(rid) != key:
+                last[rid] = key
+                self._add(
+                    S.STATE,
+                    rid,
+                    t,
+                    {
+                        "t": t,
+                        "commitment": r[1],
+                        "instance": r[2],
+                        "role": r[3],
+                        "state": r[4],
+                        "primitive": r[5],
+                        "status": r[6],
+                        "events": list(events),
+                        "ended": [e if isinstance(e, dict) else e._asdict() for e in ended],
+                        "up": r[12],
+                    },
+                )
+            sent, lost, delivered = r[8], r[9], r[10]
+            if not (sent or lost or delivered):
+                continue
+            tot = self._totals[rid]
+            tot[0] += sent
+            tot[1] += lost
+            tot[2] += delivered
+            self._add(
+                S.RADIO,
+                rid,
+                t,
+                {
+                    "t": t,
+                    "sent": sent,
+                    "lost": lost,
+                    "delivered": delivered,
+                    "total_sent": tot[0],
+                    "total_lost": tot[1],
+                    "total_delivered": tot[2],
+                },
+            )
+
+    __call__ = write
+
+    def write_blackboard(self, robot: str, t: float, values: dict[str, Any]) -> None:
+        self._add(S.BLACKBOARD, robot, t, {"t": t, "values": values})
+
+    def write_scene(self, frame: dict[str, Any]) -> None:
+        """A scene update for one replay frame (see :func:`runtime.field.run.frame_of`):
+        the field (in the first update only; it stays), each robot as a cylinder with a
+        heading arrow and a label, and the ball.
+
+        Built from JSON templates made once per log (a scene per tick is the bulk of the
+        log's cost); the names in it are JSON-encoded once and cached."""
+        t = frame["t"]
+        stamp = f'{{"sec":{int(t)},"nsec":{min(999_999_999, round((t - int(t)) * 1e9))}}}'
+        parts = [] if self._scene_started else [_DUMPS(_field_entity(self.field, stamp))]
+        self._scene_started = True
+        tpl, labels = self._robot_template, self._labels
+        for i, r in enumerate(frame["robots"]):
+            x, y, h = float(r[1]), float(r[2]), float(r[3])
+            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(h)):
+                continue  # never a NaN in the scene (a robot thrown out of the world)
+            key = (r[0], r[4], r[5], r[6], r[7])
+            names = labels.get(key)
+            if names is None:
+                if len(labels) > 4096:
+                    labels.clear()
+                names = labels[key] = _robot_names(*key)
+            qz, qw = math.sin(h / 2), math.cos(h / 2)
+            parts.append(tpl[i] % (stamp, names[0], x, y, qz, qw, x, y, qz, qw, x, y, names[1]))
+        bx, by = float(frame["ball"][0]), float(frame["ball"][1])
+        if math.isfinite(bx) and math.isfinite(by):
+            parts.append(self._ball_template % (stamp, bx, by))
+        data = ('{"deletions":[],"entities":[' + ",".join(parts) + "]}").encode("utf-8")
+        ns = _ns(t)
+        self._w.add_message(self._channels[(S.SCENE, None)], ns, data, ns)
+        self.messages += 1
+
+    def observe(self, record: Any, sim: Any, world: Any) -> None:
+        """The ``observer`` of :func:`runtime.field.run.run_scenario`: the tick's record,
+        every robot's blackboard and (on the field) the scene."""
+        self.write(record)
+        if self.field is None:
+            return
+        t = record.t
+        for rid in self.robots:
+            self.write_blackboard(rid, t, sim.blackboard(rid).snapshot())
+        from runtime.field.run import frame_of
+
+        self.write_scene(frame_of(record, world))
+
+    # ------------------------------------------------------------------ closing
+
+    def close(self) -> None:
+        self._w.finish()
+        if self._final is None:
+            self._stream.flush()
+            return
+        tmp, final = self._final
+        self._final = None
+        self._stream.close()
+        os.replace(tmp, final)
+
+    def abort(self) -> None:
+        """Drop a log being written (nothing replaces the target)."""
+        if self._final is not None:
+            tmp, _ = self._final
+            self._final = None
+            self._stream.close()
+            Path(tmp).unlink(missing_ok=True)
+
+
+def _robot_row(r: dict[str, Any]) -> tuple:
+    """A robot of a tick record's JSON form as the fields of a RobotTick, in order."""
+    return (
+        r["id"],
+        r["commitment"],
+        r["instance"],
+        r["role"],
+        r["state"],
+        r["primitive"],
+        r["status"],
+        r["events"],
+        r["sent"],
+        r["lost"],
+        r["delivered"],
+        r.get("ended", ()),
+        r.get("up", True),
+    )
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("relbeh")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "source"
+
+
+def _rgba(c: Sequence[float], a: float = 1.0) -> dict[str, float]:
+    return {"r": c[0], "g": c[1], "b": c[2], "a": a}
+
+
+def _pose(x: float, y: float, z: float, heading: float) -> dict[str, Any]:
+    return {
+        "position": {"x": x, "y": y, "z": z},
+        "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(heading / 2), "w": math.cos(heading / 2)},
+    }
+
+
+def _entity(eid: str, **parts: list[dict[str, Any]]) -> dict[str, Any]:
+    """A scene entity with the stamp ``@STAMP@`` (put in by the caller's template)."""
+    return {
+        "timestamp": "@STAMP@",
+        "frame_id": "field",
+        "id": eid,
+        "lifetime": {"sec": 0, "nsec": 0},
+        "frame_locked": False,
+        "metadata": parts.pop("metadata", []),
+        **parts,
+    }
+
+
+def _template(entity: dict[str, Any], holes: dict[str, str]) -> str:
+    """``entity`` as JSON with ``%`` holes: ``"@STAMP@"`` becomes ``%s`` and each
+    string value ``"@NAME@"`` the format ``holes[NAME]``; other ``%`` are escaped."""
+    text = _DUMPS(entity).replace("%", "%%").replace('"@STAMP@"', "%s")
+    for name, fmt in holes.items():
+        text = text.replace(f'"@{name}@"', fmt)
+    return text
+
+
+_XYQ = {"X": "%r", "Y": "%r", "QZ": "%r", "QW": "%r"}
+
+
+def _hole_pose(z: float) -> dict[str, Any]:
+    return {
+        "position": {"x": "@X@", "y": "@Y@", "z": z},
+        "orientation": {"x": 0.0, "y": 0.0, "z": "@QZ@", "w": "@QW@"},
+    }
+
+
+def _robot_template(colour: Sequence[float], rr: float) -> str:
+    """The JSON of one robot's entity with holes, in order: stamp, id and metadata (one
+    hole: ``"id":...,"metadata":[...]``), then x, y, qz, qw of the body, of the arrow,
+    x, y of the label and the label text."""
+    white = _rgba((1, 1, 1))
+    entity = _entity(
+        "@NAMES@",
+        cylinders=[
+            {
+                "pose": _hole_pose(0.15),
+                "size": {"x": 2 * rr, "y": 2 * rr, "z": 0.3},
+                "bottom_scale": 1.0,
+                "top_scale": 1.0,
+                "color": _rgba(colour),
+            }
+        ],
+        arrows=[
+            {
+                "pose": _hole_pose(0.32),
+                "shaft_length": rr,
+                "shaft_diameter": 0.04,
+                "head_length": 0.1,
+                "head_diameter": 0.1,
+                "color": white,
+            }
+        ],
+        texts=[
+            {
+                "pose": {
+                    "position": {"x": "@X@", "y": "@Y@", "z": 0.5},
+                    "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+                },
+                "billboard": True,
+                "font_size": 14.0,
+                "scale_invariant": True,
+                "color": white,
+                "text": "@LABEL@",
+            }
+        ],
+    )
+    del entity["metadata"]
+    text = _template(entity, {**_XYQ, "LABEL": "%s"})
+    return text.replace('"id":"@NAMES@"', "%s", 1)
+
+
+def _robot_names(rid: str, commitment: Any, role: Any, state: Any, primitive: Any) -> tuple:
+    """The JSON of a robot entity's id and metadata, and of its label."""
+    meta = [
+        {"key": "commitment", "value": str(commitment)},
+        {"key": "role", "value": str(role)},
+        {"key": "state", "value": str(state)},
+        {"key": "primitive", "value": str(primitive)},
+    ]
+    head = '"id":' + _DUMPS(f"robot/{rid}") + ',"metadata":' + _DUMPS(meta)
+    label = rid if state is None else f"{rid} {state}"
+    return head, _DUMPS(label)
+
+
+def _ball_template(d: float) -> str:
+    entity = _entity(
+        "ball",
+        spheres=[
+            {
+                "pose": {
+                    "position": {"x": "@X@", "y": "@Y@", "z": d / 2},
+                    "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+                },
+                "size": {"x": d, "y": d, "z": d},
+                "color": _rgba((1.0, 0.55, 0.0)),
+            }
+        ],
+    )
+    return _template(entity, {"X": "%r", "Y": "%r"})
+
+
+def _field_entity(field: dict[str, Any], stamp: str) -> dict[str, Any]:
+    """The field (its surface, goals and lines) as a scene entity with ``stamp``."""
+    entity = _static_field(field)
+    entity["timestamp"] = json.loads(stamp)
+    return entity
+
+
+def _static_field(field: dict[str, Any]) -> dict[str, Any]:
+    f = field["field"]
+    L, W, M = f["length"], f["width"], f["margin"]
+    gw, gd = f["goal_width"], f["goal_depth"]
+    white = _rgba((1, 1, 1))
+    outline = [(-L / 2, -W / 2), (L / 2, -W / 2), (L / 2, W / 2), (-L / 2, W / 2)]
+    return _entity(
+        "field",
+        cubes=[
+            {
+                "pose": _pose(0.0, 0.0, -0.01, 0.0),
+                "size": {"x": L + 2 * M, "y": W + 2 * M, "z": 0.02},
+                "color": _rgba((0.23, 0.49, 0.23)),
+            },
+            *(
+                {
+                    "pose": _pose(s * (L / 2 + gd / 2), 0.0, 0.01, 0.0),
+                    "size": {"x": gd, "y": gw, "z": 0.02},
+                    "color": _rgba((1, 1, 1), 0.35),
+                }
+                for s in (-1, 1)
+            ),
+        ],
+        lines=[
+            {
+                "type": 1,  # LINE_LOOP
+                "pose": _pose(0.0, 0.0, 0.0, 0.0),
+                "thickness": 0.04,
+                "scale_invariant": False,
+                "points": [{"x": x, "y": y, "z": 0.0} for x, y in outline],
+                "color": white,
+                "colors": [],
+                "indices": [],
+            },
+            {
+                "type": 0,  # LINE_STRIP
+                "pose": _pose(0.0, 0.0, 0.0, 0.0),
+                "thickness": 0.04,
+                "scale_invariant": False,
+                "points": [{"x": 0.0, "y": -W / 2, "z": 0.0}, {"x": 0.0, "y": W / 2, "z": 0.0}],
+                "color": white,
+                "colors": [],
+                "indices": [],
+            },
+        ],
+    )
