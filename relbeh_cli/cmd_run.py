@@ -213,6 +213,16 @@ def run(
         Path | None,
         typer.Option("--mcap", help="Write an MCAP log (states, radio, blackboards, scene)."),
     ] = None,
+    live: Annotated[
+        bool,
+        typer.Option("--live", help="Watch the run in a browser: pause, step, speed, breakpoints."),
+    ] = False,
+    port: Annotated[
+        int, typer.Option("--port", min=0, max=65535, help="--live: the port (0: any free one).")
+    ] = 8765,
+    live_host: Annotated[
+        str, typer.Option("--live-host", help="--live: the address to listen on.")
+    ] = "127.0.0.1",
     until: Annotated[
         float | None,
         typer.Option(
@@ -249,7 +259,7 @@ def run(
                 scenario,
                 seed,
                 tuple(set_ or ()),
-                _Outputs(trace, plot, replay, mcap),
+                _Outputs(trace, plot, replay, mcap, (live_host, port) if live else None),
                 until,
                 output_format,
             )
@@ -290,6 +300,8 @@ class _Outputs(NamedTuple):
     plot: Path | None = None
     replay: Path | None = None
     mcap: Path | None = None
+    #: --live: (host, port) to serve the live view on
+    live: tuple[str, int] | None = None
 
 
 def _run(
@@ -300,9 +312,7 @@ def _run(
     until: float | None,
     fmt: OutputFormat,
 ) -> int:
-    trace, plot, replay = outputs.trace, outputs.plot, outputs.replay
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
-    from runtime.field.run import run_scenario
     from runtime.field.scenario import ScenarioError
 
     if until is not None and until <= 0:
@@ -337,11 +347,30 @@ def _run(
                     sources[d.file] = Path(d.file).read_text(encoding="utf-8")
             sys.stderr.write(render_all_text(diags, sources) + "\n")
         return EXIT_PROBLEMS
+    with contextlib.ExitStack() as stack:
+        return _run_scenario(sc, modules, seed, overrides, outputs, until, fmt, stack)
+
+
+def _run_scenario(
+    sc: Any,
+    modules: list[Any],
+    seed: int | None,
+    overrides: tuple[str, ...],
+    outputs: _Outputs,
+    until: float | None,
+    fmt: OutputFormat,
+    stack: contextlib.ExitStack,
+) -> int:
+    """Run a prepared scenario with its outputs; a live view's server lives in ``stack``."""
+    from runtime.field.run import run_scenario
+    from runtime.field.scenario import ScenarioError
     from runtime.trace import TraceWriter
 
-    writer = log = None
+    trace, plot, replay = outputs.trace, outputs.plot, outputs.replay
+    writer = log = session = None
     duration = until if until is not None else sc.duration
-    progress, report = _progress(sys.stderr.isatty() and fmt is OutputFormat.text, duration)
+    show_progress = sys.stderr.isatty() and fmt is OutputFormat.text and outputs.live is None
+    progress, report = _progress(show_progress, duration)
     meta = {
         "scenario": sc.name,
         "seed": sc.seed if seed is None else seed,
@@ -352,6 +381,9 @@ def _run(
             writer = TraceWriter.open(trace, meta)
         if outputs.mcap is not None:
             log = _open_mcap(outputs.mcap, meta, sc)
+        if outputs.live is not None:
+            session = _open_live(outputs.live, sc, seed, stack, fmt)
+        observers = [o.observe for o in (log, session) if o is not None]
         res = run_scenario(
             sc,
             seed,
@@ -360,14 +392,14 @@ def _run(
             trace=writer,
             record=plot is not None or replay is not None,
             progress=report,
-            observer=None if log is None else log.observe,
+            observer=_all(observers),
         )
         for out in (writer, log):
             if out is not None:
                 out.close()
         writer = log = None
     except OSError as exc:
-        return usage_error(f"cannot write the trace: {exc}", fmt)
+        return usage_error(f"cannot write an output: {exc}", fmt)
     except (ScenarioError, ValueError) as exc:  # e.g. a primitive the field lacks
         lines = exc.lines() if isinstance(exc, ScenarioError) else [str(exc)]
         return usage_error("; ".join(lines), fmt)
@@ -395,13 +427,42 @@ def _run(
         written["trace"] = str(trace)
     if outputs.mcap is not None:
         written["mcap"] = str(outputs.mcap)
+    summary = _summary_text(res)
     if fmt is OutputFormat.json:
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
-        sys.stdout.write(_summary_text(res) + "\n")
+        sys.stdout.write(summary + "\n")
         for kind, path in written.items():
             sys.stdout.write(f"wrote {kind}: {path}\n")
+    if session is not None:
+        from relbeh_cli.live.run import linger
+
+        session.finish(summary)
+        linger()
     return EXIT_OK
+
+
+def _all(observers: list[Any]) -> Any:
+    """One observer calling each of ``observers`` (None when there are none)."""
+    if not observers:
+        return None
+    if len(observers) == 1:
+        return observers[0]
+
+    def observe(record: Any, sim: Any, world: Any) -> None:
+        for o in observers:
+            o(record, sim, world)
+
+    return observe
+
+
+def _open_live(
+    where: tuple[str, int], sc: Any, seed: int | None, stack: contextlib.ExitStack, fmt: Any
+) -> Any:
+    """Start the live view's server (closed with ``stack``); its session."""
+    from relbeh_cli.live.run import open_live
+
+    return open_live(where, sc, sc.seed if seed is None else seed, stack)
 
 
 def _open_mcap(path: Path, meta: dict[str, Any], scenario: Any) -> Any:

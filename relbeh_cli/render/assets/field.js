@@ -115,7 +115,7 @@ const RB = (() => {
     });
     cx.fillStyle = '#555';
     cx.fillText(t0.toFixed(1) + ' s', left, ids.length * rowH + 7);
-    const label = until.toFixed(1) + ' s';
+    const label = (t0 + span).toFixed(1) + ' s';
     cx.fillText(label, canvas.width - 4 - cx.measureText(label).width, ids.length * rowH + 7);
   }
 

@@ -5,6 +5,7 @@
   const view = RB.fieldView(document.getElementById('c'), D, D.scale);
   const slider = document.getElementById('t');
   const tl = document.getElementById('timeline');
+  tl.width = document.getElementById('c').width;
   const changes = RB.changesOf(D.frames, D.robots.length);
   const tEnd = D.frames.length ? D.frames[D.frames.length - 1].t : 0;
   slider.max = String(Math.max(0, D.frames.length - 1));
