@@ -89,10 +89,10 @@ const RB = (() => {
     canvas.height = Math.max(rowH, ids.length * rowH + 14);
     cx.fillStyle = '#fff'; cx.fillRect(0, 0, canvas.width, canvas.height);
     const t0 = Math.max(0, until - span), X = t => left + ((t - t0) / span) * w;
-    const palette = new Map();
-    const hue = name => {
-      if (!palette.has(name)) palette.set(name, 'hsl(' + ((palette.size * 67) % 360) + ',55%,70%)');
-      return palette.get(name);
+    const hue = (name, pale) => {  // a colour per name, the same in every drawing
+      let h = 0;
+      for (let k = 0; k < name.length; k++) h = (h * 31 + name.charCodeAt(k)) % 360;
+      return pale ? 'hsl(' + h + ',25%,86%)' : 'hsl(' + h + ',60%,68%)';
     };
     cx.font = '11px sans-serif'; cx.textBaseline = 'middle';
     ids.forEach((id, i) => {
@@ -102,13 +102,16 @@ const RB = (() => {
       for (let j = 0; j < cs.length; j++) {
         const a = Math.max(cs[j][0], t0), b = j + 1 < cs.length ? cs[j + 1][0] : until;
         if (b < t0) continue;
-        const name = cs[j][2] === null ? '-' : String(cs[j][1]) + '.' + String(cs[j][2]);
-        cx.fillStyle = cs[j][2] === null ? '#eee' : hue(name);
-        cx.fillRect(X(a), y + 2, Math.max(1, X(b) - X(a)), rowH - 4);
+        // a commitment state, or the primitive a robot runs on its own (paler)
+        const own = cs[j][2] === null;
+        const text = own ? (cs[j][3] === null ? '-' : String(cs[j][3])) : String(cs[j][2]);
+        const name = own ? 'primitive ' + text : String(cs[j][1]) + '.' + text;
+        cx.fillStyle = text === '-' ? '#eee' : hue(name, own);
+        cx.fillRect(X(a), y + 2, Math.max(1, X(b) - X(a) - 1), rowH - 4);
         if (X(b) - X(a) > 40) {
           cx.fillStyle = '#222';
           cx.save(); cx.beginPath(); cx.rect(X(a), y, X(b) - X(a) - 2, rowH); cx.clip();
-          cx.fillText(cs[j][2] === null ? '-' : String(cs[j][2]), X(a) + 3, y + rowH / 2);
+          cx.fillText(text, X(a) + 3, y + rowH / 2);
           cx.restore();
         }
       }
