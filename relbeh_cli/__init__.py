@@ -40,6 +40,7 @@ COMMANDS = (
     "diff",
     "experiment",
     "report",
+    "lsp",
     "trace",  # a group of commands: typer lists groups after commands
 )
 

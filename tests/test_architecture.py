@@ -80,3 +80,15 @@ def test_one_module_is_called_world():
     assert [p.relative_to(ROOT).as_posix() for p in ROOT.glob("*/**/world.py")] == [
         "runtime/world.py"
     ]
+
+
+def test_the_language_server_imports_only_the_compiler():
+    """``relbeh_cli/lsp`` answers an editor from the compiler alone (issue 15)."""
+    bad = [
+        line
+        for line in _offenders(
+            "relbeh_cli/lsp",
+            lambda _p, name: name.startswith(("relbeh_dsl", "relbeh_cli.lsp")),
+        )
+    ]
+    assert bad == []

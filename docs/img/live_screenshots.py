@@ -1,6 +1,6 @@
 """Take the live view's screenshots in docs/img (chromium driven by playwright).
 
-    python docs/img/live_screenshots.py
+python docs/img/live_screenshots.py
 """
 
 from __future__ import annotations
