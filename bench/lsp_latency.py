@@ -79,16 +79,28 @@ def main() -> None:
     ap.add_argument("--edits", type=int, default=20)
     args = ap.parse_args()
     from relbeh_cli.lsp.analysis import analyse
+    from relbeh_dsl.incremental import ItemParser
 
     text = big_file()
     analyse(text, "/tmp/big.rb")
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(5):
         analyse(text, "/tmp/big.rb")
-    compile_ms = (time.perf_counter() - t0) / 5 * 1000
+    compile_ms = (time.process_time() - t0) / 5 * 1000
+    parser = ItemParser()
+    analyse(text, "/tmp/big.rb", parser)
+    at = text.index("has_ball", len(text) // 2)
+    edited = text[:at] + "has_bal" + text[at + len("has_ball") :]
+    t0 = time.process_time()
+    for k in range(10):
+        analyse(edited if k % 2 else text, "/tmp/big.rb", parser)
+    item_ms = (time.process_time() - t0) / 10 * 1000
     times = asyncio.run(run(args.edits))
     ms = sorted(1000 * t for t in times)
-    print(f"{len(text.splitlines())} lines; compile alone {compile_ms:.0f} ms")
+    print(
+        f"{len(text.splitlines())} lines; compile alone {compile_ms:.0f} ms CPU, "
+        f"{item_ms:.0f} ms CPU when only the edited item is reparsed"
+    )
     print(
         f"edit -> diagnostics: median {statistics.median(ms):.0f} ms, worst {ms[-1]:.0f} ms "
         f"over {len(ms)} edits (target 100 ms)"

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import gc
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from lark import Tree
 
 from relbeh_dsl import ir
 from relbeh_dsl import syntax as s
@@ -65,6 +67,7 @@ class _Session:
     units: dict[Path, _Unit] = field(default_factory=dict)
     stack: list[Path] = field(default_factory=list)
     diags: list[Diagnostic] = field(default_factory=list)
+    parse: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]] = parse
 
 
 def read_source(path: str | Path) -> bytes:
@@ -97,11 +100,17 @@ def compile_bytes(data: bytes, file: str, base_dir: Path | None = None) -> Compi
 
 
 def compile_source(
-    text: str, file: str = "<string>", base_dir: Path | None = None
+    text: str,
+    file: str = "<string>",
+    base_dir: Path | None = None,
+    *,
+    parser: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]] | None = None,
 ) -> CompileResult:
-    """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths."""
+    """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths. ``parser``
+    replaces :func:`relbeh_dsl.parse.parse` for this file and its imports (an
+    :class:`relbeh_dsl.incremental.ItemParser` for an editor's repeated compiles)."""
     with _no_gc():
-        return _compile_source(text, file, base_dir)
+        return _compile_source(text, file, base_dir, parser or parse)
 
 
 @contextmanager
@@ -122,8 +131,8 @@ def _no_gc() -> Iterator[None]:
             gc.enable()
 
 
-def _compile_source(text: str, file: str, base_dir: Path | None) -> CompileResult:
-    session = _Session()
+def _compile_source(text: str, file: str, base_dir: Path | None, parser) -> CompileResult:
+    session = _Session(parse=parser)
     try:  # the key an import of this very file resolves to
         key = Path(file).resolve()
     except (ValueError, OSError):
@@ -148,7 +157,7 @@ def _compile(
     text: str, file: str, base_dir: Path, session: _Session, key: Path
 ) -> tuple[ir.Module | None, s.FileSyn | None]:
     session.sources[file] = text
-    tree, diags = parse(text, file)
+    tree, diags = session.parse(text, file)
     session.diags += diags
     if tree is None:
         return None, None

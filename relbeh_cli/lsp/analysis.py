@@ -22,6 +22,7 @@ from relbeh_dsl.build import build
 from relbeh_dsl.compiler import CompileResult, compile_source
 from relbeh_dsl.diagnostics import Diagnostic, Location
 from relbeh_dsl.fmt import format_file
+from relbeh_dsl.incremental import ItemParser
 from relbeh_dsl.lower import PARAMS
 from relbeh_dsl.parse import comments, parse
 from relbeh_dsl.resolve import BUILTIN_CONDITIONS, BUILTIN_SUBJECTS, BUILTIN_VALUES, type_name
@@ -53,9 +54,11 @@ def span_of(loc: Location | None, file: str) -> Span:
     )
 
 
-def analyse(text: str, path: str) -> CompileResult:
-    """Compile the document as ``relbeh validate`` would compile the file at ``path``."""
-    return compile_source(text, path, base_dir=Path(path).resolve().parent)
+def analyse(text: str, path: str, parser: ItemParser | None = None) -> CompileResult:
+    """Compile the document as ``relbeh validate`` would compile the file at ``path``
+    (``parser``: an editor session's :class:`ItemParser`, so that an edit reparses only
+    the item it changed)."""
+    return compile_source(text, path, base_dir=Path(path).resolve().parent, parser=parser)
 
 
 def document_diagnostics(result: CompileResult, path: str) -> list[Diagnostic]:

@@ -1,6 +1,7 @@
 """The language server: pygls 2 over stdio, answering from :mod:`.analysis`.
 
 Documents are synchronised in full; each open or change compiles the document at once
+(reparsing only the items that changed, :class:`relbeh_dsl.incremental.ItemParser`)
 and publishes its diagnostics (the compile result is kept per document for hover,
 completion, definition and code actions until the next change).
 """
@@ -63,11 +64,12 @@ class RelbehServer(LanguageServer):
     def __init__(self) -> None:
         super().__init__("relbeh", "0.1.0", text_document_sync_kind=T.TextDocumentSyncKind.Full)
         self.results: dict[str, Any] = {}
+        self.parser = A.ItemParser()  # shared by every document: items are keyed by text
 
     def refresh(self, uri: str) -> None:
         doc = self.workspace.get_text_document(uri)
         path = path_of(uri)
-        result = A.analyse(doc.source, path)
+        result = A.analyse(doc.source, path, self.parser)
         self.results[uri] = result
         diags = [to_lsp(d, path) for d in A.document_diagnostics(result, path)]
         self.text_document_publish_diagnostics(
