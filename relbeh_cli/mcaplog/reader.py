@@ -77,7 +77,7 @@ _ROBOT_KEYS = ("commitment", "instance", "role", "state", "primitive", "status",
 def _ticks(path: Any, reader: Any, robots: list[str]) -> Iterator[dict[str, Any]]:
     """Tick records from the ``/ticks``, state and radio channels: a robot's state holds
     from its message to the next (its events and ends only in the message's tick)."""
-    topics = [S.topic(S.TICKS)] + [S.topic(k, r) for r in robots for k in (S.STATE, S.RADIO)]
+    topics = [S.topic(S.TICKS), S.topic(S.RADIO)] + [S.topic(S.STATE, r) for r in robots]
     state: dict[str, dict[str, Any]] = {}
     parts: dict[tuple[str, str | None], dict[str, Any]] = {}
     t_now: float | None = None
@@ -104,6 +104,7 @@ def _record(
     robots: list[str],
 ) -> dict[str, Any]:
     out = []
+    radios = {r.get("id"): r for r in parts.get((S.RADIO, None), {}).get("robots", ())}
     for rid in robots:
         now = parts.get((S.STATE, rid))
         if now is not None:
@@ -111,7 +112,7 @@ def _record(
         held = state.get(rid)
         if held is None:
             raise TraceError(f"{path}: tick t = {t} comes before any state of {rid!r}")
-        radio = parts.get((S.RADIO, rid), _QUIET)
+        radio = radios.get(rid, _QUIET)
         r: dict[str, Any] = {"id": rid, **{k: held[k] for k in _ROBOT_KEYS}}
         if now is None:
             r["events"] = []

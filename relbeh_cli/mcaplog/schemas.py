@@ -7,8 +7,9 @@ parses topic names)::
     /robots/<id>/state       relbeh.RobotState     commitment, instance, role, state,
                                                    primitive, status, events, ended, up
                                                    (when any changed, or on events)
-    /robots/<id>/radio       relbeh.RobotRadio     messages sent, lost, delivered this tick
-                                                   and in all (only for ticks with traffic)
+    /radio                   relbeh.Radio          per robot: messages sent, lost,
+                                                   delivered this tick and in all (on
+                                                   ticks with traffic)
     /robots/<id>/blackboard  relbeh.Blackboard     every blackboard entry after the tick
     /field/scene             foxglove.SceneUpdate  the field, robots and ball (Foxglove's
                                                    3D panel draws it)
@@ -34,11 +35,15 @@ LOG_VERSION = "1.0"
 TICKS, STATE, RADIO, BLACKBOARD, SCENE = "ticks", "state", "radio", "blackboard", "scene"
 
 
+#: the channels written once for the whole team (the others: once per robot)
+TEAM_KINDS = (TICKS, RADIO, SCENE)
+_TEAM_TOPICS = {TICKS: "/ticks", RADIO: "/radio", SCENE: "/field/scene"}
+
+
 def topic(kind: str, robot: str | None = None) -> str:
-    """The topic of a channel: ``/ticks``, ``/robots/<id>/<kind>`` or ``/field/scene``."""
-    if kind == SCENE:
-        return "/field/scene"
-    return "/ticks" if kind == TICKS else f"/robots/{robot}/{kind}"
+    """The topic of a channel: ``/ticks``, ``/radio``, ``/field/scene`` or
+    ``/robots/<id>/<kind>``."""
+    return _TEAM_TOPICS.get(kind) or f"/robots/{robot}/{kind}"
 
 
 _NULLABLE_STR = {"type": ["string", "null"]}
@@ -85,18 +90,37 @@ TICK = _schema(
     {"t": _TIME, "tick": _COUNT},
 )
 
-ROBOT_RADIO = _schema(
-    "relbeh.RobotRadio",
+RADIO_SCHEMA = _schema(
+    "relbeh.Radio",
     1,
-    "What one robot's radio did in one tick (sent, lost, delivered) and in all so far.",
+    "What the team radio did in one tick, per robot in trace order: messages sent, lost "
+    "and delivered in the tick and in all so far. Written on ticks with traffic only.",
     {
         "t": _TIME,
-        "sent": _COUNT,
-        "lost": _COUNT,
-        "delivered": _COUNT,
-        "total_sent": _COUNT,
-        "total_lost": _COUNT,
-        "total_delivered": _COUNT,
+        "robots": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "properties": {
+                    "id": {"type": "string"},
+                    "sent": _COUNT,
+                    "lost": _COUNT,
+                    "delivered": _COUNT,
+                    "total_sent": _COUNT,
+                    "total_lost": _COUNT,
+                    "total_delivered": _COUNT,
+                },
+                "required": [
+                    "id",
+                    "sent",
+                    "lost",
+                    "delivered",
+                    "total_sent",
+                    "total_lost",
+                    "total_delivered",
+                ],
+            },
+        },
     },
 )
 
@@ -207,7 +231,7 @@ SCENE_UPDATE = {
 SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
     TICKS: ("relbeh.Tick", TICK),
     STATE: ("relbeh.RobotState", ROBOT_STATE),
-    RADIO: ("relbeh.RobotRadio", ROBOT_RADIO),
+    RADIO: ("relbeh.Radio", RADIO_SCHEMA),
     BLACKBOARD: ("relbeh.Blackboard", BLACKBOARD_SCHEMA),
     SCENE: ("foxglove.SceneUpdate", SCENE_UPDATE),
 }

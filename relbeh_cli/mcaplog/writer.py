@@ -1,7 +1,9 @@
 """Write a run as an MCAP log while it goes on: :class:`McapLog`.
 
-Each tick gives one message per robot on its state and radio channels and, for a run on
-the field, one on its blackboard channel and one scene update; every message is JSON
+Each tick gives one message on ``/ticks``, a state message for each robot whose state
+changed (or that had events), one ``/radio`` message when anything was on the air and,
+for a run on the field, one blackboard message per robot and one scene update; every
+message is JSON
 (see :mod:`.schemas`). The file is written to a temporary name and renamed into place
 by :meth:`McapLog.close`, so no reader ever sees a torn log.
 """
@@ -97,19 +99,17 @@ class McapLog:
             k: w.register_schema(S.SCHEMAS[k][0], "jsonschema", S.schema_bytes(k)) for k in kinds
         }
         self._channels: dict[tuple[str, str | None], int] = {}
-        self._channels[(S.TICKS, None)] = w.register_channel(
-            S.topic(S.TICKS), "json", schema_ids[S.TICKS], {"kind": S.TICKS}
-        )
+        for k in kinds:
+            if k in S.TEAM_KINDS:
+                self._channels[(k, None)] = w.register_channel(
+                    S.topic(k), "json", schema_ids[k], {"kind": k}
+                )
         for rid in self.robots:
             for k in kinds:
-                if k not in (S.SCENE, S.TICKS):
+                if k not in S.TEAM_KINDS:
                     self._channels[(k, rid)] = w.register_channel(
                         S.topic(k, rid), "json", schema_ids[k], {"robot": rid, "kind": k}
                     )
-        if field is not None:
-            self._channels[(S.SCENE, None)] = w.register_channel(
-                S.topic(S.SCENE), "json", schema_ids[S.SCENE], {"kind": S.SCENE}
-            )
         w.add_metadata(
             "relbeh",
             {
@@ -165,7 +165,8 @@ class McapLog:
 
         The tick goes on ``/ticks``; a robot's state only when it differs from the last
         one written or the tick has events or ends (readers carry the state forward);
-        its radio only when it sent, lost or got something (readers take zeros)."""
+        the team's radio only when a robot sent, lost or got something (readers take
+        zeros)."""
         if isinstance(record, dict):
             t, robots = record["t"], [_robot_row(r) for r in record["robots"]]
         else:
@@ -173,6 +174,7 @@ class McapLog:
         self._add(S.TICKS, None, t, {"t": t, "tick": self.ticks})
         self.ticks += 1
         last = self._last_state
+        traffic = False
         for r in robots:
             rid, events, ended = r[0], r[7], r[11]
             key = (r[1], r[2], r[3], r[4], r[5], r[6], r[12])
@@ -195,27 +197,27 @@ class McapLog:
                         "up": r[12],
                     },
                 )
-            sent, lost, delivered = r[8], r[9], r[10]
-            if not (sent or lost or delivered):
-                continue
-            tot = self._totals[rid]
-            tot[0] += sent
-            tot[1] += lost
-            tot[2] += delivered
-            self._add(
-                S.RADIO,
-                rid,
-                t,
-                {
-                    "t": t,
-                    "sent": sent,
-                    "lost": lost,
-                    "delivered": delivered,
-                    "total_sent": tot[0],
-                    "total_lost": tot[1],
-                    "total_delivered": tot[2],
-                },
-            )
+            if r[8] or r[9] or r[10]:
+                traffic = True
+        if traffic:
+            radio = []
+            for r in robots:
+                tot = self._totals[r[0]]
+                tot[0] += r[8]
+                tot[1] += r[9]
+                tot[2] += r[10]
+                radio.append(
+                    {
+                        "id": r[0],
+                        "sent": r[8],
+                        "lost": r[9],
+                        "delivered": r[10],
+                        "total_sent": tot[0],
+                        "total_lost": tot[1],
+                        "total_delivered": tot[2],
+                    }
+                )
+            self._add(S.RADIO, None, t, {"t": t, "robots": radio})
 
     __call__ = write
 

@@ -62,11 +62,11 @@ def test_every_channel_holds_what_the_trace_says(run_logs):
     assert meta[0].metadata["version"] == S.LOG_VERSION
     assert json.loads(meta[0].metadata["robots"]) == robots
     assert json.loads(meta[0].metadata["meta"]) == header["meta"]
-    assert summary.statistics.channel_count == 1 + 3 * len(robots) + 1
+    assert summary.statistics.channel_count == 3 + 2 * len(robots)
     # every channel is there and carries its versioned JSON schema
     topics = {c.topic: c for c in summary.channels.values()}
-    expected = {"/ticks", "/field/scene"} | {
-        f"/robots/{r}/{k}" for r in robots for k in ("state", "radio", "blackboard")
+    expected = {"/ticks", "/radio", "/field/scene"} | {
+        f"/robots/{r}/{k}" for r in robots for k in ("state", "blackboard")
     }
     assert set(topics) == expected
     for c in topics.values():
@@ -78,6 +78,10 @@ def test_every_channel_holds_what_the_trace_says(run_logs):
             assert body["$id"] == f"relbeh/{schema.name}/1"
 
     times = [r["t"] for r in records]
+    radio = {m[3]["t"]: m[3] for m in by_topic["/radio"]}
+    for msg in radio.values():
+        jsonschema.validate(msg, S.RADIO_SCHEMA)
+        assert [r["id"] for r in msg["robots"]] == robots
     assert [m[3]["t"] for m in by_topic["/ticks"]] == times
     assert [m[3]["tick"] for m in by_topic["/ticks"]] == list(range(len(times)))
     for i, rid in enumerate(robots):
@@ -96,16 +100,18 @@ def test_every_channel_holds_what_the_trace_says(run_logs):
             for k in ("commitment", "instance", "role", "state", "primitive", "status"):
                 assert held[k] == tick[k], (rid, t, k)
             assert held["up"] == tick.get("up", True)
-        # radio: one message per tick with traffic; totals add up
-        radio = {m[3]["t"]: m[3] for m in by_topic[f"/robots/{rid}/radio"]}
+        # radio: a message on each tick with traffic (of any robot); totals add up
         totals = [0, 0, 0]
-        for t, tick in zip(times, ticks, strict=True):
+        for k, (t, tick) in enumerate(zip(times, ticks, strict=True)):
             counts = [tick["sent"], tick["lost"], tick["delivered"]]
-            if not any(counts):
+            quiet = not any(
+                x for r in records[k]["robots"] for x in (r["sent"], r["lost"], r["delivered"])
+            )
+            if quiet:
                 assert t not in radio
                 continue
             totals = [a + b for a, b in zip(totals, counts, strict=True)]
-            msg = radio[t]
+            msg = radio[t]["robots"][i]
             assert [msg["sent"], msg["lost"], msg["delivered"]] == counts
             assert [msg["total_sent"], msg["total_lost"], msg["total_delivered"]] == totals
         assert totals[1] > 0  # the dropout scenario loses messages: the channel shows it
