@@ -54,9 +54,10 @@ def main() -> None:
             trace=writer,
             observer=None if log is None else log.observe,
         )
-        for w in (writer, log):
-            if w is not None:
-                w.close()
+        if writer is not None:
+            writer.close()
+        if log is not None:
+            log.commit()
         return _clock() - t0
 
     once("none")  # warm up (imports, rule compilation)

@@ -5,8 +5,9 @@ every state change per robot; messages sent and lost; the scenario's radio fault
 (bursts, partitions, crashes); and the ball's events. Optional
 outputs (each written atomically): ``--trace`` (JSON Lines tick records), ``--plot``
 (PNG like thesis Figs 8.1-8.3), ``--replay`` (a self-contained HTML page to scrub the
-run tick by tick), ``--mcap`` (an MCAP log for Foxglove: per robot its state, radio and
-blackboard, and the field as a 3D scene).
+run tick by tick), ``--mcap`` (an MCAP log for Foxglove: per robot its state and
+blackboard, the radio, and the field as a 3D scene); ``--live`` serves a page that
+watches the run as it goes (pause, step, speed, breakpoints).
 
 Exit codes: 0 the run completed; 1 a behaviour file has errors; 2 bad scenario,
 bad options or an I/O problem.
@@ -17,7 +18,6 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Any, NamedTuple
 
@@ -27,41 +27,62 @@ from relbeh_cli.common import (
     EXIT_OK,
     EXIT_PROBLEMS,
     EXIT_USAGE,
+    AtomicFile,
     OutputFormat,
     emit_json,
+    output_problem,
+    printable,
     usage_error,
     write_atomic,
 )
+from relbeh_cli.files import IMPORTS_ANYWHERE_HELP
 
 
-@lru_cache(maxsize=64)
-def _compile_cached(path: str, mtime_ns: int) -> tuple[Any, tuple[Any, ...]]:
-    from relbeh_dsl.compiler import compile_file
+class _Compiler:
+    """Compiles the behaviour files of a scenario and remembers every file read
+    (behaviours and their imports), so that no output may overwrite one of them."""
 
-    result = compile_file(path)
-    return result.module, tuple(result.diagnostics)
+    def __init__(self, imports_anywhere: bool = False) -> None:
+        self.imports_anywhere = imports_anywhere
+        self.sources: list[str] = []
 
+    def __call__(self, path: Path) -> tuple[Any, list[Any]]:
+        from relbeh_dsl.compiler import compile_file
 
-def compile_behaviour(path: Path) -> tuple[Any, list[Any]]:
-    """Compile one ``.rb`` file (cached by path and modification time)."""
-    p = Path(path).resolve()
-    module, diags = _compile_cached(str(p), p.stat().st_mtime_ns)
-    return module, list(diags)
+        result = compile_file(path, imports_anywhere=self.imports_anywhere)
+        self.sources += result.sources
+        return result.module, list(result.diagnostics)
 
 
 def prepare(
-    scenario_path: str | Path, overrides: tuple[str, ...] = ()
+    scenario_path: str | Path, overrides: tuple[str, ...] = (), imports_anywhere: bool = False
 ) -> tuple[Any, list[Any], list[Any]]:
     """Load a scenario and compile its behaviour files: ``(scenario, modules, diagnostics)``.
 
     Raises :class:`runtime.field.scenario.ScenarioError` for a bad scenario. This is the entry
     point for callers that run a scenario many times: prepare once, then call
     :func:`runtime.field.scenario.run_scenario` with ``modules=`` per seed."""
-    from runtime.field.scenario import load_modules, load_scenario
-
-    scenario = load_scenario(scenario_path, overrides)
-    modules, diags = load_modules(scenario, compile_behaviour)
+    scenario, modules, diags, _ = _prepare(scenario_path, overrides, imports_anywhere)
     return scenario, modules, diags
+
+
+def _prepare(
+    scenario_path: str | Path, overrides: tuple[str, ...], imports_anywhere: bool
+) -> tuple[Any, list[Any], list[Any], list[str]]:
+    """:func:`prepare`, and every file it read."""
+    from relbeh_dsl.compiler import SourceError, read_source
+    from runtime.field.scenario import ScenarioError, load_modules, load_scenario
+
+    try:
+        content = read_source(scenario_path)
+    except SourceError as exc:
+        reason = str(exc).rsplit(": ", 1)[-1]
+        raise ScenarioError([("", f"cannot read scenario: {reason}")], str(scenario_path)) from None
+    scenario = load_scenario(scenario_path, overrides, content=content)
+    compiler = _Compiler(imports_anywhere)
+    modules, diags = load_modules(scenario, compiler)
+    inputs = [str(scenario_path), *map(str, scenario.behaviour_paths()), *compiler.sources]
+    return scenario, modules, diags, inputs
 
 
 def run_file(
@@ -215,7 +236,9 @@ def run(
     ] = None,
     live: Annotated[
         bool,
-        typer.Option("--live", help="Watch the run in a browser: pause, step, speed, breakpoints."),
+        typer.Option(
+            "--live", help="Watch the run in a browser: pause, step, speed, breakpoints."
+        ),
     ] = False,
     port: Annotated[
         int, typer.Option("--port", min=0, max=65535, help="--live: the port (0: any free one).")
@@ -239,6 +262,9 @@ def run(
             help="Replay a counterexample of `relbeh check --save-trace` in the runtime.",
         ),
     ] = None,
+    imports_anywhere: Annotated[
+        bool, typer.Option("--imports-anywhere", help=IMPORTS_ANYWHERE_HELP)
+    ] = False,
 ) -> None:
     """Run a scenario on the simulated field and print what happened.
 
@@ -262,6 +288,7 @@ def run(
                 _Outputs(trace, plot, replay, mcap, (live_host, port) if live else None),
                 until,
                 output_format,
+                imports_anywhere,
             )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -272,20 +299,24 @@ def run(
 def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
     from relbeh_cli.replay import ReplayError, render_replay, run_from_trace
 
+    if trace is not None:
+        problem = output_problem(trace, [path])
+        if problem is not None:
+            return usage_error(problem, fmt)
     try:
         result = run_from_trace(path)
-    except (ReplayError, OSError, KeyError, ValueError) as exc:
+    except (ReplayError, OSError) as exc:
         return usage_error(f"cannot replay {path}: {exc}", fmt)
     if trace is not None:
         from runtime.trace import TraceWriter
 
         try:
-            writer = TraceWriter.open(trace, {"replay_of": str(path)})
-            for rec in result.records:
-                writer.write(rec)
-            writer.close()
+            with AtomicFile(trace) as out:
+                writer = TraceWriter(out.stream, {"replay_of": str(path)})
+                for rec in result.records:
+                    writer.write(rec)
         except OSError as exc:
-            return usage_error(f"cannot write the trace: {exc}", fmt)
+            return usage_error(f"cannot write the trace: {exc.strerror or exc}", fmt)
     if fmt is OutputFormat.json:
         emit_json({"ok": result.reproduced, **result.to_json()})
     else:
@@ -294,7 +325,7 @@ def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
 
 
 class _Outputs(NamedTuple):
-    """The files a run writes (None: not asked for)."""
+    """The files a run writes (None: not asked for), and where a live view listens."""
 
     trace: Path | None = None
     plot: Path | None = None
@@ -311,14 +342,27 @@ def _run(
     outputs: _Outputs,
     until: float | None,
     fmt: OutputFormat,
+    imports_anywhere: bool = False,
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
-    from runtime.field.scenario import ScenarioError
+    from runtime.field.scenario import ScenarioError, check_until
 
-    if until is not None and until <= 0:
-        return usage_error("--until must be positive", fmt)
+    files = {
+        k: v
+        for k, v in (
+            ("--trace", outputs.trace),
+            ("--plot", outputs.plot),
+            ("--replay", outputs.replay),
+            ("--mcap", outputs.mcap),
+        )
+        if v
+    }
+    if len({os.path.realpath(v) for v in files.values()}) < len(files):
+        return usage_error(f"{', '.join(files)} name the same file", fmt)
     try:
-        sc, modules, diags = prepare(scenario_path, overrides)
+        if until is not None:
+            check_until(until)
+        sc, modules, diags, inputs = _prepare(scenario_path, overrides, imports_anywhere)
     except ScenarioError as exc:
         if fmt is OutputFormat.json:
             emit_json(
@@ -333,10 +377,14 @@ def _run(
             )
         else:
             for line in exc.lines():
-                sys.stderr.write(f"relbeh: error: {line}\n")
+                sys.stderr.write(f"relbeh: error: {printable(line)}\n")
         return EXIT_USAGE
     except OSError as exc:
         return usage_error(f"cannot read a behaviour file: {exc}", fmt)
+    for path in files.values():
+        problem = output_problem(path, inputs)
+        if problem is not None:
+            return usage_error(problem, fmt)
     if has_errors(diags):
         if fmt is OutputFormat.json:
             sys.stdout.write(render_json(diags, ok=False) + "\n")
@@ -367,7 +415,7 @@ def _run_scenario(
     from runtime.trace import TraceWriter
 
     trace, plot, replay = outputs.trace, outputs.plot, outputs.replay
-    writer = log = session = None
+    out = log = session = None
     duration = until if until is not None else sc.duration
     show_progress = sys.stderr.isatty() and fmt is OutputFormat.text and outputs.live is None
     progress, report = _progress(show_progress, duration)
@@ -377,13 +425,14 @@ def _run_scenario(
         "overrides": list(overrides),
     }
     try:
+        writer = None
         if trace is not None:
-            writer = TraceWriter.open(trace, meta)
+            out = AtomicFile(trace)
+            writer = TraceWriter(out.stream, meta)
         if outputs.mcap is not None:
             log = _open_mcap(outputs.mcap, meta, sc)
         if outputs.live is not None:
-            session = _open_live(outputs.live, sc, seed, stack, fmt)
-        observers = [o.observe for o in (log, session) if o is not None]
+            session = _open_live(outputs.live, sc, seed, stack)
         res = run_scenario(
             sc,
             seed,
@@ -392,21 +441,21 @@ def _run_scenario(
             trace=writer,
             record=plot is not None or replay is not None,
             progress=report,
-            observer=_all(observers),
+            observer=_all([o.observe for o in (log, session) if o is not None]),
         )
-        for out in (writer, log):
-            if out is not None:
-                out.close()
-        writer = log = None
+        for done in (out, log):
+            if done is not None:
+                done.commit()
+        out = log = None
     except OSError as exc:
-        return usage_error(f"cannot write an output: {exc}", fmt)
+        return usage_error(f"cannot write an output: {exc.strerror or exc}", fmt)
     except (ScenarioError, ValueError) as exc:  # e.g. a primitive the field lacks
         lines = exc.lines() if isinstance(exc, ScenarioError) else [str(exc)]
         return usage_error("; ".join(lines), fmt)
-    finally:
-        for out in (writer, log):
-            if out is not None:
-                out.abort()
+    finally:  # an error, SIGINT or SIGTERM: no temporary output is left behind
+        for left in (out, log):
+            if left is not None:
+                left.abort()
         if progress is not None:
             progress.stop()
     written: dict[str, str] = {}
@@ -422,7 +471,7 @@ def _run_scenario(
             write_atomic(replay, replay_html(res))
             written["replay"] = str(replay)
     except OSError as exc:
-        return usage_error(f"cannot write an output file: {exc}", fmt)
+        return usage_error(f"cannot write an output file: {exc.strerror or exc}", fmt)
     if trace is not None:
         written["trace"] = str(trace)
     if outputs.mcap is not None:
@@ -431,9 +480,9 @@ def _run_scenario(
     if fmt is OutputFormat.json:
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
-        sys.stdout.write(summary + "\n")
+        sys.stdout.write(printable(summary) + "\n")
         for kind, path in written.items():
-            sys.stdout.write(f"wrote {kind}: {path}\n")
+            sys.stdout.write(printable(f"wrote {kind}: {path}") + "\n")
     if session is not None:
         from relbeh_cli.live.run import linger
 
@@ -456,15 +505,6 @@ def _all(observers: list[Any]) -> Any:
     return observe
 
 
-def _open_live(
-    where: tuple[str, int], sc: Any, seed: int | None, stack: contextlib.ExitStack, fmt: Any
-) -> Any:
-    """Start the live view's server (closed with ``stack``); its session."""
-    from relbeh_cli.live.run import open_live
-
-    return open_live(where, sc, sc.seed if seed is None else seed, stack)
-
-
 def _open_mcap(path: Path, meta: dict[str, Any], scenario: Any) -> Any:
     """An MCAP log for a field run of ``scenario`` (robots in the scenario's order)."""
     from relbeh_cli.mcaplog.writer import McapLog
@@ -475,6 +515,13 @@ def _open_mcap(path: Path, meta: dict[str, Any], scenario: Any) -> Any:
     # them (cheap: no run)
     world = build_world(scenario, 0)
     return McapLog.open(path, meta, list(world.robot_ids), field_meta(world))
+
+
+def _open_live(where: tuple[str, int], sc: Any, seed: int | None, stack: Any) -> Any:
+    """Start the live view's server (closed with ``stack``); its session."""
+    from relbeh_cli.live.run import open_live
+
+    return open_live(where, sc, sc.seed if seed is None else seed, stack)
 
 
 def register(app: typer.Typer) -> None:

@@ -16,7 +16,14 @@ from typing import Annotated
 
 import typer
 
-from relbeh_cli.common import EXIT_OK, OutputFormat, emit_json, usage_error
+from relbeh_cli.common import (
+    EXIT_OK,
+    AtomicFile,
+    OutputFormat,
+    emit_json,
+    output_problem,
+    usage_error,
+)
 
 
 class TraceFormat(str, Enum):
@@ -46,9 +53,10 @@ def _convert(source: Path, target: Path, to: TraceFormat, fmt: OutputFormat) -> 
     from relbeh_cli.mcaplog.reader import open_trace
     from runtime.trace import TraceError
 
+    problem = output_problem(target, [source])
+    if problem is not None:
+        return usage_error(problem, fmt)
     try:
-        if source.resolve() == target.resolve():
-            return usage_error(f"{target}: the output would overwrite the input", fmt)
         header, records = open_trace(source)
         meta = header.get("meta", {})
         out = None
@@ -61,7 +69,7 @@ def _convert(source: Path, target: Path, to: TraceFormat, fmt: OutputFormat) -> 
                 n += 1
             if out is None:  # a trace without ticks
                 out = _open(target, to, meta, [])
-            out.close()
+            out.commit()
             out = None
         finally:
             if out is not None:
@@ -79,15 +87,23 @@ def _convert(source: Path, target: Path, to: TraceFormat, fmt: OutputFormat) -> 
     return EXIT_OK
 
 
+class _JsonLines:
+    """A JSON Lines trace written atomically from tick records in their JSON form."""
+
+    def __init__(self, target: Path, meta: dict) -> None:
+        from runtime.trace import TraceWriter
+
+        self._out = AtomicFile(target)
+        self.write = TraceWriter(self._out.stream, meta).write_json
+        self.commit, self.abort = self._out.commit, self._out.abort
+
+
 def _open(target: Path, to: TraceFormat, meta: dict, robots: list[str]):
     from relbeh_cli.mcaplog.writer import McapLog
-    from runtime.trace import TraceWriter
 
     if to is TraceFormat.mcap:
         return McapLog.open(target, meta, robots)
-    writer = TraceWriter.open(target, meta)
-    writer.write = writer.write_json  # records come in their JSON form
-    return writer
+    return _JsonLines(target, meta)
 
 
 def register(app: typer.Typer) -> None:

@@ -19,7 +19,7 @@ from pathlib import Path
 from relbeh_dsl import ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.build import build
-from relbeh_dsl.compiler import CompileResult, compile_source
+from relbeh_dsl.compiler import CompileResult, compile_source, project_root
 from relbeh_dsl.diagnostics import Diagnostic, Location
 from relbeh_dsl.fmt import format_file
 from relbeh_dsl.incremental import ItemParser
@@ -58,7 +58,13 @@ def analyse(text: str, path: str, parser: ItemParser | None = None) -> CompileRe
     """Compile the document as ``relbeh validate`` would compile the file at ``path``
     (``parser``: an editor session's :class:`ItemParser`, so that an edit reparses only
     the item it changed)."""
-    return compile_source(text, path, base_dir=Path(path).resolve().parent, parser=parser)
+    return compile_source(
+        text,
+        path,
+        base_dir=Path(path).resolve().parent,
+        import_root=project_root(path),
+        parser=parser,
+    )
 
 
 def document_diagnostics(result: CompileResult, path: str) -> list[Diagnostic]:

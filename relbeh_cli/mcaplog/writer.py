@@ -5,15 +5,13 @@ changed (or that had events), one ``/radio`` message when anything was on the ai
 for a run on the field, one blackboard message per robot and one scene update; every
 message is JSON
 (see :mod:`.schemas`). The file is written to a temporary name and renamed into place
-by :meth:`McapLog.close`, so no reader ever sees a torn log.
+by :meth:`McapLog.commit`, so no reader ever sees a torn log.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, Any
@@ -87,7 +85,7 @@ class McapLog:
         field: dict[str, Any] | None = None,
     ) -> None:
         self._stream = stream
-        self._final: tuple[str, str] | None = None
+        self._file: Any = None  # the AtomicFile of open()
         self.robots = tuple(robots)
         self.field = field
         self.messages = 0
@@ -139,18 +137,16 @@ class McapLog:
         robots: Sequence[str],
         field: dict[str, Any] | None = None,
     ) -> McapLog:
-        """A log written atomically to ``path`` (renamed into place by :meth:`close`)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        stream = os.fdopen(fd, "wb")
+        """A log written atomically to ``path`` (put in place by :meth:`commit`)."""
+        from relbeh_cli.common import AtomicFile
+
+        out = AtomicFile(path, binary=True)
         try:
-            log = cls(stream, meta, robots, field)
+            log = cls(out.stream, meta, robots, field)
         except BaseException:
-            stream.close()
-            Path(tmp).unlink(missing_ok=True)
+            out.abort()
             raise
-        log._final = (tmp, str(path))
+        log._file = out
         return log
 
     # ------------------------------------------------------------------ messages
@@ -271,23 +267,20 @@ class McapLog:
 
     # ------------------------------------------------------------------ closing
 
-    def close(self) -> None:
+    def commit(self) -> None:
+        """Finish the log (its summary and index) and, for :meth:`open`, put it in place."""
         self._w.finish()
-        if self._final is None:
+        if self._file is None:
             self._stream.flush()
             return
-        tmp, final = self._final
-        self._final = None
-        self._stream.close()
-        os.replace(tmp, final)
+        out, self._file = self._file, None
+        out.commit()
 
     def abort(self) -> None:
         """Drop a log being written (nothing replaces the target)."""
-        if self._final is not None:
-            tmp, _ = self._final
-            self._final = None
-            self._stream.close()
-            Path(tmp).unlink(missing_ok=True)
+        if self._file is not None:
+            out, self._file = self._file, None
+            out.abort()
 
 
 def _robot_row(r: dict[str, Any]) -> tuple:

@@ -219,7 +219,7 @@ def test_hostile_robot_ids_stay_names(tmp_path):
             "robots": [[r, 1.0, 2.0, 0.5, "c%", None, "%d", None, "idle"] for r in ids],
         }
     )
-    log.close()
+    log.commit()
     header, records = read_mcap(tmp_path / "h.mcap")
     assert header["meta"] == {"scenario": "%s"}
     assert [r["id"] for r in next(records)["robots"]] == ids
