@@ -236,9 +236,7 @@ def run(
     ] = None,
     live: Annotated[
         bool,
-        typer.Option(
-            "--live", help="Watch the run in a browser: pause, step, speed, breakpoints."
-        ),
+        typer.Option("--live", help="Watch the run in a browser: pause, step, speed, breakpoints."),
     ] = False,
     port: Annotated[
         int, typer.Option("--port", min=0, max=65535, help="--live: the port (0: any free one).")
@@ -448,7 +446,8 @@ def _run_scenario(
                 done.commit()
         out = log = None
     except OSError as exc:
-        return usage_error(f"cannot write an output: {exc.strerror or exc}", fmt)
+        what = "the trace" if outputs.mcap is None else "the trace or the MCAP log"
+        return usage_error(f"cannot write {what}: {exc.strerror or exc}", fmt)
     except (ScenarioError, ValueError) as exc:  # e.g. a primitive the field lacks
         lines = exc.lines() if isinstance(exc, ScenarioError) else [str(exc)]
         return usage_error("; ".join(lines), fmt)
