@@ -97,6 +97,7 @@ class LiveSession:
         self._step = False
         self._want_frame = True
         self._anchor: tuple[float, float] | None = None  # (wall, simulated) at speed start
+        self._latest: tuple[Any, Any] | None = None  # the last tick's (record, world)
 
     # ------------------------------------------------------------------ the run's side
 
@@ -106,6 +107,7 @@ class LiveSession:
         hit = self._note(record)
         with self.cond:
             self.t, self.ticks = t, self.ticks + 1
+            self._latest = (record, world)
             if self._step:
                 self._step, self.paused, self.reason = False, True, "stepped"
             if hit is not None:
@@ -174,8 +176,12 @@ class LiveSession:
         return next((h for h in hits if h[0] in self.breakpoints), None)
 
     def finish(self, summary: str) -> None:
-        """The run is over: say so to every reader."""
+        """The run is over: say so to every reader (with the last tick's frame)."""
         with self.cond:
+            if self._latest is not None and (self.frame is None or self.frame["t"] != self.t):
+                self.frame = self._frame_of(*self._latest)
+                self.trail.add([self.t, [[r[1], r[2]] for r in self.frame["robots"]]])
+            self._latest = None
             self.ended, self.paused, self.summary = True, False, summary
             self.reason = "the run is over"
             self.version += 1

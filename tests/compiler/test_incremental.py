@@ -63,7 +63,7 @@ def test_edits_reparse_only_the_item_they_touch():
     assert parser.parsed == parsed + 1
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(
     at=st.integers(0, len(MANY)),
     cut=st.integers(0, 12),

@@ -109,4 +109,4 @@ def test_control_needs_the_token_the_host_and_the_origin(live):
     assert code == 200
     live.wait(lambda s: s["ticks"] == 2)
     code, _out, _err = live.stop("INT")
-    assert code == 130  # interrupted mid-run
+    assert code == 2  # interrupted mid-run: exit 2, like every interrupt (issue 10)

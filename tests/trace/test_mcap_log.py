@@ -170,7 +170,7 @@ def test_bad_logs_are_refused_with_exit_2(run_logs, tmp_path):
         assert str(bad) in json.loads(done.stdout)["error"]["message"]
         assert not (tmp_path / "x.jsonl").exists()
     done = _relbeh("trace", "convert", trace, trace)
-    assert done.returncode == 2 and "overwrite the input" in done.stderr
+    assert done.returncode == 2 and "it is an input of this command" in done.stderr
 
 
 def test_messages_are_json_without_nan_and_with_any_value():
