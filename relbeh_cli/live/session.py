@@ -226,6 +226,7 @@ class LiveSession:
 
     def status(self) -> dict[str, Any]:
         return {
+            "version": self.version,
             "t": self.t,
             "ticks": self.ticks,
             "paused": self.paused,

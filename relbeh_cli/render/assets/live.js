@@ -31,6 +31,8 @@
   boxes.forEach(b => { b.onchange = () => control('breakpoints', boxes.filter(x => x.checked).map(x => x.value)); });
 
   function showStatus(s) {
+    // a control's reply may arrive after the stream's newer news: keep the newest
+    if (status && s.version < status.version) return;
     status = s;
     const el = $('status');
     const what = s.ended ? 'ended' : s.paused ? 'paused' : 'running';
