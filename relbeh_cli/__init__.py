@@ -41,6 +41,8 @@ COMMANDS = (
     "diff",
     "experiment",
     "report",
+    "robot",
+    "team",
     "lsp",
     "trace",  # a group of commands: typer lists groups after commands
 )

@@ -5,9 +5,7 @@ every state change per robot; messages sent and lost; the scenario's radio fault
 (bursts, partitions, crashes); and the ball's events. Optional
 outputs (each written atomically): ``--trace`` (JSON Lines tick records), ``--plot``
 (PNG like thesis Figs 8.1-8.3), ``--replay`` (a self-contained HTML page to scrub the
-run tick by tick), ``--mcap`` (an MCAP log for Foxglove: per robot its state and
-blackboard, the radio, and the field as a 3D scene); ``--live`` serves a page that
-watches the run as it goes (pause, step, speed, breakpoints).
+run tick by tick).
 
 Exit codes: 0 the run completed; 1 a behaviour file has errors; 2 bad scenario,
 bad options or an I/O problem.
@@ -59,30 +57,72 @@ def prepare(
 ) -> tuple[Any, list[Any], list[Any]]:
     """Load a scenario and compile its behaviour files: ``(scenario, modules, diagnostics)``.
 
-    Raises :class:`runtime.field.scenario.ScenarioError` for a bad scenario. This is the entry
-    point for callers that run a scenario many times: prepare once, then call
-    :func:`runtime.field.scenario.run_scenario` with ``modules=`` per seed."""
-    scenario, modules, diags, _ = _prepare(scenario_path, overrides, imports_anywhere)
+    Raises :class:`runtime.scenario.ScenarioError` for a bad scenario, or one whose
+    world lacks what the behaviour needs. This is the entry point for callers that run
+    a scenario many times: prepare once, then call the world's ``run`` with
+    ``modules=`` per seed (:func:`prepare_any` also returns the world kind)."""
+    _kind, scenario, modules, diags = prepare_any(
+        scenario_path, overrides, imports_anywhere=imports_anywhere
+    )
     return scenario, modules, diags
 
 
+def prepare_any(
+    scenario_path: str | Path,
+    overrides: tuple[str, ...] = (),
+    registry: Any = None,
+    imports_anywhere: bool = False,
+) -> tuple[Any, Any, list[Any], list[Any]]:
+    """``(world kind, scenario, modules, diagnostics)`` of a scenario of any world: the
+    top-level ``world`` key names it (absent: the field), looked up in ``registry``
+    (default: :func:`runtime.field.kind.standard_registry`)."""
+    kind, scenario, modules, diags, _ = _prepare(
+        scenario_path, overrides, imports_anywhere, registry
+    )
+    return kind, scenario, modules, diags
+
+
 def _prepare(
-    scenario_path: str | Path, overrides: tuple[str, ...], imports_anywhere: bool
-) -> tuple[Any, list[Any], list[Any], list[str]]:
-    """:func:`prepare`, and every file it read."""
+    scenario_path: str | Path,
+    overrides: tuple[str, ...],
+    imports_anywhere: bool,
+    registry: Any = None,
+) -> tuple[Any, Any, list[Any], list[Any], list[str]]:
+    """:func:`prepare_any`, and every file it read."""
     from relbeh_dsl.compiler import SourceError, read_source
-    from runtime.field.scenario import ScenarioError, load_modules, load_scenario
+    from relbeh_dsl.diagnostics import has_errors
+    from runtime.plugins import check_world
+    from runtime.scenario import ScenarioError, load_modules, read_toml
 
     try:
         content = read_source(scenario_path)
     except SourceError as exc:
         reason = str(exc).rsplit(": ", 1)[-1]
         raise ScenarioError([("", f"cannot read scenario: {reason}")], str(scenario_path)) from None
-    scenario = load_scenario(scenario_path, overrides, content=content)
+    path = Path(scenario_path)
+    data = read_toml(path, content)
+    name = data.get("world", "field")
+    if not isinstance(name, str):
+        raise ScenarioError([("world", 'must be the name of a world, e.g. "scripted"')], str(path))
+    if registry is None:
+        from runtime.field.kind import standard_registry
+
+        registry = standard_registry()
+    try:
+        kind = registry.world(name)
+    except KeyError as exc:
+        raise ScenarioError([("world", exc.args[0])], str(path)) from None
+    if name == "field":
+        data = {k: v for k, v in data.items() if k != "world"}
+    scenario = kind.load(data, overrides, base_dir=path.parent, file=str(path))
     compiler = _Compiler(imports_anywhere)
     modules, diags = load_modules(scenario, compiler)
+    if not has_errors(diags):
+        problems = check_world(kind, scenario, modules, registry)
+        if problems:
+            raise ScenarioError(problems, str(path))
     inputs = [str(scenario_path), *map(str, scenario.behaviour_paths()), *compiler.sources]
-    return scenario, modules, diags, inputs
+    return kind, scenario, modules, diags, inputs
 
 
 def run_file(
@@ -91,17 +131,19 @@ def run_file(
     overrides: tuple[str, ...] = (),
     **kwargs: Any,
 ) -> Any:
-    """Compile and run a scenario file once; returns a :class:`runtime.field.run.RunResult`."""
+    """Compile and run a scenario file of any world once; returns a
+    :class:`runtime.running.RunResult`."""
     from relbeh_dsl.diagnostics import has_errors
-    from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError
+    from runtime.field.kind import standard_registry
+    from runtime.scenario import ScenarioError
 
-    scenario, modules, diags = prepare(scenario_path, overrides)
+    registry = standard_registry()
+    kind, scenario, modules, diags = prepare_any(scenario_path, overrides, registry)
     if has_errors(diags):
         raise ScenarioError(
             [("behaviours", d.message) for d in diags if d.severity.value == "error"]
         )
-    return run_scenario(scenario, seed, modules=modules, **kwargs)
+    return kind.run(scenario, seed, modules=modules, registry=registry, **kwargs)
 
 
 class _LazyProgress:
@@ -181,6 +223,8 @@ def _summary_text(res: Any) -> str:
         out.append("radio faults:")
     for f in faults:
         out.append("  " + _fault_text(f, list(j["changes"])))
+    if j.get("world", "field") != "field":
+        return "\n".join(out)
     out.append("ball events:" if j["events"] else "ball events: none")
     for e in j["events"]:
         extra = ""
@@ -244,6 +288,13 @@ def run(
     live_host: Annotated[
         str, typer.Option("--live-host", help="--live: the address to listen on.")
     ] = "127.0.0.1",
+    timeline: Annotated[
+        Path | None,
+        typer.Option(
+            "--timeline",
+            help="Write a PNG state timeline (one lane per robot: states and primitives).",
+        ),
+    ] = None,
     until: Annotated[
         float | None,
         typer.Option(
@@ -264,7 +315,8 @@ def run(
         bool, typer.Option("--imports-anywhere", help=IMPORTS_ANYWHERE_HELP)
     ] = False,
 ) -> None:
-    """Run a scenario on the simulated field and print what happened.
+    """Run a scenario (on the simulated field, or a scripted or plug-in world) and
+    print what happened.
 
     With --from-trace, replay a verifier counterexample in the real runtime instead (a
     scripted world and radio make the trace's rules fire and its messages get lost), and
@@ -283,10 +335,14 @@ def run(
                 scenario,
                 seed,
                 tuple(set_ or ()),
-                _Outputs(trace, plot, replay, mcap, (live_host, port) if live else None),
+                trace,
+                plot,
+                replay,
                 until,
                 output_format,
                 imports_anywhere,
+                timeline,
+                _Extra(mcap, (live_host, port) if live else None),
             )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -322,45 +378,56 @@ def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
     return EXIT_OK if result.reproduced else EXIT_PROBLEMS
 
 
-class _Outputs(NamedTuple):
-    """The files a run writes (None: not asked for), and where a live view listens."""
+class _Extra(NamedTuple):
+    """``--mcap`` and ``--live`` (host, port) of a run (None: not asked for)."""
 
-    trace: Path | None = None
-    plot: Path | None = None
-    replay: Path | None = None
     mcap: Path | None = None
-    #: --live: (host, port) to serve the live view on
     live: tuple[str, int] | None = None
 
 
-def _run(
+def _run(*args: Any) -> int:
+    """:func:`_run_in` with an exit stack for the live view's server."""
+    with contextlib.ExitStack() as stack:
+        return _run_in(*args, stack=stack)
+
+
+def _run_in(
     scenario_path: Path,
     seed: int | None,
     overrides: tuple[str, ...],
-    outputs: _Outputs,
+    trace: Path | None,
+    plot: Path | None,
+    replay: Path | None,
     until: float | None,
     fmt: OutputFormat,
     imports_anywhere: bool = False,
+    timeline: Path | None = None,
+    extra: _Extra = _Extra(),
+    *,
+    stack: contextlib.ExitStack,
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
-    from runtime.field.scenario import ScenarioError, check_until
+    from runtime.field.kind import standard_registry
+    from runtime.field.scenario import check_until
+    from runtime.scenario import ScenarioError
 
-    files = {
-        k: v
-        for k, v in (
-            ("--trace", outputs.trace),
-            ("--plot", outputs.plot),
-            ("--replay", outputs.replay),
-            ("--mcap", outputs.mcap),
-        )
-        if v
-    }
-    if len({os.path.realpath(v) for v in files.values()}) < len(files):
-        return usage_error(f"{', '.join(files)} name the same file", fmt)
+    registry = standard_registry()
+    named = (
+        ("--trace", trace),
+        ("--plot", plot),
+        ("--replay", replay),
+        ("--timeline", timeline),
+        ("--mcap", extra.mcap),
+    )
+    outputs = {k: v for k, v in named if v}
+    if len({os.path.realpath(v) for v in outputs.values()}) < len(outputs):
+        return usage_error(f"{', '.join(outputs)} name the same file", fmt)
     try:
         if until is not None:
             check_until(until)
-        sc, modules, diags, inputs = _prepare(scenario_path, overrides, imports_anywhere)
+        kind, sc, modules, diags, inputs = _prepare(
+            scenario_path, overrides, imports_anywhere, registry
+        )
     except ScenarioError as exc:
         if fmt is OutputFormat.json:
             emit_json(
@@ -379,7 +446,7 @@ def _run(
         return EXIT_USAGE
     except OSError as exc:
         return usage_error(f"cannot read a behaviour file: {exc}", fmt)
-    for path in files.values():
+    for path in outputs.values():
         problem = output_problem(path, inputs)
         if problem is not None:
             return usage_error(problem, fmt)
@@ -393,60 +460,47 @@ def _run(
                     sources[d.file] = Path(d.file).read_text(encoding="utf-8")
             sys.stderr.write(render_all_text(diags, sources) + "\n")
         return EXIT_PROBLEMS
-    with contextlib.ExitStack() as stack:
-        return _run_scenario(sc, modules, seed, overrides, outputs, until, fmt, stack)
-
-
-def _run_scenario(
-    sc: Any,
-    modules: list[Any],
-    seed: int | None,
-    overrides: tuple[str, ...],
-    outputs: _Outputs,
-    until: float | None,
-    fmt: OutputFormat,
-    stack: contextlib.ExitStack,
-) -> int:
-    """Run a prepared scenario with its outputs; a live view's server lives in ``stack``."""
-    from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError
+    if extra.live is not None and kind.name != "field":
+        return usage_error(f"--live draws the field; this scenario's world is {kind.name!r}", fmt)
     from runtime.trace import TraceWriter
 
-    trace, plot, replay = outputs.trace, outputs.plot, outputs.replay
     out = log = session = None
     duration = until if until is not None else sc.duration
-    show_progress = sys.stderr.isatty() and fmt is OutputFormat.text and outputs.live is None
+    show_progress = sys.stderr.isatty() and fmt is OutputFormat.text and extra.live is None
     progress, report = _progress(show_progress, duration)
     meta = {
         "scenario": sc.name,
         "seed": sc.seed if seed is None else seed,
         "overrides": list(overrides),
+        "world": kind.name,
     }
     try:
         writer = None
         if trace is not None:
             out = AtomicFile(trace)
             writer = TraceWriter(out.stream, meta)
-        if outputs.mcap is not None:
-            log = _open_mcap(outputs.mcap, meta, sc)
-        if outputs.live is not None:
-            session = _open_live(outputs.live, sc, seed, stack)
-        res = run_scenario(
+        if extra.mcap is not None:
+            log = _open_mcap(extra.mcap, meta, sc, kind.name == "field")
+        if extra.live is not None:
+            session = _open_live(extra.live, sc, seed, stack)
+        observer = _all([o.observe for o in (log, session) if o is not None])
+        res = kind.run(
             sc,
             seed,
             modules=modules,
+            registry=registry,
             until=until,
             trace=writer,
-            record=plot is not None or replay is not None,
+            record=(plot is not None or replay is not None) and kind.name == "field",
             progress=report,
-            observer=_all([o.observe for o in (log, session) if o is not None]),
+            **({} if observer is None else {"observer": observer}),
         )
         for done in (out, log):
             if done is not None:
                 done.commit()
         out = log = None
     except OSError as exc:
-        what = "the trace" if outputs.mcap is None else "the trace or the MCAP log"
+        what = "the trace" if extra.mcap is None else "the trace or the MCAP log"
         return usage_error(f"cannot write {what}: {exc.strerror or exc}", fmt)
     except (ScenarioError, ValueError) as exc:  # e.g. a primitive the field lacks
         lines = exc.lines() if isinstance(exc, ScenarioError) else [str(exc)]
@@ -458,30 +512,46 @@ def _run_scenario(
         if progress is not None:
             progress.stop()
     written: dict[str, str] = {}
+    on_field = kind.name == "field"
     try:
         if plot is not None:
-            from relbeh_cli.render.plot import plot_png
+            if on_field:
+                from relbeh_cli.render.plot import plot_png
 
-            write_atomic(plot, plot_png(res))
+                write_atomic(plot, plot_png(res))
+            else:  # no field to draw: one lane per robot, states and primitives over time
+                from relbeh_cli.render.timeline import timeline_png
+
+                write_atomic(plot, timeline_png(res))
             written["plot"] = str(plot)
-        if replay is not None:
-            from relbeh_cli.render.html import replay_html
+        if timeline is not None:
+            from relbeh_cli.render.timeline import timeline_png
 
-            write_atomic(replay, replay_html(res))
+            write_atomic(timeline, timeline_png(res))
+            written["timeline"] = str(timeline)
+        if replay is not None:
+            if on_field:
+                from relbeh_cli.render.html import replay_html
+
+                write_atomic(replay, replay_html(res))
+            else:
+                from relbeh_cli.render.timeline import timeline_html
+
+                write_atomic(replay, timeline_html(res))
             written["replay"] = str(replay)
     except OSError as exc:
         return usage_error(f"cannot write an output file: {exc.strerror or exc}", fmt)
     if trace is not None:
         written["trace"] = str(trace)
-    if outputs.mcap is not None:
-        written["mcap"] = str(outputs.mcap)
+    if extra.mcap is not None:
+        written["mcap"] = str(extra.mcap)
     summary = _summary_text(res)
     if fmt is OutputFormat.json:
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
         sys.stdout.write(printable(summary) + "\n")
-        for kind, path in written.items():
-            sys.stdout.write(printable(f"wrote {kind}: {path}") + "\n")
+        for what, path in written.items():
+            sys.stdout.write(printable(f"wrote {what}: {path}") + "\n")
     if session is not None:
         from relbeh_cli.live.run import linger
 
@@ -504,14 +574,17 @@ def _all(observers: list[Any]) -> Any:
     return observe
 
 
-def _open_mcap(path: Path, meta: dict[str, Any], scenario: Any) -> Any:
-    """An MCAP log for a field run of ``scenario`` (robots in the scenario's order)."""
+def _open_mcap(path: Path, meta: dict[str, Any], scenario: Any, on_field: bool) -> Any:
+    """An MCAP log of a run of ``scenario``: robots in the scenario's order; on the field
+    with its blackboards and scene (the drawing meta comes from a world of the scenario,
+    built without running it)."""
     from relbeh_cli.mcaplog.writer import McapLog
+
+    if not on_field:
+        return McapLog.open(path, meta, [r.id for r in scenario.robots])
     from relbeh_cli.render.html import field_meta
     from runtime.field.run import build_world
 
-    # the drawing meta needs the field's geometry and radii: a world of the scenario gives
-    # them (cheap: no run)
     world = build_world(scenario, 0)
     return McapLog.open(path, meta, list(world.robot_ids), field_meta(world))
 
