@@ -38,10 +38,13 @@ COMMANDS = (
     "schema",
     "check",
     "run",
+    "diff",
     "experiment",
     "report",
     "robot",
     "team",
+    "lsp",
+    "trace",  # a group of commands: typer lists groups after commands
 )
 
 

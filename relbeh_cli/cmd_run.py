@@ -17,7 +17,7 @@ import contextlib
 import os
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from relbeh_cli.common import (
     EXIT_OK,
@@ -51,6 +51,7 @@ PLAIN = PlainSpec(
         "--plot": ("plot", plain_path),
         "--replay": ("replay", plain_path),
         "--timeline": ("timeline", plain_path),
+        "--mcap": ("mcap", plain_path),
         "--until": ("until", plain_float),
     },
     lists={"--set": "set_"},
@@ -282,6 +283,10 @@ def run(
     trace: Path | None = None,
     plot: Path | None = None,
     replay: Path | None = None,
+    mcap: Path | None = None,
+    live: bool = False,
+    port: int = 8765,
+    live_host: str = "127.0.0.1",
     timeline: Path | None = None,
     until: float | None = None,
     output_format: OutputFormat = OutputFormat.text,
@@ -315,6 +320,7 @@ def run(
                 output_format,
                 imports_anywhere,
                 timeline,
+                _Extra(mcap, (live_host, port) if live else None),
             )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -350,7 +356,20 @@ def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
     return EXIT_OK if result.reproduced else EXIT_PROBLEMS
 
 
-def _run(
+class _Extra(NamedTuple):
+    """``--mcap`` and ``--live`` (host, port) of a run (None: not asked for)."""
+
+    mcap: Path | None = None
+    live: tuple[str, int] | None = None
+
+
+def _run(*args: Any) -> int:
+    """:func:`_run_in` with an exit stack for the live view's server."""
+    with contextlib.ExitStack() as stack:
+        return _run_in(*args, stack=stack)
+
+
+def _run_in(
     scenario_path: Path,
     seed: int | None,
     overrides: tuple[str, ...],
@@ -361,6 +380,9 @@ def _run(
     fmt: OutputFormat,
     imports_anywhere: bool = False,
     timeline: Path | None = None,
+    extra: _Extra = _Extra(),
+    *,
+    stack: contextlib.ExitStack,
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
     from runtime.field.kind import standard_registry
@@ -368,7 +390,13 @@ def _run(
     from runtime.scenario import ScenarioError
 
     registry = standard_registry()
-    named = (("--trace", trace), ("--plot", plot), ("--replay", replay), ("--timeline", timeline))
+    named = (
+        ("--trace", trace),
+        ("--plot", plot),
+        ("--replay", replay),
+        ("--timeline", timeline),
+        ("--mcap", extra.mcap),
+    )
     outputs = {k: v for k, v in named if v}
     if len({os.path.realpath(v) for v in outputs.values()}) < len(outputs):
         return usage_error(f"{', '.join(outputs)} name the same file", fmt)
@@ -410,22 +438,30 @@ def _run(
                     sources[d.file] = Path(d.file).read_text(encoding="utf-8")
             sys.stderr.write(render_all_text(diags, sources) + "\n")
         return EXIT_PROBLEMS
+    if extra.live is not None and kind.name != "field":
+        return usage_error(f"--live draws the field; this scenario's world is {kind.name!r}", fmt)
     from runtime.trace import TraceWriter
 
-    out = None
+    out = log = session = None
     duration = until if until is not None else sc.duration
-    progress, report = _progress(sys.stderr.isatty() and fmt is OutputFormat.text, duration)
+    show_progress = sys.stderr.isatty() and fmt is OutputFormat.text and extra.live is None
+    progress, report = _progress(show_progress, duration)
+    meta = {
+        "scenario": sc.name,
+        "seed": sc.seed if seed is None else seed,
+        "overrides": list(overrides),
+        "world": kind.name,
+    }
     try:
         writer = None
         if trace is not None:
             out = AtomicFile(trace)
-            meta = {
-                "scenario": sc.name,
-                "seed": sc.seed if seed is None else seed,
-                "overrides": list(overrides),
-                "world": kind.name,
-            }
             writer = TraceWriter(out.stream, meta)
+        if extra.mcap is not None:
+            log = _open_mcap(extra.mcap, meta, sc, kind.name == "field")
+        if extra.live is not None:
+            session = _open_live(extra.live, sc, seed, stack)
+        observer = _all([o.observe for o in (log, session) if o is not None])
         res = kind.run(
             sc,
             seed,
@@ -435,18 +471,22 @@ def _run(
             trace=writer,
             record=(plot is not None or replay is not None) and kind.name == "field",
             progress=report,
+            **({} if observer is None else {"observer": observer}),
         )
-        if out is not None:
-            out.commit()
-            out = None
+        for done in (out, log):
+            if done is not None:
+                done.commit()
+        out = log = None
     except OSError as exc:
-        return usage_error(f"cannot write the trace: {exc.strerror or exc}", fmt)
+        what = "the trace" if extra.mcap is None else "the trace or the MCAP log"
+        return usage_error(f"cannot write {what}: {exc.strerror or exc}", fmt)
     except (ScenarioError, ValueError) as exc:  # e.g. a primitive the field lacks
         lines = exc.lines() if isinstance(exc, ScenarioError) else [str(exc)]
         return usage_error("; ".join(lines), fmt)
-    finally:  # an error, SIGINT or SIGTERM: no temporary trace is left behind
-        if out is not None:
-            out.abort()
+    finally:  # an error, SIGINT or SIGTERM: no temporary output is left behind
+        for left in (out, log):
+            if left is not None:
+                left.abort()
         if progress is not None:
             progress.stop()
     written: dict[str, str] = {}
@@ -481,13 +521,57 @@ def _run(
         return usage_error(f"cannot write an output file: {exc.strerror or exc}", fmt)
     if trace is not None:
         written["trace"] = str(trace)
+    if extra.mcap is not None:
+        written["mcap"] = str(extra.mcap)
+    summary = _summary_text(res)
     if fmt is OutputFormat.json:
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
-        sys.stdout.write(printable(_summary_text(res)) + "\n")
+        sys.stdout.write(printable(summary) + "\n")
         for what, path in written.items():
             sys.stdout.write(printable(f"wrote {what}: {path}") + "\n")
+    if session is not None:
+        from relbeh_cli.live.run import linger
+
+        session.finish(summary)
+        linger()
     return EXIT_OK
+
+
+def _all(observers: list[Any]) -> Any:
+    """One observer calling each of ``observers`` (None when there are none)."""
+    if not observers:
+        return None
+    if len(observers) == 1:
+        return observers[0]
+
+    def observe(record: Any, sim: Any, world: Any) -> None:
+        for o in observers:
+            o(record, sim, world)
+
+    return observe
+
+
+def _open_mcap(path: Path, meta: dict[str, Any], scenario: Any, on_field: bool) -> Any:
+    """An MCAP log of a run of ``scenario``: robots in the scenario's order; on the field
+    with its blackboards and scene (the drawing meta comes from a world of the scenario,
+    built without running it)."""
+    from relbeh_cli.mcaplog.writer import McapLog
+
+    if not on_field:
+        return McapLog.open(path, meta, [r.id for r in scenario.robots])
+    from relbeh_cli.render.html import field_meta
+    from runtime.field.run import build_world
+
+    world = build_world(scenario, 0)
+    return McapLog.open(path, meta, list(world.robot_ids), field_meta(world))
+
+
+def _open_live(where: tuple[str, int], sc: Any, seed: int | None, stack: Any) -> Any:
+    """Start the live view's server (closed with ``stack``); its session."""
+    from relbeh_cli.live.run import open_live
+
+    return open_live(where, sc, sc.seed if seed is None else seed, stack)
 
 
 def register(app: typer.Typer) -> None:
@@ -512,6 +596,18 @@ def register(app: typer.Typer) -> None:
         ),
         replay: Path | None = typer.Option(
             None, "--replay", help="Write a self-contained HTML replay."
+        ),
+        mcap: Path | None = typer.Option(
+            None, "--mcap", help="Write an MCAP log (states, radio, blackboards, scene)."
+        ),
+        live: bool = typer.Option(
+            False, "--live", help="Watch the run in a browser: pause, step, speed, breakpoints."
+        ),
+        port: int = typer.Option(
+            8765, "--port", min=0, max=65535, help="--live: the port (0: any free one)."
+        ),
+        live_host: str = typer.Option(
+            "127.0.0.1", "--live-host", help="--live: the address to listen on."
         ),
         timeline: Path | None = typer.Option(
             None,
@@ -548,6 +644,10 @@ def register(app: typer.Typer) -> None:
                 trace,
                 plot,
                 replay,
+                mcap,
+                live,
+                port,
+                live_host,
                 timeline,
                 until,
                 output_format,

@@ -14,10 +14,12 @@ from __future__ import annotations
 import gc
 import os
 import stat
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from lark import Tree
 
 from relbeh_dsl import ir
 from relbeh_dsl import syntax as s
@@ -77,6 +79,7 @@ class _Session:
     diags: list[Diagnostic] = field(default_factory=list)
     #: imports must resolve inside this directory (None: anywhere)
     import_root: Path | None = None
+    parse: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]] = parse
 
 
 def read_source(path: str | Path, limit: int = MAX_INPUT_BYTES) -> bytes:
@@ -178,17 +181,20 @@ def compile_source(
     import_root: Path | None = None,
     *,
     pause_gc: bool = False,
+    parser: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]] | None = None,
 ) -> CompileResult:
     """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths; when
     ``import_root`` is given, an import resolving outside it is an error (RB012).
+    ``parser`` replaces :func:`relbeh_dsl.parse.parse` for this file and its imports
+    (an :class:`relbeh_dsl.incremental.ItemParser` for an editor's repeated compiles).
 
     ``pause_gc``: pause the process's cyclic garbage collector while compiling (see
     :func:`_no_gc`). The collector is the process's, so only its owner should ask: the
     command line does; a library caller's process is left as it is."""
     if not pause_gc:
-        return _compile_source(text, file, base_dir, import_root)
+        return _compile_source(text, file, base_dir, import_root, parser or parse)
     with _no_gc():
-        return _compile_source(text, file, base_dir, import_root)
+        return _compile_source(text, file, base_dir, import_root, parser or parse)
 
 
 @contextmanager
@@ -210,9 +216,9 @@ def _no_gc() -> Iterator[None]:
 
 
 def _compile_source(
-    text: str, file: str, base_dir: Path | None, import_root: Path | None
+    text: str, file: str, base_dir: Path | None, import_root: Path | None, parser
 ) -> CompileResult:
-    session = _Session(import_root=import_root)
+    session = _Session(import_root=import_root, parse=parser)
     try:  # the key an import of this very file resolves to
         key = Path(file).resolve()
     except (ValueError, OSError, RuntimeError):
@@ -237,7 +243,7 @@ def _compile(
     text: str, file: str, base_dir: Path, session: _Session, key: Path
 ) -> tuple[ir.Module | None, s.FileSyn | None]:
     session.sources[file] = text
-    tree, diags = parse(text, file)
+    tree, diags = session.parse(text, file)
     session.diags += diags
     if tree is None:
         return None, None

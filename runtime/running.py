@@ -149,9 +149,11 @@ def run_world(
     trace: Callable[[TickRecord], Any] | None = None,
     frame: Callable[[TickRecord], dict[str, Any]] | None = None,
     progress: Callable[[float], Any] | None = None,
+    observer: Callable[[TickRecord, Simulation, Any], Any] | None = None,
 ) -> RunStory:
     """Tick ``sim`` until ``until`` or ``stop``; ``trace`` gets every record, ``frame``
-    turns each into a replay frame, ``progress(t)`` is called every half second."""
+    turns each into a replay frame, ``progress(t)`` is called every half second, and
+    ``observer(record, sim, world)`` after every tick (read-only; it may block)."""
     changes: dict[str, list[Change]] = {r: [] for r in sim.world.robot_ids}
     last: dict[str, tuple[str | None, str | None, str | None]] = {}
     ends: list[dict[str, Any]] = []
@@ -170,6 +172,8 @@ def run_world(
             frames.append(frame(rec))
         if trace is not None:
             trace(rec)
+        if observer is not None:
+            observer(rec, sim, sim.world)
         if progress is not None and rec.t >= next_report[0]:
             next_report[0] = rec.t + 0.5
             progress(rec.t)

@@ -126,6 +126,7 @@ def run_scenario(
     record: bool = False,
     rulebook: RuleBook | None = None,
     progress: Callable[[float], Any] | None = None,
+    observer: Callable[[TickRecord, Simulation, FieldWorld], Any] | None = None,
 ) -> RunResult:
     """Run ``scenario`` (with ``--set`` style ``overrides``) to its stop rule.
 
@@ -133,6 +134,9 @@ def run_scenario(
     pass one ``rulebook`` to many calls to compile conditions once. ``until`` replaces the
     scenario's duration. ``trace`` receives every tick record; ``record`` keeps the world
     (paths, observed ball, intercept points) and replay frames in the result.
+    ``observer`` is called after every tick with its record, the simulation and the world
+    (for read-only use: an MCAP log of the blackboards, a live view; it may block to pause
+    the run).
     """
     rulebook = rulebook if rulebook is not None else RuleBook()
     return run_prepared(
@@ -143,6 +147,7 @@ def run_scenario(
         record=record,
         rulebook=rulebook,
         progress=progress,
+        observer=observer,
     )
 
 
@@ -155,6 +160,7 @@ def run_prepared(
     record: bool = False,
     rulebook: RuleBook | None = None,
     progress: Callable[[float], Any] | None = None,
+    observer: Callable[[TickRecord, Simulation, FieldWorld], Any] | None = None,
 ) -> RunResult:
     """:func:`run_scenario` for a :class:`RunSetup` (the same run, without redoing the
     seed-independent work; pass the ``rulebook`` the setup was prepared with). The field
@@ -183,8 +189,9 @@ def run_prepared(
         until if until is not None else scenario.duration,
         stopper,
         trace=trace,
-        frame=(lambda rec: _frame(rec, world)) if record else None,
+        frame=(lambda rec: frame_of(rec, world)) if record else None,
         progress=progress,
+        observer=observer,
     )
     summary = story.summary
     return RunResult(
@@ -205,7 +212,10 @@ def run_prepared(
     )
 
 
-def _frame(rec: TickRecord, world: FieldWorld) -> dict[str, Any]:
+def frame_of(rec: TickRecord, world: FieldWorld) -> dict[str, Any]:
+    """What the field looks like after the tick of ``rec``: ``{"t", "ball": [x, y],
+    "holder", "robots": [[id, x, y, heading, commitment, role, state, primitive,
+    status], ...]}`` (the frames of a replay)."""
     phys = world.physics
     bx, by = phys.ball.position
     robots = []
