@@ -1,7 +1,7 @@
 """Fixtures shared by every test folder: a real browser (Debian's chromium driven by
 playwright) for the pages relbeh writes or serves.
 
-The browser is started once per test process with a fresh profile and no network
+The browser is started once per test module with a fresh profile and no network
 services of its own; tests that need it are skipped only when chromium or playwright is
 missing (``.ci/run`` installs both)."""
 
@@ -32,9 +32,11 @@ def _chromium() -> str | None:
     return None
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def browser_context(tmp_path_factory: pytest.TempPathFactory):
-    """A playwright browser context of chromium (one per test process)."""
+    """A playwright browser context of chromium (one per test module: playwright's sync
+    API keeps an event loop running while it is open, which must not outlive the
+    module, or the asyncio tests a worker runs next, such as the LSP's, cannot start)."""
     sync_api = pytest.importorskip("playwright.sync_api")
     exe = _chromium()
     if exe is None:
