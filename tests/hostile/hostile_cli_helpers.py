@@ -8,6 +8,7 @@ import json
 import shutil
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -15,12 +16,13 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def project(tmp_path: Path) -> Path:
-    """A project tree in ``tmp_path``: ``scenarios/pass.toml`` and ``behaviours/``
-    copied from the repository, and a ``relbeh.toml`` marking the tree's root."""
+    """A project tree ``tmp_path/project``: ``scenarios/`` and ``behaviours/`` copied
+    from the repository, and a ``relbeh.toml`` marking the tree's root."""
+    root = tmp_path / "project"
     for folder in ("behaviours", "scenarios"):
-        shutil.copytree(ROOT / folder, tmp_path / folder)
-    (tmp_path / "relbeh.toml").write_text("", encoding="utf-8")
-    return tmp_path
+        shutil.copytree(ROOT / folder, root / folder)
+    (root / "relbeh.toml").write_text("", encoding="utf-8")
+    return root
 
 
 def relbeh(*args: str, cwd: Path, timeout: float = 120, **kwargs: Any):
@@ -49,3 +51,27 @@ def no_crash(res: subprocess.CompletedProcess) -> None:
     assert res.returncode in (0, 1, 2), (res.returncode, res.stderr[-2000:])
     for bad in ("Traceback", "internal error", "Segmentation", 'extern "Python"'):
         assert bad not in res.stderr, res.stderr[-2000:]
+
+
+@dataclass
+class Outcome:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def relbeh_here(capsys, monkeypatch, *args: str, cwd: Path) -> Outcome:
+    """``relbeh ARGS`` in this process (the same ``main`` the console script runs), for
+    the cases that need no process of their own: far cheaper than a fresh interpreter."""
+    from relbeh_cli import main
+
+    monkeypatch.chdir(cwd)
+    capsys.readouterr()
+    try:
+        main(list(args))
+    except SystemExit as exc:
+        code = exc.code
+    else:  # pragma: no cover - main always exits
+        raise AssertionError("main() returned instead of exiting")
+    out, err = capsys.readouterr()
+    return Outcome(code if isinstance(code, int) else 0, out, err)

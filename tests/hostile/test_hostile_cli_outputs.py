@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-from hostile_cli_helpers import no_crash, project, relbeh, strict_json
+from hostile_cli_helpers import project, relbeh, relbeh_here, strict_json
 
 UNFORMATTED = (
     "behaviour b {\n  roles kicker, receiver\n    initiator kicker\n"
@@ -24,6 +24,12 @@ UNFORMATTED = (
     "    done when me == receiver and succeeded(intercept)\n    failed from * when failed }\n"
     "  table {\n states: go\n kicker: standBy\n receiver: intercept }\n}\n"
 )
+
+
+@pytest.fixture
+def cli(capsys, monkeypatch):
+    """``relbeh`` run in this process (see :func:`relbeh_here`)."""
+    return lambda *args, cwd: relbeh_here(capsys, monkeypatch, *args, cwd=cwd)
 
 
 def _temporaries(folder: Path) -> list[str]:
@@ -38,59 +44,59 @@ def _temporaries(folder: Path) -> list[str]:
         ("--replay", "behaviours/soccer_policies.rb"),
     ],
 )
-def test_run_refuses_an_output_that_is_one_of_its_inputs(tmp_path, option, target):
+def test_run_refuses_an_output_that_is_one_of_its_inputs(cli, tmp_path, option, target):
     root = project(tmp_path)
     before = (root / target).read_bytes()
-    res = relbeh("run", "scenarios/pass.toml", option, target, cwd=root)
+    res = cli("run", "scenarios/pass.toml", option, target, cwd=root)
     assert res.returncode == 2 and "is an input of this command" in res.stderr, res.stderr
     assert (root / target).read_bytes() == before
     assert _temporaries(root) == []
 
 
-def test_an_input_reached_through_a_hard_link_or_symlink_is_still_an_input(tmp_path):
+def test_an_input_reached_through_a_hard_link_or_symlink_is_still_an_input(cli, tmp_path):
     root = project(tmp_path)
     os.link(root / "behaviours" / "pass.rb", root / "hard.png")
     os.symlink(root / "scenarios" / "pass.toml", root / "soft.jsonl")
     for option, out in (("--plot", "hard.png"), ("--trace", "soft.jsonl")):
-        res = relbeh("run", "scenarios/pass.toml", option, out, "--output-format", "json", cwd=root)
+        res = cli("run", "scenarios/pass.toml", option, out, "--output-format", "json", cwd=root)
         assert res.returncode == 2, res.stderr
         assert "is an input" in strict_json(res.stdout)["error"]["message"]
     assert (root / "soft.jsonl").is_symlink()
 
 
-def test_compile_refuses_to_write_over_its_source_or_an_import(tmp_path):
+def test_compile_refuses_to_write_over_its_source_or_an_import(cli, tmp_path):
     root = project(tmp_path)
     src = root / "behaviours" / "integrated_pass.rb"
     before = {p.name: p.read_bytes() for p in (root / "behaviours").iterdir()}
     for out in ("behaviours/integrated_pass.rb", "behaviours/pass.rb"):  # pass.rb is imported
-        res = relbeh("compile", str(src), "-o", out, cwd=root)
+        res = cli("compile", str(src), "-o", out, cwd=root)
         assert res.returncode == 2 and "is an input" in res.stderr, res.stderr
     assert {p.name: p.read_bytes() for p in (root / "behaviours").iterdir()} == before
 
 
-def test_an_existing_output_that_is_not_a_regular_file_is_left_alone(tmp_path):
+def test_an_existing_output_that_is_not_a_regular_file_is_left_alone(cli, tmp_path):
     root = project(tmp_path)
     fifo = root / "out.fifo"
     os.mkfifo(fifo)
     (root / "out.dir").mkdir()
     for out in ("out.fifo", "out.dir", "/dev/null"):
-        res = relbeh("compile", "behaviours/pass.rb", "-o", out, cwd=root, timeout=60)
+        res = cli("compile", "behaviours/pass.rb", "-o", out, cwd=root)
         assert res.returncode == 2 and "not a regular file" in res.stderr, res.stderr
-        res = relbeh("run", "scenarios/pass.toml", "--plot", out, "--until", "0.5", cwd=root)
+        res = cli("run", "scenarios/pass.toml", "--plot", out, "--until", "0.5", cwd=root)
         assert res.returncode == 2 and "not a regular file" in res.stderr, res.stderr
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode) and (root / "out.dir").is_dir()
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
     assert _temporaries(root) == []
 
 
-def test_fmt_follows_symlinks_and_keeps_modes_and_hard_links(tmp_path):
+def test_fmt_follows_symlinks_and_keeps_modes_and_hard_links(cli, tmp_path):
     real = tmp_path / "real.rb"
     real.write_text(UNFORMATTED, encoding="utf-8")
     real.chmod(0o640)
     os.symlink("real.rb", tmp_path / "link.rb")
     os.link(real, tmp_path / "other_name.rb")
     inode = real.stat().st_ino
-    res = relbeh("fmt", "link.rb", cwd=tmp_path)
+    res = cli("fmt", "link.rb", cwd=tmp_path)
     assert res.returncode == 0 and "reformatted link.rb" in res.stdout, res.stderr
     assert (tmp_path / "link.rb").is_symlink()
     new = real.read_text(encoding="utf-8")
@@ -102,33 +108,30 @@ def test_fmt_follows_symlinks_and_keeps_modes_and_hard_links(tmp_path):
     single = tmp_path / "single.rb"
     single.write_text(UNFORMATTED, encoding="utf-8")
     single.chmod(0o600)
-    assert relbeh("fmt", "single.rb", cwd=tmp_path).returncode == 0
+    assert cli("fmt", "single.rb", cwd=tmp_path).returncode == 0
     assert stat.S_IMODE(single.stat().st_mode) == 0o600
-    assert relbeh("fmt", "--check", "single.rb", "link.rb", cwd=tmp_path).returncode == 0
+    assert cli("fmt", "--check", "single.rb", "link.rb", cwd=tmp_path).returncode == 0
     assert _temporaries(tmp_path) == []
 
 
-def test_every_output_gets_the_permissions_a_plain_open_would_give(tmp_path):
+def test_every_output_gets_the_permissions_a_plain_open_would_give(cli, tmp_path):
     root = project(tmp_path)
-
-    def umask_022() -> None:
-        os.umask(0o022)
-
-    res = relbeh(
-        "run", "scenarios/pass.toml", "--trace", "t.jsonl", "--plot", "p.png",
-        "--replay", "r.html", "--until", "1", cwd=root, preexec_fn=umask_022,
-    )  # fmt: skip
-    assert res.returncode == 0, res.stderr
-    res = relbeh("compile", "behaviours/pass.rb", "-o", "c.json", cwd=root, preexec_fn=umask_022)
-    assert res.returncode == 0, res.stderr
-    res = relbeh(
-        "check", "behaviours/pass.rb", "--loss", "3", "--save-trace", "cex.json",
-        cwd=root, preexec_fn=umask_022,
-    )  # fmt: skip
-    assert res.returncode == 1, res.stderr
+    previous = os.umask(0o022)
+    try:
+        res = cli(
+            "run", "scenarios/pass.toml", "--trace", "t.jsonl", "--plot", "p.png",
+            "--replay", "r.html", "--until", "1", cwd=root,
+        )  # fmt: skip
+        assert res.returncode == 0, res.stderr
+        assert cli("compile", "behaviours/pass.rb", "-o", "c.json", cwd=root).returncode == 0
+        res = cli("check", "behaviours/pass.rb", "--loss", "3", "--save-trace", "x.json", cwd=root)
+        assert res.returncode == 1, res.stderr
+        assert cli("schema", "-o", "s.json", cwd=root).returncode == 0
+    finally:
+        os.umask(previous)
     modes = {
         name: stat.S_IMODE((root / name).stat().st_mode)
-        for name in ("t.jsonl", "p.png", "r.html", "c.json", "cex.json")
+        for name in ("t.jsonl", "p.png", "r.html", "c.json", "x.json", "s.json")
     }
     assert set(modes.values()) == {0o644}, modes
 
@@ -189,7 +192,7 @@ def test_a_write_that_fails_midway_leaves_no_temporary_file(tmp_path):
     assert _temporaries(root) == [] and not (root / "t.jsonl").exists()
 
 
-def test_a_full_disk_leaves_no_temporary_file(tmp_path):
+def test_a_full_disk_leaves_no_temporary_file(cli, tmp_path):
     """ENOSPC itself, on a 64 kB tmpfs (needs the right to mount: root in CI)."""
     root = project(tmp_path)
     disk = tmp_path / "disk"
@@ -197,10 +200,12 @@ def test_a_full_disk_leaves_no_temporary_file(tmp_path):
     if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(disk)]).returncode:
         pytest.skip("cannot mount a tmpfs here (not root); the EFBIG test covers the path")
     try:
-        res = relbeh("run", "scenarios/pass.toml", "--plot", str(disk / "p.png"), cwd=root)
-        no_crash(res)
-        res = relbeh("run", "scenarios/pass.toml", "--trace", str(disk / "t.jsonl"), cwd=root)
-        assert res.returncode == 2 and "No space left" in res.stderr, res.stderr
-        assert os.listdir(disk) in ([], ["p.png"])
+        res = cli(
+            "run", "scenarios/pass.toml", "--set", "stop.on=[]", "--until", "20",
+            "--trace", str(disk / "t.jsonl"), "--output-format", "json", cwd=root,
+        )  # fmt: skip
+        assert res.returncode == 2, res.stderr
+        assert "No space left" in strict_json(res.stdout)["error"]["message"]
+        assert os.listdir(disk) == []
     finally:
         subprocess.run(["umount", str(disk)], check=False)
