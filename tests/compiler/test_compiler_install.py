@@ -2,7 +2,7 @@
 environment can run ``relbeh validate`` on a shipped file, with the grammar read from
 inside the installed package (not from the repository).
 
-The new venv does not see the base interpreter's packages (``--system-site-packages``
+The new venv does not see the base interpreter's packages (a venv that shares them
 would, and a base Python with only the standard library then fails). It sees the
 third-party dependencies of the environment running the tests through a ``.pth`` line
 naming the site-packages on the running interpreter's path (downloading numpy, pyarrow, ... again would

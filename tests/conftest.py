@@ -1,0 +1,88 @@
+"""The suite proves it needs nothing from outside its virtual environment.
+
+With ``RELBEH_ISOLATION=1`` (``.ci/run`` sets it for the README's test command) every
+test process fails the run when
+
+* a module it imported was loaded from outside the interpreter's virtual environment,
+  its standard library and this repository (a package that only happened to be
+  installed on the machine), or a ``sys.path`` entry points outside them (a ``.pth``
+  file sharing another environment's packages);
+* a test starts a subprocess with a bare ``python``/``python3`` found on ``PATH``
+  instead of ``sys.executable`` (it would run whatever interpreter the machine has).
+
+Without the variable nothing is checked: a developer's venv may share packages (the
+helpers' venvs do, through a ``.pth`` line).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECK = os.environ.get("RELBEH_ISOLATION") == "1"
+_BARE_PYTHON = re.compile(r"python[0-9.]*")
+
+
+def _allowed_roots() -> tuple[Path, ...]:
+    paths = sysconfig.get_paths()
+    roots = {Path(sys.prefix), ROOT, Path(paths["stdlib"]), Path(paths["platstdlib"])}
+    return tuple(p.resolve() for p in roots)
+
+
+def _inside(path: Path, roots: tuple[Path, ...]) -> bool:
+    path = path.resolve()
+    return any(path.is_relative_to(r) for r in roots)
+
+
+def outsiders() -> list[str]:
+    """Loaded modules and ``sys.path`` entries from outside the venv, stdlib and repo."""
+    roots = _allowed_roots()
+    bad = []
+    for name, module in sorted(sys.modules.items()):
+        file = getattr(module, "__file__", None)
+        if file and not _inside(Path(file), roots):
+            bad.append(f"module {name} from {file}")
+    for entry in sys.path:
+        if entry and Path(entry).exists() and not _inside(Path(entry), roots):
+            bad.append(f"sys.path entry {entry}")
+    return bad
+
+
+def _bare_python(args) -> str | None:
+    argv = shlex.split(args) if isinstance(args, str) else list(args or ())
+    if argv and isinstance(argv[0], (str, os.PathLike)):
+        first = os.fspath(argv[0])
+        if os.sep not in first and _BARE_PYTHON.fullmatch(first):
+            return first
+    return None
+
+
+if CHECK:
+    _popen_init = subprocess.Popen.__init__
+
+    def _checked_init(self, args, *rest, **kwargs):
+        bare = _bare_python(args)
+        if bare is not None:
+            raise AssertionError(
+                f"a test runs a bare {bare!r} from PATH: use sys.executable ({args!r})"
+            )
+        _popen_init(self, args, *rest, **kwargs)
+
+    subprocess.Popen.__init__ = _checked_init  # type: ignore[method-assign]
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _isolation():
+    """After the last test of this process: nothing came from outside."""
+    yield
+    if CHECK:
+        bad = outsiders()
+        assert not bad, "the tests used things from outside the venv:\n" + "\n".join(bad)
