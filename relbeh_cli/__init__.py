@@ -21,7 +21,7 @@ import importlib
 import os
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from relbeh_cli.common import EXIT_OK, EXIT_USAGE, OutputFormat, emit_json, fail
@@ -92,7 +92,7 @@ class Terminated(BaseException):
     pool workers) run before the process ends, as for SIGINT's KeyboardInterrupt."""
 
 
-def _on_sigterm(pid: int):
+def _on_sigterm(pid: int) -> Callable[[int, object], None]:
     def handler(signum: int, frame: object) -> None:
         if os.getpid() != pid:  # a forked worker: die as the signal says
             signal.signal(signum, signal.SIG_DFL)

@@ -121,9 +121,10 @@ def _run(
     outcomes = compile_paths(files, imports_anywhere)
     if any(o.result is None or not o.result.ok for o in outcomes):
         return report(outcomes, fmt, strict=False)
+    compiled = [(o.path, o.result) for o in outcomes if o.result is not None]
     sources: dict[str, str] = {}
-    for o in outcomes:
-        sources.update(o.result.sources)
+    for _, result in compiled:
+        sources.update(result.sources)
     if save_trace:
         problem = output_problem(save_trace, sources)
         if problem is not None:
@@ -131,19 +132,20 @@ def _run(
     diags = list(all_diagnostics(outcomes))
     results: list[tuple[str, Any]] = []
     found = False
-    for o in outcomes:
-        module = o.result.module
+    for path, result in compiled:
+        module = result.module
+        assert module is not None  # every outcome compiled without errors
         for c in module.commitments:
             if only is not None and c.name != only:
                 continue
             found = True
             if tolerance:
-                results.append((o.path, tolerance_search(c, opts)))
+                results.append((path, tolerance_search(c, opts)))
             else:
                 with _search_status(c.name, fmt) as progress:
-                    res = check_commitment(c, opts, o.path, progress)
+                    res = check_commitment(c, opts, path, progress)
                 diags.extend(res.diagnostics)
-                results.append((o.path, res))
+                results.append((path, res))
     if only is not None and not found:
         return usage_error(f"no commitment '{only}' in the given files", fmt)
     if tolerance:

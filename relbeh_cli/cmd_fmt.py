@@ -90,8 +90,8 @@ def run(
             }
         )
     else:
-        for d in diags:
-            sys.stderr.write(render_text(d, sources.get(d.file)) + "\n")
+        for diag in diags:
+            sys.stderr.write(render_text(diag, sources.get(diag.file)) + "\n")
         verb = "would reformat" if check else "reformatted"
         for f in changed:
             sys.stdout.write(f"{verb} {f}\n")

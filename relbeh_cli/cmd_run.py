@@ -423,8 +423,8 @@ def _run(
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
         sys.stdout.write(printable(_summary_text(res)) + "\n")
-        for kind, path in written.items():
-            sys.stdout.write(printable(f"wrote {kind}: {path}") + "\n")
+        for kind, name in written.items():
+            sys.stdout.write(printable(f"wrote {kind}: {name}") + "\n")
     return EXIT_OK
 
 

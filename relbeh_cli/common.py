@@ -24,6 +24,22 @@ from typing import IO, Any
 
 from relbeh_dsl.diagnostics import printable
 
+__all__ = [
+    "EXIT_OK",
+    "EXIT_PROBLEMS",
+    "EXIT_USAGE",
+    "AtomicFile",
+    "OutputFormat",
+    "dumps",
+    "emit_json",
+    "fail",
+    "finite",
+    "output_problem",
+    "printable",
+    "usage_error",
+    "write_atomic",
+]
+
 EXIT_OK = 0
 EXIT_PROBLEMS = 1
 EXIT_USAGE = 2

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
+from typing import Any
 
 from relbeh_cli.common import EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE, OutputFormat, emit_json
 from relbeh_dsl.compiler import CompileResult, SourceError, compile_file
@@ -71,7 +72,7 @@ def summary_counts(outcomes: list[FileOutcome]) -> tuple[int, int]:
     return errors, warnings
 
 
-def report(outcomes: list[FileOutcome], fmt: OutputFormat, strict: bool, **extra) -> int:
+def report(outcomes: list[FileOutcome], fmt: OutputFormat, strict: bool, **extra: Any) -> int:
     code = exit_code(outcomes, strict)
     errors, warnings = summary_counts(outcomes)
     if fmt is OutputFormat.json:

@@ -11,6 +11,7 @@ robot's commitment state with the trace's. CLI-level code: it imports both halve
 
 from __future__ import annotations
 
+import builtins
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,11 +47,11 @@ class ReplayResult:
     records: list[Any] = field(default_factory=list)  # runtime.trace.TickRecord
     problems: list[str] = field(default_factory=list)  # what could not be scripted
 
-    @property
+    @builtins.property  # the field 'property' shadows the builtin in this class
     def diverged_at(self) -> int | None:
         return next((t.tick for t in self.ticks if not t.ok), None)
 
-    @property
+    @builtins.property
     def reproduced(self) -> bool:
         return bool(self.ticks) and self.diverged_at is None
 
@@ -115,7 +116,7 @@ def _shape_problem(doc: dict[str, Any]) -> str | None:
         return "'property' must be a string"
     options = doc.get("options")
     tick = options.get("tick") if isinstance(options, dict) else None
-    if type(tick) not in (int, float) or not TICK_RANGE[0] <= tick <= TICK_RANGE[1]:
+    if not isinstance(tick, (int, float)) or not TICK_RANGE[0] <= tick <= TICK_RANGE[1]:
         return f"'options.tick' must be a number of seconds in [{TICK_RANGE[0]}, {TICK_RANGE[1]}]"
     ticks = doc.get("ticks")
     if not isinstance(ticks, list) or not 0 < len(ticks) <= MAX_TICKS:

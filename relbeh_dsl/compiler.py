@@ -289,8 +289,8 @@ def _compile(
             continue
         eff = b
         if b.base is not None:
-            base = effective.get(b.base.text) or available_b.get(b.base.text)
-            if base is None:
+            parent = effective.get(b.base.text) or available_b.get(b.base.text)
+            if parent is None:
                 session.diags.append(
                     error(
                         "RB108",
@@ -302,7 +302,7 @@ def _compile(
                     )
                 )
                 continue
-            eff = merge(base, b)
+            eff = merge(parent, b)
         effective[b.name.text] = eff
         commitment, diags = lower_behaviour(eff, vocabulary, file)
         session.diags += diags

@@ -96,7 +96,7 @@ def warning(
     return _make(Severity.WARNING, code, message, file, location, notes)
 
 
-def sort_key(d: Diagnostic) -> tuple:
+def sort_key(d: Diagnostic) -> tuple[str, int, int, str]:
     loc = d.location
     return (d.file, loc.line if loc else 0, loc.column if loc else 0, d.code)
 

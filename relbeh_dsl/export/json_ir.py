@@ -9,7 +9,7 @@ from relbeh_dsl import ir
 
 def module_json(module: ir.Module, spans: bool = True) -> str:
     """The module as indented JSON; key order follows the model's field order."""
-    data = module.model_dump(mode="json", exclude=None if spans else _SPAN_EXCLUDE)
+    data: object = module.model_dump(mode="json", exclude=None if spans else _SPAN_EXCLUDE)
     if not spans:
         data = strip_spans(data)
     return json.dumps(data, indent=2, ensure_ascii=False) + "\n"

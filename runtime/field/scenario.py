@@ -482,10 +482,10 @@ def load_modules(
             raise ScenarioError(
                 [(f"behaviours[{i}]", f"{p}: .rb files need the compiler (use relbeh run)")]
             )
-        module, d = compile_rb(p)
+        compiled, d = compile_rb(p)
         diags.extend(d)
-        if module is not None:
-            modules.append(module)
+        if compiled is not None:
+            modules.append(compiled)
     return modules, diags
 
 
