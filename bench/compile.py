@@ -7,11 +7,21 @@ in the same process, so that the figures survive a noisy machine:
    behaviour, comments included). Target: 1,000 lines in < 100 ms, cost linear in size —
    the ratios t(1000)/t(100) and t(10000)/t(1000) should be near 10 (the bare Lark
    parse of the same files is printed alongside as the yardstick).
-3. cold: ``relbeh validate behaviours/*.rb`` in a fresh process against ``python -c
-   pass``. Target: <= 8x. This plain command line runs without typer
-   (``relbeh_cli.plain``); the same check through typer (``relbeh validate --
-   FILES``) is printed alongside, without a target, so that the cost of the typer path
-   stays visible too.
+3. cold: ``relbeh validate`` of three shipped files (pass, firsthome, integrated_pass)
+   in a fresh process against ``python -c pass``: whole processes, each timed from
+   outside (wall clock and the child's CPU time, both from the same runs). Target:
+   <= 8x. This plain command line runs without typer (``relbeh_cli.plain``); the same
+   check through typer (``relbeh validate -- FILES``) is printed alongside, and so is
+   ``python -c "import pydantic"``, the floor that any command building the pydantic IR
+   pays (issue 10 §5: on this machine it alone is about 8x ``python -c pass``).
+
+   Why the figures differed (issue 10 §5): the old cold line reported CPU time of all
+   six shipped files, with ``.pyc`` files written by a first run; the 0.33 s / 23x
+   figure was wall time of a fresh clone on a busy machine (``python -c pass`` itself
+   takes several times its idle time under load, and the ratio moves with it), and CI
+   exports ``PYTHONDONTWRITEBYTECODE=1``, so a process there may recompile every module
+   of the repository from source. Both clocks are printed now; the target applies to
+   CPU time, which the neighbours disturb least.
 
 Run: ``python bench/compile.py`` (``--quick`` for fewer repetitions, ``--wall`` for
 wall-clock instead of CPU time, ``--cold`` for the cold start only). Each timing is the
@@ -139,11 +149,16 @@ def bench_size(repeat: int) -> list[tuple[int, float, float]]:
     return out
 
 
+#: the files of the cold-start figure of issue 10 §5
+COLD_FILES = ("pass.rb", "firsthome.rb", "integrated_pass.rb")
+
+
 def _command(*options: str) -> list[str]:
-    """``relbeh validate [OPTIONS] behaviours/*.rb`` as a user runs it: the installed
-    console script, else the interpreter running the CLI's entry point."""
-    exe = shutil.which("relbeh")
-    files = [str(p) for p in sorted(BEHAVIOURS.glob("*.rb"))]
+    """``relbeh validate [OPTIONS] FILES`` as a user runs it: the console script next to
+    this interpreter (else on PATH), else the interpreter running the CLI's entry point."""
+    beside = Path(sys.executable).with_name("relbeh")
+    exe = str(beside) if beside.exists() else shutil.which("relbeh")
+    files = [str(BEHAVIOURS / name) for name in COLD_FILES]
     if exe:
         return [exe, "validate", *options, *files]
     entry = [sys.executable, "-c", "from relbeh_cli import main; main()"]
@@ -157,21 +172,24 @@ def _children_cpu() -> float:
 
 def bench_cold(repeat: int) -> dict[str, list[float]]:
     """A new process each time (bytecode caches allowed, as after any install): the
-    timings of ``python -c pass`` ("base"), the plain ``relbeh validate`` ("plain") and
-    the same through typer ("typer"), interleaved so that load changes hit all alike."""
+    timings of ``python -c pass`` ("base"), the plain ``relbeh validate`` ("plain"), the
+    same through typer ("typer") and ``import pydantic`` ("pydantic"), interleaved so
+    that load changes hit all alike; each key's ``:wall`` twin holds wall-clock times."""
     commands = {
         "base": [sys.executable, "-c", "pass"],
         "plain": _command(),
         "typer": _command("--"),  # '--' is not plain: typer parses the command line
+        "pydantic": [sys.executable, "-c", "import pydantic; from pydantic import BaseModel"],
     }
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     for argv in commands.values():  # write .pyc files once
         subprocess.run(argv, capture_output=True, cwd=ROOT, env=env)
-    times: dict[str, list[float]] = {name: [] for name in commands}
+    times: dict[str, list[float]] = {n: [] for name in commands for n in (name, f"{name}:wall")}
     for _ in range(repeat):
         for name, argv in commands.items():
             t0, c0 = time.perf_counter(), _children_cpu()
             res = subprocess.run(argv, capture_output=True, cwd=ROOT, env=env)
+            times[f"{name}:wall"].append(time.perf_counter() - t0)
             times[name].append(time.perf_counter() - t0 if WALL else _children_cpu() - c0)
             if res.returncode != 0:
                 raise SystemExit(f"{argv[:2]} failed: {res.stderr.decode()[-500:]}")
@@ -186,7 +204,7 @@ def main() -> int:
     args = ap.parse_args()
     global WALL
     WALL = args.wall
-    repeat = 3 if args.quick else 7
+    repeat = 3 if args.quick else 10
     print(f"timings: {'wall clock' if WALL else 'CPU time'} (best of runs; cold: median)")
     ok = True
     if not args.cold:
@@ -227,22 +245,24 @@ def _bench_compiler(repeat: int) -> bool:
 
 def _report_cold(times: dict[str, list[float]]) -> bool:
     """Print the cold-start ratios; True when the plain one meets its target."""
-    base = statistics.median(times["base"])
     ok = True
-    for name, label in (
-        ("plain", "validate behaviours/*.rb   "),
-        ("typer", "validate -- (through typer)"),
-    ):
-        t = statistics.median(times[name])
-        ratio = t / base
-        runs = [a / b for a, b in zip(times[name], times["base"], strict=True)]
-        target = "(target <= 8x)" if name == "plain" else "(no target)"
-        print(
-            f"cold  relbeh {label} {t * 1e3:6.0f} ms / python -c pass {base * 1e3:5.0f} ms"
-            f" = {ratio:5.2f}x  {target}  runs {min(runs):.1f}-{max(runs):.1f}x"
-        )
-        if name == "plain":
-            ok = ratio <= 8
+    for clock in ("", ":wall"):
+        base = statistics.median(times["base" + clock])
+        for name, label in (
+            ("plain", "relbeh validate (3 files)  "),
+            ("typer", "validate -- (through typer)"),
+            ("pydantic", "python -c 'import pydantic'"),
+        ):
+            t = statistics.median(times[name + clock])
+            ratio = t / base
+            runs = [a / b for a, b in zip(times[name + clock], times["base" + clock], strict=True)]
+            target = "(target <= 8x)" if name == "plain" and not clock else "(no target)"
+            print(
+                f"cold{clock or ':cpu ':5} {label} {t * 1e3:6.0f} ms / python -c pass"
+                f" {base * 1e3:5.0f} ms = {ratio:5.2f}x  {target}  runs {min(runs):.1f}-{max(runs):.1f}x"
+            )
+            if name == "plain" and not clock:
+                ok = ratio <= 8
     return ok
 
 
