@@ -87,25 +87,6 @@ def _prepare(
     return scenario, modules, diags, inputs
 
 
-def run_file(
-    scenario_path: str | Path,
-    seed: int | None = None,
-    overrides: tuple[str, ...] = (),
-    **kwargs: Any,
-) -> Any:
-    """Compile and run a scenario file once; returns a :class:`runtime.field.run.RunResult`."""
-    from relbeh_dsl.diagnostics import has_errors
-    from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError
-
-    scenario, modules, diags = prepare(scenario_path, overrides)
-    if has_errors(diags):
-        raise ScenarioError(
-            [("behaviours", d.message) for d in diags if d.severity.value == "error"]
-        )
-    return run_scenario(scenario, seed, modules=modules, **kwargs)
-
-
 class _LazyProgress:
     """A rich progress bar on stderr that appears only once a run has taken
     ``after`` seconds of wall time (short runs finish before it would show)."""

@@ -22,8 +22,6 @@ BUILTIN_SUBJECTS = ("me", "player_role", "behaviour")
 BUILTIN_VALUES = ("time_in_state", "age", "point")
 
 POINT_T = ir.TypeRef(type=ir.ValueType.POINT)
-ROBOT_T = ir.TypeRef(type=ir.ValueType.ROBOT)
-BOOL_T = ir.TypeRef(type=ir.ValueType.BOOL)
 TIME_T = ir.TypeRef(type=ir.ValueType.NUMBER, dimension=ir.Dimension.TIME)
 
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from relbeh_dsl import ir
 from runtime.blackboard import Blackboard, peer_key
-from runtime.commitment import CompiledCommitment, Ended, Relational, SyncMsg
+from runtime.commitment import CompiledCommitment, Relational, SyncMsg
 from runtime.conditions import ConditionCompiler, Ctx
 from runtime.individual import Individual, Organisation, RoleRule, Runner
 from runtime.radio import Radio, RadioConfig
@@ -129,12 +129,6 @@ class RunSummary:
     conflict_rules: Counter = field(default_factory=Counter)  # "id,id" -> ticks in conflict
     radio: dict[str, dict[str, float]] = field(default_factory=dict)
     stopped: bool = False
-
-    def outcome_counts(self) -> dict[str, int]:
-        out: Counter = Counter()
-        for (_c, outcome, _r), n in self.ends.items():
-            out[outcome] += n
-        return dict(out)
 
 
 class _Robot:
@@ -349,8 +343,3 @@ def _children(ss: np.random.SeedSequence, n: int) -> list[np.random.SeedSequence
         np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, i), pool_size=ss.pool_size)
         for i in range(n)
     ]
-
-
-def ended_of(record: TickRecord) -> list[Ended]:
-    """Every commitment end in one tick record."""
-    return [e for r in record.robots for e in r.ended]

@@ -210,10 +210,6 @@ class Radio:
         """True while ``robot`` is crashed (it must not decide)."""
         return self._down[robot]
 
-    @property
-    def channel_bad(self) -> bool:
-        return self._bad
-
     def send(self, sender: str, to: str | None, payload: Any, nbytes: int) -> None:
         """Queue ``payload`` from ``sender`` (to one robot, or broadcast if None)."""
         self._outbox.append((sender, to, payload, nbytes))

@@ -35,7 +35,6 @@ R_NONE, R_SWITCH, R_CONFLICT, R_REQUEST, R_ACCEPT = range(5)
 F_CONFLICT, F_LOST, F_QUIT, F_SEND = 1, 2, 4, 8
 # channel fates
 FATE_DELIVER, FATE_LOSE, FATE_DELAY, FATE_OVERTAKE = 0, 1, 2, 3
-FATE_NAMES = ("deliver", "lose", "delay", "deliver (overtaking)")
 #: a delivered message is ``state`` (sent last tick) or ``state + LATE`` (two ticks ago);
 #: ``+ EXTRA * (late + 1)``: the held-back message ``late`` arrived just before it
 LATE = 256

@@ -135,9 +135,6 @@ class TeamModel(CommitmentIndex):
         """How traces and messages name robot ``x``: a letter, A the initiator."""
         return LABELS[x]
 
-    def role_name(self, i: int) -> str:
-        return self.roles[i] if i >= 0 else "-"
-
     def msg(self, state: int, role: int, roles: tuple[int, ...] | None) -> int:
         key = (state, role, roles)
         i = self._msg_ids.get(key)

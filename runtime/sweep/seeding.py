@@ -23,8 +23,3 @@ def trial_seed(root: int, point: int, replicate: int) -> int:
     """The integer seed handed to trial ``(point, replicate)`` (recorded in the results)."""
     state = trial_sequence(root, point, replicate).generate_state(1, np.uint64)
     return int(state[0] >> np.uint64(1))
-
-
-def trial_seeds(root: int, point: int, replicates: range | list[int]) -> list[int]:
-    """Seeds of several replicates of one point (same values as :func:`trial_seed`)."""
-    return [trial_seed(root, point, r) for r in replicates]
