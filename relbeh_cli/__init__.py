@@ -55,7 +55,10 @@ def build_app(argv: Sequence[str] = ()) -> typer.Typer:
     named = argv[0] if argv and argv[0] in COMMANDS else None
     app = typer.Typer(
         name="relbeh",
-        help="Relational behaviours for cooperative robots: validate, compile, verify and run .rb commitments.",
+        help=(
+            "Relational behaviours for cooperative robots: validate, compile, verify and run"
+            " .rb commitments. 'relbeh --version' prints the version."
+        ),
         no_args_is_help=True,
         add_completion=False,
         pretty_exceptions_enable=False,
