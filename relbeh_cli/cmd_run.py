@@ -35,10 +35,6 @@ from relbeh_cli.common import (
 )
 from relbeh_cli.files import IMPORTS_ANYWHERE_HELP
 
-#: The longest run ``--until`` may ask for, in simulated seconds (a day: the longest
-#: shipped scenario lasts a minute; beyond this a tick count stops being meaningful).
-MAX_UNTIL = 86_400.0
-
 
 class _Compiler:
     """Compiles the behaviour files of a scenario and remembers every file read
@@ -306,14 +302,14 @@ def _run(
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
     from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError
+    from runtime.field.scenario import ScenarioError, check_until
 
-    if until is not None and not 0 < until <= MAX_UNTIL:
-        return usage_error(f"--until must be a number of seconds in (0, {MAX_UNTIL:g}]", fmt)
     outputs = {k: v for k, v in (("--trace", trace), ("--plot", plot), ("--replay", replay)) if v}
     if len({os.path.realpath(v) for v in outputs.values()}) < len(outputs):
         return usage_error(f"{', '.join(outputs)} name the same file", fmt)
     try:
+        if until is not None:
+            check_until(until)
         sc, modules, diags, inputs = _prepare(scenario_path, overrides, imports_anywhere)
     except ScenarioError as exc:
         if fmt is OutputFormat.json:
