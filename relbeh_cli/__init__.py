@@ -21,8 +21,10 @@ import importlib
 import os
 import signal
 import sys
-from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+import threading
+import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 from relbeh_cli.common import EXIT_OK, EXIT_USAGE, OutputFormat, emit_json, fail
 from relbeh_cli.plain import plain_command
@@ -95,15 +97,70 @@ class Terminated(BaseException):
     pool workers) run before the process ends, as for SIGINT's KeyboardInterrupt."""
 
 
-def _on_sigterm(pid: int) -> Callable[[int, object], None]:
-    def handler(signum: int, frame: object) -> None:
-        if os.getpid() != pid:  # a forked worker: die as the signal says
+def _swallowing(frame: Any) -> bool:
+    """Whether an exception raised in ``frame`` may be lost: it runs, or is called
+    from, an import or pymunk's callbacks (called from C through cffi)."""
+    while frame is not None:
+        name = frame.f_code.co_filename
+        if name.startswith("<frozen importlib") or f"{os.sep}pymunk{os.sep}" in name:
+            return True
+        frame = frame.f_back
+    return False
+
+
+class _Interrupts:
+    """SIGINT and SIGTERM for one run of :func:`main`: each raises an exception in the
+    main thread (KeyboardInterrupt, :class:`Terminated`).
+
+    Code called from C can swallow such an exception: a pymunk callback (cffi prints
+    it and goes on), an import (numpy's lazy ``numpy.random``). A signal that arrives
+    there is held instead, and a daemon thread sends it again every 50 ms until it
+    lands where it can be raised. A forked worker that inherited the handler dies of
+    the signal as if none were installed.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.pid = os.getpid()
+        self.pending: int | None = None
+        self.previous = {s: signal.getsignal(s) for s in self.SIGNALS}
+        for s in self.SIGNALS:
+            if self.previous[s] is not signal.SIG_IGN:  # keep `nohup`'s choice
+                signal.signal(s, self._handler)
+
+    def _handler(self, signum: int, frame: object) -> None:
+        if os.getpid() != self.pid:
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
             return
-        raise Terminated
+        if _swallowing(frame):
+            if self.pending is None:
+                self.pending = signum
+                threading.Thread(target=self._resend, daemon=True).start()
+            return
+        self.pending = None
+        raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
-    return handler
+    def _resend(self) -> None:
+        while True:
+            time.sleep(0.05)
+            signum = self.pending
+            if signum is None:
+                return
+            os.kill(self.pid, signum)
+
+    def caught(self) -> None:
+        """The interrupt reached ``main``: ignore any further one while it is reported."""
+        for s in self.SIGNALS:
+            if self.previous[s] is not signal.SIG_IGN:
+                signal.signal(s, signal.SIG_IGN)
+        self.pending = None
+
+    def restore(self) -> None:
+        self.pending = None
+        for s, handler in self.previous.items():
+            signal.signal(s, handler)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -116,7 +173,7 @@ def main(argv: list[str] | None = None) -> None:
     """
     args = sys.argv[1:] if argv is None else argv
     fmt = OutputFormat.json if _wants_json(args) else OutputFormat.text
-    previous = signal.signal(signal.SIGTERM, _on_sigterm(os.getpid()))
+    interrupts = _Interrupts()
     try:
         if args[:1] in (["--version"], ["-V"]):
             code = _version(fmt)
@@ -124,8 +181,10 @@ def main(argv: list[str] | None = None) -> None:
             plain = plain_command(args)
             code = plain() if plain is not None else _typer_main(args)
     except KeyboardInterrupt:
+        interrupts.caught()
         code = fail("interrupted", "interrupted (SIGINT)", fmt)
     except Terminated:
+        interrupts.caught()
         code = fail("interrupted", "terminated (SIGTERM)", fmt)
     except BrokenPipeError:  # `relbeh ... | head`: the reader left; not an error of ours
         _silence_stdout()
@@ -133,7 +192,7 @@ def main(argv: list[str] | None = None) -> None:
     except Exception as exc:  # last line of defence: never a traceback for users
         code = fail("internal", f"{type(exc).__name__}: {exc}", fmt)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        interrupts.restore()
     if code != EXIT_OK:
         # an exception's traceback holds the frames of the failed command in a cycle;
         # free them now, while every extension module (pymunk's Chipmunk space) still
