@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("relbeh_dsl", "runtime", "relbeh_cli")
 
 
 def _imports(path: Path) -> set[str]:
@@ -77,6 +78,6 @@ def test_no_lazy_module_getattr(package):
 
 
 def test_one_module_is_called_world():
-    assert [p.relative_to(ROOT).as_posix() for p in ROOT.glob("*/**/world.py")] == [
-        "runtime/world.py"
-    ]
+    # the packages only: the README's .venv (a non-editable install) sits in the tree
+    found = [p for package in PACKAGES for p in _modules(package) if p.name == "world.py"]
+    assert [p.relative_to(ROOT).as_posix() for p in found] == ["runtime/world.py"]
