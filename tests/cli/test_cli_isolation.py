@@ -1,0 +1,26 @@
+"""The isolation checks of tests/conftest.py (run by CI with RELBEH_ISOLATION=1) catch
+what they are there to catch: a module from outside the venv, a bare python3."""
+
+from __future__ import annotations
+
+import sys
+import types
+
+import conftest
+
+
+def test_a_bare_python_from_path_is_caught_and_sys_executable_is_not():
+    assert conftest._bare_python(["python3", "-c", "pass"]) == "python3"
+    assert conftest._bare_python("python -m pytest") == "python"
+    assert conftest._bare_python(["python3.11"]) == "python3.11"
+    assert conftest._bare_python([sys.executable, "-c", "pass"]) is None
+    assert conftest._bare_python(["relbeh", "validate"]) is None
+
+
+def test_a_module_loaded_from_outside_the_venv_is_reported(tmp_path, monkeypatch):
+    stray = types.ModuleType("stray_package")
+    stray.__file__ = str(tmp_path / "stray_package" / "__init__.py")
+    monkeypatch.setitem(sys.modules, "stray_package", stray)
+    assert any("stray_package" in line for line in conftest.outsiders())
+    monkeypatch.delitem(sys.modules, "stray_package")
+    assert not any("stray_package" in line for line in conftest.outsiders())
