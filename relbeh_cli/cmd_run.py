@@ -17,9 +17,7 @@ import contextlib
 import os
 import sys
 from pathlib import Path
-from typing import Annotated, Any
-
-import typer
+from typing import TYPE_CHECKING, Any
 
 from relbeh_cli.common import (
     EXIT_OK,
@@ -34,6 +32,29 @@ from relbeh_cli.common import (
     write_atomic,
 )
 from relbeh_cli.files import IMPORTS_ANYWHERE_HELP
+from relbeh_cli.plain import PlainSpec, plain_float, plain_int, plain_path
+
+if TYPE_CHECKING:
+    import typer
+
+#: The command line of :func:`register`'s ``run`` as the typer-free path takes it (a
+#: plain ``relbeh run SCENARIO ...`` never imports typer: its start-up is the cost of
+#: a short run, see bench/sim.py).
+PLAIN = PlainSpec(
+    arguments="scenario",
+    single=plain_path,
+    flags={"--imports-anywhere": "imports_anywhere"},
+    choices={"--output-format": ("output_format", OutputFormat)},
+    values={
+        "--seed": ("seed", plain_int),
+        "--trace": ("trace", plain_path),
+        "--plot": ("plot", plain_path),
+        "--replay": ("replay", plain_path),
+        "--timeline": ("timeline", plain_path),
+        "--until": ("until", plain_float),
+    },
+    lists={"--set": "set_"},
+)
 
 
 class _Compiler:
@@ -47,7 +68,7 @@ class _Compiler:
     def __call__(self, path: Path) -> tuple[Any, list[Any]]:
         from relbeh_dsl.compiler import compile_file
 
-        result = compile_file(path, imports_anywhere=self.imports_anywhere)
+        result = compile_file(path, imports_anywhere=self.imports_anywhere, pause_gc=True)
         self.sources += result.sources
         return result.module, list(result.diagnostics)
 
@@ -57,30 +78,93 @@ def prepare(
 ) -> tuple[Any, list[Any], list[Any]]:
     """Load a scenario and compile its behaviour files: ``(scenario, modules, diagnostics)``.
 
-    Raises :class:`runtime.field.scenario.ScenarioError` for a bad scenario. This is the entry
-    point for callers that run a scenario many times: prepare once, then call
-    :func:`runtime.field.scenario.run_scenario` with ``modules=`` per seed."""
-    scenario, modules, diags, _ = _prepare(scenario_path, overrides, imports_anywhere)
+    Raises :class:`runtime.scenario.ScenarioError` for a bad scenario, or one whose
+    world lacks what the behaviour needs. This is the entry point for callers that run
+    a scenario many times: prepare once, then call the world's ``run`` with
+    ``modules=`` per seed (:func:`prepare_any` also returns the world kind)."""
+    _kind, scenario, modules, diags = prepare_any(
+        scenario_path, overrides, imports_anywhere=imports_anywhere
+    )
     return scenario, modules, diags
 
 
+def prepare_any(
+    scenario_path: str | Path,
+    overrides: tuple[str, ...] = (),
+    registry: Any = None,
+    imports_anywhere: bool = False,
+) -> tuple[Any, Any, list[Any], list[Any]]:
+    """``(world kind, scenario, modules, diagnostics)`` of a scenario of any world: the
+    top-level ``world`` key names it (absent: the field), looked up in ``registry``
+    (default: :func:`runtime.field.kind.standard_registry`)."""
+    kind, scenario, modules, diags, _ = _prepare(
+        scenario_path, overrides, imports_anywhere, registry
+    )
+    return kind, scenario, modules, diags
+
+
 def _prepare(
-    scenario_path: str | Path, overrides: tuple[str, ...], imports_anywhere: bool
-) -> tuple[Any, list[Any], list[Any], list[str]]:
-    """:func:`prepare`, and every file it read."""
+    scenario_path: str | Path,
+    overrides: tuple[str, ...],
+    imports_anywhere: bool,
+    registry: Any = None,
+) -> tuple[Any, Any, list[Any], list[Any], list[str]]:
+    """:func:`prepare_any`, and every file it read."""
     from relbeh_dsl.compiler import SourceError, read_source
-    from runtime.field.scenario import ScenarioError, load_modules, load_scenario
+    from relbeh_dsl.diagnostics import has_errors
+    from runtime.plugins import check_world
+    from runtime.scenario import ScenarioError, load_modules, read_toml
 
     try:
         content = read_source(scenario_path)
     except SourceError as exc:
         reason = str(exc).rsplit(": ", 1)[-1]
         raise ScenarioError([("", f"cannot read scenario: {reason}")], str(scenario_path)) from None
-    scenario = load_scenario(scenario_path, overrides, content=content)
+    path = Path(scenario_path)
+    data = read_toml(path, content)
+    name = data.get("world", "field")
+    if not isinstance(name, str):
+        raise ScenarioError([("world", 'must be the name of a world, e.g. "scripted"')], str(path))
+    if registry is None:
+        from runtime.field.kind import standard_registry
+
+        registry = standard_registry()
+    try:
+        kind = registry.world(name)
+    except KeyError as exc:
+        raise ScenarioError([("world", exc.args[0])], str(path)) from None
+    if name == "field":
+        data = {k: v for k, v in data.items() if k != "world"}
+    scenario = kind.load(data, overrides, base_dir=path.parent, file=str(path))
     compiler = _Compiler(imports_anywhere)
     modules, diags = load_modules(scenario, compiler)
+    if not has_errors(diags):
+        problems = check_world(kind, scenario, modules, registry)
+        if problems:
+            raise ScenarioError(problems, str(path))
     inputs = [str(scenario_path), *map(str, scenario.behaviour_paths()), *compiler.sources]
-    return scenario, modules, diags, inputs
+    return kind, scenario, modules, diags, inputs
+
+
+def run_file(
+    scenario_path: str | Path,
+    seed: int | None = None,
+    overrides: tuple[str, ...] = (),
+    **kwargs: Any,
+) -> Any:
+    """Compile and run a scenario file of any world once; returns a
+    :class:`runtime.running.RunResult`."""
+    from relbeh_dsl.diagnostics import has_errors
+    from runtime.field.kind import standard_registry
+    from runtime.scenario import ScenarioError
+
+    registry = standard_registry()
+    kind, scenario, modules, diags = prepare_any(scenario_path, overrides, registry)
+    if has_errors(diags):
+        raise ScenarioError(
+            [("behaviours", d.message) for d in diags if d.severity.value == "error"]
+        )
+    return kind.run(scenario, seed, modules=modules, registry=registry, **kwargs)
 
 
 class _LazyProgress:
@@ -160,6 +244,8 @@ def _summary_text(res: Any) -> str:
         out.append("radio faults:")
     for f in faults:
         out.append("  " + _fault_text(f, list(j["changes"])))
+    if j.get("world", "field") != "field":
+        return "\n".join(out)
     out.append("ball events:" if j["events"] else "ball events: none")
     for e in j["events"]:
         extra = ""
@@ -190,50 +276,24 @@ def _fault_text(f: dict[str, Any], robots: list[str]) -> str:
 
 
 def run(
-    scenario: Annotated[
-        Path | None, typer.Argument(help="Scenario file (TOML).", show_default=False)
-    ] = None,
-    seed: Annotated[
-        int | None, typer.Option("--seed", min=0, help="Seed (default: the scenario's).")
-    ] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="Override a scenario key: KEY=VALUE (repeatable)."),
-    ] = None,
-    trace: Annotated[
-        Path | None, typer.Option("--trace", help="Write the tick records (JSON Lines).")
-    ] = None,
-    plot: Annotated[
-        Path | None, typer.Option("--plot", help="Write a PNG of paths, ball and intercept points.")
-    ] = None,
-    replay: Annotated[
-        Path | None, typer.Option("--replay", help="Write a self-contained HTML replay.")
-    ] = None,
-    until: Annotated[
-        float | None,
-        typer.Option(
-            "--until", min=0.0, help="Simulated seconds (default: the scenario's duration)."
-        ),
-    ] = None,
-    output_format: Annotated[
-        OutputFormat, typer.Option("--output-format", help="text or json.")
-    ] = OutputFormat.text,
-    from_trace: Annotated[
-        Path | None,
-        typer.Option(
-            "--from-trace",
-            help="Replay a counterexample of `relbeh check --save-trace` in the runtime.",
-        ),
-    ] = None,
-    imports_anywhere: Annotated[
-        bool, typer.Option("--imports-anywhere", help=IMPORTS_ANYWHERE_HELP)
-    ] = False,
-) -> None:
-    """Run a scenario on the simulated field and print what happened.
+    scenario: Path | None = None,
+    seed: int | None = None,
+    set_: list[str] | None = None,
+    trace: Path | None = None,
+    plot: Path | None = None,
+    replay: Path | None = None,
+    timeline: Path | None = None,
+    until: float | None = None,
+    output_format: OutputFormat = OutputFormat.text,
+    from_trace: Path | None = None,
+    imports_anywhere: bool = False,
+) -> int:
+    """Run a scenario (on the simulated field, or a scripted or plug-in world) and print
+    what happened; the exit status.
 
-    With --from-trace, replay a verifier counterexample in the real runtime instead (a
+    With ``from_trace``, replay a verifier counterexample in the real runtime instead (a
     scripted world and radio make the trace's rules fire and its messages get lost), and
-    compare the runtime's states with the trace's tick by tick: exit 0 when reproduced.
+    compare the runtime's states with the trace's tick by tick: 0 when reproduced.
     """
     try:
         if from_trace is not None:
@@ -254,11 +314,12 @@ def run(
                 until,
                 output_format,
                 imports_anywhere,
+                timeline,
             )
     except BrokenPipeError:  # the reader went away (`| head`): the run itself was fine
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = EXIT_OK
-    raise typer.Exit(code)
+    return code
 
 
 def _replay_trace(path: Path, trace: Path | None, fmt: OutputFormat) -> int:
@@ -299,18 +360,24 @@ def _run(
     until: float | None,
     fmt: OutputFormat,
     imports_anywhere: bool = False,
+    timeline: Path | None = None,
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
-    from runtime.field.run import run_scenario
-    from runtime.field.scenario import ScenarioError, check_until
+    from runtime.field.kind import standard_registry
+    from runtime.field.scenario import check_until
+    from runtime.scenario import ScenarioError
 
-    outputs = {k: v for k, v in (("--trace", trace), ("--plot", plot), ("--replay", replay)) if v}
+    registry = standard_registry()
+    named = (("--trace", trace), ("--plot", plot), ("--replay", replay), ("--timeline", timeline))
+    outputs = {k: v for k, v in named if v}
     if len({os.path.realpath(v) for v in outputs.values()}) < len(outputs):
         return usage_error(f"{', '.join(outputs)} name the same file", fmt)
     try:
         if until is not None:
             check_until(until)
-        sc, modules, diags, inputs = _prepare(scenario_path, overrides, imports_anywhere)
+        kind, sc, modules, diags, inputs = _prepare(
+            scenario_path, overrides, imports_anywhere, registry
+        )
     except ScenarioError as exc:
         if fmt is OutputFormat.json:
             emit_json(
@@ -356,15 +423,17 @@ def _run(
                 "scenario": sc.name,
                 "seed": sc.seed if seed is None else seed,
                 "overrides": list(overrides),
+                "world": kind.name,
             }
             writer = TraceWriter(out.stream, meta)
-        res = run_scenario(
+        res = kind.run(
             sc,
             seed,
             modules=modules,
+            registry=registry,
             until=until,
             trace=writer,
-            record=plot is not None or replay is not None,
+            record=(plot is not None or replay is not None) and kind.name == "field",
             progress=report,
         )
         if out is not None:
@@ -381,16 +450,32 @@ def _run(
         if progress is not None:
             progress.stop()
     written: dict[str, str] = {}
+    on_field = kind.name == "field"
     try:
         if plot is not None:
-            from relbeh_cli.render.plot import plot_png
+            if on_field:
+                from relbeh_cli.render.plot import plot_png
 
-            write_atomic(plot, plot_png(res))
+                write_atomic(plot, plot_png(res))
+            else:  # no field to draw: one lane per robot, states and primitives over time
+                from relbeh_cli.render.timeline import timeline_png
+
+                write_atomic(plot, timeline_png(res))
             written["plot"] = str(plot)
-        if replay is not None:
-            from relbeh_cli.render.html import replay_html
+        if timeline is not None:
+            from relbeh_cli.render.timeline import timeline_png
 
-            write_atomic(replay, replay_html(res))
+            write_atomic(timeline, timeline_png(res))
+            written["timeline"] = str(timeline)
+        if replay is not None:
+            if on_field:
+                from relbeh_cli.render.html import replay_html
+
+                write_atomic(replay, replay_html(res))
+            else:
+                from relbeh_cli.render.timeline import timeline_html
+
+                write_atomic(replay, timeline_html(res))
             written["replay"] = str(replay)
     except OSError as exc:
         return usage_error(f"cannot write an output file: {exc.strerror or exc}", fmt)
@@ -400,10 +485,73 @@ def _run(
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
         sys.stdout.write(printable(_summary_text(res)) + "\n")
-        for kind, name in written.items():
-            sys.stdout.write(printable(f"wrote {kind}: {name}") + "\n")
+        for what, path in written.items():
+            sys.stdout.write(printable(f"wrote {what}: {path}") + "\n")
     return EXIT_OK
 
 
 def register(app: typer.Typer) -> None:
-    app.command("run")(run)
+    import typer
+
+    @app.command("run")
+    def run_command(
+        scenario: Path | None = typer.Argument(
+            None, help="Scenario file (TOML).", show_default=False
+        ),
+        seed: int | None = typer.Option(
+            None, "--seed", min=0, help="Seed (default: the scenario's)."
+        ),
+        set_: list[str] | None = typer.Option(
+            None, "--set", help="Override a scenario key: KEY=VALUE (repeatable)."
+        ),
+        trace: Path | None = typer.Option(
+            None, "--trace", help="Write the tick records (JSON Lines)."
+        ),
+        plot: Path | None = typer.Option(
+            None, "--plot", help="Write a PNG of paths, ball and intercept points."
+        ),
+        replay: Path | None = typer.Option(
+            None, "--replay", help="Write a self-contained HTML replay."
+        ),
+        timeline: Path | None = typer.Option(
+            None,
+            "--timeline",
+            help="Write a PNG state timeline (one lane per robot: states and primitives).",
+        ),
+        until: float | None = typer.Option(
+            None, "--until", min=0.0, help="Simulated seconds (default: the scenario's duration)."
+        ),
+        output_format: OutputFormat = typer.Option(
+            OutputFormat.text, "--output-format", help="text or json."
+        ),
+        from_trace: Path | None = typer.Option(
+            None,
+            "--from-trace",
+            help="Replay a counterexample of `relbeh check --save-trace` in the runtime.",
+        ),
+        imports_anywhere: bool = typer.Option(
+            False, "--imports-anywhere", help=IMPORTS_ANYWHERE_HELP
+        ),
+    ) -> None:
+        """Run a scenario (on the simulated field, or a scripted or plug-in world) and
+        print what happened.
+
+        With --from-trace, replay a verifier counterexample in the real runtime instead (a
+        scripted world and radio make the trace's rules fire and its messages get lost), and
+        compare the runtime's states with the trace's tick by tick: exit 0 when reproduced.
+        """
+        raise typer.Exit(
+            run(
+                scenario,
+                seed,
+                set_,
+                trace,
+                plot,
+                replay,
+                timeline,
+                until,
+                output_format,
+                from_trace,
+                imports_anywhere,
+            )
+        )

@@ -101,3 +101,21 @@ def test_field_kinds_take_the_communication_parameters() -> None:
     short = run(range(2), **{"contact.timeout": 0.3})
     assert all(r["lost_contact"] and not r["success"] for r in short)
     assert all(r["success"] for r in run(range(2)))  # -1: the behaviour file's 1.5 s
+
+
+def test_a_shared_context_gives_each_trial_what_a_fresh_one_would() -> None:
+    """A worker's TrialContext keeps each run's seed-independent part (the RunSetup):
+    which trials share it, and in what order they run, must not change any of them."""
+    from runtime.sweep.context import TrialContext
+
+    kind = get_kind("field_pass")
+    fn = kind.resolve()
+    modules = {a: compile_file(ROOT / p).module for a, p in kind.behaviours.items()}
+    params = {**kind.params, "_modules": modules, "set.radio.loss": 0.1}
+    shared = TrialContext()
+    together = [fn(dict(params), s, shared) for s in (3, 4, 3)]
+    alone = [fn(dict(params), s, TrialContext()) for s in (3, 4, 3)]
+    assert repr(together) == repr(alone)  # repr: a NaN time compares equal to itself
+    assert repr(together[0]) == repr(together[2])
+    setups = [k for k in shared._memo if k[0] == "field.setup"]
+    assert len(setups) == 1  # prepared once, run three times
