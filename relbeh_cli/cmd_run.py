@@ -485,8 +485,8 @@ def _run(
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
         sys.stdout.write(printable(_summary_text(res)) + "\n")
-        for what, path in written.items():
-            sys.stdout.write(printable(f"wrote {what}: {path}") + "\n")
+        for what, name in written.items():
+            sys.stdout.write(printable(f"wrote {what}: {name}") + "\n")
     return EXIT_OK
 
 
