@@ -528,8 +528,8 @@ def _run_in(
         emit_json({"ok": True, **res.to_json(), "files": written})
     else:
         sys.stdout.write(printable(summary) + "\n")
-        for what, path in written.items():
-            sys.stdout.write(printable(f"wrote {what}: {path}") + "\n")
+        for what, name in written.items():
+            sys.stdout.write(printable(f"wrote {what}: {name}") + "\n")
     if session is not None:
         from relbeh_cli.live.run import linger
 
