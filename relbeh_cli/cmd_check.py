@@ -149,7 +149,8 @@ def _run(
     unmodelled = any(p.status == "not applicable" for _, r in results for p in r.properties)
     budget = any(not r.complete for _, r in results)
     violated = any(r.violated for _, r in results)
-    code = EXIT_USAGE if (budget or unmodelled) else EXIT_PROBLEMS if violated else EXIT_OK
+    # a violation is a finding even when the budget ran out later: exit 1, not 2
+    code = EXIT_PROBLEMS if violated else EXIT_USAGE if (budget or unmodelled) else EXIT_OK
     if save_trace:
         doc = _first_trace(results)
         if doc is not None:
@@ -186,12 +187,14 @@ def _opts_text(o) -> str:
 
 def _result_text(file: str, r) -> str:
     from relbeh_dsl.verify.properties import TITLES
+    from relbeh_dsl.verify.radio import covered
     from relbeh_dsl.verify.trace import render_text as trace_text
 
     out = [
         f"{r.commitment} ({file}; {_opts_text(r.options)}): {r.states} states, "
         f"{r.transitions} transitions, depth {r.depth}, {r.seconds:.2f}s"
-        + ("" if r.complete else " -- STATE BUDGET EXCEEDED, not a proof")
+        + ("" if r.complete else " -- STATE BUDGET EXCEEDED, not a proof"),
+        f"  {covered(r.options)}",
     ]
     for p in r.properties:
         length = f" ({p.length} ticks)" if p.length is not None else ""

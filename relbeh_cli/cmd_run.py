@@ -321,6 +321,10 @@ def _run(
         return EXIT_PROBLEMS
     from runtime.trace import TraceWriter
 
+    radio_warnings = _radio_outside_proofs(sc)
+    if fmt is OutputFormat.text:
+        for w in radio_warnings:
+            sys.stderr.write(f"relbeh: warning: the radio is outside every proof: {w}\n")
     writer = None
     duration = until if until is not None else sc.duration
     progress, report = _progress(sys.stderr.isatty() and fmt is OutputFormat.text, duration)
@@ -375,12 +379,22 @@ def _run(
     if trace is not None:
         written["trace"] = str(trace)
     if fmt is OutputFormat.json:
-        emit_json({"ok": True, **res.to_json(), "files": written})
+        emit_json({"ok": True, **res.to_json(), "files": written, "radio_warnings": radio_warnings})
     else:
         sys.stdout.write(_summary_text(res) + "\n")
         for kind, path in written.items():
             sys.stdout.write(f"wrote {kind}: {path}\n")
     return EXIT_OK
+
+
+def _radio_outside_proofs(sc: Any) -> list[str]:
+    """Where the scenario's radio leaves every proof `relbeh check` can give
+    (:func:`relbeh_dsl.verify.radio.outside`)."""
+    from relbeh_dsl.verify.radio import outside
+
+    r = sc.radio
+    why = outside(r.latency[1], r.reorder, r.reorder_delay[1], 1.0 / sc.decision_rate)
+    return [why] if why else []
 
 
 def register(app: typer.Typer) -> None:

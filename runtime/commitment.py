@@ -41,7 +41,10 @@ class SyncMsg(NamedTuple):
 
     ``roles`` is aligned with the commitment's roles (robot id or None while a role is
     unfilled). ``stamp`` is the sender's time of sending: the timestamp every global
-    blackboard variable carries (§5.1); receivers measure contact from it.
+    blackboard variable carries (§5.1); receivers measure contact from it. ``opened``
+    (a request only): when the instance's first request was sent; an acceptor measures
+    ``request.timeout`` from it, as the initiator does, so a keep-alive request does not
+    stretch the window in which a robot may still join (None: use ``stamp``).
     """
 
     commitment: str
@@ -53,6 +56,11 @@ class SyncMsg(NamedTuple):
     to: str | None
     seq: int
     stamp: float
+    opened: float | None = None
+
+    def request_age(self, now: float) -> float:
+        """How long ago this request's instance was opened (its first request)."""
+        return now - (self.stamp if self.opened is None else self.opened)
 
     def nbytes(self) -> int:
         """Size on the air of a compact binary encoding (strings + 12 bytes of header)."""
@@ -280,7 +288,9 @@ class Relational:
                 pending.pop(m.instance, None)  # re-insert: arrival order = freshest last
                 if len(pending) >= 8:  # bounded while committed (no purge in setup then)
                     for inst in [
-                        i for i, p in pending.items() if now - p.msg.stamp > p.cc.request_timeout
+                        i
+                        for i, p in pending.items()
+                        if p.msg.request_age(now) > p.cc.request_timeout
                     ]:
                         del pending[inst]
                 pending[m.instance] = _Pending(mc, m)
@@ -348,7 +358,7 @@ class Relational:
         if self.pending:
             for inst in list(self.pending):
                 p = self.pending[inst]
-                if now - p.msg.stamp > p.cc.request_timeout + _EPS:
+                if p.msg.request_age(now) > p.cc.request_timeout + _EPS:
                     del self.pending[inst]
             for cc in self.commitments:
                 if since_end < cc.min_time_diff - _EPS:
@@ -558,6 +568,7 @@ class Relational:
             self.request_to if self._requesting else None,
             self._seq,
             now,
+            self.started_at if self._requesting else None,
         )
 
     def _quit(self, reason: str, outcome: str, now: float) -> None:

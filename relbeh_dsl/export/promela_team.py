@@ -36,6 +36,17 @@ _SCRATCH = ("cr", "po", "pcr", "mst", "mrl", "mine", "best", "bany", "stale", "i
 _SCRATCH_PER_ROBOT = ("rq", "lv", "d", "w", "o", "ot", "fl", "sd", "pvv", "dc", "stl", "pst", "prl")  # fmt: skip
 
 
+def _int_type(bound: int, what: str) -> str:
+    """The smallest Promela integer type holding 0..bound, or a clear refusal."""
+    if bound < 255:
+        return "byte"
+    if bound < 32767:
+        return "short"
+    if bound < 2**31 - 1:
+        return "int"
+    raise ModelError(f"too many {what} for SPIN's 32-bit integers ({bound})")
+
+
 class _Gen:
     def __init__(self, m: TeamModel) -> None:
         self.m = m
@@ -47,9 +58,18 @@ class _Gen:
             raise ModelError("timers too long for the Promela model's counters; raise --tick")
         self.counter = "byte" if big < 250 else "short"
         self.base = self.R + 1
-        nmsg = self.S * self.R * self.base ** (self.R - 1)
-        self.msgtype = "byte" if nmsg + 1 < 255 else "short"
+        #: a request carries its instance's age: message + SINCE * age
+        self.since_unit = self.S * self.R * self.base ** (self.R - 1)
+        nmsg = self.since_unit * (T.expire + 1)
+        self.msgtype = _int_type(nmsg + 2, "messages")
+        #: state codes (up to left(none) + 1) and world choices (10 + target) fit this
+        self.small = _int_type(self.S + 12, "states")
         self.lines: list[str] = []
+
+    @property
+    def NOTB(self) -> int:
+        """The ``TB`` of a commitment without a tiebreak: no state code, no choice."""
+        return max(255, self.S + 11)
 
     # ------------------------------------------------------------------ helpers
 
@@ -130,7 +150,8 @@ class _Gen:
             "ACC": m.ACC,
             "DONE": m.DONE,
             "FAILED": m.FAILED,
-            "TB": m.tiebreak if m.tiebreak >= 0 else 255,
+            "TB": m.tiebreak if m.tiebreak >= 0 else self.NOTB,
+            "NOTB": self.NOTB,
             "TREP": T.repeat,
             "TTO": T.timeout,
             "TREQ": T.request,
@@ -144,29 +165,33 @@ class _Gen:
             "UNBOUNDED": int(o.loss is None),
             "DELAY": int(o.delay),
             "CRASH": int(o.crash),
-            "LOOPMASK": sum(1 << s for s in m.LOOP),
         }
         for k, v in consts.items():
             w(f"#define {k} {v}")
-        w(f"#define REACH(s) {_cond_expr('s', dict(enumerate(m.reach)))}")
+        # bit sets over the states, in 31-bit words: SPIN's int has 32 bits
+        nw = (S + 30) // 31
+        words = {s * nw + k: r >> (31 * k) & 0x7FFFFFFF for s, r in enumerate(m.reach) for k in range(nw)}  # fmt: skip
+        loop = sum(1 << s for s in m.LOOP)
+        w(f"#define REACH(s, k) {_cond_expr(f'((s) * {nw} + (k))', words)}")
+        w(f"#define LOOPW(k) {_cond_expr('(k)', {k: loop >> (31 * k) & 0x7FFFFFFF for k in range(nw)})}")  # fmt: skip
         w(f"#define RANK(s) {_cond_expr('s', dict(enumerate(m.rank)))}")
-        w("#define AHEAD(k, s) ((k) < S && ((REACH(s) >> (k)) & 1))")
-        w("#define BEHIND(k, s) ((k) < S && ((REACH(k) >> (s)) & 1))")
+        w("#define AHEAD(k, s) ((k) < S && ((REACH(s, (k) / 31) >> ((k) % 31)) & 1))")
+        w("#define BEHIND(k, s) ((k) < S && ((REACH(k, (s) / 31) >> ((s) % 31)) & 1))")
         w("#define ISEND(s) ((s) == DONE || (s) == FAILED)")
-        w("#define ISLOOP(s) ((s) < S && ((LOOPMASK >> (s)) & 1))")
-        cnt, mt = self.counter, self.msgtype
+        w("#define ISLOOP(s) ((s) < S && ((LOOPW((s) / 31) >> ((s) % 31)) & 1))")
+        cnt, mt, sm = self.counter, self.msgtype, self.small
         w("")
-        w(f"byte st[{R}] = IDLE, kn[{R * R}] = NONE;")
-        w(f"byte rl[{R}], rp[{R}], bd[{R * R}], ko[{R * R}], to[{R}], pf[{R}], pv[{R * R}];")
-        w(f"{cnt} hd[{R * R}], sn[{R}], ax[{R}], cl[{R}] = TGAP;")
+        w(f"{sm} st[{R}] = IDLE, kn[{R * R}] = NONE;")
+        w(f"{sm} rl[{R}], rp[{R}], bd[{R * R}], ko[{R * R}], to[{R}], pf[{R}], pv[{R * R}];")
+        w(f"{cnt} hd[{R * R}], sn[{R}], ax[{R}], sc[{R}], cl[{R}] = TGAP;")
         w(f"{mt} cin[{C}], clate[{C}];")
         w(f"byte clost[{C}], crashed; {cnt} alone[{R}];")
         w("/* per-tick temporaries, all zero between ticks */")
         w(
-            f"byte cr, f[{C}], da[{2 * C}], rq[{R}], lv[{R}], d[{R}], w[{R}], ot[{R}], fl[{R}], sd[{R}], pvv[{R}], dc[{R}], stl[{R}], po, pcr;"
+            f"{sm} cr, f[{C}], da[{2 * C}], rq[{R}], lv[{R}], d[{R}], w[{R}], ot[{R}], fl[{R}], sd[{R}], pvv[{R}], dc[{R}], stl[{R}], po, pcr;"
         )
         w(
-            f"byte pst[{R}], prl[{R}], pkn[{R * R}], pbd[{R * R}], mst, mrl, mine, best, bany, stale, i0;"
+            f"{sm} pst[{R}], prl[{R}], pkn[{R * R}], pbd[{R * R}], mst, mrl, mine, best, bany, stale, i0;"
         )
         w(f"{mt} dm[{2 * C}], o[{R}], mv;")
         w("")
@@ -418,12 +443,14 @@ class _Gen:
         if x != 0:
             w(f"{ind}:: (st[{x}] == IDLE && mrl == 0) ->")
             w(f"{ind}   if")
-            w(f"{ind}   :: (mst == REQ) -> pf[{x}] = 1; ax[{x}] = {age}; pv[{self.k(x, 0)}] = 1;")
+            w(
+                f"{ind}   :: (mst == REQ) -> pf[{x}] = 1; ax[{x}] = {age}; sc[{x}] = mv / {self.since_unit}; pv[{self.k(x, 0)}] = 1;"
+            )
             vec = f"(mv / {S * R})"
             for j in range(1, R):
                 w(f"{ind}      pv[{self.k(x, j)}] = {self.digit(vec, j)};")
             w(f"{ind}      skip")
-            w(f"{ind}   :: (mst != REQ && pf[{x}]) -> pf[{x}] = 0; ax[{x}] = 0;")
+            w(f"{ind}   :: (mst != REQ && pf[{x}]) -> pf[{x}] = 0; ax[{x}] = 0; sc[{x}] = 0;")
             for j in range(R):
                 w(f"{ind}      pv[{self.k(x, j)}] = 0;")
             w(f"{ind}      skip")
@@ -451,6 +478,7 @@ class _Gen:
             f"rp[{x}] = 0",
             f"sn[{x}] = 0",
             f"ax[{x}] = 0",
+            f"sc[{x}] = 0",
             f"to[{x}] = 0",
             f"pf[{x}] = 0",
             f"cl[{x}] = 0",
@@ -481,12 +509,15 @@ class _Gen:
         if x == 0:
             w(f"{ind}   d[{x}] = 2")
         else:
-            w(f"{ind}   if :: (pf[{x}] && ax[{x}] > TREQ) -> pf[{x}] = 0; ax[{x}] = 0;")
+            # request.timeout runs from the instance's first request (docs/protocol.md)
+            w(
+                f"{ind}   if :: (pf[{x}] && ax[{x}] + sc[{x}] > TREQ) -> pf[{x}] = 0; ax[{x}] = 0; sc[{x}] = 0;"
+            )
             for j in range(R):
                 w(f"{ind}         pv[{self.k(x, j)}] = 0;")
             w(f"{ind}         skip")
             w(f"{ind}      :: else -> skip fi;")
-            w(f"{ind}   if :: (pf[{x}] == 0) -> ax[{x}] = 0 :: else -> skip fi;")
+            w(f"{ind}   if :: (pf[{x}] == 0) -> ax[{x}] = 0; sc[{x}] = 0 :: else -> skip fi;")
             cands = []
             for r in range(1, R):
                 before = [f"pv[{self.k(x, t)}] != 0" for t in range(1, r)]
@@ -503,7 +534,7 @@ class _Gen:
         w(f"{ind}   if :: (ax[{x}] >= TEXP) ->")
         self.left(x, "QN", f"{ind}         ")
         w(
-            f"{ind}      :: else -> if :: (sn[{x}] >= TREP) -> sn[{x}] = 0; o[{x}] = {self.msg_of(x, 'REQ')}; ot[{x}] = to[{x}] :: else -> skip fi"
+            f"{ind}      :: else -> if :: (sn[{x}] >= TREP) -> sn[{x}] = 0; o[{x}] = {self.msg_of(x, 'REQ')} + {self.since_unit} * ax[{x}]; ot[{x}] = to[{x}] :: else -> skip fi"
         )
         w(f"{ind}   fi")
         w(f"{ind}:: (st[{x}] < S && !rq[{x}]) ->")
@@ -517,9 +548,9 @@ class _Gen:
         allsame = self.all_partners(x, f"kn[{{k}}] == st[{x}]")
         q = f"(st[{x}] == DONE -> QD : QF)"
         w(f"{ind}if")
-        w(f"{ind}:: (ISEND(st[{x}]) && {allend} && (TB == 255 || {allsame})) ->")
+        w(f"{ind}:: (ISEND(st[{x}]) && {allend} && (TB == NOTB || {allsame})) ->")
         self.left(x, q, ind + "   ")
-        w(f"{ind}:: (ISEND(st[{x}]) && {allend} && TB != 255 && !{allsame} && st[{x}] != TB) ->")
+        w(f"{ind}:: (ISEND(st[{x}]) && {allend} && TB != NOTB && !{allsame} && st[{x}] != TB) ->")
         w(f"{ind}   st[{x}] = TB; sn[{x}] = 0; rp[{x}] = 0; o[{x}] = {self.msg_of(x, 'TB')}")
         w(f"{ind}:: else ->")
         stale = " | ".join(
@@ -633,7 +664,9 @@ class _Gen:
             w(
                 f"         kn[{self.k(x, 0)}] = REQ; hd[{self.k(x, 0)}] = ax[{x}]; ko[{self.k(x, 0)}] = 1;"
             )
-            w(f"         ax[{x}] = 0; pf[{x}] = 0; cl[{x}] = 0; sn[{x}] = 0; rp[{x}] = 0;")
+            w(
+                f"         ax[{x}] = 0; sc[{x}] = 0; pf[{x}] = 0; cl[{x}] = 0; sn[{x}] = 0; rp[{x}] = 0;"
+            )
             w(f"         o[{x}] = {self.msg_of(x, 'ACC')}")
         w(f"      :: (d[{x}] == 1 && w[{x}] >= 10) ->")
         w(

@@ -29,7 +29,7 @@ from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from relbeh_dsl.verify.model import F_CONFLICT, F_LOST
+from relbeh_dsl.verify.model import F_CONFLICT, F_JOIN, F_LOST
 from relbeh_dsl.verify.team import STALE_SHIFT, Channel, Joint, Local, TeamModel
 
 #: Property names, in report order.
@@ -42,6 +42,7 @@ PROPERTIES = (
     "inform",
     "phantom",
     "spurious",
+    "late",
 )
 
 
@@ -70,10 +71,9 @@ class Layout:
     """Bit layout of a packed N-robot joint state (see the module doc)."""
 
     def __init__(self, model: TeamModel) -> None:
-        R, S = model.R, model.N
+        R = model.R
         self.model = model
-        nmsg = S * (R - 1) + S * R ** (R - 1)  # acceptors' and the initiator's messages
-        self.msg_bits = (nmsg + 1).bit_length()
+        self.msg_bits = (model.max_msgs + 1).bit_length()
         self.lost_bits = max(1, (model.options.loss or 0).bit_length())
         self.alone_bits = (model.solitude_bound + 1).bit_length()
         self.crash_bits = R.bit_length()
@@ -513,6 +513,11 @@ def _spurious(m: TeamModel, before: list, crashed0: int, x: int, fl: int):
     return (x, f"partner:{y - 1}") if y else None
 
 
+def _late(m: TeamModel, before: list, crashed0: int, x: int, fl: int):
+    """Robot x accepts a request whose initiator had already given up (left)."""
+    return (x, "partner:0") if fl & F_JOIN and before[0].st == m.Q_NONE else None
+
+
 #: The properties judged on states, in the order they are tried on one state. A new
 #: property is one more hook here (docs/verification.md, "Adding to the model").
 STATE_HOOKS: tuple[StateHook, ...] = (
@@ -525,6 +530,7 @@ STATE_HOOKS: tuple[StateHook, ...] = (
 TRANSITION_HOOKS: tuple[TransitionHook, ...] = (
     TransitionHook("completeness", F_CONFLICT, _conflict),
     TransitionHook("spurious", F_LOST, _spurious),
+    TransitionHook("late", F_JOIN, _late),
 )
 
 

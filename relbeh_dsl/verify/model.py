@@ -16,7 +16,8 @@ from relbeh_dsl import ir
 # reaction kinds
 R_NONE, R_SWITCH, R_CONFLICT, R_REQUEST, R_ACCEPT = range(5)
 # option flags
-F_CONFLICT, F_LOST, F_QUIT, F_SEND = 1, 2, 4, 8
+#: F_JOIN: the robot accepted (joined the instance) in this tick
+F_CONFLICT, F_LOST, F_QUIT, F_SEND, F_JOIN = 1, 2, 4, 8, 16
 # channel fates
 FATE_DELIVER, FATE_LOSE, FATE_DELAY, FATE_OVERTAKE = 0, 1, 2, 3
 FATE_NAMES = ("deliver", "lose", "delay", "deliver (overtaking)")

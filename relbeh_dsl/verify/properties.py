@@ -13,11 +13,14 @@ The properties (docs/verification.md explains each with a real counterexample):
 * ``inform``: an end switch reaches a partner still working in the commitment before
   the sender stops resending or leaves;
 * ``phantom``: nobody runs a Loop state unless the partner committed too;
-* ``spurious``: nobody loses contact with a partner that is still committed.
+* ``spurious``: nobody loses contact with a partner that is still committed;
+* ``late``: nobody accepts a request whose initiator has already given up on it
+  (request.timeout runs from the instance's first request on both sides).
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -25,6 +28,7 @@ from relbeh_dsl import ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
 from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore, stuck_run, traps
 from relbeh_dsl.verify.model import CheckOptions, ModelError
+from relbeh_dsl.verify.radio import covered
 from relbeh_dsl.verify.team import Joint, TeamModel
 from relbeh_dsl.verify.trace import build_trace, tick_of
 
@@ -39,6 +43,7 @@ CODES = {
     "inform": "RB606",
     "phantom": "RB607",
     "spurious": "RB608",
+    "late": "RB611",
     "budget": "RB609",
     "model": "RB610",
 }
@@ -52,6 +57,7 @@ TITLES = {
     "inform": "inform before quitting",
     "phantom": "no phantom commitment",
     "spurious": "no spurious lost contact",
+    "late": "no late joiner",
 }
 
 
@@ -127,6 +133,7 @@ class CheckResult:
             "seconds": round(self.seconds, 4),
             "complete": self.complete,
             "ok": self.ok,
+            "radio": covered(o),
             "properties": [p.to_json() for p in self.properties],
         }
 
@@ -145,6 +152,7 @@ def check_commitment(
     every unviolated property ``unknown`` and an RB609 error (never a partial proof).
     """
     options = options or CheckOptions()
+    t0 = time.perf_counter()
     res = CheckResult(commitment.name, options)
     try:
         model = make_model(commitment, options)
@@ -164,9 +172,9 @@ def check_commitment(
     res.states, res.transitions, res.depth = len(g.states), g.transitions, g.max_depth
     res.complete = g.complete
     trap = traps(g) if g.complete else -1
-    res.seconds = g.seconds
     for name in PROPERTIES:
         res.properties.append(_judge(name, model, g, trap))
+    res.seconds = time.perf_counter() - t0  # search, trap analysis and traces
     if not g.complete:
         res.diagnostics.append(
             Diagnostic(
@@ -253,6 +261,7 @@ def _judge(name: str, m: TeamModel, g: Graph, trap: int) -> PropertyResult:
             "inform": "every end switch reaches a partner still at work",
             "phantom": "nobody runs a Loop state without a committed partner",
             "spurious": "contact is never lost with a committed partner",
+            "late": "nobody accepts a request its initiator has given up",
         }[name]
         bound = g.max_alone * tick if name == "solitude" else None
         return PropertyResult(name, "proved", msg, (), None, bound)
@@ -314,6 +323,12 @@ def _judge(name: str, m: TeamModel, g: Graph, trap: int) -> PropertyResult:
             else f"{_who(m, w.robot, end)} runs a Loop state while a partner never committed"
         )
         rules = tuple(_last_rules(trace))
+    elif name == "late":
+        msg = (
+            f"{_who(m, w.robot, end)} accepts a request {_who(m, 0, end)} has already given "
+            f"up (request.timeout {c.params.request_timeout:g}s)"
+        )
+        rules = tuple(_last_rules(trace))
     else:  # spurious
         whom = "a partner still committed" if two else f"{_who(m, other, end)}, still committed"
         msg = (
@@ -372,9 +387,13 @@ def _diagnostic(p: PropertyResult, c: ir.Commitment, m: TeamModel, file: str) ->
     help_ = {
         "agreement": "help: declare `tiebreak failed` (or `tiebreak done`) in the behaviour",
         "inform": f"help: raise repeat.max to at least the loss budget ({m.options.loss})",
-        "spurious": "help: contact.timeout must be at least (L+1) x contact.repeat minus one tick",
+        "spurious": f"help: contact.timeout must be at least (L+1) x contact.repeat "
+        f"= {(m.options.loss or 0) + 1} x {c.params.contact_repeat:g}s for keep-alives to survive "
+        f"{m.options.loss} losses",
         "completeness": "help: make the rules exclusive, or add a rule reacting to the partner's state",
         "phantom": "help: move into the Loop only on the initiator's side (`me == <initiator>`)",
+        "late": "help: an acceptor must count request.timeout from the instance's first "
+        "request (docs/protocol.md), not from the last keep-alive",
     }.get(p.name)
     if p.name == "agreement" and c.tiebreak is not None:
         help_ = (

@@ -45,6 +45,7 @@ from relbeh_dsl import ir
 from relbeh_dsl.verify.conditions import Situation, outcomes, roles_tested, tests_partner_state
 from relbeh_dsl.verify.model import (
     F_CONFLICT,
+    F_JOIN,
     F_LOST,
     F_QUIT,
     F_SEND,
@@ -84,6 +85,9 @@ class Local(NamedTuple):
     to: int  # the addressee of a pending request (-1: broadcast)
     pend: tuple[int, ...] | None  # roles shown by the request an idle acceptor heard
     cool: int  # ticks since a superseded robot left (saturating at minTimeDiff)
+    #: the instance's age (ticks since its first request) when the pending request was
+    #: sent: an acceptor forgets it once ``aux + since`` passes request.timeout
+    since: int = 0
 
 
 class Channel(NamedTuple):
@@ -174,13 +178,24 @@ class TeamModel(CommitmentIndex):
     def role_name(self, i: int) -> str:
         return self.roles[i] if i >= 0 else "-"
 
-    def msg(self, state: int, role: int, roles: tuple[int, ...] | None) -> int:
-        key = (state, role, roles)
+    def msg(self, state: int, role: int, roles: tuple[int, ...] | None, since: int = -1) -> int:
+        """The id of a message; ``since`` (a request): the instance's age at sending."""
+        key = (state, role, roles) if since < 0 else (state, role, roles, since)
         i = self._msg_ids.get(key)
         if i is None:
             i = self._msg_ids[key] = len(self.msgs)
+            if i >= self.max_msgs:  # the packed layout has room for max_msgs ids
+                raise ModelError(f"more messages than the model's bound {self.max_msgs}")
             self.msgs.append(key)
         return i
+
+    @property
+    def max_msgs(self) -> int:
+        """A bound on the distinct messages: every state from every acceptor role; from
+        the initiator every state with every roles map, and requests with every age of
+        their instance (0 .. the request expiry)."""
+        S, R = self.N, self.R
+        return S * (R - 1) + S * R ** (R - 1) + (self.timers.expire + 1) * R ** (R - 1)
 
     def msg_name(self, mid: int) -> str:
         return self.state_name(self.msgs[mid][0])
@@ -379,7 +394,7 @@ class TeamModel(CommitmentIndex):
         return tuple(out)
 
     def _step(self, x: int, loc: Local, blocks: list, log: list | None) -> tuple:
-        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool = loc
+        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool, since = loc
         N, NONE, T, R = self.N, self.NONE, self.timers, self.R
         if st > N:  # left: deaf for good
             if log is not None:
@@ -404,7 +419,7 @@ class TeamModel(CommitmentIndex):
         names = self.names
         for blk in blocks:
             for y, mid, age in blk:
-                mst, mrole, mroles = self.msgs[mid]
+                mst, mrole, mroles = self.msgs[mid][:3]
                 late = " (late)" if age > 1 else ""
                 if st < N:  # a message of my instance (the model has one)
                     if mrole == role:
@@ -452,13 +467,13 @@ class TeamModel(CommitmentIndex):
                     if mrole != 0:
                         continue
                     if mst == self.REQ:
-                        pend, aux = mroles, age
+                        pend, aux, since = mroles, age, self.msgs[mid][3]
                         ev.append(f"heard request{late}")
                     elif pend is not None:
-                        pend, aux = None, 0
+                        pend, aux, since = None, 0, 0
                         ev.append("request withdrawn")
         if st == self.IDLE:
-            return self._setup(x, ev, aux, pend, cool, flags, log)
+            return self._setup(x, ev, aux, pend, cool, since, flags, log)
         if requesting:
             if aux >= T.expire:
                 ev.append("request expired")
@@ -469,12 +484,12 @@ class TeamModel(CommitmentIndex):
             )  # fmt: skip
             if sent >= T.repeat:
                 ev.append("keep-alive")
-                m = self.msg(st, 0, tuple(bind))
+                m = self.msg(st, 0, tuple(bind), aux)
                 return _one(log, ev, new._replace(sent=0), m, to, flags | F_SEND)
             return _one(log, ev, new, -1, -1, flags)
         return self._committed(x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log)
 
-    def _setup(self, x, ev, aux, pend, cool, flags, log) -> tuple:
+    def _setup(self, x, ev, aux, pend, cool, since, flags, log) -> tuple:
         """Step 2 of protocol.md for an idle robot: request (robot 0), accept (others)."""
         T, R, NONE = self.timers, self.R, self.NONE
         idle = self.idle_loc(x)
@@ -489,7 +504,7 @@ class TeamModel(CommitmentIndex):
                     continue
                 rule = next(s for s in self._req_rules if s.id == rx.rules[0])
                 bind = (0, *([-1] * (R - 1)))
-                m = self.msg(self.REQ, 0, bind)
+                m = self.msg(self.REQ, 0, bind, 0)
                 # a `to` heuristic may name any team mate: the request goes to it alone
                 for to in range(1, R) if rule.to is not None else (-1,):
                     _key_log(log, ("idle", 0))
@@ -499,10 +514,11 @@ class TeamModel(CommitmentIndex):
                         e = [*ev, f"request [{rx.rules[0]}]"]
                         log.append(e if to < 0 else [*e, f"addressed to {self.label(to)}"])
             return tuple(opts)
-        if pend is not None and aux > T.request:
-            pend, aux = None, 0
+        # request.timeout counts from the instance's first request (docs/protocol.md)
+        if pend is not None and aux + since > T.request:
+            pend, aux, since = None, 0, 0
             ev.append("request forgotten")
-        here = idle._replace(aux=aux if pend is not None else 0, pend=pend, cool=cool)
+        here = idle._replace(aux=aux if pend is not None else 0, pend=pend, cool=cool, since=since)
         cand = next((i for i in range(1, R) if pend is not None and pend[i] < 0), -1)
         if cand < 0 or cool < T.min_gap:
             return _one(log, ev, here, -1, -1, flags)
@@ -532,7 +548,7 @@ class TeamModel(CommitmentIndex):
                     None,
                     0,
                 )
-                opts.append((new, self.msg(self.ACC, cand, None), -1, flags | F_SEND, rx))
+                opts.append((new, self.msg(self.ACC, cand, None), -1, flags | F_SEND | F_JOIN, rx))
             else:
                 opts.append((here, -1, -1, flags, rx))
             if log is not None:

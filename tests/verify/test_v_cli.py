@@ -264,3 +264,14 @@ def test_compile_promela_of_a_model_it_cannot_encode_is_a_usage_error(capsys, tm
     )
     code, _, err = cli(capsys, "compile", str(slow), "--format", "promela")
     assert code == 2 and "raise --tick" in err
+
+
+def test_a_violation_found_before_the_budget_ran_out_exits_1(capsys):
+    """The budget stops the proof, not the finding: the shortest counterexample is
+    real, so the exit code says 'problem found' (1), not 'not decided' (2)."""
+    code, out, err = cli(
+        capsys, "check", str(BUGS["no_tiebreak"]), "--loss", "1", "--max-states", "400"
+    )
+    assert code == 1, out
+    assert "STATE BUDGET EXCEEDED" in out and "violated       agreement" in out
+    assert "RB609" in err and "RB605" in err

@@ -21,7 +21,7 @@ from v_helpers import SHIPPED, commitment_of
 from relbeh_dsl.compiler import compile_file
 from relbeh_dsl.verify import CheckOptions
 from relbeh_dsl.verify.explore import Stepper
-from relbeh_dsl.verify.team import TeamModel
+from relbeh_dsl.verify.team import Local, TeamModel
 from runtime.commitment import SyncMsg
 from runtime.engine import RobotSpec, Simulation
 from runtime.radio import RadioConfig
@@ -101,7 +101,8 @@ class TeamObserver:
         m = self.m
         role = m.role_index[p.sender_role]
         roles = self._robot_ids(p.roles) if role == 0 else None
-        return m.msg(m.index[p.state], role, roles)
+        since = round((p.stamp - p.opened) / DT) if p.opened is not None else -1
+        return m.msg(m.index[p.state], role, roles, since)
 
     def robot(self, x: int, now: float) -> tuple:
         m, T = self.m, self.m.timers
@@ -119,8 +120,10 @@ class TeamObserver:
                 )
                 if rel.pending:
                     (p,) = rel.pending.values()
-                    if age(p.msg.stamp) <= T.request:
+                    opened = p.msg.stamp if p.msg.opened is None else p.msg.opened
+                    if age(opened) <= T.request:  # the window runs from the first request
                         loc[6], loc[10] = age(p.msg.stamp), self._robot_ids(p.msg.roles)
+                        loc[12] = round((p.msg.stamp - opened) / DT)
             return tuple(loc)
         role = m.role_index[ctx.role]
         kn = [m.NONE] * m.R
@@ -135,7 +138,7 @@ class TeamObserver:
         if rel.requesting:
             aux = min(age(rel.started_at), m.heard_cap)
             to = self.idx[rel.request_to] if rel.request_to is not None else -1
-            return (
+            return Local(
                 m.REQ,
                 0,
                 tuple(kn),
@@ -153,7 +156,7 @@ class TeamObserver:
         rep = rel.repeat_count
         if rep and not any(m.behind(kn[i], st) for i in order):
             rep = 0  # the model's canonical counter (nobody behind)
-        return (st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0)
+        return Local(st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0)
 
     def channels(self, locs: tuple, now: float) -> tuple:
         """Per channel (sender, receiver) of the model: the sync message sent this tick
