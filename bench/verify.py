@@ -1,99 +1,169 @@
-"""Benchmark of ``relbeh check`` (issue 6 §7), every figure a ratio to a baseline run here.
+"""Benchmark of ``relbeh check`` against the targets of issue 11 §4, side by side.
 
-1. Proving ``behaviours/pass.rb`` for L = 2 with duplication and reordering: seconds
-   (whole check: exploration, every property, the trap search), as a ratio to the 2 s
-   target (must be < 1).
-2. States per second beside SPIN's on the same exported Promela model, same run (SPIN
-   at -O2, breadth-first, its search time only, the same state count): the ratio ours /
-   SPIN's must be > 0.2 (within 5x).
-3. The state budget bounds memory: peak traced memory of a run capped at 10% of the
-   states, as a ratio to the full run's.
+Each target runs in its own process (so its peak memory is its own), best of
+``--repeat`` runs by wall time, CPU time beside it (the machine is shared: CPU is the
+steadier figure):
 
-Timings are the best of ``--repeat`` runs (the machine is shared). Usage::
+* ``tests/runtime/trio.rb`` proved at L = 1 in at most 10 s, and at L = 2 in at most
+  120 s, both under 2 GB;
+* a four-role commitment (generated below) proved at L = 1;
+* ``behaviours/pass.rb`` at L = 2 with duplication and reordering in at most 1 s;
+* states per second of our search against SPIN's (``-O2 -DBFS -DSAFETY``) on the model
+  ``relbeh compile --format promela`` exports for the same options, both the best of
+  ``--repeat`` runs and both the search alone (SPIN's "elapsed time"; ours without the
+  trap analysis and traces), on ``pass.rb`` at L = 2 with dup and reorder.
 
-    python bench/verify.py [--repeat 3] [--no-spin]
+Usage::
+
+    python bench/verify.py [--repeat 3] [--no-spin] [--only NAME] [--max-states N]
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import json
+import resource
+import subprocess
 import sys
 import time
-import tracemalloc
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from relbeh_dsl.compiler import compile_file  # noqa: E402
-from relbeh_dsl.export.promela import to_promela  # noqa: E402
+from relbeh_dsl.compiler import compile_file, compile_source  # noqa: E402
 from relbeh_dsl.verify import CheckOptions, check_commitment  # noqa: E402
-from relbeh_dsl.verify import spin as spin_runner  # noqa: E402
 
-TARGET_S = 2.0
+QUARTET = """
+behaviour quartet {
+  roles lead, a, b, c
+  initiator lead
+  setup {
+    request when has_ball
+    accept when lead.state == request and not has_ball
+  }
+  loop {
+    go after accept
+  }
+  switch {
+    go when me == lead and a.state == accept and b.state == accept and c.state == accept
+    done from go when me == a and succeeded
+    failed from * when failed
+  }
+  tiebreak failed
+  table {
+    states: go
+    lead: standBy
+    a: intercept
+    b: standBy
+    c: standBy
+  }
+}
+"""
+
+#: name -> (source, options, seconds target or None, memory target in GB)
+TARGETS = {
+    "trio L=1": ("tests/runtime/trio.rb", CheckOptions(loss=1), 10.0, 2.0),
+    "trio L=2": ("tests/runtime/trio.rb", CheckOptions(loss=2), 120.0, 2.0),
+    "quartet L=1": ("<quartet>", CheckOptions(loss=1), None, 2.0),
+    "pass L=2 dup+reorder": (
+        "behaviours/pass.rb",
+        CheckOptions(loss=2, dup=True, reorder=True),
+        1.0,
+        2.0,
+    ),
+}
 
 
-def best_check(commitment, opts: CheckOptions, repeat: int):
-    """Best wall and CPU time of ``repeat`` full checks (the machine is shared)."""
-    best, cpu, res = float("inf"), float("inf"), None
+def _commitment(source: str):
+    res = (
+        compile_source(QUARTET, "quartet.rb")
+        if source == "<quartet>"
+        else compile_file(ROOT / source)
+    )
+    (c,) = res.module.commitments
+    return c
+
+
+def one(name: str, repeat: int, max_states: int) -> dict:
+    """Run one target ``repeat`` times in this process; its figures as a dict."""
+    source, opts, _, _ = TARGETS[name]
+    opts = CheckOptions(**{**opts.__dict__, "max_states": max_states})
+    c = _commitment(source)
+    best = None
     for _ in range(repeat):
         t0, c0 = time.perf_counter(), time.process_time()
-        res = check_commitment(commitment, opts)
-        best = min(best, time.perf_counter() - t0)
-        cpu = min(cpu, time.process_time() - c0)
-    return best, cpu, res
+        r = check_commitment(c, opts)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if best is None or wall < best["wall"]:
+            best = {
+                "wall": wall,
+                "cpu": cpu,
+                "search": r.search_seconds,
+                "states": r.states,
+                "complete": r.complete,
+                "verdict": "all proved"
+                if r.ok
+                else ("NOT PROVED (budget)" if not r.complete else "")
+                + " ".join(f"{p.name} violated" for p in r.violated),
+            }
+    best["rss_gb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
+    return best
+
+
+def spin_rate(repeat: int) -> dict | None:
+    from relbeh_dsl.export.promela import to_promela
+    from relbeh_dsl.verify import spin as spin_runner
+
+    if not spin_runner.available():
+        return None
+    _, opts, _, _ = TARGETS["pass L=2 dup+reorder"]
+    c = _commitment("behaviours/pass.rb")
+    text = to_promela(c, opts)
+    runs = [spin_runner.run_spin(text, None, opt="-O2", hash_bits=24) for _ in range(repeat)]
+    sp = min(runs, key=lambda r: r.seconds)
+    return {"states": sp.states, "seconds": sp.seconds, "violated": sp.violated}
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-spin", action="store_true")
+    ap.add_argument("--only", help="run one target (used for the child processes)")
+    ap.add_argument("--max-states", type=int, default=30_000_000)
     args = ap.parse_args()
-    (c,) = compile_file(ROOT / "behaviours" / "pass.rb").module.commitments
-    opts = CheckOptions(loss=2, dup=True, reorder=True)
-
-    secs, cpu, res = best_check(c, opts, args.repeat)
-    assert res.complete
-    verdict = "all proved" if res.ok else f"{len(res.violated)} violated"
-    print(
-        f"pass.rb, L=2, dup+reorder: {res.states} states, {res.transitions} transitions, {verdict}"
-    )
-    print(
-        f"  1. check time {secs:.2f}s wall ({cpu:.2f}s CPU) = {secs / TARGET_S:.2f} x the "
-        f"{TARGET_S:.0f} s target (need < 1)"
-    )
-
-    ours_rate = res.states / res.seconds  # exploration only, like SPIN's search time
-    if not args.no_spin and spin_runner.available():
-        text = to_promela(c, opts)
-        runs = [
-            spin_runner.run_spin(text, None, opt="-O2", hash_bits=24) for _ in range(args.repeat)
-        ]
-        sp = min(runs, key=lambda r: r.seconds)
-        assert sp.states == res.states and not sp.violated, (sp.states, res.states)
-        rate_ratio = ours_rate / sp.states_per_second
+    if args.only:
+        print(json.dumps(one(args.only, args.repeat, args.max_states)))
+        return 0
+    print(f"{'target':<22} {'states':>10} {'wall s':>8} {'CPU s':>8} {'GB':>5}  target  verdict")
+    rows = {}
+    for name, (_, _, secs, gb) in TARGETS.items():
+        out = subprocess.run(
+            [sys.executable, __file__, "--only", name, "--repeat", str(args.repeat),
+             "--max-states", str(args.max_states)],
+            capture_output=True, text=True, check=False,
+        )  # fmt: skip
+        if out.returncode != 0:
+            print(f"{name:<22} failed: {out.stderr.strip().splitlines()[-1:]}")
+            continue
+        r = rows[name] = json.loads(out.stdout)
+        want = f"<={secs:g}s" if secs else "proved"
+        met = r["complete"] and r["rss_gb"] <= gb and (secs is None or r["wall"] <= secs)
         print(
-            f"  2. states/s: relbeh {ours_rate:,.0f} (explore {res.seconds:.2f}s), SPIN {sp.states_per_second:,.0f} "
-            f"(search {sp.seconds:.2f}s, {sp.states} states, {sp.stored} stored incl. atomic steps; "
-            f"gcc {sp.compile_seconds:.1f}s) -> ratio {rate_ratio:.2f} (need > 0.2)"
+            f"{name:<22} {r['states']:>10,} {r['wall']:>8.2f} {r['cpu']:>8.2f} "
+            f"{r['rss_gb']:>5.2f}  {want:<7} {r['verdict']} [{'met' if met else 'NOT met'}]"
         )
-    else:
-        print("  2. SPIN not available: states/s comparison skipped")
-
-    tracemalloc.start()
-    check_commitment(c, opts)
-    full_peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    tracemalloc.start()
-    capped = check_commitment(c, dataclasses.replace(opts, max_states=res.states // 10))
-    cap_peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    assert not capped.complete and capped.states == res.states // 10
-    print(
-        f"  3. state budget {res.states // 10}: peak memory {cap_peak / 1e6:.1f} MB vs {full_peak / 1e6:.1f} MB "
-        f"for the full run -> ratio {cap_peak / full_peak:.2f} (verdict: not proved, exit 2)"
-    )
+    ours = rows.get("pass L=2 dup+reorder")
+    sp = None if args.no_spin else spin_rate(args.repeat)
+    if ours and sp:
+        rate, srate = ours["states"] / ours["search"], sp["states"] / sp["seconds"]
+        same = "same state count" if sp["states"] == ours["states"] else "STATE COUNTS DIFFER"
+        print(
+            f"states/s on pass L=2 dup+reorder (search only, best of {args.repeat}): relbeh "
+            f"{rate:,.0f}, SPIN {srate:,.0f} ({same}) -> ratio {rate / srate:.2f} (need >= 1)"
+        )
+    elif not args.no_spin:
+        print("SPIN not available: states/s comparison skipped")
     return 0
 
 

@@ -121,10 +121,10 @@ def _run(
                 continue
             found = True
             if tolerance:
-                results.append((o.path, tolerance_search(c, opts)))
+                results.append((o.path, tolerance_search(c, opts, module.vocabulary)))
             else:
                 with _search_status(c.name, fmt) as progress:
-                    res = check_commitment(c, opts, o.path, progress)
+                    res = check_commitment(c, opts, o.path, progress, module.vocabulary)
                 diags.extend(res.diagnostics)
                 results.append((o.path, res))
     if only is not None and not found:

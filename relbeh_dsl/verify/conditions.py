@@ -231,3 +231,38 @@ def witness(conds: tuple[ir.Condition, ...], sit: Situation, want) -> dict[tuple
         if want(held):
             return val
     return None
+
+
+def inline_definitions(
+    commitment: ir.Commitment, vocabulary: ir.Vocabulary | None
+) -> ir.Commitment:
+    """``commitment`` with every call of a defined predicate (``predicate p = cond``)
+    replaced by its definition, recursively, so the checker evaluates it instead of
+    treating ``p`` as one more free atom: ``lost_grip = not holding`` can then never
+    hold together with ``holding``. Definitions have no parameters and no cycles
+    (the compiler rejects both, RB122 and RB123). Pure: returns a new commitment."""
+    if vocabulary is None:
+        return commitment
+    defs = {p.name: p.definition for p in vocabulary.predicates if p.definition is not None}
+    if not defs:
+        return commitment
+
+    def sub(cond: ir.Condition) -> ir.Condition:
+        if cond.kind == "predicate" and cond.name in defs and not cond.args:
+            return sub(defs[cond.name])  # type: ignore[arg-type]
+        if cond.kind in ("and", "or"):
+            return cond.model_copy(update={"args": tuple(sub(a) for a in cond.args)})
+        if cond.kind == "not":
+            return cond.model_copy(update={"arg": sub(cond.arg)})
+        return cond
+
+    return commitment.model_copy(
+        update={
+            "setup": tuple(
+                s.model_copy(update={"condition": sub(s.condition)}) for s in commitment.setup
+            ),
+            "rules": tuple(
+                r.model_copy(update={"condition": sub(r.condition)}) for r in commitment.rules
+            ),
+        }
+    )

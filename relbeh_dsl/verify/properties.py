@@ -26,6 +26,7 @@ from typing import Any, Literal
 
 from relbeh_dsl import ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
+from relbeh_dsl.verify.conditions import inline_definitions
 from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore, stuck_run, traps
 from relbeh_dsl.verify.model import CheckOptions, ModelError
 from relbeh_dsl.verify.radio import covered
@@ -98,7 +99,8 @@ class CheckResult:
     states: int = 0
     transitions: int = 0
     depth: int = 0
-    seconds: float = 0.0
+    seconds: float = 0.0  # the whole check: search, trap analysis, traces
+    search_seconds: float = 0.0  # the breadth-first search alone
     complete: bool = True
     properties: list[PropertyResult] = field(default_factory=list)
     diagnostics: list[Diagnostic] = field(default_factory=list)
@@ -143,10 +145,12 @@ def check_commitment(
     options: CheckOptions | None = None,
     file: str = "<ir>",
     progress: Progress | None = None,
+    vocabulary: ir.Vocabulary | None = None,
 ) -> CheckResult:
     """Explore the joint model of ``commitment`` and judge every property.
 
     ``progress(expanded, found)`` is called now and then during the search.
+    ``vocabulary``: the module's; its defined predicates are evaluated, not free.
 
     Pure: never mutates its input. A state budget overrun gives ``complete=False``,
     every unviolated property ``unknown`` and an RB609 error (never a partial proof).
@@ -154,6 +158,7 @@ def check_commitment(
     options = options or CheckOptions()
     t0 = time.perf_counter()
     res = CheckResult(commitment.name, options)
+    commitment = inline_definitions(commitment, vocabulary)
     try:
         model = make_model(commitment, options)
     except ModelError as exc:
@@ -170,6 +175,7 @@ def check_commitment(
         return res
     g = explore(model, progress=progress)
     res.states, res.transitions, res.depth = len(g.states), g.transitions, g.max_depth
+    res.search_seconds = g.seconds
     res.complete = g.complete
     trap = traps(g) if g.complete else -1
     for name in PROPERTIES:
@@ -338,6 +344,16 @@ def _judge(name: str, m: TeamModel, g: Graph, trap: int) -> PropertyResult:
     return PropertyResult(name, "violated", msg, rules, trace)
 
 
+def _ends_in_lost_contact(trace: list[dict] | None) -> bool:
+    """Some robot of the trace quit on a lost contact."""
+    return any(
+        e.startswith(("lost contact", "quit: lost contact"))
+        for t in trace or ()
+        for r in t["robots"].values()
+        for e in r["events"]
+    )
+
+
 def _end_rules(trace: list[dict], role: str | None = None) -> list[str]:
     out = []
     for t in trace:
@@ -395,11 +411,23 @@ def _diagnostic(p: PropertyResult, c: ir.Commitment, m: TeamModel, file: str) ->
         "late": "help: an acceptor must count request.timeout from the instance's first "
         "request (docs/protocol.md), not from the last keep-alive",
     }.get(p.name)
-    if p.name == "agreement" and c.tiebreak is not None:
+    lost = _ends_in_lost_contact(p.trace)
+    bound = f"{(m.options.loss or 0) + 1} x {c.params.contact_repeat:g}s"
+    if p.name == "agreement" and lost:
+        help_ = (
+            "help: a robot quit on a lost contact, keeping its own end state, so no "
+            f"tiebreak could run; make contact loss impossible (contact.timeout >= {bound})"
+        )
+    elif p.name == "agreement" and c.tiebreak is not None:
         help_ = (
             "help: the tiebreak runs only once every partner is known ended; a robot that "
-            "crashed or left early never is, so the others quit on lost contact keeping "
-            "their own end states"
+            "crashed or left early never is, so the others quit keeping their own end states"
+        )
+    if p.name == "inform" and (lost or m.timers.repeat_max >= (m.options.loss or 0)):
+        help_ = (
+            f"help: repeat.max ({m.timers.repeat_max}) already covers the loss budget; the "
+            "end state was sent once on a lost contact (docs/protocol.md): keep contact "
+            f"from being lost with a working partner (contact.timeout >= {bound})"
         )
     if help_:
         notes.append(help_)

@@ -135,6 +135,8 @@ class TeamModel(CommitmentIndex):
         )
         #: interned messages (state, sender role, roles or None)
         self.msgs: list[tuple] = []
+        #: per message id: the instance's age when a request was sent (0 otherwise)
+        self.msg_since: list[int] = []
         self._msg_ids: dict[tuple, int] = {}
         self._react: dict[tuple, tuple[Reaction, ...]] = {}
         self._tested = {
@@ -180,12 +182,15 @@ class TeamModel(CommitmentIndex):
 
     def msg(self, state: int, role: int, roles: tuple[int, ...] | None, since: int = -1) -> int:
         """The id of a message; ``since`` (a request): the instance's age at sending."""
-        key = (state, role, roles) if since < 0 else (state, role, roles, since)
+        key = (state, role, roles)
+        if since >= 0:
+            key += (since,)
         i = self._msg_ids.get(key)
         if i is None:
             i = self._msg_ids[key] = len(self.msgs)
             if i >= self.max_msgs:  # the packed layout has room for max_msgs ids
                 raise ModelError(f"more messages than the model's bound {self.max_msgs}")
+            self.msg_since.append(max(since, 0))
             self.msgs.append(key)
         return i
 
@@ -427,7 +432,8 @@ class TeamModel(CommitmentIndex):
                     if requesting:
                         if bind[mrole] < 0:
                             bind[mrole] = y
-                            ev.append(f"{self.roles[mrole]} is {self.label(y)}")
+                            if R > 2:  # with two roles the label is the role
+                                ev.append(f"{self.roles[mrole]} is {self.label(y)}")
                         if bind[mrole] != y:
                             continue
                         if kn[mrole] == NONE:
@@ -467,7 +473,7 @@ class TeamModel(CommitmentIndex):
                     if mrole != 0:
                         continue
                     if mst == self.REQ:
-                        pend, aux, since = mroles, age, self.msgs[mid][3]
+                        pend, aux, since = mroles, age, self.msg_since[mid]
                         ev.append(f"heard request{late}")
                     elif pend is not None:
                         pend, aux, since = None, 0, 0

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from relbeh_dsl import ir
+from relbeh_dsl.verify.conditions import inline_definitions
 from relbeh_dsl.verify.explore import PROPERTIES
 from relbeh_dsl.verify.model import CheckOptions, Timers
 from relbeh_dsl.verify.properties import check_commitment
@@ -56,10 +57,15 @@ def _with_params(c: ir.Commitment, **upd: Any) -> ir.Commitment:
 
 
 def tolerance(
-    commitment: ir.Commitment, options: CheckOptions | None = None, max_loss: int = MAX_LOSS
+    commitment: ir.Commitment,
+    options: CheckOptions | None = None,
+    vocabulary: ir.Vocabulary | None = None,
+    max_loss: int = MAX_LOSS,
 ) -> Tolerance:
-    """Search loss budgets 0..max_loss (then unbounded) and the timer minima."""
+    """Search loss budgets 0..max_loss (then unbounded) and the timer minima
+    (``vocabulary``: its defined predicates are evaluated, as by check_commitment)."""
     options = options or CheckOptions(loss=2)
+    commitment = inline_definitions(commitment, vocabulary)
     t0 = time.perf_counter()
     tol = Tolerance(commitment.name, options)
     # Safety properties only get worse with more loss (every run under budget L is a

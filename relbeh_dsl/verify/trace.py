@@ -173,8 +173,8 @@ def render_text(ticks: list[dict[str, Any]]) -> str:
             move = b if a == b else f"{b} -> {a}"
             ev = "; ".join(r["events"])
             sent = f" sends {r['sent']}" if r["sent"] else ""
-            role = r["after"]["role"] or r["before"]["role"] or "-"
-            if role != who:  # N roles: the robot's label and the role it holds
+            role = r["after"]["role"] or r["before"]["role"]
+            if role and role != who:  # N roles: the robot's label and the role it holds
                 who = f"{who}:{role}"
             knows = r["after"].get("knows")
             belief = (
@@ -183,4 +183,42 @@ def render_text(ticks: list[dict[str, Any]]) -> str:
                 else "(outside)"
             )
             lines.append(f"      {who:<10} {move:<26} {belief}{sent}" + (f"  [{ev}]" if ev else ""))
+            if r.get("world"):
+                lines.append(f"      {'':<10} world: {world_text(r['world'])}")
     return "\n".join(lines)
+
+
+def world_text(world: list[dict[str, Any]]) -> str:
+    """The world atoms one robot saw in one tick, as a reader writes them:
+    ``has_ball, not on_own_half, status=success, running=intercept``."""
+    out = []
+    for a in world:
+        atom, v = a["atom"], a["value"]
+        kind = atom[0]
+        if kind == "pred":
+            out.append(atom[1] if v else f"not {atom[1]}")
+        elif kind == "cmp":
+            out.append(f"({_cmp_text(atom[1])}) {'holds' if v else 'fails'}")
+        elif kind == "status":
+            out.append(f"status={v}")
+        elif kind == "cur":
+            out.append(f"running={v}")
+        elif kind == "prole":
+            out.append(f"player_role={v}")
+        elif kind == "addressed":
+            out.append("addressed_to_me" if v else "not addressed_to_me")
+        else:
+            out.append(f"{kind}={v}")
+    return ", ".join(out)
+
+
+def _cmp_text(key: str) -> str:
+    """A comparison atom's key (its IR as JSON), shortened to ``left op right``."""
+    import json
+
+    try:
+        c = json.loads(key)
+        side = lambda v: v.get("name") or v.get("value") or v.get("kind")  # noqa: E731
+        return f"{side(c['left'])} {c['op']} {side(c['right'])}"
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return "comparison"
