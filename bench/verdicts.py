@@ -58,7 +58,7 @@ def table() -> list[dict]:
                     t0 = time.perf_counter()
                     r = check_commitment(c, opts)
                     rows.append(
-                        {
+                        row := {
                             "file": str(f.relative_to(ROOT)),
                             "commitment": c.name,
                             "config": name,
@@ -67,7 +67,13 @@ def table() -> list[dict]:
                             "verdicts": {p.name: cell(p) for p in r.properties},
                         }
                     )
+                    print(_line(row), flush=True)
     return rows
+
+
+def _line(r: dict) -> str:
+    v = " ".join(f"{k[:5]}={x}" for k, x in r["verdicts"].items())
+    return f"{r['file']:42} {r['commitment']:22} {r['config']:9} {r['states']:>8} {v}"
 
 
 def main() -> int:
@@ -76,9 +82,6 @@ def main() -> int:
     ap.add_argument("--compare", help="a saved table: exit 1 on any verdict difference")
     args = ap.parse_args()
     rows = table()
-    for r in rows:
-        v = " ".join(f"{k[:5]}={x}" for k, x in r["verdicts"].items())
-        print(f"{r['file']:42} {r['commitment']:22} {r['config']:9} {r['states']:>8} {v}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
     if args.compare:
@@ -89,7 +92,9 @@ def main() -> int:
         bad = 0
         for r in rows:
             b = before.get((r["file"], r["commitment"], r["config"]))
-            if b is None or b["verdicts"] != r["verdicts"]:
+            # a property new since the saved table has no before: compare the rest
+            old = {k: v for k, v in r["verdicts"].items() if b is None or k in b["verdicts"]}
+            if b is None or b["verdicts"] != old:
                 bad += 1
                 print(f"DIFF {r['file']} {r['config']}: {b and b['verdicts']} -> {r['verdicts']}")
         print(f"{len(rows)} rows, {bad} differ")

@@ -31,51 +31,47 @@ from typing import Any
 import numpy as np
 
 from relbeh_dsl import ir
-from runtime.engine import RobotSpec, RuleBook, Simulation
+from runtime.engine import RobotSpec, Simulation
 from runtime.radio import RadioConfig
 from runtime.scripted import Plan, ScriptedWorld
+from runtime.sweep.context import TrialContext
 from runtime.world import Status
-
-#: compiled-rule cache of this process: holds no run state (see RuleBook)
-_BOOK = RuleBook()
-_VARIANTS: dict[tuple[int, tuple[float, ...]], ir.Commitment] = {}
 
 _NOT_ACTING = (None, "request", "done", "failed")
 
-_COMM = (
-    ("contact.repeat", "contact_repeat"),
-    ("contact.timeout", "contact_timeout"),
-    ("repeat.max", "repeat_max"),
-    ("request.timeout", "request_timeout"),
-    ("setup.minTimeDiff", "setup_min_time_diff"),
-)
+_COMM = tuple(ir.COMM_PARAMS.items())
 
 
-def _commitment(module: ir.Module, name: str, params: dict[str, Any]) -> ir.Commitment:
+def _commitment(
+    module: ir.Module, name: str, params: dict[str, Any], ctx: TrialContext
+) -> ir.Commitment:
+    """The commitment with the trial's communication parameters; one object per variant
+    in ``ctx`` (so the RuleBook compiles each variant once)."""
     base = module.commitment(name)
     if base is None:
         raise ValueError(f"the behaviour file defines no commitment {name!r}")
     values = tuple(float(params[k]) for k, _ in _COMM)
-    key = (id(base), values)
-    hit = _VARIANTS.get(key)
-    if hit is None:
-        update = {}
+
+    def make() -> ir.Commitment:
+        update: dict[str, Any] = {}
         for (_key, field), v in zip(_COMM, values, strict=True):
             if v >= 0:
                 update[field] = int(v) if field == "repeat_max" else v
         comm = base.params.model_copy(update=update)
-        hit = _VARIANTS[key] = base.model_copy(update={"params": comm})
-    return hit
+        return base.model_copy(update={"params": comm})
+
+    return ctx.memo(("protocol.commitment", id(base), values), make, anchor=base)
 
 
 def _uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return float(lo) if hi <= lo else float(rng.uniform(lo, hi))
 
 
-def trial(params: dict[str, Any], seed: int) -> dict[str, Any]:
+def trial(params: dict[str, Any], seed: int, context: TrialContext | None = None) -> dict[str, Any]:
     """One simple pass over the radio; see the module docstring for the metrics."""
+    ctx = context if context is not None else TrialContext()
     module: ir.Module = params["_modules"]["pass"]
-    commitment = _commitment(module, str(params["commitment"]), params)
+    commitment = _commitment(module, str(params["commitment"]), params, ctx)
     ss = np.random.SeedSequence(seed)
     world_ss, sim_ss = ss.spawn(2)
     rng = np.random.default_rng(world_ss)
@@ -103,7 +99,7 @@ def trial(params: dict[str, Any], seed: int) -> dict[str, Any]:
     vocab = module.vocabulary
     specs = [RobotSpec(r, "blue", "", (commitment,), None, vocab) for r in ("k", "r")]
     dt = float(params["decision_period"])
-    sim = Simulation(world, specs, radio, seed=sim_ss, decision_period=dt, rulebook=_BOOK)
+    sim = Simulation(world, specs, radio, seed=sim_ss, decision_period=dt, rulebook=ctx.rulebook)
 
     first: dict[str, Any] = {}  # robot -> its first done/failed end
     committed = False
@@ -161,3 +157,33 @@ def trial(params: dict[str, Any], seed: int) -> dict[str, Any]:
         / commitment.params.contact_repeat,
         "conflicts": summary.conflicts,
     }
+
+
+def check_point(params: dict[str, Any]) -> list[str]:
+    """``key: message`` problems of one parameter point, found before any trial runs."""
+    out = []
+    for key in ("loss", "duplicate", "reorder", "intercept_success"):
+        if not 0 <= float(params[key]) <= 1:
+            out.append(f"{key}: a probability must lie in [0, 1], got {params[key]!r}")
+    for lo, hi in (
+        ("latency_min", "latency_max"),
+        ("aim_time_min", "aim_time_max"),
+        ("intercept_time_min", "intercept_time_max"),
+    ):
+        if not 0 <= float(params[lo]) <= float(params[hi]) <= 3600:
+            out.append(
+                f"{lo}/{hi}: must be 0 <= {lo} <= {hi} <= 3600 s, "
+                f"got {params[lo]!r} and {params[hi]!r}"
+            )
+    dt, cap = float(params["decision_period"]), float(params["max_time"])
+    if not 0 < dt <= 10:
+        out.append(f"decision_period: must be within (0, 10] s, got {dt!r}")
+    if not 0 < cap <= 86_400:
+        out.append(f"max_time: must be within (0, 86400] s, got {cap!r}")
+    elif dt > 0 and cap / dt > 1_000_000:
+        out.append(f"max_time: {cap:g} s at {dt:g} s per decision is over a million ticks")
+    for key, _ in _COMM:
+        v = float(params[key])
+        if v != -1 and not 0 < v <= 3600:
+            out.append(f"{key}: -1 (the behaviour's value) or within (0, 3600], got {v!r}")
+    return out
