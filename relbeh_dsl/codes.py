@@ -112,5 +112,6 @@ CODES = MappingProxyType(
         "RB608": (ERROR, "relbeh check"),
         "RB609": (ERROR, "relbeh check"),
         "RB610": (WARNING, "relbeh check"),
+        "RB611": (ERROR, "relbeh check"),
     }
 )
