@@ -65,7 +65,7 @@ class VarMsg(NamedTuple):
         return 12 + len(self.sender) + len(self.key) + 8
 
 
-_new_tick = tuple.__new__  # a RobotTick without NamedTuple's Python-level __new__
+_new_tick = tuple.__new__  # a RobotTick (or VarMsg) without NamedTuple's Python-level __new__
 
 
 class RuleBook:
@@ -233,6 +233,15 @@ class Simulation:
     def ctx(self, robot_id: str) -> Ctx:
         return self._by_id[robot_id].ctx
 
+    def align(self, tick: int) -> None:
+        """Make ``tick`` the next tick to run (``now = tick * decision_period``): a robot
+        process on its team's wall clock (:mod:`runtime.deploy`) skips the ticks it was
+        too late for. Never backwards."""
+        if tick < self._k:
+            raise ValueError(f"cannot go back from tick {self._k} to {tick}")
+        self._k = tick
+        self._now = round(tick * self.dt, 9)
+
     # ------------------------------------------------------------------ stepping
 
     def step(self) -> TickRecord:
@@ -282,7 +291,7 @@ class Simulation:
             rb.runner.step(rb.ind.select(ctx, rel), now)
             if bb._outbox:
                 for key, value, stamp in bb.drain_outbox():
-                    vm = VarMsg(rid, key, value, stamp)
+                    vm = _new_tick(VarMsg, (rid, key, value, stamp))
                     send(rid, None, vm, vm.nbytes())
         radio.flush(now)
         rows = [] if record else None

@@ -129,6 +129,56 @@ class Layout:
             self.keep.append(m)
         self.locs: list[Local] = []
         self.ids: dict[Local, int] = {}
+        #: repeatable phases: states equal up to a shift of every phase are one state
+        self.phased = bool(model.ext and model.back)
+        self._loc_shift: dict[tuple[int, int], int] = {}
+        self._msg_shift: dict[tuple[int, int], int] = {}
+
+    def canon(self, code: int) -> int:
+        """``code`` with every phase (the robots', the ones they heard, the ones on the
+        air) shifted so that the first robot committed in a setup or Loop state is in
+        phase 0. The model only compares phases (an end state's is always 0), so this
+        merges states that behave alike (docs/protocol.md: store the difference, not
+        the counter). With nobody in a setup or Loop state no phase is read again, and
+        a crashed robot's are never read: they are 0."""
+        if not self.phased:
+            return code
+        m, locs, m_loc, N, END = self.model, self.locs, self.m_loc, self.model.N, self.model.END
+        crashed = code >> self.s_crash & self.m_crash
+        d = -1
+        for x, sh in enumerate(self.g_shift):
+            loc = locs[code >> sh & m_loc]
+            if loc.st < N and loc.st not in END and crashed != x + 1:
+                d = loc.ph
+                break
+        if not d:
+            return code
+        out = code
+        for x, sh in enumerate(self.g_shift):
+            if crashed == x + 1:
+                continue
+            k = code >> sh & m_loc
+            nk = self._loc_shift.get((k, d))
+            if nk is None:
+                nk = self._loc_shift[(k, d)] = self.intern(_shift_loc(m, locs[k], d))
+            out = out & ~(m_loc << sh) | nk << sh
+        m_msg = self.m_msg
+        for si, sl, _ in self.ch_shift:
+            for s in (si, sl):
+                v = code >> s & m_msg
+                if v:
+                    nv = self._msg_shift.get((v, d))
+                    if nv is None:
+                        mst, mrole, mroles, mph, mlat = m.msgs[v - 1][:5]
+                        since = m.msg_since[v - 1] if len(m.msgs[v - 1]) > 5 else -1
+                        if d < 0:
+                            mph = 0
+                        elif mst not in END:
+                            mph = (mph - d) % 4
+                        nv = 1 + m.msg(mst, mrole, mroles, mph, mlat, since)
+                        self._msg_shift[(v, d)] = nv
+                    out = out & ~(m_msg << s) | nv << s
+        return out
 
     def intern(self, loc: Local) -> int:
         i = self.ids.get(loc)
@@ -182,6 +232,21 @@ class Layout:
         for (inflight, late, lost), (si, sl, sx) in zip(chans, self.ch_shift, strict=True):
             code |= (inflight + 1) << si | (late + 1) << sl | lost << sx
         return code
+
+
+def _shift_loc(m: TeamModel, loc: Local, d: int) -> Local:
+    """A committed robot's local state with every phase it holds ``d`` phases earlier
+    (``d`` < 0: every phase 0)."""
+    if loc.st >= m.N:
+        return loc
+    if d < 0:
+        return loc._replace(ph=0, kph=(0,) * len(loc.kph))
+    kn, end = loc.kn, m.END
+    kph = tuple(
+        (p - d) % 4 if i != loc.role and kn[i] != m.NONE and kn[i] not in end else p
+        for i, p in enumerate(loc.kph)
+    )
+    return loc._replace(ph=loc.ph if loc.st in end else (loc.ph - d) % 4, kph=kph)
 
 
 class _States:
@@ -350,6 +415,7 @@ def explore(
     counting, alone_up, alone_max = lay.counting, lay.alone_up, lay.max_alone
     keep = lay.keep
     reduce = model.reduce
+    phased, canon = lay.phased, lay.canon
     crash_on = model.options.crash
     bound = model.solitude_bound
     cap = bound + 1
@@ -392,6 +458,8 @@ def explore(
                         live |= o[5]
                     if reduce and gone:
                         code &= keep[gone]
+                    if phased:
+                        code = canon(code)
                     na = 0
                     if gone and live:
                         bits = up & counting[gone][live]
@@ -569,7 +637,7 @@ def successor_code(g: Graph, code: int, choice: tuple) -> int:
         out &= lay.keep[gone]
     if gone and live:
         out |= lay.alone_up(code, m.solitude_bound + 1) & lay.counting[gone][live]
-    return out
+    return lay.canon(out)
 
 
 def choices_of(g: Graph, code: int):

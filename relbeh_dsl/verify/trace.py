@@ -31,6 +31,8 @@ def _robot(m: TeamModel, loc: Local, crashed: bool) -> dict[str, Any]:
             if i != role
         }
         out.update(sent_ticks=loc.sent, repeat_count=loc.rep)
+        if m.ext:  # phases relative to the first robot at work (the model's canonical form)
+            out.update(phase=loc.ph, latches=loc.lat)
     if crashed:
         out["crashed"] = True
     return out
@@ -182,6 +184,8 @@ def render_text(ticks: list[dict[str, Any]]) -> str:
                 if knows
                 else "(outside)"
             )
+            if "phase" in r["after"]:  # repeatable phases: the position's phase
+                move = f"{move} #{r['after']['phase']}"
             lines.append(f"      {who:<10} {move:<26} {belief}{sent}" + (f"  [{ev}]" if ev else ""))
             if r.get("world"):
                 lines.append(f"      {'':<10} world: {world_text(r['world'])}")

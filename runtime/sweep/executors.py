@@ -16,9 +16,10 @@ from typing import Any, Protocol
 from runtime.sweep.context import TrialContext
 from runtime.sweep.kinds import TrialKind
 from runtime.sweep.pool import PoolExecutor
+from runtime.sweep.seeding import Root
 from runtime.sweep.worker import Item, RowDict, run_batch
 
-Task = tuple[TrialKind, int, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
+Task = tuple[TrialKind, Root, dict[int, dict[str, Any]], list[Item], dict[str, tuple[str, str]]]
 
 
 class ExecutorError(Exception):

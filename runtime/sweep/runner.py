@@ -345,7 +345,8 @@ def _run(
     needed: list[Task] = []
     for chunk in chunks:
         used = {p for p, _ in chunk}
-        needed.append((kind, spec.seed, {p: points[p] for p in used}, chunk, shipped))
+        root = (spec.seed, True) if spec.paired else spec.seed
+        needed.append((kind, root, {p: points[p] for p in used}, chunk, shipped))
     done = 0
     if progress:
         progress(0, len(todo))

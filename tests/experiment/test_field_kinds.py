@@ -101,3 +101,61 @@ def test_field_kinds_take_the_communication_parameters() -> None:
     short = run(range(2), **{"contact.timeout": 0.3})
     assert all(r["lost_contact"] and not r["success"] for r in short)
     assert all(r["success"] for r in run(range(2)))  # -1: the behaviour file's 1.5 s
+
+
+def test_a_shared_context_gives_each_trial_what_a_fresh_one_would() -> None:
+    """A worker's TrialContext keeps each run's seed-independent part (the RunSetup):
+    which trials share it, and in what order they run, must not change any of them."""
+    from runtime.sweep.context import TrialContext
+
+    kind = get_kind("field_pass")
+    fn = kind.resolve()
+    modules = {a: compile_file(ROOT / p).module for a, p in kind.behaviours.items()}
+    params = {**kind.params, "_modules": modules, "set.radio.loss": 0.1}
+    shared = TrialContext()
+    together = [fn(dict(params), s, shared) for s in (3, 4, 3)]
+    alone = [fn(dict(params), s, TrialContext()) for s in (3, 4, 3)]
+    assert repr(together) == repr(alone)  # repr: a NaN time compares equal to itself
+    assert repr(together[0]) == repr(together[2])
+    setups = [k for k in shared._memo if k[0] == "field.setup"]
+    assert len(setups) == 1  # prepared once, run three times
+
+
+def test_a_pass_succeeds_only_when_the_receiver_holds_the_ball_for_a_second() -> None:
+    # issue 16: with perfect sensing but the fixed 2.2 m/s kick the receiver catches the
+    # ball and loses it at once -- received, but transient, not a success
+    run = _runner("field_pass")
+    fast = run(range(2), **{"set.noise.enabled": False})
+    assert all(r["done"] and r["received"] and r["transient"] for r in fast)
+    assert not any(r["success"] or r["held"] for r in fast)
+
+
+def test_held_for_stops_at_a_loss_or_kick_by_the_holder() -> None:
+    from runtime.sweep.kinds.field import held_for
+
+    cap = {"t": 2.0, "kind": "captured", "robot": "a"}
+    events = [
+        {"t": 1.0, "kind": "kicked", "robot": "k"},
+        cap,
+        {"t": 2.5, "kind": "lost", "robot": "k"},
+        {"t": 2.8, "kind": "lost", "robot": "a"},
+    ]
+    assert held_for(events, cap, 9.0) == pytest.approx(0.8)
+    assert held_for(events[:3], cap, 9.0) == pytest.approx(7.0)
+
+
+def test_the_software_beyond_the_thesis_passes_on_the_thesis_hardware() -> None:
+    # issue 16: the fixed 2.2 m/s kick, passive springs, the thesis' noise; software only
+    kind = get_kind("field_pass")
+    fn = kind.resolve()
+    modules = {
+        "pass": compile_file(ROOT / "behaviours/pass_beyond.rb").module,
+        "policies": compile_file(ROOT / "behaviours/soccer_policies.rb").module,
+    }
+    rows = [fn({**kind.params, "_modules": modules}, s) for s in range(4)]
+    assert sum(r["success"] for r in rows) >= 3
+    thesis = [fn({**kind.params, "_modules": {**modules, "pass": _PASS}}, s) for s in range(4)]
+    assert sum(r["success"] for r in thesis) <= 1
+
+
+_PASS = compile_file(ROOT / "behaviours/pass.rb").module

@@ -101,8 +101,12 @@ class TeamObserver:
         m = self.m
         role = m.role_index[p.sender_role]
         roles = self._robot_ids(p.roles) if role == 0 else None
+        st = m.index[p.state]
         since = round((p.stamp - p.opened) / DT) if p.opened is not None else -1
-        return m.msg(m.index[p.state], role, roles, since)
+        if not m.ext:
+            return m.msg(st, role, roles, since=since)
+        ph = 0 if st in m.END else (p.phase or 0) % 4  # the model's canonical form
+        return m.msg(st, role, roles, ph, p.bits or 0, since=since)
 
     def robot(self, x: int, now: float) -> tuple:
         m, T = self.m, self.m.timers
@@ -123,18 +127,25 @@ class TeamObserver:
                     opened = p.msg.stamp if p.msg.opened is None else p.msg.opened
                     if age(opened) <= T.request:  # the window runs from the first request
                         loc[6], loc[10] = age(p.msg.stamp), self._robot_ids(p.msg.roles)
-                        loc[12] = round((p.msg.stamp - opened) / DT)
-            return tuple(loc)
+                        loc[-1] = round((p.msg.stamp - opened) / DT)  # since
+            return Local(*loc)
         role = m.role_index[ctx.role]
         kn = [m.NONE] * m.R
         hd = [0] * m.R
+        kph, kb = [0] * m.R, [0] * m.R  # phases and latches heard (IR 1.2)
         for r, st in ctx.known.items():
-            kn[m.role_index[r]] = m.index[st]
+            i = m.role_index[r]
+            kn[i] = m.index[st]
+            kph[i] = 0 if kn[i] in m.END else ctx.known_phase.get(r, 0) % 4
+            kb[i] = ctx.known_bits.get(r, 0)
         for r, t in rel.heard.items():
             hd[m.role_index[r]] = min(age(t), m.heard_cap)
         order = tuple(m.role_index[r] for r in ctx.known)
         bind = self._robot_ids(rel.roles)
         sent = min(age(rel.last_sent_at), T.repeat)
+        xt = (0, (), 0, ())  # a commitment without phases or barriers: the defaults
+        if m.ext:
+            xt = (ctx.phase % 4, tuple(kph), ctx.latched, tuple(kb))
         if rel.requesting:
             aux = min(age(rel.started_at), m.heard_cap)
             to = self.idx[rel.request_to] if rel.request_to is not None else -1
@@ -151,12 +162,18 @@ class TeamObserver:
                 to,
                 None,
                 0,
+                *xt,
             )
         st = m.index[ctx.state]
         rep = rel.repeat_count
-        if rep and not any(m.behind(kn[i], st) for i in order):
+        if m.ext:
+            ph = 0 if st in m.END else xt[0]
+            xt = (ph, xt[1], xt[2], m.heard_latches(kn, kph, kb, st, ph))  # canonical
+            if rep and not any(m.pos_behind(kn[i], kph[i], st, ph) for i in order):
+                rep = 0
+        elif rep and not any(m.behind(kn[i], st) for i in order):
             rep = 0  # the model's canonical counter (nobody behind)
-        return Local(st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0)
+        return Local(st, role, tuple(kn), tuple(hd), sent, rep, 0, bind, order, -1, None, 0, *xt)
 
     def channels(self, locs: tuple, now: float) -> tuple:
         """Per channel (sender, receiver) of the model: the sync message sent this tick
@@ -243,6 +260,8 @@ def _run(c, vocabulary, stepper, seed, robots, loss: float, delay: bool, crash: 
         ns = obs.after(sim.step())
         if ns is None:
             break
+        lay = stepper.graph.layout
+        ns = lay.decode(lay.canon(lay.encode(ns)))  # phases relative, as the model keeps them
         if ns not in stepper.successors(s):
             bad.append(f"seed {seed} t={sim.now:.1f}: {_show(model, s)}\n  -> {_show(model, ns)}")
             break

@@ -174,6 +174,8 @@ _COMMIT_METRICS = {
     "agreement": "bool",
     "kicked": "bool",
     "received": "bool",
+    "held": "bool",
+    "transient": "bool",
     "success": "bool",
     "time_s": "float",
     "lost_contact": "bool",
@@ -222,7 +224,8 @@ _FIELD_KINDS = (
         open_prefixes=_SET,
         **_FIELD,
         behaviours={"pass": "behaviours/pass.rb", **_POLICIES},
-        doc="The simple pass on the field: commitment done for both and the ball received.",
+        doc="The simple pass on the field: success = commitment done for both and the "
+        "receiver holding the ball for at least 1 s (a shorter capture is transient).",
     ),
     TrialKind(
         name="integrated_pass",
@@ -289,6 +292,30 @@ BUILTIN_KINDS: tuple[TrialKind, ...] = (
         "primitives (§8.1: success, agreement, time alone, messages/s, reaction time).",
     ),
     *_FIELD_KINDS,
+    TrialKind(
+        name="scripted",
+        target="runtime.sweep.kinds.scripted:trial",
+        metrics={
+            "committed": "bool",
+            "done": "bool",
+            "agreement": "bool",
+            "success": "bool",
+            "time_s": "float",
+            "lost_contact": "bool",
+            "messages_per_s": "float",
+        },
+        params={
+            "scenario": "scenarios/firsthome_scripted.toml",
+            "commitment": "",  # "": the first commitment of the behaviour
+            **_COMM_PARAMS,
+        },
+        open_prefixes=_SET,
+        behaviours={"behaviour": "behaviours/firsthome.rb"},
+        files=("scenario",),
+        check="runtime.sweep.kinds.scripted:check_point",
+        doc="A scenario of a world with no field (scripted or a plug-in's), any vocabulary: "
+        "the commitment committed, done and agreed by both, its time, messages/s.",
+    ),
 )
 
 
