@@ -442,6 +442,10 @@ def _run_in(
         return usage_error(f"--live draws the field; this scenario's world is {kind.name!r}", fmt)
     from runtime.trace import TraceWriter
 
+    radio_warnings = _radio_outside_proofs(sc)
+    if fmt is OutputFormat.text:
+        for w in radio_warnings:
+            sys.stderr.write(f"relbeh: warning: the radio is outside every proof: {w}\n")
     out = log = session = None
     duration = until if until is not None else sc.duration
     show_progress = sys.stderr.isatty() and fmt is OutputFormat.text and extra.live is None
@@ -525,7 +529,7 @@ def _run_in(
         written["mcap"] = str(extra.mcap)
     summary = _summary_text(res)
     if fmt is OutputFormat.json:
-        emit_json({"ok": True, **res.to_json(), "files": written})
+        emit_json({"ok": True, **res.to_json(), "files": written, "radio_warnings": radio_warnings})
     else:
         sys.stdout.write(printable(summary) + "\n")
         for what, name in written.items():
@@ -536,6 +540,16 @@ def _run_in(
         session.finish(summary)
         linger()
     return EXIT_OK
+
+
+def _radio_outside_proofs(sc: Any) -> list[str]:
+    """Where the scenario's radio leaves every proof `relbeh check` can give
+    (:func:`relbeh_dsl.verify.radio.outside`)."""
+    from relbeh_dsl.verify.radio import outside
+
+    r = sc.radio
+    why = outside(r.latency[1], r.reorder, r.reorder_delay[1], 1.0 / sc.decision_rate)
+    return [why] if why else []
 
 
 def _all(observers: list[Any]) -> Any:

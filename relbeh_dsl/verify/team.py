@@ -51,6 +51,7 @@ from relbeh_dsl.verify.conditions import (
 )
 from relbeh_dsl.verify.model import (
     F_CONFLICT,
+    F_JOIN,
     F_LOST,
     F_QUIT,
     F_SEND,
@@ -95,6 +96,9 @@ class Local(NamedTuple):
     kph: tuple[int, ...] = ()  # per role: the phase last heard (0 for an end state)
     lat: int = 0  # my barrier latches
     kb: tuple[int, ...] = ()  # per role: the latches last heard (canonical, see below)
+    #: the instance's age (ticks since its first request) when the pending request was
+    #: sent: an acceptor forgets it once ``aux + since`` passes request.timeout
+    since: int = 0
 
 
 class Channel(NamedTuple):
@@ -142,6 +146,8 @@ class TeamModel(CommitmentIndex):
         )
         #: interned messages (state, sender role, roles or None)
         self.msgs: list[tuple] = []
+        #: per message id: the instance's age when a request was sent (0 otherwise)
+        self.msg_since: list[int] = []
         self._msg_ids: dict[tuple, int] = {}
         self._react: dict[tuple, tuple[Reaction, ...]] = {}
         self._tested = {
@@ -265,14 +271,37 @@ class TeamModel(CommitmentIndex):
         return self.roles[i] if i >= 0 else "-"
 
     def msg(
-        self, state: int, role: int, roles: tuple[int, ...] | None, ph: int = 0, lat: int = 0
+        self,
+        state: int,
+        role: int,
+        roles: tuple[int, ...] | None,
+        ph: int = 0,
+        lat: int = 0,
+        since: int = -1,
     ) -> int:
+        """The id of a message; ``since`` (a request): the instance's age at sending."""
         key = (state, role, roles, ph, lat) if self.ext else (state, role, roles)
+        if since >= 0:
+            key += (since,)
         i = self._msg_ids.get(key)
         if i is None:
             i = self._msg_ids[key] = len(self.msgs)
+            if i >= self.max_msgs:  # the packed layout has room for max_msgs ids
+                raise ModelError(f"more messages than the model's bound {self.max_msgs}")
+            self.msg_since.append(max(since, 0))
             self.msgs.append(key)
         return i
+
+    @property
+    def max_msgs(self) -> int:
+        """A bound on the distinct messages: every state from every acceptor role; from
+        the initiator every state with every roles map, and requests with every age of
+        their instance (0 .. the request expiry)."""
+        S, R = self.N, self.R
+        n = S * (R - 1) + S * R ** (R - 1) + (self.timers.expire + 1) * R ** (R - 1)
+        if self.ext:  # with a phase (modulo 4) and the barrier latches
+            n *= 4 << len(self.barrier_list)
+        return n
 
     def msg_name(self, mid: int) -> str:
         return self.state_name(self.msgs[mid][0])
@@ -503,7 +532,7 @@ class TeamModel(CommitmentIndex):
         return tuple(out)
 
     def _step(self, x: int, loc: Local, blocks: list, log: list | None) -> tuple:
-        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool, ph, kph, lat, kb = loc
+        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool, ph, kph, lat, kb, since = loc
         N, NONE, T, R = self.N, self.NONE, self.timers, self.R
         ext = self.ext
         kph, kb = list(kph), list(kb)
@@ -538,14 +567,15 @@ class TeamModel(CommitmentIndex):
                     if requesting:
                         if bind[mrole] < 0:
                             bind[mrole] = y
-                            ev.append(f"{self.roles[mrole]} is {self.label(y)}")
+                            if R > 2:  # with two roles the label is the role
+                                ev.append(f"{self.roles[mrole]} is {self.label(y)}")
                         if bind[mrole] != y:
                             continue
                         if kn[mrole] == NONE:
                             order.append(mrole)
                         kn[mrole], hd[mrole] = mst, age
                         if ext:
-                            kph[mrole], kb[mrole] = self.msgs[mid][3:]
+                            kph[mrole], kb[mrole] = self.msgs[mid][3:5]
                         ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
                         if -1 not in bind:
                             requesting, aux = False, 0
@@ -577,7 +607,7 @@ class TeamModel(CommitmentIndex):
                     kn[mrole], hd[mrole] = mst, age
                     ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
                     if ext:
-                        kph[mrole], kb[mrole] = self.msgs[mid][3:]  # 0 for an end state
+                        kph[mrole], kb[mrole] = self.msgs[mid][3:5]  # 0 for an end state
                         if self.pos_behind(mst, kph[mrole], st, ph):
                             rep = 0
                     elif self.behind(mst, st):
@@ -586,13 +616,13 @@ class TeamModel(CommitmentIndex):
                     if mrole != 0:
                         continue
                     if mst == self.REQ:
-                        pend, aux = mroles, age
+                        pend, aux, since = mroles, age, self.msg_since[mid]
                         ev.append(f"heard request{late}")
                     elif pend is not None:
-                        pend, aux = None, 0
+                        pend, aux, since = None, 0, 0
                         ev.append("request withdrawn")
         if st == self.IDLE:
-            return self._setup(x, ev, aux, pend, cool, flags, log)
+            return self._setup(x, ev, aux, pend, cool, since, flags, log)
         if requesting:
             if aux >= T.expire:
                 ev.append("request expired")
@@ -605,14 +635,14 @@ class TeamModel(CommitmentIndex):
                 new = new._replace(kph=tuple(kph), kb=tuple(kb))
             if sent >= T.repeat:
                 ev.append("keep-alive")
-                m = self.msg(st, 0, tuple(bind))
+                m = self.msg(st, 0, tuple(bind), since=aux)
                 return _one(log, ev, new._replace(sent=0), m, to, flags | F_SEND)
             return _one(log, ev, new, -1, -1, flags)
         return self._committed(
             x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log, (ph, kph, lat, kb)
         )
 
-    def _setup(self, x, ev, aux, pend, cool, flags, log) -> tuple:
+    def _setup(self, x, ev, aux, pend, cool, since, flags, log) -> tuple:
         """Step 2 of protocol.md for an idle robot: request (robot 0), accept (others)."""
         T, R, NONE = self.timers, self.R, self.NONE
         idle = self.idle_loc(x)
@@ -627,7 +657,7 @@ class TeamModel(CommitmentIndex):
                     continue
                 rule = next(s for s in self._req_rules if s.id == rx.rules[0])
                 bind = (0, *([-1] * (R - 1)))
-                m = self.msg(self.REQ, 0, bind)
+                m = self.msg(self.REQ, 0, bind, since=0)
                 # a `to` heuristic may name any team mate: the request goes to it alone
                 for to in range(1, R) if rule.to is not None else (-1,):
                     _key_log(log, ("idle", 0))
@@ -640,10 +670,11 @@ class TeamModel(CommitmentIndex):
                         e = [*ev, f"request [{rx.rules[0]}]"]
                         log.append(e if to < 0 else [*e, f"addressed to {self.label(to)}"])
             return tuple(opts)
-        if pend is not None and aux > T.request:
-            pend, aux = None, 0
+        # request.timeout counts from the instance's first request (docs/protocol.md)
+        if pend is not None and aux + since > T.request:
+            pend, aux, since = None, 0, 0
             ev.append("request forgotten")
-        here = idle._replace(aux=aux if pend is not None else 0, pend=pend, cool=cool)
+        here = idle._replace(aux=aux if pend is not None else 0, pend=pend, cool=cool, since=since)
         cand = next((i for i in range(1, R) if pend is not None and pend[i] < 0), -1)
         if cand < 0 or cool < T.min_gap:
             return _one(log, ev, here, -1, -1, flags)
@@ -674,7 +705,7 @@ class TeamModel(CommitmentIndex):
                     0,
                     **self.zero_ext,
                 )
-                opts.append((new, self.msg(self.ACC, cand, None), -1, flags | F_SEND, rx))
+                opts.append((new, self.msg(self.ACC, cand, None), -1, flags | F_SEND | F_JOIN, rx))
             else:
                 opts.append((here, -1, -1, flags, rx))
             if log is not None:
