@@ -19,7 +19,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lark import Tree
+from lark import Token, Tree
 
 from relbeh_dsl import ir
 from relbeh_dsl import syntax as s
@@ -79,7 +79,7 @@ class _Session:
     diags: list[Diagnostic] = field(default_factory=list)
     #: imports must resolve inside this directory (None: anywhere)
     import_root: Path | None = None
-    parse: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]] = parse
+    parse: Callable[[str, str], tuple[Tree[Token] | None, list[Diagnostic]]] = parse
 
 
 def read_source(path: str | Path, limit: int = MAX_INPUT_BYTES) -> bytes:
@@ -181,7 +181,7 @@ def compile_source(
     import_root: Path | None = None,
     *,
     pause_gc: bool = False,
-    parser: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]] | None = None,
+    parser: Callable[[str, str], tuple[Tree[Token] | None, list[Diagnostic]]] | None = None,
 ) -> CompileResult:
     """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths; when
     ``import_root`` is given, an import resolving outside it is an error (RB012).
@@ -216,7 +216,11 @@ def _no_gc() -> Iterator[None]:
 
 
 def _compile_source(
-    text: str, file: str, base_dir: Path | None, import_root: Path | None, parser
+    text: str,
+    file: str,
+    base_dir: Path | None,
+    import_root: Path | None,
+    parser: Callable[[str, str], tuple[Tree[Token] | None, list[Diagnostic]]],
 ) -> CompileResult:
     session = _Session(import_root=import_root, parse=parser)
     try:  # the key an import of this very file resolves to
