@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 from runtime.field.fieldworld import TEAM_POSE_KEY
+from runtime.field.pass_planning import PARTNER_HEURISTICS
 from runtime.field.primitives import PRIMITIVES
 from runtime.field.run import run_scenario
 from runtime.field.scenario import scenario_from_data
@@ -47,7 +48,8 @@ _PROVIDES = Provides(
     world="field",
     primitives=frozenset(PRIMITIVES),
     natives=frozenset({"near"}),
-    heuristics=frozenset({"pass_target", "pass_partner", "receive_position"}),
+    heuristics=frozenset({"pass_target", "pass_partner", "receive_position"})
+    | frozenset(PARTNER_HEURISTICS),
     keys=SENSED_KEYS,
 )
 
