@@ -357,8 +357,18 @@ def run_from_trace(
     """Replay the counterexample at ``path`` in the runtime; compare state by state.
 
     ``behaviour_file`` overrides the ``.rb`` file named in the trace (resolved against
-    the current directory, then the trace's directory).
+    the current directory, then the trace's directory). A trace whose records lack a
+    field or hold a value of the wrong type is a :class:`ReplayError`, never a crash.
     """
+    try:
+        return _run_from_trace(path, behaviour_file, seed)
+    except ReplayError:
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+        raise ReplayError(f"malformed trace: {type(exc).__name__}: {exc}") from None
+
+
+def _run_from_trace(path: str | Path, behaviour_file: str | Path | None, seed: int) -> ReplayResult:
     import numpy as np
 
     from runtime.engine import RobotSpec, Simulation

@@ -84,11 +84,14 @@ def test_at_30_percent_loss_they_agree_where_check_proves_agreement():
     j = team(str(FAST), "--set", "radio.loss=0.3", "--set", "stop.after=2.0")
     runs = [n for r in j["robots"].values() for n in r["max_loss_run"].values()]
     assert sum(r["injected_lost"] for r in j["robots"].values()) > 0  # loss was injected
-    outcomes = {o for o, _ in _outcomes(j).values()}
-    if max(runs, default=0) <= PROVED_LOSS_RUN:
-        assert len(outcomes) == 1, j["commitments"]
-    else:  # beyond the proof: still both ended, and the protocol said how
-        assert outcomes <= {"done", "failed"}
+    ended = [c for c in j["commitments"] if c["outcome"] != "none"]
+    assert ended, j["commitments"]
+    for c in ended:  # a commitment that failed under loss may be followed by another
+        outcomes = {v["outcome"] for v in c["robots"].values()}
+        if max(runs, default=0) <= PROVED_LOSS_RUN:
+            assert len(outcomes) == 1, j["commitments"]
+        else:  # beyond the proof: still both ended, and the protocol said how
+            assert outcomes <= {"done", "failed"}
 
 
 def test_after_kill_9_of_one_robot_its_partner_ends_within_timeout_plus_a_period(tmp_path):
