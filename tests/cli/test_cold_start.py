@@ -244,7 +244,7 @@ def test_what_the_plain_path_accepts_typer_parses_the_same(command, monkeypatch)
     signature = inspect.signature(module.run)
     accepted = 0
 
-    @settings(max_examples=200, deadline=None, database=None)
+    @settings(max_examples=200, deadline=None, database=None, derandomize=True)
     @given(_command_lines(spec))
     def agree(args: list[str]) -> None:
         nonlocal accepted
