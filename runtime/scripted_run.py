@@ -97,6 +97,7 @@ def scenario_world(
         record: bool = False,
         rulebook: RuleBook | None = None,
         progress: Callable[[float], Any] | None = None,
+        observer: Callable[..., Any] | None = None,
     ) -> RunResult:
         reg = registry or Registry([kind])
         sc = with_overrides(scenario, overrides)
@@ -110,6 +111,7 @@ def scenario_world(
             stopper,
             trace=trace,
             progress=progress,
+            observer=observer,
         )
         summary = story.summary
         world = sim.world

@@ -12,6 +12,11 @@ test process fails the run when
 
 Without the variable nothing is checked: a developer's venv may share packages (the
 helpers' venvs do, through a ``.pth`` line).
+
+It also holds the fixtures shared by every test folder: a real browser (Debian's
+chromium driven by playwright, one per test module with a fresh profile) for the
+pages relbeh writes or serves; tests that need it are skipped only when chromium or
+playwright is missing (``.ci/run`` installs both).
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from __future__ import annotations
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -86,3 +92,58 @@ def _isolation():
     if CHECK:
         bad = outsiders()
         assert not bad, "the tests used things from outside the venv:\n" + "\n".join(bad)
+
+
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+
+def _chromium() -> str | None:
+    for name in ("/usr/bin/chromium", "chromium"):
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+@pytest.fixture(scope="module")
+def browser_context(tmp_path_factory: pytest.TempPathFactory):
+    """A playwright browser context of chromium (one per test module: playwright's sync
+    API keeps an event loop running while it is open, which must not outlive the
+    module, or the asyncio tests a worker runs next, such as the LSP's, cannot start)."""
+    sync_api = pytest.importorskip("playwright.sync_api")
+    exe = _chromium()
+    if exe is None:
+        pytest.skip("chromium is not installed (.ci/run installs it)")
+    profile: Path = tmp_path_factory.mktemp("chromium-profile")
+    with sync_api.sync_playwright() as pw:
+        context = pw.chromium.launch_persistent_context(
+            str(profile),
+            executable_path=exe,
+            headless=True,
+            args=CHROMIUM_ARGS,
+            viewport={"width": 1100, "height": 900},
+        )
+        context.set_default_timeout(30_000)
+        try:
+            yield context
+        finally:
+            context.close()
+
+
+@pytest.fixture
+def page(browser_context):
+    """A fresh page; JavaScript errors on it are collected in ``page.errors``."""
+    p = browser_context.new_page()
+    p.errors = []
+    p.on("pageerror", lambda exc: p.errors.append(str(exc)))
+    yield p
+    p.close()

@@ -20,7 +20,7 @@ from typing import Any
 
 from runtime.sweep.context import TrialContext
 from runtime.sweep.kinds import TrialKind
-from runtime.sweep.seeding import trial_seed
+from runtime.sweep.seeding import Root, seed_for
 
 Item = tuple[int, int]  # (point, replicate)
 RowDict = dict[str, Any]
@@ -52,7 +52,7 @@ def _check(kind: TrialKind, out: Any) -> dict[str, Any]:
 
 def run_batch(
     kind: TrialKind,
-    root_seed: int,
+    root_seed: Root,
     points: dict[int, dict[str, Any]],
     items: list[Item],
     modules: dict[str, tuple[str, str]] | None = None,
@@ -60,7 +60,9 @@ def run_batch(
 ) -> list[RowDict]:
     """Run every trial of one batch; return one row per trial (metrics or error).
 
-    ``context`` is the worker's shared :class:`TrialContext` (a fresh one if omitted)."""
+    ``root_seed`` is a :data:`runtime.sweep.seeding.Root`: ``(root, True)`` pairs the
+    seeds (replicate r has one seed at every point). ``context`` is the worker's shared
+    :class:`TrialContext` (a fresh one if omitted)."""
     ctx = context if context is not None else TrialContext()
     spec = kind
     fn = ctx.trial_fn(kind)
@@ -71,7 +73,7 @@ def run_batch(
     rows: list[RowDict] = []
     merged = {p: {**defaults, **params} for p, params in points.items()}
     for point, replicate in items:
-        seed = trial_seed(root_seed, point, replicate)
+        seed = seed_for(root_seed, point, replicate)
         t0 = time.perf_counter()
         c0 = time.process_time()
         try:

@@ -102,10 +102,11 @@ class TeamObserver:
         role = m.role_index[p.sender_role]
         roles = self._robot_ids(p.roles) if role == 0 else None
         st = m.index[p.state]
+        since = round((p.stamp - p.opened) / DT) if p.opened is not None else -1
         if not m.ext:
-            return m.msg(st, role, roles)
+            return m.msg(st, role, roles, since=since)
         ph = 0 if st in m.END else (p.phase or 0) % 4  # the model's canonical form
-        return m.msg(st, role, roles, ph, p.bits or 0)
+        return m.msg(st, role, roles, ph, p.bits or 0, since=since)
 
     def robot(self, x: int, now: float) -> tuple:
         m, T = self.m, self.m.timers
@@ -123,8 +124,10 @@ class TeamObserver:
                 )
                 if rel.pending:
                     (p,) = rel.pending.values()
-                    if age(p.msg.stamp) <= T.request:
+                    opened = p.msg.stamp if p.msg.opened is None else p.msg.opened
+                    if age(opened) <= T.request:  # the window runs from the first request
                         loc[6], loc[10] = age(p.msg.stamp), self._robot_ids(p.msg.roles)
+                        loc[-1] = round((p.msg.stamp - opened) / DT)  # since
             return Local(*loc)
         role = m.role_index[ctx.role]
         kn = [m.NONE] * m.R
