@@ -182,7 +182,7 @@ class _Script:
         self.addressee: dict[str, str] = {}
         for t in self.ticks:
             for role, rec in t["robots"].items():
-                for e in rec["events"]:
+                for e in rec.get("events", ()):
                     if e.startswith("addressed to "):
                         self.addressee[role] = e[len("addressed to ") :]
                 val = {tuple(a["atom"]): a["value"] for a in rec.get("world") or ()}
