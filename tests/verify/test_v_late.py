@@ -24,8 +24,8 @@ from rt_fixtures import msg, unit_relational
 class StampWindow(TeamModel):
     """The model as it was: an acceptor reads every request as the instance's first."""
 
-    def msg(self, state, role, roles, since=-1):
-        return super().msg(state, role, roles, 0 if since >= 0 else -1)
+    def msg(self, state, role, roles, ph=0, lat=0, since=-1):
+        return super().msg(state, role, roles, ph, lat, 0 if since >= 0 else -1)
 
 
 def test_the_late_property_catches_a_window_measured_from_the_stamp():

@@ -44,7 +44,7 @@ def _commitment(path: Path):
 def test_carry_is_proved_with_phases_barriers_and_priority():
     c, _ = _commitment(CARRY)
     res = check_commitment(c, CheckOptions(loss=0), str(CARRY))
-    assert res.complete and len(res.properties) == 8
+    assert res.complete and len(res.properties) == 9  # the eight and late (RB611)
     assert {p.name: p.status for p in res.properties} == dict.fromkeys(
         (p.name for p in res.properties), "proved"
     )
