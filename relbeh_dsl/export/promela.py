@@ -18,33 +18,11 @@ the Python checker only.
 from __future__ import annotations
 
 from relbeh_dsl import ir
-from relbeh_dsl.verify.model import (
-    R_ACCEPT,
-    R_CONFLICT,
-    R_NONE,
-    R_REQUEST,
-    R_SWITCH,
-    CheckOptions,
-)
+from relbeh_dsl.export.promela_base import ASSERTED
+from relbeh_dsl.export.promela_team import to_promela_team
+from relbeh_dsl.verify.model import CheckOptions
 
-#: Properties encoded as assertions.
-ASSERTED = ("completeness", "solitude", "agreement", "inform", "phantom", "spurious")
-
-
-def _code(rx) -> int:
-    """A reaction as a byte: 0 none, 1 conflict, 2 request, 3 accept, 10 + target."""
-    return {R_NONE: 0, R_CONFLICT: 1, R_REQUEST: 2, R_ACCEPT: 3}.get(
-        rx.kind, 10 + rx.target if rx.kind == R_SWITCH else 0
-    )
-
-
-def _cond_expr(name: str, table: dict[int, int], default: int = 0) -> str:
-    """``(x == k1 -> v1 : (x == k2 -> v2 : default))`` for a small lookup table."""
-    out = str(default)
-    for k in sorted(table, reverse=True):
-        if table[k] != default:
-            out = f"({name} == {k} -> {table[k]} : {out})"
-    return out
+__all__ = ["ASSERTED", "to_promela"]
 
 
 def to_promela(
@@ -56,8 +34,6 @@ def to_promela(
     :class:`relbeh_dsl.verify.ModelError` for commitments the model does not cover, or
     too large for SPIN's integer types.
     """
-    from relbeh_dsl.export.promela_team import to_promela_team
-
     if options is None:
         options = CheckOptions(loss=loss if loss is not None else 0)
     return to_promela_team(commitment, options)

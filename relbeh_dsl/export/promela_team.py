@@ -20,9 +20,10 @@ from __future__ import annotations
 import itertools
 
 from relbeh_dsl import ir
-from relbeh_dsl.export.promela import ASSERTED, _code, _cond_expr
+from relbeh_dsl.export import promela_phases as phases
+from relbeh_dsl.export.promela_base import ASSERTED, GenBase, bitset_macro, cond_expr, reaction_code
 from relbeh_dsl.export.promela_team_props import alone, asserts, missing_expr
-from relbeh_dsl.verify.model import R_NONE, R_REQUEST, CheckOptions, ModelError
+from relbeh_dsl.verify.model import R_NONE, R_REQUEST, CheckOptions
 from relbeh_dsl.verify.team import TeamModel
 
 
@@ -30,13 +31,7 @@ def to_promela_team(commitment: ir.Commitment, options: CheckOptions) -> str:
     """The Promela text of ``commitment``'s N-robot joint model under ``options``.
 
     Rule priorities come with the shared reaction analysis; repeatable phases and
-    barriers (IR 1.2) are not transcribed yet: :class:`ModelError`."""
-    c = commitment
-    if c.back_edges() or c.barriers():
-        raise ModelError(
-            f"{c.name!r} has repeatable phases or barriers, which the Promela export does "
-            "not model yet; 'relbeh check' verifies it"
-        )
+    barriers (IR 1.2) are written by :mod:`relbeh_dsl.export.promela_phases`."""
     return _Gen(TeamModel(commitment, options)).text()
 
 
@@ -45,81 +40,8 @@ _SCRATCH = ("cr", "po", "pcr", "mst", "mrl", "mine", "best", "bany", "stale", "i
 _SCRATCH_PER_ROBOT = ("rq", "lv", "d", "w", "o", "ot", "fl", "sd", "pvv", "dc", "stl", "pst", "prl")  # fmt: skip
 
 
-def _int_type(bound: int, what: str) -> str:
-    """The smallest Promela integer type holding 0..bound, or a clear refusal."""
-    if bound < 255:
-        return "byte"
-    if bound < 32767:
-        return "short"
-    if bound < 2**31 - 1:
-        return "int"
-    raise ModelError(f"too many {what} for SPIN's 32-bit integers ({bound})")
-
-
-class _Gen:
-    def __init__(self, m: TeamModel) -> None:
-        self.m = m
-        self.R, self.S = m.R, m.N
-        self.C = len(m.channels)
-        T = m.timers
-        big = max(m.heard_cap, T.repeat, m.solitude_bound + 1, T.min_gap)
-        if big > 32000:
-            raise ModelError("timers too long for the Promela model's counters; raise --tick")
-        self.counter = "byte" if big < 250 else "short"
-        self.base = self.R + 1
-        #: a request carries its instance's age: message + SINCE * age
-        self.since_unit = self.S * self.R * self.base ** (self.R - 1)
-        nmsg = self.since_unit * (T.expire + 1)
-        self.msgtype = _int_type(nmsg + 2, "messages")
-        #: state codes (up to left(none) + 1) and world choices (10 + target) fit this
-        self.small = _int_type(self.S + 12, "states")
-        self.lines: list[str] = []
-
-    @property
-    def NOTB(self) -> int:
-        """The ``TB`` of a commitment without a tiebreak: no state code, no choice."""
-        return max(255, self.S + 11)
-
-    # ------------------------------------------------------------------ helpers
-
-    def w(self, s: str = "") -> None:
-        self.lines.append(s)
-
-    def k(self, x: int, i: int) -> int:
-        return x * self.R + i
-
-    def chan(self, y: int, x: int) -> int:
-        return self.m.channels.index((y, x))
-
-    def vec_expr(self) -> str:
-        """The initiator's roles field of its messages, from its bindings."""
-        terms = [f"bd[{self.k(0, i)}] * {self.base ** (i - 1)}" for i in range(1, self.R)]
-        return "(" + " + ".join(terms) + ")" if terms else "0"
-
-    def msg_of(self, x: int, state: str) -> str:
-        """Message + 1 sent by robot x in ``state`` (an expression)."""
-        S, R = self.S, self.R
-        if x == 0:
-            return f"(({state}) + {S} * (rl[0] - 1 + {R} * {self.vec_expr()}) + 1)"
-        return (
-            f"(({state}) + {S} * (rl[{x}] - 1 + {R} * (rl[{x}] == 1 -> {self.vec_expr()} : 0)) + 1)"
-        )
-
-    def digit(self, vec: str, i: int) -> str:
-        return f"(({vec} / {self.base ** (i - 1)}) % {self.base})"
-
-    def partners(self, x: int, cond: str) -> str:
-        """OR over the partner roles i of robot x (i + 1 != rl[x]) of ``cond`` (with {i})."""
-        parts = [
-            f"(rl[{x}] != {i + 1} && {cond.format(i=i, k=self.k(x, i))})" for i in range(self.R)
-        ]
-        return "(" + " || ".join(parts) + ")"
-
-    def all_partners(self, x: int, cond: str) -> str:
-        parts = [
-            f"(rl[{x}] == {i + 1} || {cond.format(i=i, k=self.k(x, i))})" for i in range(self.R)
-        ]
-        return "(" + " && ".join(parts) + ")"
+class _Gen(GenBase):
+    """The joint tick, written from the generator's state (:class:`GenBase`)."""
 
     # ------------------------------------------------------------------ text
 
@@ -179,15 +101,16 @@ class _Gen:
             w(f"#define {k} {v}")
         # bit sets over the states, in 31-bit words: SPIN's int has 32 bits
         nw = (S + 30) // 31
-        words = {s * nw + k: r >> (31 * k) & 0x7FFFFFFF for s, r in enumerate(m.reach) for k in range(nw)}  # fmt: skip
         loop = sum(1 << s for s in m.LOOP)
-        w(f"#define REACH(s, k) {_cond_expr(f'((s) * {nw} + (k))', words)}")
-        w(f"#define LOOPW(k) {_cond_expr('(k)', {k: loop >> (31 * k) & 0x7FFFFFFF for k in range(nw)})}")  # fmt: skip
-        w(f"#define RANK(s) {_cond_expr('s', dict(enumerate(m.rank)))}")
+        w(bitset_macro("REACH", m.reach))
+        w(f"#define LOOPW(k) {cond_expr('(k)', {k: loop >> (31 * k) & 0x7FFFFFFF for k in range(nw)})}")  # fmt: skip
+        w(f"#define RANK(s) {cond_expr('s', dict(enumerate(m.rank)))}")
         w("#define AHEAD(k, s) ((k) < S && ((REACH(s, (k) / 31) >> ((k) % 31)) & 1))")
         w("#define BEHIND(k, s) ((k) < S && ((REACH(k, (s) / 31) >> ((s) % 31)) & 1))")
         w("#define ISEND(s) ((s) == DONE || (s) == FAILED)")
         w("#define ISLOOP(s) ((s) < S && ((LOOPW((s) / 31) >> ((s) % 31)) & 1))")
+        if self.ext:
+            phases.declare(self)
         cnt, mt, sm = self.counter, self.msgtype, self.small
         w("")
         w(f"{sm} st[{R}] = IDLE, kn[{R * R}] = NONE;")
@@ -228,6 +151,8 @@ class _Gen:
         w("    d_step {")
         self.channels_out()
         alone(self)
+        if self.ext:
+            phases.canon(self)
         w('      printf("TICK\\n");')
         asserts(self)
         self.reset()
@@ -246,9 +171,6 @@ class _Gen:
         for x in range(self.R):
             w(f"    :: (CRASH && crashed == 0 && st[{x}] < S) -> cr = {x + 1}")
         w("    fi;")
-
-    def gone(self, x: int, crash: str = "crashed") -> str:
-        return f"(st[{x}] > S || {crash} == {x + 1})"
 
     def fate_choices(self) -> None:
         w = self.w
@@ -398,7 +320,9 @@ class _Gen:
     def recv(self, x: int, y: int, msg: str, age: str, ind: str) -> None:
         """One delivered message ``msg`` (0-based) from robot y, ``age`` ticks old."""
         w, R, S = self.w, self.R, self.S
-        w(f"{ind}mv = {msg}; mst = mv % S; mrl = (mv / S) % {R};")
+        ext = "; mph = (mv / XU) % 4; mlat = mv / (XU * 4)" if self.ext else ""
+        w(f"{ind}mv = {msg}; mst = mv % S; mrl = (mv / S) % {R}{ext};")
+        heard = "; kph[{k}] = mph; kb[{k}] = mlat" if self.ext else ""
         w(f"{ind}if")
         w(f"{ind}:: (st[{x}] < S) ->")
         w(f"{ind}   if")
@@ -411,7 +335,7 @@ class _Gen:
                 w(f"{ind}         if :: (bd[{k}] == 0) -> bd[{k}] = {y + 1} :: else -> skip fi;")
                 w(f"{ind}         if :: (bd[{k}] == {y + 1}) ->")
                 self.append_order(x, i, f"{ind}            ", f"kn[{k}] == NONE")
-                w(f"{ind}            kn[{k}] = mst; hd[{k}] = {age}")
+                w(f"{ind}            kn[{k}] = mst; hd[{k}] = {age}" + heard.format(k=k))
                 w(f"{ind}            :: else -> skip fi")
                 w(f"{ind}         :: else -> skip fi;")
             allb = " && ".join(f"bd[{self.k(x, i)}] != 0" for i in range(1, R))
@@ -444,8 +368,10 @@ class _Gen:
                 )
             w(f"{ind}         if :: (bd[{k}] == 0) -> bd[{k}] = {y + 1} :: else -> skip fi;")
             self.append_order(x, i, f"{ind}         ", f"kn[{k}] == NONE")
-            w(f"{ind}         kn[{k}] = mst; hd[{k}] = {age};")
-            w(f"{ind}         if :: BEHIND(mst, st[{x}]) -> rp[{x}] = 0 :: else -> skip fi")
+            w(f"{ind}         kn[{k}] = mst; hd[{k}] = {age}{heard.format(k=k)};")
+            w(
+                f"{ind}         if :: {self.behind(x, 'mst', 'mph')} -> rp[{x}] = 0 :: else -> skip fi"
+            )
             w(f"{ind}      :: else -> skip fi;")
         w(f"{ind}      skip")
         w(f"{ind}   fi")
@@ -453,7 +379,7 @@ class _Gen:
             w(f"{ind}:: (st[{x}] == IDLE && mrl == 0) ->")
             w(f"{ind}   if")
             w(
-                f"{ind}   :: (mst == REQ) -> pf[{x}] = 1; ax[{x}] = {age}; sc[{x}] = mv / {self.since_unit}; pv[{self.k(x, 0)}] = 1;"
+                f"{ind}   :: (mst == REQ) -> pf[{x}] = 1; ax[{x}] = {age}; sc[{x}] = (mv / {self.since_unit}) % (TEXP + 1); pv[{self.k(x, 0)}] = 1;"
             )
             vec = f"(mv / {S * R})"
             for j in range(1, R):
@@ -494,6 +420,9 @@ class _Gen:
         ]
         if not keep_role:
             parts.append(f"rl[{x}] = 0")
+        if self.ext:
+            parts += [f"ph[{x}] = 0", f"lat[{x}] = 0"]
+            parts += [f"{v}[{self.k(x, i)}] = 0" for i in range(self.R) for v in ("kph", "kb")]
         for i in range(self.R):
             k = self.k(x, i)
             parts += [
@@ -577,6 +506,9 @@ class _Gen:
         w(f"{ind}      best = NONE; bany = 0;")
         for s in range(R - 1):
             ks = self.k(x, s)
+            if self.ext:
+                phases.follow_scan(self, x, ks, ind + "      ")
+                continue
             w(f"{ind}      if :: (ko[{ks}] != 0) ->")
             for i in range(R):
                 w(
@@ -588,8 +520,9 @@ class _Gen:
             w(f"{ind}            :: (!AHEAD(i0, st[{x}]) && BEHIND(i0, st[{x}])) -> bany = 1")
             w(f"{ind}            :: else -> skip fi")
             w(f"{ind}         :: else -> skip fi;")
+        ext = phases.followed(x) if self.ext else ""
         w(
-            f"{ind}      if :: (best != NONE) -> pvv[{x}] = st[{x}] + 1; st[{x}] = best; rp[{x}] = 0; sd[{x}] = 1"
+            f"{ind}      if :: (best != NONE) -> pvv[{x}] = st[{x}] + 1; st[{x}] = best; rp[{x}] = 0; sd[{x}] = 1{ext}"
         )
         w(
             f"{ind}         :: (best == NONE && bany && rp[{x}] < RMAX) -> rp[{x}] = rp[{x}] + 1; sd[{x}] = 1"
@@ -598,7 +531,8 @@ class _Gen:
         w(
             f"{ind}      if :: ISEND(st[{x}]) -> if :: (sd[{x}] || sn[{x}] >= TREP) -> sn[{x}] = 0; o[{x}] = {self.msg_of(x, f'st[{x}]')} :: else -> skip fi"
         )
-        w(f"{ind}         :: else -> d[{x}] = 1 fi")
+        ext = "; " + phases.decision_inputs(self, x) if self.ext else ""
+        w(f"{ind}         :: else -> d[{x}] = 1{ext} fi")
         w(f"{ind}   fi")
         w(f"{ind}fi")
 
@@ -614,18 +548,20 @@ class _Gen:
                     for to in range(1, self.R) if rule.to is not None else (-1,):
                         w(f"    :: (d[0] == 2) -> w[0] = {2 if to < 0 else 100 + to}")
                 else:
-                    w(f"    :: (d[0] == 2) -> w[0] = {_code(rx)}")
+                    w(f"    :: (d[0] == 2) -> w[0] = {reaction_code(rx)}")
         else:
             for cand in range(1, self.R):
                 rxs = m.reactions(("idle", cand))
                 if [rx.kind for rx in rxs] != [R_NONE]:
                     for rx in rxs:
-                        w(f"    :: (d[{x}] == 3 && dc[{x}] == {cand}) -> w[{x}] = {_code(rx)}")
+                        w(
+                            f"    :: (d[{x}] == 3 && dc[{x}] == {cand}) -> w[{x}] = {reaction_code(rx)}"
+                        )
         for key in self.switch_keys():
             rxs = m.reactions(key)
             if [rx.kind for rx in rxs] == [R_NONE]:
                 continue
-            role, st, proj, prev = key
+            role, st, proj, prev = key[:4]
             cond = [
                 f"d[{x}] == 1",
                 f"st[{x}] == {st}",
@@ -633,14 +569,18 @@ class _Gen:
                 f"pvv[{x}] == {prev + 1}",
             ]
             cond += [f"kn[{self.k(x, i)}] == {k}" for i, k in enumerate(proj) if i in m._tested[st]]
+            cond += phases.xkey_cond(x, key[4:]) if self.ext else []
             for rx in rxs:
-                w(f"    :: ({' && '.join(cond)}) -> w[{x}] = {_code(rx)}")
+                wl = f"; wl[{x}] = {rx.latch}" if self.ext else ""
+                w(f"    :: ({' && '.join(cond)}) -> w[{x}] = {reaction_code(rx)}{wl}")
         w(f"    :: else -> w[{x}] = 0")
         w("    fi;")
 
     def switch_keys(self):
         """Every switch decision key a robot can meet: (role, state, known projected on
-        the roles the state's rules test, state followed from or -1)."""
+        the roles the state's rules test, state followed from or -1), with phases or
+        barriers extended by :func:`~relbeh_dsl.export.promela_phases.xkeys` (a follow
+        may then come from any state: the partner may be a phase ahead)."""
         m = self.m
         for role in range(self.R):
             for st in range(self.S):
@@ -651,8 +591,16 @@ class _Gen:
                     kn = [m.NONE] * self.R
                     for i, v in zip(tested, vals, strict=True):
                         kn[i] = v
-                    for prev in [-1, *(p for p in range(self.S) if m.ahead(st, p))]:
-                        yield m._key(role, st, tuple(kn), prev)
+                    for prev in [-1, *(p for p in range(self.S) if self.came_from(st, p))]:
+                        if not self.ext:
+                            yield m._key(role, st, tuple(kn), prev)
+                            continue
+                        for xkey in phases.xkeys(self, st):
+                            yield m._key(role, st, tuple(kn), prev, xkey)
+
+    def came_from(self, st: int, p: int) -> bool:
+        """A robot in ``p`` may follow a partner to ``st``."""
+        return p not in self.m.END if self.ext else self.m.ahead(st, p)
 
     def post(self, x: int) -> None:
         w, R = self.w, self.R
@@ -678,17 +626,22 @@ class _Gen:
             )
             w(f"         o[{x}] = {self.msg_of(x, 'ACC')}")
         w(f"      :: (d[{x}] == 1 && w[{x}] >= 10) ->")
+        ext = phases.switched(x) if self.ext else ""
         w(
-            f"         st[{x}] = w[{x}] - 10; sn[{x}] = 0; rp[{x}] = 0; o[{x}] = {self.msg_of(x, f'st[{x}]')}"
+            f"         {ext}st[{x}] = w[{x}] - 10; sn[{x}] = 0; rp[{x}] = 0; o[{x}] = {self.msg_of(x, f'st[{x}]')}"
         )
         w(f"      :: (d[{x}] == 1 && w[{x}] < 10) ->")
         w(f"         if :: (w[{x}] == 1) -> fl[{x}] = fl[{x}] | 1 :: else -> skip fi;")
+        if self.ext:
+            w("         " + phases.latched(x))
         w(
             f"         if :: (sd[{x}] || sn[{x}] >= TREP) -> sn[{x}] = 0; o[{x}] = {self.msg_of(x, f'st[{x}]')} :: else -> skip fi"
         )
         w("      :: else -> skip")
         w("      fi;")
-        behind = self.partners(x, f"BEHIND(kn[{{k}}], st[{x}])")
+        if self.ext:
+            phases.settle(self, x)
+        behind = self.partners(x, self.behind(x, "kn[{k}]", "kph[{k}]"))
         w(
             f"      if :: (st[{x}] < S && !rq[{x}] && rp[{x}] != 0 && !{behind}) -> rp[{x}] = 0 :: else -> skip fi;"
         )
@@ -707,13 +660,17 @@ class _Gen:
 
     def reset(self) -> None:
         R, C = self.R, self.C
-        parts = [f"{v} = 0" for v in _SCRATCH]
+        scratch = (*_SCRATCH, *phases.SCRATCH) if self.ext else _SCRATCH
+        per_robot = (
+            (*_SCRATCH_PER_ROBOT, *phases.SCRATCH_PER_ROBOT) if self.ext else _SCRATCH_PER_ROBOT
+        )
+        parts = [f"{v} = 0" for v in scratch]
         for c in range(C):
             parts.append(f"f[{c}] = 0")
         for s in range(2 * C):
             parts += [f"dm[{s}] = 0", f"da[{s}] = 0"]
         for x in range(R):
-            parts += [f"{v}[{x}] = 0" for v in _SCRATCH_PER_ROBOT]
+            parts += [f"{v}[{x}] = 0" for v in per_robot]
             for i in range(R):
                 parts += [f"pkn[{self.k(x, i)}] = 0", f"pbd[{self.k(x, i)}] = 0"]
         for n in range(0, len(parts), 12):

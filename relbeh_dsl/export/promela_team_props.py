@@ -2,20 +2,19 @@
 
 Split from :mod:`relbeh_dsl.export.promela_team`, which transcribes the joint tick:
 these functions write the part of each tick that judges it (completeness, solitude,
-agreement, phantom, inform, spurious), from the same generator state. Each takes the
-generator as ``self`` because it is a method of it in all but module.
+agreement, phantom, inform, spurious), from the same generator state
+(:class:`~relbeh_dsl.export.promela_base.GenBase`). Each takes the generator as
+``self`` because it is a method of it in all but module.
 """
 
 from __future__ import annotations
 
 import itertools
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    from relbeh_dsl.export.promela_team import _Gen
+from relbeh_dsl.export.promela_base import GenBase
 
 
-def alone(self: _Gen) -> None:
+def alone(self: GenBase) -> None:
     """Per robot: ticks committed since another robot left or crashed."""
     R = self.R
     for x in range(R):
@@ -26,27 +25,40 @@ def alone(self: _Gen) -> None:
         )
 
 
-def missing_expr(self: _Gen) -> str:
-    """Robot x meets a partner in a state neither ahead nor behind with no reaction."""
-    m = self.m
+def missing_expr(self: GenBase) -> str:
+    """Robot x meets a partner in a state neither ahead nor behind with no reaction
+    (with phases: a position, so each partner's phase relative to x's counts too)."""
+    m, R = self.m, self.R
     items = []
-    for role in range(self.R):
-        others = [i for i in range(self.R) if i != role]
+    for role in range(R):
+        others = [i for i in range(R) if i != role]
         for st in range(self.S):
             if st in m.END:
                 continue
             for vals in itertools.product(range(self.S + 1), repeat=len(others)):
-                kn = [m.NONE] * self.R
+                kn = [m.NONE] * R
                 for i, v in zip(others, vals, strict=True):
                     kn[i] = v
-                if m.missing((st, role, tuple(kn))):
-                    conds = [f"st[x] == {st}", f"rl[x] == {role + 1}"]
-                    conds += [f"kn[x * {self.R} + {i}] == {kn[i]}" for i in others]
-                    items.append("(" + " && ".join(conds) + ")")
+                conds = [f"st[x] == {st}", f"rl[x] == {role + 1}"]
+                conds += [f"kn[x * {R} + {i}] == {kn[i]}" for i in others]
+                if not self.ext:
+                    if m.missing((st, role, tuple(kn))):
+                        items.append("(" + " && ".join(conds) + ")")
+                    continue
+                # a phase is read only for a partner at work (not unknown, not ended)
+                phased = [i for i in others if kn[i] < self.S and kn[i] not in m.END]
+                for rel in itertools.product((0, 1, 3), repeat=len(phased)):
+                    kph = [0] * R
+                    for i, d in zip(phased, rel, strict=True):
+                        kph[i] = d
+                    loc = m.idle_loc(0)._replace(st=st, role=role, kn=tuple(kn), kph=tuple(kph))
+                    if m.missing(loc):
+                        pc = [f"PD(kph[x * {R} + {i}], ph[x]) == {kph[i]}" for i in phased]
+                        items.append("(" + " && ".join(conds + pc) + ")")
     return "(" + " || ".join(items) + ")" if items else "0"
 
 
-def asserts(self: _Gen) -> None:
+def asserts(self: GenBase) -> None:
     w, R = self.w, self.R
     w("#if CHK_completeness")
     for x in range(R):
@@ -77,6 +89,12 @@ def asserts(self: _Gen) -> None:
     for y in range(R):
         w(f"      assert(!{gap(self, y)});")
     w("#endif")
+    # not asserted unless asked (-DCHK_unreached_<s>): SPIN's verdict on whether state s
+    # is ever entered, for the checker's reachability property
+    for s in range(self.S):
+        w(f"#ifdef CHK_unreached_{s}")
+        w(f"      assert({' && '.join(f'st[{x}] != {s}' for x in range(R))});")
+        w("#endif")
     w("#if CHK_spurious")
     for x in range(R):
         cands = []
@@ -93,7 +111,7 @@ def asserts(self: _Gen) -> None:
     w("#endif")
 
 
-def gap(self: _Gen, y: int) -> str:
+def gap(self: GenBase, y: int) -> str:
     """Robot y works on while no ended partner's end state can reach it."""
     R = self.R
     counted, informed = [], []
@@ -111,7 +129,7 @@ def gap(self: _Gen, y: int) -> str:
                 f"(rl[{x}] == {r + 1} && rl[{y}] != {r + 1} && (bd[{k}] == 0 || bd[{k}] == {x + 1})"
                 f" && {heard})"
             )
-            behind = " || ".join(f"BEHIND(kn[{self.k(x, i)}], st[{x}])" for i in range(R))
+            behind = " || ".join(self.behind(x, f"kn[{self.k(x, i)}]") for i in range(R))
             news = (
                 f"(kn[{k}] == {e} || cin[{c}] != 0 || clate[{c}] != 0 || "
                 f"(st[{x}] < S && rp[{x}] < RMAX && ({behind})))"
