@@ -1,7 +1,8 @@
 """Repeatable phases, barriers and rule priority in ``relbeh check`` (issue 12).
 
 The shipped carry example is proved; seeded bugs, one per feature, are refuted with the
-property they break; and the real runtime, on randomized seeds with loss, duplication,
+property they break; SPIN, on the exported model, gives the checker's verdicts, trail
+lengths and state counts for all of them (at loss 0 and 1); and the real runtime, on randomized seeds with loss, duplication,
 reordering and a crash, takes only transitions that are edges of the N-robot model
 extended with phases and latches (the observer maps each tick to a joint state, as
 test_v_conformance does for the other behaviours, with its observer). Every run has a tick cap.
@@ -15,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from test_v_conformance import TeamObserver
-from v_helpers import ROOT
+from v_helpers import ROOT, checked, commitment_of
 
 from relbeh_dsl.compiler import compile_file
-from relbeh_dsl.verify import CheckOptions, check_commitment
+from relbeh_dsl.verify import CheckOptions
 from relbeh_dsl.verify.explore import Stepper
 from relbeh_dsl.verify.team import TeamModel
 from runtime.engine import RobotSpec, Simulation
@@ -42,8 +43,7 @@ def _commitment(path: Path):
 
 
 def test_carry_is_proved_with_phases_barriers_and_priority():
-    c, _ = _commitment(CARRY)
-    res = check_commitment(c, CheckOptions(loss=0), str(CARRY))
+    res = checked(CARRY, CheckOptions(loss=0))
     assert res.complete and len(res.properties) == 9  # with the late-joiner property (issue 11)
     assert {p.name: p.status for p in res.properties} == dict.fromkeys(
         (p.name for p in res.properties), "proved"
@@ -61,8 +61,7 @@ BUGS = {
 @pytest.mark.parametrize("bug", sorted(BUGS))
 def test_seeded_bugs_are_refuted(bug):
     path = HERE / "phases" / f"{bug}.rb"
-    c, _ = _commitment(path)
-    res = check_commitment(c, CheckOptions(loss=0), str(path))
+    res = checked(path, CheckOptions(loss=0))
     verdicts = {p.name: p for p in res.properties}
     prop, phrase = BUGS[bug]
     assert verdicts[prop].status == "violated", verdicts[prop]
@@ -83,37 +82,64 @@ def test_the_model_keeps_phases_modulo_four_and_refuses_a_gap_of_two():
 
 # ------------------------------------------------------------------ SPIN
 
+needs_spin = pytest.mark.skipif(
+    shutil.which("spin") is None or shutil.which("gcc") is None, reason="no spin"
+)
+#: (case, fixture, loss): SPIN's verdicts, trail lengths and state counts are the checker's
+SPIN_CASES = [
+    ("carry-L0", CARRY, 0),
+    ("carry-L1", CARRY, 1),
+    *((f"{bug}-L0", HERE / "phases" / f"{bug}.rb", 0) for bug in sorted(BUGS)),
+    ("pass_priority-L1", HERE / "phases" / "pass_priority.rb", 1),
+    ("pass_priority_tie-L1", HERE / "phases" / "pass_priority_tie.rb", 1),
+]
+#: the asserted properties each case breaks (the rest SPIN must prove)
+SPIN_REFUTES = {
+    "carry_no_priority-L0": ("completeness",),
+    "carry_parallel-L0": ("completeness",),
+    "pass_priority_tie-L1": ("completeness",),
+}
 
+
+@pytest.mark.parametrize("name,path,loss", SPIN_CASES, ids=[c[0] for c in SPIN_CASES])
 @pytest.mark.spin
-@pytest.mark.skipif(shutil.which("spin") is None or shutil.which("gcc") is None, reason="no spin")
-@pytest.mark.parametrize("name", ["pass_priority", "pass_priority_tie"])
-def test_spin_agrees_on_rule_priority(name):
+@needs_spin
+def test_spin_agrees_on_phases_barriers_and_priority(name, path, loss):
+    """The exported model with phases (the phase in the message, the phase-shift
+    canonical form) and barriers (latch masks) is the checker's: the same states, the
+    same verdicts, the same shortest counterexamples (test_v_spin's comparison)."""
+    from test_v_spin import test_spin_agrees_with_the_checker
+
+    from relbeh_dsl.export.promela import ASSERTED
+
+    opts = CheckOptions(loss=loss)
+    res = checked(path, opts)
+    assert tuple(p.name for p in res.violated if p.name in ASSERTED) == SPIN_REFUTES.get(name, ())
+    test_spin_agrees_with_the_checker(name, path, opts)
+
+
+@pytest.mark.parametrize(
+    "path,entered", [(CARRY, True), (HERE / "phases" / "carry_barrier_never.rb", False)]
+)
+@pytest.mark.spin
+@needs_spin
+def test_spin_agrees_on_whether_done_is_entered(path, entered):
+    """Reachability is a graph property of the checker; SPIN judges it for one state
+    with the optional assertion "nobody is ever in done" (CHK_unreached_<s>): refuted
+    for carry, proved for the barrier nobody completes (the checker: RB603)."""
     from test_v_spin import _spin
 
-    from relbeh_dsl.export.promela import ASSERTED, to_promela
-
-    path = HERE / "phases" / f"{name}.rb"
-    c, _ = _commitment(path)
-    opts = CheckOptions(loss=1)
-    res = check_commitment(c, opts, str(path))
-    violated = tuple(p.name for p in res.violated if p.name in ASSERTED)
-    assert violated == (() if name == "pass_priority" else ("completeness",))
-    text = to_promela(c, opts)
-    proved = tuple(p for p in ASSERTED if p not in violated)
-    run = _spin(text, proved)
-    assert not run.violated and run.complete and run.states == res.states
-    for prop in violated:
-        run = _spin(text, (prop,))
-        assert run.violated and run.ticks == res.prop(prop).length
-
-
-def test_promela_export_refuses_phases_and_barriers():
     from relbeh_dsl.export.promela import to_promela
-    from relbeh_dsl.verify import ModelError
 
-    c, _ = _commitment(CARRY)
-    with pytest.raises(ModelError, match="repeatable phases or barriers"):
-        to_promela(c, CheckOptions(loss=0))
+    opts = CheckOptions(loss=0)
+    c = commitment_of(path)
+    res = checked(path, opts)
+    assert (res.prop("reachability").status == "proved") is entered
+    done = TeamModel(c, opts).DONE
+    run = _spin(to_promela(c, opts), (f"unreached_{done}",))
+    assert run.complete and run.violated is entered
+    if not entered:
+        assert run.states == res.states
 
 
 # ------------------------------------------------------------------ conformance

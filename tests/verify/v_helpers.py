@@ -19,8 +19,8 @@ def _declares_a_commitment(path: Path) -> bool:
 
 
 def _extended(path: Path) -> bool:
-    """Repeatable phases or barriers (IR 1.2): test_v_phases checks these files (the
-    Promela export does not model them yet, and their proofs have their own budget)."""
+    """Repeatable phases or barriers (IR 1.2): test_v_phases checks these files, SPIN's
+    cross-check included (their proofs have their own budget)."""
     c = compile_file(path).module.commitments[0]
     return bool(c.back_edges() or c.barriers())
 
