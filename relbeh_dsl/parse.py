@@ -53,6 +53,15 @@ _TERMINAL_NAMES = {
 }
 
 
+#: Keywords that are never a name (the grammar's NAME excludes them), by terminal: what
+#: each means, for RB121's help line.
+RESERVED = {
+    "AGAIN": "marks an edge that starts a new phase ('carrying again after resting')",
+    "ALL": "starts a barrier ('carrying when all succeeded(lift)')",
+    "PRIORITY": "orders the rules leaving a state ('lowering priority 1 when at_goal')",
+}
+
+
 def grammar_text() -> str:
     """The grammar source: the packaged copy, else the repository's ``grammars/``."""
     try:
@@ -204,6 +213,15 @@ def _syntax_diagnostic(exc: UnexpectedInput, text: str, file: str) -> Diagnostic
         else tok.column + 1
     )
     loc = Location(tok.line, tok.column, tok.line, end)
+    if tok.type in RESERVED and "NAME" in (exc.accepts or exc.expected or ()):
+        word = str(tok)
+        return error(
+            "RB121",
+            f"'{word}' is a reserved word and cannot be a name",
+            file,
+            loc,
+            f"help: '{word}' {RESERVED[tok.type]}; choose another name",
+        )
     expected = _expected(exc.accepts or exc.expected)
     return error(
         "RB001", f"unexpected {_describe(tok)}" + (f": {expected}" if expected else ""), file, loc

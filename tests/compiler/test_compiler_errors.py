@@ -146,8 +146,9 @@ def test_fmt_of_a_broken_file_keeps_its_diagnostics(path):
     tree = None
     if text is not None:
         tree, diags = parse(text, path.name)
-    if tree is None:  # not UTF-8, or a syntax error: fmt reports it and changes nothing
-        assert [d.code for d in diags] in (["RB001"], ["RB002"], ["RB003"], ["RB004"], ["RB005"])
+    if tree is None:  # not UTF-8, a syntax error or a reserved word: fmt changes nothing
+        parse_codes = ("RB001", "RB002", "RB003", "RB004", "RB005", "RB121")
+        assert [d.code for d in diags] in [[c] for c in parse_codes]
         return
     syn, diags = build(tree, path.name, comments(text))
     if diags:  # a structural error (nesting, a section twice): fmt refuses too
