@@ -10,6 +10,7 @@ so a deferred import cannot hide a wrong direction.
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
@@ -93,3 +94,69 @@ def test_the_language_server_imports_only_the_compiler():
         )
     ]
     assert bad == []
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _import_cycles(package: str) -> list[list[str]]:
+    """The import cycles among ``package``'s modules (lazy and TYPE_CHECKING imports
+    included), each as a sorted list of module names: Tarjan's strongly connected
+    components of more than one module."""
+    mods = {_module_name(p): p for p in _modules(package)}
+    graph = {
+        m: {
+            n
+            for name in _imports(p)
+            for n in (name, name.rpartition(".")[0])
+            if n in mods and n != m
+        }
+        for m, p in mods.items()
+    }
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return cycles
+
+
+def test_the_compiler_has_no_import_cycle():
+    """No module of the compiler imports, even lazily, one that imports it back (the
+    Promela export's shared helpers live in ``export/promela_base.py`` for this)."""
+    assert _import_cycles("relbeh_dsl") == []
+
+
+def test_the_cycle_finder_finds_a_cycle(tmp_path, monkeypatch):
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("def f():\n    from pkg.b import g\n")
+    (pkg / "b.py").write_text("from pkg.a import f\n")
+    (pkg / "c.py").write_text("import pkg.a\n")
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    assert _import_cycles("pkg") == [["pkg.a", "pkg.b"]]
