@@ -227,15 +227,33 @@ class TeamObserver:
         return out
 
 
-def _run(c, vocabulary, stepper, seed, robots, loss: float, delay: bool, crash: bool):
+def run_conformance(
+    c,
+    vocabulary,
+    stepper,
+    world,
+    ids,
+    seed: int,
+    loss: float,
+    delay: bool,
+    crash: bool,
+    *,
+    crash_p: float,
+    crash_seed: int,
+    ticks: int = TICKS,
+    observe=None,
+) -> tuple[int, list[str], tuple]:
+    """One seeded run of the real runtime on ``world`` against the model of
+    ``stepper``: after every tick the observed joint state (phases made relative, as the
+    model keeps them) must be a successor of the last. A robot still committed crashes
+    with probability ``crash_p`` per tick (``crash``; its own generator, seeded
+    ``crash_seed + seed``). ``observe(sim, state)`` sees every conforming state. Returns
+    (ticks that conformed, the first step that did not, if any, the last state)."""
     model = stepper.graph.model
-    IDS = tuple(robots)
-    rng = np.random.default_rng(seed)
-    crash_rng = np.random.default_rng(20_000 + seed)
-    specs = [RobotSpec(r, "blue", "", (c,), None, vocabulary) for r in IDS]
+    crash_rng = np.random.default_rng(crash_seed + seed)
     sim = Simulation(
-        _world(rng, robots),
-        specs,
+        world,
+        [RobotSpec(r, "blue", "", (c,), None, vocabulary) for r in ids],
         RadioConfig(
             latency=(DT, DT),
             loss=loss,
@@ -246,27 +264,43 @@ def _run(c, vocabulary, stepper, seed, robots, loss: float, delay: bool, crash: 
         seed=seed,
         decision_period=DT,
     )
-    obs = TeamObserver(model, sim, IDS)
+    obs = TeamObserver(model, sim, ids)
+    lay = stepper.graph.layout
     s = model.initial()
-    bad, steps, roles_seen = [], 0, set()
-    for _ in range(TICKS):
-        if crash and not obs.crashed and crash_rng.random() < 0.06:
+    bad, steps = [], 0
+    for _ in range(ticks):
+        if crash and not obs.crashed and crash_rng.random() < crash_p:
             cands = [x for x in range(model.R) if s[0][x][0] < model.N]
             if cands:
                 x = cands[int(crash_rng.integers(len(cands)))]
-                sim.radio._down[IDS[x]] = True  # introspection: the radio's crash switch
+                sim.radio._down[ids[x]] = True  # introspection: the radio's crash switch
                 obs.crashed = x + 1
                 obs.frozen = model.frozen_loc(s[0][x])
         ns = obs.after(sim.step())
         if ns is None:
             break
-        lay = stepper.graph.layout
         ns = lay.decode(lay.canon(lay.encode(ns)))  # phases relative, as the model keeps them
         if ns not in stepper.successors(s):
             bad.append(f"seed {seed} t={sim.now:.1f}: {_show(model, s)}\n  -> {_show(model, ns)}")
             break
-        roles_seen |= {loc[1] for loc in ns[0] if loc[0] < model.N}
+        if observe is not None:
+            observe(sim, ns)
         s, steps = ns, steps + 1
+    return steps, bad, s
+
+
+def _run(c, vocabulary, stepper, seed, robots, loss: float, delay: bool, crash: bool):
+    model = stepper.graph.model
+    rng = np.random.default_rng(seed)
+    roles_seen: set[int] = set()
+
+    def observe(_sim, ns) -> None:
+        roles_seen.update(loc[1] for loc in ns[0] if loc[0] < model.N)
+
+    steps, bad, s = run_conformance(
+        c, vocabulary, stepper, _world(rng, robots), tuple(robots), seed, loss, delay, crash,
+        crash_p=0.06, crash_seed=20_000, observe=observe,
+    )  # fmt: skip
     return steps, bad, roles_seen, any(loc[0] in (model.Q_DONE, model.Q_FAILED) for loc in s[0])
 
 

@@ -2,10 +2,10 @@
 
 The shipped carry example is proved; seeded bugs, one per feature, are refuted with the
 property they break; SPIN, on the exported model, gives the checker's verdicts, trail
-lengths and state counts for all of them (at loss 0 and 1); and the real runtime, on randomized seeds with loss, duplication,
-reordering and a crash, takes only transitions that are edges of the N-robot model
-extended with phases and latches (the observer maps each tick to a joint state, as
-test_v_conformance does for the other behaviours, with its observer). Every run has a tick cap.
+lengths and state counts for all of them (at loss 0 and 1); and the real runtime, on
+randomized seeds with loss, duplication, reordering and a crash, takes only transitions
+that are edges of the N-robot model extended with phases and latches (test_v_conformance's
+``run_conformance`` maps each tick to a joint state). Every run has a tick cap.
 """
 
 from __future__ import annotations
@@ -15,15 +15,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_v_conformance import TeamObserver
+from test_v_conformance import run_conformance
 from v_helpers import ROOT, checked, commitment_of
 
 from relbeh_dsl.compiler import compile_file
 from relbeh_dsl.verify import CheckOptions
 from relbeh_dsl.verify.explore import Stepper
 from relbeh_dsl.verify.team import TeamModel
-from runtime.engine import RobotSpec, Simulation
-from runtime.radio import RadioConfig
 from runtime.scripted import Plan, ScriptedWorld
 from runtime.world import Status
 
@@ -168,43 +166,16 @@ def _world(rng: np.random.Generator) -> ScriptedWorld:
 
 
 def _run(c, vocabulary, stepper, seed: int, loss: float, delay: bool, crash: bool):
-    model = stepper.graph.model
     rng = np.random.default_rng(seed)
-    crash_rng = np.random.default_rng(30_000 + seed)
-    sim = Simulation(
-        _world(rng),
-        [RobotSpec(r, "blue", "", (c,), None, vocabulary) for r in IDS],
-        RadioConfig(
-            latency=(DT, DT),
-            loss=loss,
-            duplicate=0.2,
-            reorder=0.3 if delay else 0.0,
-            reorder_delay=(DT, DT),
-        ),
-        seed=seed,
-        decision_period=DT,
-    )
-    obs = TeamObserver(model, sim, IDS)
-    s = model.initial()
-    bad, steps, phases = [], 0, set()
-    for _ in range(TICKS):
-        if crash and not obs.crashed and crash_rng.random() < 0.04:
-            cands = [x for x in range(model.R) if s[0][x][0] < model.N]
-            if cands:
-                x = cands[int(crash_rng.integers(len(cands)))]
-                sim.radio._down[IDS[x]] = True  # introspection: the radio's crash switch
-                obs.crashed = x + 1
-                obs.frozen = model.frozen_loc(s[0][x])
-        ns = obs.after(sim.step())
-        if ns is None:
-            break
-        lay = stepper.graph.layout
-        ns = lay.decode(lay.canon(lay.encode(ns)))  # phases relative, as the model keeps them
-        if ns not in stepper.successors(s):
-            bad.append(f"seed {seed} t={sim.now:.1f}: {s}\n  -> {ns}")
-            break
-        phases |= {sim.ctx(r).phase for r in IDS}
-        s, steps = ns, steps + 1
+    phases: set[int] = set()
+
+    def observe(sim, _ns) -> None:
+        phases.update(sim.ctx(r).phase for r in IDS)
+
+    steps, bad, _ = run_conformance(
+        c, vocabulary, stepper, _world(rng), IDS, seed, loss, delay, crash,
+        crash_p=0.04, crash_seed=30_000, ticks=TICKS, observe=observe,
+    )  # fmt: skip
     return steps, bad, phases
 
 
