@@ -12,7 +12,9 @@ the free world can choose in each situation, computed from the IR by
 properties are written a second time, in Promela. Every property is an assertion
 guarded by ``CHK_<name>``; all are on unless SPIN is run with ``-DONLY -DCHK_<name>``.
 ``trap`` and ``reachability`` are graph properties (not assertions) and are checked by
-the Python checker only.
+the Python checker only; ``-DONLY -DCHK_unreached_<s>`` asks SPIN whether state ``s`` is
+ever entered (an assertion that nobody is in it, off by default). Repeatable phases and
+barriers are written by :mod:`relbeh_dsl.export.promela_phases`.
 """
 
 from __future__ import annotations

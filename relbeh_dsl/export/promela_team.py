@@ -10,9 +10,10 @@ when nobody is behind, the channels into a robot that left) is made canonical he
 What the two share is only the static analysis of the rule conditions (which reactions
 the free world can choose at each decision, and where a reaction is missing).
 
-Encodings: role and robot fields hold index + 1 (0: none); a message is ``state + S *
-(sender role + R * roles)``, where ``roles`` (the initiator's messages only) holds the
-robot + 1 of each non-initiator role in base R + 1; a channel slot holds message + 1.
+The encodings of roles, robots and messages are :class:`GenBase`'s
+(:mod:`relbeh_dsl.export.promela_base`); the properties are written by
+:mod:`relbeh_dsl.export.promela_team_props`, phases and barriers by
+:mod:`relbeh_dsl.export.promela_phases`.
 """
 
 from __future__ import annotations
