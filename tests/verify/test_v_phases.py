@@ -88,6 +88,7 @@ SPIN_CASES = [
     ("carry-L0", CARRY, 0),
     ("carry-L1", CARRY, 1),
     *((f"{bug}-L0", HERE / "phases" / f"{bug}.rb", 0) for bug in sorted(BUGS)),
+    ("pass_barrier-L1", HERE / "phases" / "pass_barrier.rb", 1),  # latches without phases
     ("pass_priority-L1", HERE / "phases" / "pass_priority.rb", 1),
     ("pass_priority_tie-L1", HERE / "phases" / "pass_priority_tie.rb", 1),
 ]
