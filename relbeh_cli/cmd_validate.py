@@ -33,7 +33,7 @@ def run(
     """Compile and check ``files``, report what was found; the exit status (0, 1 or 2)."""
     from relbeh_cli.files import compile_paths, report, summary_counts
 
-    outcomes = compile_paths(files, imports_anywhere)
+    outcomes = compile_paths(files, imports_anywhere, to_ir=False)
     code = report(outcomes, output_format, strict)
     if output_format is OutputFormat.text:
         errors, warnings = summary_counts(outcomes)

@@ -25,14 +25,17 @@ IMPORTS_ANYWHERE_HELP = (
 )
 
 
-def compile_paths(paths: list[str], imports_anywhere: bool = False) -> list[FileOutcome]:
-    """Compile each path; an unreadable one becomes an RB000 outcome (exit 2)."""
+def compile_paths(
+    paths: list[str], imports_anywhere: bool = False, to_ir: bool = True
+) -> list[FileOutcome]:
+    """Compile each path; an unreadable one becomes an RB000 outcome (exit 2).
+
+    ``to_ir=False`` only checks (no pydantic IR is built: ``relbeh validate``)."""
     out = []
     for p in paths:
         try:
-            out.append(
-                FileOutcome(p, compile_file(p, imports_anywhere=imports_anywhere, pause_gc=True))
-            )
+            result = compile_file(p, imports_anywhere=imports_anywhere, pause_gc=True, to_ir=to_ir)
+            out.append(FileOutcome(p, result))
         except SourceError as exc:
             out.append(FileOutcome(p, None, error("RB000", str(exc).split(": ", 1)[-1], p)))
     return out
@@ -86,8 +89,8 @@ def report(outcomes: list[FileOutcome], fmt: OutputFormat, strict: bool, **extra
                         "file": o.path,
                         "readable": o.io_error is None,
                         "ok": o.result is not None and o.result.ok,
-                        "commitments": [c.name for c in o.result.module.commitments]
-                        if o.result is not None and o.result.module is not None
+                        "commitments": [c.name for c in o.result.checked.commitments]
+                        if o.result is not None and o.result.checked is not None
                         else [],
                     }
                     for o in outcomes

@@ -9,9 +9,16 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, TypeAlias
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir_plain as ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, error, warning
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir as pydantic_ir
+
+    #: a condition of either realisation of the IR (satisfiability serves both)
+    Condition: TypeAlias = ir.Condition | pydantic_ir.Condition
 
 Check = Callable[[ir.Commitment, str], list[Diagnostic]]
 
@@ -177,39 +184,41 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
 # ------------------------------------------------------------------------ satisfiability
 
 
-def _atoms(cond: ir.Condition, out: list, seen: set | None = None) -> None:
+def _atoms(cond: Condition, out: list, seen: set | None = None) -> None:
     seen = set(out) if seen is None else seen
-    if isinstance(cond, ir.And | ir.Or):
+    if cond.kind == "and" or cond.kind == "or":
         for a in cond.args:
             _atoms(a, out, seen)
-    elif isinstance(cond, ir.Not):
+    elif cond.kind == "not":
         _atoms(cond.arg, out, seen)
-    elif not isinstance(cond, ir.BoolConst) and cond not in seen:
+    elif cond.kind != "const" and cond not in seen:
         seen.add(cond)
         out.append(cond)
 
 
-def _eval(cond: ir.Condition, env: dict) -> bool:
-    if isinstance(cond, ir.BoolConst):
+def _eval(cond: Condition, env: dict) -> bool:
+    # dispatched on ``kind``, so that both realisations of the IR are checked alike
+    # (the compiler's plain classes; the pydantic models, e.g. for the graph export)
+    if cond.kind == "const":
         return cond.value
-    if isinstance(cond, ir.And):
+    if cond.kind == "and":
         return all(_eval(a, env) for a in cond.args)
-    if isinstance(cond, ir.Or):
+    if cond.kind == "or":
         return any(_eval(a, env) for a in cond.args)
-    if isinstance(cond, ir.Not):
+    if cond.kind == "not":
         return not _eval(cond.arg, env)
-    if isinstance(cond, ir.RoleIs):
+    if cond.kind == "role_is":
         return env["me"] == cond.role
-    if isinstance(cond, ir.PlayerRoleIs):
+    if cond.kind == "player_role_is":
         return env.get("player_role") == cond.player_role
-    if isinstance(cond, ir.BehaviourIs):
+    if cond.kind == "behaviour_is":
         return env["behaviour"] == cond.primitive
-    if isinstance(cond, ir.StateIs):
+    if cond.kind == "state_is":
         return env.get(("state", cond.role)) in cond.states
     return env[cond]
 
 
-def satisfiable(cond: ir.Condition, fixed: dict) -> bool:
+def satisfiable(cond: Condition, fixed: dict) -> bool:
     """Can ``cond`` be true given the protocol-decided facts in ``fixed``?
 
     ``fixed`` has ``me`` (a role), optionally ``behaviour`` (set with
@@ -222,15 +231,15 @@ def satisfiable(cond: ir.Condition, fixed: dict) -> bool:
     groups: dict[object, list] = {}
     free: list = []
     for a in atoms:
-        if isinstance(a, ir.RoleIs):
+        if a.kind == "role_is":
             continue
-        if isinstance(a, ir.PlayerRoleIs):
+        if a.kind == "player_role_is":
             groups.setdefault("player_role", []).append(a.player_role)
-        elif isinstance(a, ir.StateIs):
+        elif a.kind == "state_is":
             if ("state", a.role) in fixed:
                 continue
             groups.setdefault(("state", a.role), []).extend(a.states)
-        elif isinstance(a, ir.BehaviourIs):
+        elif a.kind == "behaviour_is":
             if "behaviour_known" in fixed:
                 continue
             groups.setdefault("behaviour", []).append(a.primitive)
@@ -257,15 +266,20 @@ def satisfiable(cond: ir.Condition, fixed: dict) -> bool:
 class _Index:
     """Table cells and state phases of one commitment by key (the IR's lookups scan)."""
 
-    def __init__(self, c: ir.Commitment) -> None:
+    def __init__(self, c: ir.Commitment | pydantic_ir.Commitment) -> None:
+        self.cells: dict[tuple[str, str], ir.PrimitiveCall | pydantic_ir.PrimitiveCall | None]
         self.cells = {(t.role, t.state): t.primitive for t in c.table}
         self.phases = {st.name: st.phase for st in c.states}
 
 
 def firing_roles(
-    c: ir.Commitment, rule: ir.SwitchRule, source: str, index: _Index | None = None
+    c: ir.Commitment | pydantic_ir.Commitment,
+    rule: ir.SwitchRule | pydantic_ir.SwitchRule,
+    source: str,
+    index: _Index | None = None,
 ) -> list[str]:
-    """The roles for which ``rule`` can fire from ``source``."""
+    """The roles for which ``rule`` can fire from ``source`` (of either realisation of
+    the IR: the graph export calls it on the pydantic one)."""
     index = index or _Index(c)
     out = []
     for role in c.roles:

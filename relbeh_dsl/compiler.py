@@ -3,6 +3,12 @@
 Stages (each a pure function; none mutates its input)::
 
     decode -> parse -> build -> (imports, vocabulary) -> merge variants -> lower -> check
+           -> the pydantic IR
+
+Lowering and checking work on the plain classes of :mod:`relbeh_dsl.ir_plain`; the
+last stage converts the checked module into the frozen pydantic models of
+:mod:`relbeh_dsl.ir` (validating it once more). A caller that wants diagnostics only
+(``relbeh validate``) passes ``to_ir=False`` and never imports pydantic.
 
 ``compile_source`` and ``compile_file`` never raise for bad input: every problem is a
 :class:`~relbeh_dsl.diagnostics.Diagnostic`. Only an unreadable path raises
@@ -18,10 +24,11 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from lark import Token, Tree
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir_plain as plain
 from relbeh_dsl import syntax as s
 from relbeh_dsl.build import build
 from relbeh_dsl.check import check_commitment
@@ -31,6 +38,9 @@ from relbeh_dsl.parse import comments, decode, parse
 from relbeh_dsl.resolve import did_you_mean
 from relbeh_dsl.variants import merge
 from relbeh_dsl.vocabulary import BUILTIN_VOCABULARY, builtin_vocabulary, lower_vocabulary
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 
 class SourceError(OSError):
@@ -48,11 +58,14 @@ PROJECT_MARKERS = (".git", "pyproject.toml", "relbeh.toml")
 
 @dataclass(frozen=True)
 class CompileResult:
+    #: the pydantic IR (None when the file did not parse, or with ``to_ir=False``)
     module: ir.Module | None
     diagnostics: tuple[Diagnostic, ...]
     #: file name -> text, for rendering diagnostics with their source lines
     sources: dict[str, str] = field(default_factory=dict)
     syntax: s.FileSyn | None = None
+    #: the checked module in the plain classes (None when the file did not parse)
+    checked: plain.Module | None = None
 
     @property
     def errors(self) -> tuple[Diagnostic, ...]:
@@ -60,7 +73,7 @@ class CompileResult:
 
     @property
     def ok(self) -> bool:
-        return self.module is not None and not self.errors
+        return self.checked is not None and not self.errors
 
 
 @dataclass
@@ -68,7 +81,7 @@ class _Unit:
     """What one compiled file offers to files that import it."""
 
     behaviours: dict[str, s.BehaviourSyn]
-    vocabularies: dict[str, ir.Vocabulary]
+    vocabularies: dict[str, plain.Vocabulary]
 
 
 @dataclass
@@ -144,12 +157,16 @@ def project_root(path: str | Path) -> Path:
 
 
 def compile_file(
-    path: str | Path, *, imports_anywhere: bool = False, pause_gc: bool = False
+    path: str | Path,
+    *,
+    imports_anywhere: bool = False,
+    pause_gc: bool = False,
+    to_ir: bool = True,
 ) -> CompileResult:
     """Compile the file at ``path``; raises :class:`SourceError` if it cannot be read.
 
     Its imports must stay inside its :func:`project_root` unless ``imports_anywhere``.
-    ``pause_gc``: see :func:`compile_source`.
+    ``pause_gc``, ``to_ir``: see :func:`compile_source`.
     """
     data = read_source(path)
     try:
@@ -157,7 +174,9 @@ def compile_file(
     except (OSError, RuntimeError) as exc:  # a symlink loop
         raise SourceError(f"{path}: cannot resolve ({exc})") from None
     root = None if imports_anywhere else project_root(path)
-    return compile_bytes(data, str(path), base_dir=base, import_root=root, pause_gc=pause_gc)
+    return compile_bytes(
+        data, str(path), base_dir=base, import_root=root, pause_gc=pause_gc, to_ir=to_ir
+    )
 
 
 def compile_bytes(
@@ -167,11 +186,14 @@ def compile_bytes(
     import_root: Path | None = None,
     *,
     pause_gc: bool = False,
+    to_ir: bool = True,
 ) -> CompileResult:
     text, diags = decode(data, file)
     if text is None:
         return CompileResult(None, tuple(diags), {})
-    return compile_source(text, file, base_dir=base_dir, import_root=import_root, pause_gc=pause_gc)
+    return compile_source(
+        text, file, base_dir=base_dir, import_root=import_root, pause_gc=pause_gc, to_ir=to_ir
+    )
 
 
 def compile_source(
@@ -182,6 +204,7 @@ def compile_source(
     *,
     pause_gc: bool = False,
     parser: Callable[[str, str], tuple[Tree[Token] | None, list[Diagnostic]]] | None = None,
+    to_ir: bool = True,
 ) -> CompileResult:
     """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths; when
     ``import_root`` is given, an import resolving outside it is an error (RB012).
@@ -190,11 +213,15 @@ def compile_source(
 
     ``pause_gc``: pause the process's cyclic garbage collector while compiling (see
     :func:`_no_gc`). The collector is the process's, so only its owner should ask: the
-    command line does; a library caller's process is left as it is."""
+    command line does; a library caller's process is left as it is.
+
+    ``to_ir``: give the result's ``module`` as the pydantic IR. False leaves it None
+    and skips importing pydantic: the diagnostics, ``ok`` and ``checked`` (the same
+    module in the plain classes) are the same either way."""
     if not pause_gc:
-        return _compile_source(text, file, base_dir, import_root, parser or parse)
+        return _compile_source(text, file, base_dir, import_root, parser or parse, to_ir)
     with _no_gc():
-        return _compile_source(text, file, base_dir, import_root, parser or parse)
+        return _compile_source(text, file, base_dir, import_root, parser or parse, to_ir)
 
 
 @contextmanager
@@ -221,15 +248,27 @@ def _compile_source(
     base_dir: Path | None,
     import_root: Path | None,
     parser: Callable[[str, str], tuple[Tree[Token] | None, list[Diagnostic]]],
+    to_ir: bool,
 ) -> CompileResult:
     session = _Session(import_root=import_root, parse=parser)
     try:  # the key an import of this very file resolves to
         key = Path(file).resolve()
     except (ValueError, OSError, RuntimeError):
         key = Path(file)
-    module, syn = _compile(text, file, base_dir or Path.cwd(), session, key)
+    checked, syn = _compile(text, file, base_dir or Path.cwd(), session, key)
     diags = tuple(sorted(_dedupe(session.diags), key=sort_key))
-    return CompileResult(module, diags, session.sources, syn)
+    module = to_pydantic(checked) if to_ir and checked is not None else None
+    return CompileResult(module, diags, session.sources, syn, checked)
+
+
+def to_pydantic(checked: plain.Module) -> ir.Module:
+    """The checked module in the frozen pydantic models of :mod:`relbeh_dsl.ir`.
+
+    The plain classes have the same fields as the models (``relbeh_dsl.generate``
+    keeps them so), so pydantic reads them by attribute and validates every value."""
+    from relbeh_dsl import ir
+
+    return ir.Module.model_validate(checked, from_attributes=True)
 
 
 def _dedupe(diags: list[Diagnostic]) -> list[Diagnostic]:
@@ -245,7 +284,7 @@ def _dedupe(diags: list[Diagnostic]) -> list[Diagnostic]:
 
 def _compile(
     text: str, file: str, base_dir: Path, session: _Session, key: Path
-) -> tuple[ir.Module | None, s.FileSyn | None]:
+) -> tuple[plain.Module | None, s.FileSyn | None]:
     session.sources[file] = text
     tree, diags = session.parse(text, file)
     session.diags += diags
@@ -265,7 +304,7 @@ def _compile(
         )
 
     available_b: dict[str, s.BehaviourSyn] = {}
-    available_v: dict[str, ir.Vocabulary] = {BUILTIN_VOCABULARY: builtin_vocabulary()}
+    available_v: dict[str, plain.Vocabulary] = {BUILTIN_VOCABULARY: builtin_vocabulary()}
     session.stack.append(key)
     for imp in syn.of(s.ImportSyn):
         unit = _import(imp, file, base_dir, session)
@@ -274,7 +313,7 @@ def _compile(
             available_v.update(unit.vocabularies)
     session.stack.pop()
 
-    own_v: dict[str, ir.Vocabulary] = {}
+    own_v: dict[str, plain.Vocabulary] = {}
     for vsyn in syn.of(s.VocabularySyn):
         if vsyn.name.text in own_v or vsyn.name.text == BUILTIN_VOCABULARY:
             session.diags.append(
@@ -305,7 +344,7 @@ def _compile(
     available_v.update(own_v)
     vocabulary = _select_vocabulary(syn, own_v, available_v, file, session)
 
-    commitments: list[ir.Commitment] = []
+    commitments: list[plain.Commitment] = []
     effective: dict[str, s.BehaviourSyn] = {}
     for b in syn.of(s.BehaviourSyn):
         if b.name.text in effective:
@@ -337,7 +376,7 @@ def _compile(
             session.diags += check_commitment(commitment, file, vocabulary, where)
         commitments.append(commitment)
 
-    policies: list[ir.IndividualPolicy] = []
+    policies: list[plain.IndividualPolicy] = []
     for p in syn.of(s.PolicySyn):
         if any(x.player_role == p.player_role.text for x in policies):
             session.diags.append(
@@ -353,7 +392,7 @@ def _compile(
         session.diags += diags
         policies.append(policy)
 
-    organisation: tuple[ir.RoleChoice, ...] = ()
+    organisation: tuple[plain.RoleChoice, ...] = ()
     for i, o in enumerate(syn.of(s.OrganisationSyn)):
         if i:
             session.diags.append(
@@ -364,7 +403,7 @@ def _compile(
         session.diags += diags
 
     session.units[key] = _Unit(effective, own_v)
-    module = ir.Module(
+    module = plain.Module(
         source=file,
         vocabulary=vocabulary,
         commitments=tuple(commitments),
@@ -376,11 +415,11 @@ def _compile(
 
 def _select_vocabulary(
     syn: s.FileSyn,
-    own: dict[str, ir.Vocabulary],
-    available: dict[str, ir.Vocabulary],
+    own: dict[str, plain.Vocabulary],
+    available: dict[str, plain.Vocabulary],
     file: str,
     session: _Session,
-) -> ir.Vocabulary:
+) -> plain.Vocabulary:
     uses = syn.of(s.UseSyn)
     for extra in uses[1:]:
         session.diags.append(

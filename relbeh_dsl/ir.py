@@ -17,24 +17,30 @@ Vocabulary of the thesis (van der Vecht 2004) maps onto the models like this:
   :class:`Vocabulary`, the one catalogue shared by the checker and the runtime registry.
 
 Units are normalised to SI: seconds, metres, radians, metres per second.
+
+The compiler lowers into and checks the same classes without pydantic,
+:mod:`relbeh_dsl.ir_plain`, which is generated from this file: after editing a model
+here, run ``python -m relbeh_dsl.generate`` (a test fails until it is run).
 """
 
 from __future__ import annotations
 
-from enum import Enum
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-IR_VERSION = "1.2"
-
-#: The fixed states of every commitment (§4.1.2): setup and end phases.
-REQUEST = "request"
-ACCEPT = "accept"
-DONE = "done"
-FAILED = "failed"
-SETUP_STATES = (REQUEST, ACCEPT)
-END_STATES = (DONE, FAILED)
+# the constants and enums are shared with the plain classes (relbeh_dsl.ir_plain)
+from relbeh_dsl.ir_common import ACCEPT as ACCEPT
+from relbeh_dsl.ir_common import COMM_PARAMS as COMM_PARAMS
+from relbeh_dsl.ir_common import DONE as DONE
+from relbeh_dsl.ir_common import END_STATES as END_STATES
+from relbeh_dsl.ir_common import FAILED as FAILED
+from relbeh_dsl.ir_common import IR_VERSION as IR_VERSION
+from relbeh_dsl.ir_common import REQUEST as REQUEST
+from relbeh_dsl.ir_common import SETUP_STATES as SETUP_STATES
+from relbeh_dsl.ir_common import Dimension as Dimension
+from relbeh_dsl.ir_common import Phase as Phase
+from relbeh_dsl.ir_common import ValueType as ValueType
 
 
 class _Frozen(BaseModel):
@@ -52,27 +58,6 @@ class Span(_Frozen):
 
 
 # --------------------------------------------------------------------------- types
-
-
-class Dimension(str, Enum):
-    """The physical dimension of a value; comparisons require equal dimensions."""
-
-    NONE = "none"  # a pure number or a count
-    TIME = "time"  # seconds
-    LENGTH = "length"  # metres
-    ANGLE = "angle"  # radians
-    SPEED = "speed"  # metres per second
-
-
-class ValueType(str, Enum):
-    """Types of vocabulary parameters, quantities and heuristic results."""
-
-    BOOL = "bool"
-    NUMBER = "number"  # with a Dimension
-    POINT = "point"  # (x, y) in metres, field coordinates
-    POSE = "pose"  # (x, y, heading)
-    ROBOT = "robot"  # a team-mate identity
-    SYMBOL = "symbol"  # one of the vocabulary's symbols
 
 
 class TypeRef(_Frozen):
@@ -347,12 +332,6 @@ class Vocabulary(_Frozen):
 # --------------------------------------------------------------------------- commitment
 
 
-class Phase(str, Enum):
-    SETUP = "setup"
-    LOOP = "loop"
-    END = "end"
-
-
 class CommitmentState(_Frozen):
     """One commitment state. ``predecessors`` are the explicit DAG edges into it;
     ``alternatives`` names the parallel states it excludes (FirstHome's
@@ -375,18 +354,6 @@ class CommParams(_Frozen):
     repeat_max: int = 5
     request_timeout: float = 1.2
     setup_min_time_diff: float = 0.4
-
-
-#: The one table of communication parameters: the name a ``params`` block (and an
-#: experiment) gives each one -> its :class:`CommParams` field. A count (``int``
-#: field) has no unit; every other parameter is a time.
-COMM_PARAMS: dict[str, str] = {
-    "contact.repeat": "contact_repeat",
-    "contact.timeout": "contact_timeout",
-    "repeat.max": "repeat_max",
-    "request.timeout": "request_timeout",
-    "setup.minTimeDiff": "setup_min_time_diff",
-}
 
 
 class PrimitiveCall(_Frozen):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir_plain as ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
@@ -20,7 +20,7 @@ from relbeh_dsl.units import to_si
 #: parameter name in the text -> (IR field, dimension, is integer), from the IR's table
 PARAMS: dict[str, tuple[str, ir.Dimension, bool]] = {
     name: (field, ir.Dimension.NONE, True)
-    if ir.CommParams.model_fields[field].annotation is int
+    if isinstance(getattr(ir.CommParams(), field), int)
     else (field, ir.Dimension.TIME, False)
     for name, field in ir.COMM_PARAMS.items()
 }

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import re
 
-from relbeh_dsl.ir import Dimension
+from relbeh_dsl.ir_common import Dimension
 
 #: unit suffix -> (dimension, factor to SI)
 UNITS: dict[str, tuple[Dimension, float]] = {

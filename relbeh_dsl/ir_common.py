@@ -1,0 +1,108 @@
+"""What the two realisations of the IR share: its constants, its enums, and the base of
+the plain classes. Nothing here imports pydantic.
+
+The IR has one definition, :mod:`relbeh_dsl.ir` (frozen pydantic models: the contract
+with the runtime, the verifier and the exporters, with its JSON form and schema).
+:mod:`relbeh_dsl.ir_plain` is generated from it (``python -m relbeh_dsl.generate``):
+the same classes, fields, defaults and methods as plain frozen Python classes. The
+compiler lowers into and checks the plain classes, so that a command that only checks
+(``relbeh validate``, an editor's save hook) never pays for importing pydantic and
+building its models; :func:`relbeh_dsl.compiler.compile_source` converts the result
+into the pydantic IR when asked for a module (issue 10 §5).
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import Any, ClassVar
+
+IR_VERSION = "1.2"
+
+#: The fixed states of every commitment (§4.1.2): setup and end phases.
+REQUEST = "request"
+ACCEPT = "accept"
+DONE = "done"
+FAILED = "failed"
+SETUP_STATES = (REQUEST, ACCEPT)
+END_STATES = (DONE, FAILED)
+
+
+class Dimension(str, Enum):
+    """The physical dimension of a value; comparisons require equal dimensions."""
+
+    NONE = "none"  # a pure number or a count
+    TIME = "time"  # seconds
+    LENGTH = "length"  # metres
+    ANGLE = "angle"  # radians
+    SPEED = "speed"  # metres per second
+
+
+class ValueType(str, Enum):
+    """Types of vocabulary parameters, quantities and heuristic results."""
+
+    BOOL = "bool"
+    NUMBER = "number"  # with a Dimension
+    POINT = "point"  # (x, y) in metres, field coordinates
+    POSE = "pose"  # (x, y, heading)
+    ROBOT = "robot"  # a team-mate identity
+    SYMBOL = "symbol"  # one of the vocabulary's symbols
+
+
+class Phase(str, Enum):
+    SETUP = "setup"
+    LOOP = "loop"
+    END = "end"
+
+
+#: The one table of communication parameters: the name a ``params`` block (and an
+#: experiment) gives each one -> its ``CommParams`` field. A count (``int``
+#: field) has no unit; every other parameter is a time.
+COMM_PARAMS: dict[str, str] = {
+    "contact.repeat": "contact_repeat",
+    "contact.timeout": "contact_timeout",
+    "repeat.max": "repeat_max",
+    "request.timeout": "request_timeout",
+    "setup.minTimeDiff": "setup_min_time_diff",
+}
+
+
+class Frozen:
+    """The base of the plain IR classes: immutable, compared and hashed by value like
+    the frozen pydantic models they mirror. Each generated subclass sets its fields in
+    ``__slots__`` (declaration order) and an ``__init__`` taking them by keyword."""
+
+    __slots__ = ()
+    #: the field names, in declaration order (the pydantic model's ``model_fields``)
+    field_names: ClassVar[tuple[str, ...]] = ()
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"{type(self).__name__} is frozen")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"{type(self).__name__} is frozen")
+
+    def _values(self) -> tuple[Any, ...]:
+        return tuple(getattr(self, f) for f in self.field_names)
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return self._values() == other._values()
+
+    def __hash__(self) -> int:
+        return hash((type(self).__name__, self._values()))
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{f}={getattr(self, f)!r}" for f in self.field_names)
+        return f"{type(self).__name__}({inner})"
+
+    def model_copy(self, *, update: dict[str, Any] | None = None) -> Any:
+        """A copy with the fields of ``update`` replaced (as pydantic's, unvalidated)."""
+        new = object.__new__(type(self))
+        for f in self.field_names:
+            object.__setattr__(new, f, getattr(self, f))
+        for f, v in (update or {}).items():
+            if f not in self.field_names:
+                raise TypeError(f"{type(self).__name__} has no field {f!r}")
+            object.__setattr__(new, f, v)
+        return new
