@@ -118,7 +118,7 @@ def bench_warm(repeat: int) -> tuple[float, float]:
     from lark import Lark
 
     from relbeh_dsl.compiler import compile_source
-    from relbeh_dsl.parse import grammar_text
+    from relbeh_dsl.grammar import grammar_text
 
     text = (BEHAVIOURS / "pass.rb").read_text("utf-8")
     bare = Lark(grammar_text(), parser="lalr")
@@ -133,7 +133,7 @@ def bench_size(repeat: int) -> list[tuple[int, float, float]]:
     from lark import Lark
 
     from relbeh_dsl.compiler import compile_source
-    from relbeh_dsl.parse import grammar_text
+    from relbeh_dsl.grammar import grammar_text
 
     bare = Lark(grammar_text(), parser="lalr")
     out = []

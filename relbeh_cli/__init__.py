@@ -21,15 +21,16 @@ import importlib
 import os
 import signal
 import sys
-import threading
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
 
 from relbeh_cli.common import EXIT_OK, EXIT_USAGE, OutputFormat, emit_json, fail
 from relbeh_cli.plain import plain_command
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
 if TYPE_CHECKING:
+    from typing import Any
+
     import typer
 
 #: Command modules, in the order ``relbeh --help`` lists them.
@@ -142,6 +143,8 @@ class _Interrupts:
         if _swallowing(frame):
             if self.pending is None:
                 self.pending = signum
+                import threading  # rarely needed, and it costs a cold start
+
                 threading.Thread(target=self._resend, daemon=True).start()
             return
         self.pending = None

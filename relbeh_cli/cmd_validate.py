@@ -8,11 +8,11 @@ Importing this module costs nothing beyond the standard library: typer is import
 from __future__ import annotations
 
 import sys
-from typing import TYPE_CHECKING
 
 from relbeh_cli.common import EXIT_OK, OutputFormat
 from relbeh_cli.plain import PlainSpec
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
 if TYPE_CHECKING:
     import typer
 

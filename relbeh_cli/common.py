@@ -11,18 +11,19 @@ terminal escape sequences is shown escaped, never obeyed. Outputs are written by
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import stat
 import sys
-import tempfile
 from collections.abc import Iterable
 from enum import Enum
 from pathlib import Path
-from typing import IO, Any
 
 from relbeh_dsl.diagnostics import printable
+
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import IO, Any
 
 __all__ = [
     "EXIT_OK",
@@ -63,6 +64,8 @@ def finite(value: Any) -> Any:
 
 def dumps(payload: Any, indent: int | None = 2) -> str:
     """Strict JSON text of ``payload``: non-finite numbers become ``null``."""
+    import json  # imported when used: only JSON output pays for it
+
     return json.dumps(finite(payload), indent=indent, allow_nan=False)
 
 
@@ -138,6 +141,8 @@ class AtomicFile:
         self._mode = stat.S_IMODE(info.st_mode) if info is not None else _new_file_mode()
         self._in_place = info is not None and info.st_nlink > 1
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        import tempfile  # imported when used: a command that writes nothing never does
+
         fd, self._tmp = tempfile.mkstemp(
             dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp"
         )

@@ -3,19 +3,28 @@
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-from typing import Any
 
 from relbeh_cli.common import EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE, OutputFormat, emit_json
 from relbeh_dsl.compiler import CompileResult, SourceError, compile_file
 from relbeh_dsl.diagnostics import Diagnostic, Severity, error, render_text
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import Any
 
-@dataclass
+
 class FileOutcome:
-    path: str
-    result: CompileResult | None  # None: the path could not be read
-    io_error: Diagnostic | None = None
+    """One path of the command line: its compile result, or (None and) why it could
+    not be read."""
+
+    __slots__ = ("io_error", "path", "result")
+
+    def __init__(
+        self, path: str, result: CompileResult | None, io_error: Diagnostic | None = None
+    ) -> None:
+        self.path = path
+        self.result = result
+        self.io_error = io_error
 
 
 #: help text of the ``--imports-anywhere`` option of every command that compiles

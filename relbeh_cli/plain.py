@@ -20,10 +20,12 @@ import importlib
 import os
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
-from typing import Any
+
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import Any
 
 #: The commands with a typer-free path; each module defines ``PLAIN`` and ``run``.
 PLAIN_COMMANDS = ("validate", "fmt", "run")
@@ -47,7 +49,6 @@ def plain_path(text: str) -> Path | None:
     return Path(text) if text and not text.startswith("-") else None
 
 
-@dataclass(frozen=True)
 class PlainSpec:
     """The options of a command as its plain path accepts them.
 
@@ -60,12 +61,23 @@ class PlainSpec:
     more positional arguments, or exactly one converted by ``single`` when it is set.
     """
 
-    arguments: str
-    flags: Mapping[str, str] = field(default_factory=dict)
-    choices: Mapping[str, tuple[str, type[Enum]]] = field(default_factory=dict)
-    values: Mapping[str, tuple[str, Callable[[str], Any]]] = field(default_factory=dict)
-    lists: Mapping[str, str] = field(default_factory=dict)
-    single: Callable[[str], Any] | None = None
+    __slots__ = ("arguments", "choices", "flags", "lists", "single", "values")
+
+    def __init__(
+        self,
+        arguments: str,
+        flags: Mapping[str, str] | None = None,
+        choices: Mapping[str, tuple[str, type[Enum]]] | None = None,
+        values: Mapping[str, tuple[str, Callable[[str], Any]]] | None = None,
+        lists: Mapping[str, str] | None = None,
+        single: Callable[[str], Any] | None = None,
+    ) -> None:
+        self.arguments = arguments
+        self.flags: Mapping[str, str] = flags or {}
+        self.choices: Mapping[str, tuple[str, type[Enum]]] = choices or {}
+        self.values: Mapping[str, tuple[str, Callable[[str], Any]]] = values or {}
+        self.lists: Mapping[str, str] = lists or {}
+        self.single = single
 
 
 def parse_plain(spec: PlainSpec, args: Sequence[str]) -> dict[str, Any] | None:

@@ -7,10 +7,9 @@ nested too deep).
 
 from __future__ import annotations
 
-from lark import Token, Tree
-
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
+from relbeh_dsl.lalr import Token, Tree
 from relbeh_dsl.parse import MAX_NESTING
 from relbeh_dsl.units import split_quantity
 

@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Iterator
-from typing import TYPE_CHECKING, TypeAlias
 
 from relbeh_dsl import ir_plain as ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, error, warning
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
 if TYPE_CHECKING:
+    from typing import TypeAlias
+
     from relbeh_dsl import ir as pydantic_ir
 
     #: a condition of either realisation of the IR (satisfiability serves both)

@@ -22,23 +22,21 @@ import os
 import stat
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
-
-from lark import Token, Tree
 
 from relbeh_dsl import ir_plain as plain
 from relbeh_dsl import syntax as s
 from relbeh_dsl.build import build
 from relbeh_dsl.check import check_commitment
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity, error, sort_key
+from relbeh_dsl.lalr import Tree
 from relbeh_dsl.lower import lower_behaviour, lower_organisation, lower_policy
 from relbeh_dsl.parse import comments, decode, parse
 from relbeh_dsl.resolve import did_you_mean
 from relbeh_dsl.variants import merge
 from relbeh_dsl.vocabulary import BUILTIN_VOCABULARY, builtin_vocabulary, lower_vocabulary
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
 if TYPE_CHECKING:
     from relbeh_dsl import ir
 
@@ -56,16 +54,27 @@ MAX_INPUT_BYTES = 16 * 1024 * 1024
 PROJECT_MARKERS = (".git", "pyproject.toml", "relbeh.toml")
 
 
-@dataclass(frozen=True)
 class CompileResult:
-    #: the pydantic IR (None when the file did not parse, or with ``to_ir=False``)
-    module: ir.Module | None
-    diagnostics: tuple[Diagnostic, ...]
-    #: file name -> text, for rendering diagnostics with their source lines
-    sources: dict[str, str] = field(default_factory=dict)
-    syntax: s.FileSyn | None = None
-    #: the checked module in the plain classes (None when the file did not parse)
-    checked: plain.Module | None = None
+    """What compiling one file gave. ``module``: the pydantic IR (None when the file
+    did not parse, or with ``to_ir=False``); ``sources``: file name -> text, for
+    rendering diagnostics with their source lines; ``checked``: the checked module in
+    the plain classes (None when the file did not parse)."""
+
+    __slots__ = ("checked", "diagnostics", "module", "sources", "syntax")
+
+    def __init__(
+        self,
+        module: ir.Module | None,
+        diagnostics: tuple[Diagnostic, ...],
+        sources: dict[str, str] | None = None,
+        syntax: s.FileSyn | None = None,
+        checked: plain.Module | None = None,
+    ) -> None:
+        self.module = module
+        self.diagnostics = diagnostics
+        self.sources: dict[str, str] = {} if sources is None else sources
+        self.syntax = syntax
+        self.checked = checked
 
     @property
     def errors(self) -> tuple[Diagnostic, ...]:
@@ -76,23 +85,35 @@ class CompileResult:
         return self.checked is not None and not self.errors
 
 
-@dataclass
 class _Unit:
     """What one compiled file offers to files that import it."""
 
-    behaviours: dict[str, s.BehaviourSyn]
-    vocabularies: dict[str, plain.Vocabulary]
+    __slots__ = ("behaviours", "vocabularies")
+
+    def __init__(
+        self, behaviours: dict[str, s.BehaviourSyn], vocabularies: dict[str, plain.Vocabulary]
+    ) -> None:
+        self.behaviours = behaviours
+        self.vocabularies = vocabularies
 
 
-@dataclass
 class _Session:
-    sources: dict[str, str] = field(default_factory=dict)
-    units: dict[Path, _Unit] = field(default_factory=dict)
-    stack: list[Path] = field(default_factory=list)
-    diags: list[Diagnostic] = field(default_factory=list)
-    #: imports must resolve inside this directory (None: anywhere)
-    import_root: Path | None = None
-    parse: Callable[[str, str], tuple[Tree[Token] | None, list[Diagnostic]]] = parse
+    """One compilation: the files read, the units compiled, the import chain, what was
+    found. Imports must resolve inside ``import_root`` (None: anywhere)."""
+
+    __slots__ = ("diags", "import_root", "parse", "sources", "stack", "units")
+
+    def __init__(
+        self,
+        import_root: Path | None,
+        parse: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]],
+    ) -> None:
+        self.sources: dict[str, str] = {}
+        self.units: dict[Path, _Unit] = {}
+        self.stack: list[Path] = []
+        self.diags: list[Diagnostic] = []
+        self.import_root = import_root
+        self.parse = parse
 
 
 def read_source(path: str | Path, limit: int = MAX_INPUT_BYTES) -> bytes:
@@ -203,7 +224,7 @@ def compile_source(
     import_root: Path | None = None,
     *,
     pause_gc: bool = False,
-    parser: Callable[[str, str], tuple[Tree[Token] | None, list[Diagnostic]]] | None = None,
+    parser: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]] | None = None,
     to_ir: bool = True,
 ) -> CompileResult:
     """Compile ``.rb`` source text. ``base_dir`` resolves ``import`` paths; when
@@ -247,7 +268,7 @@ def _compile_source(
     file: str,
     base_dir: Path | None,
     import_root: Path | None,
-    parser: Callable[[str, str], tuple[Tree[Token] | None, list[Diagnostic]]],
+    parser: Callable[[str, str], tuple[Tree | None, list[Diagnostic]]],
     to_ir: bool,
 ) -> CompileResult:
     session = _Session(import_root=import_root, parse=parser)

@@ -8,14 +8,16 @@ diagnostic (see :meth:`Diagnostic.to_json`). The codes are listed in
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any
 
 from relbeh_dsl.codes import CODES
+from relbeh_dsl.frozen import Frozen, set_field
+
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import Any
 
 #: the widest source excerpt shown under a diagnostic
 MAX_SHOWN = 120
@@ -27,9 +29,11 @@ class Severity(str, Enum):
     NOTE = "note"
 
 
-@dataclass(frozen=True, slots=True)
-class Location:
+class Location(Frozen):
     """A span in a source file: 1-based line/column, end exclusive."""
+
+    __slots__ = ("line", "column", "end_line", "end_column", "file")
+    field_names = __slots__
 
     line: int
     column: int
@@ -37,21 +41,47 @@ class Location:
     end_column: int
     #: the file this span is in, when it may differ from the diagnostic's (a variant's
     #: inherited rule points into its base's file)
-    file: str | None = None
+    file: str | None
+
+    def __init__(
+        self, line: int, column: int, end_line: int, end_column: int, file: str | None = None
+    ) -> None:
+        set_field(self, "line", line)
+        set_field(self, "column", column)
+        set_field(self, "end_line", end_line)
+        set_field(self, "end_column", end_column)
+        set_field(self, "file", file)
 
     @classmethod
     def point(cls, line: int, column: int) -> Location:
         return cls(line, column, line, column + 1)
 
 
-@dataclass(frozen=True, slots=True)
-class Diagnostic:
+class Diagnostic(Frozen):
+    __slots__ = ("code", "severity", "message", "file", "location", "notes")
+    field_names = __slots__
     code: str
     severity: Severity
     message: str
     file: str
-    location: Location | None = None
-    notes: tuple[str, ...] = field(default=())
+    location: Location | None
+    notes: tuple[str, ...]
+
+    def __init__(
+        self,
+        code: str,
+        severity: Severity,
+        message: str,
+        file: str,
+        location: Location | None = None,
+        notes: tuple[str, ...] = (),
+    ) -> None:
+        set_field(self, "code", code)
+        set_field(self, "severity", severity)
+        set_field(self, "message", message)
+        set_field(self, "file", file)
+        set_field(self, "location", location)
+        set_field(self, "notes", notes)
 
     def to_json(self) -> dict[str, Any]:
         loc = self.location
@@ -158,6 +188,8 @@ def render_all_text(diags: Iterable[Diagnostic], sources: dict[str, str]) -> str
 
 def render_json(diags: Iterable[Diagnostic], **extra: Any) -> str:
     """A JSON document ``{"diagnostics": [...], **extra}`` (one per CLI invocation)."""
+    import json
+
     return json.dumps({"diagnostics": [d.to_json() for d in diags], **extra}, indent=2)
 
 

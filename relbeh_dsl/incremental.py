@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import re
 
-from lark import Token, Tree
-
 from relbeh_dsl.diagnostics import Diagnostic
+from relbeh_dsl.lalr import Token, Tree
 from relbeh_dsl.parse import parse
 
 #: the words that start a top-level item (grammars/relbeh.lark, ``_item``)

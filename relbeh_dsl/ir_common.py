@@ -14,7 +14,8 @@ into the pydantic IR when asked for a module (issue 10 §5).
 from __future__ import annotations
 
 from enum import Enum
-from typing import Any, ClassVar
+
+from relbeh_dsl.frozen import Frozen as Frozen
 
 IR_VERSION = "1.2"
 
@@ -64,45 +65,3 @@ COMM_PARAMS: dict[str, str] = {
     "request.timeout": "request_timeout",
     "setup.minTimeDiff": "setup_min_time_diff",
 }
-
-
-class Frozen:
-    """The base of the plain IR classes: immutable, compared and hashed by value like
-    the frozen pydantic models they mirror. Each generated subclass sets its fields in
-    ``__slots__`` (declaration order) and an ``__init__`` taking them by keyword."""
-
-    __slots__ = ()
-    #: the field names, in declaration order (the pydantic model's ``model_fields``)
-    field_names: ClassVar[tuple[str, ...]] = ()
-
-    def __setattr__(self, name: str, value: object) -> None:
-        raise AttributeError(f"{type(self).__name__} is frozen")
-
-    def __delattr__(self, name: str) -> None:
-        raise AttributeError(f"{type(self).__name__} is frozen")
-
-    def _values(self) -> tuple[Any, ...]:
-        return tuple(getattr(self, f) for f in self.field_names)
-
-    def __eq__(self, other: object) -> bool:
-        if type(other) is not type(self):
-            return NotImplemented
-        return self._values() == other._values()
-
-    def __hash__(self) -> int:
-        return hash((type(self).__name__, self._values()))
-
-    def __repr__(self) -> str:
-        inner = ", ".join(f"{f}={getattr(self, f)!r}" for f in self.field_names)
-        return f"{type(self).__name__}({inner})"
-
-    def model_copy(self, *, update: dict[str, Any] | None = None) -> Any:
-        """A copy with the fields of ``update`` replaced (as pydantic's, unvalidated)."""
-        new = object.__new__(type(self))
-        for f in self.field_names:
-            object.__setattr__(new, f, getattr(self, f))
-        for f, v in (update or {}).items():
-            if f not in self.field_names:
-                raise TypeError(f"{type(self).__name__} has no field {f!r}")
-            object.__setattr__(new, f, v)
-        return new

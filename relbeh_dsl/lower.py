@@ -9,8 +9,6 @@ shape. Whole-machine properties (the state graph, rules that can never fire, the
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from relbeh_dsl import ir_plain as ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
@@ -587,7 +585,7 @@ class _Lowering:
             diags=self.diags,
         )
         setup = self.setup(scope, roles)
-        rules = self.rules(replace(scope, barriers=True), states)
+        rules = self.rules(scope.with_barriers(), states)
         # end states' predecessors are the sources of the rules into them
         ends = {}
         for end in ir.END_STATES:

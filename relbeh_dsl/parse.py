@@ -1,23 +1,27 @@
-"""Text -> Lark parse tree, with every failure turned into a diagnostic.
+"""Text -> parse tree, with every failure turned into a diagnostic.
 
 The grammar is ``grammars/relbeh.lark`` (shipped inside the wheel as
-``relbeh_dsl/_grammars/relbeh.lark``). The parser is LALR with a contextual lexer and
-is built once per process. Input is defended before Lark sees it: bytes that are not
-UTF-8, binary files and absurd nesting get their own diagnostics instead of crashing
-something downstream.
+``relbeh_dsl/_grammars/relbeh.lark``). The parser is LALR with a contextual lexer, run
+from tables Lark generated at build time (:mod:`relbeh_dsl.lalr`), so no process pays
+for importing Lark or analysing the grammar. Input is defended before the parser sees
+it: bytes that are not UTF-8, binary files and absurd nesting get their own diagnostics
+instead of crashing something downstream.
 """
 
 from __future__ import annotations
 
 import re
 from functools import lru_cache
-from importlib import resources
-from pathlib import Path
-
-from lark import Lark, Token, Tree
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
+from relbeh_dsl.lalr import (
+    Parser,
+    Token,
+    Tree,
+    UnexpectedCharacters,
+    UnexpectedInput,
+    UnexpectedToken,
+)
 from relbeh_dsl.syntax import Comment
 
 #: Deepest parenthesis nesting accepted. Deeper input is rejected with RB005 before
@@ -53,26 +57,10 @@ _TERMINAL_NAMES = {
 }
 
 
-def grammar_text() -> str:
-    """The grammar source: the packaged copy, else the repository's ``grammars/``."""
-    try:
-        return (resources.files("relbeh_dsl") / "_grammars" / "relbeh.lark").read_text("utf-8")
-    except (FileNotFoundError, OSError):
-        repo = Path(__file__).resolve().parent.parent / "grammars" / "relbeh.lark"
-        return repo.read_text("utf-8")
-
-
 @lru_cache(maxsize=1)
-def parser() -> Lark:
-    """The process-wide LALR parser (grammar analysis is cached on disk by Lark)."""
-    return Lark(
-        grammar_text(),
-        parser="lalr",
-        lexer="contextual",
-        propagate_positions=True,
-        maybe_placeholders=True,
-        cache=True,
-    )
+def parser() -> Parser:
+    """The process-wide LALR parser, run from the generated tables (:mod:`relbeh_dsl.lalr`)."""
+    return Parser()
 
 
 def decode(data: bytes, file: str) -> tuple[str | None, list[Diagnostic]]:
@@ -171,14 +159,11 @@ def _describe(token: Token) -> str:
 
 
 def _syntax_diagnostic(exc: UnexpectedInput, text: str, file: str) -> Diagnostic:
-    if isinstance(exc, UnexpectedEOF) or (
-        isinstance(exc, UnexpectedToken) and exc.token.type == "$END"
-    ):
+    if isinstance(exc, UnexpectedToken) and exc.token.type == "$END":
         # point just after the last thing written, not at a line past the end
         lines = text.rstrip().split("\n")
         loc = Location.point(len(lines), len(lines[-1]) + 1)
-        accepts = getattr(exc, "accepts", None) if isinstance(exc, UnexpectedToken) else None
-        expected = _expected(set(accepts or getattr(exc, "expected", ()) or ()))
+        expected = _expected(set(exc.accepts or exc.expected))
         return error(
             "RB003",
             "unexpected end of file" + (f": {expected}" if expected else ""),

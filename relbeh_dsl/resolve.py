@@ -8,9 +8,6 @@ placeholder node so that checking can go on and report everything in one run.
 
 from __future__ import annotations
 
-import difflib
-from dataclasses import dataclass, field
-
 from relbeh_dsl import ir_plain as ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
@@ -26,6 +23,8 @@ TIME_T = ir.TypeRef(type=ir.ValueType.NUMBER, dimension=ir.Dimension.TIME)
 
 
 def did_you_mean(name: str, candidates: list[str] | tuple[str, ...]) -> tuple[str, ...]:
+    import difflib  # only when a name is unknown: it costs a cold start
+
     close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
     if not close:
         lowered = {c.lower(): c for c in candidates}
@@ -40,18 +39,42 @@ def type_name(t: ir.TypeRef) -> str:
     return t.type.value
 
 
-@dataclass
 class Scope:
-    """What names mean where a condition stands."""
+    """What names mean where a condition stands. ``diags`` collects what resolving
+    found (shared by the scopes of one commitment); ``barriers``: a switch rule's
+    condition, where ``all C`` (a barrier) is meaningful."""
 
-    file: str
-    vocabulary: ir.Vocabulary
-    roles: tuple[str, ...] = ()
-    states: tuple[str, ...] = ()
-    in_commitment: bool = False
-    diags: list[Diagnostic] = field(default_factory=list)
-    #: a switch rule's condition: ``all C`` (a barrier) is meaningful here only
-    barriers: bool = False
+    __slots__ = ("barriers", "diags", "file", "in_commitment", "roles", "states", "vocabulary")
+
+    def __init__(
+        self,
+        file: str,
+        vocabulary: ir.Vocabulary,
+        roles: tuple[str, ...] = (),
+        states: tuple[str, ...] = (),
+        in_commitment: bool = False,
+        diags: list[Diagnostic] | None = None,
+        barriers: bool = False,
+    ) -> None:
+        self.file = file
+        self.vocabulary = vocabulary
+        self.roles = roles
+        self.states = states
+        self.in_commitment = in_commitment
+        self.diags: list[Diagnostic] = [] if diags is None else diags
+        self.barriers = barriers
+
+    def with_barriers(self) -> Scope:
+        """This scope for a switch rule's condition (the diagnostics are shared)."""
+        return Scope(
+            self.file,
+            self.vocabulary,
+            self.roles,
+            self.states,
+            self.in_commitment,
+            self.diags,
+            True,
+        )
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
         self.diags.append(error(code, message, self.file, loc, *notes))

@@ -20,26 +20,26 @@ of the base, so a diagnostic always points where the text really is.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from relbeh_dsl import syntax as s
 
 
 def merge(base: s.BehaviourSyn, variant: s.BehaviourSyn) -> s.BehaviourSyn:
     """The effective behaviour of ``variant`` over its (already merged) ``base``."""
-    return replace(
-        variant,
-        doc=variant.doc if variant.doc is not None else base.doc,
-        roles=variant.roles if variant.roles is not None else base.roles,
-        roles_loc=variant.roles_loc if variant.roles is not None else base.roles_loc,
-        initiator=variant.initiator or base.initiator,
-        tiebreak=variant.tiebreak or base.tiebreak,
-        params=_merge_params(base.params, variant.params),
-        setup=_merge_setup(base.setup, variant.setup),
-        loop=_merge_loop(base.loop, variant.loop),
-        switch=_merge_switch(base.switch, variant.switch),
-        table=_merge_table(base.table, variant.table),
+    merged: s.BehaviourSyn = variant.model_copy(
+        update=dict(
+            doc=variant.doc if variant.doc is not None else base.doc,
+            roles=variant.roles if variant.roles is not None else base.roles,
+            roles_loc=variant.roles_loc if variant.roles is not None else base.roles_loc,
+            initiator=variant.initiator or base.initiator,
+            tiebreak=variant.tiebreak or base.tiebreak,
+            params=_merge_params(base.params, variant.params),
+            setup=_merge_setup(base.setup, variant.setup),
+            loop=_merge_loop(base.loop, variant.loop),
+            switch=_merge_switch(base.switch, variant.switch),
+            table=_merge_table(base.table, variant.table),
+        )
     )
+    return merged
 
 
 def _merge_params(base: tuple[s.Param, ...] | None, new: tuple[s.Param, ...] | None):
@@ -70,7 +70,7 @@ def _merge_loop(base: tuple[s.StateDecl, ...] | None, new: tuple[s.StateDecl, ..
     for d in base:
         names = tuple(n for n in d.names if (n.text, d.again) not in redeclared)
         if names:
-            kept.append(d if len(names) == len(d.names) else replace(d, names=names))
+            kept.append(d if len(names) == len(d.names) else d.model_copy(update={"names": names}))
     return tuple(kept) + new
 
 

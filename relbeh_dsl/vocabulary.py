@@ -9,8 +9,8 @@ vocabulary uses it without saying so).
 
 from __future__ import annotations
 
+import os
 from functools import lru_cache
-from importlib import resources
 
 from relbeh_dsl import ir_plain as ir
 from relbeh_dsl import syntax as s
@@ -237,7 +237,11 @@ def builtin_vocabulary() -> ir.Vocabulary:
     from relbeh_dsl.build import build
     from relbeh_dsl.parse import parse
 
-    text = (resources.files("relbeh_dsl") / "vocabularies" / "soccer.rb").read_text("utf-8")
+    # beside this module (a wheel installs it there); not importlib.resources, whose
+    # import costs a cold start more than reading the file
+    path = os.path.join(os.path.dirname(__file__), "vocabularies", "soccer.rb")
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
     tree, diags = parse(text, "<builtin soccer>")
     if tree is None:
         raise RuntimeError(f"built-in vocabulary does not parse: {diags}")

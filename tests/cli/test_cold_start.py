@@ -76,7 +76,9 @@ def test_a_plain_command_line_loads_neither_typer_nor_the_simulator(args):
     code, packages = imported_by(*args)
     assert code in (0, 1)
     assert not packages & {*HEAVY, *TYPER}, packages & {*HEAVY, *TYPER}
-    assert "relbeh_dsl" in packages and "lark" in packages  # it did compile
+    assert "relbeh_dsl" in packages  # it did compile
+    # the parser runs from shipped tables (relbeh_dsl.lalr): Lark is for generating them
+    assert "lark" not in packages
     if args[0] == "validate":  # it checks in the plain IR: no pydantic (issue 10 §5)
         assert "pydantic" not in packages and "pydantic_core" not in packages
 

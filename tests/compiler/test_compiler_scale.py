@@ -14,7 +14,7 @@ from comp_helpers import MINIMAL
 from lark import Lark
 
 from relbeh_dsl.compiler import compile_source
-from relbeh_dsl.parse import grammar_text
+from relbeh_dsl.grammar import grammar_text
 
 
 def _with_rules(rules: str) -> str:
