@@ -2,7 +2,7 @@
 
 Starts ``relbeh robot`` once per robot of the scenario (each its own process, its own
 Zenoh peer connecting to this one), waits until every robot is set up, gives them all
-one epoch (tick 0 of the team's clock), and serves the world (scripted or a plug-in's)
+one epoch (tick 0 of the team's clock), and serves the world (the field, scripted, a plug-in's)
 from this process on the same tick grid. When every robot has stopped (or the duration
 and a grace period have passed) it stops the stragglers (SIGTERM, then SIGKILL), so no
 process outlives the team, and merges the robots' traces into one (``--trace``).
@@ -57,6 +57,36 @@ def team(
             usage_error(f"--transport {transport!r}: only 'zenoh' runs processes", output_format)
         )
     raise typer.Exit(_team(scenario, trace, key_file, tuple(set_ or ()), seed, output_format))
+
+
+class WorldStop:
+    """The stop rule's world events (``Team.world_stops``, e.g. the field's
+    ``captured``): true once ``after`` seconds of team time have passed since the first
+    of them happened in the world process (the robots are then stopped with SIGTERM)."""
+
+    def __init__(self, world: Any, kinds: tuple[str, ...], after: float) -> None:
+        self.world, self.kinds, self.after = world, frozenset(kinds), float(after)
+        self.at: float | None = None
+        self.reason: str | None = None
+
+    def __call__(self, now: float) -> bool:
+        if self.at is None and self.kinds:
+            for e in getattr(self.world, "events", ()):
+                if e.kind in self.kinds:
+                    self.at, self.reason = float(e.t), e.kind
+                    break
+        return self.at is not None and now >= self.at + self.after - 1e-9
+
+
+def _p99_ms(xs: list[float]) -> float | None:
+    if not xs:
+        return None
+    s = sorted(xs)
+    return round(1e3 * s[min(len(s) - 1, int(0.99 * len(s)))], 3)
+
+
+def _json_safe(v: Any) -> Any:
+    return json.loads(json.dumps(v, default=str)) if v is not None else None
 
 
 def free_port() -> int:
@@ -203,6 +233,7 @@ def _team(
             epoch,
             heuristics=tm.heuristics,
             natives=tm.natives,
+            lead=tm.period / 2,
         )
         sys.stderr.write(
             "".join(f"relbeh team: robot {r} pid {p.pid}\n" for r, p in robots.procs.items())
@@ -211,6 +242,7 @@ def _team(
         robots.start(epoch)
         kills = dict(tm.kills)
         killed: dict[str, float] = {}
+        watch = WorldStop(world, tm.world_stops, sc.stop.after)
 
         def running() -> bool:
             now = time.time() - epoch
@@ -219,7 +251,7 @@ def _team(
                     robots.procs[r].kill()  # kill -9: the robot gets no say
                     killed[r] = round(now, 4)
                     del kills[r]
-            return robots.alive()
+            return robots.alive() and not watch(server.k * tm.period)
 
         server.run(sc.duration + 1.0, running=running)
     finally:
@@ -249,6 +281,14 @@ def _team(
             for r, v in reports.items()
         },
         "killed": killed,
+        "stopped_by": watch.reason,
+        "world_ticks": {
+            "ticks": server.k,
+            "skipped": server.times.skipped,
+            "lateness_ms_p99": _p99_ms(server.times.lateness),
+            "bad_commands": server.bad_commands,
+        },
+        "world": _json_safe(world.outcome()) if hasattr(world, "outcome") else None,
         "epoch": epoch,
         "trace": str(out) if trace else None,
     }

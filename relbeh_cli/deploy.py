@@ -1,9 +1,10 @@
 """What ``relbeh robot`` and ``relbeh team`` share: a scenario's team, ready to deploy.
 
-:func:`load_team` loads and checks a scenario (any world but the field, which cannot
-yet run as its own process), and gives each robot's engine spec, the radio faults the
-transport injects, the decision period, and the names the world process evaluates for
-the robots (heuristics, native predicates without arguments).
+:func:`load_team` loads and checks a scenario (any world whose kind can ``build`` its
+parts: the field, the scripted world, a plug-in's), and gives each robot's engine spec
+(as the world's own runs make it: the field's robots share ``team.pose``), the radio
+faults the transport injects, the decision period, and the names the world process
+evaluates for the robots (heuristics, native predicates without arguments).
 """
 
 from __future__ import annotations
@@ -32,6 +33,9 @@ class Team:
     #: robot -> team time at which ``relbeh team`` kills its process (kill -9): the
     #: scenario's ``[[radio.crash]]`` entries of kind ``crashed`` with no ``until``
     kills: dict[str, float]
+    #: the stop rule's world events (``stop.on`` beyond commitment and primitive ends,
+    #: e.g. the field's ``captured``): the world process watches for these
+    world_stops: tuple[str, ...] = ()
 
     def world_server_parts(self, seed: int) -> Any:
         """The world of the scenario, built as ``relbeh run`` would (seeded)."""
@@ -49,17 +53,20 @@ def load_team(path: str | Path, overrides: tuple[str, ...] = ()) -> Team:
     kind, sc, modules, diags = prepare_any(path, overrides, registry)
     if has_errors(diags):
         raise TeamError("; ".join(d.message for d in diags if d.severity.value == "error"))
-    if kind.name == "field" or kind.build is None:
+    if kind.build is None:
         raise TeamError(
-            f"the {kind.name} world cannot run as its own process yet "
-            "(scripted and plug-in worlds can; see docs/deploy.md)"
+            f"the {kind.name} world cannot run as its own process: its world kind has no "
+            "build (docs/plugins.md, docs/deploy.md)"
         )
     teams = {r.team for r in sc.robots}
     if len(teams) != 1:
         raise TeamError(f"one team per deployment; this scenario has {sorted(teams)}")
-    specs = robot_specs(
-        [RobotEntry(r.id, r.team, r.player_role, r.commitments) for r in sc.robots], modules
-    )
+    if kind.specs is not None:
+        specs = kind.specs(sc, modules)
+    else:
+        specs = robot_specs(
+            [RobotEntry(r.id, r.team, r.player_role, r.commitments) for r in sc.robots], modules
+        )
     need = needs(modules, {r.player_role for r in sc.robots})
     natives_with_args = sorted(
         p.name
@@ -94,4 +101,5 @@ def load_team(path: str | Path, overrides: tuple[str, ...] = ()) -> Team:
         natives=tuple(sorted(need.natives)),
         name=teams.pop(),
         kills=kills,
+        world_stops=tuple(e for e in sc.stop.on if e not in ("commitment_end", "primitive_end")),
     )

@@ -42,7 +42,11 @@ class WorldKind:
     * ``run(scenario, seed, overrides, *, modules, registry, until, trace, record,
       rulebook, progress) -> RunResult`` runs it to its stop rule;
     * ``build(scenario, seed, modules, registry) -> Simulation`` (optional) gives the
-      run's parts without running it (for a world run as its own process).
+      run's parts without running it (for a world run as its own process);
+    * ``specs(scenario, modules) -> list[RobotSpec]`` (optional) gives the engine spec
+      of each robot as a run of this world makes it (its global keys, its policy), for
+      a robot run as its own process; without it, the plain
+      :func:`runtime.scenario.robot_specs` of the scenario's robots.
     """
 
     name: str
@@ -53,6 +57,7 @@ class WorldKind:
     doc: str = ""
     #: ``lint(scenario, needs) -> problems``: scenario keys the behaviour never uses
     lint: Callable[..., list[tuple[str, str]]] | None = None
+    specs: Callable[..., Any] | None = None
 
 
 class Registry:

@@ -141,7 +141,7 @@ def scenario_world(
     ) -> Simulation:
         return parts(kind, build, scenario, seed, modules, registry)
 
-    kind = WorldKind(name, load, offers, run, build_parts, doc, lint)
+    kind = WorldKind(name, load, offers, run, build_parts, doc, lint, build_specs)
     return kind
 
 

@@ -36,6 +36,9 @@ from runtime.trace import TickRecord
 from runtime.world import Status
 
 WORLD = "world"  # the world process's name on the transport
+KEYFRAME = 10  # ticks between full copies of a robot's own blackboard to its world
+MAX_STATE_KEYS = 512  # entries of a robot's blackboard its world takes per frame
+MAX_CMDS = 16  # primitive commands its world takes per frame
 
 
 def _tupled(v: Any) -> Any:
@@ -144,15 +147,28 @@ class RemotePrimitive:
 
 
 class RemoteWorld:
-    """The robot side of a world in another process (the World protocol for one robot)."""
+    """The robot side of a world in another process (the World protocol for one robot).
 
-    def __init__(self, robot: str, player_role: str, send: Callable[[dict], None]) -> None:
+    What the world says the robot senses is written into the robot's blackboard with
+    the world's stamps, and only when it changed (so a global variable the world
+    writes, such as the field's ``team.pose``, goes on the radio as often as the world
+    writes it, not every tick). Commands to the world are collected during a tick and
+    sent after it (:meth:`RobotNode.step`), in one frame with the robot's half of the
+    blackboard (:meth:`state_delta`)."""
+
+    def __init__(self, robot: str, player_role: str) -> None:
         self.robot_ids = (robot,)
         self._role = player_role
-        self._send = send
         self.values: dict[str, Any] = {}
+        self.stamps: dict[str, float] = {}
+        self.t = 0.0
+        #: every key the world has ever written: the rest of the blackboard is the
+        #: robot's own (its commitment, partners, team mates' variables)
+        self.sensed: set[str] = set()
         self.heuristics: dict[str, Any] = {}
         self.natives: dict[str, bool] = {}
+        self.pending: list[dict] = []
+        self._sent: dict[str, tuple[Any, float]] = {}
         self._seq = 0
         self._status: tuple[int, Status] = (0, Status.RUNNING)
         self.last_obs = -math.inf
@@ -161,7 +177,7 @@ class RemoteWorld:
         if "call" in body:
             self._seq += 1
             body = {**body, "seq": self._seq}
-        self._send(body)
+        self.pending.append(body)
         return self._seq
 
     def status_of(self, seq: int) -> Status:
@@ -173,6 +189,19 @@ class RemoteWorld:
         values = obj.get("values")
         if isinstance(values, dict):
             self.values = {str(k): _tupled(v) for k, v in values.items()}
+            self.sensed.update(self.values)
+            t = obj.get("t")
+            self.t = float(t) if isinstance(t, (int, float)) and math.isfinite(t) else now
+            st = obj.get("stamps")
+            self.stamps = (
+                {
+                    str(k): float(v)
+                    for k, v in st.items()
+                    if isinstance(v, (int, float)) and math.isfinite(v)
+                }
+                if isinstance(st, dict)
+                else {}
+            )
         h = obj.get("heuristics")
         if isinstance(h, dict):
             self.heuristics = {str(k): _tupled(v) for k, v in h.items()}
@@ -184,13 +213,29 @@ class RemoteWorld:
             self._status = (seq, Status(status))
         self.last_obs = now
 
+    def state_delta(self, blackboard: Blackboard, full: bool) -> dict[str, list]:
+        """The robot's own blackboard entries (not the world's) that changed since the
+        last call, or all of them when ``full``: ``{key: [value, stamp]}``."""
+        out: dict[str, list] = {}
+        sent, sensed = self._sent, self.sensed
+        for k, e in blackboard._data.items():
+            if k in sensed or (not full and sent.get(k) == e):
+                continue
+            sent[k] = e
+            out[k] = [_jsonable(e[0]), e[1]]
+        return out
+
     # the World protocol
     def player_role(self, robot: str) -> str:
         return self._role
 
     def observe(self, robot: str, blackboard: Blackboard, now: float) -> None:
-        if self.values:
-            blackboard.set_many(self.values, now)
+        data, stamps, t = blackboard._data, self.stamps, self.t
+        for k, v in self.values.items():
+            s = stamps.get(k, t)
+            old = data.get(k)
+            if old is None or old[1] != s or old[0] != v:
+                blackboard.set(k, v, s)
 
     def make_primitive(self, robot: str, call: ir.PrimitiveCall, blackboard: Blackboard) -> Any:
         return RemotePrimitive(self, call)
@@ -238,16 +283,30 @@ class RobotNode:
         self.transport, self.codec, self.verifier = transport, codec, verifier
         self.period, self.epoch = float(period), float(epoch)
         self.clock, self.sleep = clock, sleep
-        self.world = RemoteWorld(spec.id, spec.player_role, self._command)
+        self.world = RemoteWorld(spec.id, spec.player_role)
         self.sim = Simulation(self.world, [spec], None, 0, self.period, rulebook=rulebook)
         self.radio = NetRadio(spec.id, transport, codec)
         self.sim.radio = self.radio  # type: ignore[assignment]
         self.times = TickTimes()
+        self._since_full = KEYFRAME  # the first tick sends all
         self.dropped = verifier.dropped
         #: called with every frame's message as it is accepted (latency measures)
         self.on_message: Callable[[Any, float], None] | None = None
 
-    def _command(self, body: dict) -> None:
+    def _to_world(self) -> None:
+        """After a tick: the commands of the tick and what changed of the robot's own
+        blackboard (all of it every :data:`KEYFRAME` ticks), in one frame."""
+        w = self.world
+        self._since_full += 1
+        full = self._since_full >= KEYFRAME
+        if full:
+            self._since_full = 0
+        state = w.state_delta(self.sim.blackboard(self.id), full)
+        if not state and not w.pending:
+            return
+        body: dict[str, Any] = {"state": state}
+        if w.pending:
+            body["cmds"], w.pending = w.pending, []
         try:
             self.transport.send(self.codec.encode((KIND_CMD, body)), WORLD)
         except ValueError:
@@ -283,7 +342,9 @@ class RobotNode:
         self.sim.align(k)
         self.times.add(self.clock() - (self.epoch + k * self.period))  # how late it starts
         self.pump()
-        return self.sim.step()
+        rec = self.sim.step()
+        self._to_world()
+        return rec
 
     def wait_next(self) -> None:
         """Sleep until the next tick is due (pumping nothing: frames wait in the inbox)."""
@@ -315,7 +376,18 @@ class RobotNode:
 
 
 class WorldServer:
-    """A world in its own process, serving the robots of a team over a transport."""
+    """A world in its own process, serving the robots of a team over a transport.
+
+    Each robot's blackboard here is the world's half of it: what the world writes
+    (sensing), plus the robot's own entries as the robot last sent them (its current
+    commitment and partners, its team mates' variables; :meth:`RemoteWorld.state_delta`),
+    so a world whose heuristics or primitives read those (the field's pass heuristics
+    read the commitment partner) sees them as it would in one process, one tick late.
+
+    ``lead``: the world steps that many seconds before the team's tick instants (half a
+    period in ``relbeh team``; :meth:`tick`), so a robot's tick ``k`` finds the world's
+    observation of tick ``k`` waiting and the world's next step finds the robot's
+    commands of tick ``k``: a fixed pipeline rather than a race between processes."""
 
     def __init__(
         self,
@@ -330,16 +402,21 @@ class WorldServer:
         natives: Sequence[str] = (),
         clock: Callable[[], float] = time.time,
         sleep: Callable[[float], None] = time.sleep,
+        lead: float = 0.0,
     ) -> None:
         self.world = world
         self.transport, self.codec, self.verifier = transport, codec, verifier
-        self.period, self.epoch = float(period), float(epoch)
+        self.period, self.epoch = float(period), float(epoch) - float(lead)
         self.clock, self.sleep = clock, sleep
         self.heuristic_names, self.native_names = tuple(heuristics), tuple(natives)
         self.bb = {r: Blackboard(r) for r in world.robot_ids}
+        #: per robot, the keys of its blackboard that the robot sent (not the world's)
+        self.mirrored: dict[str, set[str]] = {r: set() for r in world.robot_ids}
         self.prims: dict[str, tuple[int, Any, Status]] = {}
         self.k = 0
         self.bad_commands = 0
+        #: world ticks run late (their lateness) and ticks skipped to catch up
+        self.times = TickTimes()
 
     def _commands(self, now: float) -> None:
         for sender, frame in self.transport.receive(self.clock()):
@@ -350,10 +427,47 @@ class WorldServer:
             except WireError:
                 continue
             if isinstance(msg, dict):
-                try:
-                    self._command(sender, msg)
-                except Exception:  # a bad command stops nothing but itself
-                    self.bad_commands += 1
+                self._frame(sender, msg)
+
+    def _frame(self, robot: str, msg: dict) -> None:
+        """One robot frame: its state first, then its commands, in order; a bad part
+        stops nothing but itself (counted)."""
+        parts: list[dict] = []
+        if "state" in msg:
+            parts.append({"state": msg["state"]})
+        cmds = msg.get("cmds")
+        if isinstance(cmds, list):
+            parts += cmds[:MAX_CMDS]
+            self.bad_commands += max(0, len(cmds) - MAX_CMDS)
+        elif "call" in msg or "stop" in msg:
+            parts.append(msg)
+        elif "state" not in msg:
+            self.bad_commands += 1
+        for part in parts:
+            try:
+                if not isinstance(part, dict):
+                    raise ValueError("not a command")
+                if "state" in part:
+                    self._mirror(robot, part["state"])
+                else:
+                    self._command(robot, part)
+            except Exception:  # a bad command stops nothing but itself
+                self.bad_commands += 1
+
+    def _mirror(self, robot: str, state: Any) -> None:
+        if not isinstance(state, dict) or len(state) > MAX_STATE_KEYS:
+            raise ValueError("not a robot state")
+        bb, mine = self.bb[robot], self.mirrored[robot]
+        for k, pair in state.items():
+            if not isinstance(k, str) or len(k) > 256 or (k in bb and k not in mine):
+                continue  # the world's own keys are the world's
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise ValueError("not a [value, stamp] pair")
+            stamp = pair[1]
+            if not isinstance(stamp, (int, float)) or not math.isfinite(stamp):
+                raise ValueError("not a stamp")
+            bb.set(k, _tupled(pair[0]), float(stamp))
+            mine.add(k)
 
     def _command(self, robot: str, msg: dict) -> None:
         cur = self.prims.get(robot)
@@ -373,24 +487,37 @@ class WorldServer:
         self.prims[robot] = (seq, prim, Status.RUNNING)
 
     def tick(self) -> None:
-        """One world tick: commands in, observe, update primitives, tell each robot."""
-        now = round(self.k * self.period, 9)
-        self._commands(now)
+        """One world step, at the instant between the robots' ticks ``k - 1`` and ``k``:
+        act on tick ``k - 1`` (the robots' commands of that tick in, every running
+        primitive updated on what was sensed for it, ``advance``), then sense tick ``k``
+        (observe each robot, tell it what it senses and its primitive's status). So a
+        robot's tick ``k`` decides on what the world sensed at ``k``, and its primitive
+        acts in that same tick, as in one process (engine.py's order)."""
         w = self.world
+        if self.k > 0:
+            prev = round((self.k - 1) * self.period, 9)
+            self._commands(prev)
+            for r, (seq, prim, st) in list(self.prims.items()):
+                if st is Status.RUNNING:
+                    self.prims[r] = (seq, prim, prim.update(prev))
+            w.advance(self.period)
+        now = round(self.k * self.period, 9)
         for r in w.robot_ids:
             bb = self.bb[r]
             w.observe(r, bb, now)
-            seq, status = 0, "running"
             cur = self.prims.get(r)
-            if cur is not None:
-                seq, prim, st = cur
-                if st is Status.RUNNING:
-                    st = prim.update(now)
-                    self.prims[r] = (seq, prim, st)
-                status = st.value
+            seq, status = (cur[0], cur[2].value) if cur is not None else (0, "running")
+            mine = self.mirrored[r]
+            values, stamps = {}, {}
+            for k, (v, s) in bb._data.items():
+                if k not in mine:
+                    values[k] = _jsonable(v)
+                    if s != now and math.isfinite(s):
+                        stamps[k] = s
             body = {
                 "t": now,
-                "values": {k: _jsonable(v) for k, (v, _s) in bb._data.items()},
+                "values": values,
+                "stamps": stamps,
                 "seq": seq,
                 "status": status,
                 "heuristics": {h: _jsonable(w.heuristic(r, h, bb)) for h in self.heuristic_names},
@@ -398,19 +525,21 @@ class WorldServer:
             }
             with contextlib.suppress(ValueError):
                 self.transport.send(self.codec.encode((KIND_OBS, body)), r)
-        w.advance(self.period)
         self.k += 1
 
     def run(self, until: float, running: Callable[[], bool] = lambda: True) -> None:
         while running():
             due = max(self.k, math.floor((self.clock() - self.epoch) / self.period + 1e-9))
             if due > self.k:  # late: catch the world up without telling robots twice
-                while self.k < due:
+                self.times.skipped += due - self.k
+                # before step k the world is at tick k - 1 (at 0 before the first step)
+                for _ in range(due - max(self.k, 1)):
                     self.world.advance(self.period)
-                    self.k += 1
+                self.k = due
             if self.k * self.period >= until:
                 break
             d = self.epoch + self.k * self.period - self.clock()
             if d > 0:
                 self.sleep(d)
+            self.times.add(self.clock() - (self.epoch + self.k * self.period))
             self.tick()

@@ -63,12 +63,36 @@ def _run(scenario: Any, seed: int | None = None, overrides: Any = (), **kw: Any)
     return run_scenario(scenario, seed, overrides, **kw)
 
 
+def _build(scenario: Any, seed: int, modules: Any, _registry: Any = None) -> Any:
+    """The parts of a run without running it (the field as its own process,
+    :mod:`runtime.deploy`): seeded as :func:`runtime.field.run.run_prepared` seeds them."""
+    import numpy as np
+
+    from runtime.engine import Simulation
+    from runtime.field.run import build_world, prepare_run
+
+    setup = prepare_run(scenario, (), modules)
+    engine_seed, world_seed = np.random.SeedSequence(int(seed)).spawn(2)
+    world = build_world(setup.scenario, world_seed, modules=setup.modules)
+    return Simulation(
+        world, setup.specs, setup.radio, engine_seed, 1.0 / setup.scenario.decision_rate
+    )
+
+
+def _specs(scenario: Any, modules: Any) -> Any:
+    from runtime.field.run import build_specs
+
+    return build_specs(scenario, modules)
+
+
 FIELD = WorldKind(
     "field",
     scenario_from_data,
     _provides,
     _run,
+    _build,
     doc="the pymunk soccer field of Chapter 7 (robots, ball, sensing, radio)",
+    specs=_specs,
 )
 
 
