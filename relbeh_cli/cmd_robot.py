@@ -82,7 +82,7 @@ def _robot(
 ) -> int:
     import numpy as np
 
-    from relbeh_cli.deploy import TeamError, load_team
+    from relbeh_cli.deploy import RobotStop, TeamError, load_team, node_report
     from runtime.deploy.node import RobotNode
     from runtime.deploy.transport import Faults, ZenohTransport
     from runtime.deploy.wire import Codec, Verifier, read_key
@@ -138,21 +138,12 @@ def _robot(
     if trace is not None:
         fh = open(trace, "w", encoding="utf-8")  # noqa: SIM115 - closed below
         writer = TraceWriter(fh, {"robot": robot_id, "scenario": team.scenario.name})
-    after = team.scenario.stop.after
-    ended_at: list[float] = []
+    stop = RobotStop(team.scenario)
 
     def sink(rec) -> None:
         if writer is not None:
             writer.write(rec)
             fh.flush()  # line by line: a killed robot leaves what it did
-
-    def stop(rec) -> bool:
-        # its own commitment over (done or failed; a superseded request is not an end of
-        # the robot's part), then `stop.after` more
-        over = any(e.outcome != "none" for e in rec.robots[0].ended)
-        if over and not ended_at and "commitment_end" in team.scenario.stop.on:
-            ended_at.append(rec.t)
-        return bool(ended_at) and rec.t >= ended_at[0] + after - 1e-9
 
     cpu0 = time.process_time()
     try:
@@ -166,23 +157,7 @@ def _robot(
         transport.close()
         if fh is not None:
             fh.close()
-    lat = sorted(node.times.lateness)
-
-    def q(p: float) -> float:
-        return lat[min(len(lat) - 1, int(p * len(lat)))] if lat else float("nan")
-
-    report = {
-        "robot": robot_id,
-        "ticks": node.sim.summary.ticks,
-        "skipped": node.times.skipped,
-        "lateness_ms": {"p50": 1e3 * q(0.5), "p99": 1e3 * q(0.99), "max": 1e3 * q(1.0)},
-        "accepted": verifier.accepted,
-        "dropped": dict(verifier.dropped),
-        "injected_lost": transport.faults.lost if transport.faults else 0,
-        "max_loss_run": dict(transport.faults.max_run) if transport.faults else {},
-        "cpu_s": time.process_time() - cpu0,
-        "sent": node.radio.counts[robot_id].sent,
-    }
+    report = node_report(node, time.process_time() - cpu0)
     sys.stdout.write(json.dumps(report) + "\n")
     return EXIT_OK
 

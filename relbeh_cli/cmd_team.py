@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import secrets
 import selectors
@@ -38,7 +39,13 @@ SETTLE = 0.5  # s between "all ready" and tick 0 (Zenoh peers find each other)
 
 def team(
     scenario: Annotated[Path, typer.Argument(help="Scenario file (TOML).", show_default=False)],
-    transport: Annotated[str, typer.Option("--transport", help="zenoh.")] = "zenoh",
+    transport: Annotated[
+        str,
+        typer.Option(
+            "--transport",
+            help="zenoh (one process per robot) or sim (the simulated radio, one process).",
+        ),
+    ] = "zenoh",
     trace: Annotated[Path | None, typer.Option("--trace", help="The merged trace.")] = None,
     key_file: Annotated[
         Path | None, typer.Option("--key-file", help="Team key file (else RELBEH_TEAM_KEY).")
@@ -51,12 +58,18 @@ def team(
         OutputFormat, typer.Option("--output-format", help="text or json.")
     ] = OutputFormat.text,
 ) -> None:
-    """Run a scenario's robots as one process each, over Zenoh, and merge their traces."""
-    if transport != "zenoh":
-        raise typer.Exit(
-            usage_error(f"--transport {transport!r}: only 'zenoh' runs processes", output_format)
+    """Run a scenario's robots as deployed (one process each over Zenoh, or on the
+    simulated radio in one process) and merge their traces."""
+    args = (scenario, trace, key_file, tuple(set_ or ()), seed, output_format)
+    if transport == "zenoh":
+        raise typer.Exit(_team(*args))
+    if transport == "sim":
+        raise typer.Exit(_team_sim(*args))
+    raise typer.Exit(
+        usage_error(
+            f"--transport {transport[:40]!r}: not a transport (zenoh or sim)", output_format
         )
-    raise typer.Exit(_team(scenario, trace, key_file, tuple(set_ or ()), seed, output_format))
+    )
 
 
 class WorldStop:
@@ -174,11 +187,9 @@ def _team(
     fmt: OutputFormat,
 ) -> int:
     from relbeh_cli.deploy import TeamError, load_team
-    from runtime.deploy.merge import merge_traces
     from runtime.deploy.node import WORLD, WorldServer
     from runtime.deploy.transport import ZenohTransport
     from runtime.deploy.wire import Codec, Verifier, read_key
-    from runtime.running import commitment_summary
     from runtime.scenario import ScenarioError
 
     try:
@@ -258,11 +269,37 @@ def _team(
         robots.stop()
         net.close()
     reports = robots.reports()
+    robot_rows = {
+        r: {"pid": robots.procs[r].pid, "exit": v["exit"], **(v["report"] or {})}
+        for r, v in reports.items()
+    }
+    extra = {"killed": killed, "epoch": epoch}
+    return _finish(tm, "zenoh", traces, trace, work, robot_rows, server, watch, extra, t_start, fmt)
+
+
+def _finish(
+    tm: Any,
+    transport: str,
+    traces: dict[str, Path],
+    trace: Path | None,
+    work: Path,
+    robot_rows: dict[str, dict[str, Any]],
+    server: Any,
+    watch: WorldStop,
+    extra: dict[str, Any],
+    t_start: float,
+    fmt: OutputFormat,
+) -> int:
+    """Merge the robots' traces, sum the run up, print it (either transport)."""
+    from runtime.deploy.merge import merge_traces
+    from runtime.running import commitment_summary
+
+    sc, ids, world = tm.scenario, list(tm.specs), server.world
     out = trace or work / "team.jsonl"
     meta = {
         "scenario": sc.name,
         "world": tm.kind.name,
-        "transport": "zenoh",
+        "transport": transport,
         "robots": ids,
         "period": tm.period,
     }
@@ -272,15 +309,11 @@ def _team(
     result = {
         "ok": True,
         "scenario": sc.name,
-        "transport": "zenoh",
+        "transport": transport,
         "wall_s": round(time.time() - t_start, 3),
         "ticks": len(records),
         "commitments": commitment_summary(ends),
-        "robots": {
-            r: {"pid": robots.procs[r].pid, "exit": v["exit"], **(v["report"] or {})}
-            for r, v in reports.items()
-        },
-        "killed": killed,
+        "robots": robot_rows,
         "stopped_by": watch.reason,
         "world_ticks": {
             "ticks": server.k,
@@ -289,28 +322,90 @@ def _team(
             "bad_commands": server.bad_commands,
         },
         "world": _json_safe(world.outcome()) if hasattr(world, "outcome") else None,
-        "epoch": epoch,
+        **extra,
         "trace": str(out) if trace else None,
     }
     if fmt is OutputFormat.json:
         emit_json(result)
-    else:
-        lines = [f"team {sc.name}: {len(ids)} robot processes over zenoh, {len(records)} ticks"]
-        for c in result["commitments"]:
-            lines.append(f"commitment {c['commitment']} [{c['instance']}]: {c['outcome']}")
-            for rid, r in c["robots"].items():
-                lines.append(f"  {rid:<12} {r['role']:<10} {r['outcome']:<7} {r['reason']}")
-        for rid, r in result["robots"].items():
-            lat = r.get("lateness_ms", {})
-            lines.append(
-                f"  {rid:<12} exit {r['exit']}  ticks {r.get('ticks', '?')}"
-                f"  lateness p99 {lat.get('p99', float('nan')):.1f} ms"
-                f"  dropped {sum((r.get('dropped') or {}).values())}"
-            )
-        if trace:
-            lines.append(f"wrote trace: {trace}")
-        sys.stdout.write("\n".join(lines) + "\n")
+        return EXIT_OK
+    how = "robot processes over zenoh" if transport == "zenoh" else "robots on the simulated radio"
+    lines = [f"team {sc.name}: {len(ids)} {how}, {len(records)} ticks"]
+    for c in result["commitments"]:
+        lines.append(f"commitment {c['commitment']} [{c['instance']}]: {c['outcome']}")
+        for rid, r in c["robots"].items():
+            lines.append(f"  {rid:<12} {r['role']:<10} {r['outcome']:<7} {r['reason']}")
+    for rid, r in robot_rows.items():
+        lat = r.get("lateness_ms", {})
+        lines.append(
+            f"  {rid:<12} exit {r['exit']}  ticks {r.get('ticks', '?')}"
+            f"  lateness p99 {lat.get('p99', float('nan')):.1f} ms"
+            f"  dropped {sum((r.get('dropped') or {}).values())}"
+        )
+    if trace:
+        lines.append(f"wrote trace: {trace}")
+    sys.stdout.write("\n".join(lines) + "\n")
     return EXIT_OK
+
+
+def _team_sim(
+    path: Path,
+    trace: Path | None,
+    key_file: Path | None,
+    overrides: tuple[str, ...],
+    seed: int | None,
+    fmt: OutputFormat,
+) -> int:
+    """The team on the simulated radio in this process, on simulated time
+    (runtime/deploy/lockstep.py): the deployment's code, reproducibly."""
+    import numpy as np
+
+    from relbeh_cli.deploy import RobotStop, TeamError, load_team, node_report
+    from runtime.deploy.lockstep import Lockstep, RadioHub, RadioTransport
+    from runtime.deploy.wire import read_key
+    from runtime.scenario import ScenarioError
+    from runtime.trace import TraceWriter
+
+    try:
+        tm = load_team(path, overrides, processes=False)
+        env = dict(os.environ)
+        given = key_file is not None or env.get("RELBEH_TEAM_KEY")
+        key = read_key(str(key_file) if key_file else None, env) if given else bytes(32)
+    except ScenarioError as exc:
+        return usage_error("; ".join(exc.lines()), fmt)
+    except (TeamError, ValueError, OSError) as exc:
+        return usage_error(str(exc), fmt)
+    sc = tm.scenario
+    seed = sc.seed if seed is None else seed
+    t_start = time.time()
+    radio_seed = np.random.SeedSequence([seed, 14]).spawn(1)[0]
+    hub = RadioHub(tm.radio, tm.specs, np.random.default_rng(radio_seed))
+    world = tm.world_server_parts(seed)
+    team_ = Lockstep(tm, world, lambda n: RadioTransport(hub, n), key, hub=hub)
+    work = Path(tempfile.mkdtemp(prefix="relbeh-team-"))
+    traces = {r: work / f"{r}.jsonl" for r in team_.nodes}
+    files = {r: open(traces[r], "w", encoding="utf-8") for r in traces}  # noqa: SIM115
+    writers = {r: TraceWriter(files[r], {"robot": r, "scenario": sc.name}) for r in traces}
+    stops = {r: RobotStop(sc) for r in traces}
+    watch = WorldStop(world, tm.world_stops, sc.stop.after)
+    cpu0 = time.process_time()
+    try:
+        end_k = math.ceil(sc.duration / tm.period - 1e-9)
+        while team_.k < end_k and len(team_.stopped) < len(traces):
+            for r, rec in team_.tick().items():
+                if rec is not None:
+                    writers[r].write(rec)
+                    if stops[r](rec):
+                        team_.stopped.add(r)
+            if watch(team_.k * tm.period):
+                break
+    finally:
+        for fh in files.values():
+            fh.close()
+    cpu = (time.process_time() - cpu0) / max(1, len(traces))
+    robot_rows = {r: {"exit": 0, **node_report(n, cpu)} for r, n in team_.nodes.items()}
+    extra = {"radio": hub.radio.stats(team_.k * tm.period), "seed": seed}
+    return _finish(tm, "sim", traces, trace, work, robot_rows, team_.server, watch, extra,
+                   t_start, fmt)  # fmt: skip
 
 
 def register(app: typer.Typer) -> None:

@@ -42,7 +42,14 @@ class Team:
         return self.kind.build(self.scenario, seed, self.modules, self.registry).world
 
 
-def load_team(path: str | Path, overrides: tuple[str, ...] = ()) -> Team:
+def load_team(
+    path: str | Path, overrides: tuple[str, ...] = (), *, processes: bool = True
+) -> Team:
+    """The deployable team of a scenario (:class:`TeamError` if it cannot be deployed).
+
+    ``processes``: one process per robot (``relbeh team --transport zenoh``), where the
+    transport injects only per-copy faults and a crash is a SIGKILL; False for the
+    simulated radio in one process (``--transport sim``), which models every fault."""
     from relbeh_cli.cmd_run import prepare_any
     from relbeh_dsl.diagnostics import has_errors
     from runtime.field.kind import standard_registry
@@ -80,14 +87,14 @@ def load_team(path: str | Path, overrides: tuple[str, ...] = ()) -> Team:
             + ", ".join(natives_with_args)
         )
     kills: dict[str, float] = {}
-    for c in sc.radio.crash:
+    for c in sc.radio.crash if processes else ():
         if c.kind != "crashed" or c.until is not None:
             raise TeamError(
                 f"radio.crash for {c.robot}: only a crash for good (kind crashed, no until) "
                 "can be done to a process (it is killed with SIGKILL)"
             )
         kills[c.robot] = min(c.at, kills.get(c.robot, c.at))
-    if sc.radio.burst is not None or sc.radio.partition:
+    if processes and (sc.radio.burst is not None or sc.radio.partition):
         raise TeamError("burst loss and partitions are not injected across processes yet")
     return Team(
         kind=kind,
@@ -103,3 +110,42 @@ def load_team(path: str | Path, overrides: tuple[str, ...] = ()) -> Team:
         kills=kills,
         world_stops=tuple(e for e in sc.stop.on if e not in ("commitment_end", "primitive_end")),
     )
+
+
+class RobotStop:
+    """A robot's own stop rule: its part of a commitment over (done or failed; a
+    superseded request is not an end of the robot's part), then ``stop.after`` more."""
+
+    def __init__(self, scenario: Any) -> None:
+        self.after = float(scenario.stop.after)
+        self.on_end = "commitment_end" in scenario.stop.on
+        self.ended_at: float | None = None
+
+    def __call__(self, rec: Any) -> bool:
+        ended = self.ended_at is None and self.on_end
+        if ended and any(e.outcome != "none" for e in rec.robots[0].ended):
+            self.ended_at = rec.t
+        return self.ended_at is not None and rec.t >= self.ended_at + self.after - 1e-9
+
+
+def node_report(node: Any, cpu_s: float) -> dict[str, Any]:
+    """What a robot's node says at the end: ticks, lateness (ms), frames accepted and
+    dropped per reason, injected losses, CPU seconds, messages sent."""
+    lat = sorted(node.times.lateness)
+
+    def q(p: float) -> float:
+        return lat[min(len(lat) - 1, int(p * len(lat)))] if lat else float("nan")
+
+    faults = getattr(node.transport, "faults", None)
+    return {
+        "robot": node.id,
+        "ticks": node.sim.summary.ticks,
+        "skipped": node.times.skipped,
+        "lateness_ms": {"p50": 1e3 * q(0.5), "p99": 1e3 * q(0.99), "max": 1e3 * q(1.0)},
+        "accepted": node.verifier.accepted,
+        "dropped": dict(node.verifier.dropped),
+        "injected_lost": faults.lost if faults else 0,
+        "max_loss_run": dict(faults.max_run) if faults else {},
+        "cpu_s": cpu_s,
+        "sent": node.radio.counts[node.id].sent,
+    }

@@ -32,14 +32,14 @@ PERIOD = 0.1
 
 def _local_team(overrides=("noise.enabled=false",)):
     hub, clock = LocalHub(), harness.Clock()
-    tm, server, nodes = harness.build(
+    return harness.build(
         PASS, lambda n: LocalTransport(hub, n, clock=clock), clock=clock, overrides=overrides
     )
-    return tm, server, nodes, clock
 
 
 def test_the_field_sees_each_robots_commitment_partner_and_team_mates():
-    tm, server, nodes, clock = _local_team()
+    team = _local_team()
+    server, nodes = team.server, team.nodes
     seen = {}
 
     def between(k):
@@ -52,7 +52,7 @@ def test_the_field_sees_each_robots_commitment_partner_and_team_mates():
                 }
                 seen[r]["mates"] = sorted(bb.get("team.positions"))
 
-    recs = harness.run(tm, server, nodes, 40, clock, clock.sleep, between)
+    recs = harness.run(team, 40, between)
     want = {"current.commitment": "pass", "pass.kicker": "defender", "pass.receiver": "attacker"}
     for r in nodes:
         assert seen[r] == {**want, "mates": ["attacker", "defender"]}
@@ -75,10 +75,11 @@ def test_the_field_sees_each_robots_commitment_partner_and_team_mates():
 
 
 def test_a_robot_cannot_overwrite_what_the_world_senses_and_bad_state_is_counted():
-    tm, server, nodes, clock = _local_team()
-    harness.run(tm, server, nodes, 3, clock, clock.sleep)
-    liar = LocalTransport(server.transport.hub, "attacker", clock=clock)  # its own name
-    codec = Codec(tm.name, harness.KEY, 99)
+    team = _local_team()
+    server = team.server
+    harness.run(team, 3)
+    liar = LocalTransport(server.transport.hub, "attacker")  # under the robot's name
+    codec = Codec(team.team.name, harness.KEY, 99)
     truth = server.bb["attacker"].get("self.position")
     bad = [
         {"state": {"self.position": [[9.0, 9.0], 0.0], "ok.key": [1, 0.0]}},
@@ -96,7 +97,7 @@ def test_a_robot_cannot_overwrite_what_the_world_senses_and_bad_state_is_counted
     assert bb.get("self.position") == pytest.approx(truth, abs=0.05)
     assert bb.get("ok.key") == 1  # a robot key beside the lie is taken
     assert server.bad_commands == 6
-    harness.run(tm, server, nodes, 2, clock, clock.sleep)  # and the world goes on
+    harness.run(team, 2)  # and the world goes on
 
 
 def test_team_runs_the_pass_with_a_field_process_and_one_process_per_robot(tmp_path):

@@ -145,18 +145,19 @@ def test_the_key_comes_from_a_file_or_the_environment(tmp_path):
 def _local_team(overrides=()):
     hub = LocalHub()
     clock = Clock()
-    tm, server, nodes = build(
+    team = build(
         FAST, lambda n: LocalTransport(hub, n, clock=clock), clock=clock, overrides=overrides
     )
-    return hub, clock, tm, server, nodes
+    return hub, team
 
 
 def test_a_forged_failed_a_replayed_frame_and_another_team_change_nothing():
     # the same run twice: once clean, once with an attacker injecting frames every tick
-    hub, clock, tm, server, nodes = _local_team()
-    clean = run(tm, server, nodes, 40, clock, clock.sleep)
+    hub, team = _local_team()
+    clean = run(team, 40)
 
-    hub, clock, tm, server, nodes = _local_team()
+    hub, team = _local_team()
+    nodes = team.nodes
     captured: list[bytes] = []
     real_send = nodes["agent2"].transport.send
 
@@ -165,7 +166,7 @@ def test_a_forged_failed_a_replayed_frame_and_another_team_change_nothing():
         real_send(frame, to)
 
     nodes["agent2"].transport.send = tap
-    intruder = Codec(tm.name, b"not the team key!", 1)
+    intruder = Codec(team.team.name, b"not the team key!", 1)
     other_team = Codec("red", b"r" * 32, 1)
 
     def attack(k: int) -> None:
@@ -178,7 +179,7 @@ def test_a_forged_failed_a_replayed_frame_and_another_team_change_nothing():
         for old in captured[:3]:
             inbox.put("agent2", old)  # replays of agent2's own frames
 
-    attacked = run(tm, server, nodes, 40, clock, clock.sleep, between=attack)
+    attacked = run(team, 40, between=attack)
     key = lambda recs: [(r.robots[0].state, r.robots[0].primitive) for r in recs]  # noqa: E731
     assert key(attacked["agent1"]) == key(clean["agent1"])
     outcome = {r: [(e.outcome, e.reason) for e in es] for r, es in ends(attacked).items()}
@@ -206,7 +207,8 @@ def test_a_fuzzing_sender_on_the_zenoh_transport_never_stalls_a_robot(tmp_path):
         made.append(t)
         return t
 
-    tm, server, nodes = build(FAST, transport)
+    team = build(FAST, transport)
+    nodes = team.nodes
     fuzzer = ZenohTransport("blue", "fuzz", ["tcp/127.0.0.1:0"], [hub_ep], clock=time.time)
     made.append(fuzzer)
     rng = random.Random(14)
@@ -232,8 +234,8 @@ def test_a_fuzzing_sender_on_the_zenoh_transport_never_stalls_a_robot(tmp_path):
             sent[0] += 1
 
     try:
-        warm_up(server, nodes, time.sleep)
-        recs = run(tm, server, nodes, 40, time.time, time.sleep, between=fuzz)
+        warm_up(team, time.sleep)
+        recs = run(team, 40, between=fuzz)
     finally:
         for t in made:
             t.close()
