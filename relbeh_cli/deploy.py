@@ -42,9 +42,7 @@ class Team:
         return self.kind.build(self.scenario, seed, self.modules, self.registry).world
 
 
-def load_team(
-    path: str | Path, overrides: tuple[str, ...] = (), *, processes: bool = True
-) -> Team:
+def load_team(path: str | Path, overrides: tuple[str, ...] = (), *, processes: bool = True) -> Team:
     """The deployable team of a scenario (:class:`TeamError` if it cannot be deployed).
 
     ``processes``: one process per robot (``relbeh team --transport zenoh``), where the

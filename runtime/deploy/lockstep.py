@@ -143,9 +143,7 @@ class Lockstep:
             n.epoch = start
         self.k = 0
 
-    def tick(
-        self, between: Callable[[int], Any] | None = None
-    ) -> dict[str, TickRecord | None]:
+    def tick(self, between: Callable[[int], Any] | None = None) -> dict[str, TickRecord | None]:
         """One team tick: the world steps, ``between(k)``, then every robot that still
         ticks (and is not down on the radio); each robot's record (None: no tick)."""
         period = self.team.period
