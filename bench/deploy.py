@@ -129,8 +129,10 @@ def _team(scenario: Path, *sets: str) -> dict:
 def cpu() -> dict:
     j = _team(ROOT / "scenarios" / "firsthome_scripted.toml", "duration=10", "stop.on=[]")
     per = {rid: r["cpu_s"] / max(r["ticks"] * PERIOD, 1e-9) for rid, r in j["robots"].items()}
+    loop = {rid: r["cpu_loop_s"] / max(r["ticks"] * PERIOD, 1e-9) for rid, r in j["robots"].items()}
     return {
         "cpu_percent_of_a_core": {k: round(100 * v, 2) for k, v in per.items()},
+        "of_which_decision_loop_percent": {k: round(100 * v, 2) for k, v in loop.items()},
         "target_percent": 2.0,
         "ok": all(100 * v < 2.0 for v in per.values()),
     }

@@ -15,6 +15,7 @@ scenario, key or transport problem.
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import signal
@@ -145,7 +146,12 @@ def _robot(
             writer.write(rec)
             fh.flush()  # line by line: a killed robot leaves what it did
 
-    cpu0 = time.process_time()
+    # set-up made the objects of a whole compiler; the tick loop makes few. Frozen, they
+    # are never traversed again by the collector, so a full collection in the middle of
+    # a tick costs little (a tick's lateness is what a robot process is judged by)
+    gc.collect()
+    gc.freeze()
+    cpu0, main0 = time.process_time(), time.thread_time()
     try:
         node.run(
             team.scenario.duration,
@@ -158,6 +164,8 @@ def _robot(
         if fh is not None:
             fh.close()
     report = node_report(node, time.process_time() - cpu0)
+    # the decision loop's own share; the rest is the transport's threads (Zenoh's runtime)
+    report["cpu_loop_s"] = time.thread_time() - main0
     sys.stdout.write(json.dumps(report) + "\n")
     return EXIT_OK
 

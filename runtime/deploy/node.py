@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -288,7 +289,10 @@ class RobotNode:
         self.radio = NetRadio(spec.id, transport, codec)
         self.sim.radio = self.radio  # type: ignore[assignment]
         self.times = TickTimes()
-        self._since_full = KEYFRAME  # the first tick sends all
+        # the first tick sends all; then every KEYFRAME ticks, the robots of a team at
+        # different ticks (by name), so their full frames do not all go at once
+        self._ticks = 0
+        self._key_phase = zlib.crc32(spec.id.encode()) % KEYFRAME
         self.dropped = verifier.dropped
         #: called with every frame's message as it is accepted (latency measures)
         self.on_message: Callable[[Any, float], None] | None = None
@@ -297,10 +301,8 @@ class RobotNode:
         """After a tick: the commands of the tick and what changed of the robot's own
         blackboard (all of it every :data:`KEYFRAME` ticks), in one frame."""
         w = self.world
-        self._since_full += 1
-        full = self._since_full >= KEYFRAME
-        if full:
-            self._since_full = 0
+        full = self._ticks == 0 or self._ticks % KEYFRAME == self._key_phase
+        self._ticks += 1
         state = w.state_delta(self.sim.blackboard(self.id), full)
         if not state and not w.pending:
             return

@@ -27,7 +27,6 @@ another version, failing the tag, replayed or from a robot not in the team raise
 
 from __future__ import annotations
 
-import hashlib
 import hmac
 import json
 import math
@@ -162,21 +161,37 @@ class _Reader:
         return out
 
     def u8(self) -> int:
-        return self.take(1)[0]
+        i = self.i
+        if i >= len(self.b):
+            raise WireError("truncated")
+        self.i = i + 1
+        return self.b[i]
 
     def s(self, optional: bool = False) -> str | None:
-        n = self.u8()
+        b, i = self.b, self.i
+        if i >= len(b):
+            raise WireError("truncated")
+        n = b[i]
         if n == _NONE and optional:
+            self.i = i + 1
             return None
         if n > MAX_STRING:
             raise WireError("malformed", "string length")
+        j = i + 1 + n
+        if j > len(b):
+            raise WireError("truncated")
+        self.i = j
         try:
-            return self.take(n).decode("utf-8")
+            return b[i + 1 : j].decode("utf-8")
         except UnicodeDecodeError:
             raise WireError("malformed", "not UTF-8") from None
 
     def f(self) -> float:
-        (x,) = _F64.unpack(self.take(8))
+        i = self.i
+        if i + 8 > len(self.b):
+            raise WireError("truncated")
+        (x,) = _F64.unpack_from(self.b, i)
+        self.i = i + 8
         if not math.isfinite(x) or abs(x) > MAX_ABS:
             raise WireError("malformed", "number out of range")
         return x
@@ -213,7 +228,8 @@ def decode_body(kind: int, body: bytes) -> Any:
     """The message of a verified frame's body; :class:`WireError` when malformed."""
     r = _Reader(body)
     if kind == KIND_SYNC:
-        commitment, instance, sender, role, state = (r.s() for _ in range(5))
+        s = r.s
+        commitment, instance, sender, role, state = s(), s(), s(), s(), s()
         to = r.s(optional=True)
         n = r.u8()
         if n > MAX_ROLES:
@@ -247,6 +263,12 @@ def _no_constant(name: str) -> Any:
 # --------------------------------------------------------------------------- frames
 
 
+def _tag(key: bytes, data: bytes) -> bytes:
+    """HMAC-SHA256 of ``data`` under ``key``, cut to :data:`TAG_SIZE` (OpenSSL's one-shot
+    HMAC: no Python-level hmac object per frame)."""
+    return hmac.digest(key, data, "sha256")[:TAG_SIZE]
+
+
 @dataclass
 class Codec:
     """Frames for one sender of one team: ``key`` (bytes, from a file or the
@@ -258,7 +280,7 @@ class Codec:
     counter: int = 0
 
     def _tag(self, data: bytes) -> bytes:
-        return hmac.new(self.key, self.team.encode() + data, hashlib.sha256).digest()[:TAG_SIZE]
+        return _tag(self.key, self.team.encode() + data)
 
     def encode(self, msg: Any) -> bytes:
         """One authenticated frame of ``msg`` (raises ValueError if it cannot be sent)."""
@@ -316,8 +338,7 @@ class Verifier:
         if kind in (KIND_SYNC, KIND_VAR) and n > MAX_FRAME:
             raise WireError("oversized")
         data, tag = frame[:-TAG_SIZE], frame[-TAG_SIZE:]
-        want = hmac.new(self.key, self.team.encode() + data, hashlib.sha256).digest()[:TAG_SIZE]
-        if not hmac.compare_digest(tag, want):
+        if not hmac.compare_digest(tag, _tag(self.key, self.team.encode() + data)):
             raise WireError("auth")
         if origin not in self.members and origin != "world":
             raise WireError("stranger", origin)
