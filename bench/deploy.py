@@ -13,7 +13,8 @@ Each figure comes from one run of this script:
    pairs) for 10 s; each robot reports how late its ticks ran. Target: p99 <= 10 ms
    (the worst robot's p99).
 
-Run: ``python bench/deploy.py`` (``--only latency|cpu|sixteen``). Exit 1 if a target is
+Run: ``python bench/deploy.py`` (``--only latency|cpu|sixteen``; ``--seconds S`` and
+``--pairs N`` shrink the runs, for a smoke test: not the figures). Exit 1 if a target is
 missed. On a busy machine the lateness figures measure the machine too: run it quiet.
 """
 
@@ -72,17 +73,18 @@ def receiver(endpoint: str, seconds: float, out: str) -> None:
     Path(out).write_text(json.dumps(rows))
 
 
-def latency() -> dict:
+def latency(seconds: float = 5.5) -> dict:
     ep = f"tcp/127.0.0.1:{_port()}"
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "rx.json")
-        rx = subprocess.Popen([sys.executable, __file__, "_receiver", ep, "9.0", out], cwd=ROOT)
+        listen = f"{seconds + 3.5:g}"
+        rx = subprocess.Popen([sys.executable, __file__, "_receiver", ep, listen, out], cwd=ROOT)
         time.sleep(1.5)  # the receiver is up
         tx = ZenohTransport("bench", "tx", ["tcp/127.0.0.1:0"], [ep], clock=time.time)
         try:  # a failure here must not leave the receiver or Zenoh's threads behind
             codec = Codec("bench", KEY, int(time.time() * 1000))
             time.sleep(1.0)  # routes settle
-            t_end = time.time() + 5.5
+            t_end = time.time() + seconds
             i = 0
             while time.time() < t_end:
                 i += 1
@@ -126,8 +128,8 @@ def _team(scenario: Path, *sets: str) -> dict:
     return json.loads(r.stdout)
 
 
-def cpu() -> dict:
-    j = _team(ROOT / "scenarios" / "firsthome_scripted.toml", "duration=10", "stop.on=[]")
+def cpu(seconds: float = 10.0) -> dict:
+    j = _team(ROOT / "scenarios" / "firsthome_scripted.toml", f"duration={seconds:g}", "stop.on=[]")
     per = {rid: r["cpu_s"] / max(r["ticks"] * PERIOD, 1e-9) for rid, r in j["robots"].items()}
     loop = {rid: r["cpu_loop_s"] / max(r["ticks"] * PERIOD, 1e-9) for rid, r in j["robots"].items()}
     return {
@@ -142,7 +144,7 @@ SIXTEEN = """
 name = "sixteen"
 world = "scripted"
 behaviours = ["{rb}"]
-duration = 10.0
+duration = {seconds}
 [stop]
 on = []
 [plans.standBy]
@@ -152,9 +154,9 @@ on_success = {{ "self.at_home" = true }}
 """
 
 
-def sixteen() -> dict:
-    text = SIXTEEN.format(rb=ROOT / "behaviours" / "firsthome.rb")
-    for i in range(8):
+def sixteen(seconds: float = 10.0, pairs: int = 8) -> dict:
+    text = SIXTEEN.format(rb=ROOT / "behaviours" / "firsthome.rb", seconds=float(seconds))
+    for i in range(pairs):
         text += (
             f'[[robots]]\nid = "d{i}"\nplayer_role = "defender"\n'
             'sensed = { "ball.controlled" = true, "self.at_home" = false }\n'
@@ -183,9 +185,17 @@ def main() -> int:
         return 0
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", choices=["latency", "cpu", "sixteen"])
+    ap.add_argument("--seconds", type=float, default=None, help="shorter runs (smoke test)")
+    ap.add_argument("--pairs", type=int, default=8, help="FirstHome pairs for 'sixteen'")
     args = ap.parse_args()
+    s = {} if args.seconds is None else {"seconds": args.seconds}
+    runs = {
+        "latency": lambda: latency(**s),
+        "cpu": lambda: cpu(**s),
+        "sixteen": lambda: sixteen(pairs=args.pairs, **s),
+    }
     out = {}
-    for name, fn in (("latency", latency), ("cpu", cpu), ("sixteen", sixteen)):
+    for name, fn in runs.items():
         if args.only in (None, name):
             out[name] = fn()
             print(f"{name}: {json.dumps(out[name])}", flush=True)

@@ -44,7 +44,7 @@ def main() -> None:
         if kind == "trace":
             writer = TraceWriter.open(out / "t.jsonl", meta)
         if kind == "mcap":
-            log = _open_mcap(out / "t.mcap", meta, sc)
+            log = _open_mcap(out / "t.mcap", meta, sc, True)
         t0 = _clock()
         run_scenario(
             sc,

@@ -30,18 +30,21 @@ from typing import Any
 #: any minor version of its major)
 PROFILE = "relbeh"
 LOG_FORMAT = "relbeh-mcap"
-LOG_VERSION = "1.0"
+#: 1.1: the field's moving parts are placed by ``/tf`` (one FrameTransforms per tick)
+#: and the scene is updated only when an entity changes
+LOG_VERSION = "1.1"
 
 TICKS, STATE, RADIO, BLACKBOARD, SCENE = "ticks", "state", "radio", "blackboard", "scene"
+TF = "tf"
 
 
 #: the channels written once for the whole team (the others: once per robot)
-TEAM_KINDS = (TICKS, RADIO, SCENE)
-_TEAM_TOPICS = {TICKS: "/ticks", RADIO: "/radio", SCENE: "/field/scene"}
+TEAM_KINDS = (TICKS, RADIO, SCENE, TF)
+_TEAM_TOPICS = {TICKS: "/ticks", RADIO: "/radio", SCENE: "/field/scene", TF: "/tf"}
 
 
 def topic(kind: str, robot: str | None = None) -> str:
-    """The topic of a channel: ``/ticks``, ``/radio``, ``/field/scene`` or
+    """The topic of a channel: ``/ticks``, ``/radio``, ``/field/scene``, ``/tf`` or
     ``/robots/<id>/<kind>``."""
     return _TEAM_TOPICS.get(kind) or f"/robots/{robot}/{kind}"
 
@@ -227,6 +230,36 @@ SCENE_UPDATE = {
     "required": ["deletions", "entities"],
 }
 
+FRAME_TRANSFORMS = {
+    "title": "foxglove.FrameTransforms",
+    "description": "Where each robot and the ball are: one transform per moving frame, "
+    "from the field's frame (the subset relbeh writes).",
+    "$comment": "relbeh tf schema version 1; field names follow Foxglove's FrameTransforms",
+    "type": "object",
+    "properties": {
+        "transforms": _list(
+            {
+                "type": "object",
+                "properties": {
+                    "timestamp": _STAMP,
+                    "parent_frame_id": {"type": "string"},
+                    "child_frame_id": {"type": "string"},
+                    "translation": _VEC3,
+                    "rotation": _obj({"x": _NUM, "y": _NUM, "z": _NUM, "w": _NUM}),
+                },
+                "required": [
+                    "timestamp",
+                    "parent_frame_id",
+                    "child_frame_id",
+                    "translation",
+                    "rotation",
+                ],
+            }
+        )
+    },
+    "required": ["transforms"],
+}
+
 #: kind -> (schema name, schema)
 SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
     TICKS: ("relbeh.Tick", TICK),
@@ -234,6 +267,7 @@ SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
     RADIO: ("relbeh.Radio", RADIO_SCHEMA),
     BLACKBOARD: ("relbeh.Blackboard", BLACKBOARD_SCHEMA),
     SCENE: ("foxglove.SceneUpdate", SCENE_UPDATE),
+    TF: ("foxglove.FrameTransforms", FRAME_TRANSFORMS),
 }
 
 

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, Any
 
 import orjson
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 
 from relbeh_cli.mcaplog import schemas as S
@@ -68,6 +70,51 @@ def _encode(payload: dict[str, Any]) -> bytes:
         return orjson.dumps(finite(payload), option=_ORJSON_OPTS)
 
 
+_MESSAGE = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, two times
+
+
+class _Writer(Writer):
+    """mcap's :class:`~mcap.writer.Writer` with a lean :meth:`add_message`: the same
+    record, statistics, chunk index and chunking as the library's, in one ``struct`` pack
+    and one write instead of a record object and six writes per message (a log of a
+    run adds one message per robot per tick, so this is most of the log's cost).
+
+    It keeps the library's own private state (name-mangled ``_Writer__*``, as of mcap
+    1.x); if that ever changes shape, :meth:`add_message` falls back to the library's."""
+
+    def add_message(
+        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
+    ) -> None:
+        try:
+            st = self._Writer__statistics  # type: ignore[attr-defined]
+            cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+            buf = cb.record_writer._buffer
+            limit = self._Writer__chunk_size  # type: ignore[attr-defined]
+        except AttributeError:  # pragma: no cover - another mcap: the library's way
+            super().add_message(channel_id, log_time, data, publish_time, sequence)
+            return
+        if st.message_count == 0 or log_time < st.message_start_time:
+            st.message_start_time = log_time
+        if log_time > st.message_end_time:
+            st.message_end_time = log_time
+        st.channel_message_counts[channel_id] += 1
+        st.message_count += 1
+        if cb.num_messages == 0 or log_time < cb.message_start_time:
+            cb.message_start_time = log_time
+        if log_time > cb.message_end_time:
+            cb.message_end_time = log_time
+        index = cb.message_indices.get(channel_id)
+        if index is None:
+            index = cb.message_indices[channel_id] = MessageIndex(channel_id, [])
+        at = buf.tell()
+        index.records.append((log_time, at))
+        cb.num_messages += 1
+        buf.write(_MESSAGE.pack(0x05, 22 + len(data), channel_id, sequence, log_time, publish_time))
+        buf.write(data)
+        if at + 31 + len(data) > limit:
+            self._Writer__maybe_finalize_chunk()  # type: ignore[attr-defined]
+
+
 class McapLog:
     """An MCAP log of one run for the robots ``robots`` (in their trace order).
 
@@ -89,10 +136,14 @@ class McapLog:
         self.robots = tuple(robots)
         self.field = field
         self.messages = 0
-        w = Writer(stream, compression=CompressionType.ZSTD)
+        # LZ4: a fifth of ZSTD's CPU for a log about 1.7 times the size (both are read by
+        # Foxglove and by the mcap library)
+        w = _Writer(stream, compression=CompressionType.LZ4)
         w.start(profile=S.PROFILE, library=f"relbeh {_version()}")
         self._w = w
-        kinds = (S.TICKS, S.STATE, S.RADIO) + ((S.BLACKBOARD, S.SCENE) if field is not None else ())
+        kinds = (S.TICKS, S.STATE, S.RADIO) + (
+            (S.BLACKBOARD, S.SCENE, S.TF) if field is not None else ()
+        )
         schema_ids = {
             k: w.register_schema(S.SCHEMAS[k][0], "jsonschema", S.schema_bytes(k)) for k in kinds
         }
@@ -122,12 +173,16 @@ class McapLog:
         self.ticks = 0
         self._scene_started = False
         self._labels: dict[tuple, tuple[str, str]] = {}
+        self._shown: dict[str, tuple] = {}  # robot -> the label key its entity shows
         if field is not None:
             rr = field["robot_radius"]
             self._robot_template = [
-                _robot_template(_COLOURS[i % len(_COLOURS)], rr) for i in range(len(self.robots))
+                _robot_template(_COLOURS[i % len(_COLOURS)], rr, rid)
+                for i, rid in enumerate(self.robots)
             ]
             self._ball_template = _ball_template(2 * field["ball_radius"])
+            self._tf_robot = [_tf_template(f"robot/{rid}", 0.0) for rid in self.robots]
+            self._tf_ball = _tf_template("ball", 0.0)
 
     @classmethod
     def open(
@@ -221,35 +276,50 @@ class McapLog:
         self._add(S.BLACKBOARD, robot, t, {"t": t, "values": values})
 
     def write_scene(self, frame: dict[str, Any]) -> None:
-        """A scene update for one replay frame (see :func:`runtime.field.run.frame_of`):
-        the field (in the first update only; it stays), each robot as a cylinder with a
-        heading arrow and a label, and the ball.
+        """The field at one replay frame (see :func:`runtime.field.run.frame_of`).
 
-        Built from JSON templates made once per log (a scene per tick is the bulk of the
-        log's cost); the names in it are JSON-encoded once and cached."""
+        ``/tf`` gets one ``FrameTransforms`` per frame: where each robot's frame
+        (``robot/<id>``) and the ball's (``ball``) are in the field's. ``/field/scene``
+        gets a ``SceneUpdate`` only when an entity changes: the field, every robot (a
+        cylinder with a heading arrow and a label, locked to its frame) and the ball in
+        the first; afterwards a robot whose label (commitment, role, state, primitive)
+        changed. Foxglove keeps an entity until it is replaced, and moves it with its
+        frame, so the log shows what a full scene per tick would, at a fraction of its
+        size and cost. The JSON is filled into templates made once per log."""
         t = frame["t"]
         stamp = f'{{"sec":{int(t)},"nsec":{min(999_999_999, round((t - int(t)) * 1e9))}}}'
-        parts = [] if self._scene_started else [_DUMPS(_field_entity(self.field, stamp))]
+        first = not self._scene_started
+        parts = [_DUMPS(_field_entity(self.field, stamp))] if first else []
         self._scene_started = True
-        tpl, labels = self._robot_template, self._labels
+        tpl, labels, shown = self._robot_template, self._labels, self._shown
+        moves = []
         for i, r in enumerate(frame["robots"]):
             x, y, h = float(r[1]), float(r[2]), float(r[3])
             if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(h)):
-                continue  # never a NaN in the scene (a robot thrown out of the world)
+                continue  # never a NaN in the log (a robot thrown out of the world)
+            moves.append(self._tf_robot[i] % (stamp, x, y, math.sin(h / 2), math.cos(h / 2)))
             key = (r[0], r[4], r[5], r[6], r[7])
+            if shown.get(r[0]) == key:
+                continue
+            shown[r[0]] = key
             names = labels.get(key)
             if names is None:
                 if len(labels) > 4096:
                     labels.clear()
                 names = labels[key] = _robot_names(*key)
-            qz, qw = math.sin(h / 2), math.cos(h / 2)
-            parts.append(tpl[i] % (stamp, names[0], x, y, qz, qw, x, y, qz, qw, x, y, names[1]))
+            parts.append(tpl[i] % (stamp, names[0], names[1]))
         bx, by = float(frame["ball"][0]), float(frame["ball"][1])
         if math.isfinite(bx) and math.isfinite(by):
-            parts.append(self._ball_template % (stamp, bx, by))
-        data = ('{"deletions":[],"entities":[' + ",".join(parts) + "]}").encode("utf-8")
+            moves.append(self._tf_ball % (stamp, bx, by, 0.0, 1.0))
+        if first:
+            parts.append(self._ball_template % stamp)
         ns = _ns(t)
-        self._w.add_message(self._channels[(S.SCENE, None)], ns, data, ns)
+        if parts:
+            data = '{"deletions":[],"entities":[' + ",".join(parts) + "]}"
+            self._w.add_message(self._channels[(S.SCENE, None)], ns, data.encode(), ns)
+            self.messages += 1
+        data = '{"transforms":[' + ",".join(moves) + "]}"
+        self._w.add_message(self._channels[(S.TF, None)], ns, data.encode(), ns)
         self.messages += 1
 
     def observe(self, record: Any, sim: Any, world: Any) -> None:
@@ -259,8 +329,17 @@ class McapLog:
         if self.field is None:
             return
         t = record.t
+        # the blackboards, in the lean way: one JSON encoding of the values per robot,
+        # spliced into the message (what write_blackboard writes, byte for byte)
+        ns, head = _ns(t), b'{"t":' + _DUMPS(t).encode() + b',"values":'
+        add, channels = self._w.add_message, self._channels
         for rid in self.robots:
-            self.write_blackboard(rid, t, sim.blackboard(rid).snapshot())
+            try:
+                values = orjson.dumps(sim.blackboard(rid).snapshot(), option=_ORJSON_OPTS)
+            except TypeError:
+                values = orjson.dumps(finite(sim.blackboard(rid).snapshot()), option=_ORJSON_OPTS)
+            add(channels[(S.BLACKBOARD, rid)], ns, head + values + b"}", ns)
+        self.messages += len(self.robots)
         from runtime.field.run import frame_of
 
         self.write_scene(frame_of(record, world))
@@ -347,23 +426,16 @@ def _template(entity: dict[str, Any], holes: dict[str, str]) -> str:
 _XYQ = {"X": "%r", "Y": "%r", "QZ": "%r", "QW": "%r"}
 
 
-def _hole_pose(z: float) -> dict[str, Any]:
-    return {
-        "position": {"x": "@X@", "y": "@Y@", "z": z},
-        "orientation": {"x": 0.0, "y": 0.0, "z": "@QZ@", "w": "@QW@"},
-    }
-
-
-def _robot_template(colour: Sequence[float], rr: float) -> str:
+def _robot_template(colour: Sequence[float], rr: float, rid: str) -> str:
     """The JSON of one robot's entity with holes, in order: stamp, id and metadata (one
-    hole: ``"id":...,"metadata":[...]``), then x, y, qz, qw of the body, of the arrow,
-    x, y of the label and the label text."""
+    hole: ``"id":...,"metadata":[...]``), and the label text. The entity is in the
+    robot's own frame (``robot/<id>``, placed by ``/tf``) and locked to it."""
     white = _rgba((1, 1, 1))
     entity = _entity(
         "@NAMES@",
         cylinders=[
             {
-                "pose": _hole_pose(0.15),
+                "pose": _pose(0.0, 0.0, 0.15, 0.0),
                 "size": {"x": 2 * rr, "y": 2 * rr, "z": 0.3},
                 "bottom_scale": 1.0,
                 "top_scale": 1.0,
@@ -372,7 +444,7 @@ def _robot_template(colour: Sequence[float], rr: float) -> str:
         ],
         arrows=[
             {
-                "pose": _hole_pose(0.32),
+                "pose": _pose(0.0, 0.0, 0.32, 0.0),
                 "shaft_length": rr,
                 "shaft_diameter": 0.04,
                 "head_length": 0.1,
@@ -382,10 +454,7 @@ def _robot_template(colour: Sequence[float], rr: float) -> str:
         ],
         texts=[
             {
-                "pose": {
-                    "position": {"x": "@X@", "y": "@Y@", "z": 0.5},
-                    "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-                },
+                "pose": _pose(0.0, 0.0, 0.5, 0.0),
                 "billboard": True,
                 "font_size": 14.0,
                 "scale_invariant": True,
@@ -395,7 +464,8 @@ def _robot_template(colour: Sequence[float], rr: float) -> str:
         ],
     )
     del entity["metadata"]
-    text = _template(entity, {**_XYQ, "LABEL": "%s"})
+    entity["frame_id"], entity["frame_locked"] = f"robot/{rid}", True
+    text = _template(entity, {"LABEL": "%s"})
     return text.replace('"id":"@NAMES@"', "%s", 1)
 
 
@@ -413,20 +483,33 @@ def _robot_names(rid: str, commitment: Any, role: Any, state: Any, primitive: An
 
 
 def _ball_template(d: float) -> str:
+    """The ball's entity (in the ``ball`` frame, placed by ``/tf``); one hole: the stamp."""
     entity = _entity(
         "ball",
         spheres=[
             {
-                "pose": {
-                    "position": {"x": "@X@", "y": "@Y@", "z": d / 2},
-                    "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-                },
+                "pose": _pose(0.0, 0.0, d / 2, 0.0),
                 "size": {"x": d, "y": d, "z": d},
                 "color": _rgba((1.0, 0.55, 0.0)),
             }
         ],
     )
-    return _template(entity, {"X": "%r", "Y": "%r"})
+    entity["frame_id"], entity["frame_locked"] = "ball", True
+    return _template(entity, {})
+
+
+def _tf_template(child: str, z: float) -> str:
+    """One transform of ``/tf`` from the field to ``child``; holes: stamp, x, y, qz, qw."""
+    return _template(
+        {
+            "timestamp": "@STAMP@",
+            "parent_frame_id": "field",
+            "child_frame_id": child,
+            "translation": {"x": "@X@", "y": "@Y@", "z": z},
+            "rotation": {"x": 0.0, "y": 0.0, "z": "@QZ@", "w": "@QW@"},
+        },
+        _XYQ,
+    )
 
 
 def _field_entity(field: dict[str, Any], stamp: str) -> dict[str, Any]:

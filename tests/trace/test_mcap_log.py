@@ -62,10 +62,10 @@ def test_every_channel_holds_what_the_trace_says(run_logs):
     assert meta[0].metadata["version"] == S.LOG_VERSION
     assert json.loads(meta[0].metadata["robots"]) == robots
     assert json.loads(meta[0].metadata["meta"]) == header["meta"]
-    assert summary.statistics.channel_count == 3 + 2 * len(robots)
+    assert summary.statistics.channel_count == 4 + 2 * len(robots)
     # every channel is there and carries its versioned JSON schema
     topics = {c.topic: c for c in summary.channels.values()}
-    expected = {"/ticks", "/radio", "/field/scene"} | {
+    expected = {"/ticks", "/radio", "/field/scene", "/tf"} | {
         f"/robots/{r}/{k}" for r in robots for k in ("state", "blackboard")
     }
     assert set(topics) == expected
@@ -120,15 +120,38 @@ def test_every_channel_holds_what_the_trace_says(run_logs):
         assert [m[3]["t"] for m in bb] == times
         jsonschema.validate(bb[-1][3], S.BLACKBOARD_SCHEMA)
         assert len(bb[-1][3]["values"]["self.pose"]) == 3
-    # the scene: a Foxglove SceneUpdate per tick, the field once, every robot and the ball
+    # the scene: a Foxglove SceneUpdate with the field, every robot and the ball first,
+    # then one whenever a robot's label changes (with that robot only); every entity but
+    # the field is locked to its own frame, which /tf moves every tick
     scenes = by_topic["/field/scene"]
-    assert len(scenes) == len(times)
-    for k, (_s, _c, message, body) in enumerate(scenes):
+    first = scenes[0][3]
+    assert [e["id"] for e in first["entities"]] == ["field"] + [f"robot/{r}" for r in robots] + [
+        "ball"
+    ]
+    labels = {}
+    for _s, _c, message, body in scenes:
         jsonschema.validate(body, S.SCENE_UPDATE)
-        ids = [e["id"] for e in body["entities"]]
-        assert ids == (["field"] if k == 0 else []) + [f"robot/{r}" for r in robots] + ["ball"]
-        stamp = body["entities"][-1]["timestamp"]
+        for e in body["entities"]:
+            stamp = e["timestamp"]
+            assert stamp["sec"] * 10**9 + stamp["nsec"] == message.log_time
+            if e["id"].startswith("robot/"):
+                assert e["frame_id"] == e["id"] and e["frame_locked"] is True
+                label = (e["texts"][0]["text"], e["metadata"])
+                assert labels.get(e["id"]) != label  # sent because it changed
+                labels[e["id"]] = label
+    assert 1 < len(scenes) < len(times)  # states changed, but not every tick
+    tfs = by_topic["/tf"]
+    assert len(tfs) == len(times)
+    for _s, _c, message, body in tfs:
+        jsonschema.validate(body, S.FRAME_TRANSFORMS)
+        assert [x["child_frame_id"] for x in body["transforms"]] == [
+            f"robot/{r}" for r in robots
+        ] + ["ball"]
+        assert {x["parent_frame_id"] for x in body["transforms"]} == {"field"}
+        stamp = body["transforms"][0]["timestamp"]
         assert stamp["sec"] * 10**9 + stamp["nsec"] == message.log_time
+        q = body["transforms"][0]["rotation"]
+        assert q["z"] ** 2 + q["w"] ** 2 == pytest.approx(1.0)
 
 
 def test_logs_convert_to_the_trace_they_were_written_from(run_logs, tmp_path):
