@@ -31,7 +31,7 @@ from typing import Annotated, Any
 
 import typer
 
-from relbeh_cli.common import EXIT_OK, OutputFormat, emit_json, usage_error
+from relbeh_cli.common import EXIT_OK, OutputFormat, emit_json, output_problem, usage_error
 
 READY_TIMEOUT = 60.0  # s for every robot process to start, compile and connect
 SETTLE = 0.5  # s between "all ready" and tick 0 (Zenoh peers find each other)
@@ -47,6 +47,10 @@ def team(
         ),
     ] = "zenoh",
     trace: Annotated[Path | None, typer.Option("--trace", help="The merged trace.")] = None,
+    mcap: Annotated[
+        Path | None,
+        typer.Option("--mcap", help="An MCAP log (states, radio, blackboards, scene)."),
+    ] = None,
     key_file: Annotated[
         Path | None, typer.Option("--key-file", help="Team key file (else RELBEH_TEAM_KEY).")
     ] = None,
@@ -60,7 +64,11 @@ def team(
 ) -> None:
     """Run a scenario's robots as deployed (one process each over Zenoh, or on the
     simulated radio in one process) and merge their traces."""
-    args = (scenario, trace, key_file, tuple(set_ or ()), seed, output_format)
+    for out in (trace, mcap):
+        problem = None if out is None else output_problem(out, [scenario])
+        if problem is not None:
+            raise typer.Exit(usage_error(problem, output_format))
+    args = (scenario, trace, mcap, key_file, tuple(set_ or ()), seed, output_format)
     if transport == "zenoh":
         raise typer.Exit(_team(*args))
     if transport == "sim":
@@ -181,6 +189,7 @@ class Robots:
 def _team(
     path: Path,
     trace: Path | None,
+    mcap: Path | None,
     key_file: Path | None,
     overrides: tuple[str, ...],
     seed: int | None,
@@ -227,6 +236,7 @@ def _team(
     }
     robots = Robots(argv, env)
     t_start = time.time()
+    log = None
     try:
         late = robots.wait_ready(READY_TIMEOUT)
         if late:
@@ -246,6 +256,10 @@ def _team(
             natives=tm.natives,
             lead=tm.period / 2,
         )
+        try:
+            log = _open_log(mcap, tm, "zenoh", traces, server)
+        except OSError as exc:
+            return usage_error(f"cannot write the MCAP log {mcap}: {exc.strerror}", fmt)
         sys.stderr.write(
             "".join(f"relbeh team: robot {r} pid {p.pid}\n" for r, p in robots.procs.items())
         )
@@ -265,6 +279,10 @@ def _team(
             return robots.alive() and not watch(server.k * tm.period)
 
         server.run(sc.duration + 1.0, running=running)
+    except BaseException:
+        if log is not None:
+            log.abort()
+        raise
     finally:
         robots.stop()
         net.close()
@@ -274,7 +292,32 @@ def _team(
         for r, v in reports.items()
     }
     extra = {"killed": killed, "epoch": epoch}
-    return _finish(tm, "zenoh", traces, trace, work, robot_rows, server, watch, extra, t_start, fmt)
+    return _finish(
+        tm, "zenoh", traces, trace, log, work, robot_rows, server, watch, extra, t_start, fmt
+    )
+
+
+def _trace_meta(tm: Any, transport: str, traces: dict[str, Path]) -> dict[str, Any]:
+    """The merged trace's header meta (and the MCAP log's)."""
+    ids = list(tm.specs)
+    return {
+        "scenario": tm.scenario.name,
+        "world": tm.kind.name,
+        "transport": transport,
+        "robots": ids,
+        "period": tm.period,
+        "merged_from": [traces[r].name for r in ids],
+    }
+
+
+def _open_log(
+    mcap: Path | None, tm: Any, transport: str, traces: dict[str, Path], server: Any
+) -> Any:
+    if mcap is None:
+        return None
+    from relbeh_cli.mcaplog.team import TeamLog
+
+    return TeamLog(mcap, _trace_meta(tm, transport, traces), tm, server)
 
 
 def _finish(
@@ -282,6 +325,7 @@ def _finish(
     transport: str,
     traces: dict[str, Path],
     trace: Path | None,
+    log: Any,
     work: Path,
     robot_rows: dict[str, dict[str, Any]],
     server: Any,
@@ -296,15 +340,12 @@ def _finish(
 
     sc, ids, world = tm.scenario, list(tm.specs), server.world
     out = trace or work / "team.jsonl"
-    meta = {
-        "scenario": sc.name,
-        "world": tm.kind.name,
-        "transport": transport,
-        "robots": ids,
-        "period": tm.period,
-    }
+    meta = _trace_meta(tm, transport, traces)
+    del meta["merged_from"]  # merge_traces adds it
     records = merge_traces([traces[r] for r in ids], ids, tm.period, out, meta)
     shutil.rmtree(work, ignore_errors=True)
+    if log is not None:
+        log.finish(records)
     ends = [e._asdict() for rec in records for row in rec.robots for e in row.ended]
     result = {
         "ok": True,
@@ -324,6 +365,7 @@ def _finish(
         "world": _json_safe(world.outcome()) if hasattr(world, "outcome") else None,
         **extra,
         "trace": str(out) if trace else None,
+        "mcap": str(log.log_path) if log is not None else None,
     }
     if fmt is OutputFormat.json:
         emit_json(result)
@@ -343,6 +385,8 @@ def _finish(
         )
     if trace:
         lines.append(f"wrote trace: {trace}")
+    if log is not None:
+        lines.append(f"wrote MCAP log: {log.log_path}")
     sys.stdout.write("\n".join(lines) + "\n")
     return EXIT_OK
 
@@ -350,6 +394,7 @@ def _finish(
 def _team_sim(
     path: Path,
     trace: Path | None,
+    mcap: Path | None,
     key_file: Path | None,
     overrides: tuple[str, ...],
     seed: int | None,
@@ -387,6 +432,13 @@ def _team_sim(
     writers = {r: TraceWriter(files[r], {"robot": r, "scenario": sc.name}) for r in traces}
     stops = {r: RobotStop(sc) for r in traces}
     watch = WorldStop(world, tm.world_stops, sc.stop.after)
+    try:
+        log = _open_log(mcap, tm, "sim", traces, team_.server)
+    except OSError as exc:
+        for fh in files.values():
+            fh.close()
+        shutil.rmtree(work, ignore_errors=True)
+        return usage_error(f"cannot write the MCAP log {mcap}: {exc.strerror}", fmt)
     cpu0 = time.process_time()
     try:
         end_k = math.ceil(sc.duration / tm.period - 1e-9)
@@ -398,13 +450,17 @@ def _team_sim(
                         team_.stopped.add(r)
             if watch(team_.k * tm.period):
                 break
+    except BaseException:
+        if log is not None:
+            log.abort()
+        raise
     finally:
         for fh in files.values():
             fh.close()
     cpu = (time.process_time() - cpu0) / max(1, len(traces))
     robot_rows = {r: {"exit": 0, **node_report(n, cpu)} for r, n in team_.nodes.items()}
     extra = {"radio": hub.radio.stats(team_.k * tm.period), "seed": seed}
-    return _finish(tm, "sim", traces, trace, work, robot_rows, team_.server, watch, extra,
+    return _finish(tm, "sim", traces, trace, log, work, robot_rows, team_.server, watch, extra,
                    t_start, fmt)  # fmt: skip
 
 

@@ -105,7 +105,12 @@ def _record(
 ) -> dict[str, Any]:
     out = []
     radios = {r.get("id"): r for r in parts.get((S.RADIO, None), {}).get("robots", ())}
-    for rid in robots:
+    present = parts[(S.TICKS, None)].get("robots")  # absent: every robot ran the tick
+    if present is not None and not (
+        isinstance(present, list) and all(isinstance(r, str) and r in robots for r in present)
+    ):
+        raise TraceError(f"{path}: tick t = {t} names robots that are not in the log")
+    for rid in robots if present is None else present:
         now = parts.get((S.STATE, rid))
         if now is not None:
             state[rid] = now

@@ -88,9 +88,11 @@ ROBOT_STATE = _schema(
 
 TICK = _schema(
     "relbeh.Tick",
-    1,
-    "One decision tick (the clock that the sparse robot channels refer to).",
-    {"t": _TIME, "tick": _COUNT},
+    2,
+    "One decision tick (the clock that the sparse robot channels refer to). Version 2: "
+    "``robots``, the robots that ran the tick in trace order, when not all of them did "
+    "(a deployed team's merged trace: a robot that stopped or was killed has no rows).",
+    {"t": _TIME, "tick": _COUNT, "robots": {"type": "array", "items": {"type": "string"}}},
 )
 
 RADIO_SCHEMA = _schema(

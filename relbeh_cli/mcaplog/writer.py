@@ -222,7 +222,12 @@ class McapLog:
             t, robots = record["t"], [_robot_row(r) for r in record["robots"]]
         else:
             t, robots = record.t, record.robots
-        self._add(S.TICKS, None, t, {"t": t, "tick": self.ticks})
+        tick: dict[str, Any] = {"t": t, "tick": self.ticks}
+        if len(robots) != len(self.robots) or any(
+            r[0] != rid for r, rid in zip(robots, self.robots, strict=False)
+        ):
+            tick["robots"] = [r[0] for r in robots]  # not every robot ran this tick
+        self._add(S.TICKS, None, t, tick)
         self.ticks += 1
         last = self._last_state
         traffic = False

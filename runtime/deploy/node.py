@@ -419,6 +419,9 @@ class WorldServer:
         self.bad_commands = 0
         #: world ticks run late (their lateness) and ticks skipped to catch up
         self.times = TickTimes()
+        #: called with the tick's time after each tick is sensed (a log of the world's
+        #: half of the blackboards: relbeh_cli/mcaplog/team.py)
+        self.on_sensed: Callable[[float], None] | None = None
 
     def _commands(self, now: float) -> None:
         for sender, frame in self.transport.receive(self.clock()):
@@ -527,6 +530,8 @@ class WorldServer:
             }
             with contextlib.suppress(ValueError):
                 self.transport.send(self.codec.encode((KIND_OBS, body)), r)
+        if self.on_sensed is not None:
+            self.on_sensed(now)
         self.k += 1
 
     def run(self, until: float, running: Callable[[], bool] = lambda: True) -> None:

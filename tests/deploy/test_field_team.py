@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from relbeh_cli.mcaplog.reader import read_mcap
 from runtime.deploy.node import WORLD
 from runtime.deploy.transport import LocalHub, LocalTransport
 from runtime.deploy.wire import KIND_CMD, Codec
@@ -101,8 +102,8 @@ def test_a_robot_cannot_overwrite_what_the_world_senses_and_bad_state_is_counted
 
 
 def test_team_runs_the_pass_with_a_field_process_and_one_process_per_robot(tmp_path):
-    out = tmp_path / "team.jsonl"
-    j = team(str(PASS), "--transport", "zenoh", *CLEAN, "--trace", str(out))
+    out, log = tmp_path / "team.jsonl", tmp_path / "team.mcap"
+    j = team(str(PASS), "--transport", "zenoh", *CLEAN, "--trace", str(out), "--mcap", str(log))
     [c] = j["commitments"]
     assert c["commitment"] == "pass"
     assert {r: (v["role"], v["outcome"]) for r, v in c["robots"].items()} == {
@@ -115,10 +116,18 @@ def test_team_runs_the_pass_with_a_field_process_and_one_process_per_robot(tmp_p
     assert all(r["exit"] == 0 and _gone(r["pid"]) for r in j["robots"].values())
     header, records = read_trace(out)
     assert header["meta"]["world"] == "field"
+    records = list(records)
     assert {r["primitive"] for rec in records for r in rec["robots"]} >= {
         "aimAndPass",
         "intercept",
     }
+    # the MCAP log of the team: the merged trace, byte for byte, and the world's half
+    assert j["mcap"] == str(log)
+    _, back = read_mcap(log)
+    assert list(back) == records
+    topics = mcap_topics(log)
+    assert topics["/ticks"] == len(records)
+    assert topics["/robots/defender/blackboard"] == topics["/tf"] > 0
 
 
 def test_kill_9_of_the_receiver_ends_the_kicker_within_timeout_plus_a_period():
@@ -131,3 +140,12 @@ def test_kill_9_of_the_receiver_ends_the_kicker_within_timeout_plus_a_period():
     slack = j["robots"]["defender"]["lateness_ms"]["max"] / 1000 + 0.05
     assert d["t"] - killed_at <= TIMEOUT + PERIOD + slack
     assert all(_gone(r["pid"]) for r in j["robots"].values())
+
+
+def mcap_topics(path: Path) -> dict[str, int]:
+    from collections import Counter
+
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as fh:
+        return dict(Counter(c.topic for _s, c, _m in make_reader(fh).iter_messages()))

@@ -20,8 +20,10 @@ FAST = HERE / "firsthome_fast.toml"
 TIMEOUT, PERIOD = 1.5, 0.1  # firsthome.rb's contact.timeout, the decision period
 
 
-def sim(capsys, scenario: Path, *overrides: str, trace: Path | None = None) -> tuple[int, dict]:
-    code = _team_sim(scenario, trace, None, tuple(overrides), None, OutputFormat.json)
+def sim(
+    capsys, scenario: Path, *overrides: str, trace: Path | None = None, mcap: Path | None = None
+) -> tuple[int, dict]:
+    code = _team_sim(scenario, trace, mcap, None, tuple(overrides), None, OutputFormat.json)
     return code, json.loads(capsys.readouterr().out)
 
 
@@ -56,7 +58,7 @@ def test_burst_loss_runs_on_the_simulated_radio_and_is_refused_across_processes(
     code, j = sim(capsys, FAST, burst)
     assert code == 0
     assert sum(r["lost"] for r in j["radio"].values()) > 0
-    code = _team(FAST, None, None, (burst,), None, OutputFormat.json)
+    code = _team(FAST, None, None, None, (burst,), None, OutputFormat.json)
     err = json.loads(capsys.readouterr().out)
     assert code == 2 and "burst loss" in json.dumps(err)
 
@@ -72,3 +74,48 @@ def test_an_unknown_transport_is_a_usage_error(name, capsys):
     j = json.loads(out)
     assert j["ok"] is False and "not a transport" in json.dumps(j)
     assert len(out) < 400  # the name is cut, never echoed whole
+
+
+def test_team_mcap_converts_back_to_the_merged_trace_and_holds_both_halves(capsys, tmp_path):
+    from mcap.reader import make_reader
+
+    trace, log, back = tmp_path / "t.jsonl", tmp_path / "t.mcap", tmp_path / "back.jsonl"
+    code, j = sim(capsys, PASS, "noise.enabled=false", trace=trace, mcap=log)
+    assert code == 0 and j["mcap"] == str(log)
+    # a robot stops before the other: the merged trace has ticks with one robot's row
+    lens = {len(json.loads(line)["robots"]) for line in trace.read_text().splitlines()[1:]}
+    assert lens == {1, 2}
+    from relbeh_cli.cmd_trace import TraceFormat, _convert
+
+    assert _convert(log, back, TraceFormat.jsonl, OutputFormat.json) == 0
+    capsys.readouterr()
+    assert back.read_bytes() == trace.read_bytes()
+    with open(log, "rb") as fh:
+        bbs = [
+            json.loads(m.data)
+            for _s, c, m in make_reader(fh).iter_messages(topics=["/robots/attacker/blackboard"])
+        ]
+    # the world's entries (sensing) and the robot's own (its commitment), in one message
+    assert any(
+        b["values"].get("current.commitment") == "pass" and "self.position" in b["values"]
+        for b in bbs
+    )
+
+
+@pytest.mark.parametrize("where", ["scenario", "directory"])
+def test_team_refuses_to_write_its_log_over_its_scenario_or_a_directory(where, capsys, tmp_path):
+    from relbeh_cli import main
+
+    scenario = tmp_path / "s.toml"
+    scenario.write_bytes(
+        FAST.read_bytes().replace(b"../../behaviours", str(ROOT / "behaviours").encode())
+    )
+    target = scenario if where == "scenario" else tmp_path
+    before = scenario.read_bytes()
+    for flag in ("--mcap", "--trace"):
+        with pytest.raises(SystemExit) as exit_:
+            main(["team", str(scenario), "--transport", "sim", flag, str(target),
+                  "--output-format", "json"])  # fmt: skip
+        j = json.loads(capsys.readouterr().out)
+        assert exit_.value.code == 2 and j["ok"] is False and "cannot write" in json.dumps(j)
+    assert scenario.read_bytes() == before

@@ -75,7 +75,8 @@ def test_every_channel_holds_what_the_trace_says(run_logs):
         body = json.loads(schema.data)
         assert body["title"] == schema.name
         if schema.name.startswith("relbeh."):
-            assert body["$id"] == f"relbeh/{schema.name}/1"
+            version = {n: b for n, b in S.SCHEMAS.values()}[schema.name]["$id"].rsplit("/")[-1]
+            assert body["$id"] == f"relbeh/{schema.name}/{version}" and version.isdigit()
 
     times = [r["t"] for r in records]
     radio = {m[3]["t"]: m[3] for m in by_topic["/radio"]}
