@@ -209,6 +209,8 @@ def main(argv: list[str] | None = None) -> None:
         sys.stdout.flush()
     except BrokenPipeError:
         _silence_stdout()
+    except ValueError:  # stdout already closed (the language server closes it on exit)
+        pass
     sys.exit(code if isinstance(code, int) else 0)
 
 

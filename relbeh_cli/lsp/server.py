@@ -4,10 +4,20 @@ Documents are synchronised in full; each open or change compiles the document at
 (reparsing only the items that changed, :class:`relbeh_dsl.incremental.ItemParser`)
 and publishes its diagnostics (the compile result is kept per document for hover,
 completion, definition and code actions until the next change).
+
+Columns: the compiler and :mod:`.analysis` count code points; the protocol counts
+UTF-16 code units unless client and server agree on another encoding (LSP 3.17
+``positionEncoding``: pygls picks the client's first of UTF-8, UTF-16, UTF-32). Every
+position is converted at this boundary, in both directions, with the negotiated
+encoding and the text of the file it refers to (the open document, or an imported file
+read from disk), so a character outside the Basic Multilingual Plane (an emoji in a
+``doc`` string) counts two columns for a UTF-16 client and shifts nothing after it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 from urllib.parse import unquote, urlparse
 
@@ -39,18 +49,35 @@ def uri_of(path: str) -> str:
         return path
 
 
-def _range(sp: A.Span) -> T.Range:
+def lines_of(path: str) -> list[str]:
+    """The lines of a file on disk (with their ends), or none if it cannot be read."""
+    try:
+        return Path(path).read_text(encoding="utf-8").splitlines(keepends=True)
+    except (OSError, UnicodeDecodeError, ValueError):
+        return []
+
+
+def _position(codec: Any, lines: Sequence[str], line: int, character: int) -> T.Position:
+    """A code-point position as the client counts it (unchanged past the text's end)."""
+    line, character = max(0, line), max(0, character)
+    if codec is None or line >= len(lines):
+        return T.Position(line=line, character=character)
+    return codec.position_to_client_units(lines, T.Position(line=line, character=character))
+
+
+def _range(sp: A.Span, codec: Any = None, lines: Sequence[str] = ()) -> T.Range:
     return T.Range(
-        start=T.Position(line=max(0, sp.line), character=max(0, sp.character)),
-        end=T.Position(line=max(0, sp.end_line), character=max(0, sp.end_character)),
+        start=_position(codec, lines, sp.line, sp.character),
+        end=_position(codec, lines, sp.end_line, sp.end_character),
     )
 
 
-def to_lsp(d: Diagnostic, path: str) -> T.Diagnostic:
-    """A compiler diagnostic as the protocol's: same code, same span, notes appended."""
+def to_lsp(d: Diagnostic, path: str, codec: Any = None, lines: Sequence[str] = ()) -> T.Diagnostic:
+    """A compiler diagnostic as the protocol's: same code, same span (in the client's
+    units, given the document's ``codec`` and ``lines``), notes appended."""
     message = d.message + "".join(f"\n= {n}" for n in d.notes)
     return T.Diagnostic(
-        range=_range(A.span_of(d.location, path)),
+        range=_range(A.span_of(d.location, path), codec, lines),
         message=message,
         severity=_SEVERITY.get(d.severity, T.DiagnosticSeverity.Error),
         code=d.code,
@@ -71,7 +98,8 @@ class RelbehServer(LanguageServer):
         path = path_of(uri)
         result = A.analyse(doc.source, path, self.parser)
         self.results[uri] = result
-        diags = [to_lsp(d, path) for d in A.document_diagnostics(result, path)]
+        codec, lines = doc.position_codec, doc.lines
+        diags = [to_lsp(d, path, codec, lines) for d in A.document_diagnostics(result, path)]
         self.text_document_publish_diagnostics(
             T.PublishDiagnosticsParams(uri=uri, diagnostics=diags, version=doc.version)
         )
@@ -80,6 +108,23 @@ class RelbehServer(LanguageServer):
         if uri not in self.results:
             self.refresh(uri)
         return self.results[uri]
+
+    def at(self, uri: str, pos: T.Position) -> tuple[str, int, int]:
+        """The document's text and a client position as (line, code point)."""
+        doc = self.workspace.get_text_document(uri)
+        p = doc.position_codec.position_from_client_units(
+            doc.lines, T.Position(line=pos.line, character=pos.character)
+        )
+        return doc.source, p.line, p.character
+
+    def client_range(self, uri: str, sp: A.Span) -> T.Range:
+        """A span (code points) of the open document ``uri`` or of a file on disk, in the
+        client's units."""
+        codec = self.workspace.position_codec
+        doc = self.workspace.get_text_document(uri)
+        if uri_of(sp.file) == uri or sp.file == path_of(uri):
+            return _range(sp, codec, doc.lines)
+        return _range(sp, codec, lines_of(sp.file))
 
 
 def build_server() -> RelbehServer:
@@ -102,9 +147,9 @@ def build_server() -> RelbehServer:
 
     @server.feature(T.TEXT_DOCUMENT_HOVER)
     def hover(ls: RelbehServer, params: T.HoverParams) -> T.Hover | None:
-        uri, pos = params.text_document.uri, params.position
-        text = ls.workspace.get_text_document(uri).source
-        md = A.hover(ls.result(uri), text, pos.line, pos.character)
+        uri = params.text_document.uri
+        text, line, character = ls.at(uri, params.position)
+        md = A.hover(ls.result(uri), text, line, character)
         if md is None:
             return None
         return T.Hover(contents=T.MarkupContent(kind=T.MarkupKind.Markdown, value=md))
@@ -113,22 +158,22 @@ def build_server() -> RelbehServer:
         T.TEXT_DOCUMENT_COMPLETION, T.CompletionOptions(trigger_characters=[".", "(", " "])
     )
     def completion(ls: RelbehServer, params: T.CompletionParams) -> T.CompletionList:
-        uri, pos = params.text_document.uri, params.position
-        text = ls.workspace.get_text_document(uri).source
+        uri = params.text_document.uri
+        text, line, character = ls.at(uri, params.position)
         items = [
             T.CompletionItem(label=label, kind=getattr(T.CompletionItemKind, kind), detail=detail)
-            for label, kind, detail in A.completions(ls.result(uri), text, pos.line, pos.character)
+            for label, kind, detail in A.completions(ls.result(uri), text, line, character)
         ]
         return T.CompletionList(is_incomplete=False, items=items)
 
     @server.feature(T.TEXT_DOCUMENT_DEFINITION)
     def definition(ls: RelbehServer, params: T.DefinitionParams) -> T.Location | None:
-        uri, pos = params.text_document.uri, params.position
-        text = ls.workspace.get_text_document(uri).source
-        sp = A.definition(ls.result(uri), text, path_of(uri), pos.line, pos.character)
+        uri = params.text_document.uri
+        text, line, character = ls.at(uri, params.position)
+        sp = A.definition(ls.result(uri), text, path_of(uri), line, character)
         if sp is None:
             return None
-        return T.Location(uri=uri_of(sp.file), range=_range(sp))
+        return T.Location(uri=uri_of(sp.file), range=ls.client_range(uri, sp))
 
     @server.feature(T.TEXT_DOCUMENT_FORMATTING)
     def formatting(ls: RelbehServer, params: T.DocumentFormattingParams) -> list[T.TextEdit]:
@@ -137,7 +182,7 @@ def build_server() -> RelbehServer:
         if new is None or new == doc.source:
             return []
         lines = doc.source.split("\n")
-        end = T.Position(line=len(lines) - 1, character=len(lines[-1]))
+        end = _position(doc.position_codec, doc.lines, len(lines) - 1, len(lines[-1]))
         return [
             T.TextEdit(range=T.Range(start=T.Position(line=0, character=0), end=end), new_text=new)
         ]
@@ -149,19 +194,21 @@ def build_server() -> RelbehServer:
     def code_action(ls: RelbehServer, params: T.CodeActionParams) -> list[T.CodeAction]:
         uri = params.text_document.uri
         path = path_of(uri)
+        doc = ls.workspace.get_text_document(uri)
+        codec, lines = doc.position_codec, doc.lines
         want = params.range
         actions = []
         for title, sp, new_text, d in A.quick_fixes(
             A.document_diagnostics(ls.result(uri), path), path
         ):
-            r = _range(sp)
+            r = _range(sp, codec, lines)
             if r.end.line < want.start.line or r.start.line > want.end.line:
                 continue
             actions.append(
                 T.CodeAction(
                     title=title,
                     kind=T.CodeActionKind.QuickFix,
-                    diagnostics=[to_lsp(d, path)],
+                    diagnostics=[to_lsp(d, path, codec, lines)],
                     is_preferred=True,
                     edit=T.WorkspaceEdit(changes={uri: [T.TextEdit(range=r, new_text=new_text)]}),
                 )
