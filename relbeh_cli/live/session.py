@@ -21,8 +21,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-#: frames per second the page is sent at most
-FPS = 30
+#: updates per second the page is sent at most. The target is that the page draws 30
+#: frames a second; it draws on the display's beat (requestAnimationFrame, 60 Hz) when an
+#: update came, so a cap of exactly 30 gives 29 and some (two updates landing in one
+#: display frame are drawn once): the cap leaves a margin above the target
+FPS = 40
 #: speeds the page offers (simulated seconds per wall second; 0 means as fast as possible)
 SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0, 0.0)
 BREAKPOINTS = ("state", "lost", "conflict")
