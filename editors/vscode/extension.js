@@ -21,4 +21,5 @@ function deactivate() {
   return client ? client.stop() : undefined;
 }
 
-module.exports = { activate, deactivate };
+// `languageClient` is for tests (editors/vscode/test): the running client, if any
+module.exports = { activate, deactivate, languageClient: () => client };
