@@ -60,7 +60,8 @@ def _cli(root: Path, args: list[str]) -> subprocess.CompletedProcess:
 
 
 def _record_scenarios(root: Path, out: Path) -> None:
-    from relbeh_cli.cmd_run import prepare
+    from relbeh_cli.cmd_run import prepare_any
+    from runtime.field.kind import standard_registry
     from runtime.field.run import run_scenario
 
     out.mkdir(parents=True, exist_ok=True)
@@ -73,7 +74,13 @@ def _record_scenarios(root: Path, out: Path) -> None:
         summary = json.loads(res.stdout)
         summary.pop("files", None)
         (out / f"{name}.stdout.json").write_text(json.dumps(summary, indent=1) + "\n")
-        sc, modules, _ = prepare(path)
+        registry = standard_registry()
+        kind, sc, modules, _ = prepare_any(path, registry=registry)
+        if kind.name != "field":  # another world: its result (the trace has the rest)
+            rec = kind.run(sc, None, modules=modules, registry=registry)
+            line = f"result {json.dumps(rec.to_json(), sort_keys=True)}"
+            (out / f"{name}.record.txt").write_text(line + "\n")
+            continue
         rec = run_scenario(sc, None, modules=modules, record=True)
         w = rec.world
         lines = [f"result {json.dumps(rec.to_json(), sort_keys=True)}"]
