@@ -242,9 +242,17 @@ class FieldWorld:
             r: tuple((m, peer_key(m, TEAM_POSE_KEY)) for m in mates)
             for r, mates in self._mates_of.items()
         }
+        self._pub_period = noise.teammate_period
+        via_radio = noise.teammate_via == "radio"
         #: what observe needs of each robot, in one lookup
         self._per_robot = {
-            r.id: (self.sensors[r.id], self.handles[r.id], *self._static[r.id]) for r in robots
+            r.id: (
+                self.sensors[r.id],
+                self.handles[r.id],
+                *self._static[r.id],
+                self._mate_keys[r.id] if via_radio else None,
+            )
+            for r in robots
         }
         if record:
             self._record_paths()
@@ -264,8 +272,8 @@ class FieldWorld:
 
     def observe(self, robot: str, blackboard: Blackboard, now: float) -> None:
         """Write this tick's beliefs of ``robot`` into its blackboard (soccer vocabulary)."""
-        truth = self._truth_at(now)[robot]
-        sensor, handle, sign, home, home_tol = self._per_robot[robot]
+        truth = (self._truth if self.physics.t == self._truth_t else self._truth_at(now))[robot]
+        sensor, handle, sign, home, home_tol, mate_keys = self._per_robot[robot]
         handle.blackboard = bb = blackboard
         pose = sensor.believed_pose(truth, now)
         x, y, h = pose
@@ -284,32 +292,47 @@ class FieldWorld:
         else:
             own["self.at_home"] = (False, now)
         bb.update(own)
-        positions = self._team_radio(robot, me, now, bb)
+        if mate_keys is not None:  # team mates' positions over the engine's radio
+            next_pub = self._next_pub
+            if now >= next_pub[robot] - 1e-9:
+                next_pub[robot] = now + self._pub_period
+                bb.set(TEAM_POSE_KEY, me, now)  # a global variable: the radio carries it
+            positions = {robot: me}
+            data = bb._data
+            for mate, key in mate_keys:
+                e = data.get(key)  # only ever a position (written by the mate)
+                if e is not None and e[0] is not None:
+                    positions[mate] = e[0]
+        else:
+            positions = self._team_radio(robot, me, now, bb)
         # the ball
-        sensor.sample_ball(truth, pose, self._ball_truth, now)
+        ball = self._ball_truth
+        sensor.sample_ball(truth, pose, ball, now)
         phys = self.physics
-        kicked = phys.last_kick(robot)
+        lk = phys._last_kick
+        kicked = lk is not None and lk[0] == robot and now - lk[1] <= 1.0
         seen = sensor.last_seen
         if now - seen <= self._visible_timeout:
             est = sensor.estimator
             pos = est.position()
-            vx, vy = self._ball_truth[2:] if self._ideal_velocity else est.velocity()
-            vel = (vx, vy)
+            vx, vy = ball[2:] if self._ideal_velocity else est.velocity()
             speed = math.hypot(vx, vy)
-            closest = heuristics.closest_to_ball(robot, positions, pos)
             bb.update(
                 {
                     "team.positions": (positions, now),
                     "ball.visible": (True, now),
                     "ball.position": (pos, seen),
-                    "ball.velocity": (vel, now),
+                    "ball.velocity": ((vx, vy), now),
                     "ball.speed": (speed, now),
                     "ball.distance": (math.hypot(pos[0] - x, pos[1] - y), now),
                     "ball.moving": (speed > self._moving_threshold, now),
-                    "team.closest_to_ball": (closest, now),
-                    "ball.out": (phys.ball_out, now),  # the referee's call, known to all
+                    "team.closest_to_ball": (
+                        heuristics.closest_to_ball(robot, positions, pos),
+                        now,
+                    ),
+                    "ball.out": (phys._out, now),  # the referee's call, known to all
                     "ball.controlled": (phys.holder == robot, now),
-                    "ball.kicked": (kicked is not None and now - kicked <= 1.0, now),
+                    "ball.kicked": (kicked, now),
                 }
             )
         else:
@@ -319,9 +342,9 @@ class FieldWorld:
                     "ball.visible": (False, now),
                     "ball.moving": (False, now),
                     "team.closest_to_ball": (False, now),
-                    "ball.out": (phys.ball_out, now),
+                    "ball.out": (phys._out, now),
                     "ball.controlled": (phys.holder == robot, now),
-                    "ball.kicked": (kicked is not None and now - kicked <= 1.0, now),
+                    "ball.kicked": (kicked, now),
                 }
             )
 

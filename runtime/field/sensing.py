@@ -93,6 +93,22 @@ class Sensor:
         self.fov = noise.active("field_of_view")
         self.vision = noise.active("vision")
         self.dropout = noise.active("dropout")
+        self._drifts = self.localisation or self.vision  # the bias moves (see below)
+        self._ou_dt, self._ou = -1.0, (0.0, 0.0, 0.0)
+        # what sample_ball reads of the configuration, read out of the model once
+        self._k = (
+            noise.vision_range,
+            noise.front_fov,
+            noise.omni_range,
+            self.fov,
+            noise.dropout if self.dropout else None,
+            self.vision,
+            noise.ball_sigma,
+            noise.ball_sigma_per_m,
+            noise.ball_sigma_per_speed,
+            noise.ball_sigma_per_turn,
+            noise.omni_sigma_factor,
+        )
         # the bias is drawn even when localisation is off (and then unused), so that
         # switching it leaves the vision noise of a seed as it was (paired ablations)
         if self.localisation or self.vision:  # a stationary bias, not zero
@@ -105,23 +121,26 @@ class Sensor:
 
     def believed_pose(self, truth: Truth, now: float) -> tuple[float, float, float]:
         """Advance the localisation bias to ``now`` and return the believed pose."""
-        nz = self.noise
-        if not (self.localisation or self.vision):
-            return (truth.x, truth.y, truth.heading)
+        if not self._drifts:
+            return (truth[0], truth[1], truth[2])
         dt = now - self.last_bias_t
         if dt > 0.0:
             self.last_bias_t = now
-            a = math.exp(-dt / nz.pose_tau)
-            b = math.sqrt(max(0.0, 1.0 - a * a))
-            s = self.stream
+            if dt != self._ou_dt:  # the decay over dt (a decision period: the same every tick)
+                nz = self.noise
+                a = math.exp(-dt / nz.pose_tau)
+                b = math.sqrt(max(0.0, 1.0 - a * a))
+                self._ou_dt, self._ou = dt, (a, b * nz.pose_sigma, b * nz.heading_sigma)
+            a, bs, bh = self._ou
+            normal = self.stream.normal
             bias = self.bias
-            bias[0] = a * bias[0] + b * nz.pose_sigma * s.normal()
-            bias[1] = a * bias[1] + b * nz.pose_sigma * s.normal()
-            bias[2] = a * bias[2] + b * nz.heading_sigma * s.normal()
+            bias[0] = a * bias[0] + bs * normal()
+            bias[1] = a * bias[1] + bs * normal()
+            bias[2] = a * bias[2] + bh * normal()
         if not self.localisation:
-            return (truth.x, truth.y, truth.heading)
+            return (truth[0], truth[1], truth[2])
         bx, by, bh = self.bias
-        return (truth.x + bx, truth.y + by, truth.heading + bh)
+        return (truth[0] + bx, truth[1] + by, truth[2] + bh)
 
     def sample_ball(
         self,
@@ -134,50 +153,61 @@ class Sensor:
 
         The ball and the robot are moved back linearly from ``now`` to each sample
         time (samples fall between decision ticks)."""
-        seen = 0
-        nz = self.noise
-        bx, by, bvx, bvy = ball
-        px, py, ph = believed
         # a frame is seen this long after it is shot (perfect perception: at once)
         horizon = now - self.latency + 1e-9
-        while self.next_sample <= horizon:
-            ts = self.next_sample
-            self.next_sample = ts + self.period
-            back = now - ts
+        ts = self.next_sample
+        if ts > horizon:
+            return 0
+        seen = 0
+        bx, by, bvx, bvy = ball
+        px, py, ph = believed
+        tx, ty, th0, tvx, tvy, tw = truth
+        vrange, fov, omni, limit_fov, p_drop, vision, s0, s_m, s_v, s_w, omni_f = self._k
+        period = self.period
+        stream = self.stream
+        add = self.estimator.add
+        observed = self.observed
+        cos, sin, hypot, atan2 = math.cos, math.sin, math.hypot, math.atan2
+        own = -1.0  # the own-motion part of the vision sigma (the same for every sample)
+        last = self.last_seen
+        while ts <= horizon:
+            t_s = ts
+            ts = t_s + period
+            back = now - t_s
             # true ball relative to the true robot, at the sample time
-            rx = (bx - bvx * back) - (truth.x - truth.vx * back)
-            ry = (by - bvy * back) - (truth.y - truth.vy * back)
-            th = truth.heading - truth.w * back
-            dist = math.hypot(rx, ry)
-            if dist > nz.vision_range:
+            rx = (bx - bvx * back) - (tx - tvx * back)
+            ry = (by - bvy * back) - (ty - tvy * back)
+            th = th0 - tw * back
+            dist = hypot(rx, ry)
+            if dist > vrange:
                 continue
-            c, s = math.cos(th), math.sin(th)
+            c, s = cos(th), sin(th)
             lx, ly = c * rx + s * ry, -s * rx + c * ry  # in the robot frame
             # the front camera sees within its field of view; the omni camera all round
             # but only near and less precisely (§7.3.3: two cameras, fused)
-            front = lx > 0.0 and abs(math.atan2(ly, lx)) <= nz.front_fov
-            if not front and dist > nz.omni_range and self.fov:
+            front = lx > 0.0 and abs(atan2(ly, lx)) <= fov
+            if not front and dist > omni and limit_fov:
                 continue
-            if self.dropout and self.stream.uniform() < nz.dropout:
+            if p_drop is not None and stream.uniform() < p_drop:
                 continue
-            if self.vision:
-                speed = math.hypot(truth.vx, truth.vy)
-                sigma = (
-                    nz.ball_sigma
-                    + nz.ball_sigma_per_m * dist
-                    + nz.ball_sigma_per_speed * speed
-                    + nz.ball_sigma_per_turn * abs(truth.w)
-                ) * (1.0 if front else nz.omni_sigma_factor)
-                lx += sigma * self.stream.normal()
-                ly += sigma * self.stream.normal()
+            if vision:
+                if own < 0.0:
+                    own = s_v * hypot(tvx, tvy)
+                sigma = s0 + s_m * dist + own + s_w * abs(tw)
+                if not front:
+                    sigma *= omni_f
+                lx += sigma * stream.normal()
+                ly += sigma * stream.normal()
             # back onto the field with the believed pose (at the sample time)
-            bh = ph - truth.w * back
-            c, s = math.cos(bh), math.sin(bh)
-            ox = px - truth.vx * back + c * lx - s * ly
-            oy = py - truth.vy * back + s * lx + c * ly
-            self.estimator.add(ts, ox, oy)
-            self.last_seen = ts
+            bh = ph - tw * back
+            c, s = cos(bh), sin(bh)
+            ox = px - tvx * back + c * lx - s * ly
+            oy = py - tvy * back + s * lx + c * ly
+            add(t_s, ox, oy)
+            last = t_s
             seen += 1
-            if self.observed is not None:
-                self.observed.append((round(ts, 4), round(ox, 4), round(oy, 4)))
+            if observed is not None:
+                observed.append((round(t_s, 4), round(ox, 4), round(oy, 4)))
+        self.next_sample = ts
+        self.last_seen = last
         return seen
