@@ -1,6 +1,7 @@
 """Instruction counts of the field's hot paths under callgrind: repeatable under load.
 
     python bench/instructions.py [--case pass|eight|bare|bare-public|trial ...] [--runs N]
+                                 [--root TREE]
 
 CPU time on a machine shared with other processes swings by tens of per cent; the
 number of instructions a run executes does not (it moves by well under 1 % between
@@ -35,9 +36,10 @@ ROOT = Path(__file__).resolve().parents[1]
 CASES = ("pass", "eight", "bare", "bare-public", "trial")
 
 
-def _workload(case: str):
-    """A function running ``case`` once (its argument: the run's index, a seed)."""
-    sys.path[:0] = [str(ROOT), str(ROOT / "bench")]
+def _workload(case: str, root: Path = ROOT):
+    """A function running ``case`` once (its argument: the run's index, a seed) on the
+    source tree ``root``."""
+    sys.path[:0] = [str(root), str(root / "bench")]
     import sim
 
     from relbeh_cli.cmd_run import prepare
@@ -49,17 +51,17 @@ def _workload(case: str):
         from runtime.sweep.kinds import default_kinds
         from runtime.sweep.spec import load_spec
 
-        path = ROOT / "experiments" / "full_pass.toml"
+        path = root / "experiments" / "full_pass.toml"
         spec = load_spec(path)
         kind = default_kinds().get(spec.kind)
         trial = kind.resolve()
         ctx = TrialContext()
         params = {**kind.params, **spec.points()[0]}
         params["_modules"] = compile_behaviours(spec, path)
-        params["scenario"] = str((ROOT / "scenarios" / "pass.toml"))
+        params["scenario"] = str(ROOT / "scenarios" / "pass.toml")
         return lambda k: trial(dict(params), 1000 + k, ctx)
     name = "eight" if case == "eight" else "pass"
-    sc, modules, _ = prepare(ROOT / "scenarios" / f"{name}.toml", ("stop.on=[]",))
+    sc, modules, _ = prepare(root / "scenarios" / f"{name}.toml", ("stop.on=[]",))
     if case.startswith("bare"):
         public = case == "bare-public"
         return lambda k: sim.bare_loop(sc, public=public)
@@ -67,8 +69,8 @@ def _workload(case: str):
     return lambda k: sim.stack(sc, modules, book, k)
 
 
-def _inner(case: str, runs: int) -> None:
-    run = _workload(case)
+def _inner(case: str, runs: int, root: Path) -> None:
+    run = _workload(case, root)
     run(0)  # warm-up: imports, caches, condition compilation
     os.getppid()  # callgrind dumps here: everything before is the first part
     for k in range(runs):
@@ -84,8 +86,8 @@ def _totals(path: Path) -> int:
     return int(m.group(1))
 
 
-def measure(case: str, runs: int) -> float:
-    """Instructions per run of ``case`` (millions), under callgrind."""
+def measure(case: str, runs: int, root: Path = ROOT) -> float:
+    """Instructions per run of ``case`` (millions) on the tree ``root``, under callgrind."""
     with tempfile.TemporaryDirectory(prefix="relbeh-callgrind-") as tmp:
         out = Path(tmp) / "cg.out"
         cmd = [
@@ -101,11 +103,15 @@ def measure(case: str, runs: int) -> float:
             case,
             "--runs",
             str(runs),
+            "--root",
+            str(root),
         ]
         env = {**os.environ, "PYTHONHASHSEED": "0"}
         res = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if res.returncode != 0:
-            raise SystemExit(f"callgrind of {case} failed ({res.returncode}):\n{res.stderr[-2000:]}")
+            raise SystemExit(
+                f"callgrind of {case} failed ({res.returncode}):\n{res.stderr[-2000:]}"
+            )
         parts = sorted(Path(tmp).glob("cg.out.*"), key=lambda p: int(p.name.rsplit(".", 1)[1]))
         if len(parts) < 2:
             raise SystemExit(f"callgrind of {case}: expected two dumps, found {len(parts)}")
@@ -116,17 +122,21 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", action="append", choices=CASES, help="default: all")
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument(
+        "--root", type=Path, default=ROOT, help="the source tree to measure (default: this one)"
+    )
     ap.add_argument("--inner", choices=CASES, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    root = args.root.resolve()
     if args.inner:
-        _inner(args.inner, args.runs)
+        _inner(args.inner, args.runs, root)
         return 0
     if shutil.which("valgrind") is None:
         raise SystemExit("valgrind is not installed")
     cases = args.case or list(CASES)
     got = {}
     for case in cases:
-        got[case] = measure(case, args.runs)
+        got[case] = measure(case, args.runs, root)
         print(f"  {case:<12} {got[case]:8.2f} M instructions per run", flush=True)
     for bare in ("bare", "bare-public"):
         if "pass" in got and bare in got:

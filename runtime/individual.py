@@ -21,13 +21,13 @@ from typing import Any
 from relbeh_dsl import ir
 from runtime.commitment import Relational
 from runtime.conditions import Cond, ConditionCompiler, Ctx
-from runtime.world import Primitive, Status, World
+from runtime.world import FAILURE, INVALID, RUNNING, SUCCESS, Primitive, Status, World
 
 _STATUS = {
-    Status.RUNNING: "running",
-    Status.SUCCESS: "success",
-    Status.FAILURE: "failure",
-    Status.INVALID: "invalid",
+    RUNNING: "running",
+    SUCCESS: "success",
+    FAILURE: "failure",
+    INVALID: "invalid",
 }
 
 
@@ -94,7 +94,7 @@ class Runner:
         self.ctx = ctx
         self.call: ir.PrimitiveCall | None = None
         self.inst: Primitive | None = None
-        self.status = Status.INVALID
+        self.status = INVALID
         self._ended = False
 
     def step(self, call: ir.PrimitiveCall | None, now: float) -> Status:
@@ -116,7 +116,7 @@ class Runner:
         st = inst.update(now)
         self.status = st
         self.ctx.status = _STATUS[st]
-        if st is Status.SUCCESS or st is Status.FAILURE:
+        if st is SUCCESS or st is FAILURE:
             inst.terminate(st)
             self._ended = True
         return st
@@ -126,17 +126,17 @@ class Runner:
         inst.initialise()
         self.inst = inst
         self._ended = False
-        self.status = Status.INVALID
+        self.status = INVALID
         self.ctx.primitive = call.name
         self.ctx.status = "invalid"
 
     def stop(self) -> None:
         """Terminate the running primitive (deselected or robot down)."""
         if self.inst is not None and not self._ended:
-            self.inst.terminate(Status.INVALID)
+            self.inst.terminate(INVALID)
         self.inst = None
         self.call = None
         self._ended = False
-        self.status = Status.INVALID
+        self.status = INVALID
         self.ctx.primitive = None
         self.ctx.status = "invalid"

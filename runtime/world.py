@@ -22,6 +22,12 @@ class Status(str, Enum):
     INVALID = "invalid"  # not started, or terminated before it ended
 
 
+# The members as plain module constants: reading ``Status.RUNNING`` goes through the
+# enum's class machinery (about 130 ns in CPython 3.11), a module global does not, and
+# primitives return one every tick.
+RUNNING, SUCCESS, FAILURE, INVALID = Status.RUNNING, Status.SUCCESS, Status.FAILURE, Status.INVALID
+
+
 @runtime_checkable
 class Primitive(Protocol):
     """A primitive behaviour instance bound to one robot."""

@@ -11,8 +11,9 @@ points computed by the robots are in :attr:`intercepts`; :meth:`outcome` sums it
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -105,9 +106,9 @@ class _Handle:
         self._physics = world.physics
         g = world.geometry
         self._in_field = (g.length / 2 - -0.15, g.width / 2 - -0.15)
-
-    def command(self, v: float, w: float) -> None:
-        self._physics.command(self.id, v, w)
+        #: ``command(v, w)``: the wheel command, straight to the physics (a primitive
+        #: sends one every tick, so no method in between)
+        self.command: Callable[[float, float], None] = partial(world.physics.command, setup.id)
 
     def kick(
         self, target: Point | None, speed: float | None = None, data: dict[str, Any] | None = None

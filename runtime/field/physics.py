@@ -315,34 +315,49 @@ class Physics:
         driven = [r for r in robots if r.v_cmd != 0.0 or r.moving]
         for r in driven:
             r.moving = r.v_cmd != 0.0
-        if lib is not None:  # the calls the public properties make, minus two layers
-            get_angle, set_velocity, space_step = (
-                lib.cpBodyGetAngle,
-                lib.cpBodySetVelocity,
-                lib.cpSpaceStep,
-            )
-            space = self.space._space
-            first = [(r.body_ptr, r.control_ptr, r.v_cmd, r.w_cmd * half) for r in driven]
-            later = [d for d in first if d[2] != 0.0]
-        for i in range(steps):
-            if lib is not None:
-                for body, control, v, turn in first if i == 0 else later:
-                    a = get_angle(body) + turn  # mid-step heading
-                    set_velocity(control, (v * cos(a), v * sin(a)))
+        if lib is None:
+            self._advance_public(steps, driven)
+            return
+        # the calls the public properties make, minus two layers
+        get_angle, set_velocity = lib.cpBodyGetAngle, lib.cpBodySetVelocity
+        space_step, space = lib.cpSpaceStep, self.space._space
+        drive = [(r.body_ptr, r.control_ptr, r.v_cmd, r.w_cmd * half) for r in driven]
+        later = [d for d in drive if d[2] != 0.0]
+        n = self._steps
+        for _ in range(steps):
+            for body, control, v, turn in drive:
+                a = get_angle(body) + turn  # mid-step heading
+                set_velocity(control, (v * cos(a), v * sin(a)))
+            drive = later
+            if sub == 1:
+                space_step(space, h)
+            else:
                 for _ in range(sub):
                     space_step(space, h)
-            else:
-                for r in driven if i == 0 else [r for r in driven if r.v_cmd != 0.0]:
-                    v = r.v_cmd
-                    a = r.body.angle + r.w_cmd * half
-                    r.control.velocity = (v * cos(a), v * sin(a))
-                for _ in range(sub):
-                    self.space.step(h)
+            self.t += dt
+            if self._pending_capture is not None:
+                self._capture(self._pending_capture)
+            n += 1
+            self._steps = n
+            if not n & 3:  # springs and field lines at 25 Hz: precise enough
+                self._checks()
+
+    def _advance_public(self, steps: int, driven: list[Robot]) -> None:
+        """:meth:`advance` through pymunk's public properties (another pymunk build)."""
+        half, h, sub, dt = self._half_dt, self._h, self._sub, self.dt
+        cos, sin = math.cos, math.sin
+        for i in range(steps):
+            for r in driven if i == 0 else [r for r in driven if r.v_cmd != 0.0]:
+                v = r.v_cmd
+                a = r.body.angle + r.w_cmd * half
+                r.control.velocity = (v * cos(a), v * sin(a))
+            for _ in range(sub):
+                self.space.step(h)
             self.t += dt
             if self._pending_capture is not None:
                 self._capture(self._pending_capture)
             self._steps += 1
-            if self._steps % 4 == 0:  # springs and field lines at 25 Hz: precise enough
+            if self._steps % 4 == 0:
                 self._checks()
 
     def _checks(self) -> None:

@@ -20,6 +20,8 @@ batches (cheap, and deterministic for a given seed and call order).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterator
+from itertools import chain
 from typing import NamedTuple
 
 import numpy as np
@@ -29,27 +31,31 @@ from runtime.field.estimation import VelocityEstimator
 
 
 class NoiseStream:
-    """Standard normals and uniforms drawn from one Generator in batches of 256."""
+    """Standard normals and uniforms drawn from one Generator in batches of 256.
 
-    __slots__ = ("_n", "_ni", "_rng", "_u", "_ui")
+    ``normal()`` and ``uniform()`` are the ``__next__`` of an iterator over the batches
+    (C calls, no Python frame per draw); a batch is drawn when the one before it is used
+    up, the first of each at construction, so the Generator is consumed in the same
+    order as by drawing on demand."""
+
+    __slots__ = ("_rng", "normal", "uniform")
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
-        self._n = rng.standard_normal(256).tolist()
-        self._u = rng.random(256).tolist()
-        self._ni = self._ui = 0
+        first_n = rng.standard_normal(256).tolist()
+        first_u = rng.random(256).tolist()
+        self.normal: Callable[[], float] = chain.from_iterable(
+            chain((first_n,), _batches(rng.standard_normal))
+        ).__next__
+        self.uniform: Callable[[], float] = chain.from_iterable(
+            chain((first_u,), _batches(rng.random))
+        ).__next__
 
-    def normal(self) -> float:
-        if self._ni == 256:
-            self._n, self._ni = self._rng.standard_normal(256).tolist(), 0
-        self._ni += 1
-        return self._n[self._ni - 1]
 
-    def uniform(self) -> float:
-        if self._ui == 256:
-            self._u, self._ui = self._rng.random(256).tolist(), 0
-        self._ui += 1
-        return self._u[self._ui - 1]
+def _batches(draw: Callable[[int], np.ndarray]) -> Iterator[list[float]]:
+    """Batches of 256 draws, each drawn when asked for."""
+    while True:
+        yield draw(256).tolist()
 
 
 class Truth(NamedTuple):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from runtime.field.primitives.base import FieldPrimitive, Point, _wrap, as_point
-from runtime.world import Status
+from runtime.world import FAILURE, RUNNING, SUCCESS, Status
 
 
 def aim_subgoal(
@@ -57,13 +57,13 @@ class Dribble(FieldPrimitive):
     def tick(self, now: float) -> Status:
         target = self.target()
         if target is None or self.lost(now):
-            return Status.FAILURE
+            return FAILURE
         x, y, _ = self.pose()
         if math.hypot(target[0] - x, target[1] - y) <= self.handle.control.goal_tolerance:
             self.handle.command(0.0, 0.0)
-            return Status.SUCCESS
+            return SUCCESS
         self.steer(target)
-        return Status.RUNNING
+        return RUNNING
 
 
 class AimAndPass(Dribble):
@@ -80,7 +80,7 @@ class AimAndPass(Dribble):
     def tick(self, now: float) -> Status:
         target = self.target()
         if target is None or self.lost(now):
-            return Status.FAILURE
+            return FAILURE
         c = self.handle.control
         pose = self.pose()
         subgoal, alpha = aim_subgoal(pose, target, c.aim_radius)
@@ -98,6 +98,6 @@ class AimAndPass(Dribble):
             }
             if self.handle.kick(target, speed, data):
                 self.handle.command(0.0, 0.0)
-                return Status.SUCCESS
+                return SUCCESS
         self.steer(subgoal)
-        return Status.RUNNING
+        return RUNNING

@@ -16,7 +16,7 @@ import numpy as np
 from runtime.blackboard import Blackboard
 from runtime.field.config import ControlConfig
 from runtime.field.navigation import Navigator
-from runtime.world import Status
+from runtime.world import FAILURE, INVALID, RUNNING, SUCCESS, Status
 
 Point = tuple[float, float]
 
@@ -60,69 +60,81 @@ class FieldPrimitive:
     ) -> None:
         self.handle = handle
         self.bb = blackboard
+        #: the blackboard's entries, read directly by the belief helpers (every tick)
+        self._data = blackboard._data
         self.args = args
-        self.status = Status.INVALID
+        self.status = INVALID
         self.started_at: float | None = None
 
     def initialise(self) -> None:
-        self.status = Status.RUNNING
+        self.status = RUNNING
         self.started_at = None
 
     def update(self, now: float) -> Status:
         if self.started_at is None:
             self.started_at = now
-        if self.status in (Status.SUCCESS, Status.FAILURE):
+        st = self.status
+        if st is SUCCESS or st is FAILURE:
             self.handle.command(0.0, 0.0)
-            return self.status
-        self.status = self.tick(now)
-        return self.status
+            return st
+        self.status = st = self.tick(now)
+        return st
 
     def tick(self, now: float) -> Status:
         raise NotImplementedError
 
     def terminate(self, status: Status) -> None:
         self.handle.command(0.0, 0.0)
-        if self.status is Status.RUNNING:
-            self.status = status if status is not Status.RUNNING else Status.INVALID
+        if self.status is RUNNING:
+            self.status = status if status is not RUNNING else INVALID
 
-    # -- belief helpers
+    # -- belief helpers (``Blackboard.get`` spelt out on its entries)
 
     def arg(self, i: int) -> Any:
         return self.handle.resolve(self.args[i], self.bb) if i < len(self.args) else None
 
     def pose(self) -> tuple[float, float, float]:
-        return self.bb.get("self.pose", (0.0, 0.0, 0.0))
+        e = self._data.get("self.pose")
+        return (0.0, 0.0, 0.0) if e is None else e[0]
 
     def ball(self) -> Point | None:
-        return self.bb.get("ball.position") if self.bb.get("ball.visible", False) else None
+        data = self._data
+        e = data.get("ball.visible")
+        if e is None or not e[0]:
+            return None
+        e = data.get("ball.position")
+        return None if e is None else e[0]
 
     def ball_velocity(self) -> tuple[float, float]:
-        return self.bb.get("ball.velocity", (0.0, 0.0))
+        e = self._data.get("ball.velocity")
+        return (0.0, 0.0) if e is None else e[0]
 
     def controlled(self) -> bool:
-        return bool(self.bb.get("ball.controlled", False))
+        e = self._data.get("ball.controlled")
+        return e is not None and bool(e[0])
 
     def chase_status(self, now: float) -> Status | None:
         """The verdict every ball-chasing primitive shares: success (and stop) once the
         ball is controlled, failure once it is lost; None while the chase goes on."""
         if self.controlled():
             self.handle.command(0.0, 0.0)
-            return Status.SUCCESS
+            return SUCCESS
         if self.ball_lost(now):
-            return Status.FAILURE
+            return FAILURE
         return None
 
     def ball_lost(self, now: float) -> bool:
         """The ball is out of play (the referee's ``ball.out``), has been out of sight
         for too long, or is seen off the field (§7.3.2: chase until it leaves)."""
-        bb = self.bb
-        if bb.get("ball.out", False):
+        data = self._data
+        e = data.get("ball.out")
+        if e is not None and e[0]:
             return True
-        entry = bb.entry("ball.position")
-        seen = self.started_at if entry is None else max(entry.stamp, self.started_at or 0.0)
+        entry = data.get("ball.position")  # (position, stamp)
+        seen = self.started_at if entry is None else max(entry[1], self.started_at or 0.0)
         if now - (seen if seen is not None else now) > self.handle.control.ball_lost_timeout:
             return True
-        pos = None if entry is None else entry.value
+        pos = None if entry is None else entry[0]
         return pos is not None and not self.handle.in_field(pos)
 
     def face(self, point: Point) -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 from runtime.field.primitives.base import FieldPrimitive, Point
-from runtime.world import Status
+from runtime.world import RUNNING, Status
 
 
 def interception_time(
@@ -78,7 +78,7 @@ class Intercept(FieldPrimitive):
             return verdict
         ball = self.ball()
         if ball is None:
-            return Status.RUNNING
+            return RUNNING
         c = self.handle.control
         x, y, h = pose = self.pose()
         vel = self.ball_velocity()
@@ -93,4 +93,4 @@ class Intercept(FieldPrimitive):
             pose, point, self.handle.obstacles(), final_speed=final, standoff=self.handle.standoff
         )
         self.handle.command(v, w)
-        return Status.RUNNING
+        return RUNNING

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from runtime.field.primitives.base import FieldPrimitive, Point, as_point
-from runtime.world import Status
+from runtime.world import FAILURE, RUNNING, SUCCESS, Status
 
 
 class StandBy(FieldPrimitive):
@@ -19,7 +19,7 @@ class StandBy(FieldPrimitive):
             self.handle.command(0.0, 0.0)
         else:
             self.face(ball)
-        return Status.RUNNING
+        return RUNNING
 
 
 class GoTo(FieldPrimitive):
@@ -29,6 +29,10 @@ class GoTo(FieldPrimitive):
 
     name = "goTo"
     tolerance_key = "goal_tolerance"
+
+    def initialise(self) -> None:
+        super().initialise()
+        self._tolerance = getattr(self.handle.control, self.tolerance_key)
 
     def target(self, goal: object) -> Point | None:
         """The point to go to, given the resolved argument ``goal``."""
@@ -45,21 +49,19 @@ class GoTo(FieldPrimitive):
         goal = self.arg(0)  # resolved once a tick (it may be a heuristic)
         target = self.target(goal)
         if target is None:
-            return Status.FAILURE
+            return FAILURE
         x, y, h = pose = self.pose()
-        if math.hypot(target[0] - x, target[1] - y) <= getattr(
-            self.handle.control, self.tolerance_key
-        ):
+        if math.hypot(target[0] - x, target[1] - y) <= self._tolerance:
             want = self.heading(goal)
             err = 0.0 if want is None else (want - h + math.pi) % (2 * math.pi) - math.pi
             if abs(err) <= math.radians(5):
                 self.handle.command(0.0, 0.0)
-                return Status.SUCCESS
+                return SUCCESS
             self.handle.command(0.0, max(-2.0, min(2.0, self.handle.control.heading_gain * err)))
-            return Status.RUNNING
+            return RUNNING
         v, w = self.handle.navigator.drive(pose, target, self.handle.obstacles())
         self.handle.command(v, w)
-        return Status.RUNNING
+        return RUNNING
 
 
 class GoHome(GoTo):
@@ -89,7 +91,7 @@ class Wander(FieldPrimitive):
             pose, self.goal, self.handle.obstacles(), max_speed=0.6, arrive=False
         )
         self.handle.command(v, w)
-        return Status.RUNNING
+        return RUNNING
 
 
 class GetClose2Ball(FieldPrimitive):
@@ -106,7 +108,7 @@ class GetClose2Ball(FieldPrimitive):
             return verdict
         ball = self.ball()
         if ball is None:  # momentarily unseen: hold course
-            return Status.RUNNING
+            return RUNNING
         c = self.handle.control
         v, w = self.handle.navigator.drive(
             self.pose(),
@@ -116,4 +118,4 @@ class GetClose2Ball(FieldPrimitive):
             standoff=self.handle.standoff,
         )
         self.handle.command(v, w)
-        return Status.RUNNING
+        return RUNNING

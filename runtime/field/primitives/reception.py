@@ -28,7 +28,7 @@ from collections import deque
 
 from runtime.field.primitives.base import FieldPrimitive, Point, _wrap
 from runtime.field.primitives.intercept import Intercept
-from runtime.world import Status
+from runtime.world import FAILURE, RUNNING, SUCCESS, Status
 
 Track = tuple[float, float, float]  # (stamp, x, y)
 
@@ -81,30 +81,30 @@ class Receive(FieldPrimitive):
             return self._settle(now, sw.settle_ball)
         self.held_since = None
         if self.ball_lost(now):
-            return Status.FAILURE
+            return FAILURE
         ball = self.ball()
         if ball is None:
             self.handle.command(0.0, 0.0)
-            return Status.RUNNING
+            return RUNNING
         est = self._estimate(now, sw.track_window, sw.rolling_decel)
         if est is None:
             self.face(ball)
-            return Status.RUNNING
+            return RUNNING
         pos, vel = est
         self.handle.command(*self._command(pos, vel, sw))
-        return Status.RUNNING
+        return RUNNING
 
     # -- the pieces
 
     def _settle(self, now: float, settle: bool) -> Status:
         self.handle.command(0.0, 0.0)
         if not settle:
-            return Status.SUCCESS
+            return SUCCESS
         if self.held_since is None:
             self.held_since = now
         if now - self.held_since >= self.handle.control.software.settle - 1e-9:
-            return Status.SUCCESS
-        return Status.RUNNING
+            return SUCCESS
+        return RUNNING
 
     def _intercept(self, now: float, settle: bool) -> Status:
         """The thesis' intercept (with the settle rule when it is on)."""
@@ -115,7 +115,7 @@ class Receive(FieldPrimitive):
             self.fallback = Intercept(self.handle, self.bb, self.args)
             self.fallback.initialise()
         status = self.fallback.update(now)
-        if status is Status.SUCCESS:  # controlled this tick: settle from the next
+        if status is SUCCESS:  # controlled this tick: settle from the next
             self.fallback = None
             return self._settle(now, settle)
         return status

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 from runtime.field.primitives.ball import AimAndPass, aim_subgoal
-from runtime.world import Status
+from runtime.world import FAILURE, RUNNING, SUCCESS, Status
 
 
 def reverse_speed(
@@ -50,7 +50,7 @@ class SoftPass(AimAndPass):
             return super().tick(now)  # the thesis' aimAndPass
         target = self.target()
         if target is None or self.lost(now):
-            return Status.FAILURE
+            return FAILURE
         c = self.handle.control
         pose = self.pose()
         subgoal, alpha = aim_subgoal(pose, target, c.aim_radius)
@@ -61,7 +61,7 @@ class SoftPass(AimAndPass):
         if self.phase == "turn":
             if abs(alpha) > max(c.aim_tolerance, 3 * tolerance):
                 self.steer(subgoal)
-                return Status.RUNNING
+                return RUNNING
             self.phase = "aim"
         # slow turn on the spot (the springs keep a ball at this rate)
         w = max(-0.4, min(0.4, c.heading_gain * alpha))
@@ -75,7 +75,7 @@ class SoftPass(AimAndPass):
             if abs(alpha) <= tolerance:
                 self.phase = "reverse"
                 self.reverse_since = now
-            return Status.RUNNING
+            return RUNNING
         since = now if self.reverse_since is None else self.reverse_since
         ready = u == 0.0 or now - since >= sw.reverse_time
         if ready and abs(alpha) <= tolerance:
@@ -88,6 +88,6 @@ class SoftPass(AimAndPass):
             }
             if self.handle.kick(target, None, data):
                 self.handle.command(0.0, 0.0)
-                return Status.SUCCESS
+                return SUCCESS
         self.handle.command(-u, w)
-        return Status.RUNNING
+        return RUNNING
