@@ -18,7 +18,10 @@ Cases (the workloads of ``bench/sim.py``, and one sweep trial):
 * ``bare``, ``bare-public``: ``bench/sim.py``'s bare pymunk loops over the pass' space
   (cffi calls, or pymunk's public properties);
 * ``trial``: one trial of ``experiments/full_pass.toml`` through its trial kind, set-up
-  of the field included (what a sweep worker does per trial).
+  of the field included (what a sweep worker does per trial);
+* ``process``: the whole process ``relbeh run scenarios/pass.toml`` (imports, compiling,
+  the run, the summary) against ``python -c pass``: the instructions of each process
+  from start to exit, and their ratio (the cold-start figure of issue 17, repeatable).
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = ("pass", "eight", "bare", "bare-public", "trial")
+CASES = ("pass", "eight", "bare", "bare-public", "trial", "process")
 
 
 def _workload(case: str, root: Path = ROOT):
@@ -118,6 +121,28 @@ def measure(case: str, runs: int, root: Path = ROOT) -> float:
         return _totals(parts[1]) / runs / 1e6
 
 
+def measure_process(argv: list[str], root: Path = ROOT) -> float:
+    """Instructions (millions) of the whole process ``argv``, run in ``root``."""
+    with tempfile.TemporaryDirectory(prefix="relbeh-callgrind-") as tmp:
+        out = Path(tmp) / "cg.out"
+        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *argv]
+        env = {**os.environ, "PYTHONHASHSEED": "0", "PYTHONPATH": str(root)}
+        res = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=root)
+        if res.returncode != 0:
+            raise SystemExit(
+                f"callgrind of {argv} failed ({res.returncode}):\n{res.stderr[-2000:]}"
+            )
+        return _totals(out) / 1e6
+
+
+def _process(root: Path) -> tuple[float, float]:
+    """(relbeh run scenarios/pass.toml, python -c pass): instructions of each process."""
+    relbeh = [sys.executable, "-c", "from relbeh_cli import main; main()"]
+    run = measure_process([*relbeh, "run", "scenarios/pass.toml"], root)
+    bare = measure_process([sys.executable, "-c", "pass"], root)
+    return run, bare
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", action="append", choices=CASES, help="default: all")
@@ -136,6 +161,14 @@ def main(argv: list[str] | None = None) -> int:
     cases = args.case or list(CASES)
     got = {}
     for case in cases:
+        if case == "process":
+            run, bare = _process(root)
+            print(
+                f"  process      relbeh run scenarios/pass.toml {run:8.1f} M instructions,"
+                f" python -c pass {bare:6.1f} M: {run / bare:5.1f}x",
+                flush=True,
+            )
+            continue
         got[case] = measure(case, args.runs, root)
         print(f"  {case:<12} {got[case]:8.2f} M instructions per run", flush=True)
     for bare in ("bare", "bare-public"):

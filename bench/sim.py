@@ -3,14 +3,19 @@
     python bench/sim.py [--repeat N]
 
 1. ``scenarios/pass.toml`` for 10 simulated seconds (stop rule off, so the full 10 s
-   run), as a multiple of real time (target >= 500x on one core);
+   run), as a multiple of real time (issue 17's target: >= 1000x on one core);
 2. the whole stack (sensing, decision engine, radio, primitives, physics) against a
    bare loop that only steps the same pymunk space with the same robots driving
-   (target <= 4x). Two bare loops are timed: ``bare`` drives the robots through the
-   same pymunk cffi calls the field uses, ``bare-public`` through pymunk's public
-   properties (``body.angle``, ``control.velocity = ...``, ``space.step``) — the loop
-   one would write from pymunk's tank example;
-3. ``scenarios/eight.toml`` (eight robots) for 10 simulated seconds (target >= 100x).
+   (target: at most 2x the ``bare-public`` loop). Two bare loops are timed: ``bare``
+   drives the robots through the same pymunk cffi calls the field uses,
+   ``bare-public`` through pymunk's public properties (``body.angle``,
+   ``control.velocity = ...``, ``space.step``) — the loop one would write from
+   pymunk's tank example;
+3. ``scenarios/eight.toml`` (eight robots) for 10 simulated seconds (target >= 400x).
+
+The CPU-time ratios move with the load on the machine (the stack's Python code suffers
+more from a busy neighbour than pymunk's C loop does); ``bench/instructions.py`` gives
+the same workloads as callgrind instruction counts, repeatable under load.
 
 Each timing is this process' CPU time (one core), the best of ``--repeat`` runs,
 interleaved, so that the other processes on the machine disturb the ratios as little
@@ -184,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
             keep(f"{name}.bare", bare_loop(sc, public=False))
             keep(f"{name}.bare-public", bare_loop(sc, public=True))
     rows = []
-    for name, target_rt in (("pass", 500.0), ("eight", 100.0)):
+    for name, target_rt in (("pass", 1000.0), ("eight", 400.0)):
         s = best[f"{name}.stack"]
         rows.append(
             (
@@ -196,12 +201,13 @@ def main(argv: list[str] | None = None) -> int:
         )
         for bare in ("bare", "bare-public"):
             ratio = s / best[f"{name}.{bare}"]
+            gated = name == "pass" and bare == "bare-public"
             rows.append(
                 (
                     f"{name}: stack / {bare} loop",
                     ratio,
-                    "<= 4" if name == "pass" else "-",
-                    ratio <= 4.0 if name == "pass" else None,
+                    "<= 2" if gated else "-",
+                    ratio <= 2.0 if gated else None,
                 )
             )
     print(

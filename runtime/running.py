@@ -101,6 +101,8 @@ class Stopper:
     ) -> None:
         self.on, self.after, self.robot = tuple(on), float(after), robot
         self.world_events = world_events
+        #: whether a tick record can fire the rule (else only the world's events can)
+        self._on_robots = "commitment_end" in self.on or "primitive_end" in self.on
         self.seen_events = 0
         self.fired_at: float | None = None
         self.reason: str | None = None
@@ -116,11 +118,14 @@ class Stopper:
         on, robot = self.on, self.robot
         if self.world_events is not None:
             events = self.world_events()
-            for e in events[self.seen_events :]:
-                if e.kind in on and (robot is None or e.robot in (robot, None)):
-                    self.seen_events = len(events)
-                    return e.kind
-            self.seen_events = len(events)
+            if len(events) > self.seen_events:  # only the events new since the last tick
+                for e in events[self.seen_events :]:
+                    if e.kind in on and (robot is None or e.robot in (robot, None)):
+                        self.seen_events = len(events)
+                        return e.kind
+                self.seen_events = len(events)
+        if not self._on_robots:
+            return None
         for r in rec.robots:
             if robot is not None and r.id != robot:
                 continue

@@ -93,7 +93,17 @@ class VelocityEstimator:
     filtered position for ``kalman``.
     """
 
-    __slots__ = ("_accel", "_cache", "_kx", "_ky", "_last_t", "_meas", "method", "samples")
+    __slots__ = (
+        "_accel",
+        "_cache",
+        "_kx",
+        "_ky",
+        "_last_t",
+        "_meas",
+        "_pairs",
+        "method",
+        "samples",
+    )
 
     def __init__(
         self,
@@ -111,16 +121,28 @@ class VelocityEstimator:
         self._ky: _Kalman1D | None = None
         self._last_t = 0.0
         self._cache: tuple[float, float] | None = None
+        # NA: the velocity of each consecutive pair in the window (None: no time between
+        # them), kept as the samples come, so an estimate only sums them
+        self._pairs: deque[tuple[float, float] | None] | None = (
+            deque(maxlen=window - 1) if method == "NA" else None
+        )
 
     def reset(self) -> None:
         self.samples.clear()
+        if self._pairs is not None:
+            self._pairs.clear()
         self._kx = self._ky = None
         self._cache = None
 
     def add(self, t: float, x: float, y: float) -> None:
         """Add one vision sample. The Kalman filter weighs it by its configured prior
         ``meas_sigma``: the robot does not know the true noise of a frame."""
-        self.samples.append((t, x, y))
+        samples, pairs = self.samples, self._pairs
+        if pairs is not None and samples:  # NA: the pair (last, this), as _weighted has it
+            t0, x0, y0 = samples[-1]
+            dt = t - t0
+            pairs.append(((x - x0) / dt, (y - y0) / dt) if dt > 0.0 else None)
+        samples.append((t, x, y))
         self._cache = None
         if self.method != "kalman":
             return
@@ -141,6 +163,17 @@ class VelocityEstimator:
 
     def _velocity(self) -> tuple[float, float]:
         m = self.method
+        pairs = self._pairs
+        if pairs is not None and len(pairs) == len(self.samples) - 1:
+            # NA: velocity_na over the kept pairs, summed in the same order (the lengths
+            # differ only if the samples were changed from outside: then recompute)
+            sx = sy = sw = 0.0
+            for p in pairs:
+                if p is not None:
+                    sx += p[0]
+                    sy += p[1]
+                    sw += 1.0
+            return (0.0, 0.0) if sw == 0.0 else (sx / sw, sy / sw)
         if m == "NA":
             return velocity_na(self.samples)
         if m == "WA":

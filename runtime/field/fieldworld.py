@@ -228,6 +228,7 @@ class FieldWorld:
             for s in self.sensors.values():
                 s.observed = []
         self._truth_t = -1.0
+        self._steps_per: dict[float, int] = {}  # advance(dt): physics steps per dt
         self._truth: dict[str, Truth] = {}
         self._ball_truth = (0.0, 0.0, 0.0, 0.0)
         # team-mate positions over the radio: per receiver, (deliver_at, sender, pos, stamp)
@@ -397,7 +398,10 @@ class FieldWorld:
 
     def advance(self, dt: float) -> None:
         """Step the physics ``dt`` seconds (a whole number of fixed steps)."""
-        self.physics.advance(max(1, round(dt * self.physics_config.rate)))
+        steps = self._steps_per.get(dt)
+        if steps is None:
+            steps = self._steps_per[dt] = max(1, round(dt * self.physics_config.rate))
+        self.physics.advance(steps)
         if self.record:
             self._record_paths()
 
@@ -480,11 +484,10 @@ class FieldWorld:
         t = self.physics.t
         if t != self._truth_t:
             self._truth_t = t
-            read = self.physics.read_body
             truth = self._truth
-            for rid, r in self.physics.robots.items():
-                truth[rid] = _new_truth(Truth, read(r.body))
-            bx, by, _, bvx, bvy, _ = read(self.physics.ball)
+            *robots, (bx, by, _, bvx, bvy, _) = self.physics.read_all()
+            for rid, state in zip(self.physics.robots, robots, strict=True):
+                truth[rid] = _new_truth(Truth, state)
             self._ball_truth = (bx, by, bvx, bvy)
         return self._truth
 

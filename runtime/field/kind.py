@@ -18,7 +18,6 @@ from runtime.field.run import run_scenario
 from runtime.field.scenario import scenario_from_data
 from runtime.needs import Provides
 from runtime.plugins import Registry, WorldKind
-from runtime.scripted_run import SCRIPTED
 
 #: the blackboard keys the field's sensing writes every tick (fieldworld.observe)
 SENSED_KEYS = frozenset(
@@ -69,6 +68,31 @@ FIELD = WorldKind(
     _provides,
     _run,
     doc="the pymunk soccer field of Chapter 7 (robots, ball, sensing, radio)",
+)
+
+
+def _scripted(part: str) -> Callable[..., Any]:
+    """``runtime.scripted_run.SCRIPTED``'s ``part``, imported when first called: a run
+    on the field then never imports the scripted world (its scenario models cost a
+    tenth of ``relbeh run``'s start-up on the runtime side)."""
+
+    def call(*args: Any, **kwargs: Any) -> Any:
+        from runtime.scripted_run import SCRIPTED
+
+        return getattr(SCRIPTED, part)(*args, **kwargs)
+
+    return call
+
+
+#: the built-in scripted world (:data:`runtime.scripted_run.SCRIPTED`), loaded on first use
+SCRIPTED = WorldKind(
+    "scripted",
+    _scripted("load"),
+    _scripted("provides"),
+    _scripted("run"),
+    _scripted("build"),
+    doc="sensed values over time or on events; primitives that follow plans",
+    lint=_scripted("lint"),
 )
 
 

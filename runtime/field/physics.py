@@ -125,6 +125,9 @@ class Physics:
         rolling.max_force = bp.mass * bp.rolling_decel
         space.add(self.ball, shape, rolling)
         self._ball_ptr = self.ball._body if _lib is not None else None
+        self._body_ptrs = (
+            (*(r.body_ptr for r in self._robot_list), self._ball_ptr) if _lib is not None else ()
+        )
         self._limits = (rp.max_speed, rp.max_turn_rate)
         self._sub = config.substeps
         self._half_dt = self.dt / 2
@@ -213,6 +216,19 @@ class Physics:
             )
         (x, y), (vx, vy) = body.position, body.velocity
         return (x, y, body.angle, vx, vy, body.angular_velocity)
+
+    def read_all(self) -> list[tuple[float, float, float, float, float, float]]:
+        """:meth:`read_body` of every robot (in :attr:`robots` order), then the ball's."""
+        if _lib is None:
+            return [self.read_body(b) for b in (*(r.body for r in self._robot_list), self.ball)]
+        pos, vel = _lib.cpBodyGetPosition, _lib.cpBodyGetVelocity
+        angle, spin = _lib.cpBodyGetAngle, _lib.cpBodyGetAngularVelocity
+        out = []
+        for ptr in self._body_ptrs:
+            p = pos(ptr)
+            v = vel(ptr)
+            out.append((p.x, p.y, angle(ptr), v.x, v.y, spin(ptr)))
+        return out
 
     # ------------------------------------------------------------------ commands
 
@@ -321,6 +337,13 @@ class Physics:
         # the calls the public properties make, minus two layers
         get_angle, set_velocity = lib.cpBodyGetAngle, lib.cpBodySetVelocity
         space_step, space = lib.cpSpaceStep, self.space._space
+        if sub != 1:
+            one_step = space_step
+
+            def space_step(space: Any, h: float) -> None:
+                for _ in range(sub):
+                    one_step(space, h)
+
         drive = [(r.body_ptr, r.control_ptr, r.v_cmd, r.w_cmd * half) for r in driven]
         later = [d for d in drive if d[2] != 0.0]
         n = self._steps
@@ -329,18 +352,15 @@ class Physics:
                 a = get_angle(body) + turn  # mid-step heading
                 set_velocity(control, (v * cos(a), v * sin(a)))
             drive = later
-            if sub == 1:
-                space_step(space, h)
-            else:
-                for _ in range(sub):
-                    space_step(space, h)
+            space_step(space, h)
             self.t += dt
             if self._pending_capture is not None:
                 self._capture(self._pending_capture)
             n += 1
-            self._steps = n
             if not n & 3:  # springs and field lines at 25 Hz: precise enough
+                self._steps = n
                 self._checks()
+        self._steps = n
 
     def _advance_public(self, steps: int, driven: list[Robot]) -> None:
         """:meth:`advance` through pymunk's public properties (another pymunk build)."""
@@ -363,7 +383,11 @@ class Physics:
     def _checks(self) -> None:
         if self.holder is not None:
             self._check_hold()
-        bx, by = self.ball_position()
+        if self._ball_ptr is not None:
+            p = _lib.cpBodyGetPosition(self._ball_ptr)
+            bx, by = p.x, p.y
+        else:
+            bx, by = self.ball.position
         out = bx > self._out_x or bx < -self._out_x or by > self._out_y or by < -self._out_y
         if out != self._out:
             self._ball_out(out, bx, by)
