@@ -141,6 +141,17 @@ def test_spin_agrees_on_whether_done_is_entered(path, entered):
         assert run.states == res.states
 
 
+def test_compile_promela_exports_phases_and_barriers(capsys):
+    """`relbeh compile --format promela` writes carry's model (it was refused, exit 2):
+    the phase and latch fields, the positional "ahead", the phase shift at each tick."""
+    from test_v_spin import _exported
+
+    text = _exported(capsys, CARRY, "--loss", "1")
+    for part in ("byte ph[2], kph[4], lat[2], kb[4];", "#define POSAHEAD(", "cd = 255;"):
+        assert part in text, part
+    assert "kph" not in _exported(capsys, ROOT / "behaviours" / "pass.rb", "--loss", "1")
+
+
 # ------------------------------------------------------------------ conformance
 
 
