@@ -87,7 +87,8 @@ def test_the_promela_export_writes_no_integer_beyond_32_bits():
 
 
 def test_the_promela_export_widens_its_types_for_many_states():
-    from relbeh_dsl.export.promela_team import _Gen, _int_type
+    from relbeh_dsl.export.promela_base import GenBase as _Gen
+    from relbeh_dsl.export.promela_base import int_type as _int_type
     from relbeh_dsl.verify import ModelError, TeamModel
 
     gen = _Gen(TeamModel(chain(260), CheckOptions(loss=0)))
