@@ -87,17 +87,12 @@ needs_spin = pytest.mark.skipif(
 SPIN_CASES = [
     ("carry-L0", CARRY, 0),
     ("carry-L1", CARRY, 1),
-    *((f"{bug}-L0", HERE / "phases" / f"{bug}.rb", 0) for bug in sorted(BUGS)),
     ("pass_barrier-L1", HERE / "phases" / "pass_barrier.rb", 1),  # latches without phases
     ("pass_priority-L1", HERE / "phases" / "pass_priority.rb", 1),
     ("pass_priority_tie-L1", HERE / "phases" / "pass_priority_tie.rb", 1),
 ]
 #: the asserted properties each case breaks (the rest SPIN must prove)
-SPIN_REFUTES = {
-    "carry_no_priority-L0": ("completeness",),
-    "carry_parallel-L0": ("completeness",),
-    "pass_priority_tie-L1": ("completeness",),
-}
+SPIN_REFUTES = {"pass_priority_tie-L1": ("completeness",)}
 
 
 @pytest.mark.parametrize("name,path,loss", SPIN_CASES, ids=[c[0] for c in SPIN_CASES])
@@ -117,15 +112,34 @@ def test_spin_agrees_on_phases_barriers_and_priority(name, path, loss):
     test_spin_agrees_with_the_checker(name, path, opts)
 
 
+@pytest.mark.parametrize("bug", sorted(b for b in BUGS if BUGS[b][0] == "completeness"))
+@pytest.mark.spin
+@needs_spin
+def test_spin_refutes_the_seeded_bugs(bug):
+    """SPIN finds the seeded bug's violation at the checker's shortest length (the
+    checker's other verdicts on carry's model are cross-checked above)."""
+    from test_v_spin import _spin
+
+    from relbeh_dsl.export.promela import to_promela
+
+    path, opts = HERE / "phases" / f"{bug}.rb", CheckOptions(loss=0)
+    res = checked(path, opts)
+    run = _spin(to_promela(commitment_of(path), opts), ("completeness",))
+    assert run.violated and run.ticks == res.prop("completeness").length
+
+
 @pytest.mark.parametrize(
-    "path,entered", [(CARRY, True), (HERE / "phases" / "carry_barrier_never.rb", False)]
+    "path,entered",
+    [(ROOT / "behaviours" / "pass.rb", True), (HERE / "phases" / "carry_barrier_never.rb", False)],
+    ids=["pass", "carry_barrier_never"],
 )
 @pytest.mark.spin
 @needs_spin
 def test_spin_agrees_on_whether_done_is_entered(path, entered):
     """Reachability is a graph property of the checker; SPIN judges it for one state
     with the optional assertion "nobody is ever in done" (CHK_unreached_<s>): refuted
-    for carry, proved for the barrier nobody completes (the checker: RB603)."""
+    for the pass, proved (on the checker's states) for the barrier nobody completes,
+    the seeded bug the checker refutes with RB603."""
     from test_v_spin import _spin
 
     from relbeh_dsl.export.promela import to_promela
