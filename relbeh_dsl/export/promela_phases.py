@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import itertools
 
-from relbeh_dsl.export.promela_base import GenBase, bitset_macro, cond_expr
+from relbeh_dsl.export.promela_base import GenBase, bitset_macro, cond_expr, int_type
 
 #: per-tick temporaries of the extension, zeroed with the others
 SCRATCH = ("cd", "ip", "bp", "bk", "mph", "mlat")
@@ -43,8 +43,10 @@ def declare(g: GenBase) -> None:
     w("#define POSBEHIND(k, kp, s, p) ((k) < S && POSAHEAD(s, p, k, kp))")
     w(f"#define BACK(a, b) {cond_expr(f'((a) * {S} + (b))', {a * S + b: 1 for a, b in m.back})}")
     w(f"#define BACKFROM(s) {cond_expr('(s)', {s: 1 for s, b in m.back_from.items() if b})}")
-    w(f"byte ph[{R}], kph[{R * R}], lat[{R}], kb[{R * R}];")
-    w(f"{g.small} {', '.join(SCRATCH)}, {', '.join(f'{v}[{R}]' for v in SCRATCH_PER_ROBOT)};")
+    lt = int_type(1 << len(m.barrier_list), "barriers")  # a latch mask
+    w(f"byte ph[{R}], kph[{R * R}]; {lt} lat[{R}], kb[{R * R}];")
+    # bk: the follow key, up to 4 (S + 1); wl and pl: latch masks
+    w(f"{g.small} cd, ip, bp, mph; int bk; {lt} mlat, wl[{R}], pl[{R}]; byte gd[{R}];")
 
 
 def latch_bits(g: GenBase, st: int) -> int:

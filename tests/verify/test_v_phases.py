@@ -161,7 +161,7 @@ def test_compile_promela_exports_phases_and_barriers(capsys):
     from test_v_spin import _exported
 
     text = _exported(capsys, CARRY, "--loss", "1")
-    for part in ("byte ph[2], kph[4], lat[2], kb[4];", "#define POSAHEAD(", "cd = 255;"):
+    for part in ("byte ph[2], kph[4]; byte lat[2], kb[4];", "#define POSAHEAD(", "cd = 255;"):
         assert part in text, part
     assert "kph" not in _exported(capsys, ROOT / "behaviours" / "pass.rb", "--loss", "1")
 
