@@ -15,7 +15,6 @@ scenario, key or transport problem.
 
 from __future__ import annotations
 
-import gc
 import json
 import os
 import signal
@@ -146,11 +145,6 @@ def _robot(
             writer.write(rec)
             fh.flush()  # line by line: a killed robot leaves what it did
 
-    # set-up made the objects of a whole compiler; the tick loop makes few. Frozen, they
-    # are never traversed again by the collector, so a full collection in the middle of
-    # a tick costs little (a tick's lateness is what a robot process is judged by)
-    gc.collect()
-    gc.freeze()
     cpu0, main0 = time.process_time(), time.thread_time()
     try:
         node.run(
