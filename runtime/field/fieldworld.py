@@ -49,6 +49,29 @@ _new_truth = tuple.__new__  # a Truth from read_body's tuple, no Python-level __
 #: The global blackboard variable carrying a robot's believed position to team mates.
 TEAM_POSE_KEY = "team.pose"
 
+#: the keys :meth:`FieldWorld.observe` writes in bulk every tick (besides ``team.pose``)
+OBSERVED_KEYS = frozenset(
+    {
+        "ball.controlled",
+        "ball.distance",
+        "ball.kicked",
+        "ball.moving",
+        "ball.out",
+        "ball.position",
+        "ball.speed",
+        "ball.velocity",
+        "ball.visible",
+        "self.at_home",
+        "self.heading",
+        "self.home",
+        "self.on_own_half",
+        "self.pose",
+        "self.position",
+        "team.closest_to_ball",
+        "team.positions",
+    }
+)
+
 
 @dataclass(frozen=True, slots=True)
 class RobotSetup:
@@ -293,7 +316,9 @@ class FieldWorld:
             own["self.at_home"] = (dx * dx + dy * dy <= home_tol, now)
         else:
             own["self.at_home"] = (False, now)
-        bb.update(own)
+        # Blackboard.update, minus its global-key check when none of these is global
+        write = bb._data.update if bb._global_keys.isdisjoint(OBSERVED_KEYS) else bb.update
+        write(own)
         if mate_keys is not None:  # team mates' positions over the engine's radio
             next_pub = self._next_pub
             if now >= next_pub[robot] - 1e-9:
@@ -319,7 +344,7 @@ class FieldWorld:
             pos = est.position()
             vx, vy = ball[2:] if self._ideal_velocity else est.velocity()
             speed = math.hypot(vx, vy)
-            bb.update(
+            write(
                 {
                     "team.positions": (positions, now),
                     "ball.visible": (True, now),
@@ -338,7 +363,7 @@ class FieldWorld:
                 }
             )
         else:
-            bb.update(
+            write(
                 {
                     "team.positions": (positions, now),
                     "ball.visible": (False, now),

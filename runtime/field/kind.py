@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from runtime.field.fieldworld import TEAM_POSE_KEY
+from runtime.field.fieldworld import OBSERVED_KEYS, TEAM_POSE_KEY
 from runtime.field.pass_planning import PARTNER_HEURISTICS
 from runtime.field.primitives import PRIMITIVES
 from runtime.field.run import run_scenario
@@ -20,28 +20,7 @@ from runtime.needs import Provides
 from runtime.plugins import Registry, WorldKind
 
 #: the blackboard keys the field's sensing writes every tick (fieldworld.observe)
-SENSED_KEYS = frozenset(
-    {
-        "ball.controlled",
-        "ball.distance",
-        "ball.kicked",
-        "ball.moving",
-        "ball.out",
-        "ball.position",
-        "ball.speed",
-        "ball.velocity",
-        "ball.visible",
-        "self.at_home",
-        "self.heading",
-        "self.home",
-        "self.on_own_half",
-        "self.pose",
-        "self.position",
-        "team.closest_to_ball",
-        "team.positions",
-        TEAM_POSE_KEY,
-    }
-)
+SENSED_KEYS = OBSERVED_KEYS | {TEAM_POSE_KEY}
 
 _PROVIDES = Provides(
     world="field",
