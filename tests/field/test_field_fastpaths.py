@@ -101,3 +101,18 @@ def test_the_scripted_world_loads_only_when_used():
     )
     assert res.returncode == 0, res.stderr
     assert res.stderr.strip().endswith("[]"), res.stderr  # a field run never loads it
+
+
+def test_an_observed_key_declared_global_still_goes_on_the_air():
+    from runtime.blackboard import Blackboard
+    from runtime.field.fieldworld import FieldWorld, RobotSetup
+
+    world = FieldWorld([RobotSetup("a", "blue", "defender", (0.0, 0.0, 0.0))])
+    plain, shared = Blackboard("a"), Blackboard("a")
+    shared.declare_global("self.heading")
+    world.observe("a", plain, 0.0)
+    world2 = FieldWorld([RobotSetup("a", "blue", "defender", (0.0, 0.0, 0.0))])
+    world2.observe("a", shared, 0.0)
+    assert plain.snapshot() == shared.snapshot()
+    assert [k for k, _, _ in shared.drain_outbox()] == ["self.heading"]
+    assert plain.drain_outbox() == []
