@@ -8,7 +8,10 @@ number of instructions a run executes does not (it moves by well under 1 % betwe
 runs). Each case runs in its own ``valgrind --tool=callgrind`` process: the set-up and
 one warm-up run first, then ``--runs`` measured runs between two calls of
 ``os.getppid()``; callgrind dumps its counters on entering ``getppid``
-(``--dump-before``), so the second dump holds exactly the measured runs. Printed:
+(``--dump-before``), so the second dump holds exactly the measured runs. The objects
+made before them are frozen out of the garbage collector's view (``gc.freeze``): a
+full collection over the imported modules landing inside the measured runs or not
+would otherwise move the count by millions between two trees. Printed:
 millions of instructions (Ir) per run, and the stack / bare-loop ratios.
 
 Cases (the workloads of ``bench/sim.py``, and one sweep trial):
@@ -27,6 +30,7 @@ Cases (the workloads of ``bench/sim.py``, and one sweep trial):
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import re
 import shutil
@@ -75,6 +79,11 @@ def _workload(case: str, root: Path = ROOT):
 def _inner(case: str, runs: int, root: Path) -> None:
     run = _workload(case, root)
     run(0)  # warm-up: imports, caches, condition compilation
+    # The objects made so far (modules, compiled rules) leave the collector's view: a
+    # full collection traversing them, which lands inside the measured runs or not
+    # depending on the allocation history, would move the count by millions.
+    gc.collect()
+    gc.freeze()
     os.getppid()  # callgrind dumps here: everything before is the first part
     for k in range(runs):
         run(k + 1)
