@@ -247,13 +247,13 @@ class Simulation:
         radio = self.radio
         radio.begin_tick(now, self.dt)
         world = self.world
-        down_now = radio.is_down if radio.config.crashes else None  # none: never down
+        down_now = radio.is_down
         deliver = radio.deliver
         send = radio.send
         for rb in self._robots:
             rid = rb.id
             rel = rb.rel
-            if down_now is not None and down_now(rid):
+            if down_now(rid):
                 if not rb.down:
                     rb.down = True
                     rb.runner.stop()
