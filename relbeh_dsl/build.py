@@ -12,6 +12,7 @@ from lark import Token, Tree
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.parse import MAX_NESTING
+from relbeh_dsl.rolesets import set_decls
 from relbeh_dsl.units import split_quantity
 
 
@@ -79,10 +80,11 @@ class _Builder:
             return s.OrCond(tuple(self.cond(c, depth + 1) for c in node.children), self._loc(node))
         if kind == "negation":
             return s.NotCond(self.cond(node.children[0], depth + 1), self._loc(node))
-        if kind == "barrier":
+        if kind in ("barrier", "any_barrier"):
             _all, roles, arg = node.children
             names = tuple(self._name(t) for t in roles.children) if roles is not None else None
-            return s.BarrierCond(names, self.cond(arg, depth + 1), self._loc(node))
+            quant = "all" if kind == "barrier" else "any"
+            return s.BarrierCond(names, self.cond(arg, depth + 1), self._loc(node), quant)
         if kind == "true":
             return s.BoolLit(True, self._loc(node))
         if kind == "false":
@@ -122,8 +124,9 @@ class _Builder:
             if kind == "doc":
                 put("doc", _string(m.children[0]), loc)
             elif kind == "roles":
-                put("roles", tuple(self._name(t) for t in m.children), loc)
+                put("roles", tuple(self._name(d.children[0]) for d in m.children), loc)
                 fields.setdefault("roles_loc", loc)
+                fields.setdefault("sets", set_decls(self.file, self._name, self._loc, m))
             elif kind == "initiator":
                 put("initiator", self._name(m.children[0]), loc)
             elif kind == "tiebreak":

@@ -48,7 +48,7 @@ def cond(c: s.Cond, parent: int = 0) -> str:
         text = "not " + cond(c.arg, prec)
     elif isinstance(c, s.BarrierCond):
         roles = "[" + ", ".join(r.text for r in c.roles) + "]" if c.roles is not None else ""
-        text = f"all{roles} " + cond(c.arg, prec)
+        text = f"{c.quantifier}{roles} " + cond(c.arg, prec)
     elif isinstance(c, s.BoolLit):
         text = "true" if c.value else "false"
     elif isinstance(c, s.Comparison):
@@ -59,6 +59,11 @@ def cond(c: s.Cond, parent: int = 0) -> str:
     # than relying on precedence); anything binding looser than its parent needs it
     needs = prec < parent or (prec < 3 and parent in (1, 2))
     return f"({text})" if needs else text
+
+
+def _set_size(d: s.SetDecl) -> str:
+    """``[2]`` / ``[1..3]``: a role set's bounds in canonical form."""
+    return f"[{d.low}]" if d.low == d.high else f"[{d.low}..{d.high}]"
 
 
 def _cell(c: s.Cell) -> str:
@@ -93,7 +98,9 @@ class _Printer:
             if b.doc is not None:
                 head.append(("doc " + _quote(b.doc), b.name.loc.line))
             if b.roles is not None:
-                head.append(("roles " + ", ".join(r.text for r in b.roles), b.roles[0].loc.line))
+                sizes = {d.name.text: _set_size(d) for d in b.sets}
+                names = ", ".join(r.text + sizes.get(r.text, "") for r in b.roles)
+                head.append(("roles " + names, b.roles[0].loc.line))
             if b.initiator is not None:
                 head.append((f"initiator {b.initiator.text}", b.initiator.loc.line))
             for text, line in head:

@@ -26,7 +26,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-IR_VERSION = "1.2"
+IR_VERSION = "1.3"
 
 #: The fixed states of every commitment (§4.1.2): setup and end phases.
 REQUEST = "request"
@@ -236,6 +236,16 @@ class Barrier(_Frozen):
     kind: Literal["barrier"] = "barrier"
     roles: tuple[str, ...] = ()
     condition: Condition
+    #: ``any`` (since IR 1.3): the dual, some named role has latched ``condition``
+    quantifier: Literal["all", "any"] = "all"
+
+
+class RoleFilled(_Frozen):
+    """An optional member of a role set is present in this instance (since IR 1.3;
+    docs/protocol.md, "Role sets"); quantifiers over a set use it to skip the absent."""
+
+    kind: Literal["role_filled"] = "role_filled"
+    role: str
 
 
 Condition = Annotated[
@@ -251,7 +261,8 @@ Condition = Annotated[
     | BehaviourIs
     | BehaviourEnded
     | AddressedToMe
-    | Barrier,
+    | Barrier
+    | RoleFilled,
     Field(discriminator="kind"),
 ]
 
@@ -432,6 +443,17 @@ class TableCell(_Frozen):
     span: Span | None = None
 
 
+class RoleSet(_Frozen):
+    """``receivers[1..3]`` (since IR 1.3): a role of ``low`` to ``high`` robots, listed
+    in :attr:`Commitment.roles` as its members ``receivers[1]`` .. ``receivers[3]``; the
+    first ``low`` are required, the rest optional (docs/protocol.md, "Role sets")."""
+
+    name: str
+    low: int
+    high: int
+    members: tuple[str, ...]
+
+
 class Commitment(_Frozen):
     """A relational behaviour (§4.3): states, setup and switch conditions, table."""
 
@@ -447,6 +469,8 @@ class Commitment(_Frozen):
     tiebreak: Literal["done", "failed"] | None = None
     doc: str = ""
     span: Span | None = None
+    #: the roles that are sets (IR 1.3); their members are in ``roles``
+    role_sets: tuple[RoleSet, ...] = ()
 
     @property
     def loop_states(self) -> tuple[str, ...]:

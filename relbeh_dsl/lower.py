@@ -15,6 +15,7 @@ from relbeh_dsl import ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
+from relbeh_dsl.rolesets import expand_roles, table_rows
 from relbeh_dsl.units import to_si
 
 #: parameter name in the text -> (IR field, dimension, is integer), from the IR's table
@@ -60,6 +61,7 @@ class _Lowering:
         self.file = file
         self.vocabulary = vocabulary
         self.diags: list[Diagnostic] = []
+        self.sets: tuple[ir.RoleSet, ...] = ()
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
         self.diags.append(error(code, message, self.file, loc, *notes))
@@ -83,11 +85,12 @@ class _Lowering:
                 self.err("RB121", f"'{r.text}' cannot be a role name", r.loc)
             else:
                 seen[r.text] = None
-        if len(seen) < 2:
+        roles, self.sets = expand_roles(syn, tuple(seen), self.file, self.diags)
+        if len(roles) < 2:
             self.err(
                 "RB190", "a commitment needs at least two roles", syn.roles_loc or syn.name.loc
             )
-        return tuple(seen)
+        return roles
 
     def initiator(self, roles: tuple[str, ...]) -> str:
         syn = self.syn
@@ -100,6 +103,8 @@ class _Lowering:
             )
             return roles[0] if roles else ""
         if syn.initiator.text not in roles:
+            if any(rs.name == syn.initiator.text for rs in self.sets):
+                return roles[0]  # RB195, reported with the roles
             self.err(
                 "RB191",
                 f"initiator '{syn.initiator.text}' is not one of the roles",
@@ -515,7 +520,8 @@ class _Lowering:
                 self.err("RB120", f"role '{role}' has two rows", row.role.loc)
                 continue
             rows_seen.add(role)
-            if role not in roles:
+            row_roles = table_rows({rs.name: rs for rs in self.sets}, role)
+            if row_roles[0] not in roles:
                 self.err(
                     "RB132",
                     f"the table has a row for '{role}', which is not a role",
@@ -535,22 +541,27 @@ class _Lowering:
                 if isinstance(cell, s.NoneCell):
                     if cell.loc is None:  # a gap left by a variant's table merge
                         continue
-                    cells[(role, col)] = ir.TableCell(
-                        role=role, state=col, primitive=None, span=span(cell.loc)
-                    )
+                    call = None
                 else:
                     call = scope.primitive_call(cell)
-                    cells[(role, col)] = ir.TableCell(
-                        role=role, state=col, primitive=call, span=span(cell.loc)
+                for r in row_roles:  # a set's row is every member's
+                    cells[(r, col)] = ir.TableCell(
+                        role=r, state=col, primitive=call, span=span(cell.loc)
                     )
         out = []
+        row_of = {m: rs.name for rs in self.sets for m in rs.members}
+        missing: set[tuple[str, str]] = set()
         for role in roles:
             for st in loop_states:
                 cell = cells.get((role, st))
                 if cell is None:
+                    row = row_of.get(role, role)
+                    if (row, st) in missing:
+                        continue
+                    missing.add((row, st))
                     self.err(
                         "RB130",
-                        f"the table has no cell for role '{role}' in state '{st}'",
+                        f"the table has no cell for role '{row}' in state '{st}'",
                         t.loc,
                         "help: write 'none' if the role runs no primitive of this commitment there",
                     )
@@ -585,6 +596,7 @@ class _Lowering:
             states=state_names,
             in_commitment=True,
             diags=self.diags,
+            sets={rs.name: rs for rs in self.sets},
         )
         setup = self.setup(scope, roles)
         rules = self.rules(replace(scope, barriers=True), states)
@@ -616,6 +628,7 @@ class _Lowering:
             tiebreak=self.tiebreak(),
             doc=self.syn.doc or "",
             span=span(self.syn.name.loc),
+            role_sets=self.sets,
         )
 
 

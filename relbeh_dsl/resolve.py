@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from relbeh_dsl import ir
 from relbeh_dsl import syntax as s
+from relbeh_dsl import rolesets
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.units import EXAMPLE_UNIT, UNITS, to_si
 
@@ -52,6 +53,8 @@ class Scope:
     diags: list[Diagnostic] = field(default_factory=list)
     #: a switch rule's condition: ``all C`` (a barrier) is meaningful here only
     barriers: bool = False
+    #: the commitment's role sets by name (IR 1.3); ``roles`` lists their members
+    sets: dict[str, ir.RoleSet] = field(default_factory=dict)
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
         self.diags.append(error(code, message, self.file, loc, *notes))
@@ -232,13 +235,17 @@ class Scope:
         return self.predicate(c)
 
     def barrier(self, c: s.BarrierCond, negated: bool) -> ir.Condition:
-        """``all[roles] C``: only in a switch rule, never negated or nested (RB173)."""
+        """``all[roles] C``: only in a switch rule, never negated or nested (RB173);
+        ``any[roles] C`` its dual; over a role set, :func:`rolesets.quantified`."""
+        q = rolesets.quantified(self, c, negated)
+        if q is not None:
+            return q
         inner = self.condition(c.arg, negated)
         placeholder = ir.BoolConst(value=True)
         if not self.barriers:
             self.err(
                 "RB173",
-                "'all' (a barrier) is only meaningful in a switch rule",
+                f"'{c.quantifier}' (a barrier) is only meaningful in a switch rule",
                 c.loc,
                 "note: a barrier waits for the partners of a commitment",
             )
@@ -246,9 +253,9 @@ class Scope:
         if negated:
             self.err(
                 "RB173",
-                "a barrier cannot be negated: 'all' waits until everyone has got there",
+                f"a barrier cannot be negated: '{c.quantifier}' waits until a latch is set",
                 c.loc,
-                "help: negate inside it, e.g. 'all not holding'",
+                f"help: negate inside it, e.g. '{c.quantifier} not holding'",
             )
             return placeholder
         for sub in _walk(inner):
@@ -266,6 +273,10 @@ class Scope:
                 return placeholder
         roles: list[str] = []
         for r in c.roles or ():
+            members = rolesets.barrier_roles(self.sets, r.text)
+            if members is not None:
+                roles.extend(m for m in members if m not in roles)
+                continue
             if r.text not in self.roles:
                 self.err(
                     "RB101", f"unknown role '{r.text}'", r.loc, *did_you_mean(r.text, self.roles)
@@ -277,12 +288,19 @@ class Scope:
             roles.append(r.text)
         if c.roles is not None and len(roles) == len(self.roles):
             roles = []  # every role, written out: one barrier, one latch
-        return ir.Barrier(roles=tuple(r for r in self.roles if r in roles), condition=inner)
+        return ir.Barrier(
+            roles=tuple(r for r in self.roles if r in roles),
+            condition=inner,
+            quantifier="any" if c.quantifier == "any" else "all",
+        )
 
     def predicate(self, c: s.Call) -> ir.Condition:
         name = c.dotted
         placeholder = ir.BoolConst(value=True)
         if len(c.parts) > 1:
+            in_set = rolesets.set_call(self, c)
+            if in_set is not None:
+                return in_set
             self.err(
                 "RB142",
                 f"'{name}' is not a condition",
@@ -407,6 +425,9 @@ class Scope:
                     left.loc,
                 )
                 return placeholder
+            member_of = rolesets.set_subject(self, "me", value, right.loc)
+            if member_of is not None:
+                return member_of if op == "==" else ir.Not(arg=member_of)
             if value not in self.roles:
                 self.err(
                     "RB101", f"unknown role '{value}'", right.loc, *did_you_mean(value, self.roles)
@@ -434,6 +455,8 @@ class Scope:
                 self.err(
                     "RB100", f"'{left.dotted}' is only meaningful inside a behaviour", left.loc
                 )
+                return placeholder
+            if rolesets.set_subject(self, "state", role, left.loc) is not None:
                 return placeholder
             if role not in self.roles:
                 self.err(

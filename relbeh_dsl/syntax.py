@@ -86,6 +86,8 @@ class BarrierCond:
     roles: tuple[Name, ...] | None  # None: every role
     arg: Cond
     loc: Location
+    #: 'any C' (since IR 1.3): the dual, some (named) role's latch of C
+    quantifier: str = "all"
 
 
 Cond = Comparison | BoolLit | AndCond | OrCond | NotCond | BarrierCond | Call | Qty
@@ -150,6 +152,18 @@ class TableSyn:
 
 
 @dataclass(frozen=True, slots=True)
+class SetDecl:
+    """``receivers[1..3]`` in ``roles``: a role set of ``low`` to ``high`` robots
+    (``text`` as written, for ``fmt``)."""
+
+    name: Name
+    low: int
+    high: int
+    text: str
+    loc: Location
+
+
+@dataclass(frozen=True, slots=True)
 class BehaviourSyn:
     """One ``behaviour`` block. Sections absent from the text are None (or empty),
     which is what lets a variant (``extends``) inherit them from its base."""
@@ -160,6 +174,8 @@ class BehaviourSyn:
     doc: str | None = None
     roles: tuple[Name, ...] | None = None
     roles_loc: Location | None = None
+    #: the roles that are sets (IR 1.3), each also named in ``roles``
+    sets: tuple[SetDecl, ...] = ()
     initiator: Name | None = None
     tiebreak: Name | None = None
     params: tuple[Param, ...] | None = None

@@ -32,6 +32,7 @@ def merge(base: s.BehaviourSyn, variant: s.BehaviourSyn) -> s.BehaviourSyn:
         doc=variant.doc if variant.doc is not None else base.doc,
         roles=variant.roles if variant.roles is not None else base.roles,
         roles_loc=variant.roles_loc if variant.roles is not None else base.roles_loc,
+        sets=variant.sets if variant.roles is not None else base.sets,
         initiator=variant.initiator or base.initiator,
         tiebreak=variant.tiebreak or base.tiebreak,
         params=_merge_params(base.params, variant.params),

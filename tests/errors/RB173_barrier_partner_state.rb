@@ -17,7 +17,7 @@ behaviour b {
   switch {
     go when me == kicker and receiver.state == accept
     shoot when me == kicker and has_ball
-    go from shoot when all receiver.state == shoot  # expect: RB173
+    go from shoot when all (has_ball and receiver.state == shoot)  # expect: RB173
     done when me == receiver and succeeded(intercept)
     failed from * when failed
   }

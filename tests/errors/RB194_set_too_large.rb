@@ -1,0 +1,26 @@
+# a role set above the cap of 8 robots
+behaviour b {
+  roles kicker, receivers[2..99999999999]  # expect: RB194
+  initiator kicker
+
+  setup {
+    request when has_ball
+    accept when kicker.state == request
+  }
+
+  loop {
+    go after accept
+  }
+
+  switch {
+    go when me == kicker and all receivers.state == accept
+    done when me == receivers and succeeded(intercept)
+    failed from * when failed
+  }
+
+  table {
+    states:    go
+    kicker:    standBy
+    receivers: intercept
+  }
+}
