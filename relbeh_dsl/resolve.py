@@ -11,9 +11,8 @@ from __future__ import annotations
 import difflib
 from dataclasses import dataclass, field
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir, rolesets
 from relbeh_dsl import syntax as s
-from relbeh_dsl import rolesets
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.units import EXAMPLE_UNIT, UNITS, to_si
 

@@ -125,7 +125,11 @@ def _guarded(rs: ir.RoleSet, atom: Any, quantifier: str) -> ir.Condition:
         a = atom(m)
         if k >= rs.low:  # optional: absent members do not count
             filled = ir.RoleFilled(role=m)
-            a = ir.Or(args=(ir.Not(arg=filled), a)) if quantifier == "all" else ir.And(args=(filled, a))
+            a = (
+                ir.Or(args=(ir.Not(arg=filled), a))
+                if quantifier == "all"
+                else ir.And(args=(filled, a))
+            )
         terms.append(a)
     if len(terms) == 1:
         return terms[0]
@@ -164,19 +168,29 @@ def quantified(scope: Any, c: s.BarrierCond, negated: bool) -> ir.Condition | No
         )
         return placeholder
     if c.roles is not None:
-        scope.err("RB196", f"'{q}[...]' and a set '{head.text}' together", c.loc,
-                  f"help: write '{q} {head.text}.{call.parts[1].text} ...'")
+        scope.err(
+            "RB196",
+            f"'{q}[...]' and a set '{head.text}' together",
+            c.loc,
+            f"help: write '{q} {head.text}.{call.parts[1].text} ...'",
+        )
         return placeholder
     if isinstance(c.arg, s.Comparison):  # the members' known states: no latch
         test = scope.condition(
-            s.Comparison(s.Call((s.Name(rs.members[0], head.loc), call.parts[1]), None, call.loc),
-                         c.arg.op, c.arg.right, c.arg.loc),
+            s.Comparison(
+                s.Call((s.Name(rs.members[0], head.loc), call.parts[1]), None, call.loc),
+                c.arg.op,
+                c.arg.right,
+                c.arg.loc,
+            ),
             negated,
         )
         if isinstance(test, ir.BoolConst):  # the state name was wrong (reported)
             return test
+
         def atom(m: str) -> ir.Condition:
             return _retarget(test, m)
+
         return _guarded(rs, atom, q)
     # S.succeeded(P): each member's latch, the barrier over the set's members
     inner = s.Call(call.parts[1:], call.args, call.loc)

@@ -229,18 +229,28 @@ class Relational:
             self.heard[role] = m.stamp
             self._oldest = min(self.heard.values())
             self._sync = True
-            if all(r is not None for r in roles):
+            if all(roles[i] is not None for i in cc.required_idx):
                 self._requesting = False
                 self.events.append("commit")
+                if cc.optional:  # role sets: unbound optional members stay absent
+                    self._absent(cc, roles)
             self.dirty = True
             return
         if roles[ri] is not None and roles[ri] != m.sender:
             return
+        if role in ctx.absent:
+            return  # an absent member's late accept: it hears my roles and quits
         if role == cc.initiator:
             mine = m.roles[cc.role_index[ctx.role]]
             if mine is not None and mine != self.robot:
                 self._quit(SUPERSEDED, "none", now)
                 return
+            if cc.optional and m.state != REQUEST:  # the initiator has committed
+                if mine is None:  # without me: I was an optional member too late
+                    self._quit(SUPERSEDED, "none", now)
+                    return
+                if not ctx.absent and any(m.roles[i] is None for i in range(len(m.roles))):
+                    self._absent(cc, m.roles)
             if None in roles:  # N-ary: learn the other partners from the initiator
                 for i, r in enumerate(m.roles):
                     if r is not None and roles[i] is None:
@@ -266,6 +276,17 @@ class Relational:
                 self.repeat_count = 0
         elif state in cc.behind[ctx.state]:
             self.repeat_count = 0  # §5.4: a partner shows a previous state
+
+    def _absent(self, cc: CompiledCommitment, roles: Any) -> None:
+        """Role sets: the optional members unbound when the instance formed are absent
+        for its life (docs/protocol.md, "Role sets"): not partners, not waited for."""
+        absent = frozenset(r for i, r in enumerate(cc.roles) if roles[i] is None)
+        self.ctx.absent = absent
+        for r in absent:
+            self.heard.pop(r, None)
+        if self.heard:
+            self._oldest = min(self.heard.values())
+        self._sync = True
 
     def _heard_phase(self, role: str, m: SyncMsg) -> bool:
         """Record a partner's phase and latches; True when either changed."""
@@ -498,7 +519,8 @@ class Relational:
         """Step 3.1: quit when every partner is known ended (with the tiebreak rule)."""
         known = self.ctx.known
         ends = cc.end_states
-        if len(known) != len(cc.roles) - 1 or not all(k in ends for k in known.values()):
+        partners = len(cc.roles) - 1 - len(self.ctx.absent)
+        if len(known) != partners or not all(k in ends for k in known.values()):
             return False, None
         tb = cc.tiebreak
         if tb is None or all(k == st for k in known.values()):
@@ -582,6 +604,7 @@ class Relational:
         ctx.state = None
         ctx.known = {}
         ctx.entered_at = now
+        ctx.absent = frozenset()
         self._reset_phase()
         self.repeat_count = 0
         self.dirty = True

@@ -27,6 +27,10 @@ class CompiledCommitment:
         self.roles = tuple(c.roles)
         self.role_index = {r: i for i, r in enumerate(self.roles)}
         self.initiator = c.initiator
+        #: role sets (IR 1.3): the optional members, absent unless bound by the time
+        #: the required roles are (docs/protocol.md, "Role sets")
+        self.optional = frozenset(m for rs in c.role_sets for m in rs.members[rs.low :])
+        self.required_idx = tuple(i for i, r in enumerate(self.roles) if r not in self.optional)
         p = c.params
         self.contact_repeat = float(p.contact_repeat)
         self.contact_timeout = float(p.contact_timeout)
@@ -72,7 +76,9 @@ class CompiledCommitment:
 
         self.barriers = c.barriers()
         self.nbar = len(self.barriers)
-        bits = {b: (1 << i, b.roles or self.roles) for i, b in enumerate(self.barriers)}
+        bits = {
+            b: (1 << i, b.roles or self.roles, b.quantifier) for i, b in enumerate(self.barriers)
+        }
         by_src: dict[str, list[tuple[str, str, Cond, int, bool]]] = {}
         latch: dict[str, dict[int, Cond]] = {}
         for r in c.rules:

@@ -38,6 +38,7 @@ class Ctx:
     """
 
     __slots__ = (
+        "absent",
         "addressed",
         "bb",
         "data",
@@ -77,6 +78,8 @@ class Ctx:
         self.latched = 0
         self.known_phase: dict[str, int] = {}
         self.known_bits: dict[str, int] = {}
+        #: role sets: the optional members absent from my current instance
+        self.absent: frozenset[str] = frozenset()
 
 
 class ConditionError(ValueError):
@@ -147,6 +150,9 @@ class ConditionCompiler:
             return lambda c: c.status == status and c.primitive == prim
         if k == "addressed_to_me":
             return lambda c: c.addressed
+        if k == "role_filled":
+            member = cond.role
+            return lambda c: member not in c.absent
         raise ConditionError(f"unknown condition kind {k!r}")
 
     @staticmethod
@@ -256,26 +262,42 @@ class ConditionCompiler:
 
 _NOCONST = object()
 
-#: barrier -> (latch bit, the roles it waits for)
-Barriers = dict[ir.Barrier, tuple[int, tuple[str, ...]]]
+#: barrier -> (latch bit, the roles it waits for, all | any)
+Barriers = dict[ir.Barrier, tuple[int, tuple[str, ...], str]]
 
 
-def _barrier(bit: int, roles: tuple[str, ...]) -> Cond:
+def _barrier(bit: int, roles: tuple[str, ...], quantifier: str = "all") -> Cond:
     """``all[roles] C``: my latch (if my role is named) and every named partner known at
-    my (phase, state) with its latch set (docs/protocol.md, "Barriers")."""
+    my (phase, state) with its latch set (docs/protocol.md, "Barriers"); ``any[roles]
+    C``: my latch or one such partner's. Absent members of a role set do not count."""
 
     def barrier(c: Ctx) -> bool:
         me = c.role
         if me in roles and not c.latched & bit:
             return False
         st, ph, known = c.state, c.phase, c.known
-        kp, kb = c.known_phase, c.known_bits
+        kp, kb, absent = c.known_phase, c.known_bits, c.absent
         for q in roles:
-            if q != me and (known.get(q) != st or kp.get(q, 0) != ph or not kb.get(q, 0) & bit):
+            if (
+                q != me
+                and q not in absent
+                and (known.get(q) != st or kp.get(q, 0) != ph or not kb.get(q, 0) & bit)
+            ):
                 return False
         return True
 
-    return barrier
+    def some(c: Ctx) -> bool:
+        me = c.role
+        if me in roles and c.latched & bit:
+            return True
+        st, ph, known = c.state, c.phase, c.known
+        kp, kb = c.known_phase, c.known_bits
+        for q in roles:
+            if q != me and known.get(q) == st and kp.get(q, 0) == ph and kb.get(q, 0) & bit:
+                return True
+        return False
+
+    return some if quantifier == "any" else barrier
 
 
 def _const_of(v: ir.Value, comp: ConditionCompiler) -> Any:

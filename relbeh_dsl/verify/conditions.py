@@ -146,6 +146,12 @@ def evaluate(cond: ir.Condition, sit: Situation, val: dict[tuple, object]) -> bo
         return bool(val[("addressed",)])
     if kind == "barrier":  # my latch (set now if its condition holds) and the partners'
         bit = 1 << sit.barriers.index(cond)
+        if cond.quantifier == "any":  # some named partner's latch, or mine
+            if sit.partners_latched & bit:
+                return True
+            if cond.roles and sit.role not in cond.roles:
+                return False
+            return bool(sit.latched & bit) or evaluate(cond.condition, sit, val)
         if not sit.partners_latched & bit:
             return False
         if cond.roles and sit.role not in cond.roles:

@@ -199,6 +199,8 @@ class TeamModel(CommitmentIndex):
             bits[b]: tuple(self.role_index[r] for r in (b.roles or self.roles))
             for b in self.barrier_list
         }
+        #: the 'any' barriers (IR 1.3): the partner part holds when one named partner's does
+        self.bar_any = frozenset(bits[b] for b in self.barrier_list if b.quantifier == "any")
         self.latch_at: dict[int, tuple] = {}
         self.back_from: dict[int, bool] = {}
         for st in range(self.N):
@@ -808,11 +810,12 @@ class TeamModel(CommitmentIndex):
         if ext:
             plat = 0
             for bit, _ in self.latch_at[st]:
-                if all(
+                heard = (
                     kn[q] == st and kph[q] == ph and kb[q] & bit
                     for q in self.bar_roles[bit]
                     if q != role
-                ):
+                )
+                if (any if bit in self.bar_any else all)(heard):
                     plat |= bit
             guard = not self.back_from[st] or all(kph[i] == ph for i in partners)
             xkey = (lat, plat, guard)
