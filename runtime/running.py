@@ -124,7 +124,8 @@ class Stopper:
         for r in rec.robots:
             if robot is not None and r.id != robot:
                 continue
-            if "commitment_end" in on and r.ended:
+            # a robot superseded in a race for a role is not the commitment ending
+            if "commitment_end" in on and any(e.reason != "superseded" for e in r.ended):
                 return "commitment_end"
             if "primitive_end" in on and r.status in ("success", "failure"):
                 return "primitive_end"

@@ -28,7 +28,7 @@ from relbeh_dsl.ir import (
     TimeInState,
 )
 from runtime.blackboard import Blackboard, peer_key
-from runtime.field import heuristics, pass_planning
+from runtime.field import heuristics, pass_planning, team_play
 from runtime.field.config import (
     ControlConfig,
     EstimationConfig,
@@ -357,6 +357,8 @@ class FieldWorld:
             if partner is None or partner not in positions:
                 return None
             return planner(me, positions[partner], goal, self.control.software)
+        if name in team_play.NAMES:  # role sets (issue 13)
+            return team_play.heuristic(self, robot, name, bb)
         raise ValueError(f"the field has no heuristic {name!r}")
 
     def predicate(

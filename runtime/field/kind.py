@@ -16,6 +16,7 @@ from runtime.field.pass_planning import PARTNER_HEURISTICS
 from runtime.field.primitives import PRIMITIVES
 from runtime.field.run import run_scenario
 from runtime.field.scenario import scenario_from_data
+from runtime.field.team_play import NAMES as TEAM_PLAY_HEURISTICS
 from runtime.needs import Provides
 from runtime.plugins import Registry, WorldKind
 from runtime.scripted_run import SCRIPTED
@@ -49,7 +50,8 @@ _PROVIDES = Provides(
     primitives=frozenset(PRIMITIVES),
     natives=frozenset({"near"}),
     heuristics=frozenset({"pass_target", "pass_partner", "receive_position"})
-    | frozenset(PARTNER_HEURISTICS),
+    | frozenset(PARTNER_HEURISTICS)
+    | frozenset(TEAM_PLAY_HEURISTICS),
     keys=SENSED_KEYS,
 )
 

@@ -259,7 +259,8 @@ def _commitment_run(params: dict[str, Any], seed: int, ctx: TrialContext) -> dic
     name = str(params["commitment"])
     ends = [e for e in res.ends if e["commitment"] == name]
     first_instance = ends[0]["instance"] if ends else None
-    mine = [e for e in ends if e["instance"] == first_instance]
+    # a robot that lost a race for a role (superseded) was never a partner
+    mine = [e for e in ends if e["instance"] == first_instance and e["reason"] != "superseded"]
     outcomes = {e["robot"]: e["outcome"] for e in mine}
     done = len(outcomes) >= 2 and all(o == "done" for o in outcomes.values())
     agree = len(outcomes) >= 2 and len(set(outcomes.values())) == 1
