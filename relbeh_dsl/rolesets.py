@@ -18,7 +18,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir_plain as ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 
