@@ -49,8 +49,8 @@ behaviour attack3 {
   tiebreak done
 
   table {
-    states:    positioning,          preparing,                intercept
-    kicker:    standBy,              softPass(open_receiver),  standBy
-    receivers: goTo(free_position),  standBy,                  receive
+    states:    positioning,         preparing,               intercept
+    kicker:    standBy,             softPass(open_receiver), standBy
+    receivers: goTo(free_position), standBy,                 receive
   }
 }
