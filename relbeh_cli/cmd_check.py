@@ -117,6 +117,7 @@ def _run(
     from relbeh_dsl.diagnostics import Severity, render_text
     from relbeh_dsl.verify import check_commitment
     from relbeh_dsl.verify import tolerance as tolerance_search
+    from relbeh_dsl.verify.rolesets import fixed_sizes
 
     outcomes = compile_paths(files, imports_anywhere)
     if any(o.result is None or not o.result.ok for o in outcomes):
@@ -139,13 +140,14 @@ def _run(
             if only is not None and c.name != only:
                 continue
             found = True
-            if tolerance:
-                results.append((path, tolerance_search(c, opts, module.vocabulary)))
-            else:
-                with _search_status(c.name, fmt) as progress:
-                    res = check_commitment(c, opts, path, progress, module.vocabulary)
-                diags.extend(res.diagnostics)
-                results.append((path, res))
+            for sized in fixed_sizes(c):  # a role set S[a..b]: each size it may form at
+                if tolerance:
+                    results.append((path, tolerance_search(sized, opts, module.vocabulary)))
+                else:
+                    with _search_status(sized.name, fmt) as progress:
+                        res = check_commitment(sized, opts, path, progress, module.vocabulary)
+                    diags.extend(res.diagnostics)
+                    results.append((path, res))
     if only is not None and not found:
         return usage_error(f"no commitment '{only}' in the given files", fmt)
     if tolerance:
