@@ -39,6 +39,8 @@ ORDER = [
     "beyond_pass",
     "beyond_ablation",
     "beyond_integrated",
+    "attack3",
+    "attack3_plain",
     "calibrate_aimandpass",
     "calibrate_ball_noise",
 ]
@@ -236,6 +238,28 @@ def beyond_table() -> list[str]:
     return [*lines, ""]
 
 
+def team_table() -> list[str]:
+    """The three-robot attack (a role set) against the plain pass on its field."""
+    lanes = ((0.95, "the lane to (3, 1.2)"), (-0.3, "the lane to (3, -1.2)"))
+    lines = [
+        "## Team plays: a role set against the plain pass",
+        "",
+        "scenarios/attack3.toml: a defender with the ball, two attackers and a red",
+        "goalkeeper guarding one pass lane. The attack (behaviours/attack3.rb) commits both",
+        "attackers as `receivers[2]` and passes to the open one; the plain pass",
+        "(behaviours/pass_beyond.rb, the same pass software) takes the first attacker to",
+        "accept. Success: all done and a receiver holds the ball >= 1 s.",
+        "",
+        "| opponent guards | plain pass | three-robot attack |",
+        "|---|---|---|",
+    ]
+    for y, where in lanes:
+        point = {"set.robots.opponent.home.1": y}
+        plain, attack = (_figure(n, SUCCESS, point) for n in ("attack3_plain", "attack3"))
+        lines.append(f"| {where} | {plain} | {attack} |")
+    return [*lines, ""]
+
+
 def main() -> int:
     lines = [
         "# Chapter 8 in simulation: the thesis' figures and ours",
@@ -280,7 +304,18 @@ def main() -> int:
                 k = 100.0 if r["stat"] == "proportion" else scale
                 thesis += f" [{ti['low'] * k:.3g}, {ti['high'] * k:.3g}]"
             lines.append(f"| [{name}]({name}/report.md) | {label} | {point} | {thesis} | {ours} |")
-    lines += ["", *beyond_table(), *FINDINGS, "", "## Reports", "", *index, "", *USAGE]
+    lines += [
+        "",
+        *beyond_table(),
+        *team_table(),
+        *FINDINGS,
+        "",
+        "## Reports",
+        "",
+        *index,
+        "",
+        *USAGE,
+    ]
     lines += kinds_table()
     (HERE / "README.md").write_text("\n".join(lines), encoding="utf-8")
     return 0
