@@ -9,14 +9,18 @@ L = 0 (about a second each); attack3 at L = 1 is in docs/verification.md (minute
 
 from __future__ import annotations
 
+import json
+import shutil
 from pathlib import Path
 
 import pytest
 
 from relbeh_dsl import ir
-from relbeh_dsl.compiler import compile_file, compile_source
+from relbeh_dsl.compiler import compile_file
+from relbeh_dsl.export.promela import ASSERTED, to_promela
 from relbeh_dsl.verify import CheckOptions, check_commitment
 from relbeh_dsl.verify.rolesets import at_size, fixed_sizes
+from relbeh_dsl.verify.spin import run_spin
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).with_name("rolesets")
@@ -60,36 +64,11 @@ def test_seeded_bugs_are_refuted_with_their_shortest_counterexample(fixture, pro
     assert (p.status, p.length) == ("violated", length), p
 
 
-SQUAD = """
-behaviour squad {
-  roles lead, helpers[1..2]
-  initiator lead
-  setup {
-    request when has_ball
-    accept when lead.state == request and not has_ball
-  }
-  loop {
-    go after accept
-  }
-  switch {
-    go when me == lead and all helpers.state == accept
-    done from go when me == helpers and succeeded
-    failed from * when failed
-  }
-  tiebreak failed
-  table {
-    states:  go
-    lead:    standBy
-    helpers: intercept
-  }
-}
-"""
+SQUAD = HERE / "squad.rb"
 
 
 def test_a_set_of_one_to_two_is_checked_at_each_size_with_role_filled_decided():
-    res = compile_source(SQUAD, "squad.rb")
-    assert res.ok
-    c = res.module.commitments[0]
+    c, vocab = _commitment(SQUAD, "squad")
     one, two = fixed_sizes(c)
     assert (one.name, one.roles) == ("squad[helpers=1]", ("lead", "helpers[1]"))
     assert two.roles == ("lead", "helpers[1]", "helpers[2]")
@@ -98,7 +77,7 @@ def test_a_set_of_one_to_two_is_checked_at_each_size_with_role_filled_decided():
     go = next(r for r in one.rules if r.target == "go")
     assert "helpers[2]" not in go.model_dump_json()
     for sized in (one, two):
-        r = check_commitment(sized, L0, "squad.rb", vocabulary=res.module.vocabulary)
+        r = check_commitment(sized, L0, str(SQUAD), vocabulary=vocab)
         assert r.ok and r.complete, [(p.name, p.status) for p in r.properties]
     assert fixed_sizes(at_size(c, {"helpers": 2})) == [at_size(c, {"helpers": 2})]
 
@@ -106,3 +85,27 @@ def test_a_set_of_one_to_two_is_checked_at_each_size_with_role_filled_decided():
 def test_a_fixed_size_set_is_checked_as_it_stands():
     c, _ = _commitment(ROOT / "behaviours" / "attack3.rb", "attack3")
     assert fixed_sizes(c) == [c]
+
+
+@pytest.mark.spin
+@pytest.mark.skipif(shutil.which("spin") is None or shutil.which("gcc") is None, reason="no spin")
+@pytest.mark.parametrize("size", [1, 2])
+def test_spin_agrees_on_a_role_set_at_each_size(size):
+    """The exported Promela model of each size: same verdicts, lengths, state count."""
+    c, vocab = _commitment(SQUAD, "squad")
+    sized = at_size(c, {"helpers": size})
+    res = check_commitment(sized, L0, str(SQUAD), vocabulary=vocab)
+    assert res.ok and res.complete
+    run = run_spin(to_promela(sized, L0), ASSERTED, opt="-O0", hash_bits=20)
+    assert not run.violated and run.complete and run.states == res.states
+
+
+def test_relbeh_check_reports_each_size_of_a_set(capsys):
+    from relbeh_cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["check", str(SQUAD), "--loss", "0", "--output-format", "json"])
+    out = json.loads(capsys.readouterr().out)
+    assert exc.value.code == 0 and out["ok"] is True
+    names = [r["commitment"] for r in out["results"]]
+    assert names == ["squad[helpers=1]", "squad[helpers=2]"]
