@@ -281,9 +281,14 @@ class Relational:
         """Role sets: the optional members unbound when the instance formed are absent
         for its life (docs/protocol.md, "Role sets"): not partners, not waited for."""
         absent = frozenset(r for i, r in enumerate(cc.roles) if roles[i] is None)
-        self.ctx.absent = absent
-        for r in absent:
+        ctx = self.ctx
+        ctx.absent = absent
+        for r in absent:  # a late acceptor heard before I knew: forget it
             self.heard.pop(r, None)
+            ctx.known.pop(r, None)
+            ctx.known_phase.pop(r, None)
+            ctx.known_bits.pop(r, None)
+            self.roles[cc.role_index[r]] = None
         if self.heard:
             self._oldest = min(self.heard.values())
         self._sync = True

@@ -206,3 +206,31 @@ def test_the_lead_commits_at_the_minimum_and_a_late_optional_acceptor_is_superse
     assert h.ctx.absent == frozenset({"helpers[2]"}) and "helpers[2]" not in h.heard
     assert h.decide(1.0) is None or h.committed  # heard the lead 0.7 s ago: still on
     assert h.decide(3.0).state == "failed" and h.ended[-1].reason == "lost_contact"
+
+
+def test_a_member_that_heard_the_late_acceptor_first_forgets_it_when_the_lead_commits():
+    mod = source_module(OPTIONAL)
+    c = mod.commitments[0]
+    lead, cc = unit_relational(c, "L", "defender", {"ball.controlled": True}, mod.vocabulary)
+    req = lead.decide(0.0)
+    h, _ = unit_relational(c, "h", "attacker", {}, mod.vocabulary)
+    h.receive(req, 0.05)
+    h.decide(0.1)  # accepts helpers[1]
+    lead.receive(msg(cc, req.instance, "h", "helpers[1]", "accept", ["L", "h", None], 1, 0.1), 0.2)
+    out = lead.decide(0.2)  # committed with helpers[1] alone: go
+    # the late acceptor's accept reaches h before the lead's go does
+    h.receive(msg(cc, req.instance, "x", "helpers[2]", "accept", ["L", None, "x"], 1, 0.2), 0.25)
+    assert h.ctx.known.get("helpers[2]") == "accept"
+    h.receive(out, 0.3)
+    assert "helpers[2]" not in h.ctx.known and h.roles == ["L", "h", None]
+    h.decide(0.3)
+    assert h.ctx.state == "go"
+    # ending: h needs only the lead's end state, not the absent member's
+    h.ctx.status = "success"
+    h.decide(0.4)
+    assert h.ctx.state == "done"
+    lead.receive(h._send(0.4), 0.45)
+    lead.decide(0.5)
+    h.receive(lead._send(0.5), 0.55)
+    h.decide(0.6)
+    assert not h.committed and h.ended[-1].reason == "both_ended"
