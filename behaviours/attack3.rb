@@ -20,7 +20,7 @@ behaviour attack3 {
     contact.repeat = 0.4s
     contact.timeout = 1.5s
     repeat.max = 5
-    request.timeout = 2.4s
+    request.timeout = 1.2s
     setup.minTimeDiff = 0.4s
   }
 
