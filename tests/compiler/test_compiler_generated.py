@@ -8,6 +8,7 @@ stripped); ``fmt`` is idempotent and keeps every comment."""
 from __future__ import annotations
 
 import json
+import re
 
 from comp_helpers import BEHAVIOURS
 from hypothesis import HealthCheck, assume, given, settings
@@ -96,7 +97,18 @@ def behaviour(
         decls.append((group, preds))
         declared += group
         i += len(group)
-    state_atoms = [f"{r}.state == {s}" for r in roles for s in ("accept", *names)]
+    # a role set (IR 1.3): one non-initiator role may be filled by several robots, and
+    # its states are then tested through a quantifier
+    others = [r for r in roles if r != initiator]
+    set_role = draw(st.sampled_from([None, *others]))
+    size = draw(st.sampled_from(["[2]", "[1..3]", "[1..1]"])) if set_role else ""
+
+    def state_of(r: str, s: str) -> str:
+        if r != set_role:
+            return f"{r}.state == {s}"
+        return f"{draw(st.sampled_from(['all', 'any']))} {r}.state == {s}"
+
+    state_atoms = [state_of(r, s) for r in roles for s in ("accept", *names)]
     comments: list[str] = []
 
     def comment() -> str:
@@ -109,7 +121,8 @@ def behaviour(
     out = [f"behaviour {name} {{{comment()}"]
     if draw(st.booleans()):
         out.append(f'  doc "generated {name} \\"quoted\\""')
-    out.append(f"  roles {', '.join(roles)}{comment()}")
+    declared_roles = [r + size if r == set_role else r for r in roles]
+    out.append(f"  roles {', '.join(declared_roles)}{comment()}")
     out.append(f"  initiator {initiator}")
     if draw(st.booleans()):
         out.append(f"  tiebreak {draw(st.sampled_from(['done', 'failed']))}")
@@ -141,7 +154,8 @@ def behaviour(
         barrier = draw(st.sampled_from(plain))
         roles_sel = draw(st.sampled_from(["", f"[{roles[0]}]", f"[{', '.join(roles)}]"]))
         prio = draw(st.sampled_from(["", " priority 0", " priority 3"]))
-        out.append(f"    {again} from {again}{prio} when all{roles_sel} {barrier}{comment()}")
+        quant = draw(st.sampled_from(["all", "any"]))
+        out.append(f"    {again} from {again}{prio} when {quant}{roles_sel} {barrier}{comment()}")
         out.insert(loop_end, f"    {again} again after {again}")
     last = [g for g, _ in decls][-1]
     out.append(f"    done from {', '.join(last)} when succeeded(any)")
@@ -229,6 +243,7 @@ def test_the_generator_covers_parallel_states_variants_and_policies():
     """A guard that the strategy really builds what the docstring says."""
     seen = {"parallel": False, "variant": False, "policy": False, "to": False, "vocab": False}
     seen |= {"again": False, "barrier": False, "priority": False}
+    seen |= {"role set": False, "quantifier": False, "any barrier": False}
 
     @settings(max_examples=60, deadline=None, derandomize=True)
     @given(program())
@@ -242,6 +257,9 @@ def test_the_generator_covers_parallel_states_variants_and_policies():
         seen["again"] |= " again after " in text
         seen["barrier"] |= " when all" in text
         seen["priority"] |= " priority " in text
+        seen["role set"] |= "[1..3]" in text or "[2]," in text or "[2]\n" in text
+        seen["quantifier"] |= bool(re.search(r"(all|any) \w+\.state ==", text))
+        seen["any barrier"] |= " when any" in text
 
     probe()
     assert all(seen.values()), seen
