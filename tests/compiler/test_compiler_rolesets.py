@@ -77,9 +77,7 @@ def test_fmt_writes_canonical_bounds_and_round_trips():
     text = SETS.replace("receivers[1..3]", "receivers[ 01 .. 3 ]").replace(
         "any[receivers]", "any [receivers]"
     )
-    tree, diags = parse(text, "t.rb")
-    syn, diags = build(tree, "t.rb")
-    out = format_file(syn, text)
+    out = format_file(*_built(text))
     assert "roles kicker, receivers[1..3]" in out and "any[receivers] failed" in out
     assert _ir(out) == _ir(SETS)
     assert "receivers[2]" in format_file(*_built(SETS.replace("[1..3]", "[2..2]")))
@@ -99,11 +97,14 @@ def _built(text: str):
 
 def test_a_variant_inherits_the_set_and_may_resize_it():
     base = SETS
-    resized = base + """
+    resized = (
+        base
+        + """
 behaviour attack2 extends attack {
   roles kicker, receivers[2]
 }
 """
+    )
     res = compile_source(resized, "t.rb")
     assert res.ok, [d.message for d in res.diagnostics]
     v = res.module.commitment("attack2")
