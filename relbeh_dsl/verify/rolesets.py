@@ -58,18 +58,19 @@ def at_size(c: ir.Commitment, sizes: dict[str, int]) -> ir.Commitment:
 
 def _decide(cond: ir.Condition, absent: set[str]) -> ir.Condition:
     """``role_filled`` decided for the given absent members, and folded away."""
-    k = cond.kind
-    if k == "role_filled":
+    if isinstance(cond, ir.RoleFilled):
         return ir.BoolConst(value=cond.role not in absent)
-    if k == "not":
+    if isinstance(cond, ir.Not):
         arg = _decide(cond.arg, absent)
-        return ir.BoolConst(value=not arg.value) if arg.kind == "const" else ir.Not(arg=arg)
-    if k in ("and", "or"):
-        unit = k == "and"  # True for and, False for or
+        return (
+            ir.BoolConst(value=not arg.value) if isinstance(arg, ir.BoolConst) else ir.Not(arg=arg)
+        )
+    if isinstance(cond, ir.And | ir.Or):
+        unit = isinstance(cond, ir.And)  # the neutral value: True for and, False for or
         args = []
         for a in cond.args:
             d = _decide(a, absent)
-            if d.kind == "const":
+            if isinstance(d, ir.BoolConst):
                 if d.value != unit:
                     return ir.BoolConst(value=not unit)
                 continue
@@ -78,10 +79,9 @@ def _decide(cond: ir.Condition, absent: set[str]) -> ir.Condition:
             return ir.BoolConst(value=unit)
         if len(args) == 1:
             return args[0]
-        return (ir.And if unit else ir.Or)(args=tuple(args))
-    if k == "barrier":
+        return ir.And(args=tuple(args)) if unit else ir.Or(args=tuple(args))
+    if isinstance(cond, ir.Barrier):
         roles = tuple(r for r in cond.roles if r not in absent)
-        return cond.model_copy(
-            update={"roles": roles, "condition": _decide(cond.condition, absent)}
-        )
+        inner = _decide(cond.condition, absent)
+        return cond.model_copy(update={"roles": roles, "condition": inner})
     return cond
