@@ -16,7 +16,6 @@ from rt_fixtures import (
     events_of,
     msg,
     run_records,
-    source_module,
     specs_for,
     unit_relational,
 )
@@ -132,29 +131,8 @@ def test_a_crashed_member_fails_the_others_on_lost_contact_the_set_does_not_shri
         assert end.t <= bound
 
 
-OPTIONAL = """
-behaviour squad {
-  roles lead, helpers[1..2]
-  initiator lead
-  setup {
-    request when has_ball
-    accept when lead.state == request and not has_ball
-  }
-  loop {
-    go after accept
-  }
-  switch {
-    go when me == lead and all helpers.state == accept
-    done from go when me == helpers and succeeded
-    failed from * when failed
-  }
-  table {
-    states:  go
-    lead:    standBy
-    helpers: intercept
-  }
-}
-"""
+#: lead + helpers[1..2] (also a verifier fixture: the same commitment is checked there)
+OPTIONAL = compile_file(ROOT / "tests" / "verify" / "rolesets" / "squad.rb").module
 
 
 def _squad_world(helpers: tuple[str, ...]) -> ScriptedWorld:
@@ -166,7 +144,7 @@ def _squad_world(helpers: tuple[str, ...]) -> ScriptedWorld:
 
 
 def test_an_optional_member_left_unbound_is_absent_and_the_commitment_ends():
-    mod = source_module(OPTIONAL)
+    mod = OPTIONAL
     w = _squad_world(("h",))
     sim = Simulation(w, specs_for(w, [mod.commitments[0]], vocabulary=mod.vocabulary), FIXED)
     recs = run_records(sim, 5.0)
@@ -179,7 +157,7 @@ def test_an_optional_member_left_unbound_is_absent_and_the_commitment_ends():
 
 
 def test_the_lead_commits_at_the_minimum_and_a_late_optional_acceptor_is_superseded():
-    mod = source_module(OPTIONAL)
+    mod = OPTIONAL
     c = mod.commitments[0]
     lead, cc = unit_relational(c, "L", "defender", {"ball.controlled": True}, mod.vocabulary)
     req = lead.decide(0.0)
@@ -209,7 +187,7 @@ def test_the_lead_commits_at_the_minimum_and_a_late_optional_acceptor_is_superse
 
 
 def test_a_member_that_heard_the_late_acceptor_first_forgets_it_when_the_lead_commits():
-    mod = source_module(OPTIONAL)
+    mod = OPTIONAL
     c = mod.commitments[0]
     lead, cc = unit_relational(c, "L", "defender", {"ball.controlled": True}, mod.vocabulary)
     req = lead.decide(0.0)
