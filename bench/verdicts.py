@@ -24,8 +24,18 @@ sys.path.insert(0, str(ROOT))
 from relbeh_dsl.compiler import compile_file  # noqa: E402
 from relbeh_dsl.verify import CheckOptions, check_commitment  # noqa: E402
 
-TWO = sorted([*(ROOT / "behaviours").glob("*.rb"), *(ROOT / "tests/verify/bugs").glob("*.rb")])
-THREE = [ROOT / "tests/runtime/trio.rb", *sorted((ROOT / "tests/verify/trio").glob("*.rb"))]
+#: three robots or more: attack3 (a role set of two) and the trio fixtures, at L = 0
+MANY = {"attack3.rb"}
+TWO = sorted(
+    p
+    for p in [*(ROOT / "behaviours").glob("*.rb"), *(ROOT / "tests/verify/bugs").glob("*.rb")]
+    if p.name not in MANY
+)
+THREE = [
+    ROOT / "tests/runtime/trio.rb",
+    *sorted((ROOT / "tests/verify/trio").glob("*.rb")),
+    ROOT / "behaviours/attack3.rb",
+]
 CONFIGS_TWO = {
     "L0": CheckOptions(loss=0),
     "L1": CheckOptions(loss=1),
