@@ -1,5 +1,5 @@
 """``relbeh check FILE... [--loss L] [--dup] [--reorder] [--crash] [--max-states N]
-[--tick S] [--tolerance] [--save-trace PATH] [--output-format text|json]``.
+[--tick S] [--no-symmetry] [--tolerance] [--save-trace PATH] [--output-format text|json]``.
 
 Exhaustive verification of every commitment of every file under message loss
 (:mod:`relbeh_dsl.verify`). Exit 0 when every property is proved, 1 when one is
@@ -68,6 +68,12 @@ def register(app: typer.Typer) -> None:
         imports_anywhere: bool = typer.Option(
             False, "--imports-anywhere", help=IMPORTS_ANYWHERE_HELP
         ),
+        no_symmetry: bool = typer.Option(
+            False,
+            "--no-symmetry",
+            help="explore every renaming of interchangeable robots (the full graph, as "
+            "SPIN counts it); the verdicts are the same",
+        ),
     ) -> None:
         """Prove every commitment sound under loss, or print the shortest run where it breaks."""
         if loss < 0:
@@ -79,7 +85,13 @@ def register(app: typer.Typer) -> None:
         from relbeh_dsl.verify import CheckOptions
 
         opts = CheckOptions(
-            loss=loss, dup=dup, reorder=reorder, crash=crash, max_states=max_states, tick=tick
+            loss=loss,
+            dup=dup,
+            reorder=reorder,
+            crash=crash,
+            max_states=max_states,
+            tick=tick,
+            symmetry=not no_symmetry,
         )
         raise typer.Exit(
             _run(files, opts, tolerance, commitment, save_trace, output_format, imports_anywhere)
@@ -210,7 +222,9 @@ def _result_text(file: str, r) -> str:
     from relbeh_dsl.verify.trace import render_text as trace_text
 
     out = [
-        f"{r.commitment} ({file}; {_opts_text(r.options)}): {r.states} states, "
+        f"{r.commitment} ({file}; {_opts_text(r.options)}): {r.states} states"
+        + (" (one per renaming of the acceptors)" if r.reduced else "")
+        + ", "
         f"{r.transitions} transitions, depth {r.depth}, {r.seconds:.2f}s"
         + ("" if r.complete else " -- STATE BUDGET EXCEEDED, not a proof"),
         f"  {covered(r.options)}",

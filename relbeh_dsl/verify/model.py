@@ -32,6 +32,9 @@ class CheckOptions:
     original, or overtaken); the seq filter of protocol.md makes every other duplicate
     or stale copy a no-op. ``crash``: one robot may stop for good at any tick.
     ``tick``: the decision period, seconds. ``max_states``: the state budget.
+    ``symmetry``: merge joint states that differ only by a renaming of interchangeable
+    robots (docs/verification.md, "Symmetry"); verdicts and shortest counterexample
+    lengths are the same either way, only the state count shrinks.
     """
 
     loss: int | None = 0
@@ -40,6 +43,7 @@ class CheckOptions:
     crash: bool = False
     max_states: int = 2_000_000
     tick: float = 0.1
+    symmetry: bool = True
 
     @property
     def delay(self) -> bool:

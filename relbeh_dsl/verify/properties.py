@@ -27,8 +27,9 @@ from typing import Any, Literal
 from relbeh_dsl import ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
 from relbeh_dsl.verify.conditions import inline_definitions
-from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore, stuck_run, traps
+from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore
 from relbeh_dsl.verify.model import CheckOptions, ModelError
+from relbeh_dsl.verify.paths import stuck_run, traps
 from relbeh_dsl.verify.radio import covered
 from relbeh_dsl.verify.team import Joint, TeamModel
 from relbeh_dsl.verify.trace import build_trace, tick_of
@@ -102,6 +103,8 @@ class CheckResult:
     seconds: float = 0.0  # the whole check: search, trap analysis, traces
     search_seconds: float = 0.0  # the breadth-first search alone
     complete: bool = True
+    #: states are orbits under renaming the acceptors (``CheckOptions.symmetry``)
+    reduced: bool = False
     properties: list[PropertyResult] = field(default_factory=list)
     diagnostics: list[Diagnostic] = field(default_factory=list)
 
@@ -128,12 +131,14 @@ class CheckResult:
                 "crash": o.crash,
                 "tick": o.tick,
                 "max_states": o.max_states,
+                "symmetry": o.symmetry,
             },
             "states": self.states,
             "transitions": self.transitions,
             "depth": self.depth,
             "seconds": round(self.seconds, 4),
             "complete": self.complete,
+            "symmetry_reduced": self.reduced,
             "ok": self.ok,
             "radio": covered(o),
             "properties": [p.to_json() for p in self.properties],
@@ -176,6 +181,7 @@ def check_commitment(
     g = explore(model, progress=progress)
     res.states, res.transitions, res.depth = len(g.states), g.transitions, g.max_depth
     res.search_seconds = g.seconds
+    res.reduced = bool(g.layout.perms)
     res.complete = g.complete
     trap = traps(g) if g.complete else -1
     for name in PROPERTIES:
@@ -246,10 +252,8 @@ def _judge(name: str, m: TeamModel, g: Graph, trap: int) -> PropertyResult:
             if loc.st < m.N
         ]
         trace = build_trace(g, trap)
-        prev = trap
-        for k, choice in stuck_run(g, trap):
-            trace.append(tick_of(g, len(trace) + 1, g.codes[prev], choice))
-            prev = k
+        for code, choice in stuck_run(g, trap):
+            trace.append(tick_of(g, len(trace) + 1, code, choice))
         msg = (
             f"trapped after tick {g.depth[trap]}: from there ({', '.join(stuck)}) no run lets "
             f"{both} leave; the trace goes on until the run cycles"
@@ -274,7 +278,7 @@ def _judge(name: str, m: TeamModel, g: Graph, trap: int) -> PropertyResult:
     trace = _path_trace(g, w)
     last = trace[-1]["robots"]
     roles = m.roles
-    end = g.states[w.state] if w.state >= 0 else None
+    end = g.layout.decode(w.code)  # the frame the witness names its robots in
     other = int(w.detail.split(":")[1]) if ":" in w.detail else 1 - w.robot
     rules: tuple[str, ...] = ()
     if name == "completeness":

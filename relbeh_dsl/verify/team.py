@@ -39,6 +39,7 @@ it ignores them, so they only multiply states.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 from relbeh_dsl import ir
@@ -305,6 +306,50 @@ class TeamModel(CommitmentIndex):
 
     def msg_name(self, mid: int) -> str:
         return self.state_name(self.msgs[mid][0])
+
+    # ----------------------------------------------------------------- symmetry
+
+    def symmetries(self) -> tuple[tuple[int, ...], ...]:
+        """The renamings of robots (``p[x]``: the new name of robot x; identity left
+        out) under which the joint model is symmetric, so that a search may keep one
+        state of each orbit (docs/verification.md, "Symmetry").
+
+        The acceptors are alike: all start idle, take roles by the request they hear
+        (not by their name), and the initiator hears them in every order. But an
+        acceptor reads the messages of one tick in sender order, which ties "first
+        heard" (the ``order`` field) to the names of its two or more fellow
+        acceptors; so only with three robots (one fellow each) is the swap of robots
+        1 and 2 a symmetry. Repeatable phases have a canonical form of their own that
+        is not closed under renaming, so they get none. A model extension whose step
+        reads a robot's name must override this (return ``()``)."""
+        if not self.options.symmetry or self.R != 3 or (self.ext and self.back):
+            return ()
+        return ((0, 2, 1),)
+
+    def permute_loc(self, loc: Local, p: tuple[int, ...]) -> Local:
+        """``loc`` with every robot name it holds renamed by ``p`` (the robot a role
+        is bound to, the addressee, the roles map of a pending request)."""
+
+        def ren(t: tuple[int, ...]) -> tuple[int, ...]:
+            return tuple(p[r] if r >= 0 else r for r in t)
+
+        return loc._replace(
+            bind=ren(loc.bind),
+            to=p[loc.to] if loc.to >= 0 else -1,
+            pend=None if loc.pend is None else ren(loc.pend),
+        )
+
+    def permute_msg(self, mid: int, p: tuple[int, ...]) -> int:
+        """The id of message ``mid`` with the robot names of its roles map renamed."""
+        key = self.msgs[mid]
+        roles = key[2]
+        if roles is None:
+            return mid
+        roles = tuple(p[r] if r >= 0 else r for r in roles)
+        since = self.msg_since[mid] if len(key) > (5 if self.ext else 3) else -1
+        if self.ext:
+            return self.msg(key[0], key[1], roles, key[3], key[4], since)
+        return self.msg(key[0], key[1], roles, since=since)
 
     # ----------------------------------------------------------------- states
 
@@ -922,7 +967,7 @@ class TeamModel(CommitmentIndex):
                 return first, y
         return None
 
-    def spurious(self, before: tuple, crashed0: int, x: int, stale: int) -> int:
+    def spurious(self, before: Sequence[Local], crashed0: int, x: int, stale: int) -> int:
         """1 + a robot still committed (before the tick) that robot ``x`` gave up on:
         it holds one of the ``stale`` roles, x takes it as the robot of that role and x
         had heard it (a role nobody filled in time is the timeout doing its job); or 0."""

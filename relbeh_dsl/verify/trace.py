@@ -14,8 +14,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from relbeh_dsl.verify.explore import Graph, path_to, successor_code
+from relbeh_dsl.verify.explore import Graph, successor_code
 from relbeh_dsl.verify.model import FATE_DELAY, FATE_DELIVER, FATE_LOSE, FATE_OVERTAKE, R_SWITCH
+from relbeh_dsl.verify.paths import concrete_path
 from relbeh_dsl.verify.team import Channel, Local, TeamModel
 
 TRACE_VERSION = 1
@@ -71,8 +72,7 @@ def _per_option(log: list) -> list[tuple[tuple | None, list[str]]]:
 
 def build_trace(g: Graph, j: int) -> list[dict[str, Any]]:
     """The ticks of the shortest run from the initial state to state ``j``."""
-    path = path_to(g, j)  # type: ignore[arg-type]
-    return [tick_of(g, k, g.codes[path[k - 1]], g.choice[path[k]]) for k in range(1, len(path))]
+    return [tick_of(g, k, code, ch) for k, (code, ch) in enumerate(concrete_path(g, j), 1)]
 
 
 def tick_of(g: Graph, k: int, code: int, choice: tuple) -> dict[str, Any]:

@@ -116,6 +116,7 @@ def test_dup_reorder_crash_flags_reach_the_checker(capsys):
         "crash": True,
         "tick": 0.1,
         "max_states": 2000000,
+        "symmetry": True,
     }
 
 

@@ -76,8 +76,14 @@ TRIO = {
     "trio_tiebreak": HERE / "trio" / "trio_tiebreak.rb",
     "trio_phantom": HERE / "trio" / "trio_phantom.rb",
 }
-TEAM_CASES = [(n, p, CheckOptions(loss=0)) for n, p in sorted(TRIO.items())] + [
-    ("trio_tiebreak+crash", TRIO["trio_tiebreak"], CheckOptions(loss=0, crash=True))
+#: SPIN explores the full graph: the checker's symmetry reduction is off to compare counts
+#: (tests/verify/test_v_symmetry.py shows the reduced search gives the same verdicts)
+TEAM_CASES = [(n, p, CheckOptions(loss=0, symmetry=False)) for n, p in sorted(TRIO.items())] + [
+    (
+        "trio_tiebreak+crash",
+        TRIO["trio_tiebreak"],
+        CheckOptions(loss=0, crash=True, symmetry=False),
+    )
 ]
 
 
@@ -105,7 +111,11 @@ def _exported(capsys, path, *args: str) -> str:
             ("--loss", "1", "--dup", "--reorder", "--crash"),
             CheckOptions(loss=1, dup=True, reorder=True, crash=True),
         ),
-        (TRIO["trio"], ("--loss", "0", "--crash"), CheckOptions(loss=0, crash=True)),
+        (
+            TRIO["trio"],
+            ("--loss", "0", "--crash"),
+            CheckOptions(loss=0, crash=True, symmetry=False),
+        ),
     ],
     ids=["pass-L1-dup-reorder-crash", "trio-L0-crash"],
 )
