@@ -118,8 +118,9 @@ class Graph:
 
 
 class _Meta:
-    """Where an option's flags, summary, gone and live bits sit in its packed int: above
-    the code (and above its renamed image, with one symmetry)."""
+    """The packed int of an option: its code bits, then its image under each renaming
+    of :attr:`.layout.Layout.perms` (one code width each), then its flags, summary,
+    gone and live bits."""
 
     def __init__(self, model: TeamModel, lay: Layout) -> None:
         R = model.R
@@ -129,14 +130,14 @@ class _Meta:
         self.sh_gone = self.sh_mt + SUMMARY_BITS
         self.sh_live = self.sh_gone + R
         self.m_r = (1 << R) - 1
-        self.sym = len(lay.perms) == 1  # the image rides along in the packed int
-        self.shift = lay.width * (2 if self.sym else 1)
+        self.images = len(lay.perms)
+        self.shift = lay.width * (1 + self.images)
 
     def pack(self, lay: Layout, x: int, code: int, fl: int, sb: int, gone: int, live: int) -> int:
         meta = fl | sb << self.sh_mt | gone << self.sh_gone | live << self.sh_live
         v = code | meta << self.shift
-        if self.sym:
-            v |= lay.image(code, 0, x) << lay.width
+        for k in range(self.images):
+            v |= lay.image(code, k, x) << (lay.width * (k + 1))
         return v
 
 
@@ -145,7 +146,8 @@ def _entries_fn(model: TeamModel, lay: Layout, meta: _Meta):
     blocks, options, index, packed)``, each option ``(code bits, flags, summary bits,
     gone bit, k, live bit)`` and ``packed`` the options as :class:`_Meta` ints."""
     S = model.N
-    cache: dict[tuple, tuple] = {}
+    #: per robot, per frozen (0/1): group key -> entries (explore reads them directly)
+    cache: list[tuple[dict[int, tuple], dict[int, tuple]]] = [({}, {}) for _ in range(model.R)]
     m_loc, m_msg, m_lost = lay.m_loc, lay.m_msg, lay.m_lost
     intern, locs = lay.intern, lay.locs
     reduce = model.reduce
@@ -175,8 +177,8 @@ def _entries_fn(model: TeamModel, lay: Layout, meta: _Meta):
         return b
 
     def entries(x: int, gkey: int, frozen: bool) -> tuple:
-        key = (x, gkey, frozen)
-        got = cache.get(key)
+        per = cache[x][frozen]
+        got = per.get(gkey)
         if got is not None:
             return got
         loc = locs[gkey & m_loc]
@@ -220,9 +222,10 @@ def _entries_fn(model: TeamModel, lay: Layout, meta: _Meta):
                     opts.append((code, fl, sb, gbit if sb & M_GONE else 0, k, lbit))
             packed = tuple(meta.pack(lay, x, o[0], o[1], o[2], o[3], o[5]) for o in opts)
             out.append((fates, blocks_t, tuple(opts), len(out), packed))
-        got = cache[key] = tuple(out)
+        got = per[gkey] = tuple(out)
         return got
 
+    entries.cache = cache  # type: ignore[attr-defined]
     return entries
 
 
@@ -274,11 +277,15 @@ def explore(
     bound = model.solitude_bound
     cap = bound + 1
     m_code, width = lay.m_code, lay.width
-    sym = meta.sym
-    many = bool(lay.perms) and not sym  # several renamings: canonical() per successor
-    perm = lay.perms[0] if sym else ()
-    keep_img = [keep[pg] for pg in lay.perm_set[0]] if sym else []
+    nperm = meta.images
+    perms = lay.perms
+    #: per renaming: (shift of its image, keep mask per set of robots gone)
+    slices = [(width * (k + 1), [keep[pg] for pg in lay.perm_set[k]]) for k in range(nperm)]
     image_alone = lay.image_alone
+    ecache = entries.cache  # type: ignore[attr-defined]
+    #: alone bits -> (largest alone field, their image under each renaming)
+    alone_cache: dict[int, tuple[int, tuple[int, ...]]] = {}
+    aimgs: tuple[int, ...] = ()
     ms, m_fl, sh_mt, sh_gone, sh_live, m_r = (
         meta.shift,
         meta.m_fl,
@@ -310,10 +317,15 @@ def explore(
         t = -1  # the ordinal of the transition
         for cr in crashes:
             crashed = crashed0 or cr
-            ents = [entries(x, gkeys[x], crashed == x + 1) for x in robots]
+            ents = []
+            for x in robots:
+                fz = crashed == x + 1
+                e = ecache[x][fz].get(gkeys[x])
+                ents.append(entries(x, gkeys[x], fz) if e is None else e)
             cb = crashed << s_crash
-            if sym and crashed:
-                cb |= (perm[crashed - 1] + 1) << s_crash << width
+            if crashed:
+                for k in range(nperm):
+                    cb |= (perms[k][crashed - 1] + 1) << s_crash << slices[k][0]
             for ecombo in itertools.product(*(ents[x] for x in recv_order)):
                 if R == 2:
                     vals = [cb | a | b for a in ecombo[1][4] for b in ecombo[0][4]]
@@ -344,21 +356,26 @@ def explore(
                             bits = up & counting[gone][live]
                             if bits:
                                 code |= bits
-                                na = alone_max(bits)
+                                got = alone_cache.get(bits)
+                                if got is None:
+                                    got = alone_cache[bits] = (
+                                        alone_max(bits),
+                                        tuple(image_alone(bits, k) for k in range(nperm)),
+                                    )
+                                na, aimgs = got
                     if phased:
                         code = canon(code)
                     key = code
-                    if sym:
-                        img = v >> width & m_code
+                    for k in range(nperm):
+                        sh, keep_k = slices[k]
+                        img = v >> sh & m_code
                         if gone:
                             if reduce:
-                                img &= keep_img[gone]
+                                img &= keep_k[gone]
                             if bits:
-                                img |= image_alone(bits, 0)
-                        if img < code:
+                                img |= aimgs[k]
+                        if img < key:
                             key = img
-                    elif many:
-                        key = lay.canonical(code)
                     if fl & t_flags:
                         per = [ecombo[x - 1] for x in robots]
                         flags = [o >> ms & m_fl for o in _split(q, per)]

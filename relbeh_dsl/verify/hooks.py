@@ -84,7 +84,7 @@ def _agreement(m: TeamModel, lay: Layout, code: int):
 
 def _inform(m: TeamModel, lay: Layout, code: int):
     crashed = code >> lay.s_crash & lay.m_crash
-    gap = m.inform_gap(lay.locs_of(code), lay.chans_of(code), crashed)
+    gap = m.inform_gap(lay.locs_of(code), lay.chan_view(code), crashed)
     return None if gap is None else (gap[0], f"partner:{gap[1]}")
 
 

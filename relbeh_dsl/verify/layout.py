@@ -17,6 +17,8 @@ options. The search stores the smallest of a state's images (its canonical form)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from relbeh_dsl.verify.team import Channel, Joint, Local, TeamModel
 
 LOC_BITS = 24
@@ -83,6 +85,11 @@ class Layout:
                         m &= ~(((1 << (2 * self.msg_bits + self.lost_bits)) - 1) << s_in)
             self.keep.append(m)
         self.locs: list[Local] = []
+        #: per local state id: its phase if it is at work (setup or Loop), else -1
+        self.loc_ph: list[int] = []
+        #: per robot: (group, phase shift, crashed) -> the shifted group
+        self._grp_shift: list[dict[tuple[int, int, bool], int]] = [{} for _ in range(R)]
+        self.m_low = (1 << self.g_shift[0]) - 1  # the alone and crash fields
         self.ids: dict[Local, int] = {}
         #: repeatable phases: states equal up to a shift of every phase are one state
         self.phased = bool(model.ext and model.back)
@@ -119,27 +126,43 @@ class Layout:
         a crashed robot's are never read: they are 0."""
         if not self.phased:
             return code
-        m, locs, m_loc, N, END = self.model, self.locs, self.m_loc, self.model.N, self.model.END
         crashed = code >> self.s_crash & self.m_crash
+        lph, m_loc = self.loc_ph, self.m_loc
         d = -1
         for x, sh in enumerate(self.g_shift):
-            loc = locs[code >> sh & m_loc]
-            if loc.st < N and loc.st not in END and crashed != x + 1:
-                d = loc.ph
-                break
+            if crashed != x + 1:
+                p = lph[code >> sh & m_loc]
+                if p >= 0:
+                    d = p
+                    break
         if not d:
             return code
-        out = code
+        out = code & self.m_low
         for x, sh in enumerate(self.g_shift):
-            if crashed == x + 1:
-                continue
-            k = code >> sh & m_loc
+            gk = code >> sh & self.g_mask[x]
+            frozen = crashed == x + 1
+            cache = self._grp_shift[x]
+            ng = cache.get((gk, d, frozen))
+            if ng is None:
+                ng = cache[(gk, d, frozen)] = self._shift_group(x, gk, d, frozen)
+            out |= ng << sh
+        return out
+
+    def _shift_group(self, x: int, gk: int, d: int, frozen: bool) -> int:
+        """Robot x's group ``gk`` with every phase ``d`` earlier (:meth:`canon`)."""
+        m, locs, m_loc, END = self.model, self.locs, self.m_loc, self.model.END
+        base = self.g_shift[x]
+        code = gk << base
+        out = code
+        if not frozen:  # a crashed robot's phases are never read
+            k = gk & m_loc
             nk = self._loc_shift.get((k, d))
             if nk is None:
                 nk = self._loc_shift[(k, d)] = self.intern(_shift_loc(m, locs[k], d))
-            out = out & ~(m_loc << sh) | nk << sh
+            out = out & ~m_loc << base | nk << base
         m_msg = self.m_msg
-        for si, sl, _ in self.ch_shift:
+        for c in m.incoming[x]:
+            si, sl, _ = self.ch_shift[c]
             for s in (si, sl):
                 v = code >> s & m_msg
                 if v:
@@ -154,7 +177,7 @@ class Layout:
                         nv = 1 + m.msg(mst, mrole, mroles, mph, mlat, since)
                         self._msg_shift[(v, d)] = nv
                     out = out & ~(m_msg << s) | nv << s
-        return out
+        return out >> base
 
     def intern(self, loc: Local) -> int:
         i = self.ids.get(loc)
@@ -163,6 +186,8 @@ class Layout:
             if i > self.m_loc:
                 raise ValueError("too many robot states for the packed layout")
             self.locs.append(loc)
+            st = loc.st
+            self.loc_ph.append(loc.ph if st < self.model.N and st not in self.model.END else -1)
         return i
 
     def group(self, code: int, x: int) -> int:
@@ -191,6 +216,10 @@ class Layout:
             )
             for si, sl, sx in self.ch_shift
         )
+
+    def chan_view(self, code: int) -> ChanView:
+        """The channels of ``code``, each decoded when read."""
+        return ChanView(self, code)
 
     def decode(self, code: int) -> Joint:
         """The joint state packed in ``code``."""
@@ -260,6 +289,25 @@ class Layout:
             if v < best:
                 best = v
         return best
+
+
+class ChanView(Sequence[Channel]):
+    """The channels of one packed state, indexable like ``chans_of``'s tuple."""
+
+    __slots__ = ("_code", "_lay")
+
+    def __init__(self, lay: Layout, code: int) -> None:
+        self._lay, self._code = lay, code
+
+    def __len__(self) -> int:
+        return len(self._lay.ch_shift)
+
+    def __getitem__(self, c: int) -> Channel:  # type: ignore[override]
+        lay, code = self._lay, self._code
+        si, sl, sx = lay.ch_shift[c]
+        return Channel(
+            (code >> si & lay.m_msg) - 1, (code >> sl & lay.m_msg) - 1, code >> sx & lay.m_lost
+        )
 
 
 def _shift_loc(m: TeamModel, loc: Local, d: int) -> Local:

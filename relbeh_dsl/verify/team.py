@@ -315,16 +315,17 @@ class TeamModel(CommitmentIndex):
         state of each orbit (docs/verification.md, "Symmetry").
 
         The acceptors are alike: all start idle, take roles by the request they hear
-        (not by their name), and the initiator hears them in every order. But an
-        acceptor reads the messages of one tick in sender order, which ties "first
-        heard" (the ``order`` field) to the names of its two or more fellow
-        acceptors; so only with three robots (one fellow each) is the swap of robots
-        1 and 2 a symmetry. Repeatable phases have a canonical form of their own that
-        is not closed under renaming, so they get none. A model extension whose step
-        reads a robot's name must override this (return ``()``)."""
-        if not self.options.symmetry or self.R != 3 or (self.ext and self.back):
+        (not by their name), and the initiator hears them in every order; so does an
+        acceptor its fellow acceptors (:meth:`_orders`). Every renaming of robots
+        1..N-1 is a symmetry. Repeatable phases have a canonical form of their own
+        that is not closed under renaming, so they get none. A model extension whose
+        step reads a robot's name must override this (return ``()``), and one that
+        stores robot names in a local state or a message must rename them in
+        :meth:`permute_loc` / :meth:`permute_msg`."""
+        if not self.options.symmetry or self.R < 3 or (self.ext and self.back):
             return ()
-        return ((0, 2, 1),)
+        ident = tuple(range(1, self.R))
+        return tuple((0, *p) for p in itertools.permutations(ident) if p != ident)
 
     def permute_loc(self, loc: Local, p: tuple[int, ...]) -> Local:
         """``loc`` with every robot name it holds renamed by ``p`` (the robot a role
@@ -555,13 +556,31 @@ class TeamModel(CommitmentIndex):
             return got
         return self._options(x, loc, blocks, log)
 
+    def _orders(self, x: int, loc: Local, live: list) -> list | None:
+        """The orders robot x may hear this tick's senders in, or None for sender order.
+        The initiator, while requesting, hears them in every order (which decides who
+        wins a role two robots claimed at once). An acceptor hears the initiator first
+        and, with four robots or more, its fellow acceptors in every order: their names
+        must not decide which it heard first (the model is then symmetric under every
+        renaming of the acceptors); with three robots it has one fellow."""
+        if len(live) < 2:
+            return None
+        if x == 0:
+            return list(itertools.permutations(live)) if self.requesting(loc) else None
+        head = [b for b in live if b[0][0] == 0]
+        rest = [b for b in live if b[0][0] != 0]
+        if len(rest) < 2:
+            return None
+        return [head + list(p) for p in itertools.permutations(rest)]
+
     def _options(self, x: int, loc: tuple, blocks: tuple, log: list | None) -> tuple:
         live = [b for b in blocks if b]
-        if x != 0 or len(live) < 2 or not self.requesting(loc):
+        orders = self._orders(x, loc, live)  # type: ignore[arg-type]
+        if orders is None:
             return self._step(x, loc, live, log)
         out: list = []
         seen: set = set()
-        for perm in itertools.permutations(live):
+        for perm in orders:
             sub: list | None = [] if log is not None else None
             opts = self._step(x, loc, list(perm), sub)
             per = _split_log(sub, len(opts)) if sub is not None else None
@@ -933,7 +952,7 @@ class TeamModel(CommitmentIndex):
         return any(self.behind(loc.kn[i], loc.st) for i in loc.order)
 
     def inform_gap(
-        self, locs: tuple[Local, ...], chans: tuple[Channel, ...], crashed: int
+        self, locs: tuple[Local, ...], chans: Sequence[Channel], crashed: int
     ) -> tuple[int, int] | None:
         """``(x, y)``: robot y still works in the commitment while its partner x ended,
         and the news of no ended partner can reach y any more: y knows none of their end

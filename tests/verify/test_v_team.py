@@ -135,7 +135,8 @@ def test_follow_takes_the_furthest_ahead_and_breaks_ties_by_the_partner_heard_fi
 
 def test_the_three_role_fixture_ends_done_and_failed_with_no_loss():
     res = check_commitment(commitment_of(TRIO), CheckOptions(loss=0), str(TRIO))
-    assert res.complete and res.states == 1443  # 2913 before the late-joiner fix
+    # 1,443 without symmetry (2,913 before the late-joiner fix); B and C swapped are one
+    assert res.complete and res.states == 765
     p = res.prop("agreement")
     assert p.status == "violated" and p.length == 10
     ends = {r["after"]["state"] for r in p.trace[-1]["robots"].values()}
