@@ -39,7 +39,7 @@ it ignores them, so they only multiply states.
 from __future__ import annotations
 
 import itertools
-from typing import Any, NamedTuple
+from collections.abc import Sequence
 
 from relbeh_dsl import ir
 from relbeh_dsl.verify.conditions import (
@@ -50,75 +50,25 @@ from relbeh_dsl.verify.conditions import (
     tests_partner_state,
 )
 from relbeh_dsl.verify.model import (
-    F_CONFLICT,
-    F_JOIN,
-    F_LOST,
-    F_QUIT,
-    F_SEND,
     FATE_DELAY,
     FATE_DELIVER,
     FATE_LOSE,
     FATE_OVERTAKE,
     R_ACCEPT,
-    R_CONFLICT,
     R_REQUEST,
-    R_SWITCH,
     CheckOptions,
     CommitmentIndex,
     ModelError,
     Reaction,
     _setup_reactions,
 )
+from relbeh_dsl.verify.robot import RobotTick
+from relbeh_dsl.verify.states import LABELS, STALE_SHIFT, Channel, Joint, Local
 
-#: the stale-role mask of a lost contact sits above the option flags
-STALE_SHIFT = 8
-LABELS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
-
-
-class Local(NamedTuple):
-    """One robot's local state (fields as in the module doc). Fields that cannot matter
-    in a state are canonical, so equal behaviour is one state."""
-
-    st: int  # commitment state index, IDLE, or Q_DONE / Q_FAILED / Q_NONE (left)
-    role: int  # role index held, -1: none
-    kn: tuple[int, ...]  # per role: the state last heard (NONE: never)
-    hd: tuple[int, ...]  # per role: age in ticks of that message's send stamp
-    sent: int  # ticks since the last send (saturating at contact.repeat)
-    rep: int  # repeat counter
-    aux: int  # age of a pending request (idle acceptor) or of the own request
-    bind: tuple[int, ...]  # per role: the robot believed to fill it (-1: unknown)
-    order: tuple[int, ...]  # roles in the order first heard
-    to: int  # the addressee of a pending request (-1: broadcast)
-    pend: tuple[int, ...] | None  # roles shown by the request an idle acceptor heard
-    cool: int  # ticks since a superseded robot left (saturating at minTimeDiff)
-    # repeatable phases and barriers (IR 1.2; only for a commitment that has them):
-    ph: int = 0  # my phase, modulo 4
-    kph: tuple[int, ...] = ()  # per role: the phase last heard (0 for an end state)
-    lat: int = 0  # my barrier latches
-    kb: tuple[int, ...] = ()  # per role: the latches last heard (canonical, see below)
-    #: the instance's age (ticks since its first request) when the pending request was
-    #: sent: an acceptor forgets it once ``aux + since`` passes request.timeout
-    since: int = 0
+__all__ = ["LABELS", "STALE_SHIFT", "Channel", "Joint", "Local", "TeamModel"]
 
 
-class Channel(NamedTuple):
-    """One directed channel: message ids (-1: empty) and the run of losses."""
-
-    inflight: int  # sent last tick
-    late: int  # held back one tick (--dup / --reorder)
-    lost: int  # consecutive losses so far
-
-
-class Joint(NamedTuple):
-    """A decoded joint state."""
-
-    locs: tuple[Local, ...]  # per robot
-    chans: tuple[Channel, ...]  # per channel of :attr:`TeamModel.channels`
-    crashed: int  # 1 + the crashed robot, 0: none
-    alone: tuple[int, ...]  # per robot: ticks committed since another left or crashed
-
-
-class TeamModel(CommitmentIndex):
+class TeamModel(RobotTick, CommitmentIndex):
     """The N-robot joint model of ``commitment`` under ``options`` (module doc)."""
 
     def __init__(
@@ -308,6 +258,51 @@ class TeamModel(CommitmentIndex):
     def msg_name(self, mid: int) -> str:
         return self.state_name(self.msgs[mid][0])
 
+    # ----------------------------------------------------------------- symmetry
+
+    def symmetries(self) -> tuple[tuple[int, ...], ...]:
+        """The renamings of robots (``p[x]``: the new name of robot x; identity left
+        out) under which the joint model is symmetric, so that a search may keep one
+        state of each orbit (docs/verification.md, "Symmetry").
+
+        The acceptors are alike: all start idle, take roles by the request they hear
+        (not by their name), and the initiator hears them in every order; so does an
+        acceptor its fellow acceptors (:meth:`_orders`). Every renaming of robots
+        1..N-1 is a symmetry. Repeatable phases have a canonical form of their own
+        that is not closed under renaming, so they get none. A model extension whose
+        step reads a robot's name must override this (return ``()``), and one that
+        stores robot names in a local state or a message must rename them in
+        :meth:`permute_loc` / :meth:`permute_msg`."""
+        if not self.options.symmetry or self.R < 3 or (self.ext and self.back):
+            return ()
+        ident = tuple(range(1, self.R))
+        return tuple((0, *p) for p in itertools.permutations(ident) if p != ident)
+
+    def permute_loc(self, loc: Local, p: tuple[int, ...]) -> Local:
+        """``loc`` with every robot name it holds renamed by ``p`` (the robot a role
+        is bound to, the addressee, the roles map of a pending request)."""
+
+        def ren(t: tuple[int, ...]) -> tuple[int, ...]:
+            return tuple(p[r] if r >= 0 else r for r in t)
+
+        return loc._replace(
+            bind=ren(loc.bind),
+            to=p[loc.to] if loc.to >= 0 else -1,
+            pend=None if loc.pend is None else ren(loc.pend),
+        )
+
+    def permute_msg(self, mid: int, p: tuple[int, ...]) -> int:
+        """The id of message ``mid`` with the robot names of its roles map renamed."""
+        key = self.msgs[mid]
+        roles = key[2]
+        if roles is None:
+            return mid
+        roles = tuple(p[r] if r >= 0 else r for r in roles)
+        since = self.msg_since[mid] if len(key) > (5 if self.ext else 3) else -1
+        if self.ext:
+            return self.msg(key[0], key[1], roles, key[3], key[4], since)
+        return self.msg(key[0], key[1], roles, since=since)
+
     # ----------------------------------------------------------------- states
 
     def idle_loc(self, x: int) -> Local:
@@ -493,365 +488,6 @@ class TeamModel(CommitmentIndex):
         got = self._fates[ch] = tuple(opts)
         return got
 
-    # ----------------------------------------------------------------- robot step
-
-    def robot_options(self, x: int, loc: Local, blocks: tuple, log: list | None = None) -> tuple:
-        """Robot ``x``'s tick in local state ``loc`` on the delivered ``blocks`` (per
-        sender, in sender order: ``(sender, message, age), ...``): a tuple of options
-        ``(new local state, message sent or -1, addressee or -1, flags, reaction)``.
-
-        The initiator may hear the senders in any order (the radio's latencies differ),
-        which decides who wins a role two robots claimed at once: every order is tried
-        and the distinct outcomes kept. With ``log``, the events of every option are
-        appended, preceded by the decision key its world choice was made at."""
-        if log is None:
-            key = (x, loc, blocks)
-            got = self._opts.get(key)
-            if got is None:
-                got = self._opts[key] = self._options(x, loc, blocks, None)
-            return got
-        return self._options(x, loc, blocks, log)
-
-    def _options(self, x: int, loc: tuple, blocks: tuple, log: list | None) -> tuple:
-        live = [b for b in blocks if b]
-        if x != 0 or len(live) < 2 or not self.requesting(loc):
-            return self._step(x, loc, live, log)
-        out: list = []
-        seen: set = set()
-        for perm in itertools.permutations(live):
-            sub: list | None = [] if log is not None else None
-            opts = self._step(x, loc, list(perm), sub)
-            per = _split_log(sub, len(opts)) if sub is not None else None
-            for k, o in enumerate(opts):
-                rx = o[4]
-                sig = (o[0], o[1], o[2], o[3], None if rx is None else (rx.kind, rx.target))
-                if sig in seen:
-                    continue
-                seen.add(sig)
-                out.append(o)
-                if log is not None and per is not None:
-                    log.extend(per[k])
-        return tuple(out)
-
-    def _step(self, x: int, loc: Local, blocks: list, log: list | None) -> tuple:
-        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool, ph, kph, lat, kb, since = loc
-        N, NONE, T, R = self.N, self.NONE, self.timers, self.R
-        ext = self.ext
-        kph, kb = list(kph), list(kb)
-        if st > N:  # left: deaf for good
-            if log is not None:
-                log.append([])
-            return ((loc, -1, -1, 0, None),)
-        sent = sent + 1 if sent < T.repeat else T.repeat
-        kn, hd, bind, order = list(kn), list(hd), list(bind), list(order)
-        cap = self.heard_cap
-        ev: list[str] = []
-        flags = 0
-        requesting = st == self.REQ and role == 0 and -1 in bind
-        if st < N:
-            if requesting:
-                aux = aux + 1 if aux < cap else cap
-            for i in range(R):
-                if i != role and (role != 0 or bind[i] >= 0):
-                    hd[i] = hd[i] + 1 if hd[i] < cap else cap
-        elif x != 0:
-            if pend is not None:
-                aux += 1
-            cool = cool + 1 if cool < T.min_gap else T.min_gap
-        names = self.names
-        for blk in blocks:
-            for y, mid, age in blk:
-                mst, mrole, mroles = self.msgs[mid][:3]
-                late = " (late)" if age > 1 else ""
-                if st < N:  # a message of my instance (the model has one)
-                    if mrole == role:
-                        continue
-                    if requesting:
-                        if bind[mrole] < 0:
-                            bind[mrole] = y
-                            if R > 2:  # with two roles the label is the role
-                                ev.append(f"{self.roles[mrole]} is {self.label(y)}")
-                        if bind[mrole] != y:
-                            continue
-                        if kn[mrole] == NONE:
-                            order.append(mrole)
-                        kn[mrole], hd[mrole] = mst, age
-                        if ext:
-                            kph[mrole], kb[mrole] = self.msgs[mid][3:5]
-                        ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
-                        if -1 not in bind:
-                            requesting, aux = False, 0
-                            ev.append("every role filled: committed")
-                        continue
-                    if bind[mrole] >= 0 and bind[mrole] != y:
-                        continue
-                    if mrole == 0:
-                        mine = mroles[role]
-                        if mine >= 0 and mine != x:
-                            ev.append(
-                                f"superseded: {self.roles[role]} is {self.label(mine)}, back to idle"
-                            )
-                            st, role = self.IDLE, -1
-                            kn, hd, bind, order = [NONE] * R, [0] * R, [-1] * R, []
-                            rep, aux, pend, cool, to = 0, 0, None, 0, -1
-                            if ext:
-                                ph, kph, lat, kb = 0, [0] * R, 0, [0] * R
-                            flags |= F_QUIT
-                            continue
-                        if -1 in bind:
-                            for i, r in enumerate(mroles):
-                                if r >= 0 and bind[i] < 0:
-                                    bind[i] = r
-                    if bind[mrole] < 0:
-                        bind[mrole] = y
-                    if kn[mrole] == NONE:
-                        order.append(mrole)
-                    kn[mrole], hd[mrole] = mst, age
-                    ev.append(f"heard {self.roles[mrole]} {names[mst]}{late}")
-                    if ext:
-                        kph[mrole], kb[mrole] = self.msgs[mid][3:5]  # 0 for an end state
-                        if self.pos_behind(mst, kph[mrole], st, ph):
-                            rep = 0
-                    elif self.behind(mst, st):
-                        rep = 0
-                elif x != 0:  # idle: only the initiator's requests matter
-                    if mrole != 0:
-                        continue
-                    if mst == self.REQ:
-                        pend, aux, since = mroles, age, self.msg_since[mid]
-                        ev.append(f"heard request{late}")
-                    elif pend is not None:
-                        pend, aux, since = None, 0, 0
-                        ev.append("request withdrawn")
-        if st == self.IDLE:
-            return self._setup(x, ev, aux, pend, cool, since, flags, log)
-        if requesting:
-            if aux >= T.expire:
-                ev.append("request expired")
-                return _one(log, ev, self.left_loc(self.Q_NONE, 0), -1, -1, flags | F_QUIT)
-            new = Local(
-                st, role, tuple(kn), tuple(hd), sent, rep, aux, tuple(bind), tuple(order), to,
-                None, 0, **self.zero_ext,
-            )  # fmt: skip
-            if ext:
-                new = new._replace(kph=tuple(kph), kb=tuple(kb))
-            if sent >= T.repeat:
-                ev.append("keep-alive")
-                m = self.msg(st, 0, tuple(bind), since=aux)
-                return _one(log, ev, new._replace(sent=0), m, to, flags | F_SEND)
-            return _one(log, ev, new, -1, -1, flags)
-        return self._committed(
-            x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log, (ph, kph, lat, kb)
-        )
-
-    def _setup(self, x, ev, aux, pend, cool, since, flags, log) -> tuple:
-        """Step 2 of protocol.md for an idle robot: request (robot 0), accept (others)."""
-        T, R, NONE = self.timers, self.R, self.NONE
-        idle = self.idle_loc(x)
-        if x == 0:
-            opts = []
-            for rx in self.reactions(("idle", 0)):
-                if rx.kind != R_REQUEST:
-                    _key_log(log, ("idle", 0))
-                    opts.append((idle, -1, -1, flags, rx))
-                    if log is not None:
-                        log.append(list(ev))
-                    continue
-                rule = next(s for s in self._req_rules if s.id == rx.rules[0])
-                bind = (0, *([-1] * (R - 1)))
-                m = self.msg(self.REQ, 0, bind, since=0)
-                # a `to` heuristic may name any team mate: the request goes to it alone
-                for to in range(1, R) if rule.to is not None else (-1,):
-                    _key_log(log, ("idle", 0))
-                    new = Local(
-                        self.REQ, 0, (NONE,) * R, (0,) * R, 0, 0, 0, bind, (), to, None, 0,
-                        **self.zero_ext,
-                    )  # fmt: skip
-                    opts.append((new, m, to, flags | F_SEND, rx))
-                    if log is not None:
-                        e = [*ev, f"request [{rx.rules[0]}]"]
-                        log.append(e if to < 0 else [*e, f"addressed to {self.label(to)}"])
-            return tuple(opts)
-        # request.timeout counts from the instance's first request (docs/protocol.md)
-        if pend is not None and aux + since > T.request:
-            pend, aux, since = None, 0, 0
-            ev.append("request forgotten")
-        here = idle._replace(aux=aux if pend is not None else 0, pend=pend, cool=cool, since=since)
-        cand = next((i for i in range(1, R) if pend is not None and pend[i] < 0), -1)
-        if cand < 0 or cool < T.min_gap:
-            return _one(log, ev, here, -1, -1, flags)
-        opts = []
-        for rx in self.reactions(("idle", cand)):
-            e = list(ev)
-            _key_log(log, ("idle", cand))
-            if rx.kind == R_ACCEPT:
-                e.append(f"accept {self.roles[cand]} [{rx.rules[0]}]")
-                bind = list(pend)  # type: ignore[arg-type]
-                bind[cand] = x
-                kn = [NONE] * R
-                kn[0] = self.REQ
-                hd = [0] * R
-                hd[0] = aux
-                new = Local(
-                    self.ACC,
-                    cand,
-                    tuple(kn),
-                    tuple(hd),
-                    0,
-                    0,
-                    0,
-                    tuple(bind),
-                    (0,),
-                    -1,
-                    None,
-                    0,
-                    **self.zero_ext,
-                )
-                opts.append((new, self.msg(self.ACC, cand, None), -1, flags | F_SEND | F_JOIN, rx))
-            else:
-                opts.append((here, -1, -1, flags, rx))
-            if log is not None:
-                log.append(e)
-        return tuple(opts)
-
-    def _committed(self, x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log, xt) -> tuple:
-        """Step 3 of protocol.md: end, lost contact, follow, resend, switch, keep-alive
-        (``xt``: phase, partners' phases, latches, partners' latches when extended)."""
-        T, END, ext = self.timers, self.END, self.ext
-        partners = [i for i in range(self.R) if i != role]
-        tbind = tuple(bind)
-        ph, kph, lat, kb = xt
-        tkph = tuple(kph)
-
-        def out(state: int, p: int = 0, lt: int = 0) -> int:
-            p = 0 if state in END else p % 4  # an end state is ahead in every phase
-            return self.msg(state, role, tbind if role == 0 else None, p, lt)
-
-        def behind(s: int, p: int) -> bool:
-            if ext:
-                return any(self.pos_behind(kn[i], kph[i], s, p) for i in order)
-            return any(self.behind(kn[i], s) for i in order)
-
-        def loc_of(s: int, snt: int, rp: int, p: int = 0, lt: int = 0) -> Local:
-            if rp and self.reduce and not behind(s, p):
-                # nobody behind: the counter is reset before it is read again (a
-                # message showing a partner behind resets it, so does a state change)
-                rp = 0
-            base = Local(
-                s, role, tuple(kn), tuple(hd), snt, rp, 0, tbind, tuple(order), -1, None, 0
-            )
-            if not ext:
-                return base
-            p = 0 if s in END else p % 4  # an end state is ahead in every phase
-            return base._replace(ph=p, kph=tkph, lat=lt, kb=self.heard_latches(kn, kph, kb, s, p))
-
-        if st in END and all(kn[i] in END for i in partners):
-            tb = self.tiebreak
-            if tb < 0 or all(kn[i] == st for i in partners):
-                q = self.Q_DONE if st == self.DONE else self.Q_FAILED
-                ev.append("quit: all ended")
-                return _one(log, ev, self.left_loc(q, role), -1, -1, flags | F_QUIT)
-            if st != tb:
-                ev.append(f"tiebreak -> {self.names[tb]}")
-                return _one(log, ev, loc_of(tb, 0, 0, ph), out(tb, ph), -1, flags | F_SEND)
-        stale = 0
-        for i in partners:
-            if hd[i] > T.timeout:
-                stale |= 1 << i
-        if stale:
-            who = ", ".join(self.roles[i] for i in partners if stale >> i & 1)
-            if st in END:
-                q = self.Q_DONE if st == self.DONE else self.Q_FAILED
-                ev.append(f"quit: lost contact with {who} (in end state)")
-                return _one(log, ev, self.left_loc(q, role), -1, -1, flags | F_QUIT)
-            ev.append(f"lost contact with {who} -> failed (sent once), quit")
-            fl = flags | F_QUIT | F_LOST | F_SEND | stale << STALE_SHIFT
-            return _one(log, ev, self.left_loc(self.Q_FAILED, role), out(self.FAILED), -1, fl)
-        best, behind_any, rank = -1, False, self.rank
-        if ext:
-            best_key: tuple = ()
-            best_ph = ph
-            for i in order:
-                k, kp = kn[i], kph[i]
-                if self.pos_ahead(k, kp, st, ph):
-                    bk = (k in END, (kp - ph) % 4 == 1, rank[k])
-                    if best < 0 or bk > best_key:
-                        best, best_key, best_ph = k, bk, kp
-                elif self.pos_behind(k, kp, st, ph):
-                    behind_any = True
-        else:
-            for i in order:
-                k = kn[i]
-                if self.ahead(k, st):
-                    if best < 0 or rank[k] > rank[best]:
-                        best = k
-                elif self.behind(k, st):
-                    behind_any = True
-        send, prev = False, -1
-        if best >= 0:
-            ev.append(f"follow -> {self.names[best]}")
-            prev, st, rep, send = st, best, 0, True
-            if ext:
-                lat = 0
-                if best not in END:
-                    ph = best_ph
-        elif behind_any and rep < T.repeat_max:
-            rep += 1
-            send = True
-            ev.append(f"resend ({rep}/{T.repeat_max})")
-        if st in END:
-            if not send and sent >= T.repeat:
-                send = True
-                ev.append("keep-alive")
-            if send:
-                return _one(log, ev, loc_of(st, 0, rep, ph), out(st, ph), -1, flags | F_SEND)
-            return _one(log, ev, loc_of(st, sent, rep, ph), -1, -1, flags)
-        xkey: tuple = ()
-        if ext:
-            plat = 0
-            for bit, _ in self.latch_at[st]:
-                heard = (
-                    kn[q] == st and kph[q] == ph and kb[q] & bit
-                    for q in self.bar_roles[bit]
-                    if q != role
-                )
-                if (any if bit in self.bar_any else all)(heard):
-                    plat |= bit
-            guard = not self.back_from[st] or all(kph[i] == ph for i in partners)
-            xkey = (lat, plat, guard)
-        key = self._key(role, st, tuple(kn), prev, xkey)
-        opts = []
-        for rx in self.reactions(key):
-            e = list(ev)
-            _key_log(log, key)
-            fl = flags
-            if rx.kind == R_SWITCH:
-                e.append(f"switch -> {self.names[rx.target]} [{rx.rules[0]}]")
-                p2 = ph + 1 if (st, rx.target) in self.back else ph
-                opts.append((loc_of(rx.target, 0, 0, p2), out(rx.target, p2), -1, fl | F_SEND, rx))
-            else:
-                if rx.kind == R_CONFLICT:
-                    e.append("conflict: " + ", ".join(rx.rules))
-                    fl |= F_CONFLICT
-                lt = rx.latch if ext else 0
-                s2 = send
-                if lt != lat:
-                    s2 = True
-                    e.append("latched " + ", ".join(self._latched_names(lt & ~lat)))
-                if not s2 and sent >= T.repeat:
-                    s2 = True
-                    e.append("keep-alive")
-                if s2:
-                    opts.append((loc_of(st, 0, rep, ph, lt), out(st, ph, lt), -1, fl | F_SEND, rx))
-                else:
-                    opts.append((loc_of(st, sent, rep, ph, lt), -1, -1, fl, rx))
-            if log is not None:
-                log.append(e)
-        return tuple(opts)
-
-    def _latched_names(self, bits: int) -> list[str]:
-        return [f"barrier {i}" for i in range(len(self.barrier_list)) if bits >> i & 1]
-
     # ----------------------------------------------------------------- properties
 
     def partner_of(self, y: Local, x: int, xrole: int) -> bool:
@@ -891,7 +527,7 @@ class TeamModel(CommitmentIndex):
         return any(self.behind(loc.kn[i], loc.st) for i in loc.order)
 
     def inform_gap(
-        self, locs: tuple[Local, ...], chans: tuple[Channel, ...], crashed: int
+        self, locs: tuple[Local, ...], chans: Sequence[Channel], crashed: int
     ) -> tuple[int, int] | None:
         """``(x, y)``: robot y still works in the commitment while its partner x ended,
         and the news of no ended partner can reach y any more: y knows none of their end
@@ -925,7 +561,7 @@ class TeamModel(CommitmentIndex):
                 return first, y
         return None
 
-    def spurious(self, before: tuple, crashed0: int, x: int, stale: int) -> int:
+    def spurious(self, before: Sequence[Local], crashed0: int, x: int, stale: int) -> int:
         """1 + a robot still committed (before the tick) that robot ``x`` gave up on:
         it holds one of the ``stale`` roles, x takes it as the robot of that role and x
         had heard it (a role nobody filled in time is the timeout doing its job); or 0."""
@@ -951,27 +587,3 @@ def _barriers_of(cond: ir.Condition) -> list[ir.Barrier]:
     if cond.kind == "not":
         return _barriers_of(cond.arg)
     return []
-
-
-def _one(log: list | None, ev: list, loc: tuple, m: int, to: int, flags: int) -> tuple:
-    if log is not None:
-        log.append(ev)
-    return ((loc, m, to, flags, None),)
-
-
-def _key_log(log: list | None, key: tuple) -> None:
-    if log is not None:
-        log.append(("decision", key))
-
-
-def _split_log(log: list, n: int) -> list[list[Any]]:
-    """The entries of one option each: an optional decision key, then its events."""
-    per: list[list[Any]] = []
-    cur: list[Any] = []
-    for e in log:
-        cur.append(e)
-        if not isinstance(e, tuple):
-            per.append(cur)
-            cur = []
-    assert len(per) == n, (len(per), n)
-    return per
