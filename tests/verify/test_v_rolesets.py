@@ -94,9 +94,10 @@ def test_spin_agrees_on_a_role_set_at_each_size(size):
     """The exported Promela model of each size: same verdicts, lengths, state count."""
     c, vocab = _commitment(SQUAD, "squad")
     sized = at_size(c, {"helpers": size})
-    res = check_commitment(sized, L0, str(SQUAD), vocabulary=vocab)
+    full = CheckOptions(loss=0, symmetry=False)  # SPIN explores every renaming
+    res = check_commitment(sized, full, str(SQUAD), vocabulary=vocab)
     assert res.ok and res.complete
-    run = run_spin(to_promela(sized, L0), ASSERTED, opt="-O0", hash_bits=20)
+    run = run_spin(to_promela(sized, full), ASSERTED, opt="-O0", hash_bits=20)
     assert not run.violated and run.complete and run.states == res.states
 
 

@@ -1,9 +1,8 @@
 """A role set under the acceptors' symmetry reduction (verify11's TeamModel.symmetries,
 docs/verification.md, "Symmetry" and "Role sets"): the reduced search gives the same
 verdict and the same shortest counterexample length as the full one on the role-set
-examples and their seeded bugs, with fewer states. Needs the symmetry reduction of
-relbeh_dsl/verify/layout.py (issue 11); until that is merged there is nothing to
-compare, and the module is skipped.
+examples and their seeded bugs, with fewer states (relbeh_dsl/verify/layout.py,
+issue 11).
 """
 
 from __future__ import annotations
@@ -11,8 +10,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
-pytest.importorskip("relbeh_dsl.verify.layout", reason="needs verify11's symmetry reduction")
 
 from relbeh_dsl.compiler import compile_file
 from relbeh_dsl.verify import CheckOptions, check_commitment
