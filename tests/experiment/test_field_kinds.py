@@ -159,3 +159,18 @@ def test_the_software_beyond_the_thesis_passes_on_the_thesis_hardware() -> None:
 
 
 _PASS = compile_file(ROOT / "behaviours/pass.rb").module
+
+
+def test_a_robot_superseded_in_a_race_for_a_role_is_not_an_outcome_of_the_pass() -> None:
+    """Two attackers answer the plain pass's request (scenarios/attack3.toml): the one
+    that loses the race is superseded and never a partner, so its end (outcome none) is
+    neither the commitment's end nor its outcome."""
+    kind = get_kind("field_pass")
+    fn = kind.resolve()
+    modules = {
+        "pass": compile_file(ROOT / "behaviours" / "pass_beyond.rb").module,
+        "policies": compile_file(ROOT / "behaviours" / "soccer_policies.rb").module,
+    }
+    params = {**kind.params, "scenario": "scenarios/attack3.toml", "_modules": modules}
+    rows = [fn(dict(params), s) for s in range(4)]
+    assert any(r["done"] and r["success"] for r in rows), rows
