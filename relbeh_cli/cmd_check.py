@@ -1,5 +1,5 @@
 """``relbeh check FILE... [--loss L] [--dup] [--reorder] [--crash] [--max-states N]
-[--tick S] [--tolerance] [--save-trace PATH] [--output-format text|json]``.
+[--tick S] [--no-symmetry] [--tolerance] [--save-trace PATH] [--output-format text|json]``.
 
 Exhaustive verification of every commitment of every file under message loss
 (:mod:`relbeh_dsl.verify`). Exit 0 when every property is proved, 1 when one is
@@ -68,6 +68,12 @@ def register(app: typer.Typer) -> None:
         imports_anywhere: bool = typer.Option(
             False, "--imports-anywhere", help=IMPORTS_ANYWHERE_HELP
         ),
+        no_symmetry: bool = typer.Option(
+            False,
+            "--no-symmetry",
+            help="explore every renaming of interchangeable robots (the full graph, as "
+            "SPIN counts it); the verdicts are the same",
+        ),
     ) -> None:
         """Prove every commitment sound under loss, or print the shortest run where it breaks."""
         if loss < 0:
@@ -79,7 +85,13 @@ def register(app: typer.Typer) -> None:
         from relbeh_dsl.verify import CheckOptions
 
         opts = CheckOptions(
-            loss=loss, dup=dup, reorder=reorder, crash=crash, max_states=max_states, tick=tick
+            loss=loss,
+            dup=dup,
+            reorder=reorder,
+            crash=crash,
+            max_states=max_states,
+            tick=tick,
+            symmetry=not no_symmetry,
         )
         raise typer.Exit(
             _run(files, opts, tolerance, commitment, save_trace, output_format, imports_anywhere)
@@ -117,6 +129,7 @@ def _run(
     from relbeh_dsl.diagnostics import Severity, render_text
     from relbeh_dsl.verify import check_commitment
     from relbeh_dsl.verify import tolerance as tolerance_search
+    from relbeh_dsl.verify.rolesets import fixed_sizes
 
     outcomes = compile_paths(files, imports_anywhere)
     if any(o.result is None or not o.result.ok for o in outcomes):
@@ -139,13 +152,14 @@ def _run(
             if only is not None and c.name != only:
                 continue
             found = True
-            if tolerance:
-                results.append((path, tolerance_search(c, opts, module.vocabulary)))
-            else:
-                with _search_status(c.name, fmt) as progress:
-                    res = check_commitment(c, opts, path, progress, module.vocabulary)
-                diags.extend(res.diagnostics)
-                results.append((path, res))
+            for sized in fixed_sizes(c):  # a role set S[a..b]: each size it may form at
+                if tolerance:
+                    results.append((path, tolerance_search(sized, opts, module.vocabulary)))
+                else:
+                    with _search_status(sized.name, fmt) as progress:
+                        res = check_commitment(sized, opts, path, progress, module.vocabulary)
+                    diags.extend(res.diagnostics)
+                    results.append((path, res))
     if only is not None and not found:
         return usage_error(f"no commitment '{only}' in the given files", fmt)
     if tolerance:
@@ -210,7 +224,9 @@ def _result_text(file: str, r) -> str:
     from relbeh_dsl.verify.trace import render_text as trace_text
 
     out = [
-        f"{r.commitment} ({file}; {_opts_text(r.options)}): {r.states} states, "
+        f"{r.commitment} ({file}; {_opts_text(r.options)}): {r.states} states"
+        + (" (one per renaming of the acceptors)" if r.reduced else "")
+        + ", "
         f"{r.transitions} transitions, depth {r.depth}, {r.seconds:.2f}s"
         + ("" if r.complete else " -- STATE BUDGET EXCEEDED, not a proof"),
         f"  {covered(r.options)}",

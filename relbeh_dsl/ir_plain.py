@@ -61,6 +61,7 @@ __all__ = [
     "BehaviourEnded",
     "AddressedToMe",
     "Barrier",
+    "RoleFilled",
     "Condition",
     "Parameter",
     "PredicateDef",
@@ -75,6 +76,7 @@ __all__ = [
     "SetupRule",
     "SwitchRule",
     "TableCell",
+    "RoleSet",
     "Commitment",
     "PolicyEntry",
     "IndividualPolicy",
@@ -409,11 +411,12 @@ class Barrier(Frozen):
     role in ``roles`` (empty: every role) since each entered the current position, as
     far as this robot knows (docs/protocol.md, "Barriers")."""
 
-    __slots__ = ("kind", "roles", "condition")
+    __slots__ = ("kind", "roles", "condition", "quantifier")
     field_names = __slots__
     kind: Literal["barrier"]
     roles: tuple[str, ...]
     condition: Condition
+    quantifier: Literal["all", "any"]
 
     def __init__(
         self,
@@ -421,10 +424,26 @@ class Barrier(Frozen):
         kind: Literal["barrier"] = "barrier",
         roles: tuple[str, ...] = (),
         condition: Condition,
+        quantifier: Literal["all", "any"] = "all",
     ) -> None:
         _set(self, "kind", kind)
         _set(self, "roles", roles)
         _set(self, "condition", condition)
+        _set(self, "quantifier", quantifier)
+
+
+class RoleFilled(Frozen):
+    """An optional member of a role set is present in this instance (since IR 1.3;
+    docs/protocol.md, "Role sets"); quantifiers over a set use it to skip the absent."""
+
+    __slots__ = ("kind", "role")
+    field_names = __slots__
+    kind: Literal["role_filled"]
+    role: str
+
+    def __init__(self, *, kind: Literal["role_filled"] = "role_filled", role: str) -> None:
+        _set(self, "kind", kind)
+        _set(self, "role", role)
 
 
 Condition: TypeAlias = (
@@ -441,6 +460,7 @@ Condition: TypeAlias = (
     | BehaviourEnded
     | AddressedToMe
     | Barrier
+    | RoleFilled
 )
 
 
@@ -772,6 +792,25 @@ class TableCell(Frozen):
         _set(self, "span", span)
 
 
+class RoleSet(Frozen):
+    """``receivers[1..3]`` (since IR 1.3): a role of ``low`` to ``high`` robots, listed
+    in :attr:`Commitment.roles` as its members ``receivers[1]`` .. ``receivers[3]``; the
+    first ``low`` are required, the rest optional (docs/protocol.md, "Role sets")."""
+
+    __slots__ = ("name", "low", "high", "members")
+    field_names = __slots__
+    name: str
+    low: int
+    high: int
+    members: tuple[str, ...]
+
+    def __init__(self, *, name: str, low: int, high: int, members: tuple[str, ...]) -> None:
+        _set(self, "name", name)
+        _set(self, "low", low)
+        _set(self, "high", high)
+        _set(self, "members", members)
+
+
 class Commitment(Frozen):
     """A relational behaviour (§4.3): states, setup and switch conditions, table."""
 
@@ -788,6 +827,7 @@ class Commitment(Frozen):
         "tiebreak",
         "doc",
         "span",
+        "role_sets",
     )
     field_names = __slots__
     name: str
@@ -802,6 +842,7 @@ class Commitment(Frozen):
     tiebreak: Literal["done", "failed"] | None
     doc: str
     span: Span | None
+    role_sets: tuple[RoleSet, ...]
 
     def __init__(
         self,
@@ -818,6 +859,7 @@ class Commitment(Frozen):
         tiebreak: Literal["done", "failed"] | None = None,
         doc: str = "",
         span: Span | None = None,
+        role_sets: tuple[RoleSet, ...] = (),
     ) -> None:
         _set(self, "name", name)
         _set(self, "base", base)
@@ -831,6 +873,7 @@ class Commitment(Frozen):
         _set(self, "tiebreak", tiebreak)
         _set(self, "doc", doc)
         _set(self, "span", span)
+        _set(self, "role_sets", role_sets)
 
     @property
     def loop_states(self) -> tuple[str, ...]:

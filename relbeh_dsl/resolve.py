@@ -9,6 +9,7 @@ placeholder node so that checking can go on and report everything in one run.
 from __future__ import annotations
 
 from relbeh_dsl import ir_plain as ir
+from relbeh_dsl import rolesets
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.units import EXAMPLE_UNIT, UNITS, to_si
@@ -44,7 +45,16 @@ class Scope:
     found (shared by the scopes of one commitment); ``barriers``: a switch rule's
     condition, where ``all C`` (a barrier) is meaningful."""
 
-    __slots__ = ("barriers", "diags", "file", "in_commitment", "roles", "states", "vocabulary")
+    __slots__ = (
+        "barriers",
+        "diags",
+        "file",
+        "in_commitment",
+        "roles",
+        "sets",
+        "states",
+        "vocabulary",
+    )
 
     def __init__(
         self,
@@ -55,6 +65,7 @@ class Scope:
         in_commitment: bool = False,
         diags: list[Diagnostic] | None = None,
         barriers: bool = False,
+        sets: dict[str, ir.RoleSet] | None = None,
     ) -> None:
         self.file = file
         self.vocabulary = vocabulary
@@ -63,6 +74,8 @@ class Scope:
         self.in_commitment = in_commitment
         self.diags: list[Diagnostic] = [] if diags is None else diags
         self.barriers = barriers
+        #: the commitment's role sets by name (IR 1.3); ``roles`` lists their members
+        self.sets: dict[str, ir.RoleSet] = {} if sets is None else sets
 
     def with_barriers(self) -> Scope:
         """This scope for a switch rule's condition (the diagnostics are shared)."""
@@ -74,6 +87,7 @@ class Scope:
             self.in_commitment,
             self.diags,
             True,
+            self.sets,
         )
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
@@ -255,13 +269,17 @@ class Scope:
         return self.predicate(c)
 
     def barrier(self, c: s.BarrierCond, negated: bool) -> ir.Condition:
-        """``all[roles] C``: only in a switch rule, never negated or nested (RB173)."""
+        """``all[roles] C``: only in a switch rule, never negated or nested (RB173);
+        ``any[roles] C`` its dual; over a role set, :func:`rolesets.quantified`."""
+        q = rolesets.quantified(self, c, negated)
+        if q is not None:
+            return q
         inner = self.condition(c.arg, negated)
         placeholder = ir.BoolConst(value=True)
         if not self.barriers:
             self.err(
                 "RB173",
-                "'all' (a barrier) is only meaningful in a switch rule",
+                f"'{c.quantifier}' (a barrier) is only meaningful in a switch rule",
                 c.loc,
                 "note: a barrier waits for the partners of a commitment",
             )
@@ -269,9 +287,9 @@ class Scope:
         if negated:
             self.err(
                 "RB173",
-                "a barrier cannot be negated: 'all' waits until everyone has got there",
+                f"a barrier cannot be negated: '{c.quantifier}' waits until a latch is set",
                 c.loc,
-                "help: negate inside it, e.g. 'all not holding'",
+                f"help: negate inside it, e.g. '{c.quantifier} not holding'",
             )
             return placeholder
         for sub in _walk(inner):
@@ -289,6 +307,10 @@ class Scope:
                 return placeholder
         roles: list[str] = []
         for r in c.roles or ():
+            members = rolesets.barrier_roles(self.sets, r.text)
+            if members is not None:
+                roles.extend(m for m in members if m not in roles)
+                continue
             if r.text not in self.roles:
                 self.err(
                     "RB101", f"unknown role '{r.text}'", r.loc, *did_you_mean(r.text, self.roles)
@@ -300,12 +322,19 @@ class Scope:
             roles.append(r.text)
         if c.roles is not None and len(roles) == len(self.roles):
             roles = []  # every role, written out: one barrier, one latch
-        return ir.Barrier(roles=tuple(r for r in self.roles if r in roles), condition=inner)
+        return ir.Barrier(
+            roles=tuple(r for r in self.roles if r in roles),
+            condition=inner,
+            quantifier="any" if c.quantifier == "any" else "all",
+        )
 
     def predicate(self, c: s.Call) -> ir.Condition:
         name = c.dotted
         placeholder = ir.BoolConst(value=True)
         if len(c.parts) > 1:
+            in_set = rolesets.set_call(self, c)
+            if in_set is not None:
+                return in_set
             self.err(
                 "RB142",
                 f"'{name}' is not a condition",
@@ -430,6 +459,9 @@ class Scope:
                     left.loc,
                 )
                 return placeholder
+            member_of = rolesets.set_subject(self, "me", value, right.loc)
+            if member_of is not None:
+                return member_of if op == "==" else ir.Not(arg=member_of)
             if value not in self.roles:
                 self.err(
                     "RB101", f"unknown role '{value}'", right.loc, *did_you_mean(value, self.roles)
@@ -457,6 +489,8 @@ class Scope:
                 self.err(
                     "RB100", f"'{left.dotted}' is only meaningful inside a behaviour", left.loc
                 )
+                return placeholder
+            if rolesets.set_subject(self, "state", role, left.loc) is not None:
                 return placeholder
             if role not in self.roles:
                 self.err(

@@ -130,17 +130,22 @@ class NotCond(Frozen):
 class BarrierCond(Frozen):
     """``all C`` / ``all[r1, r2] C``: C has held for every (named) role (a barrier)."""
 
-    __slots__ = ("roles", "arg", "loc")
+    __slots__ = ("roles", "arg", "loc", "quantifier")
     field_names = __slots__
 
     roles: tuple[Name, ...] | None  # None: every role
     arg: Cond
     loc: Location
+    #: 'any C' (since IR 1.3): the dual, some (named) role's latch of C
+    quantifier: str
 
-    def __init__(self, roles: tuple[Name, ...] | None, arg: Cond, loc: Location) -> None:
+    def __init__(
+        self, roles: tuple[Name, ...] | None, arg: Cond, loc: Location, quantifier: str = "all"
+    ) -> None:
         set_field(self, "roles", roles)
         set_field(self, "arg", arg)
         set_field(self, "loc", loc)
+        set_field(self, "quantifier", quantifier)
 
 
 Cond = Comparison | BoolLit | AndCond | OrCond | NotCond | BarrierCond | Call | Qty
@@ -259,6 +264,27 @@ class TableSyn(Frozen):
         set_field(self, "loc", loc)
 
 
+class SetDecl(Frozen):
+    """``receivers[1..3]`` in ``roles``: a role set of ``low`` to ``high`` robots
+    (``text`` as written, for ``fmt``)."""
+
+    __slots__ = ("name", "low", "high", "text", "loc")
+    field_names = __slots__
+
+    name: Name
+    low: int
+    high: int
+    text: str
+    loc: Location
+
+    def __init__(self, name: Name, low: int, high: int, text: str, loc: Location) -> None:
+        set_field(self, "name", name)
+        set_field(self, "low", low)
+        set_field(self, "high", high)
+        set_field(self, "text", text)
+        set_field(self, "loc", loc)
+
+
 class BehaviourSyn(Frozen):
     """One ``behaviour`` block. Sections absent from the text are None (or empty),
     which is what lets a variant (``extends``) inherit them from its base."""
@@ -270,6 +296,7 @@ class BehaviourSyn(Frozen):
         "doc",
         "roles",
         "roles_loc",
+        "sets",
         "initiator",
         "tiebreak",
         "params",
@@ -288,6 +315,8 @@ class BehaviourSyn(Frozen):
     doc: str | None
     roles: tuple[Name, ...] | None
     roles_loc: Location | None
+    #: the roles that are sets (IR 1.3), each also named in ``roles``
+    sets: tuple[SetDecl, ...]
     initiator: Name | None
     tiebreak: Name | None
     params: tuple[Param, ...] | None
@@ -308,6 +337,7 @@ class BehaviourSyn(Frozen):
         doc: str | None = None,
         roles: tuple[Name, ...] | None = None,
         roles_loc: Location | None = None,
+        sets: tuple[SetDecl, ...] = (),
         initiator: Name | None = None,
         tiebreak: Name | None = None,
         params: tuple[Param, ...] | None = None,
@@ -324,6 +354,7 @@ class BehaviourSyn(Frozen):
         set_field(self, "doc", doc)
         set_field(self, "roles", roles)
         set_field(self, "roles_loc", roles_loc)
+        set_field(self, "sets", sets)
         set_field(self, "initiator", initiator)
         set_field(self, "tiebreak", tiebreak)
         set_field(self, "params", params)
