@@ -200,11 +200,25 @@ class _Builder:
             for c in cells:
                 if isinstance(c, Token):  # NONE
                     built_cells.append(s.NoneCell(self._loc(c)))
+                elif c.data == "nested":
+                    built_cells.append(self.nested(c))
                 else:
                     built_cells.append(self.call(c, 0))
             built_rows.append(s.TableRow(self._name(role), tuple(built_cells), self._loc(row)))
         return s.TableSyn(
             tuple(self._name(t) for t in header.children), tuple(built_rows), self._loc(tree)
+        )
+
+    def nested(self, tree: Tree) -> s.NestedCell:
+        _kw, name, *binds = tree.children
+        return s.NestedCell(
+            self._name(name),
+            tuple(
+                s.Binding(self._name(b.children[0]), self._name(b.children[1]))
+                for b in binds
+                if b is not None
+            ),
+            self._loc(tree),
         )
 
     # ------------------------------------------------------------- others

@@ -64,6 +64,16 @@ CODES = MappingProxyType(
         "RB131": (ERROR, "A table column for something that is not a Loop state"),
         "RB132": (ERROR, "A table row for something that is not a role"),
         "RB133": (ERROR, "A table row with more or fewer cells than the header has columns"),
+        "RB134": (ERROR, "A nested cell runs an unknown commitment"),
+        "RB135": (
+            ERROR,
+            "A nested cell's binding names an inner role that does not exist, twice, or not at all",
+        ),
+        "RB136": (
+            ERROR,
+            "A nested cell's binding names an unknown or twice-bound outer role, or its column disagrees",
+        ),
+        "RB137": (ERROR, "Commitments nested in a cycle, or deeper than 8"),
         "RB140": (ERROR, "Wrong number of arguments to a primitive, predicate, point, age, ..."),
         "RB141": (ERROR, "An argument of the wrong type"),
         "RB142": (ERROR, "Not a condition"),

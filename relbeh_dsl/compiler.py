@@ -21,7 +21,7 @@ from pathlib import Path
 
 from lark import Token, Tree
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir, nesting
 from relbeh_dsl import syntax as s
 from relbeh_dsl.build import build
 from relbeh_dsl.check import check_commitment
@@ -337,6 +337,16 @@ def _compile(
             session.diags += check_commitment(commitment, file, vocabulary, where)
         commitments.append(commitment)
 
+    if any(cell.commit for c in commitments for cell in c.table):  # IR 1.3
+        commitments, diags = nesting.resolve(
+            commitments,
+            effective,
+            lambda name: _lower_imported(available_b.get(name), vocabulary, file),
+            tuple(available_b),
+            file,
+        )
+        session.diags += diags
+
     policies: list[ir.IndividualPolicy] = []
     for p in syn.of(s.PolicySyn):
         if any(x.player_role == p.player_role.text for x in policies):
@@ -372,6 +382,16 @@ def _compile(
         organisation=organisation,
     )
     return module, syn
+
+
+def _lower_imported(
+    syn: s.BehaviourSyn | None, vocabulary: ir.Vocabulary, file: str
+) -> ir.Commitment | None:
+    """An imported behaviour a nested cell runs, lowered against this file's vocabulary
+    (as a variant's base is); its own file reported its diagnostics."""
+    if syn is None:
+        return None
+    return lower_behaviour(syn, vocabulary, file)[0]
 
 
 def _select_vocabulary(

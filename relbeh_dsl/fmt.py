@@ -62,6 +62,9 @@ def cond(c: s.Cond, parent: int = 0) -> str:
 
 
 def _cell(c: s.Cell) -> str:
+    if isinstance(c, s.NestedCell):
+        binds = ", ".join(f"{b.inner.text} = {b.outer.text}" for b in c.bindings)
+        return f"commit {c.commitment.text}({binds})"
     return "none" if isinstance(c, s.NoneCell) else expr(c)
 
 

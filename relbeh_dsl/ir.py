@@ -26,7 +26,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-IR_VERSION = "1.2"
+IR_VERSION = "1.3"
 
 #: The fixed states of every commitment (§4.1.2): setup and end phases.
 REQUEST = "request"
@@ -422,14 +422,32 @@ class SwitchRule(_Frozen):
     priority: int = 0
 
 
+class NestedCommit(_Frozen):
+    """A cell that runs a commitment (since IR 1.3, docs/protocol.md "Nested
+    commitments"): ``binding`` pairs each role of ``commitment`` with the role of the
+    outer commitment whose robot plays it, in the inner commitment's role order."""
+
+    commitment: str
+    binding: tuple[tuple[str, str], ...]  # (inner role, outer role)
+
+    def inner_role(self, outer_role: str) -> str | None:
+        """The inner role the robot of ``outer_role`` plays, or None."""
+        return next((i for i, o in self.binding if o == outer_role), None)
+
+
 class TableCell(_Frozen):
     """The lookup table entry: the primitive ``role`` runs in loop state ``state``;
-    ``primitive`` None is the thesis' "—" (no behaviour from this commitment)."""
+    ``primitive`` None is the thesis' "—" (no behaviour from this commitment).
+
+    ``commit`` (since IR 1.3): the cell runs that commitment instead; ``primitive`` is
+    then the call ``C()`` so that ``behaviour == C`` and ``succeeded(C)`` read the inner
+    commitment's outcome wherever a primitive's is read (the verifier's abstraction)."""
 
     role: str
     state: str
     primitive: PrimitiveCall | None
     span: Span | None = None
+    commit: NestedCommit | None = None
 
 
 class Commitment(_Frozen):
@@ -447,6 +465,16 @@ class Commitment(_Frozen):
     tiebreak: Literal["done", "failed"] | None = None
     doc: str = ""
     span: Span | None = None
+    #: the commitments this one's cells run (since IR 1.3), each with its own inner
+    #: ones: an outer commitment carries everything a robot needs to run it
+    inner: tuple[Commitment, ...] = ()
+
+    def nested(self) -> dict[tuple[str, str], NestedCommit]:
+        """``(role, state) -> NestedCommit`` for every cell that runs a commitment."""
+        return {(c.role, c.state): c.commit for c in self.table if c.commit is not None}
+
+    def inner_commitment(self, name: str) -> Commitment | None:
+        return next((c for c in self.inner if c.name == name), None)
 
     @property
     def loop_states(self) -> tuple[str, ...]:
@@ -471,6 +499,9 @@ class Commitment(_Frozen):
             if c.role == role and c.state == state:
                 return c.primitive
         return None
+
+
+Commitment.model_rebuild()
 
 
 def _collect_barriers(cond: Condition, out: dict[Barrier, None]) -> None:

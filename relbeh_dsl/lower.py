@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir, nesting
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
@@ -508,6 +508,8 @@ class _Lowering:
                 columns.append(h.text)
                 taken.add(h.text)
         cells: dict[tuple[str, str], ir.TableCell] = {}
+        nested_at: dict[tuple[str, str], Location] = {}
+        broken: set[str] = set()
         rows_seen: set[str] = set()
         for row in t.rows:
             role = row.role.text
@@ -538,11 +540,21 @@ class _Lowering:
                     cells[(role, col)] = ir.TableCell(
                         role=role, state=col, primitive=None, span=span(cell.loc)
                     )
+                elif isinstance(cell, s.NestedCell):
+                    nested = nesting.lower_cell(scope, cell, role, col, roles)
+                    cells[(role, col)] = nested or ir.TableCell(
+                        role=role, state=col, primitive=None, span=span(cell.loc)
+                    )
+                    nested_at[(role, col)] = cell.loc
+                    if nested is None:  # reported: no cascade from its column
+                        broken.add(col)
                 else:
                     call = scope.primitive_call(cell)
                     cells[(role, col)] = ir.TableCell(
                         role=role, state=col, primitive=call, span=span(cell.loc)
                     )
+        if nested_at:
+            nesting.check_columns(scope, cells, nested_at, broken)
         out = []
         for role in roles:
             for st in loop_states:
@@ -585,6 +597,7 @@ class _Lowering:
             states=state_names,
             in_commitment=True,
             diags=self.diags,
+            nested=nesting.cell_names(self.syn.table),
         )
         setup = self.setup(scope, roles)
         rules = self.rules(replace(scope, barriers=True), states)

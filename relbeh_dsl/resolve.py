@@ -52,6 +52,8 @@ class Scope:
     diags: list[Diagnostic] = field(default_factory=list)
     #: a switch rule's condition: ``all C`` (a barrier) is meaningful here only
     barriers: bool = False
+    #: commitments the table's cells run (IR 1.3): ``succeeded(C)``, ``behaviour == C``
+    nested: tuple[str, ...] = ()
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
         self.diags.append(error(code, message, self.file, loc, *notes))
@@ -300,7 +302,7 @@ class Scope:
             prim = c.args[0].dotted
             if prim == "any":
                 return ir.BehaviourEnded(status=status)
-            if self.vocabulary.primitive(prim) is None:
+            if self.vocabulary.primitive(prim) is None and prim not in self.nested:
                 self.unknown_primitive(prim, c.args[0].loc)
                 return placeholder
             return ir.BehaviourEnded(status=status, primitive=prim)
@@ -424,7 +426,7 @@ class Scope:
                 return placeholder
             test = ir.PlayerRoleIs(player_role=value)
         elif subject == "behaviour":
-            if self.vocabulary.primitive(value) is None:
+            if self.vocabulary.primitive(value) is None and value not in self.nested:
                 self.unknown_primitive(value, right.loc)
                 return placeholder
             test = ir.BehaviourIs(primitive=value)

@@ -132,7 +132,25 @@ class NoneCell:
     loc: Location
 
 
-Cell = Call | NoneCell
+@dataclass(frozen=True, slots=True)
+class Binding:
+    """``inner = outer`` in a nested cell: the inner commitment's role ``inner`` is
+    played by the robot of this commitment's role ``outer``."""
+
+    inner: Name
+    outer: Name
+
+
+@dataclass(frozen=True, slots=True)
+class NestedCell:
+    """``commit C(r = o, ...)``: the cell runs commitment ``C`` (IR 1.3)."""
+
+    commitment: Name
+    bindings: tuple[Binding, ...]
+    loc: Location
+
+
+Cell = Call | NoneCell | NestedCell
 
 
 @dataclass(frozen=True, slots=True)
