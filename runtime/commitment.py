@@ -102,6 +102,10 @@ class Relational:
     """One robot's relational layer. Its live variables sit on the shared :class:`Ctx`
     (``role``, ``state``, ``known``, ``entered_at``) so conditions read them directly."""
 
+    #: messages beyond the one :meth:`decide` returns (a stack of nested commitments,
+    #: runtime/stack.py, sends one per level); a plain layer never has any
+    extra: tuple[SyncMsg, ...] = ()
+
     __slots__ = (
         "_behind_any",
         "_counter",
@@ -229,7 +233,7 @@ class Relational:
             self.heard[role] = m.stamp
             self._oldest = min(self.heard.values())
             self._sync = True
-            if all(r is not None for r in roles):
+            if len(self.heard) == len(roles) - 1:  # every partner accepted (bound: pre-filled)
                 self._requesting = False
                 self.events.append("commit")
             self.dirty = True
@@ -349,11 +353,41 @@ class Relational:
         self.events.append("accept")
         return self._send(now)
 
-    def _request(self, cc: CompiledCommitment, to: str | None, now: float) -> SyncMsg:
+    def bound_request(
+        self,
+        cc: CompiledCommitment,
+        instance: str,
+        roles: tuple[str, ...],
+        to: str | None,
+        now: float,
+    ) -> SyncMsg:
+        """Open a bound instance as its initiator (a nested cell, docs/protocol.md
+        "Nested commitments"): the id and every role are given by the binding."""
+        return self._request(cc, to, now, instance, roles)
+
+    def bound_accept(self, cc: CompiledCommitment, m: SyncMsg, role: str, now: float) -> SyncMsg:
+        """Accept the bound request ``m`` in ``role`` (no accept rule is evaluated)."""
+        self.last_seq[m.sender] = max(m.seq, self.last_seq.get(m.sender, -1))
+        return self._accept(cc, m, role, now)
+
+    def abandon(self, reason: str, now: float) -> None:
+        """End the current instance with no outcome and nothing sent (its outer
+        commitment left the cell that runs it)."""
+        if self.cur is not None:
+            self._quit(reason, "none", now)
+
+    def _request(
+        self,
+        cc: CompiledCommitment,
+        to: str | None,
+        now: float,
+        instance: str | None = None,
+        roles: tuple[str, ...] | None = None,
+    ) -> SyncMsg:
         ctx = self.ctx
         self._counter += 1
-        self.cur, self.instance = cc, f"{self.robot}#{self._counter}"
-        self.roles = [None] * len(cc.roles)
+        self.cur, self.instance = cc, instance or f"{self.robot}#{self._counter}"
+        self.roles = list(roles) if roles is not None else [None] * len(cc.roles)
         self.roles[cc.role_index[cc.initiator]] = self.robot
         ctx.role, ctx.known = cc.initiator, {}
         self._reset_phase()

@@ -94,7 +94,10 @@ class CompiledCommitment:
         self.accept_rules = tuple(
             (s.id, comp.condition(s.condition)) for s in c.setup if s.kind == "accept"
         )
-        self.cells = {(t.role, t.state): t.primitive for t in c.table}
+        self.cells = {(t.role, t.state): t.primitive for t in c.table if t.commit is None}
+        #: cells that run a commitment (IR 1.3): (role, state) -> NestedCommit; the
+        #: relational layer's stack (runtime/stack.py) runs them, never the Runner
+        self.nested = {(t.role, t.state): t.commit for t in c.table if t.commit is not None}
         #: per state, what one committed tick needs: (is end state, ahead, behind, rules)
         self.info = {
             st: (

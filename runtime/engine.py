@@ -28,6 +28,7 @@ from runtime.commitment import CompiledCommitment, Relational, SyncMsg
 from runtime.conditions import ConditionCompiler, Ctx
 from runtime.individual import Individual, Organisation, RoleRule, Runner
 from runtime.radio import Radio, RadioConfig
+from runtime.stack import make_relational
 from runtime.trace import RobotTick, TickRecord
 from runtime.world import World
 
@@ -163,7 +164,13 @@ class _Robot:
         ccs = tuple(book.commitment(c, spec.vocabulary) for c in spec.commitments)
         bb = self.bb
         rid = spec.id
-        self.rel = Relational(rid, ccs, self.ctx, lambda name: world.heuristic(rid, name, bb))
+        self.rel = make_relational(
+            rid,
+            ccs,
+            self.ctx,
+            lambda name: world.heuristic(rid, name, bb),
+            lambda c: book.commitment(c, spec.vocabulary),
+        )
         pols = ((spec.policy,) if spec.policy else ()) + tuple(spec.policies)
         self.ind = book.individual(pols, spec.vocabulary)
         self.runner = Runner(spec.id, world, self.bb, self.ctx)
@@ -280,6 +287,10 @@ class Simulation:
             msg = rel.decide(now)
             if msg is not None:
                 send(rid, msg.to, msg, msg.nbytes())
+                if rel.extra:  # one message per level of nested commitments
+                    for m in rel.extra:
+                        send(rid, m.to, m, m.nbytes())
+                    rel.extra.clear()  # type: ignore[attr-defined]
             if rel.dirty:
                 rel.publish(bb, now)
             rb.runner.step(rb.ind.select(ctx, rel), now)

@@ -65,6 +65,8 @@ def needs(modules: Sequence[ir.Module], player_roles: Iterable[str] | None = Non
 
 
 def _walk(node: object, voc: ir.Vocabulary, where: str, out: Needs, seen_defs=()) -> None:
+    if isinstance(node, ir.TableCell) and node.commit is not None:
+        return  # runs a commitment, not a primitive; walked through Commitment.inner
     if isinstance(node, ir.PrimitiveCall):
         out.primitives.setdefault(node.name, where)
     elif isinstance(node, ir.HeuristicRef):

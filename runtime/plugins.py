@@ -24,6 +24,7 @@ from importlib import metadata
 from typing import Any
 
 from runtime.needs import Provides, missing, needs
+from runtime.stack import with_inner
 
 WORLDS_GROUP = "relbeh.worlds"
 PRIMITIVES_GROUP = "relbeh.primitives"
@@ -147,7 +148,7 @@ def check_world(
         have = kind.provides(scenario, registry)
     except ValueError as exc:
         return [("plans", str(exc))]
-    commitments = [c.name for m in modules for c in m.commitments]
+    commitments = [c.name for m in modules for c in with_inner(m.commitments)]
     out = missing(need, have, commitments)
     if kind.lint is not None:
         out += kind.lint(scenario, need)

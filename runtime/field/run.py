@@ -28,6 +28,7 @@ from runtime.scenario import (
     radio_faults,
     robot_specs,
 )
+from runtime.stack import with_inner
 from runtime.trace import TickRecord
 
 
@@ -53,7 +54,9 @@ def build_world(
         control=scenario.control,
         receive_positions=scenario.receive_positions,
         attack={k: float(v) for k, v in scenario.attack.items()},
-        commitment_roles={c.name: tuple(c.roles) for m in modules for c in m.commitments},
+        commitment_roles={
+            c.name: tuple(c.roles) for m in modules for c in with_inner(m.commitments)
+        },
         symbols={
             s.name: (s.point.x, s.point.y)
             for m in modules
