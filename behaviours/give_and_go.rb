@@ -40,6 +40,10 @@ behaviour give_and_go {
     failed from out, back when failed
   }
 
+  # the robots' passes may end differently for them (an inner lost contact under loss,
+  # or a pass the outer left): then the attack failed for both
+  tiebreak failed
+
   table {
     states: out,                                   back
     a:      commit pass(kicker = a, receiver = b), commit pass(kicker = b, receiver = a)

@@ -117,6 +117,7 @@ def _run(
     from relbeh_dsl.diagnostics import Severity, render_text
     from relbeh_dsl.verify import check_commitment
     from relbeh_dsl.verify import tolerance as tolerance_search
+    from relbeh_dsl.verify.compose import check_nested
 
     outcomes = compile_paths(files, imports_anywhere)
     if any(o.result is None or not o.result.ok for o in outcomes):
@@ -131,6 +132,7 @@ def _run(
             return usage_error(problem, fmt)
     diags = list(all_diagnostics(outcomes))
     results: list[tuple[str, Any]] = []
+    nested: dict[str, Any] = {}  # bound inner commitment -> its Outcomes
     found = False
     for path, result in compiled:
         module = result.module
@@ -146,6 +148,11 @@ def _run(
                     res = check_commitment(c, opts, path, progress, module.vocabulary)
                 diags.extend(res.diagnostics)
                 results.append((path, res))
+                # nested cells (IR 1.3): every inner commitment on its own, bound
+                for inner_res, summary in check_nested(c, opts, path, module.vocabulary):
+                    diags.extend(inner_res.diagnostics)
+                    results.append((path, inner_res))
+                    nested[inner_res.commitment] = summary
     if only is not None and not found:
         return usage_error(f"no commitment '{only}' in the given files", fmt)
     if tolerance:
@@ -178,16 +185,19 @@ def _run(
             except OSError as exc:
                 return usage_error(f"cannot write {save_trace}: {exc.strerror or exc}", fmt)
     if fmt is OutputFormat.json:
-        emit_json(
-            {
-                "ok": code == EXIT_OK,
-                "results": [dict(file=f, **r.to_json()) for f, r in results],
-                "diagnostics": [d.to_json() for d in diags],
-            }
-        )
+        doc = {
+            "ok": code == EXIT_OK,
+            "results": [dict(file=f, **r.to_json()) for f, r in results],
+            "diagnostics": [d.to_json() for d in diags],
+        }
+        if nested:
+            doc["nested"] = [o.to_json() for o in nested.values()]
+        emit_json(doc)
         return code
     for f, r in results:
         sys.stdout.write(_result_text(f, r))
+        if r.commitment in nested:
+            sys.stdout.write(f"  as its outer's cell: {nested[r.commitment].text(opts.tick)}\n")
     for d in diags:
         if d.severity in (Severity.ERROR, Severity.WARNING):
             sys.stderr.write(render_text(d, sources.get(d.file)) + "\n")

@@ -121,6 +121,7 @@ class Relational:
         "cur",
         "dirty",
         "ended",
+        "entering",
         "events",
         "heard",
         "instance",
@@ -161,6 +162,9 @@ class Relational:
         self.events: list[str] = []
         self.ended: list[Ended] = []
         self.dirty = False
+        #: called on every state entry when set (runtime/stack.py: a nested cell's
+        #: outcome belongs to the position it ran at)
+        self.entering: Callable[[], None] | None = None
         self._requesting = False
         self._tiebroke = False
         self._counter = 0
@@ -559,6 +563,8 @@ class Relational:
     # ------------------------------------------------------------------ helpers
 
     def _enter(self, state: str, now: float) -> None:
+        if self.entering is not None:
+            self.entering()
         ctx = self.ctx
         ctx.state = state
         ctx.entered_at = now

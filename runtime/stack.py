@@ -248,7 +248,13 @@ class Stack:
                     # (the runner's own values come back after the decision)
                     p, s = ctx.primitive, ctx.status
                     ctx.primitive, ctx.status = ran[1], ran[2]
+
+                    def fresh(p: str | None = p, s: str = s) -> None:
+                        ctx.primitive, ctx.status = p, s  # left the position
+
+                    rel.entering = fresh
                     msg = rel.decide(now)
+                    rel.entering = None
                     ctx.primitive, ctx.status = p, s
                 else:
                     msg = rel.decide(now)

@@ -1,0 +1,150 @@
+"""Compositional checking of nested commitments (issue 13; docs/verification.md,
+"Nested commitments"): the inner commitment on its own as a bound instance, the outer
+with the cell read as a primitive of free status; seeded bugs at each level; SPIN on
+the bound inner model (the outer is a shipped behaviour, so test_v_spin covers it)."""
+
+from __future__ import annotations
+
+import shutil
+import time
+
+import pytest
+from v_helpers import HERE, ROOT
+
+from relbeh_dsl.compiler import compile_file
+from relbeh_dsl.export.promela import ASSERTED, to_promela
+from relbeh_dsl.verify import CheckOptions, check_commitment
+from relbeh_dsl.verify.compose import (
+    BOUND_ATOM,
+    bound_variant,
+    check_nested,
+    inner_commitments,
+    outcomes,
+)
+
+GG = ROOT / "behaviours" / "give_and_go.rb"
+NESTED = HERE / "nested"
+
+
+def _module(path):
+    res = compile_file(path)
+    assert res.ok, [d.message for d in res.diagnostics]
+    return res.module
+
+
+def test_the_give_and_go_proves_compositionally_at_l1_within_ten_seconds():
+    mod = _module(GG)
+    (c,) = mod.commitments
+    opts = CheckOptions(loss=1)
+    t0 = time.process_time()
+    outer = check_commitment(c, opts, str(GG), None, mod.vocabulary)
+    inner = check_nested(c, opts, str(GG), mod.vocabulary)
+    cpu = time.process_time() - t0
+    assert outer.complete and outer.ok, [(p.name, p.status) for p in outer.properties]
+    ((res, out),) = inner
+    assert res.commitment == "give_and_go/pass" and res.complete and res.ok
+    # what the outer may rely on: both ends reachable, time unbounded (the world may wait)
+    assert out.done is not None and out.failed is not None and out.longest is None
+    assert cpu < 10.0, f"{cpu:.1f} s CPU"
+
+
+def test_the_bound_variant_replaces_only_the_setup_and_leaves_its_input_alone():
+    (c,) = _module(GG).commitments
+    ((outer, inner),) = list(inner_commitments(c))
+    before = inner.model_copy(deep=True)
+    bound = bound_variant(inner, outer)
+    assert inner == before
+    assert bound.name == "give_and_go/pass"
+    assert [s.kind for s in bound.setup] == ["request", "accept"]
+    assert all(s.condition.name == BOUND_ATOM for s in bound.setup)  # type: ignore[union-attr]
+    same = ("roles", "initiator", "params", "states", "rules", "table", "tiebreak")
+    assert all(getattr(bound, f) == getattr(inner, f) for f in same)
+
+
+def test_without_the_tiebreak_the_outer_disagrees_on_free_cell_outcomes():
+    mod = _module(NESTED / "gg_no_tiebreak.rb")
+    c = mod.commitment("gg_no_tiebreak")
+    res = check_commitment(c, CheckOptions(loss=0), "x", None, mod.vocabulary)
+    assert [p.name for p in res.violated] == ["agreement"]
+    ((inner, _),) = check_nested(c, CheckOptions(loss=0), "x", mod.vocabulary)
+    assert inner.ok  # the bug is the outer's, not the pass's
+
+
+def test_a_bug_in_the_inner_commitment_is_found_by_its_own_check():
+    mod = _module(NESTED / "gg_inner_bug.rb")
+    c = mod.commitment("gg_inner_bug")
+    opts = CheckOptions(loss=0)
+    assert check_commitment(c, opts, "x", None, mod.vocabulary).ok
+    ((inner, _),) = check_nested(c, opts, "x", mod.vocabulary)
+    assert inner.commitment == "gg_inner_bug/no_tiebreak"
+    assert [p.name for p in inner.violated] == ["agreement"]
+    assert inner.diagnostics and inner.diagnostics[0].code == "RB605"
+
+
+def test_a_commitment_without_nested_cells_has_nothing_to_compose():
+    mod = _module(ROOT / "behaviours" / "pass.rb")
+    assert check_nested(mod.commitments[0], CheckOptions(loss=0), "x", mod.vocabulary) == []
+
+
+def test_outcomes_agree_with_the_bound_checks_state_count():
+    mod = _module(GG)
+    ((outer, inner),) = list(inner_commitments(mod.commitments[0]))
+    bound = bound_variant(inner, outer)
+    for loss in (0, 1):
+        opts = CheckOptions(loss=loss)
+        res = check_commitment(bound, opts, "x", None, mod.vocabulary)
+        out = outcomes(bound, opts, mod.vocabulary)
+        assert out.states == res.states
+        assert 0 < out.failed <= out.done  # type: ignore[operator]
+
+
+@pytest.mark.spin
+@pytest.mark.skipif(shutil.which("spin") is None or shutil.which("gcc") is None, reason="no spin")
+def test_spin_agrees_on_the_bound_inner_model():
+    from relbeh_dsl.verify.spin import run_spin
+
+    mod = _module(GG)
+    ((outer, inner),) = list(inner_commitments(mod.commitments[0]))
+    bound = bound_variant(inner, outer)
+    opts = CheckOptions(loss=1)
+    res = check_commitment(bound, opts, "x", None, mod.vocabulary)
+    run = run_spin(to_promela(bound, opts), tuple(ASSERTED), opt="-O0", hash_bits=20)
+    assert not run.violated and run.complete
+    assert run.states == res.states
+
+
+def test_relbeh_check_reports_the_inner_result_and_its_outcomes(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "relbeh_cli", "check", str(GG), "--loss", "0"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "give_and_go/pass" in out.stdout and "as its outer's cell: done" in out.stdout
+    js = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "relbeh_cli",
+            "check",
+            str(GG),
+            "--loss",
+            "0",
+            "--output-format",
+            "json",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    doc = json.loads(js.stdout)
+    assert doc["ok"] is True
+    assert [r["commitment"] for r in doc["results"]] == ["give_and_go", "give_and_go/pass"]
+    assert doc["nested"][0]["commitment"] == "give_and_go/pass"
