@@ -124,7 +124,8 @@ class Stopper:
         for r in rec.robots:
             if robot is not None and r.id != robot:
                 continue
-            if "commitment_end" in on and r.ended:
+            # a nested commitment's end (its id has a '/') is not the commitment's
+            if "commitment_end" in on and r.ended and any("/" not in e.instance for e in r.ended):
                 return "commitment_end"
             if "primitive_end" in on and r.status in ("success", "failure"):
                 return "primitive_end"

@@ -185,7 +185,11 @@ class Stack:
 
     @property
     def dirty(self) -> bool:
-        return any(rel.dirty for rel in self.levels)
+        levels = self.levels  # the engine asks every tick: no generator
+        return levels[0].dirty or (len(levels) > 1 and levels[-1].dirty) or self._mid_dirty()
+
+    def _mid_dirty(self) -> bool:
+        return any(rel.dirty for rel in self.levels[1:-1])
 
     def partners(self) -> tuple[str, ...]:
         return self.levels[-1].partners()
@@ -263,8 +267,11 @@ class Stack:
             if b is not None and rel.cur is None and b.phase != WAIT:
                 self._pop(self._outcome(b), now)
             k -= 1
-        self._abandon(now)
-        self._push(now, out)
+        if len(levels) > 1:
+            self._abandon(now)
+        top = levels[-1].cur
+        if top is not None and top.nested:  # only a level that has nested cells can push
+            self._push(now, out)
         if not out:
             return None
         return out.pop(0)
@@ -298,13 +305,11 @@ class Stack:
     def _push(self, now: float, out: list[SyncMsg]) -> None:
         """Push the level a cell of the top level runs, if it has just entered one."""
         levels = self.levels
-        if len(levels) >= MAX_LEVELS:
+        rel = levels[-1]
+        cc = rel.cur
+        if cc is None or not cc.nested or rel.requesting or len(levels) >= MAX_LEVELS:
             return
         k = len(levels) - 1
-        rel = levels[k]
-        cc = rel.cur
-        if cc is None or not cc.nested or rel.requesting:
-            return
         ctx = self.ctx
         nc = cc.nested.get((ctx.role, ctx.state))  # type: ignore[arg-type]
         if nc is None:
@@ -386,7 +391,8 @@ class Stack:
             b = self.bound[k]
             assert b is not None
             octx = outer.ctx
-            if (outer.instance, octx.state, octx.phase) != b.position:
+            pos = b.position
+            if outer.instance != pos[0] or octx.state != pos[1] or octx.phase != pos[2]:
                 while len(levels) > k:
                     top = levels[-1]
                     tb = self.bound[-1]
