@@ -202,6 +202,31 @@ def engine_ratio(seconds: float, repeats: int) -> dict[str, float]:
     return best
 
 
+def field_ratio(seconds: float, seeds: int) -> dict[str, float]:
+    """Field CPU seconds per robot-tick (physics, sensing, all three layers), best
+    per seed over the seeds' order interleaved: scenarios/pass.toml against
+    scenarios/give_and_go.toml, both run for ``seconds`` with no stop rule, so the
+    give-and-go spends most ticks with its inner pass running."""
+    from relbeh_dsl.compiler import compile_file as cf
+    from runtime.field.run import prepare_run, run_prepared
+    from runtime.field.scenario import load_scenario
+
+    setups = {}
+    for name in ("pass", "give_and_go"):
+        sc = load_scenario(ROOT / "scenarios" / f"{name}.toml")
+        mods = [cf(ROOT / p.removeprefix("../")).module for p in ("behaviours/" + name + ".rb",)]
+        mods.append(cf(ROOT / "behaviours" / "soccer_policies.rb").module)
+        setups[name] = prepare_run(sc, ["stop.on=[]", f"duration={seconds}"], mods)
+    best = dict.fromkeys(setups, float("inf"))
+    for seed in range(1, seeds + 1):
+        for name, setup in setups.items():
+            t0 = time.process_time()
+            res = run_prepared(setup, seed)
+            ticks = round(res.t_end / DT)
+            best[name] = min(best[name], (time.process_time() - t0) / (2 * ticks))
+    return best
+
+
 def report(quick: bool) -> list[tuple[str, bool]]:
     """Print both figures; the checks for tick.py's summary."""
     n, reps = (4000, 3) if quick else (20000, 7)
@@ -221,9 +246,16 @@ def report(quick: bool) -> list[tuple[str, bool]]:
         f"whole engine, pass {eng['pass'] * 1e6:.2f} us, give_and_go "
         f"{eng['give_and_go'] * 1e6:.2f} us per robot-tick"
     )
+    fld = field_ratio(10.0 if quick else 20.0, 2 if quick else 4)
+    r3 = fld["give_and_go"] / fld["pass"]
+    print(
+        f"field, pass {fld['pass'] * 1e6:.1f} us, give_and_go "
+        f"{fld['give_and_go'] * 1e6:.1f} us per robot-tick"
+    )
     return [
         (f"nested relational layer / plain pass = {r1:.2f}x (target <= 1.5x)", r1 <= 1.5),
         (f"nested whole engine / plain pass     = {r2:.2f}x (target <= 1.5x)", r2 <= 1.5),
+        (f"nested on the field / plain pass     = {r3:.2f}x (target <= 1.5x)", r3 <= 1.5),
     ]
 
 

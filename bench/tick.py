@@ -10,6 +10,9 @@
 2. Peak traced memory of a one-hour simulated run of the whole engine on the scripted
    world (repeated passes, trace streamed to a file) against a one-minute run (target:
    within 10 %).
+3. The cost of one nested level (issue 13, ``bench/_nested_tick.py``): the give-and-go
+   against the plain pass per robot-tick, for the relational layer alone, the whole
+   engine on the scripted world, and the field (target: within 1.5x).
 
 Run: ``python bench/tick.py`` (``--quick`` for a shorter, noisier run). Exit status 1
 if a target is missed.
@@ -310,6 +313,10 @@ def main(argv: list[str] | None = None) -> int:
             ratio <= 1.10,
         )
     )
+
+    from _nested_tick import report as nested_report  # issue 13: one nested level
+
+    checks += nested_report(args.quick)
 
     ok = True
     for text, good in checks:

@@ -186,7 +186,11 @@ class Stack:
     @property
     def dirty(self) -> bool:
         levels = self.levels  # the engine asks every tick: no generator
-        return levels[0].dirty or (len(levels) > 1 and levels[-1].dirty) or self._mid_dirty()
+        return (
+            levels[0].dirty
+            or (len(levels) > 1 and levels[-1].dirty)
+            or (len(levels) > 2 and self._mid_dirty())
+        )
 
     def _mid_dirty(self) -> bool:
         return any(rel.dirty for rel in self.levels[1:-1])

@@ -187,6 +187,21 @@ def program(draw) -> tuple[str, list[str]]:
             f"  switch {{\n    failed from * when failed\n  }}\n"
             f"  table {{\n    states: {state}\n    {role}: standBy\n  }}\n}}"
         )
+    if draw(st.booleans()):  # an outer behaviour whose cell runs gen (IR 1.3)
+        outer_roles = [f"o{i}" for i in range(len(roles))]
+        binding = ", ".join(
+            f"{r} = {o}" for r, o in zip(roles, draw(st.permutations(outer_roles)), strict=True)
+        )
+        cell = f"commit gen({binding})"
+        rows = "\n".join(f"    {o}: {cell}" for o in draw(st.permutations(outer_roles)))
+        parts.append(
+            f"behaviour outer {{\n  roles {', '.join(outer_roles)}\n  initiator o0\n"
+            "  setup {\n    request when has_ball\n    accept when o0.state == request\n  }\n"
+            "  loop {\n    play after accept\n  }\n"
+            f"  switch {{\n    play when me == o0 and o1.state == accept\n"
+            "    done from play when succeeded(gen)\n    failed from * when failed(gen)\n  }\n"
+            f"  table {{\n    states: play\n{rows}\n  }}\n}}"
+        )
     if draw(st.booleans()):
         entries = draw(
             st.lists(st.sampled_from(["standBy when has_ball", "goHome", "wander"]), min_size=1)
@@ -228,7 +243,7 @@ def test_generated_behaviours_round_trip_through_fmt(case):
 def test_the_generator_covers_parallel_states_variants_and_policies():
     """A guard that the strategy really builds what the docstring says."""
     seen = {"parallel": False, "variant": False, "policy": False, "to": False, "vocab": False}
-    seen |= {"again": False, "barrier": False, "priority": False}
+    seen |= {"again": False, "barrier": False, "priority": False, "nested": False}
 
     @settings(max_examples=60, deadline=None, derandomize=True)
     @given(program())
@@ -238,6 +253,7 @@ def test_the_generator_covers_parallel_states_variants_and_policies():
         seen["variant"] |= "extends gen" in text
         seen["policy"] |= "individual attacker" in text
         seen["to"] |= "request to pass_partner" in text
+        seen["nested"] |= "commit gen(" in text
         seen["vocab"] |= "vocabulary couch" in text and ("lift(" in text or "ready" in text)
         seen["again"] |= " again after " in text
         seen["barrier"] |= " when all" in text
