@@ -39,6 +39,8 @@ ORDER = [
     "beyond_pass",
     "beyond_ablation",
     "beyond_integrated",
+    "give_and_go",
+    "give_and_go_beyond",
     "calibrate_aimandpass",
     "calibrate_ball_noise",
 ]
@@ -47,6 +49,12 @@ SHOW = {"comm_sweep": {"contact.repeat": 0.4, "contact.timeout": 1.5, "repeat.ma
 
 
 FINDINGS = """## Beyond the thesis
+
+- **Commitments inside commitments** (§9.1.2's second extension, issue 13): a
+  give-and-go whose two states each run the pass as an inner commitment, against the
+  plain pass, in [give_and_go.md](give_and_go.md): with the thesis' software the one-two
+  is done in [give_and_go](give_and_go/report.md), with the pass of beyond_pass in
+  [give_and_go_beyond](give_and_go_beyond/report.md).
 
 - **The integrated pass's done rule.** Table 6.4 ends the integrated pass (done) as
   soon as the receiver's behaviour is intercept, that is right after the kick; the

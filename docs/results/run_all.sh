@@ -14,7 +14,8 @@ relbeh() { python -m relbeh_cli "$@" || [[ $? == 1 ]]; }
 EXPERIMENTS=(calibrate_aimandpass calibrate_ball_noise
              latency comm_sweep comm_random aimandpass intercept stationary
              full_pass integrated_pass integrated_pass_received dropout firsthome firsthome_comm ball_velocity ball_velocity_model
-             bottlenecks beyond_pass beyond_ablation beyond_integrated)
+             bottlenecks beyond_pass beyond_ablation beyond_integrated
+             give_and_go give_and_go_beyond)
 # a subset: docs/results/run_all.sh intercept full_pass ...
 if [[ $# -gt 0 ]]; then EXPERIMENTS=("$@"); fi
 for name in "${EXPERIMENTS[@]}"; do
