@@ -570,7 +570,16 @@ def name_problem(module: Module) -> str | None:
 
     The compiler's output of a file without errors never does; a hand-edited IR file
     may (a bad ``initiator``), and the runtime must refuse it rather than fail mid-run."""
-    for c in module.commitments:
+    todo = list(module.commitments)
+    depth = {c.name: 0 for c in todo}
+    while todo:
+        c = todo.pop()
+        problem = _nested_problem(c, depth.get(c.name, 0))
+        if problem is not None:
+            return problem
+        for i in c.inner:
+            depth[i.name] = depth.get(c.name, 0) + 1
+        todo.extend(c.inner)
         if len(set(c.roles)) < 2 or c.initiator not in c.roles:
             return f"commitment {c.name!r}: initiator {c.initiator!r} is not one of its roles"
         states = {s.name for s in c.states}
@@ -581,4 +590,32 @@ def name_problem(module: Module) -> str | None:
             unknown = set(s.predecessors) - states
             if unknown:
                 return f"commitment {c.name!r}: state {s.name!r} follows unknown {sorted(unknown)}"
+    return None
+
+
+#: the deepest nesting an IR module may carry (relbeh_dsl.nesting.MAX_DEPTH)
+MAX_NESTING = 8
+
+
+def _nested_problem(c: Commitment, depth: int) -> str | None:
+    """What a hand-edited IR's nested cells get wrong (IR 1.3), or None: a commitment
+    a cell runs that is not embedded, a binding that is not one role each way."""
+    if depth > MAX_NESTING:
+        return f"commitment {c.name!r}: nested deeper than {MAX_NESTING}"
+    for cell in c.table:
+        nc = cell.commit
+        if nc is None:
+            continue
+        inner = c.inner_commitment(nc.commitment)
+        where = f"commitment {c.name!r}: cell ({cell.role}, {cell.state})"
+        if inner is None:
+            return f"{where} runs {nc.commitment!r}, which it does not embed"
+        inner_roles = [i for i, _ in nc.binding]
+        outer_roles = [o for _, o in nc.binding]
+        if sorted(inner_roles) != sorted(inner.roles) or len(set(outer_roles)) != len(outer_roles):
+            return (
+                f"{where}: the binding is not one role of each for every role of {nc.commitment!r}"
+            )
+        if not set(outer_roles) <= set(c.roles) or cell.role not in outer_roles:
+            return f"{where}: the binding names roles {c.name!r} does not give this row"
     return None

@@ -125,3 +125,27 @@ def test_an_inner_role_bound_twice_is_rb135():
     text = _chain(2).replace("commit c1(a = a, b = b)", "commit c1(a = a, a = b)")
     res = compile_source(text, "t.rb")
     assert "RB135" in {c for c, _ in codes(res)}, codes(res)
+
+
+def test_ir_deeper_than_the_compiler_allows_is_a_name_problem():
+    """A hand-made IR chain of 10 levels (the compiler stops at 8): refused on load."""
+    res = compile_source(_chain(2), "t.rb")
+    c0, c1 = res.module.commitment("c0"), res.module.commitment("c1")
+    level = c1
+    for k in range(10, 0, -1):
+        table = tuple(
+            cell.model_copy(
+                update={
+                    "primitive": ir.PrimitiveCall(name=level.name),
+                    "commit": ir.NestedCommit(
+                        commitment=level.name, binding=(("a", "a"), ("b", "b"))
+                    ),
+                }
+            )
+            for cell in c0.table
+        )
+        level = c0.model_copy(update={"name": f"d{k}", "table": table, "inner": (level,)})
+    module = res.module.model_copy(update={"commitments": (level,)})
+    problem = ir.name_problem(module)
+    assert problem is not None and "nested deeper than 8" in problem
+    assert ir.name_problem(res.module) is None

@@ -110,6 +110,28 @@ def test_ir_json_naming_what_it_does_not_declare_is_refused_before_the_run(cli, 
     assert res.returncode == 2 and "not an IR module" in res.stderr, res.stderr
 
 
+@pytest.mark.parametrize("mutation", ["not_embedded", "binding", "row", "misnamed"])
+def test_ir_json_with_a_wrong_nested_cell_is_refused_before_the_run(cli, tmp_path, mutation):
+    root = project(tmp_path)
+    res = cli("compile", "behaviours/give_and_go.rb", cwd=root)
+    doc = json.loads(res.stdout)
+    c = doc["commitments"][0]
+    if mutation == "not_embedded":
+        c["inner"] = []
+    elif mutation == "binding":
+        c["table"][0]["commit"]["binding"] = [["kicker", "a"], ["kicker", "b"]]
+    elif mutation == "row":
+        c["table"][0]["commit"]["binding"] = [["kicker", "b"], ["receiver", "b"]]
+    else:  # the embedded commitment is not the one the cells run
+        c["inner"][0]["name"] = "pas"
+    (root / "behaviours" / "gg.json").write_text(json.dumps(doc), encoding="utf-8")
+    sc = (root / "scenarios" / "give_and_go.toml").read_text(encoding="utf-8")
+    (root / "scenarios" / "ir.toml").write_text(sc.replace("give_and_go.rb", "gg.json"), "utf-8")
+    res = cli("run", "scenarios/ir.toml", cwd=root)
+    no_crash(res)
+    assert res.returncode == 2 and "not an IR module" in res.stderr, res.stderr
+
+
 def test_a_diagnostic_never_quotes_a_file_that_is_not_an_rb_source(cli, tmp_path):
     root = project(tmp_path)
     secret = tmp_path / "secret"
