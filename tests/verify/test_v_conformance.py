@@ -242,13 +242,18 @@ def run_conformance(
     crash_seed: int,
     ticks: int = TICKS,
     observe=None,
+    make_observer=None,
+    view=None,
 ) -> tuple[int, list[str], tuple]:
     """One seeded run of the real runtime on ``world`` against the model of
     ``stepper``: after every tick the observed joint state (phases made relative, as the
     model keeps them) must be a successor of the last. A robot still committed crashes
     with probability ``crash_p`` per tick (``crash``; its own generator, seeded
-    ``crash_seed + seed``). ``observe(sim, state)`` sees every conforming state. Returns
-    (ticks that conformed, the first step that did not, if any, the last state)."""
+    ``crash_seed + seed``). ``observe(sim, state)`` sees every conforming state.
+    ``make_observer`` (default :class:`TeamObserver`) and ``view(sim, record)`` (the
+    record the observer sees) let a caller watch one level of a stack of nested
+    commitments (tests/verify/test_v_nested.py). Returns (ticks that conformed, the
+    first step that did not, if any, the last state)."""
     model = stepper.graph.model
     crash_rng = np.random.default_rng(crash_seed + seed)
     sim = Simulation(
@@ -264,7 +269,7 @@ def run_conformance(
         seed=seed,
         decision_period=DT,
     )
-    obs = TeamObserver(model, sim, ids)
+    obs = (make_observer or TeamObserver)(model, sim, ids)
     lay = stepper.graph.layout
     s = model.initial()
     bad, steps = [], 0
@@ -276,7 +281,8 @@ def run_conformance(
                 sim.radio._down[ids[x]] = True  # introspection: the radio's crash switch
                 obs.crashed = x + 1
                 obs.frozen = model.frozen_loc(s[0][x])
-        ns = obs.after(sim.step())
+        rec = sim.step()
+        ns = obs.after(view(sim, rec) if view is not None else rec)
         if ns is None:
             break
         ns = lay.decode(lay.canon(lay.encode(ns)))  # phases relative, as the model keeps them

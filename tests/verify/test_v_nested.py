@@ -9,6 +9,7 @@ import shutil
 import time
 
 import pytest
+from test_v_conformance import TeamObserver
 from v_helpers import HERE, ROOT
 
 from relbeh_dsl.compiler import compile_file
@@ -21,6 +22,9 @@ from relbeh_dsl.verify.compose import (
     inner_commitments,
     outcomes,
 )
+from runtime.commitment import SyncMsg
+from runtime.stack import Stack
+from runtime.trace import TickRecord
 
 GG = ROOT / "behaviours" / "give_and_go.rb"
 NESTED = HERE / "nested"
@@ -148,3 +152,99 @@ def test_relbeh_check_reports_the_inner_result_and_its_outcomes(tmp_path):
     assert doc["ok"] is True
     assert [r["commitment"] for r in doc["results"]] == ["give_and_go", "give_and_go/pass"]
     assert doc["nested"][0]["commitment"] == "give_and_go/pass"
+
+
+# ---------------------------------------------------------------- conformance, outer level
+
+
+class _OuterRadio:
+    """The radio as the outer level sees it: inner messages (an id with '/') neither
+    recorded as sent nor counted as on the air."""
+
+    def __init__(self, radio) -> None:
+        self._radio = radio
+
+    @property
+    def send(self):
+        return self._radio.send
+
+    @send.setter
+    def send(self, record) -> None:
+        real = self._radio.send
+
+        def send(sender, to, payload, nbytes):
+            if type(payload) is SyncMsg and "/" in payload.instance:
+                return real(sender, to, payload, nbytes)
+            return record(sender, to, payload, nbytes)
+
+        self._radio.send = send
+
+    @property
+    def _inbox(self):
+        return {
+            r: [e for e in box if not (type(e[2]) is SyncMsg and "/" in e[2].instance)]
+            for r, box in self._radio._inbox.items()
+        }
+
+
+class _OuterSim:
+    """A simulation as seen from the bottom level of every robot's stack."""
+
+    def __init__(self, sim) -> None:
+        self._sim = sim
+        self.radio = _OuterRadio(sim.radio)
+
+    def relational(self, robot):
+        rel = self._sim.relational(robot)
+        return rel.levels[0] if isinstance(rel, Stack) else rel
+
+    def ctx(self, robot):
+        return self.relational(robot).ctx
+
+
+def _outer_view(sim, rec):
+    """The tick record with each robot's bottom-level instance and ends only."""
+    rows = []
+    for row in rec.robots:
+        base = sim.relational(row.id).levels[0]
+        ended = tuple(e for e in row.ended if "/" not in e.instance)
+        rows.append(row._replace(instance=base.instance, ended=ended))
+    return TickRecord(rec.t, tuple(rows))
+
+
+@pytest.mark.parametrize("delay,crash", [(False, False), (True, False), (False, True)])
+def test_the_outer_level_of_the_runtime_takes_only_edges_of_the_outer_model(delay, crash):
+    """The real runtime's stack, random sensed values and primitive outcomes (so random
+    inner outcomes), loss, duplication, reordering, crashes: every tick of the bottom
+    level maps to a successor in the outer model, the one the compositional proof
+    checks (the nested cell read as a primitive of free status)."""
+    import numpy as np
+    from test_v_conformance import _world, run_conformance
+
+    from relbeh_dsl.verify.explore import Stepper
+    from relbeh_dsl.verify.team import TeamModel
+
+    mod = _module(GG)
+    (c,) = mod.commitments
+    stepper = Stepper(TeamModel(c, CheckOptions(loss=None, reorder=delay, crash=crash)))
+    robots = {"k": "defender", "r": "attacker"}
+    total, problems, nested = 0, [], 0
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+
+        def observe(sim, _ns):
+            nonlocal nested
+            nested += any(sim.relational(r).depth() > 1 for r in robots)
+
+        steps, bad, _ = run_conformance(
+            c, mod.vocabulary, stepper, _world(rng, robots), tuple(robots), seed,
+            0.25 if seed % 2 else 0.0, delay, crash, crash_p=0.03, crash_seed=30_000,
+            ticks=80, observe=observe, make_observer=lambda m, sim, ids: TeamObserver(
+                m, _OuterSim(sim), ids
+            ),
+            view=_outer_view,
+        )  # fmt: skip
+        total += steps
+        problems += bad
+    assert not problems, problems[:2]
+    assert total > 200 and nested > 50  # the inner passes ran in many conforming ticks
