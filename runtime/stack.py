@@ -271,10 +271,17 @@ class Stack:
             if b is not None and rel.cur is None and b.phase != WAIT:
                 self._pop(self._outcome(b), now)
             k -= 1
-        if len(levels) > 1:
+        # a level's position changes only by entering a state or quitting, and both set
+        # its entered_at to now: a tick that moved no level abandons and pushes nothing
+        n = len(levels)
+        if n > 1 and (
+            levels[0].ctx.entered_at == now
+            or (n > 2 and any(rel.ctx.entered_at == now for rel in levels[1:-1]))
+        ):
             self._abandon(now)
-        top = levels[-1].cur
-        if top is not None and top.nested:  # only a level that has nested cells can push
+        top = levels[-1]
+        cc = top.cur
+        if cc is not None and cc.nested and top.ctx.entered_at == now:
             self._push(now, out)
         if not out:
             return None
