@@ -223,3 +223,63 @@ def test_a_plain_commitment_keeps_the_plain_layer():
     w = gg_world()
     sim = Simulation(w, specs_for(w, [pass_c], vocabulary=MOD.vocabulary), FIXED, seed=1)
     assert type(sim.relational("a")) is Relational
+
+
+RALLY = """import "pass.rb"
+
+behaviour rally {
+  roles a, b
+  initiator a
+  setup {
+    request when player_role == defender and has_ball and on_own_half
+    accept when a.state == request and player_role == attacker and not on_own_half
+  }
+  loop {
+    out after accept
+    back after out
+    out again after back
+  }
+  switch {
+    out when me == a and b.state == accept
+    back from out when succeeded(pass)
+    out from back when succeeded(pass)
+    done from back priority 1 when succeeded(pass) and at_home
+    failed from out, back priority 2 when failed
+  }
+  tiebreak failed
+  table {
+    states: out,                                   back
+    a:      commit pass(kicker = a, receiver = b), commit pass(kicker = b, receiver = a)
+    b:      commit pass(kicker = a, receiver = b), commit pass(kicker = b, receiver = a)
+  }
+}
+"""
+
+
+def test_a_repeated_phase_runs_a_new_inner_instance_per_entry():
+    """'out again after back': each round is a new phase, so each entry of out and back
+    runs its own pass, with the phase in the derived id (docs/protocol.md)."""
+    res = compile_source(RALLY, "rally.rb", base_dir=ROOT / "behaviours")
+    assert res.ok, [d.message for d in res.diagnostics]
+    rally = res.module.commitment("rally")
+    w = gg_world()
+    sim = Simulation(w, specs_for(w, [rally], vocabulary=res.module.vocabulary), FIXED, seed=1)
+    for r in "ab":
+        w.at(12.0, r, "self.at_home", True)
+    recs = []
+    for _ in range(CAP):
+        recs.append(sim.step())
+        if {
+            e.robot for r in recs for t in r.robots for e in t.ended if e.commitment == "rally"
+        } == {
+            "a",
+            "b",
+        }:
+            break
+    for robot in "ab":
+        (outer,) = ends(recs, robot, "rally")
+        assert outer.outcome == "done"
+        cells = [p.instance.split("/")[-1] for p in ends(recs, robot, "pass")]
+        assert cells[:3] == ["out@0", "back@0", "out@1"], cells
+        assert len(cells) == len(set(cells)) >= 4  # one instance per (phase, state)
+        assert all(p.outcome == "done" for p in ends(recs, robot, "pass"))
