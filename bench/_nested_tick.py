@@ -4,12 +4,12 @@ plain pass), for bench/tick.py.
 Two figures, each a ratio measured in one run with the two cases interleaved, best of
 N rounds (CPU time):
 
-1. *relational layer*: a driver that feeds two robots their sensed values, delivers
-   their messages the next tick and plays their primitives (a kick takes 1 s and hands
-   the ball over, an interception 1.5 s and takes it), exactly as tick.py's driver does
-   for the pass; the give-and-go runs its stack (runtime/stack.py) with one nested pass
-   at a time, the pass a plain :class:`~runtime.commitment.Relational`. The driver's own
-   cost (an empty layer) is subtracted from both.
+1. *relational layer*: bench/tick.py's driver (two robots, their sensed values, their
+   messages delivered the next tick, their primitives played: a kick takes 1 s and hands
+   the ball over, an interception 1.5 s and takes it); the give-and-go runs its stack
+   (runtime/stack.py) with one nested pass at a time, the pass a plain
+   :class:`~runtime.commitment.Relational`. The driver's own cost (an empty layer) is
+   subtracted from both.
 2. *whole engine*: ``Simulation`` on the scripted world, repeated attacks against
    repeated passes.
 """
@@ -20,8 +20,7 @@ import time
 from pathlib import Path
 
 from relbeh_dsl.compiler import compile_file
-from runtime.blackboard import Blackboard
-from runtime.commitment import CompiledCommitment, Relational
+from runtime.commitment import CompiledCommitment
 from runtime.conditions import ConditionCompiler, Ctx
 from runtime.stack import make_relational
 
@@ -58,104 +57,24 @@ def maker(commitment, vocabulary):
     return make
 
 
-class _Empty:
-    def __init__(self, robot, bb, player_role) -> None:
-        self.ctx = Ctx(robot, bb, None)
-        self.events: list[str] = []
-        self.ended: list = []
-        self.extra: tuple = ()
-
-    def receive(self, m, now):
-        pass
-
-    def decide(self, now):
-        return None
-
-
-def drive(make, ticks: int) -> tuple[float, int]:
-    """Two robots for ``ticks``: CPU seconds and the number of commitments ended. The
-    ball goes wherever the last interception put it; a robot that holds it on its own
-    half (the defender, after the pass or the one-two) starts again."""
-    ids = ("k", "r")
-    bbs = {r: Blackboard(r) for r in ids}
-    impls = {"k": make("k", bbs["k"], "defender"), "r": make("r", bbs["r"], "attacker")}
-    sensed = {
-        "k": {"ball.controlled": True, "self.on_own_half": True, "ball.kicked": False},
-        "r": {"ball.controlled": False, "self.on_own_half": False, "ball.kicked": False},
-    }
-    prim = {r: [None, 0.0] for r in ids}
-    inbox: dict[str, list] = {r: [] for r in ids}
-    other = {"k": "r", "r": "k"}
-    ends = 0
-    give_back = None
-    t0 = time.process_time()
-    for k in range(ticks):
-        now = round(k * DT, 9)
-        if give_back is not None and now >= give_back - EPS:  # the plain pass: ball back
-            sensed["k"]["ball.controlled"], sensed["k"]["ball.kicked"] = True, False
-            sensed["r"]["ball.controlled"] = False
-            give_back = None
-        out = []
-        for rid in ids:
-            impl, bb = impls[rid], bbs[rid]
-            for key, v in sensed[rid].items():
-                bb.set(key, v, now)
-            box = inbox[rid]
-            if box:
-                for m in box:
-                    impl.receive(m, now)
-                box.clear()
-            m = impl.decide(now)
-            if m is not None:
-                out.append((other[rid], m))
-                if impl.extra:
-                    out.extend((other[rid], x) for x in impl.extra)
-                    impl.extra.clear()
-            ctx = impl.ctx
-            name = TABLE.get((ctx.role, ctx.state))
-            p = prim[rid]
-            if name != p[0]:
-                p[0], p[1] = name, now
-            status = "invalid" if name is None else "running"
-            if name == "aimAndPass" and now - p[1] >= 1.0 - EPS:
-                status = "success"
-                sensed[rid]["ball.kicked"], sensed[rid]["ball.controlled"] = True, False
-            elif name == "intercept" and now - p[1] >= 1.5 - EPS:
-                status = "success"
-                sensed[rid]["ball.controlled"], sensed[rid]["ball.kicked"] = True, False
-            if name is not None or ctx.primitive is not None:
-                ctx.primitive, ctx.status = name, status
-            if impl.ended:
-                ends += len(impl.ended)
-                plain = rid == "k" and isinstance(impl, Relational)
-                if plain and any(e.commitment == "pass" for e in impl.ended):
-                    give_back = now  # at once, as the one-two restarts
-                impl.ended.clear()
-            impl.events.clear()
-        for dst, m in out:
-            inbox[dst].append(m)
-    return time.process_time() - t0, ends
-
-
 def relational_ratio(ticks: int, repeats: int) -> dict[str, float]:
     """Best-of-``repeats`` CPU seconds per robot-tick (driver cost subtracted) for the
-    plain pass and the give-and-go, interleaved."""
-    makers = {
-        "empty": lambda r, bb, pr: _Empty(r, bb, pr),
-        "pass": maker(*load("pass")),
-        "give_and_go": maker(*load("give_and_go")),
+    plain pass and the give-and-go, interleaved, on bench/tick.py's driver: the pass's
+    kicker gets the ball back as soon as the pass ends, the one-two brings it back."""
+    from tick import _Empty, drive
+
+    cases = {
+        "empty": (lambda r, bb, pr: _Empty(r, bb, pr), 0.0),
+        "pass": (maker(*load("pass")), 0.0),
+        "give_and_go": (maker(*load("give_and_go")), None),
     }
-    best = dict.fromkeys(makers, float("inf"))
-    ends = {}
+    best = dict.fromkeys(cases, float("inf"))
     for _ in range(repeats):
-        for name, make in makers.items():
-            t, n = drive(make, ticks)
-            best[name] = min(best[name], t / (2 * ticks))
-            ends[name] = n
+        for name, (make, back) in cases.items():
+            best[name] = min(best[name], drive(make, ticks, give_back=back) / (2 * ticks))
     empty = best.pop("empty")
     out = {k: v - empty for k, v in best.items()}
     out["driver"] = empty
-    out["ends_pass"], out["ends_give_and_go"] = ends["pass"], ends["give_and_go"]
     return out
 
 
@@ -232,13 +151,10 @@ def report(quick: bool) -> list[tuple[str, bool]]:
     n, reps = (4000, 3) if quick else (20000, 7)
     rel = relational_ratio(n, reps)
     r1 = rel["give_and_go"] / rel["pass"]
-    print(
-        f"relational layer, pass        : {rel['pass'] * 1e6:8.2f} us per robot-tick "
-        f"({rel['ends_pass']} commitments ended)"
-    )
+    print(f"relational layer, pass        : {rel['pass'] * 1e6:8.2f} us per robot-tick")
     print(
         f"relational layer, give_and_go : {rel['give_and_go'] * 1e6:8.2f} us per robot-tick "
-        f"(a stack with one nested pass; {rel['ends_give_and_go']} commitments ended)"
+        "(a stack with one nested pass)"
     )
     eng = engine_ratio(120.0 if quick else 600.0, 3 if quick else 5)
     r2 = eng["give_and_go"] / eng["pass"]

@@ -113,8 +113,14 @@ class _Empty:
 # ------------------------------------------------------------------ the driver
 
 
-def drive(make, ticks: int, log: list | None = None) -> float:
-    """Run two robots through repeated passes for ``ticks``; seconds spent."""
+def drive(make, ticks: int, log: list | None = None, give_back: float | None = 1.0) -> float:
+    """Run two robots through repeated passes for ``ticks``; CPU seconds spent.
+
+    A kick hands the ball over, an interception takes it. ``give_back``: the kicker
+    gets the ball back that long after a commitment of its ends (the pass); None: the
+    ball stays where the last interception put it (a give-and-go comes back by itself).
+    A layer with a stack of nested commitments sends its further messages (``extra``).
+    """
     ids = ("k", "r")
     bbs = {r: Blackboard(r) for r in ids}
     impls = {"k": make("k", bbs["k"], "defender"), "r": make("r", bbs["r"], "attacker")}
@@ -122,16 +128,16 @@ def drive(make, ticks: int, log: list | None = None) -> float:
         "k": {"ball.controlled": True, "self.on_own_half": True, "ball.kicked": False},
         "r": {"self.on_own_half": False},
     }
+    back_at = None
     prim = {r: [None, 0.0] for r in ids}
     inbox: dict[str, list] = {r: [] for r in ids}
     other = {"k": "r", "r": "k"}
-    give_back = None
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for k in range(ticks):
         now = round(k * DT, 9)
-        if give_back is not None and now >= give_back - EPS:
+        if back_at is not None and now >= back_at - EPS:
             sensed["k"]["ball.controlled"], sensed["k"]["ball.kicked"] = True, False
-            give_back = None
+            back_at = None
         out = []
         for rid in ids:
             impl, bb = impls[rid], bbs[rid]
@@ -145,6 +151,10 @@ def drive(make, ticks: int, log: list | None = None) -> float:
             m = impl.decide(now)
             if m is not None:
                 out.append((other[rid], m))
+                extra = getattr(impl, "extra", None)
+                if extra:
+                    out.extend((other[rid], x) for x in extra)
+                    extra.clear()
             ctx = impl.ctx
             name = TABLE.get((ctx.role, ctx.state))
             p = prim[rid]
@@ -153,20 +163,21 @@ def drive(make, ticks: int, log: list | None = None) -> float:
             status = "invalid" if name is None else "running"
             if name == "aimAndPass" and now - p[1] >= 1.0 - EPS:
                 status = "success"
-                sensed["k"]["ball.kicked"], sensed["k"]["ball.controlled"] = True, False
+                sensed[rid]["ball.kicked"], sensed[rid]["ball.controlled"] = True, False
             elif name == "intercept" and now - p[1] >= 1.5 - EPS:
                 status = "success"
+                sensed[rid]["ball.controlled"], sensed[rid]["ball.kicked"] = True, False
             ctx.primitive, ctx.status = name, status
             if impl.ended:
-                if rid == "k":
-                    give_back = now + 1.0
+                if rid == "k" and give_back is not None:
+                    back_at = now + give_back
                 impl.ended.clear()
             if log is not None:
                 log.append((k, rid, ctx.state, tuple(impl.events)))
             impl.events.clear()
         for dst, m in out:
             inbox[dst].append(m)
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def per_robot_tick(makers: dict, ticks: dict, repeats: int) -> dict[str, float]:
