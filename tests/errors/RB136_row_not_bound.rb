@@ -1,29 +1,5 @@
 # a row runs a nested cell that gives its own role no part
-behaviour hand {
-  roles giver, taker
-  initiator giver
-
-  setup {
-    request when has_ball
-    accept when giver.state == request
-  }
-
-  loop {
-    go after accept
-  }
-
-  switch {
-    go when me == giver and taker.state == accept
-    done when me == taker and succeeded(intercept)
-    failed from * when failed
-  }
-
-  table {
-    states: go
-    giver:  standBy
-    taker:  intercept
-  }
-}
+import "lib/hand.rb"
 
 behaviour trio {
   roles a, b, c
