@@ -79,6 +79,9 @@ class Outcomes:
     failed: int | None
     longest: int | None
     states: int
+    #: the most ticks one robot's instance runs on after a partner's ended or crashed
+    #: (the solitude bound): how far apart in time the cell's outcomes may come
+    apart: int = 0
 
     def to_json(self) -> dict[str, object]:
         return {
@@ -86,6 +89,7 @@ class Outcomes:
             "done_after": self.done,
             "failed_after": self.failed,
             "longest": self.longest,
+            "apart": self.apart,
             "states": self.states,
         }
 
@@ -96,7 +100,10 @@ class Outcomes:
         longest = (
             "unbounded (a run may wait on the world)" if self.longest is None else t(self.longest)
         )
-        return f"done at the earliest after {t(self.done)}, failed after {t(self.failed)}, longest {longest}"
+        return (
+            f"done at the earliest after {t(self.done)}, failed after {t(self.failed)}, "
+            f"longest {longest}; the robots' ends at most {t(self.apart)} apart"
+        )
 
 
 def outcomes(
@@ -132,7 +139,7 @@ def _measure(name: str, g: Graph) -> Outcomes:
             done = g.depth[i] if done is None else min(done, g.depth[i])
         if out and m.Q_FAILED in qs and m.Q_DONE not in qs:
             failed = g.depth[i] if failed is None else min(failed, g.depth[i])
-    return Outcomes(name, done, failed, _longest(n, start, succ, final), n)
+    return Outcomes(name, done, failed, _longest(n, start, succ, final), n, g.max_alone)
 
 
 def _longest(n: int, start, succ, final: list[bool]) -> int | None:

@@ -49,6 +49,9 @@ def test_the_give_and_go_proves_compositionally_at_l1_within_ten_seconds():
     assert res.commitment == "give_and_go/pass" and res.complete and res.ok
     # what the outer may rely on: both ends reachable, time unbounded (the world may wait)
     assert out.done is not None and out.failed is not None and out.longest is None
+    # the two robots' ends of one pass come at most the solitude bound apart
+    solitude = res.prop("solitude")
+    assert 0 < out.apart and f"{out.apart * 0.1:.1f}s" in solitude.message
     assert cpu < 10.0, f"{cpu:.1f} s CPU"
 
 
