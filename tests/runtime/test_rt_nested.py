@@ -283,3 +283,31 @@ def test_a_repeated_phase_runs_a_new_inner_instance_per_entry():
         assert cells[:3] == ["out@0", "back@0", "out@1"], cells
         assert len(cells) == len(set(cells)) >= 4  # one instance per (phase, state)
         assert all(p.outcome == "done" for p in ends(recs, robot, "pass"))
+
+
+def test_a_finished_cell_is_not_read_by_the_state_the_outer_follows_into():
+    """docs/protocol.md: in the tick the outer follows away from the cell's state, the
+    rules of the new state do not read the old cell's outcome. Here robot a's first pass
+    ends done in the very tick it hears b already in 'back': a follows to 'back', and
+    'done from back when succeeded(pass)' must not fire on the pass of 'out'."""
+    from runtime.commitment import SyncMsg
+
+    sim, _ = gg_sim(FIXED)
+    stack = sim.relational("a")
+    for _ in range(CAP):  # until a runs its first pass, committed
+        sim.step()
+        if stack.depth() == 2 and stack.levels[1].committed:
+            break
+    outer, inner = stack.levels
+    assert outer.ctx.state == "out" and inner.ctx.state is not None
+    now = sim.now
+    inner._quit("both_ended", "done", now)  # the pass ends done for a, this tick
+    b_msg = SyncMsg(
+        "give_and_go", outer.instance, "b", "b", "back", tuple(outer.roles), None, 10**6, now
+    )
+    stack.receive(b_msg, now)  # ... as b's 'back' arrives
+    stack.decide(now)
+    assert outer.ctx.state == "back", outer.ctx.state  # followed, did not end
+    assert "follow:back" in stack.events and not any(
+        e.startswith("switch:give_and_go.done") for e in stack.events
+    )
