@@ -361,12 +361,13 @@ class Relational:
         self,
         cc: CompiledCommitment,
         instance: str,
-        roles: tuple[str, ...],
+        roles: tuple[str, ...] | None,
         to: str | None,
         now: float,
     ) -> SyncMsg:
         """Open a bound instance as its initiator (a nested cell, docs/protocol.md
-        "Nested commitments"): the id and every role are given by the binding."""
+        "Nested commitments"): its id is given; ``roles`` (None: unfilled, as a
+        request's) and ``to`` as a request's."""
         return self._request(cc, to, now, instance, roles)
 
     def bound_accept(self, cc: CompiledCommitment, m: SyncMsg, role: str, now: float) -> SyncMsg:

@@ -356,9 +356,8 @@ class Stack:
         self.ran.append(None)
         self.ran[k] = (pos, icc.name, "running")
         self.events.append(f"nest:{icc.name}@{inst}")
-        if initiator:
-            to = next(r for r in robots if r != self.robot) if len(robots) == 2 else None
-            out.append(child.bound_request(icc, inst, robots, to, now))  # type: ignore[arg-type]
+        if initiator:  # a request like any other (unfilled roles, broadcast): the model's
+            out.append(child.bound_request(icc, inst, None, None, now))
         else:
             msg = self._await(b, child, now)
             if msg is not None:

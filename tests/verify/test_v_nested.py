@@ -160,12 +160,15 @@ def test_relbeh_check_reports_the_inner_result_and_its_outcomes(tmp_path):
 # ---------------------------------------------------------------- conformance, outer level
 
 
-class _OuterRadio:
-    """The radio as the outer level sees it: inner messages (an id with '/') neither
-    recorded as sent nor counted as on the air."""
+class _LevelRadio:
+    """The radio as one level sees it: only the sync messages whose instance ``keep``
+    accepts are recorded as sent and counted as on the air."""
 
-    def __init__(self, radio) -> None:
-        self._radio = radio
+    def __init__(self, radio, keep) -> None:
+        self._radio, self._keep = radio, keep
+
+    def _other(self, payload) -> bool:
+        return type(payload) is SyncMsg and not self._keep(payload.instance)
 
     @property
     def send(self):
@@ -176,7 +179,7 @@ class _OuterRadio:
         real = self._radio.send
 
         def send(sender, to, payload, nbytes):
-            if type(payload) is SyncMsg and "/" in payload.instance:
+            if self._other(payload):
                 return real(sender, to, payload, nbytes)
             return record(sender, to, payload, nbytes)
 
@@ -185,8 +188,7 @@ class _OuterRadio:
     @property
     def _inbox(self):
         return {
-            r: [e for e in box if not (type(e[2]) is SyncMsg and "/" in e[2].instance)]
-            for r, box in self._radio._inbox.items()
+            r: [e for e in box if not self._other(e[2])] for r, box in self._radio._inbox.items()
         }
 
 
@@ -195,7 +197,7 @@ class _OuterSim:
 
     def __init__(self, sim) -> None:
         self._sim = sim
-        self.radio = _OuterRadio(sim.radio)
+        self.radio = _LevelRadio(sim.radio, lambda inst: "/" not in inst)
 
     def relational(self, robot):
         rel = self._sim.relational(robot)
@@ -251,3 +253,100 @@ def test_the_outer_level_of_the_runtime_takes_only_edges_of_the_outer_model(dela
         problems += bad
     assert not problems, problems[:2]
     assert total > 200 and nested > 50  # the inner passes ran in many conforming ticks
+
+
+# ---------------------------------------------------------------- conformance, inner level
+
+INNER = "a#1/out@0"  # the pass out of the first attack: a kicks (robot A of the model)
+
+
+class _Idle:
+    """A robot with no level for the inner instance yet: idle, with the bound request
+    it kept, if any (what the model has as a pending request)."""
+
+    cur = None
+    ctx = None
+    last_end_at = -1e18
+
+    def __init__(self, kept, cc) -> None:
+        from runtime.commitment import _Pending
+
+        self.pending = {INNER: _Pending(cc, kept)} if kept is not None else {}
+        # a copy of the kept request still on the air is stale, as the seq filter says
+        self.last_seq = {kept.sender: kept.seq} if kept is not None else {}
+
+
+class _InnerSim:
+    """A simulation as seen from one inner instance (INNER) of every robot's stack."""
+
+    def __init__(self, sim, cc) -> None:
+        self._sim, self._cc = sim, cc
+        self.radio = _LevelRadio(sim.radio, lambda inst: inst == INNER)
+
+    def relational(self, robot):
+        stack = self._sim.relational(robot)
+        for k, rel in enumerate(stack.levels):
+            b = stack.bound[k]
+            if b is not None and b.instance == INNER:
+                return rel if rel.cur is not None else _Idle(b.request, self._cc)
+        return _Idle(stack.kept.get(INNER), self._cc)
+
+    def ctx(self, robot):
+        return self.relational(robot).ctx
+
+
+def _inner_view(sim, rec):
+    """Rows with the inner instance while a robot runs it; a level abandoned by its
+    outer ends the comparison (the bound model has no such end: the outer's proof
+    covers it)."""
+    rows = []
+    for row in rec.robots:
+        stack = sim.relational(row.id)
+        mine = any(b is not None and b.instance == INNER for b in stack.bound)
+        ended = tuple(e for e in row.ended if e.instance == INNER)
+        inst = INNER if mine or ended else None
+        if any(e.reason == "outer_left" for e in ended):
+            inst = "abandoned"
+        rows.append(row._replace(instance=inst, ended=ended))
+    return TickRecord(rec.t, tuple(rows))
+
+
+@pytest.mark.parametrize("delay", [False, True])
+def test_the_inner_level_of_the_runtime_takes_only_edges_of_the_bound_model(delay):
+    """The first pass of each run, as every robot's stack runs it (bound setup, kept
+    requests, random primitive outcomes, loss, duplication, hold-back), maps to the
+    bound variant's model after every tick, until an outer abandons it."""
+    import numpy as np
+    from test_v_conformance import _world, run_conformance
+
+    from relbeh_dsl.verify.explore import Stepper
+    from relbeh_dsl.verify.team import TeamModel
+    from runtime.compiled import CompiledCommitment
+    from runtime.conditions import ConditionCompiler
+
+    mod = _module(GG)
+    (c,) = mod.commitments
+    ((outer, inner),) = list(inner_commitments(c))
+    bound = bound_variant(inner, outer)
+    stepper = Stepper(TeamModel(bound, CheckOptions(loss=None, reorder=delay)))
+    icc = CompiledCommitment(inner, ConditionCompiler(mod.vocabulary))
+    robots = {"a": "defender", "b": "attacker"}
+    total, problems, inner_ticks = 0, [], 0
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+
+        def observe(sim, ns):
+            nonlocal inner_ticks
+            inner_ticks += any(loc[0] < stepper.graph.model.N for loc in ns[0])
+
+        steps, bad, _ = run_conformance(
+            c, mod.vocabulary, stepper, _world(rng, robots), tuple(robots), seed,
+            0.25 if seed % 2 else 0.0, delay, False, crash_p=0.0, crash_seed=0,
+            ticks=80, observe=observe,
+            make_observer=lambda m, sim, ids: TeamObserver(m, _InnerSim(sim, icc), ids),
+            view=_inner_view,
+        )  # fmt: skip
+        total += steps
+        problems += bad
+    assert not problems, problems[:2]
+    assert total > 200 and inner_ticks > 50
