@@ -400,14 +400,32 @@ class SwitchRule(_Frozen):
     priority: int = 0
 
 
+class NestedCommit(_Frozen):
+    """A cell that runs a commitment (since IR 1.3, docs/protocol.md "Nested
+    commitments"): ``binding`` pairs each role of ``commitment`` with the role of the
+    outer commitment whose robot plays it, in the inner commitment's role order."""
+
+    commitment: str
+    binding: tuple[tuple[str, str], ...]  # (inner role, outer role)
+
+    def inner_role(self, outer_role: str) -> str | None:
+        """The inner role the robot of ``outer_role`` plays, or None."""
+        return next((i for i, o in self.binding if o == outer_role), None)
+
+
 class TableCell(_Frozen):
     """The lookup table entry: the primitive ``role`` runs in loop state ``state``;
-    ``primitive`` None is the thesis' "—" (no behaviour from this commitment)."""
+    ``primitive`` None is the thesis' "—" (no behaviour from this commitment).
+
+    ``commit`` (since IR 1.3): the cell runs that commitment instead; ``primitive`` is
+    then the call ``C()`` so that ``behaviour == C`` and ``succeeded(C)`` read the inner
+    commitment's outcome wherever a primitive's is read (the verifier's abstraction)."""
 
     role: str
     state: str
     primitive: PrimitiveCall | None
     span: Span | None = None
+    commit: NestedCommit | None = None
 
 
 class RoleSet(_Frozen):
@@ -438,6 +456,16 @@ class Commitment(_Frozen):
     span: Span | None = None
     #: the roles that are sets (IR 1.3); their members are in ``roles``
     role_sets: tuple[RoleSet, ...] = ()
+    #: the commitments this one's cells run (since IR 1.3), each with its own inner
+    #: ones: an outer commitment carries everything a robot needs to run it
+    inner: tuple[Commitment, ...] = ()
+
+    def nested(self) -> dict[tuple[str, str], NestedCommit]:
+        """``(role, state) -> NestedCommit`` for every cell that runs a commitment."""
+        return {(c.role, c.state): c.commit for c in self.table if c.commit is not None}
+
+    def inner_commitment(self, name: str) -> Commitment | None:
+        return next((c for c in self.inner if c.name == name), None)
 
     @property
     def loop_states(self) -> tuple[str, ...]:
@@ -462,6 +490,9 @@ class Commitment(_Frozen):
             if c.role == role and c.state == state:
                 return c.primitive
         return None
+
+
+Commitment.model_rebuild()
 
 
 def _collect_barriers(cond: Condition, out: dict[Barrier, None]) -> None:
@@ -530,7 +561,16 @@ def name_problem(module: Module) -> str | None:
 
     The compiler's output of a file without errors never does; a hand-edited IR file
     may (a bad ``initiator``), and the runtime must refuse it rather than fail mid-run."""
-    for c in module.commitments:
+    todo = list(module.commitments)
+    depth = {c.name: 0 for c in todo}
+    while todo:
+        c = todo.pop()
+        problem = _nested_problem(c, depth.get(c.name, 0))
+        if problem is not None:
+            return problem
+        for i in c.inner:
+            depth[i.name] = depth.get(c.name, 0) + 1
+        todo.extend(c.inner)
         if len(set(c.roles)) < 2 or c.initiator not in c.roles:
             return f"commitment {c.name!r}: initiator {c.initiator!r} is not one of its roles"
         states = {s.name for s in c.states}
@@ -541,4 +581,29 @@ def name_problem(module: Module) -> str | None:
             unknown = set(s.predecessors) - states
             if unknown:
                 return f"commitment {c.name!r}: state {s.name!r} follows unknown {sorted(unknown)}"
+    return None
+
+
+def _nested_problem(c: Commitment, depth: int, limit: int = 8) -> str | None:
+    """What a hand-edited IR's nested cells get wrong (IR 1.3), or None: nesting deeper
+    than ``limit`` (relbeh_dsl.nesting.MAX_DEPTH), a commitment a cell runs that is not
+    embedded, a binding that is not one role each way."""
+    if depth > limit:
+        return f"commitment {c.name!r}: nested deeper than {limit}"
+    for cell in c.table:
+        nc = cell.commit
+        if nc is None:
+            continue
+        inner = c.inner_commitment(nc.commitment)
+        where = f"commitment {c.name!r}: cell ({cell.role}, {cell.state})"
+        if inner is None:
+            return f"{where} runs {nc.commitment!r}, which it does not embed"
+        inner_roles = [i for i, _ in nc.binding]
+        outer_roles = [o for _, o in nc.binding]
+        if sorted(inner_roles) != sorted(inner.roles) or len(set(outer_roles)) != len(outer_roles):
+            return (
+                f"{where}: the binding is not one role of each for every role of {nc.commitment!r}"
+            )
+        if not set(outer_roles) <= set(c.roles) or cell.role not in outer_roles:
+            return f"{where}: the binding names roles {c.name!r} does not give this row"
     return None

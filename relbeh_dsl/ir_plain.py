@@ -75,6 +75,7 @@ __all__ = [
     "PrimitiveCall",
     "SetupRule",
     "SwitchRule",
+    "NestedCommit",
     "TableCell",
     "RoleSet",
     "Commitment",
@@ -772,24 +773,55 @@ class SwitchRule(Frozen):
         _set(self, "priority", priority)
 
 
+class NestedCommit(Frozen):
+    """A cell that runs a commitment (since IR 1.3, docs/protocol.md "Nested
+    commitments"): ``binding`` pairs each role of ``commitment`` with the role of the
+    outer commitment whose robot plays it, in the inner commitment's role order."""
+
+    __slots__ = ("commitment", "binding")
+    field_names = __slots__
+    commitment: str
+    binding: tuple[tuple[str, str], ...]
+
+    def __init__(self, *, commitment: str, binding: tuple[tuple[str, str], ...]) -> None:
+        _set(self, "commitment", commitment)
+        _set(self, "binding", binding)
+
+    def inner_role(self, outer_role: str) -> str | None:
+        """The inner role the robot of ``outer_role`` plays, or None."""
+        return next((i for i, o in self.binding if o == outer_role), None)
+
+
 class TableCell(Frozen):
     """The lookup table entry: the primitive ``role`` runs in loop state ``state``;
-    ``primitive`` None is the thesis' "—" (no behaviour from this commitment)."""
+    ``primitive`` None is the thesis' "—" (no behaviour from this commitment).
 
-    __slots__ = ("role", "state", "primitive", "span")
+    ``commit`` (since IR 1.3): the cell runs that commitment instead; ``primitive`` is
+    then the call ``C()`` so that ``behaviour == C`` and ``succeeded(C)`` read the inner
+    commitment's outcome wherever a primitive's is read (the verifier's abstraction)."""
+
+    __slots__ = ("role", "state", "primitive", "span", "commit")
     field_names = __slots__
     role: str
     state: str
     primitive: PrimitiveCall | None
     span: Span | None
+    commit: NestedCommit | None
 
     def __init__(
-        self, *, role: str, state: str, primitive: PrimitiveCall | None, span: Span | None = None
+        self,
+        *,
+        role: str,
+        state: str,
+        primitive: PrimitiveCall | None,
+        span: Span | None = None,
+        commit: NestedCommit | None = None,
     ) -> None:
         _set(self, "role", role)
         _set(self, "state", state)
         _set(self, "primitive", primitive)
         _set(self, "span", span)
+        _set(self, "commit", commit)
 
 
 class RoleSet(Frozen):
@@ -828,6 +860,7 @@ class Commitment(Frozen):
         "doc",
         "span",
         "role_sets",
+        "inner",
     )
     field_names = __slots__
     name: str
@@ -843,6 +876,7 @@ class Commitment(Frozen):
     doc: str
     span: Span | None
     role_sets: tuple[RoleSet, ...]
+    inner: tuple[Commitment, ...]
 
     def __init__(
         self,
@@ -860,6 +894,7 @@ class Commitment(Frozen):
         doc: str = "",
         span: Span | None = None,
         role_sets: tuple[RoleSet, ...] = (),
+        inner: tuple[Commitment, ...] = (),
     ) -> None:
         _set(self, "name", name)
         _set(self, "base", base)
@@ -874,6 +909,14 @@ class Commitment(Frozen):
         _set(self, "doc", doc)
         _set(self, "span", span)
         _set(self, "role_sets", role_sets)
+        _set(self, "inner", inner)
+
+    def nested(self) -> dict[tuple[str, str], NestedCommit]:
+        """``(role, state) -> NestedCommit`` for every cell that runs a commitment."""
+        return {(c.role, c.state): c.commit for c in self.table if c.commit is not None}
+
+    def inner_commitment(self, name: str) -> Commitment | None:
+        return next((c for c in self.inner if c.name == name), None)
 
     @property
     def loop_states(self) -> tuple[str, ...]:
@@ -1013,7 +1056,16 @@ def name_problem(module: Module) -> str | None:
 
     The compiler's output of a file without errors never does; a hand-edited IR file
     may (a bad ``initiator``), and the runtime must refuse it rather than fail mid-run."""
-    for c in module.commitments:
+    todo = list(module.commitments)
+    depth = {c.name: 0 for c in todo}
+    while todo:
+        c = todo.pop()
+        problem = _nested_problem(c, depth.get(c.name, 0))
+        if problem is not None:
+            return problem
+        for i in c.inner:
+            depth[i.name] = depth.get(c.name, 0) + 1
+        todo.extend(c.inner)
         if len(set(c.roles)) < 2 or c.initiator not in c.roles:
             return f"commitment {c.name!r}: initiator {c.initiator!r} is not one of its roles"
         states = {s.name for s in c.states}
@@ -1024,4 +1076,29 @@ def name_problem(module: Module) -> str | None:
             unknown = set(s.predecessors) - states
             if unknown:
                 return f"commitment {c.name!r}: state {s.name!r} follows unknown {sorted(unknown)}"
+    return None
+
+
+def _nested_problem(c: Commitment, depth: int, limit: int = 8) -> str | None:
+    """What a hand-edited IR's nested cells get wrong (IR 1.3), or None: nesting deeper
+    than ``limit`` (relbeh_dsl.nesting.MAX_DEPTH), a commitment a cell runs that is not
+    embedded, a binding that is not one role each way."""
+    if depth > limit:
+        return f"commitment {c.name!r}: nested deeper than {limit}"
+    for cell in c.table:
+        nc = cell.commit
+        if nc is None:
+            continue
+        inner = c.inner_commitment(nc.commitment)
+        where = f"commitment {c.name!r}: cell ({cell.role}, {cell.state})"
+        if inner is None:
+            return f"{where} runs {nc.commitment!r}, which it does not embed"
+        inner_roles = [i for i, _ in nc.binding]
+        outer_roles = [o for _, o in nc.binding]
+        if sorted(inner_roles) != sorted(inner.roles) or len(set(outer_roles)) != len(outer_roles):
+            return (
+                f"{where}: the binding is not one role of each for every role of {nc.commitment!r}"
+            )
+        if not set(outer_roles) <= set(c.roles) or cell.role not in outer_roles:
+            return f"{where}: the binding names roles {c.name!r} does not give this row"
     return None

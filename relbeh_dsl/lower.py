@@ -10,6 +10,7 @@ shape. Whole-machine properties (the state graph, rules that can never fire, the
 from __future__ import annotations
 
 from relbeh_dsl import ir_plain as ir
+from relbeh_dsl import nesting
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
@@ -511,6 +512,8 @@ class _Lowering:
                 columns.append(h.text)
                 taken.add(h.text)
         cells: dict[tuple[str, str], ir.TableCell] = {}
+        nested_at: dict[tuple[str, str], Location] = {}
+        broken: set[str] = set()
         rows_seen: set[str] = set()
         for row in t.rows:
             role = row.role.text
@@ -540,12 +543,36 @@ class _Lowering:
                     if cell.loc is None:  # a gap left by a variant's table merge
                         continue
                     call = None
+                elif isinstance(cell, s.NestedCell):
+                    if len(row_roles) != 1 or row_roles[0] != role:
+                        self.err(
+                            "RB138",
+                            f"row '{role}' is a role set: its cells cannot run a commitment",
+                            cell.loc,
+                            "help: bind the inner commitment's roles from single roles; "
+                            "role sets inside nested cells are not supported yet",
+                        )
+                        for r in row_roles:  # reported: no cascade (RB130) from its cells
+                            cells[(r, col)] = ir.TableCell(
+                                role=r, state=col, primitive=None, span=span(cell.loc)
+                            )
+                        continue
+                    nested = nesting.lower_cell(scope, cell, role, col, roles)
+                    cells[(role, col)] = nested or ir.TableCell(
+                        role=role, state=col, primitive=None, span=span(cell.loc)
+                    )
+                    nested_at[(role, col)] = cell.loc
+                    if nested is None:  # reported: no cascade from its column
+                        broken.add(col)
+                    continue
                 else:
                     call = scope.primitive_call(cell)
                 for r in row_roles:  # a set's row is every member's
                     cells[(r, col)] = ir.TableCell(
                         role=r, state=col, primitive=call, span=span(cell.loc)
                     )
+        if nested_at:
+            nesting.check_columns(scope, cells, nested_at, broken)
         out = []
         row_of = {m: rs.name for rs in self.sets for m in rs.members}
         missing: set[tuple[str, str]] = set()
@@ -595,6 +622,7 @@ class _Lowering:
             in_commitment=True,
             diags=self.diags,
             sets={rs.name: rs for rs in self.sets},
+            nested=nesting.cell_names(self.syn.table),
         )
         setup = self.setup(scope, roles)
         rules = self.rules(scope.with_barriers(), states)

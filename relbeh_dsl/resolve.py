@@ -50,6 +50,7 @@ class Scope:
         "diags",
         "file",
         "in_commitment",
+        "nested",
         "roles",
         "sets",
         "states",
@@ -66,6 +67,7 @@ class Scope:
         diags: list[Diagnostic] | None = None,
         barriers: bool = False,
         sets: dict[str, ir.RoleSet] | None = None,
+        nested: tuple[str, ...] = (),
     ) -> None:
         self.file = file
         self.vocabulary = vocabulary
@@ -76,6 +78,8 @@ class Scope:
         self.barriers = barriers
         #: the commitment's role sets by name (IR 1.3); ``roles`` lists their members
         self.sets: dict[str, ir.RoleSet] = {} if sets is None else sets
+        #: commitments the table's cells run (IR 1.3): ``succeeded(C)``, ``behaviour == C``
+        self.nested = nested
 
     def with_barriers(self) -> Scope:
         """This scope for a switch rule's condition (the diagnostics are shared)."""
@@ -88,6 +92,7 @@ class Scope:
             self.diags,
             True,
             self.sets,
+            self.nested,
         )
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
@@ -352,7 +357,7 @@ class Scope:
             prim = c.args[0].dotted
             if prim == "any":
                 return ir.BehaviourEnded(status=status)
-            if self.vocabulary.primitive(prim) is None:
+            if self.vocabulary.primitive(prim) is None and prim not in self.nested:
                 self.unknown_primitive(prim, c.args[0].loc)
                 return placeholder
             return ir.BehaviourEnded(status=status, primitive=prim)
@@ -479,7 +484,7 @@ class Scope:
                 return placeholder
             test = ir.PlayerRoleIs(player_role=value)
         elif subject == "behaviour":
-            if self.vocabulary.primitive(value) is None:
+            if self.vocabulary.primitive(value) is None and value not in self.nested:
                 self.unknown_primitive(value, right.loc)
                 return placeholder
             test = ir.BehaviourIs(primitive=value)

@@ -235,7 +235,36 @@ class NoneCell(Frozen):
         set_field(self, "loc", loc)
 
 
-Cell = Call | NoneCell
+class Binding(Frozen):
+    """``inner = outer`` in a nested cell: the inner commitment's role ``inner`` is
+    played by the robot of this commitment's role ``outer``."""
+
+    __slots__ = ("inner", "outer")
+    field_names = __slots__
+    inner: Name
+    outer: Name
+
+    def __init__(self, inner: Name, outer: Name) -> None:
+        set_field(self, "inner", inner)
+        set_field(self, "outer", outer)
+
+
+class NestedCell(Frozen):
+    """``commit C(r = o, ...)``: the cell runs commitment ``C`` (IR 1.3)."""
+
+    __slots__ = ("commitment", "bindings", "loc")
+    field_names = __slots__
+    commitment: Name
+    bindings: tuple[Binding, ...]
+    loc: Location
+
+    def __init__(self, commitment: Name, bindings: tuple[Binding, ...], loc: Location) -> None:
+        set_field(self, "commitment", commitment)
+        set_field(self, "bindings", bindings)
+        set_field(self, "loc", loc)
+
+
+Cell = Call | NoneCell | NestedCell
 
 
 class TableRow(Frozen):
