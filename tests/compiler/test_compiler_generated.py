@@ -201,7 +201,9 @@ def program(draw) -> tuple[str, list[str]]:
             f"  switch {{\n    failed from * when failed\n  }}\n"
             f"  table {{\n    states: {state}\n    {role}: standBy\n  }}\n}}"
         )
-    if draw(st.booleans()):  # an outer behaviour whose cell runs gen (IR 1.3)
+    # a role set's members cannot be bound by a nested cell yet (RB138)
+    has_set = any(ln.strip().startswith("roles ") and "[" in ln for ln in text.split("\n"))
+    if not has_set and draw(st.booleans()):  # an outer behaviour whose cell runs gen
         outer_roles = [f"o{i}" for i in range(len(roles))]
         binding = ", ".join(
             f"{r} = {o}" for r, o in zip(roles, draw(st.permutations(outer_roles)), strict=True)
