@@ -7,13 +7,17 @@ in the same process, so that the figures survive a noisy machine:
    behaviour, comments included). Target: 1,000 lines in < 100 ms, cost linear in size —
    the ratios t(1000)/t(100) and t(10000)/t(1000) should be near 10 (the bare Lark
    parse of the same files is printed alongside as the yardstick).
-3. cold: ``relbeh validate`` of three shipped files (pass, firsthome, integrated_pass)
-   in a fresh process against ``python -c pass``: whole processes, each timed from
-   outside (wall clock and the child's CPU time, both from the same runs). Target:
-   <= 8x. This plain command line runs without typer (``relbeh_cli.plain``); the same
-   check through typer (``relbeh validate -- FILES``) is printed alongside, and so is
-   ``python -c "import pydantic"``, the floor that any command building the pydantic IR
-   pays (issue 10 §5: on this machine it alone is about 8x ``python -c pass``).
+3. cold: ``relbeh validate`` of three shipped files (pass, firsthome, carry) in a
+   fresh process against ``python -c pass``: whole processes, each timed from outside
+   (wall clock and the child's CPU time, both from the same runs). Target: <= 8x. It
+   imports neither Lark (the parser runs from generated tables, ``relbeh_dsl.lalr``)
+   nor pydantic (it checks the plain IR, ``relbeh_dsl.ir_plain``). Printed alongside,
+   without targets: the same check through typer (``relbeh validate -- FILES``),
+   ``relbeh compile behaviours/pass.rb`` (which builds the pydantic IR), ``relbeh run
+   scenarios/pass.toml`` (a 5 s pass), and ``import relbeh_dsl.ir``, the floor of any
+   command that builds the pydantic IR. ``--instructions`` counts each process's
+   instructions with valgrind's callgrind instead (one run each): the figure that a
+   loaded machine does not disturb.
 
    Why the figures differed (issue 10 §5): the old cold line reported CPU time of all
    six shipped files, with ``.pyc`` files written by a first run; the 0.33 s / 23x
@@ -150,19 +154,44 @@ def bench_size(repeat: int) -> list[tuple[int, float, float]]:
 
 
 #: the files of the cold-start figure of issue 10 §5
-COLD_FILES = ("pass.rb", "firsthome.rb", "integrated_pass.rb")
+COLD_FILES = ("pass.rb", "firsthome.rb", "carry.rb")
+
+
+def _relbeh(*args: str) -> list[str]:
+    """``relbeh ARGS`` as a user runs it: the console script next to this interpreter
+    (else on PATH), else the interpreter running the CLI's entry point."""
+    beside = Path(sys.executable).with_name("relbeh")
+    exe = str(beside) if beside.exists() else shutil.which("relbeh")
+    if exe:
+        return [exe, *args]
+    return [sys.executable, "-c", "from relbeh_cli import main; main()", *args]
 
 
 def _command(*options: str) -> list[str]:
-    """``relbeh validate [OPTIONS] FILES`` as a user runs it: the console script next to
-    this interpreter (else on PATH), else the interpreter running the CLI's entry point."""
-    beside = Path(sys.executable).with_name("relbeh")
-    exe = str(beside) if beside.exists() else shutil.which("relbeh")
-    files = [str(BEHAVIOURS / name) for name in COLD_FILES]
-    if exe:
-        return [exe, "validate", *options, *files]
-    entry = [sys.executable, "-c", "from relbeh_cli import main; main()"]
-    return [*entry, "validate", *options, *files]
+    """``relbeh validate [OPTIONS] FILES`` of the cold-start figure."""
+    return _relbeh("validate", *options, *(str(BEHAVIOURS / name) for name in COLD_FILES))
+
+
+def cold_commands() -> dict[str, list[str]]:
+    """The processes of the cold-start figure, ``base`` (``python -c pass``) first."""
+    return {
+        "base": [sys.executable, "-c", "pass"],
+        "plain": _command(),
+        "typer": _command("--"),  # '--' is not plain: typer parses the command line
+        "compile": _relbeh("compile", str(BEHAVIOURS / "pass.rb")),
+        "run": _relbeh("run", str(ROOT / "scenarios" / "pass.toml")),
+        "ir": [sys.executable, "-c", "import relbeh_dsl.ir"],
+    }
+
+
+#: label and target of each cold-start line
+COLD_LINES = {
+    "plain": ("relbeh validate (3 files)  ", 8.0),
+    "typer": ("validate -- (through typer)", None),
+    "compile": ("relbeh compile pass.rb     ", None),
+    "run": ("relbeh run scenarios/pass  ", None),
+    "ir": ("python -c 'import ...ir'   ", None),
+}
 
 
 def _children_cpu() -> float:
@@ -172,15 +201,9 @@ def _children_cpu() -> float:
 
 def bench_cold(repeat: int) -> dict[str, list[float]]:
     """A new process each time (bytecode caches allowed, as after any install): the
-    timings of ``python -c pass`` ("base"), the plain ``relbeh validate`` ("plain"), the
-    same through typer ("typer") and ``import pydantic`` ("pydantic"), interleaved so
-    that load changes hit all alike; each key's ``:wall`` twin holds wall-clock times."""
-    commands = {
-        "base": [sys.executable, "-c", "pass"],
-        "plain": _command(),
-        "typer": _command("--"),  # '--' is not plain: typer parses the command line
-        "pydantic": [sys.executable, "-c", "import pydantic; from pydantic import BaseModel"],
-    }
+    timings of each of :func:`cold_commands`, interleaved so that load changes hit all
+    alike; each key's ``:wall`` twin holds wall-clock times."""
+    commands = cold_commands()
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     for argv in commands.values():  # write .pyc files once
         subprocess.run(argv, capture_output=True, cwd=ROOT, env=env)
@@ -201,12 +224,21 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
     ap.add_argument("--wall", action="store_true", help="wall-clock instead of CPU time")
     ap.add_argument("--cold", action="store_true", help="the cold start only")
+    ap.add_argument(
+        "--instructions",
+        action="store_true",
+        help="cold start in instructions counted by valgrind (implies --cold)",
+    )
     args = ap.parse_args()
     global WALL
     WALL = args.wall
     repeat = 3 if args.quick else 10
     print(f"timings: {'wall clock' if WALL else 'CPU time'} (best of runs; cold: median)")
     ok = True
+    if args.instructions:
+        ok = _report_instructions()
+        print("all targets met" if ok else "TARGET MISSED")
+        return 0 if ok else 1
     if not args.cold:
         ok &= _bench_compiler(repeat)
     ok &= _report_cold(bench_cold(repeat))
@@ -244,25 +276,60 @@ def _bench_compiler(repeat: int) -> bool:
 
 
 def _report_cold(times: dict[str, list[float]]) -> bool:
-    """Print the cold-start ratios; True when the plain one meets its target."""
+    """Print the cold-start ratios (whole processes); True when validate meets its
+    target in CPU time."""
     ok = True
     for clock in ("", ":wall"):
         base = statistics.median(times["base" + clock])
-        for name, label in (
-            ("plain", "relbeh validate (3 files)  "),
-            ("typer", "validate -- (through typer)"),
-            ("pydantic", "python -c 'import pydantic'"),
-        ):
+        for name, (label, target) in COLD_LINES.items():
             t = statistics.median(times[name + clock])
             ratio = t / base
             runs = [a / b for a, b in zip(times[name + clock], times["base" + clock], strict=True)]
-            target = "(target <= 8x)" if name == "plain" and not clock else "(no target)"
+            goal = f"(target <= {target:g}x)" if target and not clock else "(no target)"
             print(
                 f"cold{clock or ':cpu ':5} {label} {t * 1e3:6.0f} ms / python -c pass"
-                f" {base * 1e3:5.0f} ms = {ratio:5.2f}x  {target}  runs {min(runs):.1f}-{max(runs):.1f}x"
+                f" {base * 1e3:5.0f} ms = {ratio:5.2f}x  {goal}  runs {min(runs):.1f}-{max(runs):.1f}x"
             )
-            if name == "plain" and not clock:
-                ok = ratio <= 8
+            if target and not clock:
+                ok &= ratio <= target
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    return ok
+
+
+def instructions(argv: list[str], env: dict[str, str]) -> int:
+    """The instructions the process ``argv`` executes (valgrind's callgrind)."""
+    res = subprocess.run(
+        ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *argv],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=env,
+    )
+    found = [line for line in res.stderr.splitlines() if "Collected :" in line]
+    if not found:
+        raise SystemExit(f"callgrind gave no count for {argv[:2]}: {res.stderr[-500:]}")
+    return int(found[-1].rsplit(":", 1)[1])
+
+
+def _report_instructions() -> bool:
+    """The cold-start ratios in instructions; True when validate meets its target."""
+    if shutil.which("valgrind") is None:
+        raise SystemExit("--instructions needs valgrind on PATH")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    commands = cold_commands()
+    for argv in commands.values():  # write .pyc files once
+        subprocess.run(argv, capture_output=True, cwd=ROOT, env=env)
+    base = instructions(commands["base"], env)
+    ok = True
+    for name, (label, target) in COLD_LINES.items():
+        n = instructions(commands[name], env)
+        goal = f"(target <= {target:g}x)" if target else "(no target)"
+        print(
+            f"cold:instr {label} {n / 1e6:7.1f} M / python -c pass {base / 1e6:5.1f} M"
+            f" = {n / base:5.2f}x  {goal}"
+        )
+        if target:
+            ok &= n / base <= target
     return ok
 
 

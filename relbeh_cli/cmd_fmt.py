@@ -1,9 +1,10 @@
 """``relbeh fmt FILE... [--check]``: canonical formatting, comments kept.
 
 A file is rewritten through :class:`relbeh_cli.common.AtomicFile`: a symlink is followed
-(the file it names is rewritten, the link stays a link), the file keeps its permission
-bits, and a file with several hard links is rewritten in place so that every link sees
-the new text. Line ends become ``\n``.
+(the file it names is rewritten, the link stays a link) and the file keeps its permission
+bits. A file with several hard links is refused (exit 2, the file untouched): replacing
+it atomically would cut it off from its other names, and rewriting it in place is not
+atomic. Line ends become ``\n``.
 
 Importing this module costs nothing beyond the standard library: typer is imported by
 :func:`register` only, so that a plain ``relbeh fmt`` runs :func:`run` without it
@@ -22,6 +23,7 @@ from relbeh_cli.common import (
     EXIT_USAGE,
     OutputFormat,
     emit_json,
+    output_problem,
     write_atomic,
 )
 from relbeh_cli.plain import PlainSpec
@@ -71,14 +73,21 @@ def run(
             diags += d
             continue
         new = format_file(syn, text)
-        if new.encode("utf-8") != data:  # CRLF, CR-only line ends or a BOM count as changes
-            changed.append(f)
-            if not check:
-                try:
-                    write_atomic(Path(f), new)
-                except OSError as exc:
-                    diags.append(error("RB000", f"cannot write: {exc.strerror or exc}", f))
-                    unreadable = True
+        if new.encode("utf-8") == data:  # CRLF, CR-only line ends or a BOM count as changes
+            continue
+        if not check:
+            problem = output_problem(f)
+            if problem is not None:  # e.g. a file with other hard links
+                diags.append(error("RB000", problem.split(": ", 1)[-1], f))
+                unreadable = True
+                continue
+            try:
+                write_atomic(Path(f), new)
+            except OSError as exc:
+                diags.append(error("RB000", f"cannot write: {exc.strerror or exc}", f))
+                unreadable = True
+                continue
+        changed.append(f)
     code = EXIT_USAGE if unreadable else EXIT_PROBLEMS if diags or (check and changed) else EXIT_OK
     if output_format is OutputFormat.json:
         emit_json(

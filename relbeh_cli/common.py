@@ -93,8 +93,11 @@ def output_problem(path: str | Path, inputs: Iterable[str | Path] = ()) -> str |
     """Why ``path`` may not be written as an output, or None when it may.
 
     Refused: a path that exists and is not a regular file (a directory, a device such as
-    ``/dev/full``, a FIFO: replacing it would destroy it), and a path that is, after
-    symlinks and hard links, one of ``inputs`` (``--trace scenarios/pass.toml``).
+    ``/dev/full``, a FIFO: replacing it would destroy it), a path that is, after
+    symlinks and hard links, one of ``inputs`` (``--trace scenarios/pass.toml``), and a
+    file with other hard links: an output is replaced by renaming a finished temporary
+    file over it, which is atomic but would cut it off from its other names, and
+    rewriting it in place instead would let a reader (or a crash) see it half written.
     """
     try:
         info = os.stat(path)
@@ -111,6 +114,12 @@ def output_problem(path: str | Path, inputs: Iterable[str | Path] = ()) -> str |
             continue
         if (other.st_dev, other.st_ino) == (info.st_dev, info.st_ino):
             return f"cannot write {path}: it is an input of this command ({source})"
+    if info.st_nlink > 1:
+        return (
+            f"cannot write {path}: it has {info.st_nlink} hard links, and it can be replaced "
+            "atomically only by cutting it off from the others (copy it, or remove the "
+            "other links, first)"
+        )
     return None
 
 
@@ -127,7 +136,7 @@ class AtomicFile:
     Every output gets the same permissions: a new file those a plain ``open()`` would
     give it (``0o666`` less the umask), an existing one keeps its own. A symlink is
     followed (its target is rewritten, the link stays). A file with other hard links is
-    rewritten in place on commit, so that every link keeps seeing it. The temporary
+    refused (:func:`output_problem` says why; :class:`OSError` here). The temporary
     file is removed on any failure: an error, a full disk, SIGINT or SIGTERM (which
     :func:`relbeh_cli.main` turns into an exception).
     """
@@ -139,7 +148,8 @@ class AtomicFile:
         except FileNotFoundError:
             info = None
         self._mode = stat.S_IMODE(info.st_mode) if info is not None else _new_file_mode()
-        self._in_place = info is not None and info.st_nlink > 1
+        if info is not None and info.st_nlink > 1:  # callers ask output_problem first
+            raise OSError(f"{path} has other hard links: it cannot be replaced atomically")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         import tempfile  # imported when used: a command that writes nothing never does
 
@@ -160,15 +170,8 @@ class AtomicFile:
         """Put the finished file in place."""
         try:
             self.stream.close()
-            if self._in_place:
-                with open(self._tmp, "rb") as src, open(self.path, "r+b") as dst:
-                    while chunk := src.read(1 << 20):
-                        dst.write(chunk)
-                    dst.truncate()
-                Path(self._tmp).unlink()
-            else:
-                os.chmod(self._tmp, self._mode)
-                os.replace(self._tmp, self.path)
+            os.chmod(self._tmp, self._mode)
+            os.replace(self._tmp, self.path)
         except BaseException:
             self.abort()
             raise

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     from typing import Any
 
 #: The commands with a typer-free path; each module defines ``PLAIN`` and ``run``.
-PLAIN_COMMANDS = ("validate", "fmt", "run")
+PLAIN_COMMANDS = ("validate", "compile", "fmt", "run")
 
 _DIGITS = re.compile(r"[0-9]{1,18}")
 _DECIMAL = re.compile(r"[0-9]{1,18}(\.[0-9]{1,18})?")
@@ -42,6 +42,11 @@ def plain_int(text: str) -> int | None:
 def plain_float(text: str) -> float | None:
     """A non-negative number as click's ``FloatRange(min=0)`` reads it (plain decimals)."""
     return float(text) if _DECIMAL.fullmatch(text) else None
+
+
+def plain_text(text: str) -> str | None:
+    """A string value as click gives it (not empty, not starting with a dash)."""
+    return text if text and not text.startswith("-") else None
 
 
 def plain_path(text: str) -> Path | None:

@@ -4,6 +4,7 @@ SIGINT or SIGTERM (issue 10)."""
 
 from __future__ import annotations
 
+import json
 import os
 import resource
 import signal
@@ -89,20 +90,16 @@ def test_an_existing_output_that_is_not_a_regular_file_is_left_alone(cli, tmp_pa
     assert _temporaries(root) == []
 
 
-def test_fmt_follows_symlinks_and_keeps_modes_and_hard_links(cli, tmp_path):
+def test_fmt_follows_symlinks_and_keeps_modes(cli, tmp_path):
     real = tmp_path / "real.rb"
     real.write_text(UNFORMATTED, encoding="utf-8")
     real.chmod(0o640)
     os.symlink("real.rb", tmp_path / "link.rb")
-    os.link(real, tmp_path / "other_name.rb")
-    inode = real.stat().st_ino
     res = cli("fmt", "link.rb", cwd=tmp_path)
     assert res.returncode == 0 and "reformatted link.rb" in res.stdout, res.stderr
     assert (tmp_path / "link.rb").is_symlink()
     new = real.read_text(encoding="utf-8")
     assert new != UNFORMATTED and "\n  initiator kicker\n" in new
-    assert real.stat().st_ino == inode and real.stat().st_nlink == 2
-    assert (tmp_path / "other_name.rb").read_text(encoding="utf-8") == new
     assert stat.S_IMODE(real.stat().st_mode) == 0o640
     # a file with one link is replaced atomically and still keeps its mode
     single = tmp_path / "single.rb"
@@ -112,6 +109,37 @@ def test_fmt_follows_symlinks_and_keeps_modes_and_hard_links(cli, tmp_path):
     assert stat.S_IMODE(single.stat().st_mode) == 0o600
     assert cli("fmt", "--check", "single.rb", "link.rb", cwd=tmp_path).returncode == 0
     assert _temporaries(tmp_path) == []
+
+
+def test_a_file_with_other_hard_links_is_never_rewritten_non_atomically(cli, tmp_path):
+    """Replacing a hard-linked file atomically (rename) would cut it off from its other
+    names; rewriting it in place could leave it half written. Both are refused: exit 2
+    naming the cause, every name left as it was (issue 10, last session's left-out)."""
+    real = tmp_path / "real.rb"
+    real.write_text(UNFORMATTED, encoding="utf-8")
+    os.link(real, tmp_path / "other_name.rb")
+    inode = real.stat().st_ino
+    res = cli("fmt", "real.rb", cwd=tmp_path)
+    assert res.returncode == 2 and "2 hard links" in res.stderr, res.stderr
+    assert "reformatted" not in res.stdout
+    for name in ("real.rb", "other_name.rb"):
+        path = tmp_path / name
+        assert path.read_text(encoding="utf-8") == UNFORMATTED
+        assert path.stat().st_ino == inode and path.stat().st_nlink == 2
+    res = cli("fmt", "real.rb", "--output-format", "json", cwd=tmp_path)
+    doc = json.loads(res.stdout)
+    assert res.returncode == 2 and not doc["ok"] and doc["diagnostics"][0]["code"] == "RB000"
+    # checking writes nothing, so it still answers
+    res = cli("fmt", "--check", "real.rb", cwd=tmp_path)
+    assert res.returncode == 1 and "would reformat real.rb" in res.stdout
+    # any other output onto a hard-linked file is refused the same way
+    root = project(tmp_path / "proj")
+    (root / "out.json").write_text("{}", encoding="utf-8")
+    os.link(root / "out.json", root / "alias.json")
+    res = cli("compile", "behaviours/pass.rb", "-o", "out.json", cwd=root)
+    assert res.returncode == 2 and "hard links" in res.stderr, res.stderr
+    assert (root / "alias.json").read_text(encoding="utf-8") == "{}"
+    assert _temporaries(tmp_path) == [] and _temporaries(root) == []
 
 
 def test_every_output_gets_the_permissions_a_plain_open_would_give(cli, tmp_path):
