@@ -11,7 +11,8 @@ from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.lalr import Token, Tree
 from relbeh_dsl.parse import MAX_NESTING
-from relbeh_dsl.units import split_quantity
+from relbeh_dsl.frozen import Frozen
+from relbeh_dsl.units import MAX_LITERAL, split_quantity
 
 
 class _TooDeep(Exception):
@@ -344,3 +345,31 @@ def build(
     b = _Builder(path)
     result = b.build_file(tree, path, comments)
     return result, b.diags
+
+
+def numbers_out_of_range(syn: s.FileSyn) -> list[Diagnostic]:
+    """RB153 for each number larger than :data:`~relbeh_dsl.units.MAX_LITERAL` as
+    written, or one that reads as infinity (``1e400``): the IR holds only finite,
+    bounded numbers. A check of values, not of structure: ``fmt`` formats such a file."""
+    out = []
+    stack: list[object] = [syn]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, s.Qty):
+            if not abs(node.value) <= MAX_LITERAL:  # NaN too
+                limit = f"{MAX_LITERAL:.0e}".replace("e+0", "e")
+                out.append(
+                    error(
+                        "RB153",
+                        f"the number '{node.text}' is out of range: a number may be at most "
+                        f"{limit} in size as written",
+                        syn.path,
+                        node.loc,
+                        "help: write it in a larger unit, or use a smaller value",
+                    )
+                )
+        elif isinstance(node, Frozen):
+            stack.extend(getattr(node, f) for f in node.field_names)
+        elif isinstance(node, tuple):
+            stack.extend(node)
+    return out

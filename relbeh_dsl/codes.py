@@ -70,6 +70,7 @@ CODES = MappingProxyType(
         "RB150": (ERROR, "Unknown unit suffix (units"),
         "RB151": (ERROR, "Unit mismatch"),
         "RB152": (ERROR, "An impossible comparison"),
+        "RB153": (ERROR, "A number out of range (larger than 1e9 as written, or infinite)"),
         "RB160": (
             ERROR,
             "A Loop state no switch rule can reach from request, or no rule leads to done",

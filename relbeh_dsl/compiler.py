@@ -26,7 +26,7 @@ from pathlib import Path
 
 from relbeh_dsl import ir_plain as plain
 from relbeh_dsl import syntax as s
-from relbeh_dsl.build import build
+from relbeh_dsl.build import build, numbers_out_of_range
 from relbeh_dsl.check import check_commitment
 from relbeh_dsl.diagnostics import Diagnostic, Location, Severity, error, sort_key
 from relbeh_dsl.lalr import Tree
@@ -313,6 +313,7 @@ def _compile(
         return None, None
     syn, diags = build(tree, file, comments(text))
     session.diags += diags
+    session.diags += numbers_out_of_range(syn)
     if not syn.items and not diags:
         session.diags.append(
             error(

@@ -8,6 +8,14 @@ import re
 
 from relbeh_dsl.ir_common import Dimension
 
+#: The largest size of a number as written (``1e9``; with the largest unit factor,
+#: minutes, 6e10 in SI): beyond it, and for anything that reads as infinity
+#: (``1e400``), the compiler reports RB153, so every number in the IR is finite and
+#: bounded.
+MAX_LITERAL = 1e9
+#: what a number that reads as infinity becomes: finite, and out of range
+OUT_OF_RANGE = 10 * MAX_LITERAL
+
 #: unit suffix -> (dimension, factor to SI)
 UNITS: dict[str, tuple[Dimension, float]] = {
     "s": (Dimension.TIME, 1.0),
@@ -51,7 +59,10 @@ def split_quantity(text: str) -> tuple[float, str | None]:
     if m is None:  # the lexer guarantees the shape; be safe anyway
         return float("nan"), text
     number, unit = m.groups()
-    return float(number), (unit or None)
+    value = float(number)
+    if math.isinf(value):  # '1e400': RB153 reports it; no infinity goes any further
+        value = math.copysign(OUT_OF_RANGE, value)
+    return value, (unit or None)
 
 
 def to_si(value: float, unit: str | None) -> tuple[float, Dimension] | None:
