@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
+from relbeh_dsl.frozen import Frozen
 from relbeh_dsl.lalr import Token, Tree
 from relbeh_dsl.parse import MAX_NESTING
-from relbeh_dsl.frozen import Frozen
 from relbeh_dsl.units import MAX_LITERAL, split_quantity
 
 
