@@ -363,26 +363,38 @@ def _build(
     else:
         res = Tree(data, filtered)
     meta = res.meta
+    # A Meta with positions also has its container positions (both are set together
+    # below), a Token has only its own: so Lark's getattr(x, "container_line",
+    # x.line) is x.container_line for a Meta and x.line for a Token; and a Meta is
+    # empty exactly when it has no positions yet (Lark's hasattr(meta, "line")).
     first = _first_meta(children)
     if first is not None:
-        if not hasattr(meta, "line"):
-            meta.line = getattr(first, "container_line", first.line)
-            meta.column = getattr(first, "container_column", first.column)
-            meta.start_pos = getattr(first, "container_start_pos", first.start_pos)
+        if type(first) is Meta:
+            line, column, start = (
+                first.container_line,
+                first.container_column,
+                first.container_start_pos,
+            )
+        else:
+            line, column, start = first.line, first.column, first.start_pos
+        if meta.empty:
+            meta.line, meta.column, meta.start_pos = line, column, start
+        meta.container_line, meta.container_column, meta.container_start_pos = line, column, start
+        last = _first_meta(reversed(children))
+        if type(last) is Meta:
+            line, column, end = (
+                last.container_end_line,
+                last.container_end_column,
+                last.container_end_pos,
+            )
+        else:
+            line, column, end = last.end_line, last.end_column, last.end_pos
+        if meta.empty:
+            meta.end_line, meta.end_column, meta.end_pos = line, column, end
             meta.empty = False
-        meta.container_line = getattr(first, "container_line", first.line)
-        meta.container_column = getattr(first, "container_column", first.column)
-        meta.container_start_pos = getattr(first, "container_start_pos", first.start_pos)
-    last = _first_meta(reversed(children))
-    if last is not None:
-        if not hasattr(meta, "end_line"):
-            meta.end_line = getattr(last, "container_end_line", last.end_line)
-            meta.end_column = getattr(last, "container_end_column", last.end_column)
-            meta.end_pos = getattr(last, "container_end_pos", last.end_pos)
-            meta.empty = False
-        meta.container_end_line = getattr(last, "container_end_line", last.end_line)
-        meta.container_end_column = getattr(last, "container_end_column", last.end_column)
-        meta.container_end_pos = getattr(last, "container_end_pos", last.end_pos)
+        meta.container_end_line = line
+        meta.container_end_column = column
+        meta.container_end_pos = end
     return res
 
 

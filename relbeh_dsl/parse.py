@@ -104,12 +104,19 @@ def comments(text: str) -> tuple[Comment, ...]:
     return tuple(out)
 
 
+_NESTING_MARKS = re.compile(r'[()"#\n]')
+
+
 def _nesting(text: str, file: str) -> list[Diagnostic]:
+    """RB005 where parentheses nest deeper than :data:`MAX_NESTING` (outside strings
+    and comments; a string or comment ends at the end of its line)."""
     depth = 0
     line = 1
     col0 = 0
     in_string = in_comment = False
-    for i, ch in enumerate(text):
+    for m in _NESTING_MARKS.finditer(text):  # only the characters that matter
+        ch = m.group()
+        i = m.start()
         if ch == "\n":
             line, col0, in_comment, in_string = line + 1, i + 1, False, False
         elif in_comment:
