@@ -142,7 +142,7 @@ def _robot(
     ended_at: list[float] = []
 
     def sink(rec) -> None:
-        if writer is not None:
+        if writer is not None and fh is not None:
             writer.write(rec)
             fh.flush()  # line by line: a killed robot leaves what it did
 

@@ -84,12 +84,13 @@ class Robots:
         """Robots that did not say ``ready`` in time (empty: all did)."""
         sel = selectors.DefaultSelector()
         for rid, p in self.procs.items():
+            assert p.stdout is not None  # started with stdout=PIPE
             sel.register(p.stdout, selectors.EVENT_READ, rid)
         waiting = set(self.procs)
         end = time.monotonic() + timeout
         while waiting and time.monotonic() < end:
             for key, _ in sel.select(timeout=0.2):
-                line = key.fileobj.readline()
+                line = key.fileobj.readline()  # type: ignore[union-attr]  # a pipe
                 if line.strip() == "ready" or not line:
                     waiting.discard(key.data)
                     sel.unregister(key.fileobj)
@@ -100,6 +101,7 @@ class Robots:
 
     def start(self, epoch: float) -> None:
         for p in self.procs.values():
+            assert p.stdin is not None  # started with stdin=PIPE
             with contextlib.suppress(BrokenPipeError, OSError):
                 p.stdin.write(f"{epoch!r}\n")
                 p.stdin.flush()

@@ -14,6 +14,10 @@ from relbeh_dsl.lalr import Token, Tree
 from relbeh_dsl.parse import MAX_NESTING
 from relbeh_dsl.units import MAX_LITERAL, split_quantity
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import Any
+
 
 class _TooDeep(Exception):
     def __init__(self, loc: Location) -> None:
@@ -99,7 +103,7 @@ class _Builder:
     # ------------------------------------------------------------- behaviour
     def behaviour(self, tree: Tree) -> s.BehaviourSyn:
         name_tok, ext, *members = tree.children
-        fields: dict[str, object] = {}
+        fields: dict[str, Any] = {}  # section -> its syntax, as BehaviourSyn takes it
         repeated: list[tuple[str, Location]] = []
 
         sections: list[tuple[str, Location]] = []

@@ -14,6 +14,11 @@ from dataclasses import dataclass
 
 from relbeh_dsl import syntax as s
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from typing import Any
+
 INDENT = "  "
 
 
@@ -98,7 +103,8 @@ class _Printer:
                 head.append((f"initiator {b.initiator.text}", b.initiator.loc.line))
             for text, line in head:
                 self.emit(text, line, d)
-            sections = []
+            # (section, its items, how one item is shown: text and where it stands)
+            sections: list[tuple[str, tuple[Any, ...], Callable[[Any], tuple[str, Any]]]] = []
             if b.params is not None:
                 sections.append(
                     ("params", b.params, lambda p: (f"{p.key.dotted} = {p.value.text}", p.loc))

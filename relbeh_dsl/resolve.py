@@ -13,6 +13,10 @@ from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.units import EXAMPLE_UNIT, UNITS, to_si
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import Literal
+
 #: names the language itself gives meaning to in conditions
 BUILTIN_CONDITIONS = ("addressed_to_me", "succeeded", "failed", "true", "false")
 BUILTIN_SUBJECTS = ("me", "player_role", "behaviour")
@@ -314,7 +318,7 @@ class Scope:
             )
             return placeholder
         if name in ("succeeded", "failed"):
-            status = "success" if name == "succeeded" else "failure"
+            status: Literal["success", "failure"] = "success" if name == "succeeded" else "failure"
             if not c.args:
                 return ir.BehaviourEnded(status=status)
             if len(c.args) != 1 or not isinstance(c.args[0], s.Call) or c.args[0].args:
@@ -374,6 +378,7 @@ class Scope:
             op = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}.get(op, op)
         subject = _subject(left)
         if subject:
+            assert isinstance(left, s.Call)  # a subject is always a reference
             return self._subject_test(subject, left, op, right, c)
         lv, lt = self.value(left)
         rv, rt = self.value(right)
@@ -408,7 +413,7 @@ class Scope:
         elif lt.type is not rt.type:
             self.err("RB152", f"cannot compare a {type_name(lt)} with a {type_name(rt)}", c.loc)
             return ir.BoolConst(value=True)
-        return ir.Compare(op=op, left=lv, right=rv)
+        return ir.Compare(op=op, left=lv, right=rv)  # type: ignore[arg-type]  # COMP_OP
 
     def _subject_test(
         self, subject: str, left: s.Call, op: str, right: s.Expr, c: s.Comparison

@@ -95,6 +95,7 @@ class Distribution(Model):
         if self.normal is not None:
             m, s = self.normal
             return max(0.0, float(rng.normal(m, s)))
+        assert self.exponential is not None  # exactly one of the three is given
         return float(rng.exponential(self.exponential))
 
 

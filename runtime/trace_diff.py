@@ -132,7 +132,7 @@ def diff_traces(
     )
     it_a, it_b = iter(records_a), iter(records_b)
     n = 0
-    last: tuple[int, float] | None = None
+    last: tuple[int, Any] | None = None  # the time as the trace wrote it
     while True:
         a, b = next(it_a, None), next(it_b, None)
         if a is None and b is None:
@@ -145,6 +145,7 @@ def diff_traces(
         )
         if diffs:
             here = a if a is not None else b
+            assert here is not None  # both ended is handled above
             na, ta = _rest(it_a, a, n, last)
             nb, tb = _rest(it_b, b, n, last)
             return TraceDiff(
@@ -157,6 +158,7 @@ def diff_traces(
                 last_same=last,
                 t_end=(ta, tb),
             )
+        assert a is not None  # no difference: neither trace ended
         last = (n, a.get("t"))
         n += 1
 

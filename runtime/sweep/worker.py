@@ -66,7 +66,7 @@ def run_batch(
     ctx = context if context is not None else TrialContext()
     spec = kind
     fn = ctx.trial_fn(kind)
-    defaults = dict(spec.params)
+    defaults: dict[str, Any] = dict(spec.params)
     mods = {alias: ctx.module(digest, text) for alias, (digest, text) in (modules or {}).items()}
     if mods:
         defaults["_modules"] = mods

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -108,7 +109,9 @@ def _with_comm(module: Any, params: dict[str, Any], ctx: TrialContext) -> Any:
     return ctx.memo(("field.comm", id(module), values), make, anchor=module)
 
 
-def _run(params: dict[str, Any], seed: int, ctx: TrialContext, extra: list[str] = (), **kw: Any):
+def _run(
+    params: dict[str, Any], seed: int, ctx: TrialContext, extra: Sequence[str] = (), **kw: Any
+):
     """One run of the trial's scenario: its seed-independent part (the scenario with the
     overrides, the robot specs, the radio: a RunSetup) is prepared once per context and
     reused by every trial of the same point; the trial builds only its seed's field."""
