@@ -69,8 +69,9 @@ def imported_by(*args: str) -> tuple[int, set[str]]:
             str(ROOT / "tests" / "errors" / "RB104_unknown_predicate.rb"),
         ],
         ["fmt", "--check", *SHIPPED],
+        ["compile", SHIPPED[0], "--format", "dot"],
     ],
-    ids=["validate", "validate-json-strict", "validate-problems", "fmt-check"],
+    ids=["validate", "validate-json-strict", "validate-problems", "fmt-check", "compile"],
 )
 def test_a_plain_command_line_loads_neither_typer_nor_the_simulator(args):
     code, packages = imported_by(*args)
