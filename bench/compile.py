@@ -25,7 +25,7 @@ in the same process, so that the figures survive a noisy machine:
    takes several times its idle time under load, and the ratio moves with it), and CI
    exports ``PYTHONDONTWRITEBYTECODE=1``, so a process there may recompile every module
    of the repository from source. Both clocks are printed now; the target applies to
-   CPU time, which the neighbours disturb least.
+   both clocks (issue 10 §5 states it for the median wall time).
 
 Run: ``python bench/compile.py`` (``--quick`` for fewer repetitions, ``--wall`` for
 wall-clock instead of CPU time, ``--cold`` for the cold start only). Each timing is the
@@ -277,7 +277,7 @@ def _bench_compiler(repeat: int) -> bool:
 
 def _report_cold(times: dict[str, list[float]]) -> bool:
     """Print the cold-start ratios (whole processes); True when validate meets its
-    target in CPU time."""
+    target in both CPU and wall time."""
     ok = True
     for clock in ("", ":wall"):
         base = statistics.median(times["base" + clock])
@@ -285,12 +285,12 @@ def _report_cold(times: dict[str, list[float]]) -> bool:
             t = statistics.median(times[name + clock])
             ratio = t / base
             runs = [a / b for a, b in zip(times[name + clock], times["base" + clock], strict=True)]
-            goal = f"(target <= {target:g}x)" if target and not clock else "(no target)"
+            goal = f"(target <= {target:g}x)" if target else "(no target)"
             print(
                 f"cold{clock or ':cpu ':5} {label} {t * 1e3:6.0f} ms / python -c pass"
                 f" {base * 1e3:5.0f} ms = {ratio:5.2f}x  {goal}  runs {min(runs):.1f}-{max(runs):.1f}x"
             )
-            if target and not clock:
+            if target:  # the issue states it for wall time; CPU time is steadier here
                 ok &= ratio <= target
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return ok
