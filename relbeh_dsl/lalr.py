@@ -218,50 +218,59 @@ class Parser:
         return result
 
     # ------------------------------------------------------------------ lexer
-    def _match(self, lexer: int, text: str, pos: int) -> tuple[int, str] | None:
-        char = text[pos]
-        cands = T.LEXERS[lexer].get(char if char < "\x80" else "")
-        if cands is None:
-            return None
-        for t in cands:
-            literal = T.LITERALS[t]
-            if literal is not None:
-                if text.startswith(literal, pos):
-                    return t, literal
-                continue
-            pattern = self._patterns.get(t)
-            if pattern is None:
-                source = T.PATTERNS[t]
-                assert source is not None  # a terminal is a literal or a pattern
-                pattern = self._patterns[t] = re.compile(source)
-            m = pattern.match(text, pos)
-            if m is not None:
-                return t, m.group(0)
-        return None
+    def _pattern(self, t: int) -> re.Pattern[str]:
+        pattern = self._patterns.get(t)
+        if pattern is None:
+            source = T.PATTERNS[t]
+            assert source is not None  # a terminal is a literal or a pattern
+            pattern = self._patterns[t] = re.compile(source)
+        return pattern
 
     def _lex(self, lexer: int, text: str, scan: _Scan) -> Token | None:
-        """The next token for ``lexer`` (None at the end); UnexpectedCharacters."""
-        while scan.pos < len(text):
-            found = self._match(lexer, text, scan.pos)
+        """The next token for ``lexer`` (None at the end); UnexpectedCharacters.
+
+        At each position the lexer tries the terminals listed for the first character,
+        in order, and takes the first that matches (Lark's alternation of them)."""
+        by_char = T.LEXERS[lexer]
+        literals, names, newlines, ignore = T.LITERALS, T.NAMES, T.NEWLINES, T.IGNORE
+        patterns = self._patterns
+        end = len(text)
+        pos = scan.pos
+        while pos < end:
+            char = text[pos]
+            found = None
+            for t in by_char.get(char if char < "\x80" else "", ()):
+                literal = literals[t]
+                if literal is not None:
+                    if text.startswith(literal, pos):
+                        found = literal
+                        break
+                    continue
+                pattern = patterns.get(t) or self._pattern(t)
+                m = pattern.match(text, pos)
+                if m is not None:
+                    found = m.group(0)
+                    break
             if found is None:
                 allowed = set(T.ALLOWED[lexer]) or {"<END-OF-FILE>"}
-                raise UnexpectedCharacters(text, scan.pos, scan.line, scan.column, allowed)
-            t, value = found
-            name = T.NAMES[t]
-            start, line, column = scan.pos, scan.line, scan.column
-            if T.NEWLINES[t]:
-                newlines = value.count("\n")
-                if newlines:
-                    scan.line += newlines
-                    scan.line_start = scan.pos + value.rindex("\n") + 1
-            scan.pos += len(value)
-            scan.column = scan.pos - scan.line_start + 1
-            if name in T.IGNORE:
+                raise UnexpectedCharacters(text, pos, scan.line, scan.column, allowed)
+            name = names[t]
+            line, column = scan.line, scan.column
+            if newlines[t]:
+                count = found.count("\n")
+                if count:
+                    scan.line += count
+                    scan.line_start = pos + found.rindex("\n") + 1
+            start = pos
+            pos += len(found)
+            scan.pos = pos
+            scan.column = pos - scan.line_start + 1
+            if name in ignore:
                 continue
             keyword = T.UNLESS[lexer].get(t)
             if keyword is not None:
-                name = keyword.get(value, name)
-            return Token(name, value, start, line, column, scan.line, scan.column, scan.pos)
+                name = keyword.get(found, name)
+            return Token(name, found, start, line, column, scan.line, scan.column, pos)
         return None
 
     def _next_token(self, lexer: int, text: str, scan: _Scan, states: list[int]) -> Token | None:
@@ -281,18 +290,19 @@ class Parser:
     def _feed(
         self, states: list[int], values: list[Any], token: Token, is_end: bool = False
     ) -> Any:
+        actions, rules = T.ACTIONS, T.RULES
         while True:
             state = states[-1]
-            action = T.ACTIONS[state].get(token.type)
+            action = actions[state].get(token.type)
             if action is None:
-                expected = {s for s in T.ACTIONS[state] if s.isupper()}
+                expected = {s for s in actions[state] if s.isupper()}
                 raise UnexpectedToken(token, expected, _accepts(states))
             if action >= 0:  # shift
                 assert not is_end
                 states.append(action)
                 values.append(token)
                 return None
-            origin, size, data, expand1, include, append_none = T.RULES[-1 - action]
+            origin, size, data, expand1, include, append_none = rules[-1 - action]
             if size:
                 children = values[-size:]
                 del states[-size:]
@@ -300,7 +310,7 @@ class Parser:
             else:
                 children = []
             value = _build(data, expand1, include, append_none, children)
-            goto = T.ACTIONS[states[-1]][origin]
+            goto = actions[states[-1]][origin]
             states.append(goto)
             values.append(value)
             if is_end and goto == T.END:
