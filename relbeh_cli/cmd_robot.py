@@ -141,7 +141,7 @@ def _robot(
     stop = RobotStop(team.scenario)
 
     def sink(rec) -> None:
-        if writer is not None:
+        if writer is not None and fh is not None:
             writer.write(rec)
             fh.flush()  # line by line: a killed robot leaves what it did
 

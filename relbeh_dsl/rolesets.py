@@ -16,11 +16,14 @@ verifier see ordinary N-ary roles; what is particular to sets lives here:
 from __future__ import annotations
 
 import re
-from typing import Any
 
 from relbeh_dsl import ir_plain as ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
+
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import Any
 
 #: the largest role set: every member is a robot of the commitment, and the verifier's
 #: state space and the sync message's roles grow with it
