@@ -25,9 +25,10 @@ def _rows(out: Path) -> list[dict]:
     return rows
 
 
-@pytest.mark.slow  # two real sweeps of a few seconds each: a kill needs a run to interrupt
-def test_sigterm_flushes_the_buffered_rows_and_resume_runs_only_the_rest(tmp_path: Path):
-    path = velocity_experiment(tmp_path, trials=5000, duration=1.0)
+def _terminated_sweep(tmp_path: Path, duration: float) -> tuple[list[str], Path, int, str]:
+    """Start a sweep of 10,000 trials, SIGTERM it once workers run and some batches are
+    back; returns its argv, its --out, its exit code and its stderr."""
+    path = velocity_experiment(tmp_path, trials=5000, duration=duration)
     out = tmp_path / "out"
     # no part is due before the end (--flush-every): only the termination writes one
     argv = [*CLI, "experiment", str(path), "--out", str(out), "-j", "2", "--flush-every", "100000"]
@@ -38,13 +39,28 @@ def test_sigterm_flushes_the_buffered_rows_and_resume_runs_only_the_rest(tmp_pat
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and len(children(proc.pid)) < 2:
             time.sleep(0.05)
-        time.sleep(1.5)  # let some batches come back (the whole run takes several s)
+        time.sleep(1.5)  # let some batches come back
         os.kill(proc.pid, signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 2 and "terminated (SIGTERM)" in err, err[-2000:]
+    return argv, out, proc.returncode, err
+
+
+@pytest.mark.slow  # two real sweeps of a few seconds each: a kill needs a run to interrupt
+def test_sigterm_flushes_the_buffered_rows_and_resume_runs_only_the_rest(tmp_path: Path):
+    # a quiet machine finishes the 1 s trials before the signal: then the sweep is made
+    # longer (a fresh folder each time) until the signal lands inside it
+    for attempt, duration in enumerate((1.0, 16.0, 64.0)):
+        work = tmp_path / f"try{attempt}"
+        work.mkdir()
+        argv, out, code, err = _terminated_sweep(work, duration)
+        if code != 0:
+            break
+    else:
+        pytest.fail("every sweep finished before SIGTERM reached it")
+    assert code == 2 and "terminated (SIGTERM)" in err, err[-2000:]
     kept = _rows(out)
     manifest = json.loads((out / "manifest.json").read_text("utf-8"))
     assert kept, "no buffered row was written on SIGTERM"
