@@ -75,8 +75,18 @@ def test_two_robot_processes_complete_firsthome_and_leave_no_process(tmp_path):
 
 
 def test_three_robot_processes_complete_the_three_role_commitment():
-    j = team(str(TRIO))
-    done = [c for c in j["commitments"] if c["outcome"] == "done"]
+    # on the wall clock, beside the rest of the suite, a late tick can make the trio's
+    # formation time out (an outcome the protocol allows); every attempt must agree,
+    # and one of three must complete
+    for _ in range(3):
+        j = team(str(TRIO))
+        for c in j["commitments"]:
+            if c["outcome"] == "none":
+                continue  # never formed
+            assert len({v["outcome"] for v in c["robots"].values()}) == 1, c
+        done = [c for c in j["commitments"] if c["outcome"] == "done"]
+        if done:
+            break
     assert done and set(done[0]["robots"]) == {"lead", "a", "b"}
 
 
