@@ -7,7 +7,9 @@ shrink). Usage::
 
     python bench/verdicts.py [--json OUT] [--compare BEFORE.json]
 
-``--compare`` exits 1 when a verdict or length differs from the saved table.
+``--compare`` exits 1 when a verdict or length differs from the saved table; it checks
+only the rows the saved table has (a file or configuration new since is not run: save
+a new table with ``--json`` to include it).
 """
 
 from __future__ import annotations
@@ -46,7 +48,8 @@ def cell(p) -> str:
     return {"proved": "ok", "unknown": "?", "not applicable": "n/a"}[p.status]
 
 
-def table() -> list[dict]:
+def table(only: set | None = None) -> list[dict]:
+    """Every row, or with ``only`` the rows whose (file, commitment, config) it has."""
     rows = []
     for files, configs in ((TWO, CONFIGS_TWO), (THREE, CONFIGS_THREE)):
         for f in files:
@@ -55,6 +58,8 @@ def table() -> list[dict]:
                 continue
             for c in res.module.commitments:
                 for name, opts in configs.items():
+                    if only is not None and (str(f.relative_to(ROOT)), c.name, name) not in only:
+                        continue
                     t0 = time.perf_counter()
                     r = check_commitment(c, opts)
                     rows.append(
@@ -81,14 +86,18 @@ def main() -> int:
     ap.add_argument("--json", help="write the table here")
     ap.add_argument("--compare", help="a saved table: exit 1 on any verdict difference")
     args = ap.parse_args()
-    rows = table()
-    if args.json:
-        Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
-    if args.compare:
-        before = {
+    before = (
+        {
             (r["file"], r["commitment"], r["config"]): r
             for r in json.loads(Path(args.compare).read_text())
         }
+        if args.compare
+        else {}
+    )
+    rows = table(set(before) if args.compare else None)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
+    if args.compare:
         bad = 0
         for r in rows:
             b = before.get((r["file"], r["commitment"], r["config"]))
@@ -97,7 +106,11 @@ def main() -> int:
             if b is None or b["verdicts"] != old:
                 bad += 1
                 print(f"DIFF {r['file']} {r['config']}: {b and b['verdicts']} -> {r['verdicts']}")
-        print(f"{len(rows)} rows, {bad} differ")
+        gone = set(before) - {(r["file"], r["commitment"], r["config"]) for r in rows}
+        for key in sorted(gone):
+            bad += 1
+            print(f"MISSING {' '.join(key)}: in the saved table, not checked now")
+        print(f"{len(rows)} of {len(before)} rows checked, {bad} differ")
         return 1 if bad else 0
     return 0
 

@@ -8,6 +8,7 @@ steadier figure):
   120 s, both under 2 GB;
 * a four-role commitment (generated below) proved at L = 1;
 * ``behaviours/pass.rb`` at L = 2 with duplication and reordering in at most 1 s;
+* ``behaviours/carry.rb`` at L = 2 in at most 10 s (issue 12);
 * states per second of our search against SPIN's (``-O2 -DBFS -DSAFETY``) on the model
   ``relbeh compile --format promela`` exports for the same options, both the best of
   ``--repeat`` runs and both the search alone (SPIN's "elapsed time"; ours without the
@@ -72,6 +73,7 @@ TARGETS = {
         1.0,
         2.0,
     ),
+    "carry L=2": ("behaviours/carry.rb", CheckOptions(loss=2), 10.0, 2.0),
 }
 
 

@@ -254,10 +254,15 @@ def _tolerance_text(file: str, t) -> str:
             if val == -1
             else ("any loss" if val == "any" else f"L <= {val}")
         )
-        out.append(f"  {name:<13} largest loss: {v}")
+        mark = " (state budget ran out: a lower bound)" if name in t.limited else ""
+        out.append(f"  {name:<13} largest loss: {v}{mark}")
     L = t.options.loss
     ct = f"{t.min_contact_timeout:g}s" if t.min_contact_timeout is not None else "none found"
     rm = str(t.min_repeat_max) if t.min_repeat_max is not None else "none found"
+    for key, what in (("contact.timeout", "ct"), ("repeat.max", "rm")):
+        if key in t.limited:
+            note = " (state budget ran out: an upper bound)"
+            ct, rm = (ct + note, rm) if what == "ct" else (ct, rm + note)
     out.append(
         f"  for L = {L}: smallest contact.timeout {ct} (spurious), smallest repeat.max {rm} (inform)"
     )

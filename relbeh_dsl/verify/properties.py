@@ -286,7 +286,8 @@ def _judge(name: str, m: TeamModel, g: Graph, trap: int) -> PropertyResult:
         if w.detail == "conflict":
             rules = tuple(r["rules"])
             msg = (
-                f"conflict: {_who(m, w.robot, end)} in {r['before']['state']} has rules to "
+                # the state the rules leave: after a follow in the same tick, the new one
+                f"conflict: {_who(m, w.robot, end)} in {r['after']['state']} has rules to "
                 f"different targets holding at once ({', '.join(rules)})"
             )
         else:

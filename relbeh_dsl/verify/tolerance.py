@@ -38,6 +38,9 @@ class Tolerance:
     checks: int = 0
     seconds: float = 0.0
     complete: bool = True
+    #: the figures a check that ran out of its state budget decided (property names,
+    #: ``"contact.timeout"``, ``"repeat.max"``): each is a bound, not the exact figure
+    limited: set[str] = field(default_factory=set)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -49,6 +52,7 @@ class Tolerance:
             "checks": self.checks,
             "seconds": round(self.seconds, 3),
             "complete": self.complete,
+            "limited": sorted(self.limited),
         }
 
 
@@ -90,12 +94,26 @@ def tolerance(
                 tol.largest_loss[pr.name] = loss
             else:
                 alive[pr.name] = False
+                if pr.status == "unknown":  # the budget ran out: L may be larger
+                    tol.limited.add(pr.name)
     for p in ("trap", "reachability"):  # not monotone: held at every budget scanned
         if alive[p] and unbounded.prop(p).status == "proved":
             tol.largest_loss[p] = "any"
+    for p in PROPERTIES:  # survived every budget scanned, unbounded loss not settled
+        if alive[p] and tol.largest_loss[p] != "any" and unbounded.prop(p).status == "unknown":
+            tol.limited.add(p)
     if options.loss is not None:
+        before = tol.complete
+        tol.complete = True
         tol.min_contact_timeout = _min_timeout(commitment, options, tol)
+        if not tol.complete:
+            tol.limited.add("contact.timeout")
+        before &= tol.complete
+        tol.complete = True
         tol.min_repeat_max = _min_repeat(commitment, options, tol)
+        if not tol.complete:
+            tol.limited.add("repeat.max")
+        tol.complete &= before
     tol.seconds = time.perf_counter() - t0
     return tol
 
