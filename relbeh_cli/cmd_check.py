@@ -10,7 +10,7 @@ is exceeded (never a silent partial proof) or when a commitment cannot be modell
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -98,22 +98,33 @@ def register(app: typer.Typer) -> None:
         )
 
 
+class _Status:
+    """The live line of one search: ``status(expanded, found)`` during the search,
+    ``status.stage(what)`` for what comes after it."""
+
+    def __init__(self, name: str, line: Any) -> None:
+        self.name, self.line = name, line
+
+    def __call__(self, expanded: int, found: int) -> None:
+        self.line.update(f"checking {self.name}: {found:,} states found, {expanded:,} expanded")
+
+    def stage(self, what: str) -> None:
+        self.line.update(f"checking {self.name}: {what}")
+
+
 @contextmanager
-def _search_status(name: str, fmt: OutputFormat) -> Iterator[Callable[[int, int], None] | None]:
+def _search_status(name: str, fmt: OutputFormat) -> Iterator[_Status | None]:
     """A live line on a terminal's stderr while a search runs (proofs of three-role
-    commitments take tens of seconds); nothing when stderr is not a terminal or the
-    output is JSON, so pipes, CI logs and JSON documents stay clean."""
+    commitments take tens of seconds), then while the trap analysis and the traces are
+    built; nothing when stderr is not a terminal or the output is JSON, so pipes, CI
+    logs and JSON documents stay clean."""
     if fmt is not OutputFormat.text or not sys.stderr.isatty():
         yield None
         return
     from rich.console import Console
 
-    with Console(stderr=True).status(f"checking {name}") as status:
-
-        def progress(expanded: int, found: int) -> None:
-            status.update(f"checking {name}: {found:,} states found, {expanded:,} expanded")
-
-        yield progress
+    with Console(stderr=True).status(f"checking {name}") as line:
+        yield _Status(name, line)
 
 
 def _run(
@@ -155,7 +166,14 @@ def _run(
                 results.append((path, tolerance_search(c, opts, module.vocabulary)))
             else:
                 with _search_status(c.name, fmt) as progress:
-                    res = check_commitment(c, opts, path, progress, module.vocabulary)
+                    res = check_commitment(
+                        c,
+                        opts,
+                        path,
+                        progress,
+                        module.vocabulary,
+                        stage=progress.stage if progress is not None else None,
+                    )
                 diags.extend(res.diagnostics)
                 results.append((path, res))
     if only is not None and not found:

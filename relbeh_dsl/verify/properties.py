@@ -21,6 +21,7 @@ The properties (docs/verification.md explains each with a real counterexample):
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -151,10 +152,13 @@ def check_commitment(
     file: str = "<ir>",
     progress: Progress | None = None,
     vocabulary: ir.Vocabulary | None = None,
+    stage: Callable[[str], None] | None = None,
 ) -> CheckResult:
     """Explore the joint model of ``commitment`` and judge every property.
 
-    ``progress(expanded, found)`` is called now and then during the search.
+    ``progress(expanded, found)`` is called now and then during the search, and
+    ``stage(what)`` when the trap analysis and the traces begin (they can take as long
+    as the search).
     ``vocabulary``: the module's; its defined predicates are evaluated, not free.
 
     Pure: never mutates its input. A state budget overrun gives ``complete=False``,
@@ -183,7 +187,11 @@ def check_commitment(
     res.search_seconds = g.seconds
     res.reduced = bool(g.layout.perms)
     res.complete = g.complete
+    if stage is not None and g.complete:
+        stage(f"{len(g.codes):,} states; trap analysis")
     trap = traps(g) if g.complete else -1
+    if stage is not None:
+        stage(f"{len(g.codes):,} states; verdicts and shortest traces")
     for name in PROPERTIES:
         res.properties.append(_judge(name, model, g, trap))
     res.seconds = time.perf_counter() - t0  # search, trap analysis and traces

@@ -52,3 +52,24 @@ def test_the_cli_shows_a_live_line_only_on_a_terminal_and_never_in_json(
     with _search_status("pass", OutputFormat.text) as progress:
         assert progress is not None
         progress(20_000, 25_000)
+
+
+def test_the_trap_analysis_and_the_traces_get_a_line_too(monkeypatch: pytest.MonkeyPatch) -> None:
+    """What comes after the search can take as long as it (issue 11): the live line
+    says so, and the library reports each stage once, in order."""
+    c = commitment_of(ROOT / "tests" / "verify" / "bugs" / "trap.rb")
+    stages: list[str] = []
+    res = check_commitment(c, CheckOptions(loss=0), stage=stages.append)
+    assert res.prop("trap").status == "violated"
+    assert stages == [
+        f"{res.states:,} states; trap analysis",
+        f"{res.states:,} states; verdicts and shortest traces",
+    ]
+    from relbeh_cli.cmd_check import _search_status
+    from relbeh_cli.common import OutputFormat
+
+    monkeypatch.setattr(sys, "stderr", _Terminal())
+    with _search_status("trap", OutputFormat.text) as status:
+        assert status is not None
+        status.stage("130 states; trap analysis")
+        assert status.line.status == "checking trap: 130 states; trap analysis"
