@@ -294,7 +294,6 @@ def explore(
         meta.sh_live,
         meta.m_r,
     )
-    recv_order = (*range(1, R), 0)
     robots = range(R)
     max_alone = 0
     transitions = 0
@@ -326,83 +325,83 @@ def explore(
             if crashed:
                 for k in range(nperm):
                     cb |= (perms[k][crashed - 1] + 1) << s_crash << slices[k][0]
-            for ecombo in itertools.product(*(ents[x] for x in recv_order)):
-                if R == 2:
-                    vals = [cb | a | b for a in ecombo[1][4] for b in ecombo[0][4]]
-                elif R == 3:
-                    vals = [
-                        cb | a | b | d
-                        for a in ecombo[2][4]
-                        for b in ecombo[0][4]
-                        for d in ecombo[1][4]
-                    ]
-                else:
-                    vals = [cb]
-                    for x in robots:
-                        lst = ecombo[x - 1][4]  # recv order: robot x at x - 1, robot 0 last
-                        vals = [v | o for v in vals for o in lst]
-                for q, v in enumerate(vals):
-                    t += 1
-                    mt = v >> ms
-                    code = v & m_code
-                    fl = mt & m_fl
-                    gone = mt >> sh_gone & m_r
-                    bits = na = 0
+            # every joint option of this crash choice, in choices_of order
+            if R == 2:
+                e0s, e1s = ents
+                vals = [cb | a | b for e1 in e1s for e0 in e0s for a in e0[4] for b in e1[4]]
+            elif R == 3:
+                e0s, e1s, e2s = ents
+                vals = [
+                    cb | a | b | d
+                    for e1 in e1s
+                    for e2 in e2s
+                    for e0 in e0s
+                    for a in e0[4]
+                    for b in e1[4]
+                    for d in e2[4]
+                ]
+            else:
+                vals = [cb | _or(os) for os in _combos(ents)]
+            for q, v in enumerate(vals):
+                t += 1
+                mt = v >> ms
+                code = v & m_code
+                fl = mt & m_fl
+                gone = mt >> sh_gone & m_r
+                bits = na = 0
+                if gone:
+                    if reduce:
+                        code &= keep[gone]
+                    live = mt >> sh_live & m_r
+                    if live:
+                        bits = up & counting[gone][live]
+                        if bits:
+                            code |= bits
+                            got = alone_cache.get(bits)
+                            if got is None:
+                                got = alone_cache[bits] = (
+                                    alone_max(bits),
+                                    tuple(image_alone(bits, k) for k in range(nperm)),
+                                )
+                            na, aimgs = got
+                if phased:
+                    code = canon(code)
+                key = code
+                for k in range(nperm):
+                    sh, keep_k = slices[k]
+                    img = v >> sh & m_code
                     if gone:
                         if reduce:
-                            code &= keep[gone]
-                        live = mt >> sh_live & m_r
-                        if live:
-                            bits = up & counting[gone][live]
-                            if bits:
-                                code |= bits
-                                got = alone_cache.get(bits)
-                                if got is None:
-                                    got = alone_cache[bits] = (
-                                        alone_max(bits),
-                                        tuple(image_alone(bits, k) for k in range(nperm)),
-                                    )
-                                na, aimgs = got
-                    if phased:
-                        code = canon(code)
-                    key = code
-                    for k in range(nperm):
-                        sh, keep_k = slices[k]
-                        img = v >> sh & m_code
-                        if gone:
-                            if reduce:
-                                img &= keep_k[gone]
-                            if bits:
-                                img |= aimgs[k]
-                        if img < key:
-                            key = img
-                    if fl & t_flags:
-                        per = [ecombo[x - 1] for x in robots]
-                        flags = [o >> ms & m_fl for o in _split(q, per)]
-                        transition_checks(model, t_hooks, violations, i, t, flags, before, crashed0)
-                    j = index.get(key)
-                    if j is None:
-                        j = len(codes)
-                        if j >= budget:
-                            full = True
-                            break
-                        index[key] = j
-                        codes.append(key)
-                        parent.append(i)
-                        choices.append(t)
-                        depth.append(d1)
-                        if na > max_alone:
-                            max_alone = na
-                            if na > bound and "solitude" not in violations:
-                                violations["solitude"] = Witness(i, t, j)
-                        sb = mt >> sh_mt
-                        if sb & s_bits:
-                            state_checks(model, lay, s_hooks, violations, i, t, j, code, sb)
-                    if j not in local:
-                        local.add(j)
-                        succ.append(j)
-                if full:
-                    break
+                            img &= keep_k[gone]
+                        if bits:
+                            img |= aimgs[k]
+                    if img < key:
+                        key = img
+                if fl & t_flags:
+                    os = next(itertools.islice(_combos(ents), q, None))
+                    flags = [o >> ms & m_fl for o in os]
+                    transition_checks(model, t_hooks, violations, i, t, flags, before, crashed0)
+                j = index.get(key)
+                if j is None:
+                    j = len(codes)
+                    if j >= budget:
+                        full = True
+                        break
+                    index[key] = j
+                    codes.append(key)
+                    parent.append(i)
+                    choices.append(t)
+                    depth.append(d1)
+                    if na > max_alone:
+                        max_alone = na
+                        if na > bound and "solitude" not in violations:
+                            violations["solitude"] = Witness(i, t, j)
+                    sb = mt >> sh_mt
+                    if sb & s_bits:
+                        state_checks(model, lay, s_hooks, violations, i, t, j, code, sb)
+                if j not in local:
+                    local.add(j)
+                    succ.append(j)
             if full:
                 break
         transitions += t + 1
@@ -428,15 +427,22 @@ def explore(
     return g
 
 
-def _split(q: int, per: list) -> list[int]:
-    """The packed option of each robot in the ``q``-th option combination of entries
-    ``per`` (robot order, the last robot's option varying fastest)."""
-    out = []
-    for e in reversed(per):
-        n = len(e[4])
-        out.append(e[4][q % n])
-        q //= n
-    return out[::-1]
+def _combos(ents: list):
+    """Per joint choice of one crash choice, the packed option of each robot (robot
+    order), in :func:`choices_of` order: the entries in receive order (robots 1..N-1,
+    then 0), then the options in robot order."""
+    R = len(ents)
+    order = (*range(1, R), 0)
+    for ecombo in itertools.product(*(ents[x] for x in order)):
+        per = [ecombo[x - 1] for x in range(R)]  # robot x sits at x - 1, robot 0 last
+        yield from itertools.product(*(e[4] for e in per))
+
+
+def _or(vals: tuple[int, ...]) -> int:
+    out = 0
+    for v in vals:
+        out |= v
+    return out
 
 
 def successor_code(g: Graph, code: int, choice: tuple) -> int:
