@@ -10,9 +10,9 @@ steadier figure):
 * ``behaviours/pass.rb`` at L = 2 with duplication and reordering in at most 1 s;
 * ``behaviours/carry.rb`` at L = 2 in at most 10 s (issue 12);
 * states per second of our search against SPIN's (``-O2 -DBFS -DSAFETY``) on the model
-  ``relbeh compile --format promela`` exports for the same options, both the best of
-  ``--repeat`` runs and both the search alone (SPIN's "elapsed time"; ours without the
-  trap analysis and traces), on ``pass.rb`` at L = 2 with dup and reorder.
+  ``relbeh compile --format promela`` exports for the same options, on ``pass.rb`` at
+  L = 2 with dup and reorder: both the CPU time of the search alone (ours around
+  ``explore``, SPIN's of ``pan``), interleaved in one process, best of ``--repeat``.
 
 Usage::
 
@@ -114,17 +114,28 @@ def one(name: str, repeat: int, max_states: int) -> dict:
 
 
 def spin_rate(repeat: int) -> dict | None:
+    """States per second of our search and of SPIN's on pass L=2 dup+reorder, timed the
+    same way (CPU time of the search alone: ours around ``explore``, SPIN's of ``pan``,
+    without compiling) and interleaved in this one process, best of ``repeat`` each."""
     from relbeh_dsl.export.promela import to_promela
     from relbeh_dsl.verify import spin as spin_runner
+    from relbeh_dsl.verify.explore import explore
+    from relbeh_dsl.verify.team import TeamModel
 
     if not spin_runner.available():
         return None
     _, opts, _, _ = TARGETS["pass L=2 dup+reorder"]
     c = _commitment("behaviours/pass.rb")
     text = to_promela(c, opts)
-    runs = [spin_runner.run_spin(text, None, opt="-O2", hash_bits=24) for _ in range(repeat)]
-    sp = min(runs, key=lambda r: r.seconds)
-    return {"states": sp.states, "seconds": sp.seconds, "violated": sp.violated}
+    ours, theirs = [], []
+    for _ in range(repeat):
+        c0 = time.process_time()
+        states = len(explore(TeamModel(c, opts)).codes)
+        ours.append((time.process_time() - c0, states))
+        sp = spin_runner.run_spin(text, None, opt="-O2", hash_bits=24)
+        theirs.append((sp.cpu_seconds, sp.states))
+    o, s = min(ours), min(theirs)
+    return {"ours": o[1] / o[0], "spin": s[1] / s[0], "same": o[1] == s[1]}
 
 
 def main() -> int:
@@ -155,14 +166,13 @@ def main() -> int:
             f"{name:<22} {r['states']:>10,} {r['wall']:>8.2f} {r['cpu']:>8.2f} "
             f"{r['rss_gb']:>5.2f}  {want:<7} {r['verdict']} [{'met' if met else 'NOT met'}]"
         )
-    ours = rows.get("pass L=2 dup+reorder")
     sp = None if args.no_spin else spin_rate(args.repeat)
-    if ours and sp:
-        rate, srate = ours["states"] / ours["search"], sp["states"] / sp["seconds"]
-        same = "same state count" if sp["states"] == ours["states"] else "STATE COUNTS DIFFER"
+    if sp:
+        same = "same state count" if sp["same"] else "STATE COUNTS DIFFER"
         print(
-            f"states/s on pass L=2 dup+reorder (search only, best of {args.repeat}): relbeh "
-            f"{rate:,.0f}, SPIN {srate:,.0f} ({same}) -> ratio {rate / srate:.2f} (need >= 1)"
+            f"states/s on pass L=2 dup+reorder (search CPU, best of {args.repeat}): relbeh "
+            f"{sp['ours']:,.0f}, SPIN {sp['spin']:,.0f} ({same}) -> ratio "
+            f"{sp['ours'] / sp['spin']:.2f} (need >= 1)"
         )
     elif not args.no_spin:
         print("SPIN not available: states/s comparison skipped")

@@ -8,6 +8,7 @@ replayed (``spin -t``) and its ``TICK`` lines counted.
 from __future__ import annotations
 
 import re
+import resource
 import shutil
 import subprocess
 import tempfile
@@ -26,6 +27,8 @@ class SpinResult:
     seconds: float  # pan's search time
     compile_seconds: float
     complete: bool
+    #: CPU time (user + system) of pan's whole run: timed like relbeh's search
+    cpu_seconds: float = 0.0
 
     @property
     def states_per_second(self) -> float:
@@ -71,9 +74,12 @@ def run_spin(
             timeout=timeout,
         )
         compile_s = time.perf_counter() - t0
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         out = subprocess.run(
             ["./pan", f"-w{hash_bits}"], cwd=wd, capture_output=True, text=True, timeout=timeout
         ).stdout
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime
         errors = int(_num(r"errors:\s*(\d+)", out))
         stored = int(_num(r"(\d+) states, stored", out))
         nominal = int(_num(r"(\d+) nominal states", out, stored))
@@ -90,4 +96,6 @@ def run_spin(
             ).stdout
             ticks = sum(1 for line in rep.splitlines() if line.strip().startswith("TICK"))
         complete = "Search not completed" not in out or errors > 0
-        return SpinResult(bool(errors), ticks, nominal, stored, trans, secs, compile_s, complete)
+        return SpinResult(
+            bool(errors), ticks, nominal, stored, trans, secs, compile_s, complete, cpu
+        )
