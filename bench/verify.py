@@ -6,7 +6,7 @@ steadier figure):
 
 * ``tests/runtime/trio.rb`` proved at L = 1 in at most 10 s, and at L = 2 in at most
   120 s, both under 2 GB;
-* a four-role commitment (generated below) proved at L = 1;
+* a four-role commitment (``tests/verify/quartet/quartet.rb``) proved at L = 1;
 * ``behaviours/pass.rb`` at L = 2 with duplication and reordering in at most 1 s;
 * ``behaviours/carry.rb`` at L = 2 in at most 10 s (issue 12);
 * states per second of our search against SPIN's (``-O2 -DBFS -DSAFETY``) on the model
@@ -32,41 +32,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from relbeh_dsl.compiler import compile_file, compile_source  # noqa: E402
+from relbeh_dsl.compiler import compile_file  # noqa: E402
 from relbeh_dsl.verify import CheckOptions, check_commitment  # noqa: E402
 
-QUARTET = """
-behaviour quartet {
-  roles lead, a, b, c
-  initiator lead
-  setup {
-    request when has_ball
-    accept when lead.state == request and not has_ball
-  }
-  loop {
-    go after accept
-  }
-  switch {
-    go when me == lead and a.state == accept and b.state == accept and c.state == accept
-    done from go when me == a and succeeded
-    failed from * when failed
-  }
-  tiebreak failed
-  table {
-    states: go
-    lead: standBy
-    a: intercept
-    b: standBy
-    c: standBy
-  }
-}
-"""
+#: a four-role commitment (the four-role target)
+QUARTET = "tests/verify/quartet/quartet.rb"
 
 #: name -> (source, options, seconds target or None, memory target in GB)
 TARGETS = {
     "trio L=1": ("tests/runtime/trio.rb", CheckOptions(loss=1), 10.0, 2.0),
     "trio L=2": ("tests/runtime/trio.rb", CheckOptions(loss=2), 120.0, 2.0),
-    "quartet L=1": ("<quartet>", CheckOptions(loss=1), None, 2.0),
+    "quartet L=1": (QUARTET, CheckOptions(loss=1), None, 2.0),
     "pass L=2 dup+reorder": (
         "behaviours/pass.rb",
         CheckOptions(loss=2, dup=True, reorder=True),
@@ -78,12 +54,7 @@ TARGETS = {
 
 
 def _commitment(source: str):
-    res = (
-        compile_source(QUARTET, "quartet.rb")
-        if source == "<quartet>"
-        else compile_file(ROOT / source)
-    )
-    (c,) = res.module.commitments
+    (c,) = compile_file(ROOT / source).module.commitments
     return c
 
 

@@ -16,8 +16,10 @@ TRIO = {
     "trio": ROOT / "tests" / "runtime" / "trio.rb",
     **{p.stem: p for p in sorted((HERE / "trio").glob("*.rb"))},
 }
+QUARTET = HERE / "quartet" / "quartet.rb"
 CASES = [(n, p, CheckOptions(loss=0)) for n, p in TRIO.items()] + [
     ("trio+crash", TRIO["trio"], CheckOptions(loss=0, crash=True)),
+    ("quartet", QUARTET, CheckOptions(loss=0)),
 ]
 
 
@@ -31,8 +33,9 @@ def test_the_reduced_search_gives_the_full_searchs_verdicts(name, path, opts) ->
     full = check_commitment(c, CheckOptions(**{**opts.__dict__, "symmetry": False}))
     reduced = check_commitment(c, opts)
     assert _verdicts(reduced) == _verdicts(full)
-    # every orbit has one or two states, and some have two
-    assert full.states / 2 <= reduced.states < full.states
+    # an orbit has at most (N-1)! states, and some have more than one
+    n = len(c.roles)
+    assert full.states / (2 if n == 3 else 6) <= reduced.states < full.states
     for p in reduced.properties:
         if p.trace is not None:  # a trace is a run: each tick starts where the last ended
             for a, b in zip(p.trace, p.trace[1:], strict=False):
@@ -65,6 +68,21 @@ def test_the_renaming_commutes_with_every_tick() -> None:
         after = {lay.image(successor_code(g, code, ch), 0) for ch in choices_of(g, code)}
         assert after == {successor_code(g, twin, ch) for ch in choices_of(g, twin)}
     assert renamed > 100
+
+
+def test_every_renaming_of_four_robots_commutes_with_every_tick() -> None:
+    """Four robots: every permutation of the three acceptors (an acceptor hears its two
+    fellows in either order, so their names decide nothing)."""
+    g = explore(TeamModel(commitment_of(QUARTET), CheckOptions(loss=0)), 1500)
+    lay = g.layout
+    assert len(lay.perms) == 5
+    for i in range(0, len(g.codes), 11):
+        code = g.codes[i]
+        after = {successor_code(g, code, ch) for ch in choices_of(g, code)}
+        for k in range(5):
+            twin = lay.image(code, k)
+            want = {lay.image(a, k) for a in after}
+            assert want == {successor_code(g, twin, ch) for ch in choices_of(g, twin)}
 
 
 def test_a_reduced_path_ends_in_the_stored_state() -> None:
