@@ -341,7 +341,12 @@ def explore(
                     for d in e2[4]
                 ]
             else:
-                vals = [cb | _or(os) for os in _combos(ents)]
+                vals = []
+                for ecombo in itertools.product(*ents[1:], ents[0]):  # receive order
+                    part = [cb]
+                    for x in robots:  # robot x's entry sits at x - 1, robot 0's last
+                        part = [v | o for v in part for o in ecombo[x - 1][4]]
+                    vals.extend(part)
             for q, v in enumerate(vals):
                 t += 1
                 mt = v >> ms
@@ -436,13 +441,6 @@ def _combos(ents: list):
     for ecombo in itertools.product(*(ents[x] for x in order)):
         per = [ecombo[x - 1] for x in range(R)]  # robot x sits at x - 1, robot 0 last
         yield from itertools.product(*(e[4] for e in per))
-
-
-def _or(vals: tuple[int, ...]) -> int:
-    out = 0
-    for v in vals:
-        out |= v
-    return out
 
 
 def successor_code(g: Graph, code: int, choice: tuple) -> int:
