@@ -8,11 +8,11 @@ Importing this module costs nothing beyond the standard library: typer is import
 from __future__ import annotations
 
 import sys
-from typing import TYPE_CHECKING
 
 from relbeh_cli.common import EXIT_OK, OutputFormat
 from relbeh_cli.plain import PlainSpec
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
 if TYPE_CHECKING:
     import typer
 
@@ -33,7 +33,7 @@ def run(
     """Compile and check ``files``, report what was found; the exit status (0, 1 or 2)."""
     from relbeh_cli.files import compile_paths, report, summary_counts
 
-    outcomes = compile_paths(files, imports_anywhere)
+    outcomes = compile_paths(files, imports_anywhere, to_ir=False)
     code = report(outcomes, output_format, strict)
     if output_format is OutputFormat.text:
         errors, warnings = summary_counts(outcomes)

@@ -3,19 +3,28 @@
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
-from typing import Any
 
 from relbeh_cli.common import EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE, OutputFormat, emit_json
 from relbeh_dsl.compiler import CompileResult, SourceError, compile_file
 from relbeh_dsl.diagnostics import Diagnostic, Severity, error, render_text
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import Any
 
-@dataclass
+
 class FileOutcome:
-    path: str
-    result: CompileResult | None  # None: the path could not be read
-    io_error: Diagnostic | None = None
+    """One path of the command line: its compile result, or (None and) why it could
+    not be read."""
+
+    __slots__ = ("io_error", "path", "result")
+
+    def __init__(
+        self, path: str, result: CompileResult | None, io_error: Diagnostic | None = None
+    ) -> None:
+        self.path = path
+        self.result = result
+        self.io_error = io_error
 
 
 #: help text of the ``--imports-anywhere`` option of every command that compiles
@@ -25,14 +34,17 @@ IMPORTS_ANYWHERE_HELP = (
 )
 
 
-def compile_paths(paths: list[str], imports_anywhere: bool = False) -> list[FileOutcome]:
-    """Compile each path; an unreadable one becomes an RB000 outcome (exit 2)."""
+def compile_paths(
+    paths: list[str], imports_anywhere: bool = False, to_ir: bool = True
+) -> list[FileOutcome]:
+    """Compile each path; an unreadable one becomes an RB000 outcome (exit 2).
+
+    ``to_ir=False`` only checks (no pydantic IR is built: ``relbeh validate``)."""
     out = []
     for p in paths:
         try:
-            out.append(
-                FileOutcome(p, compile_file(p, imports_anywhere=imports_anywhere, pause_gc=True))
-            )
+            result = compile_file(p, imports_anywhere=imports_anywhere, pause_gc=True, to_ir=to_ir)
+            out.append(FileOutcome(p, result))
         except SourceError as exc:
             out.append(FileOutcome(p, None, error("RB000", str(exc).split(": ", 1)[-1], p)))
     return out
@@ -86,8 +98,8 @@ def report(outcomes: list[FileOutcome], fmt: OutputFormat, strict: bool, **extra
                         "file": o.path,
                         "readable": o.io_error is None,
                         "ok": o.result is not None and o.result.ok,
-                        "commitments": [c.name for c in o.result.module.commitments]
-                        if o.result is not None and o.result.module is not None
+                        "commitments": [c.name for c in o.result.checked.commitments]
+                        if o.result is not None and o.result.checked is not None
                         else [],
                     }
                     for o in outcomes

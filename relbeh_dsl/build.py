@@ -7,11 +7,11 @@ nested too deep).
 
 from __future__ import annotations
 
-from lark import Token, Tree
-
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
+from relbeh_dsl.lalr import Token, Tree
 from relbeh_dsl.parse import MAX_NESTING
+from relbeh_dsl.rolesets import set_decls
 from relbeh_dsl.units import split_quantity
 
 
@@ -79,10 +79,11 @@ class _Builder:
             return s.OrCond(tuple(self.cond(c, depth + 1) for c in node.children), self._loc(node))
         if kind == "negation":
             return s.NotCond(self.cond(node.children[0], depth + 1), self._loc(node))
-        if kind == "barrier":
+        if kind in ("barrier", "any_barrier"):
             _all, roles, arg = node.children
             names = tuple(self._name(t) for t in roles.children) if roles is not None else None
-            return s.BarrierCond(names, self.cond(arg, depth + 1), self._loc(node))
+            quant = "all" if kind == "barrier" else "any"
+            return s.BarrierCond(names, self.cond(arg, depth + 1), self._loc(node), quant)
         if kind == "true":
             return s.BoolLit(True, self._loc(node))
         if kind == "false":
@@ -122,8 +123,9 @@ class _Builder:
             if kind == "doc":
                 put("doc", _string(m.children[0]), loc)
             elif kind == "roles":
-                put("roles", tuple(self._name(t) for t in m.children), loc)
+                put("roles", tuple(self._name(d.children[0]) for d in m.children), loc)
                 fields.setdefault("roles_loc", loc)
+                fields.setdefault("sets", set_decls(self.file, self._name, self._loc, m))
             elif kind == "initiator":
                 put("initiator", self._name(m.children[0]), loc)
             elif kind == "tiebreak":
@@ -200,11 +202,25 @@ class _Builder:
             for c in cells:
                 if isinstance(c, Token):  # NONE
                     built_cells.append(s.NoneCell(self._loc(c)))
+                elif c.data == "nested":
+                    built_cells.append(self.nested(c))
                 else:
                     built_cells.append(self.call(c, 0))
             built_rows.append(s.TableRow(self._name(role), tuple(built_cells), self._loc(row)))
         return s.TableSyn(
             tuple(self._name(t) for t in header.children), tuple(built_rows), self._loc(tree)
+        )
+
+    def nested(self, tree: Tree) -> s.NestedCell:
+        _kw, name, *binds = tree.children
+        return s.NestedCell(
+            self._name(name),
+            tuple(
+                s.Binding(self._name(b.children[0]), self._name(b.children[1]))
+                for b in binds
+                if b is not None
+            ),
+            self._loc(tree),
         )
 
     # ------------------------------------------------------------- others

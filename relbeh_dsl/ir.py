@@ -17,24 +17,30 @@ Vocabulary of the thesis (van der Vecht 2004) maps onto the models like this:
   :class:`Vocabulary`, the one catalogue shared by the checker and the runtime registry.
 
 Units are normalised to SI: seconds, metres, radians, metres per second.
+
+The compiler lowers into and checks the same classes without pydantic,
+:mod:`relbeh_dsl.ir_plain`, which is generated from this file: after editing a model
+here, run ``python -m relbeh_dsl.generate`` (a test fails until it is run).
 """
 
 from __future__ import annotations
 
-from enum import Enum
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-IR_VERSION = "1.2"
-
-#: The fixed states of every commitment (§4.1.2): setup and end phases.
-REQUEST = "request"
-ACCEPT = "accept"
-DONE = "done"
-FAILED = "failed"
-SETUP_STATES = (REQUEST, ACCEPT)
-END_STATES = (DONE, FAILED)
+# the constants and enums are shared with the plain classes (relbeh_dsl.ir_plain)
+from relbeh_dsl.ir_common import ACCEPT as ACCEPT
+from relbeh_dsl.ir_common import COMM_PARAMS as COMM_PARAMS
+from relbeh_dsl.ir_common import DONE as DONE
+from relbeh_dsl.ir_common import END_STATES as END_STATES
+from relbeh_dsl.ir_common import FAILED as FAILED
+from relbeh_dsl.ir_common import IR_VERSION as IR_VERSION
+from relbeh_dsl.ir_common import REQUEST as REQUEST
+from relbeh_dsl.ir_common import SETUP_STATES as SETUP_STATES
+from relbeh_dsl.ir_common import Dimension as Dimension
+from relbeh_dsl.ir_common import Phase as Phase
+from relbeh_dsl.ir_common import ValueType as ValueType
 
 
 class _Frozen(BaseModel):
@@ -52,27 +58,6 @@ class Span(_Frozen):
 
 
 # --------------------------------------------------------------------------- types
-
-
-class Dimension(str, Enum):
-    """The physical dimension of a value; comparisons require equal dimensions."""
-
-    NONE = "none"  # a pure number or a count
-    TIME = "time"  # seconds
-    LENGTH = "length"  # metres
-    ANGLE = "angle"  # radians
-    SPEED = "speed"  # metres per second
-
-
-class ValueType(str, Enum):
-    """Types of vocabulary parameters, quantities and heuristic results."""
-
-    BOOL = "bool"
-    NUMBER = "number"  # with a Dimension
-    POINT = "point"  # (x, y) in metres, field coordinates
-    POSE = "pose"  # (x, y, heading)
-    ROBOT = "robot"  # a team-mate identity
-    SYMBOL = "symbol"  # one of the vocabulary's symbols
 
 
 class TypeRef(_Frozen):
@@ -236,6 +221,16 @@ class Barrier(_Frozen):
     kind: Literal["barrier"] = "barrier"
     roles: tuple[str, ...] = ()
     condition: Condition
+    #: ``any`` (since IR 1.3): the dual, some named role has latched ``condition``
+    quantifier: Literal["all", "any"] = "all"
+
+
+class RoleFilled(_Frozen):
+    """An optional member of a role set is present in this instance (since IR 1.3;
+    docs/protocol.md, "Role sets"); quantifiers over a set use it to skip the absent."""
+
+    kind: Literal["role_filled"] = "role_filled"
+    role: str
 
 
 Condition = Annotated[
@@ -251,7 +246,8 @@ Condition = Annotated[
     | BehaviourIs
     | BehaviourEnded
     | AddressedToMe
-    | Barrier,
+    | Barrier
+    | RoleFilled,
     Field(discriminator="kind"),
 ]
 
@@ -347,12 +343,6 @@ class Vocabulary(_Frozen):
 # --------------------------------------------------------------------------- commitment
 
 
-class Phase(str, Enum):
-    SETUP = "setup"
-    LOOP = "loop"
-    END = "end"
-
-
 class CommitmentState(_Frozen):
     """One commitment state. ``predecessors`` are the explicit DAG edges into it;
     ``alternatives`` names the parallel states it excludes (FirstHome's
@@ -375,18 +365,6 @@ class CommParams(_Frozen):
     repeat_max: int = 5
     request_timeout: float = 1.2
     setup_min_time_diff: float = 0.4
-
-
-#: The one table of communication parameters: the name a ``params`` block (and an
-#: experiment) gives each one -> its :class:`CommParams` field. A count (``int``
-#: field) has no unit; every other parameter is a time.
-COMM_PARAMS: dict[str, str] = {
-    "contact.repeat": "contact_repeat",
-    "contact.timeout": "contact_timeout",
-    "repeat.max": "repeat_max",
-    "request.timeout": "request_timeout",
-    "setup.minTimeDiff": "setup_min_time_diff",
-}
 
 
 class PrimitiveCall(_Frozen):
@@ -422,14 +400,43 @@ class SwitchRule(_Frozen):
     priority: int = 0
 
 
+class NestedCommit(_Frozen):
+    """A cell that runs a commitment (since IR 1.3, docs/protocol.md "Nested
+    commitments"): ``binding`` pairs each role of ``commitment`` with the role of the
+    outer commitment whose robot plays it, in the inner commitment's role order."""
+
+    commitment: str
+    binding: tuple[tuple[str, str], ...]  # (inner role, outer role)
+
+    def inner_role(self, outer_role: str) -> str | None:
+        """The inner role the robot of ``outer_role`` plays, or None."""
+        return next((i for i, o in self.binding if o == outer_role), None)
+
+
 class TableCell(_Frozen):
     """The lookup table entry: the primitive ``role`` runs in loop state ``state``;
-    ``primitive`` None is the thesis' "—" (no behaviour from this commitment)."""
+    ``primitive`` None is the thesis' "—" (no behaviour from this commitment).
+
+    ``commit`` (since IR 1.3): the cell runs that commitment instead; ``primitive`` is
+    then the call ``C()`` so that ``behaviour == C`` and ``succeeded(C)`` read the inner
+    commitment's outcome wherever a primitive's is read (the verifier's abstraction)."""
 
     role: str
     state: str
     primitive: PrimitiveCall | None
     span: Span | None = None
+    commit: NestedCommit | None = None
+
+
+class RoleSet(_Frozen):
+    """``receivers[1..3]`` (since IR 1.3): a role of ``low`` to ``high`` robots, listed
+    in :attr:`Commitment.roles` as its members ``receivers[1]`` .. ``receivers[3]``; the
+    first ``low`` are required, the rest optional (docs/protocol.md, "Role sets")."""
+
+    name: str
+    low: int
+    high: int
+    members: tuple[str, ...]
 
 
 class Commitment(_Frozen):
@@ -447,6 +454,18 @@ class Commitment(_Frozen):
     tiebreak: Literal["done", "failed"] | None = None
     doc: str = ""
     span: Span | None = None
+    #: the roles that are sets (IR 1.3); their members are in ``roles``
+    role_sets: tuple[RoleSet, ...] = ()
+    #: the commitments this one's cells run (since IR 1.3), each with its own inner
+    #: ones: an outer commitment carries everything a robot needs to run it
+    inner: tuple[Commitment, ...] = ()
+
+    def nested(self) -> dict[tuple[str, str], NestedCommit]:
+        """``(role, state) -> NestedCommit`` for every cell that runs a commitment."""
+        return {(c.role, c.state): c.commit for c in self.table if c.commit is not None}
+
+    def inner_commitment(self, name: str) -> Commitment | None:
+        return next((c for c in self.inner if c.name == name), None)
 
     @property
     def loop_states(self) -> tuple[str, ...]:
@@ -471,6 +490,9 @@ class Commitment(_Frozen):
             if c.role == role and c.state == state:
                 return c.primitive
         return None
+
+
+Commitment.model_rebuild()
 
 
 def _collect_barriers(cond: Condition, out: dict[Barrier, None]) -> None:
@@ -539,7 +561,16 @@ def name_problem(module: Module) -> str | None:
 
     The compiler's output of a file without errors never does; a hand-edited IR file
     may (a bad ``initiator``), and the runtime must refuse it rather than fail mid-run."""
-    for c in module.commitments:
+    todo = list(module.commitments)
+    depth = {c.name: 0 for c in todo}
+    while todo:
+        c = todo.pop()
+        problem = _nested_problem(c, depth.get(c.name, 0))
+        if problem is not None:
+            return problem
+        for i in c.inner:
+            depth[i.name] = depth.get(c.name, 0) + 1
+        todo.extend(c.inner)
         if len(set(c.roles)) < 2 or c.initiator not in c.roles:
             return f"commitment {c.name!r}: initiator {c.initiator!r} is not one of its roles"
         states = {s.name for s in c.states}
@@ -550,4 +581,29 @@ def name_problem(module: Module) -> str | None:
             unknown = set(s.predecessors) - states
             if unknown:
                 return f"commitment {c.name!r}: state {s.name!r} follows unknown {sorted(unknown)}"
+    return None
+
+
+def _nested_problem(c: Commitment, depth: int, limit: int = 8) -> str | None:
+    """What a hand-edited IR's nested cells get wrong (IR 1.3), or None: nesting deeper
+    than ``limit`` (relbeh_dsl.nesting.MAX_DEPTH), a commitment a cell runs that is not
+    embedded, a binding that is not one role each way."""
+    if depth > limit:
+        return f"commitment {c.name!r}: nested deeper than {limit}"
+    for cell in c.table:
+        nc = cell.commit
+        if nc is None:
+            continue
+        inner = c.inner_commitment(nc.commitment)
+        where = f"commitment {c.name!r}: cell ({cell.role}, {cell.state})"
+        if inner is None:
+            return f"{where} runs {nc.commitment!r}, which it does not embed"
+        inner_roles = [i for i, _ in nc.binding]
+        outer_roles = [o for _, o in nc.binding]
+        if sorted(inner_roles) != sorted(inner.roles) or len(set(outer_roles)) != len(outer_roles):
+            return (
+                f"{where}: the binding is not one role of each for every role of {nc.commitment!r}"
+            )
+        if not set(outer_roles) <= set(c.roles) or cell.role not in outer_roles:
+            return f"{where}: the binding names roles {c.name!r} does not give this row"
     return None

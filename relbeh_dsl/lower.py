@@ -9,18 +9,18 @@ shape. Whole-machine properties (the state graph, rules that can never fire, the
 
 from __future__ import annotations
 
-from dataclasses import replace
-
-from relbeh_dsl import ir
+from relbeh_dsl import ir_plain as ir
+from relbeh_dsl import nesting
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
+from relbeh_dsl.rolesets import expand_roles, table_rows
 from relbeh_dsl.units import to_si
 
 #: parameter name in the text -> (IR field, dimension, is integer), from the IR's table
 PARAMS: dict[str, tuple[str, ir.Dimension, bool]] = {
     name: (field, ir.Dimension.NONE, True)
-    if ir.CommParams.model_fields[field].annotation is int
+    if isinstance(getattr(ir.CommParams(), field), int)
     else (field, ir.Dimension.TIME, False)
     for name, field in ir.COMM_PARAMS.items()
 }
@@ -60,6 +60,7 @@ class _Lowering:
         self.file = file
         self.vocabulary = vocabulary
         self.diags: list[Diagnostic] = []
+        self.sets: tuple[ir.RoleSet, ...] = ()
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
         self.diags.append(error(code, message, self.file, loc, *notes))
@@ -83,11 +84,12 @@ class _Lowering:
                 self.err("RB121", f"'{r.text}' cannot be a role name", r.loc)
             else:
                 seen[r.text] = None
-        if len(seen) < 2:
+        roles, self.sets = expand_roles(syn, tuple(seen), self.file, self.diags)
+        if len(roles) < 2:
             self.err(
                 "RB190", "a commitment needs at least two roles", syn.roles_loc or syn.name.loc
             )
-        return tuple(seen)
+        return roles
 
     def initiator(self, roles: tuple[str, ...]) -> str:
         syn = self.syn
@@ -100,6 +102,8 @@ class _Lowering:
             )
             return roles[0] if roles else ""
         if syn.initiator.text not in roles:
+            if any(rs.name == syn.initiator.text for rs in self.sets):
+                return roles[0]  # RB195, reported with the roles
             self.err(
                 "RB191",
                 f"initiator '{syn.initiator.text}' is not one of the roles",
@@ -508,6 +512,8 @@ class _Lowering:
                 columns.append(h.text)
                 taken.add(h.text)
         cells: dict[tuple[str, str], ir.TableCell] = {}
+        nested_at: dict[tuple[str, str], Location] = {}
+        broken: set[str] = set()
         rows_seen: set[str] = set()
         for row in t.rows:
             role = row.role.text
@@ -515,7 +521,8 @@ class _Lowering:
                 self.err("RB120", f"role '{role}' has two rows", row.role.loc)
                 continue
             rows_seen.add(role)
-            if role not in roles:
+            row_roles = table_rows({rs.name: rs for rs in self.sets}, role)
+            if row_roles[0] not in roles:
                 self.err(
                     "RB132",
                     f"the table has a row for '{role}', which is not a role",
@@ -535,22 +542,51 @@ class _Lowering:
                 if isinstance(cell, s.NoneCell):
                     if cell.loc is None:  # a gap left by a variant's table merge
                         continue
-                    cells[(role, col)] = ir.TableCell(
+                    call = None
+                elif isinstance(cell, s.NestedCell):
+                    if len(row_roles) != 1 or row_roles[0] != role:
+                        self.err(
+                            "RB138",
+                            f"row '{role}' is a role set: its cells cannot run a commitment",
+                            cell.loc,
+                            "help: bind the inner commitment's roles from single roles; "
+                            "role sets inside nested cells are not supported yet",
+                        )
+                        for r in row_roles:  # reported: no cascade (RB130) from its cells
+                            cells[(r, col)] = ir.TableCell(
+                                role=r, state=col, primitive=None, span=span(cell.loc)
+                            )
+                        continue
+                    nested = nesting.lower_cell(scope, cell, role, col, roles)
+                    cells[(role, col)] = nested or ir.TableCell(
                         role=role, state=col, primitive=None, span=span(cell.loc)
                     )
+                    nested_at[(role, col)] = cell.loc
+                    if nested is None:  # reported: no cascade from its column
+                        broken.add(col)
+                    continue
                 else:
                     call = scope.primitive_call(cell)
-                    cells[(role, col)] = ir.TableCell(
-                        role=role, state=col, primitive=call, span=span(cell.loc)
+                for r in row_roles:  # a set's row is every member's
+                    cells[(r, col)] = ir.TableCell(
+                        role=r, state=col, primitive=call, span=span(cell.loc)
                     )
+        if nested_at:
+            nesting.check_columns(scope, cells, nested_at, broken)
         out = []
+        row_of = {m: rs.name for rs in self.sets for m in rs.members}
+        missing: set[tuple[str, str]] = set()
         for role in roles:
             for st in loop_states:
                 cell = cells.get((role, st))
                 if cell is None:
+                    row = row_of.get(role, role)
+                    if (row, st) in missing:
+                        continue
+                    missing.add((row, st))
                     self.err(
                         "RB130",
-                        f"the table has no cell for role '{role}' in state '{st}'",
+                        f"the table has no cell for role '{row}' in state '{st}'",
                         t.loc,
                         "help: write 'none' if the role runs no primitive of this commitment there",
                     )
@@ -585,9 +621,11 @@ class _Lowering:
             states=state_names,
             in_commitment=True,
             diags=self.diags,
+            sets={rs.name: rs for rs in self.sets},
+            nested=nesting.cell_names(self.syn.table),
         )
         setup = self.setup(scope, roles)
-        rules = self.rules(replace(scope, barriers=True), states)
+        rules = self.rules(scope.with_barriers(), states)
         # end states' predecessors are the sources of the rules into them
         ends = {}
         for end in ir.END_STATES:
@@ -616,6 +654,7 @@ class _Lowering:
             tiebreak=self.tiebreak(),
             doc=self.syn.doc or "",
             span=span(self.syn.name.loc),
+            role_sets=self.sets,
         )
 
 

@@ -8,10 +8,8 @@ placeholder node so that checking can go on and report everything in one run.
 
 from __future__ import annotations
 
-import difflib
-from dataclasses import dataclass, field
-
-from relbeh_dsl import ir
+from relbeh_dsl import ir_plain as ir
+from relbeh_dsl import rolesets
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.units import EXAMPLE_UNIT, UNITS, to_si
@@ -26,6 +24,8 @@ TIME_T = ir.TypeRef(type=ir.ValueType.NUMBER, dimension=ir.Dimension.TIME)
 
 
 def did_you_mean(name: str, candidates: list[str] | tuple[str, ...]) -> tuple[str, ...]:
+    import difflib  # only when a name is unknown: it costs a cold start
+
     close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
     if not close:
         lowered = {c.lower(): c for c in candidates}
@@ -40,18 +40,60 @@ def type_name(t: ir.TypeRef) -> str:
     return t.type.value
 
 
-@dataclass
 class Scope:
-    """What names mean where a condition stands."""
+    """What names mean where a condition stands. ``diags`` collects what resolving
+    found (shared by the scopes of one commitment); ``barriers``: a switch rule's
+    condition, where ``all C`` (a barrier) is meaningful."""
 
-    file: str
-    vocabulary: ir.Vocabulary
-    roles: tuple[str, ...] = ()
-    states: tuple[str, ...] = ()
-    in_commitment: bool = False
-    diags: list[Diagnostic] = field(default_factory=list)
-    #: a switch rule's condition: ``all C`` (a barrier) is meaningful here only
-    barriers: bool = False
+    __slots__ = (
+        "barriers",
+        "diags",
+        "file",
+        "in_commitment",
+        "nested",
+        "roles",
+        "sets",
+        "states",
+        "vocabulary",
+    )
+
+    def __init__(
+        self,
+        file: str,
+        vocabulary: ir.Vocabulary,
+        roles: tuple[str, ...] = (),
+        states: tuple[str, ...] = (),
+        in_commitment: bool = False,
+        diags: list[Diagnostic] | None = None,
+        barriers: bool = False,
+        sets: dict[str, ir.RoleSet] | None = None,
+        nested: tuple[str, ...] = (),
+    ) -> None:
+        self.file = file
+        self.vocabulary = vocabulary
+        self.roles = roles
+        self.states = states
+        self.in_commitment = in_commitment
+        self.diags: list[Diagnostic] = [] if diags is None else diags
+        self.barriers = barriers
+        #: the commitment's role sets by name (IR 1.3); ``roles`` lists their members
+        self.sets: dict[str, ir.RoleSet] = {} if sets is None else sets
+        #: commitments the table's cells run (IR 1.3): ``succeeded(C)``, ``behaviour == C``
+        self.nested = nested
+
+    def with_barriers(self) -> Scope:
+        """This scope for a switch rule's condition (the diagnostics are shared)."""
+        return Scope(
+            self.file,
+            self.vocabulary,
+            self.roles,
+            self.states,
+            self.in_commitment,
+            self.diags,
+            True,
+            self.sets,
+            self.nested,
+        )
 
     def err(self, code: str, message: str, loc: Location | None, *notes: str) -> None:
         self.diags.append(error(code, message, self.file, loc, *notes))
@@ -232,13 +274,17 @@ class Scope:
         return self.predicate(c)
 
     def barrier(self, c: s.BarrierCond, negated: bool) -> ir.Condition:
-        """``all[roles] C``: only in a switch rule, never negated or nested (RB173)."""
+        """``all[roles] C``: only in a switch rule, never negated or nested (RB173);
+        ``any[roles] C`` its dual; over a role set, :func:`rolesets.quantified`."""
+        q = rolesets.quantified(self, c, negated)
+        if q is not None:
+            return q
         inner = self.condition(c.arg, negated)
         placeholder = ir.BoolConst(value=True)
         if not self.barriers:
             self.err(
                 "RB173",
-                "'all' (a barrier) is only meaningful in a switch rule",
+                f"'{c.quantifier}' (a barrier) is only meaningful in a switch rule",
                 c.loc,
                 "note: a barrier waits for the partners of a commitment",
             )
@@ -246,9 +292,9 @@ class Scope:
         if negated:
             self.err(
                 "RB173",
-                "a barrier cannot be negated: 'all' waits until everyone has got there",
+                f"a barrier cannot be negated: '{c.quantifier}' waits until a latch is set",
                 c.loc,
-                "help: negate inside it, e.g. 'all not holding'",
+                f"help: negate inside it, e.g. '{c.quantifier} not holding'",
             )
             return placeholder
         for sub in _walk(inner):
@@ -266,6 +312,10 @@ class Scope:
                 return placeholder
         roles: list[str] = []
         for r in c.roles or ():
+            members = rolesets.barrier_roles(self.sets, r.text)
+            if members is not None:
+                roles.extend(m for m in members if m not in roles)
+                continue
             if r.text not in self.roles:
                 self.err(
                     "RB101", f"unknown role '{r.text}'", r.loc, *did_you_mean(r.text, self.roles)
@@ -277,12 +327,19 @@ class Scope:
             roles.append(r.text)
         if c.roles is not None and len(roles) == len(self.roles):
             roles = []  # every role, written out: one barrier, one latch
-        return ir.Barrier(roles=tuple(r for r in self.roles if r in roles), condition=inner)
+        return ir.Barrier(
+            roles=tuple(r for r in self.roles if r in roles),
+            condition=inner,
+            quantifier="any" if c.quantifier == "any" else "all",
+        )
 
     def predicate(self, c: s.Call) -> ir.Condition:
         name = c.dotted
         placeholder = ir.BoolConst(value=True)
         if len(c.parts) > 1:
+            in_set = rolesets.set_call(self, c)
+            if in_set is not None:
+                return in_set
             self.err(
                 "RB142",
                 f"'{name}' is not a condition",
@@ -300,7 +357,7 @@ class Scope:
             prim = c.args[0].dotted
             if prim == "any":
                 return ir.BehaviourEnded(status=status)
-            if self.vocabulary.primitive(prim) is None:
+            if self.vocabulary.primitive(prim) is None and prim not in self.nested:
                 self.unknown_primitive(prim, c.args[0].loc)
                 return placeholder
             return ir.BehaviourEnded(status=status, primitive=prim)
@@ -407,6 +464,9 @@ class Scope:
                     left.loc,
                 )
                 return placeholder
+            member_of = rolesets.set_subject(self, "me", value, right.loc)
+            if member_of is not None:
+                return member_of if op == "==" else ir.Not(arg=member_of)
             if value not in self.roles:
                 self.err(
                     "RB101", f"unknown role '{value}'", right.loc, *did_you_mean(value, self.roles)
@@ -424,7 +484,7 @@ class Scope:
                 return placeholder
             test = ir.PlayerRoleIs(player_role=value)
         elif subject == "behaviour":
-            if self.vocabulary.primitive(value) is None:
+            if self.vocabulary.primitive(value) is None and value not in self.nested:
                 self.unknown_primitive(value, right.loc)
                 return placeholder
             test = ir.BehaviourIs(primitive=value)
@@ -434,6 +494,8 @@ class Scope:
                 self.err(
                     "RB100", f"'{left.dotted}' is only meaningful inside a behaviour", left.loc
                 )
+                return placeholder
+            if rolesets.set_subject(self, "state", role, left.loc) is not None:
                 return placeholder
             if role not in self.roles:
                 self.err(

@@ -24,6 +24,7 @@ from importlib import metadata
 from typing import Any
 
 from runtime.needs import Provides, missing, needs
+from runtime.stack import with_inner
 
 WORLDS_GROUP = "relbeh.worlds"
 PRIMITIVES_GROUP = "relbeh.primitives"
@@ -42,7 +43,11 @@ class WorldKind:
     * ``run(scenario, seed, overrides, *, modules, registry, until, trace, record,
       rulebook, progress) -> RunResult`` runs it to its stop rule;
     * ``build(scenario, seed, modules, registry) -> Simulation`` (optional) gives the
-      run's parts without running it (for a world run as its own process).
+      run's parts without running it (for a world run as its own process);
+    * ``specs(scenario, modules) -> list[RobotSpec]`` (optional) gives the engine spec
+      of each robot as a run of this world makes it (its global keys, its policy), for
+      a robot run as its own process; without it, the plain
+      :func:`runtime.scenario.robot_specs` of the scenario's robots.
     """
 
     name: str
@@ -53,6 +58,7 @@ class WorldKind:
     doc: str = ""
     #: ``lint(scenario, needs) -> problems``: scenario keys the behaviour never uses
     lint: Callable[..., list[tuple[str, str]]] | None = None
+    specs: Callable[..., Any] | None = None
 
 
 class Registry:
@@ -147,7 +153,7 @@ def check_world(
         have = kind.provides(scenario, registry)
     except ValueError as exc:
         return [("plans", str(exc))]
-    commitments = [c.name for m in modules for c in m.commitments]
+    commitments = [c.name for m in modules for c in with_inner(m.commitments)]
     out = missing(need, have, commitments)
     if kind.lint is not None:
         out += kind.lint(scenario, need)

@@ -366,11 +366,12 @@ class RobotTick:
         if ext:
             plat = 0
             for bit, _ in self.latch_at[st]:
-                if all(
+                heard = (
                     kn[q] == st and kph[q] == ph and kb[q] & bit
                     for q in self.bar_roles[bit]
                     if q != role
-                ):
+                )
+                if (any if bit in self.bar_any else all)(heard):
                     plat |= bit
             guard = not self.back_from[st] or all(kph[i] == ph for i in partners)
             xkey = (lat, plat, guard)

@@ -149,6 +149,8 @@ class TeamModel(RobotTick, CommitmentIndex):
             bits[b]: tuple(self.role_index[r] for r in (b.roles or self.roles))
             for b in self.barrier_list
         }
+        #: the 'any' barriers (IR 1.3): the partner part holds when one named partner's does
+        self.bar_any = frozenset(bits[b] for b in self.barrier_list if b.quantifier == "any")
         self.latch_at: dict[int, tuple] = {}
         self.back_from: dict[int, bool] = {}
         for st in range(self.N):

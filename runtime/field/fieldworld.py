@@ -11,8 +11,9 @@ points computed by the robots are in :attr:`intercepts`; :meth:`outcome` sums it
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -28,7 +29,7 @@ from relbeh_dsl.ir import (
     TimeInState,
 )
 from runtime.blackboard import Blackboard, peer_key
-from runtime.field import heuristics, pass_planning
+from runtime.field import heuristics, pass_planning, team_play
 from runtime.field.config import (
     ControlConfig,
     EstimationConfig,
@@ -47,6 +48,29 @@ _new_truth = tuple.__new__  # a Truth from read_body's tuple, no Python-level __
 
 #: The global blackboard variable carrying a robot's believed position to team mates.
 TEAM_POSE_KEY = "team.pose"
+
+#: the keys :meth:`FieldWorld.observe` writes in bulk every tick (besides ``team.pose``)
+OBSERVED_KEYS = frozenset(
+    {
+        "ball.controlled",
+        "ball.distance",
+        "ball.kicked",
+        "ball.moving",
+        "ball.out",
+        "ball.position",
+        "ball.speed",
+        "ball.velocity",
+        "ball.visible",
+        "self.at_home",
+        "self.heading",
+        "self.home",
+        "self.on_own_half",
+        "self.pose",
+        "self.position",
+        "team.closest_to_ball",
+        "team.positions",
+    }
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,9 +129,9 @@ class _Handle:
         self._physics = world.physics
         g = world.geometry
         self._in_field = (g.length / 2 - -0.15, g.width / 2 - -0.15)
-
-    def command(self, v: float, w: float) -> None:
-        self._physics.command(self.id, v, w)
+        #: ``command(v, w)``: the wheel command, straight to the physics (a primitive
+        #: sends one every tick, so no method in between)
+        self.command: Callable[[float, float], None] = partial(world.physics.command, setup.id)
 
     def kick(
         self, target: Point | None, speed: float | None = None, data: dict[str, Any] | None = None
@@ -227,6 +251,7 @@ class FieldWorld:
             for s in self.sensors.values():
                 s.observed = []
         self._truth_t = -1.0
+        self._steps_per: dict[float, int] = {}  # advance(dt): physics steps per dt
         self._truth: dict[str, Truth] = {}
         self._ball_truth = (0.0, 0.0, 0.0, 0.0)
         # team-mate positions over the radio: per receiver, (deliver_at, sender, pos, stamp)
@@ -242,9 +267,17 @@ class FieldWorld:
             r: tuple((m, peer_key(m, TEAM_POSE_KEY)) for m in mates)
             for r, mates in self._mates_of.items()
         }
+        self._pub_period = noise.teammate_period
+        via_radio = noise.teammate_via == "radio"
         #: what observe needs of each robot, in one lookup
         self._per_robot = {
-            r.id: (self.sensors[r.id], self.handles[r.id], *self._static[r.id]) for r in robots
+            r.id: (
+                self.sensors[r.id],
+                self.handles[r.id],
+                *self._static[r.id],
+                self._mate_keys[r.id] if via_radio else None,
+            )
+            for r in robots
         }
         if record:
             self._record_paths()
@@ -264,8 +297,8 @@ class FieldWorld:
 
     def observe(self, robot: str, blackboard: Blackboard, now: float) -> None:
         """Write this tick's beliefs of ``robot`` into its blackboard (soccer vocabulary)."""
-        truth = self._truth_at(now)[robot]
-        sensor, handle, sign, home, home_tol = self._per_robot[robot]
+        truth = (self._truth if self.physics.t == self._truth_t else self._truth_at(now))[robot]
+        sensor, handle, sign, home, home_tol, mate_keys = self._per_robot[robot]
         handle.blackboard = bb = blackboard
         pose = sensor.believed_pose(truth, now)
         x, y, h = pose
@@ -283,45 +316,62 @@ class FieldWorld:
             own["self.at_home"] = (dx * dx + dy * dy <= home_tol, now)
         else:
             own["self.at_home"] = (False, now)
-        bb.update(own)
-        positions = self._team_radio(robot, me, now, bb)
+        # Blackboard.update, minus its global-key check when none of these is global
+        write = bb._data.update if bb._global_keys.isdisjoint(OBSERVED_KEYS) else bb.update
+        write(own)
+        if mate_keys is not None:  # team mates' positions over the engine's radio
+            next_pub = self._next_pub
+            if now >= next_pub[robot] - 1e-9:
+                next_pub[robot] = now + self._pub_period
+                bb.set(TEAM_POSE_KEY, me, now)  # a global variable: the radio carries it
+            positions = {robot: me}
+            data = bb._data
+            for mate, key in mate_keys:
+                e = data.get(key)  # only ever a position (written by the mate)
+                if e is not None and e[0] is not None:
+                    positions[mate] = e[0]
+        else:
+            positions = self._team_radio(robot, me, now, bb)
         # the ball
-        sensor.sample_ball(truth, pose, self._ball_truth, now)
+        ball = self._ball_truth
+        sensor.sample_ball(truth, pose, ball, now)
         phys = self.physics
-        kicked = phys.last_kick(robot)
+        lk = phys._last_kick
+        kicked = lk is not None and lk[0] == robot and now - lk[1] <= 1.0
         seen = sensor.last_seen
         if now - seen <= self._visible_timeout:
             est = sensor.estimator
             pos = est.position()
-            vx, vy = self._ball_truth[2:] if self._ideal_velocity else est.velocity()
-            vel = (vx, vy)
+            vx, vy = ball[2:] if self._ideal_velocity else est.velocity()
             speed = math.hypot(vx, vy)
-            closest = heuristics.closest_to_ball(robot, positions, pos)
-            bb.update(
+            write(
                 {
                     "team.positions": (positions, now),
                     "ball.visible": (True, now),
                     "ball.position": (pos, seen),
-                    "ball.velocity": (vel, now),
+                    "ball.velocity": ((vx, vy), now),
                     "ball.speed": (speed, now),
                     "ball.distance": (math.hypot(pos[0] - x, pos[1] - y), now),
                     "ball.moving": (speed > self._moving_threshold, now),
-                    "team.closest_to_ball": (closest, now),
-                    "ball.out": (phys.ball_out, now),  # the referee's call, known to all
+                    "team.closest_to_ball": (
+                        heuristics.closest_to_ball(robot, positions, pos),
+                        now,
+                    ),
+                    "ball.out": (phys._out, now),  # the referee's call, known to all
                     "ball.controlled": (phys.holder == robot, now),
-                    "ball.kicked": (kicked is not None and now - kicked <= 1.0, now),
+                    "ball.kicked": (kicked, now),
                 }
             )
         else:
-            bb.update(
+            write(
                 {
                     "team.positions": (positions, now),
                     "ball.visible": (False, now),
                     "ball.moving": (False, now),
                     "team.closest_to_ball": (False, now),
-                    "ball.out": (phys.ball_out, now),
+                    "ball.out": (phys._out, now),
                     "ball.controlled": (phys.holder == robot, now),
-                    "ball.kicked": (kicked is not None and now - kicked <= 1.0, now),
+                    "ball.kicked": (kicked, now),
                 }
             )
 
@@ -357,6 +407,8 @@ class FieldWorld:
             if partner is None or partner not in positions:
                 return None
             return planner(me, positions[partner], goal, self.control.software)
+        if name in team_play.NAMES:  # role sets (issue 13)
+            return team_play.heuristic(self, robot, name, bb)
         raise ValueError(f"the field has no heuristic {name!r}")
 
     def predicate(
@@ -373,7 +425,10 @@ class FieldWorld:
 
     def advance(self, dt: float) -> None:
         """Step the physics ``dt`` seconds (a whole number of fixed steps)."""
-        self.physics.advance(max(1, round(dt * self.physics_config.rate)))
+        steps = self._steps_per.get(dt)
+        if steps is None:
+            steps = self._steps_per[dt] = max(1, round(dt * self.physics_config.rate))
+        self.physics.advance(steps)
         if self.record:
             self._record_paths()
 
@@ -456,11 +511,10 @@ class FieldWorld:
         t = self.physics.t
         if t != self._truth_t:
             self._truth_t = t
-            read = self.physics.read_body
             truth = self._truth
-            for rid, r in self.physics.robots.items():
-                truth[rid] = _new_truth(Truth, read(r.body))
-            bx, by, _, bvx, bvy, _ = read(self.physics.ball)
+            *robots, (bx, by, _, bvx, bvy, _) = self.physics.read_all()
+            for rid, state in zip(self.physics.robots, robots, strict=True):
+                truth[rid] = _new_truth(Truth, state)
             self._ball_truth = (bx, by, bvx, bvy)
         return self._truth
 
