@@ -6,12 +6,13 @@ steadier figure):
 
 * ``tests/runtime/trio.rb`` proved at L = 1 in at most 10 s, and at L = 2 in at most
   120 s, both under 2 GB;
-* a four-role commitment (generated below) proved at L = 1;
+* a four-role commitment (``tests/verify/quartet/quartet.rb``) proved at L = 1;
 * ``behaviours/pass.rb`` at L = 2 with duplication and reordering in at most 1 s;
+* ``behaviours/carry.rb`` at L = 2 in at most 10 s (issue 12);
 * states per second of our search against SPIN's (``-O2 -DBFS -DSAFETY``) on the model
-  ``relbeh compile --format promela`` exports for the same options, both the best of
-  ``--repeat`` runs and both the search alone (SPIN's "elapsed time"; ours without the
-  trap analysis and traces), on ``pass.rb`` at L = 2 with dup and reorder.
+  ``relbeh compile --format promela`` exports for the same options, on ``pass.rb`` at
+  L = 2 with dup and reorder: both the CPU time of the search alone (ours around
+  ``explore``, SPIN's of ``pan``), interleaved in one process, best of ``--repeat``.
 
 Usage::
 
@@ -31,57 +32,29 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from relbeh_dsl.compiler import compile_file, compile_source  # noqa: E402
+from relbeh_dsl.compiler import compile_file  # noqa: E402
 from relbeh_dsl.verify import CheckOptions, check_commitment  # noqa: E402
 
-QUARTET = """
-behaviour quartet {
-  roles lead, a, b, c
-  initiator lead
-  setup {
-    request when has_ball
-    accept when lead.state == request and not has_ball
-  }
-  loop {
-    go after accept
-  }
-  switch {
-    go when me == lead and a.state == accept and b.state == accept and c.state == accept
-    done from go when me == a and succeeded
-    failed from * when failed
-  }
-  tiebreak failed
-  table {
-    states: go
-    lead: standBy
-    a: intercept
-    b: standBy
-    c: standBy
-  }
-}
-"""
+#: a four-role commitment (the four-role target)
+QUARTET = "tests/verify/quartet/quartet.rb"
 
 #: name -> (source, options, seconds target or None, memory target in GB)
 TARGETS = {
     "trio L=1": ("tests/runtime/trio.rb", CheckOptions(loss=1), 10.0, 2.0),
     "trio L=2": ("tests/runtime/trio.rb", CheckOptions(loss=2), 120.0, 2.0),
-    "quartet L=1": ("<quartet>", CheckOptions(loss=1), None, 2.0),
+    "quartet L=1": (QUARTET, CheckOptions(loss=1), None, 2.0),
     "pass L=2 dup+reorder": (
         "behaviours/pass.rb",
         CheckOptions(loss=2, dup=True, reorder=True),
         1.0,
         2.0,
     ),
+    "carry L=2": ("behaviours/carry.rb", CheckOptions(loss=2), 10.0, 2.0),
 }
 
 
 def _commitment(source: str):
-    res = (
-        compile_source(QUARTET, "quartet.rb")
-        if source == "<quartet>"
-        else compile_file(ROOT / source)
-    )
-    (c,) = res.module.commitments
+    (c,) = compile_file(ROOT / source).module.commitments
     return c
 
 
@@ -112,17 +85,28 @@ def one(name: str, repeat: int, max_states: int) -> dict:
 
 
 def spin_rate(repeat: int) -> dict | None:
+    """States per second of our search and of SPIN's on pass L=2 dup+reorder, timed the
+    same way (CPU time of the search alone: ours around ``explore``, SPIN's of ``pan``,
+    without compiling) and interleaved in this one process, best of ``repeat`` each."""
     from relbeh_dsl.export.promela import to_promela
     from relbeh_dsl.verify import spin as spin_runner
+    from relbeh_dsl.verify.explore import explore
+    from relbeh_dsl.verify.team import TeamModel
 
     if not spin_runner.available():
         return None
     _, opts, _, _ = TARGETS["pass L=2 dup+reorder"]
     c = _commitment("behaviours/pass.rb")
     text = to_promela(c, opts)
-    runs = [spin_runner.run_spin(text, None, opt="-O2", hash_bits=24) for _ in range(repeat)]
-    sp = min(runs, key=lambda r: r.seconds)
-    return {"states": sp.states, "seconds": sp.seconds, "violated": sp.violated}
+    ours, theirs = [], []
+    for _ in range(repeat):
+        c0 = time.process_time()
+        states = len(explore(TeamModel(c, opts)).codes)
+        ours.append((time.process_time() - c0, states))
+        sp = spin_runner.run_spin(text, None, opt="-O2", hash_bits=24)
+        theirs.append((sp.cpu_seconds, sp.states))
+    o, s = min(ours), min(theirs)
+    return {"ours": o[1] / o[0], "spin": s[1] / s[0], "same": o[1] == s[1]}
 
 
 def main() -> int:
@@ -153,14 +137,13 @@ def main() -> int:
             f"{name:<22} {r['states']:>10,} {r['wall']:>8.2f} {r['cpu']:>8.2f} "
             f"{r['rss_gb']:>5.2f}  {want:<7} {r['verdict']} [{'met' if met else 'NOT met'}]"
         )
-    ours = rows.get("pass L=2 dup+reorder")
     sp = None if args.no_spin else spin_rate(args.repeat)
-    if ours and sp:
-        rate, srate = ours["states"] / ours["search"], sp["states"] / sp["seconds"]
-        same = "same state count" if sp["states"] == ours["states"] else "STATE COUNTS DIFFER"
+    if sp:
+        same = "same state count" if sp["same"] else "STATE COUNTS DIFFER"
         print(
-            f"states/s on pass L=2 dup+reorder (search only, best of {args.repeat}): relbeh "
-            f"{rate:,.0f}, SPIN {srate:,.0f} ({same}) -> ratio {rate / srate:.2f} (need >= 1)"
+            f"states/s on pass L=2 dup+reorder (search CPU, best of {args.repeat}): relbeh "
+            f"{sp['ours']:,.0f}, SPIN {sp['spin']:,.0f} ({same}) -> ratio "
+            f"{sp['ours'] / sp['spin']:.2f} (need >= 1)"
         )
     elif not args.no_spin:
         print("SPIN not available: states/s comparison skipped")

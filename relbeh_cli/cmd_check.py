@@ -10,7 +10,7 @@ is exceeded (never a silent partial proof) or when a commitment cannot be modell
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -98,22 +98,33 @@ def register(app: typer.Typer) -> None:
         )
 
 
+class _Status:
+    """The live line of one search: ``status(expanded, found)`` during the search,
+    ``status.stage(what)`` for what comes after it."""
+
+    def __init__(self, name: str, line: Any) -> None:
+        self.name, self.line = name, line
+
+    def __call__(self, expanded: int, found: int) -> None:
+        self.line.update(f"checking {self.name}: {found:,} states found, {expanded:,} expanded")
+
+    def stage(self, what: str) -> None:
+        self.line.update(f"checking {self.name}: {what}")
+
+
 @contextmanager
-def _search_status(name: str, fmt: OutputFormat) -> Iterator[Callable[[int, int], None] | None]:
+def _search_status(name: str, fmt: OutputFormat) -> Iterator[_Status | None]:
     """A live line on a terminal's stderr while a search runs (proofs of three-role
-    commitments take tens of seconds); nothing when stderr is not a terminal or the
-    output is JSON, so pipes, CI logs and JSON documents stay clean."""
+    commitments take tens of seconds), then while the trap analysis and the traces are
+    built; nothing when stderr is not a terminal or the output is JSON, so pipes, CI
+    logs and JSON documents stay clean."""
     if fmt is not OutputFormat.text or not sys.stderr.isatty():
         yield None
         return
     from rich.console import Console
 
-    with Console(stderr=True).status(f"checking {name}") as status:
-
-        def progress(expanded: int, found: int) -> None:
-            status.update(f"checking {name}: {found:,} states found, {expanded:,} expanded")
-
-        yield progress
+    with Console(stderr=True).status(f"checking {name}") as line:
+        yield _Status(name, line)
 
 
 def _run(
@@ -159,7 +170,14 @@ def _run(
                     results.append((path, tolerance_search(sized, opts, module.vocabulary)))
                     continue
                 with _search_status(sized.name, fmt) as progress:
-                    res = check_commitment(sized, opts, path, progress, module.vocabulary)
+                    res = check_commitment(
+                        sized,
+                        opts,
+                        path,
+                        progress,
+                        module.vocabulary,
+                        stage=progress.stage if progress is not None else None,
+                    )
                 diags.extend(res.diagnostics)
                 results.append((path, res))
                 # nested cells (IR 1.3): every inner commitment on its own, bound
@@ -266,10 +284,15 @@ def _tolerance_text(file: str, t) -> str:
             if val == -1
             else ("any loss" if val == "any" else f"L <= {val}")
         )
-        out.append(f"  {name:<13} largest loss: {v}")
+        mark = " (state budget ran out: a lower bound)" if name in t.limited else ""
+        out.append(f"  {name:<13} largest loss: {v}{mark}")
     L = t.options.loss
     ct = f"{t.min_contact_timeout:g}s" if t.min_contact_timeout is not None else "none found"
     rm = str(t.min_repeat_max) if t.min_repeat_max is not None else "none found"
+    for key, what in (("contact.timeout", "ct"), ("repeat.max", "rm")):
+        if key in t.limited:
+            note = " (state budget ran out: an upper bound)"
+            ct, rm = (ct + note, rm) if what == "ct" else (ct, rm + note)
     out.append(
         f"  for L = {L}: smallest contact.timeout {ct} (spurious), smallest repeat.max {rm} (inform)"
     )
