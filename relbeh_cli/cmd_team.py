@@ -230,10 +230,20 @@ def _team(
     ids = [r.id for r in sc.robots]
     traces = {r: work / f"{r}.jsonl" for r in ids}
     base = [sys.executable, "-m", "relbeh_cli", "robot", str(path)]
-    extra = [a for o in overrides for a in ("--set", o)]
+    set_args = [a for o in overrides for a in ("--set", o)]
     key_args = ["--key-file", str(key_file)] if key_file else []
     argv = {
-        r: [*base, "--id", r, "--connect", endpoint, *key_args, "--trace", str(traces[r]), *extra]
+        r: [
+            *base,
+            "--id",
+            r,
+            "--connect",
+            endpoint,
+            *key_args,
+            "--trace",
+            str(traces[r]),
+            *set_args,
+        ]
         for r in ids
     }
     robots = Robots(argv, env)

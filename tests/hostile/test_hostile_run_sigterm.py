@@ -56,9 +56,9 @@ def test_sigterm_flushes_the_buffered_rows_and_resume_runs_only_the_rest(tmp_pat
         work = tmp_path / f"try{attempt}"
         work.mkdir()
         argv, out, code, err = _terminated_sweep(work, duration)
-        if code != 0:
-            break
-    else:
+        if code == 2 or "10000/10000" not in err:
+            break  # the signal landed inside the run (judged below)
+    else:  # each run had finished its trials when the signal came (exit 0, or -15 at exit)
         pytest.fail("every sweep finished before SIGTERM reached it")
     assert code == 2 and "terminated (SIGTERM)" in err, err[-2000:]
     kept = _rows(out)
