@@ -25,11 +25,14 @@ def _rows(out: Path) -> list[dict]:
     return rows
 
 
-def _terminated_sweep(tmp_path: Path, duration: float) -> tuple[list[str], Path, int, str]:
-    """Start a sweep of 10,000 trials, SIGTERM it once workers run and some batches are
-    back; returns its argv, its --out, its exit code and its stderr."""
-    path = velocity_experiment(tmp_path, trials=5000, duration=duration)
-    out = tmp_path / "out"
+def _sweep(
+    work: Path, duration: float, kill_after: float | None
+) -> tuple[list[str], Path, int, str, float]:
+    """A sweep of 10,000 trials in ``work``; with ``kill_after``, SIGTERM that many seconds
+    after its two workers run. Returns its argv, --out, exit code, stderr and the seconds
+    from the workers' start to its end."""
+    path = velocity_experiment(work, trials=5000, duration=duration)
+    out = work / "out"
     # no part is due before the end (--flush-every): only the termination writes one
     argv = [*CLI, "experiment", str(path), "--out", str(out), "-j", "2", "--flush-every", "100000"]
     proc = subprocess.Popen(
@@ -38,28 +41,33 @@ def _terminated_sweep(tmp_path: Path, duration: float) -> tuple[list[str], Path,
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and len(children(proc.pid)) < 2:
-            time.sleep(0.05)
-        time.sleep(1.5)  # let some batches come back
-        os.kill(proc.pid, signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
+            time.sleep(0.02)
+        started = time.monotonic()
+        if kill_after is not None:
+            time.sleep(kill_after)
+            os.kill(proc.pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
-    return argv, out, proc.returncode, err
+    return argv, out, proc.returncode, err, time.monotonic() - started
 
 
-@pytest.mark.slow  # two real sweeps of a few seconds each: a kill needs a run to interrupt
+@pytest.mark.slow  # real sweeps of a few seconds each: a kill needs a run to interrupt
 def test_sigterm_flushes_the_buffered_rows_and_resume_runs_only_the_rest(tmp_path: Path):
-    # a quiet machine finishes the 1 s trials before the signal: then the sweep is made
-    # longer (a fresh folder each time) until the signal lands inside it
-    for attempt, duration in enumerate((1.0, 16.0, 64.0)):
-        work = tmp_path / f"try{attempt}"
+    # the signal must land inside the run with some batches back, on a quiet machine or a
+    # loaded one: time one whole sweep here first (longer trials until it takes >= 3 s),
+    # then terminate a second one halfway through its time
+    for duration in (1.0, 4.0, 16.0, 64.0):
+        work = tmp_path / f"whole{duration:g}"
         work.mkdir()
-        argv, out, code, err = _terminated_sweep(work, duration)
-        if code == 2 or "10000/10000" not in err:
-            break  # the signal landed inside the run (judged below)
-    else:  # each run had finished its trials when the signal came (exit 0, or -15 at exit)
-        pytest.fail("every sweep finished before SIGTERM reached it")
+        *_, code, err, took = _sweep(work, duration, None)
+        assert code == 0, err[-2000:]
+        if took >= 3.0:
+            break
+    work = tmp_path / "terminated"
+    work.mkdir()
+    argv, out, code, err, _ = _sweep(work, duration, took / 2)
     assert code == 2 and "terminated (SIGTERM)" in err, err[-2000:]
     kept = _rows(out)
     manifest = json.loads((out / "manifest.json").read_text("utf-8"))
