@@ -14,6 +14,7 @@ import json
 import math
 import struct
 from collections.abc import Sequence
+from itertools import chain
 from pathlib import Path
 from typing import IO, Any
 
@@ -71,6 +72,17 @@ def _encode(payload: dict[str, Any]) -> bytes:
 
 
 _MESSAGE = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, two times
+_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel, entries' length
+
+
+class _Index(MessageIndex):
+    """A chunk's message index for one channel, written in one ``struct`` pack (the
+    library writes two calls per message): the same bytes."""
+
+    def write(self, stream: Any) -> None:
+        n = len(self.records)
+        stream.write(_INDEX_HEAD.pack(0x07, 6 + 16 * n, self.channel_id, 16 * n))
+        stream.write(struct.pack(f"<{2 * n}Q", *chain.from_iterable(self.records)))
 
 
 class _Writer(Writer):
@@ -85,33 +97,48 @@ class _Writer(Writer):
     def add_message(
         self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
     ) -> None:
+        if publish_time != log_time or sequence:  # pragma: no cover - relbeh writes neither
+            super().add_message(channel_id, log_time, data, publish_time, sequence)
+            return
+        self.add_messages(log_time, ((channel_id, data),))
+
+    def add_messages(self, log_time: int, messages: Sequence[tuple[int, bytes]]) -> None:
+        """Messages ``(channel, data)`` all logged (and published) at ``log_time``, in
+        their order: what :meth:`add_message` of each writes, the bookkeeping once."""
         try:
             st = self._Writer__statistics  # type: ignore[attr-defined]
             cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
             buf = cb.record_writer._buffer
             limit = self._Writer__chunk_size  # type: ignore[attr-defined]
         except AttributeError:  # pragma: no cover - another mcap: the library's way
-            super().add_message(channel_id, log_time, data, publish_time, sequence)
+            for channel_id, data in messages:
+                super().add_message(channel_id, log_time, data, log_time, 0)
             return
         if st.message_count == 0 or log_time < st.message_start_time:
             st.message_start_time = log_time
         if log_time > st.message_end_time:
             st.message_end_time = log_time
-        st.channel_message_counts[channel_id] += 1
-        st.message_count += 1
         if cb.num_messages == 0 or log_time < cb.message_start_time:
             cb.message_start_time = log_time
         if log_time > cb.message_end_time:
             cb.message_end_time = log_time
-        index = cb.message_indices.get(channel_id)
-        if index is None:
-            index = cb.message_indices[channel_id] = MessageIndex(channel_id, [])
+        counts, indices, pack = st.channel_message_counts, cb.message_indices, _MESSAGE.pack
         at = buf.tell()
-        index.records.append((log_time, at))
-        cb.num_messages += 1
-        buf.write(_MESSAGE.pack(0x05, 22 + len(data), channel_id, sequence, log_time, publish_time))
-        buf.write(data)
-        if at + 31 + len(data) > limit:
+        parts = []
+        for channel_id, data in messages:
+            counts[channel_id] += 1
+            index = indices.get(channel_id)
+            if index is None:
+                index = indices[channel_id] = _Index(channel_id, [])
+            index.records.append((log_time, at))
+            head = pack(0x05, 22 + len(data), channel_id, 0, log_time, log_time)
+            parts.append(head)
+            parts.append(data)
+            at += 31 + len(data)
+        st.message_count += len(messages)
+        cb.num_messages += len(messages)
+        buf.write(b"".join(parts))
+        if at > limit:
             self._Writer__maybe_finalize_chunk()  # type: ignore[attr-defined]
 
 
@@ -168,6 +195,9 @@ class McapLog:
                 "robots": _DUMPS(list(self.robots)),
             },
         )
+        self._bb_channels = [
+            (rid, self._channels[(S.BLACKBOARD, rid)]) for rid in self.robots if field is not None
+        ]
         self._totals = {rid: [0, 0, 0] for rid in self.robots}
         self._last_state: dict[str, tuple] = {}
         self.ticks = 0
@@ -291,18 +321,23 @@ class McapLog:
         changed. Foxglove keeps an entity until it is replaced, and moves it with its
         frame, so the log shows what a full scene per tick would, at a fraction of its
         size and cost. The JSON is filled into templates made once per log."""
-        t = frame["t"]
+        self._scene(frame["t"], frame["robots"], frame["ball"])
+
+    def _scene(self, t: float, robots: Sequence[Sequence[Any]], ball: Sequence[Any]) -> None:
+        """:meth:`write_scene` of the robots' rows ``[id, x, y, heading, commitment,
+        role, state, primitive, ...]`` and the ball's ``[x, y]`` at ``t``."""
         stamp = f'{{"sec":{int(t)},"nsec":{min(999_999_999, round((t - int(t)) * 1e9))}}}'
         first = not self._scene_started
         parts = [_DUMPS(_field_entity(self.field, stamp))] if first else []
         self._scene_started = True
         tpl, labels, shown = self._robot_template, self._labels, self._shown
         moves = []
-        for i, r in enumerate(frame["robots"]):
+        sin, cos, isfinite = math.sin, math.cos, math.isfinite
+        for i, r in enumerate(robots):
             x, y, h = float(r[1]), float(r[2]), float(r[3])
-            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(h)):
+            if not isfinite(x + y + h):  # (x + y + h is finite only if all three are)
                 continue  # never a NaN in the log (a robot thrown out of the world)
-            moves.append(self._tf_robot[i] % (stamp, x, y, math.sin(h / 2), math.cos(h / 2)))
+            moves.append(self._tf_robot[i] % (stamp, x, y, sin(h / 2), cos(h / 2)))
             key = (r[0], r[4], r[5], r[6], r[7])
             if shown.get(r[0]) == key:
                 continue
@@ -313,7 +348,7 @@ class McapLog:
                     labels.clear()
                 names = labels[key] = _robot_names(*key)
             parts.append(tpl[i] % (stamp, names[0], names[1]))
-        bx, by = float(frame["ball"][0]), float(frame["ball"][1])
+        bx, by = float(ball[0]), float(ball[1])
         if math.isfinite(bx) and math.isfinite(by):
             moves.append(self._tf_ball % (stamp, bx, by, 0.0, 1.0))
         if first:
@@ -337,17 +372,24 @@ class McapLog:
         # the blackboards, in the lean way: one JSON encoding of the values per robot,
         # spliced into the message (what write_blackboard writes, byte for byte)
         ns, head = _ns(t), b'{"t":' + _DUMPS(t).encode() + b',"values":'
-        add, channels = self._w.add_message, self._channels
-        for rid in self.robots:
+        batch = []
+        for rid, channel in self._bb_channels:
             try:
                 values = orjson.dumps(sim.blackboard(rid).snapshot(), option=_ORJSON_OPTS)
             except TypeError:
                 values = orjson.dumps(finite(sim.blackboard(rid).snapshot()), option=_ORJSON_OPTS)
-            add(channels[(S.BLACKBOARD, rid)], ns, head + values + b"}", ns)
-        self.messages += len(self.robots)
-        from runtime.field.run import frame_of
-
-        self.write_scene(frame_of(record, world))
+            batch.append((channel, head + values + b"}"))
+        self._w.add_messages(ns, batch)
+        self.messages += len(batch)
+        # the scene straight from the physics (what frame_of gives, without its rounding:
+        # the templates write a position to the millimetre)
+        bodies = world.physics.robots
+        rows = []
+        for r in record.robots:
+            body = bodies[r.id].body
+            x, y = body.position
+            rows.append((r.id, x, y, body.angle, r.commitment, r.role, r.state, r.primitive))
+        self._scene(t, rows, world.physics.ball.position)
 
     # ------------------------------------------------------------------ closing
 
@@ -428,7 +470,7 @@ def _template(entity: dict[str, Any], holes: dict[str, str]) -> str:
     return text
 
 
-_XYQ = {"X": "%r", "Y": "%r", "QZ": "%r", "QW": "%r"}
+_XYQ = {"X": "%.3f", "Y": "%.3f", "QZ": "%r", "QW": "%r"}
 
 
 def _robot_template(colour: Sequence[float], rr: float, rid: str) -> str:
