@@ -18,6 +18,8 @@ TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold sta
 if TYPE_CHECKING:
     from typing import Literal
 
+    from relbeh_dsl import ir as pydantic_ir
+
 #: names the language itself gives meaning to in conditions
 BUILTIN_CONDITIONS = ("addressed_to_me", "succeeded", "failed", "true", "false")
 BUILTIN_SUBJECTS = ("me", "player_role", "behaviour")
@@ -38,7 +40,9 @@ def did_you_mean(name: str, candidates: list[str] | tuple[str, ...]) -> tuple[st
     return (f"help: did you mean '{close[0]}'?",) if close else ()
 
 
-def type_name(t: ir.TypeRef) -> str:
+def type_name(t: ir.TypeRef | pydantic_ir.TypeRef) -> str:
+    """A value type as the language writes it (``number``, a dimension, ``bool``, ...);
+    of the plain or the pydantic IR (the language server reads both)."""
     if t.type is ir.ValueType.NUMBER:
         return "number" if t.dimension is ir.Dimension.NONE else t.dimension.value
     return t.type.value

@@ -255,7 +255,9 @@ class Relational:
         if role in ctx.absent:
             return  # an absent member's late accept: it hears my roles and quits
         if role == cc.initiator:
-            mine = m.roles[cc.role_index[ctx.role]]
+            # in a commitment (cc is set) my role and state are too; no run-time check on
+            # the hot path
+            mine = m.roles[cc.role_index[ctx.role]]  # type: ignore[index]
             if mine is not None and mine != self.robot:
                 self._quit(SUPERSEDED, "none", now)
                 return
@@ -285,10 +287,11 @@ class Relational:
         heard = self.heard
         heard[role] = m.stamp  # seq order makes stamps non-decreasing per sender
         self._oldest = m.stamp if len(heard) == 1 else min(heard.values())
+        # ctx.state is set while cc is (the ignores below: no run-time check on the hot path)
         if cc.phased:
-            if cc.position_ahead(ctx.state, ctx.phase, state, m.phase or 0):
+            if cc.position_ahead(ctx.state, ctx.phase, state, m.phase or 0):  # type: ignore[arg-type]
                 self.repeat_count = 0
-        elif state in cc.behind[ctx.state]:
+        elif state in cc.behind[ctx.state]:  # type: ignore[index]
             self.repeat_count = 0  # §5.4: a partner shows a previous state
 
     def _absent(self, cc: CompiledCommitment, roles: Any) -> None:
@@ -456,7 +459,7 @@ class Relational:
         if self._requesting:
             return self._wait_accept(now)
         ctx = self.ctx
-        st = ctx.state
+        st: str = ctx.state  # type: ignore[assignment]  # set while cc is (no check: hot)
         is_end, ahead, behind, rules = cc.info[st]
         # 1. End (only an end state can end)
         if is_end:

@@ -13,7 +13,7 @@ from collections import deque
 
 from relbeh_dsl import ir
 from relbeh_dsl.ir import ACCEPT, DONE, END_STATES, FAILED, REQUEST
-from runtime.conditions import Cond, ConditionCompiler
+from runtime.conditions import Barriers, Cond, ConditionCompiler
 
 _EPS = 1e-9
 
@@ -52,9 +52,9 @@ class CompiledCommitment:
         for s in (REQUEST, ACCEPT, DONE, FAILED):
             edges.setdefault(s, set())
         edges[REQUEST].add(ACCEPT)
-        for s in c.states:
-            for pred in s.predecessors:
-                edges.setdefault(pred, set()).add(s.name)
+        for st in c.states:
+            for pred in st.predecessors:
+                edges.setdefault(pred, set()).add(st.name)
         for r in c.rules:
             for src in r.sources:
                 if (src, r.target) not in self.back:
@@ -76,7 +76,7 @@ class CompiledCommitment:
 
         self.barriers = c.barriers()
         self.nbar = len(self.barriers)
-        bits = {
+        bits: Barriers = {
             b: (1 << i, b.roles or self.roles, b.quantifier) for i, b in enumerate(self.barriers)
         }
         by_src: dict[str, list[tuple[str, str, Cond, int, bool]]] = {}

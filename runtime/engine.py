@@ -28,7 +28,7 @@ from runtime.commitment import CompiledCommitment, Relational, SyncMsg
 from runtime.conditions import ConditionCompiler, Ctx
 from runtime.individual import Individual, Organisation, RoleRule, Runner
 from runtime.radio import Radio, RadioConfig
-from runtime.stack import make_relational
+from runtime.stack import Stack, make_relational
 from runtime.trace import RobotTick, TickRecord
 from runtime.world import World
 
@@ -227,7 +227,7 @@ class Simulation:
     def blackboard(self, robot_id: str) -> Blackboard:
         return self._by_id[robot_id].bb
 
-    def relational(self, robot_id: str) -> Relational:
+    def relational(self, robot_id: str) -> Relational | Stack:
         """The robot's relational layer (read-only use: state, role, partners)."""
         return self._by_id[robot_id].rel
 
@@ -287,10 +287,12 @@ class Simulation:
             msg = rel.decide(now)
             if msg is not None:
                 send(rid, msg.to, msg, msg.nbytes())
-                if rel.extra:  # one message per level of nested commitments
-                    for m in rel.extra:
+                extra = rel.extra
+                if extra:  # one message per level of nested commitments
+                    for m in extra:
                         send(rid, m.to, m, m.nbytes())
-                    rel.extra.clear()  # type: ignore[attr-defined]
+                    if isinstance(extra, list):  # always: only a Stack has extra messages
+                        extra.clear()
             if rel.dirty:
                 rel.publish(bb, now)
             rb.runner.step(rb.ind.select(ctx, rel), now)
@@ -299,7 +301,7 @@ class Simulation:
                     vm = _new_tick(VarMsg, (rid, key, value, stamp))
                     send(rid, None, vm, vm.nbytes())
         radio.flush(now)
-        rows = [] if record else None
+        rows: list[RobotTick] | None = [] if record else None
         tc = radio.tick_counts
         summary = self.summary
         for rb in self._robots:
@@ -334,10 +336,10 @@ class Simulation:
                     summary.ends[(e.commitment, e.outcome, e.reason)] += 1
                 ended.clear()
             if events:
-                for e in events:
-                    if e.startswith("conflict:"):
+                for ev in events:
+                    if ev.startswith("conflict:"):
                         summary.conflicts += 1
-                        summary.conflict_rules[e[9:]] += 1
+                        summary.conflict_rules[ev[9:]] += 1
                 events.clear()
         world.advance(self.dt)
         self._k += 1

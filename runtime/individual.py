@@ -21,6 +21,7 @@ from typing import Any
 from relbeh_dsl import ir
 from runtime.commitment import Relational
 from runtime.conditions import Cond, ConditionCompiler, Ctx
+from runtime.stack import Stack
 from runtime.world import FAILURE, INVALID, RUNNING, SUCCESS, Primitive, Status, World
 
 _STATUS = {
@@ -68,10 +69,11 @@ class Individual:
                     (e.primitive, comp.condition(e.condition)) for e in p.entries
                 )
 
-    def select(self, ctx: Ctx, rel: Relational) -> ir.PrimitiveCall | None:
+    def select(self, ctx: Ctx, rel: Relational | Stack) -> ir.PrimitiveCall | None:
         cc = rel.cur
-        if cc is not None and ctx.state in cc.loop_states:
-            call = cc.cells.get((ctx.role, ctx.state))
+        role = ctx.role
+        if cc is not None and role is not None and ctx.state in cc.loop_states:
+            call = cc.cells.get((role, ctx.state))
             if call is not None:
                 return call
         entries = self.policies.get(ctx.player_role)  # type: ignore[arg-type]

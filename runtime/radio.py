@@ -303,7 +303,7 @@ class Radio:
         """Per robot: cumulative counts and rates per second over ``duration``."""
         out: dict[str, dict[str, float]] = {}
         for r, c in self.counts.items():
-            d = {
+            d: dict[str, float] = {
                 "sent": c.sent,
                 "sent_bytes": c.sent_bytes,
                 "lost": c.lost,

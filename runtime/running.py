@@ -107,6 +107,13 @@ class Stopper:
         self.fired_at: float | None = None
         self.reason: str | None = None
 
+    def stopped_by(self, stopped: bool, until: float | None) -> str:
+        """What ended the run: the rule's reason when it ``stopped`` the run (it only
+        answers true once a reason is set), else the bound (``duration`` or ``until``)."""
+        if stopped and self.reason is not None:
+            return self.reason
+        return "duration" if until is None else "until"
+
     def __call__(self, rec: TickRecord) -> bool:
         if self.fired_at is None:
             self.reason = self._check(rec)

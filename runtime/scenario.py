@@ -293,10 +293,10 @@ def load_modules(
             raise ScenarioError(
                 [(f"behaviours[{i}]", f"{p}: .rb files need the compiler (use relbeh run)")]
             )
-        module, d = compile_rb(p)
+        compiled, d = compile_rb(p)
         diags.extend(d)
-        if module is not None:
-            modules.append(module)
+        if compiled is not None:
+            modules.append(compiled)
     return modules, diags
 
 
@@ -393,11 +393,11 @@ def radio_config(scenario: Any) -> RadioConfig:
     r: RadioSection = scenario.radio
     b = r.burst
     return RadioConfig(
-        latency=tuple(r.latency),
+        latency=r.latency,
         loss=r.loss,
         duplicate=r.duplicate,
         reorder=r.reorder,
-        reorder_delay=tuple(r.reorder_delay),
+        reorder_delay=r.reorder_delay,
         burst=None if b is None else BurstLoss(b.mean_good, b.mean_bad, b.loss),
         partitions=tuple(Partition(p.start, p.until, tuple(p.groups)) for p in r.partition),
         crashes=tuple(
@@ -511,6 +511,7 @@ def robot_specs(
             mine = tuple(c for c in commitments if c.name in r.commitments)
         else:
             mine = tuple(commitments)
+        policy: ir.IndividualPolicy | None
         if r.primitive is not None:
             policy = ir.IndividualPolicy(
                 player_role=r.player_role, entries=(ir.PolicyEntry(primitive=r.primitive),)

@@ -120,9 +120,7 @@ def scenario_world(
             scenario=sc.name,
             seed=seed,
             t_end=summary.t_end,
-            stopped_by=stopper.reason
-            if summary.stopped
-            else ("duration" if until is None else "until"),
+            stopped_by=stopper.stopped_by(summary.stopped, until),
             summary=summary,
             events=[],
             changes=story.changes,

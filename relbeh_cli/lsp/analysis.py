@@ -17,6 +17,7 @@ from importlib import resources
 from pathlib import Path
 
 from relbeh_dsl import ir
+from relbeh_dsl import ir_plain as plain
 from relbeh_dsl import syntax as s
 from relbeh_dsl.build import build
 from relbeh_dsl.compiler import CompileResult, compile_source, project_root
@@ -114,14 +115,14 @@ def _state_names(b: s.BehaviourSyn) -> list[s.Name]:
     return names
 
 
-def _vocabulary(result: CompileResult) -> ir.Vocabulary:
+def _vocabulary(result: CompileResult) -> ir.Vocabulary | plain.Vocabulary:
     return result.module.vocabulary if result.module is not None else builtin_vocabulary()
 
 
 # --------------------------------------------------------------------------- hover
 
 
-def _params_text(params: tuple[ir.Parameter, ...]) -> str:
+def _params_text(params: tuple[ir.Parameter, ...] | tuple[plain.Parameter, ...]) -> str:
     return ", ".join(f"{p.name}: {type_name(p.type)}" for p in params)
 
 
@@ -149,12 +150,12 @@ def hover(result: CompileResult, text: str, line: int, character: int) -> str | 
                 else "computed by the runtime"
             )
             return f"```\n{sig}\n```\n{p.doc or ''}\n\n{how}".strip()
-    for p in v.primitives:
-        if p.name == word:
-            sig = f"primitive {p.name}({_params_text(p.params)})" + (
-                " passive" if p.passive else ""
+    for pr in v.primitives:
+        if pr.name == word:
+            sig = f"primitive {pr.name}({_params_text(pr.params)})" + (
+                " passive" if pr.passive else ""
             )
-            return f"```\n{sig}\n```\n{p.doc or ''}".strip()
+            return f"```\n{sig}\n```\n{pr.doc or ''}".strip()
     for q in v.quantities:
         if q.name == word:
             return f"```\nquantity {q.name}: {type_name(q.type)}\n```\n{q.doc or ''}\n\nreads `{q.key}`".strip()
@@ -254,8 +255,8 @@ def completions(
             add(key, PARAMETER, "communication parameter")
     for p in v.predicates:
         add(p.name, PREDICATE, "predicate" + (f"({_params_text(p.params)})" if p.params else ""))
-    for p in v.primitives:
-        add(p.name, PRIMITIVE, f"primitive({_params_text(p.params)})")
+    for pr in v.primitives:
+        add(pr.name, PRIMITIVE, f"primitive({_params_text(pr.params)})")
     for h in v.heuristics:
         add(h.name, HEURISTIC, f"heuristic: {type_name(h.type)}")
     for q in v.quantities:

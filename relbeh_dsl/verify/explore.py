@@ -190,11 +190,12 @@ def _entries_fn(model: TeamModel, lay: Layout, meta: _Meta):
             chans.append(
                 (c, ((gkey >> si & m_msg) - 1, (gkey >> sl & m_msg) - 1, gkey >> sx & m_lost))
             )
+        fate_lists: list[tuple[tuple, ...]]  # per channel: (fate, delivered, late, lost)
         if reduce and (frozen or loc.st > S):  # nothing reaches it: channels stay empty
             fate_lists = [((-1, (), -1, 0),) for _ in chans]
         else:
             fate_lists = [model.channel_fates(ch) for _, ch in chans]
-        out = []
+        out: list[tuple] = []
         for combo in itertools.product(*fate_lists):
             bits = 0
             blocks = []
@@ -282,7 +283,7 @@ def explore(
     #: per renaming: (shift of its image, keep mask per set of robots gone)
     slices = [(width * (k + 1), [keep[pg] for pg in lay.perm_set[k]]) for k in range(nperm)]
     image_alone = lay.image_alone
-    ecache = entries.cache  # type: ignore[attr-defined]
+    ecache = entries.cache
     #: alone bits -> (largest alone field, their image under each renaming)
     alone_cache: dict[int, tuple[int, tuple[int, ...]]] = {}
     aimgs: tuple[int, ...] = ()

@@ -165,6 +165,7 @@ class CommitmentIndex:
         highest priority among those holding count (docs/protocol.md). ``latches``,
         aligned with ``held_sets``, gives the barrier latches after each."""
         seen: dict[tuple, Reaction] = {}
+        key: tuple[int, ...]  # (kind, target, latch), shorter without a target or latch
         for n, held in enumerate(held_sets):
             if held:
                 top = max(rules[i].priority for i in held)

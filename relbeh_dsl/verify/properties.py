@@ -368,7 +368,7 @@ def _ends_in_lost_contact(trace: list[dict] | None) -> bool:
 
 
 def _end_rules(trace: list[dict], role: str | None = None) -> list[str]:
-    out = []
+    out: list[str] = []
     for t in trace:
         for r, rec in t["robots"].items():
             if role is not None and r != role:

@@ -3,7 +3,7 @@ a decoded joint state. Fields are described in :mod:`.team`'s module doc."""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, TypedDict
 
 #: the stale-role mask of a lost contact sits above the option flags
 STALE_SHIFT = 8
@@ -35,6 +35,15 @@ class Local(NamedTuple):
     #: the instance's age (ticks since its first request) when the pending request was
     #: sent: an acceptor forgets it once ``aux + since`` passes request.timeout
     since: int = 0
+
+
+class LocalExt(TypedDict, total=False):
+    """:class:`Local`'s phase and barrier fields, as keywords (all or none of them)."""
+
+    ph: int
+    kph: tuple[int, ...]
+    lat: int
+    kb: tuple[int, ...]
 
 
 class Channel(NamedTuple):

@@ -63,7 +63,7 @@ from relbeh_dsl.verify.model import (
     _setup_reactions,
 )
 from relbeh_dsl.verify.robot import RobotTick
-from relbeh_dsl.verify.states import LABELS, STALE_SHIFT, Channel, Joint, Local
+from relbeh_dsl.verify.states import LABELS, STALE_SHIFT, Channel, Joint, Local, LocalExt
 
 __all__ = ["LABELS", "STALE_SHIFT", "Channel", "Joint", "Local", "TeamModel"]
 
@@ -130,7 +130,9 @@ class TeamModel(RobotTick, CommitmentIndex):
         self.back = frozenset((idx[a], idx[b]) for a, b in c.back_edges())
         self.barrier_list = c.barriers()
         self.ext = bool(self.back or self.barrier_list)
-        self.zero_ext = {"ph": 0, "kph": (0,) * R, "lat": 0, "kb": (0,) * R} if self.ext else {}
+        self.zero_ext: LocalExt = (
+            {"ph": 0, "kph": (0,) * R, "lat": 0, "kb": (0,) * R} if self.ext else {}
+        )
         succ = self._successors()
         for a, b in self.back:
             succ[a].add(b)
@@ -158,8 +160,8 @@ class TeamModel(RobotTick, CommitmentIndex):
             lt: dict[int, ir.Condition] = {}
             for rl in c.rules:
                 if name in rl.sources:
-                    for b in _barriers_of(rl.condition):
-                        lt.setdefault(bits[b], b.condition)
+                    for bar in _barriers_of(rl.condition):
+                        lt.setdefault(bits[bar], bar.condition)
             self.latch_at[st] = tuple(lt.items())
             self.back_from[st] = any(
                 (st, idx[rl.target]) in self.back for rl in c.rules if name in rl.sources
@@ -232,6 +234,7 @@ class TeamModel(RobotTick, CommitmentIndex):
         since: int = -1,
     ) -> int:
         """The id of a message; ``since`` (a request): the instance's age at sending."""
+        key: tuple[int | tuple[int, ...] | None, ...]
         key = (state, role, roles, ph, lat) if self.ext else (state, role, roles)
         if since >= 0:
             key += (since,)
@@ -429,13 +432,18 @@ class TeamModel(RobotTick, CommitmentIndex):
             return rules, self.situation(role, st, kn, prev, lat, plat)
         return rules, self.situation(role, st, kn, prev)
 
-    def missing(self, loc: tuple) -> int:
+    def missing(self, loc: Local | tuple[int, int, tuple[int, ...]]) -> int:
         """1 + the partner role this committed robot sees in a state neither ahead nor
-        behind its own, with no rule from its state reacting to it; or 0."""
+        behind its own, with no rule from its state reacting to it; or 0. ``loc`` is a
+        :class:`Local`, or ``(st, role, kn)`` without phases and barriers."""
         st, role, kn = loc[0], loc[1], loc[2]
         if st >= self.N or st in self.END:
             return 0
-        ph, kph = (loc.ph, loc.kph) if self.ext else (0, (0,) * self.R)
+        kph: tuple[int, ...]
+        if self.ext and isinstance(loc, Local):  # a (st, role, kn) has no phases
+            ph, kph = loc.ph, loc.kph
+        else:
+            ph, kph = 0, (0,) * self.R
         key = (st, role, kn, ph, kph)
         got = self._miss.get(key)
         if got is None:
@@ -471,7 +479,7 @@ class TeamModel(RobotTick, CommitmentIndex):
         inflight, late, lost = ch
         loss = self.options.loss
         old = ((late, 2),) if late >= 0 else ()
-        opts = []
+        opts: list[tuple] = []
         if inflight < 0:
             opts.append((FATE_DELIVER, old, -1, 0 if late >= 0 else lost))
         else:

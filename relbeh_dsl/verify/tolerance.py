@@ -105,12 +105,12 @@ def tolerance(
     if options.loss is not None:
         before = tol.complete
         tol.complete = True
-        tol.min_contact_timeout = _min_timeout(commitment, options, tol)
+        tol.min_contact_timeout = _min_timeout(commitment, options, options.loss, tol)
         if not tol.complete:
             tol.limited.add("contact.timeout")
         before &= tol.complete
         tol.complete = True
-        tol.min_repeat_max = _min_repeat(commitment, options, tol)
+        tol.min_repeat_max = _min_repeat(commitment, options, options.loss, tol)
         if not tol.complete:
             tol.limited.add("repeat.max")
         tol.complete &= before
@@ -125,10 +125,12 @@ def _holds(c: ir.Commitment, options: CheckOptions, prop: str, tol: Tolerance) -
     return res.prop(prop).status == "proved"
 
 
-def _min_timeout(c: ir.Commitment, options: CheckOptions, tol: Tolerance) -> float | None:
+def _min_timeout(
+    c: ir.Commitment, options: CheckOptions, loss: int, tol: Tolerance
+) -> float | None:
     tick = options.tick
     rep = Timers.of(c.params, tick).repeat
-    lo, hi = 1, (options.loss + 2) * rep + 4  # in ticks; hi is generous
+    lo, hi = 1, (loss + 2) * rep + 4  # in ticks; hi is generous
     if not _holds(_with_params(c, contact_timeout=hi * tick), options, "spurious", tol):
         return None
     while lo < hi:  # smallest k with the property (monotone in the timeout)
@@ -140,8 +142,8 @@ def _min_timeout(c: ir.Commitment, options: CheckOptions, tol: Tolerance) -> flo
     return round(lo * tick, 6)
 
 
-def _min_repeat(c: ir.Commitment, options: CheckOptions, tol: Tolerance) -> int | None:
-    for k in range(0, options.loss + 3):
+def _min_repeat(c: ir.Commitment, options: CheckOptions, loss: int, tol: Tolerance) -> int | None:
+    for k in range(0, loss + 3):
         if _holds(_with_params(c, repeat_max=k), options, "inform", tol):
             return k
     return None

@@ -117,7 +117,7 @@ class NetRadio:
 
     def stats(self, duration: float) -> dict[str, dict[str, float]]:
         c = self.counts[self.robot]
-        d = {
+        d: dict[str, float] = {
             "sent": c.sent,
             "sent_bytes": c.sent_bytes,
             "lost": c.lost,
@@ -158,7 +158,7 @@ class RemoteWorld:
     blackboard (:meth:`state_delta`)."""
 
     def __init__(self, robot: str, player_role: str) -> None:
-        self.robot_ids = (robot,)
+        self.robot_ids: tuple[str, ...] = (robot,)
         self._role = player_role
         self.values: dict[str, Any] = {}
         self.stamps: dict[str, float] = {}

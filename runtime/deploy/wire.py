@@ -32,7 +32,7 @@ import json
 import math
 import struct
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, overload
 
 from runtime.commitment import SyncMsg
 from runtime.engine import VarMsg
@@ -167,7 +167,12 @@ class _Reader:
         self.i = i + 1
         return self.b[i]
 
+    @overload
+    def s(self, optional: Literal[False] = False) -> str: ...
+    @overload
+    def s(self, optional: bool) -> str | None: ...
     def s(self, optional: bool = False) -> str | None:
+        """A string; ``None`` only when ``optional`` (else the none byte is too long)."""
         b, i = self.b, self.i
         if i >= len(b):
             raise WireError("truncated")

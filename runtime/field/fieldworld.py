@@ -339,9 +339,11 @@ class FieldWorld:
         lk = phys._last_kick
         kicked = lk is not None and lk[0] == robot and now - lk[1] <= 1.0
         seen = sensor.last_seen
-        if now - seen <= self._visible_timeout:
-            est = sensor.estimator
-            pos = est.position()
+        est = sensor.estimator
+        # last_seen is finite only once a sample was added (and the field never resets
+        # the estimator), so a recent sighting always has a position
+        pos = est.position() if now - seen <= self._visible_timeout else None
+        if pos is not None:
             vx, vy = ball[2:] if self._ideal_velocity else est.velocity()
             speed = math.hypot(vx, vy)
             write(

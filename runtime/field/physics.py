@@ -197,7 +197,8 @@ class Physics:
         if self._ball_ptr is not None:
             p = _lib.cpBodyGetPosition(self._ball_ptr)
             return (p.x, p.y)
-        return tuple(self.ball.position)
+        x, y = self.ball.position
+        return (x, y)
 
     @staticmethod
     def read_body(body: pymunk.Body) -> tuple[float, float, float, float, float, float]:
@@ -382,7 +383,7 @@ class Physics:
 
     def _checks(self) -> None:
         if self.holder is not None:
-            self._check_hold()
+            self._check_hold(self.holder)
         if self._ball_ptr is not None:
             p = _lib.cpBodyGetPosition(self._ball_ptr)
             bx, by = p.x, p.y
@@ -459,8 +460,8 @@ class Physics:
             bx, by = self.ball.position
             self.events.append(BallEvent(self.t, "captured", rid, bx, by))
 
-    def _check_hold(self) -> None:
-        r = self.robots[self.holder]
+    def _check_hold(self, holder: str) -> None:
+        r = self.robots[holder]
         body = r.body
         if r.body_ptr is not None:  # what local_to_world and the properties call
             m = _lib.cpBodyLocalToWorld(r.body_ptr, self._anchor)
@@ -478,7 +479,7 @@ class Physics:
         if cap.slip_per_radian > 0.0 and self._uniform is not None and not cap.ideal:
             turned = abs(w) * 4 * self.dt  # checked every 4 steps
             if turned > 0.0 and self._uniform() < -math.expm1(-cap.slip_per_radian * turned):
-                rid = self.holder
+                rid = holder
                 self._release(event="lost")
                 # it leaves sideways, away from the turn, with the mouth's speed
                 w = body.angular_velocity

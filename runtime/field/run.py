@@ -39,13 +39,11 @@ def build_world(
     modules: Sequence[ir.Module] = (),
 ) -> FieldWorld:
     """The field of a scenario (robots at their start poses, the ball, the noise)."""
-    robots = [
-        RobotSetup(r.id, r.team, r.player_role, tuple(r.pose), r.home) for r in scenario.robots
-    ]
+    robots = [RobotSetup(r.id, r.team, r.player_role, r.pose, r.home) for r in scenario.robots]
     b = scenario.ball
     return FieldWorld(
         robots,
-        BallSetup(tuple(b.position), tuple(b.velocity), b.held_by),
+        BallSetup(b.position, b.velocity, b.held_by),
         seed=seed,
         geometry=scenario.field,
         physics=scenario.physics,
@@ -201,9 +199,7 @@ def run_prepared(
         scenario=scenario.name,
         seed=seed,
         t_end=summary.t_end,
-        stopped_by=stopper.reason
-        if summary.stopped
-        else ("duration" if until is None else "until"),
+        stopped_by=stopper.stopped_by(summary.stopped, until),
         summary=summary,
         events=[e.to_json() for e in world.events],
         changes=story.changes,

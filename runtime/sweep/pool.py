@@ -84,7 +84,8 @@ def _worker_main(conn: Connection, parent: int) -> None:
         task = inbox.get()
         if task is None:
             return
-        conn.send(run_batch(*task, context=context))
+        kind, root, points, items, modules = task  # a runtime.sweep.executors.Task
+        conn.send(run_batch(kind, root, points, items, modules, context=context))
 
 
 def _death_text(code: int | None) -> str:

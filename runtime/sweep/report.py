@@ -264,12 +264,13 @@ def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> t
             est.append(iv.estimate * scale)
             lo.append((iv.estimate - iv.low) * scale if math.isfinite(iv.low) else 0.0)
             hi.append((iv.high - iv.estimate) * scale if math.isfinite(iv.high) else 0.0)
-        xs = np.arange(len(labels))
-        ax.bar(xs, est, yerr=[lo, hi], capsize=4, color="#4C72B0", label="simulation (95 % CI)")
-        ax.set_xticks(xs, labels, fontsize=7)
+        bars = np.arange(len(labels))
+        ax.bar(bars, est, yerr=[lo, hi], capsize=4, color="#4C72B0", label="simulation (95 % CI)")
+        ax.set_xticks(bars, labels, fontsize=7)
     elif plot.kind == "line":
         for g, by_x in _series(plot, data, sel, plot.x):
-            xs, est, lo, hi = [], [], [], []
+            xs: list[float] = []
+            est, lo, hi = [], [], []
             for xv, pts in by_x:
                 iv = _stat(data.values(plot.metric, pts, plot.where), plot.stat)
                 xs.append(float(xv))
@@ -283,7 +284,8 @@ def _plot(spec: ExperimentSpec, plot: Plot, data: _Data, varied: list[str]) -> t
     elif plot.kind == "tradeoff":
         assert plot.x_metric is not None
         for g, by_point in _series(plot, data, sel, None):
-            xs, ys, yerr_lo, yerr_hi = [], [], [], []
+            xs = []
+            ys, yerr_lo, yerr_hi = [], [], []
             for _, pts in by_point:
                 xi = mean_t(data.values(plot.x_metric, pts, plot.where))
                 yi = _stat(data.values(plot.metric, pts, plot.where), plot.stat)

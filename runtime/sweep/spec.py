@@ -39,7 +39,7 @@ import math
 import tomllib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, cast
 
 import numpy as np
 from pydantic import (
@@ -342,7 +342,9 @@ class ExperimentSpec(_Model):
             return [base]
         names = list(self.vary.params)
         if self.vary.mode == "grid":
-            combos = itertools.product(*(self.vary.params[n] for n in names))
+            # grid mode: Vary's validator refused every parameter that is not a list
+            axes = [cast(list[Scalar], self.vary.params[n]) for n in names]
+            combos = itertools.product(*axes)
             return [{**base, **dict(zip(names, combo, strict=True))} for combo in combos]
         # Random points come from their own stream, apart from every trial's seed.
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(2**32 - 1,)))
@@ -357,10 +359,11 @@ class ExperimentSpec(_Model):
 
 def _draw(rng: np.random.Generator, dist: Distribution) -> Scalar:
     if isinstance(dist, Uniform):
-        return float(rng.uniform(*dist.uniform))
+        lo, hi = dist.uniform  # floats: Uniform's validator converted the bounds
+        return float(rng.uniform(float(lo), float(hi)))
     if isinstance(dist, LogUniform):
         lo, hi = dist.loguniform
-        return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+        return float(math.exp(rng.uniform(math.log(float(lo)), math.log(float(hi)))))
     if isinstance(dist, RandInt):
         lo, hi = dist.randint
         return int(rng.integers(lo, hi, endpoint=True))

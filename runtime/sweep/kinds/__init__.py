@@ -22,7 +22,7 @@ import importlib
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 from relbeh_dsl import ir
 
@@ -141,7 +141,16 @@ _PROTOCOL_PARAMS: dict[str, Scalar] = {
 }
 
 _F = "runtime.sweep.kinds.field:"
-_FIELD = {"files": ("scenario",), "check": _F + "check_point"}
+
+
+class _FieldKeys(TypedDict):
+    """What every field kind shares (``**_FIELD``): its scenario file and point check."""
+
+    files: tuple[str, ...]
+    check: str
+
+
+_FIELD: _FieldKeys = {"files": ("scenario",), "check": _F + "check_point"}
 _SET = ("set.",)  # set.<scenario key> = value: a --set override of the scenario
 
 _AIM_METRICS = {
