@@ -17,6 +17,10 @@ from relbeh_dsl.resolve import Scope, did_you_mean
 from relbeh_dsl.rolesets import expand_roles, table_rows
 from relbeh_dsl.units import to_si
 
+TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
+if TYPE_CHECKING:
+    from typing import Literal
+
 #: parameter name in the text -> (IR field, dimension, is integer), from the IR's table
 PARAMS: dict[str, tuple[str, ir.Dimension, bool]] = {
     name: (field, ir.Dimension.NONE, True)
@@ -149,7 +153,8 @@ class _Lowering:
                     continue
                 value = int(value)
             values[field] = value
-        return ir.CommParams(**values)
+        # each field got its own type: int for the repetitions (checked above), else float
+        return ir.CommParams(**values)  # type: ignore[arg-type]
 
     def states(self) -> tuple[list[ir.CommitmentState], dict[str, s.StateDecl]]:
         syn = self.syn
@@ -256,9 +261,9 @@ class _Lowering:
         """Attach ``X again after Y`` edges; each must close a cycle of forward edges."""
         by_name = {st.name: st for st in states}
         succ: dict[str, list[str]] = {}
-        for st in states:
-            for p in st.predecessors:
-                succ.setdefault(p, []).append(st.name)
+        for state in states:
+            for pred in state.predecessors:
+                succ.setdefault(pred, []).append(state.name)
         out = {st.name: st for st in states}
         for name, d in again.items():
             st = by_name.get(name)
@@ -339,7 +344,8 @@ class _Lowering:
                     else:
                         to = h.name
             rid = f"{self.syn.name.text}.{r.kind}.{counts[r.kind]}"
-            out.append(ir.SetupRule(id=rid, kind=r.kind, condition=cond, to=to, span=span(r.loc)))
+            kind: Literal["request", "accept"] = "request" if r.kind == "request" else "accept"
+            out.append(ir.SetupRule(id=rid, kind=kind, condition=cond, to=to, span=span(r.loc)))
         if not any(r.kind == "request" for r in out):
             self.err(
                 "RB168",
@@ -573,35 +579,37 @@ class _Lowering:
                     )
         if nested_at:
             nesting.check_columns(scope, cells, nested_at, broken)
-        out = []
+        out: list[ir.TableCell] = []
         row_of = {m: rs.name for rs in self.sets for m in rs.members}
         missing: set[tuple[str, str]] = set()
         for role in roles:
             for st in loop_states:
-                cell = cells.get((role, st))
-                if cell is None:
-                    row = row_of.get(role, role)
-                    if (row, st) in missing:
+                tc = cells.get((role, st))
+                if tc is None:
+                    row_name = row_of.get(role, role)
+                    if (row_name, st) in missing:
                         continue
-                    missing.add((row, st))
+                    missing.add((row_name, st))
                     self.err(
                         "RB130",
-                        f"the table has no cell for role '{row}' in state '{st}'",
+                        f"the table has no cell for role '{row_name}' in state '{st}'",
                         t.loc,
                         "help: write 'none' if the role runs no primitive of this commitment there",
                     )
                     continue
-                out.append(cell)
+                out.append(tc)
         return tuple(out)
 
-    def tiebreak(self) -> str | None:
+    def tiebreak(self) -> Literal["done", "failed"] | None:
         t = self.syn.tiebreak
         if t is None or t.text == "none":  # 'tiebreak none': a variant drops its base's
             return None
-        if t.text not in ir.END_STATES:
-            self.err("RB102", f"a tiebreak is 'done', 'failed' or 'none', not '{t.text}'", t.loc)
-            return None
-        return t.text
+        if t.text == "done":
+            return "done"
+        if t.text == "failed":
+            return "failed"
+        self.err("RB102", f"a tiebreak is 'done', 'failed' or 'none', not '{t.text}'", t.loc)
+        return None
 
     def run(self) -> ir.Commitment:
         roles = self.roles()
