@@ -170,6 +170,11 @@ class Vary(_Model):
     def _consistent(self) -> Vary:
         size = 1
         for key, value in self.params.items():
+            if self.mode == "random" and isinstance(value, list):
+                raise ValueError(
+                    f"vary.params.{key}: random mode needs a distribution "
+                    "({uniform = [a, b]}, {loguniform = [a, b]}, {randint = [a, b]} or {choice = [...]})"
+                )
             if self.mode == "grid" and not isinstance(value, list):
                 raise ValueError(f"vary.params.{key}: a grid needs a list of values")
             if self.mode == "grid" and not value:
@@ -185,11 +190,6 @@ class Vary(_Model):
                 f"vary.params: the grid has {size:,} points, more than the cap of "
                 f'{MAX_POINTS:,}; vary fewer values, or use mode = "random"'
             )
-            if self.mode == "random" and isinstance(value, list):
-                raise ValueError(
-                    f"vary.params.{key}: random mode needs a distribution "
-                    "({uniform = [a, b]}, {loguniform = [a, b]}, {randint = [a, b]} or {choice = [...]})"
-                )
         if self.mode == "random" and self.samples is None:
             raise ValueError("vary.samples: random mode needs the number of samples")
         if self.mode == "grid" and self.samples is not None:

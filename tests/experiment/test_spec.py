@@ -31,6 +31,10 @@ def errors_of(data: dict) -> list[str]:
         ),
         ({**BASE, "vary": {"params": {"window": {"uniform": [1, 2]}}}}, "vary.params.window"),
         ({**BASE, "vary": {"params": {"window": []}}}, "vary.params.window"),
+        (  # a list in random mode (the check was unreachable, after a raise)
+            {**BASE, "vary": {"mode": "random", "samples": 2, "params": {"window": [1, 2]}}},
+            "vary.params.window: random mode needs a distribution",
+        ),
         ({**BASE, "params": {"windw": 3}}, "params.windw"),
         ({**BASE, "params": {"window": [3, 4]}}, "params.window: must be one value"),
         (
