@@ -328,7 +328,8 @@ class McapLog:
         role, state, primitive, ...]`` and the ball's ``[x, y]`` at ``t``."""
         stamp = f'{{"sec":{int(t)},"nsec":{min(999_999_999, round((t - int(t)) * 1e9))}}}'
         first = not self._scene_started
-        parts = [_DUMPS(_field_entity(self.field, stamp))] if first else []
+        field = self.field
+        parts = [_DUMPS(_field_entity(field, stamp))] if first and field is not None else []
         self._scene_started = True
         tpl, labels, shown = self._robot_template, self._labels, self._shown
         moves = []
