@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator
 
 from relbeh_dsl import ir_plain as ir
 from relbeh_dsl.diagnostics import Diagnostic, Location, error, warning
+from relbeh_dsl.spans import location
 
 TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
 if TYPE_CHECKING:
@@ -26,12 +27,6 @@ Check = Callable[[ir.Commitment, str], list[Diagnostic]]
 
 #: above this many assignments of free atoms, satisfiability is assumed, not searched
 MAX_ASSIGNMENTS = 4096
-
-
-def _loc(sp: ir.Span | None) -> Location | None:
-    if sp is None:
-        return None
-    return Location(sp.line, sp.column, sp.end_line, sp.end_column, sp.file)
 
 
 # ------------------------------------------------------------------------ graph
@@ -104,7 +99,7 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                 "RB162",
                 "the states form a cycle: " + " -> ".join(cycle),
                 file,
-                _loc(st.span if st else c.span),
+                location(st.span if st else c.span),
                 "note: forward edges form a DAG so that 'ahead' is defined",
                 f"help: to repeat, declare the edge that closes the cycle with 'again': "
                 f"'{cycle[-1]} again after {cycle[-2]}' (a new phase)",
@@ -120,7 +115,7 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                     "RB160",
                     f"state '{st.name}' can never be reached from request",
                     file,
-                    _loc(st.span),
+                    location(st.span),
                     f"help: add a switch rule '{st.name} when ...'",
                 )
             )
@@ -130,7 +125,7 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                 "RB160",
                 "no switch rule leads to 'done', so the commitment can never succeed",
                 file,
-                _loc(c.span),
+                location(c.span),
             )
         )
     # the states that can reach done or failed: one search backwards from the ends
@@ -148,7 +143,7 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                     "RB161",
                     f"from state '{st.name}' neither done nor failed can be reached",
                     file,
-                    _loc(st.span),
+                    location(st.span),
                     f"help: add e.g. 'failed from {st.name} when ...'",
                 )
             )
@@ -162,7 +157,7 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                         f"parallel states '{st.name}' and '{alt}' are alternatives, "
                         f"but '{alt}' comes after '{st.name}'",
                         file,
-                        _loc(st.span),
+                        location(st.span),
                     )
                 )
     by_name = {st.name: st for st in c.states}
@@ -177,7 +172,7 @@ def check_graph(c: ir.Commitment, file: str) -> list[Diagnostic]:
                         "RB165",
                         f"rule switches from '{src}' to its parallel alternative '{r.target}'",
                         file,
-                        _loc(r.span),
+                        location(r.span),
                     )
                 )
     return diags
@@ -306,7 +301,7 @@ def check_rules_can_fire(c: ir.Commitment, file: str) -> list[Diagnostic]:
                     f"rule '{r.target}' can never fire: its condition is contradictory for "
                     "every role in every state it switches from",
                     file,
-                    _loc(r.span),
+                    location(r.span),
                     "note: 'behaviour == X' is decided by the table for the role and state",
                 )
             )
@@ -318,7 +313,7 @@ def check_rules_can_fire(c: ir.Commitment, file: str) -> list[Diagnostic]:
                     "RB170",
                     f"this {sr.kind} rule can never fire: its condition is contradictory",
                     file,
-                    _loc(sr.span),
+                    location(sr.span),
                 )
             )
     return diags
@@ -360,7 +355,7 @@ def check_caveat(c: ir.Commitment, file: str, vocabulary: ir.Vocabulary) -> list
                     "RB171",
                     f"in state '{st.name}' only {who} can switch on, but only {doers} acts there",
                     file,
-                    _loc(st.span),
+                    location(st.span),
                     "note: thesis §9.1.1: a passive partner that switches by itself drags the acting "
                     "one along, whatever the acting one knows",
                 )
@@ -378,7 +373,7 @@ def check_params(
     the text sets it; the IR keeps no span per parameter, so without it (or for a
     default value) a problem is located at the behaviour's name."""
     where = where or {}
-    at_name = _loc(c.span)
+    at_name = location(c.span)
     p = c.params
     diags = []
     if p.contact_timeout <= p.contact_repeat:

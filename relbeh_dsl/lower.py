@@ -15,6 +15,7 @@ from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
 from relbeh_dsl.rolesets import expand_roles, table_rows
+from relbeh_dsl.spans import span
 from relbeh_dsl.units import to_si
 
 TYPE_CHECKING = False  # typing is not imported at run time: it costs a cold start
@@ -44,18 +45,6 @@ def _forward_reach(succ: dict[str, list[str]], start: str) -> set[str]:
             stack.extend(succ.get(n, ()))
     seen.discard(start)
     return seen
-
-
-def span(loc: Location | None) -> ir.Span | None:
-    if loc is None:
-        return None
-    return ir.Span(
-        line=loc.line,
-        column=loc.column,
-        end_line=loc.end_line,
-        end_column=loc.end_column,
-        file=loc.file,
-    )
 
 
 class _Lowering:

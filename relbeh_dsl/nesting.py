@@ -23,6 +23,7 @@ from relbeh_dsl import ir_plain as ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
+from relbeh_dsl.spans import location, span
 
 __all__ = ["MAX_DEPTH", "cell_names", "lower_cell", "resolve"]
 
@@ -84,7 +85,7 @@ def lower_cell(
         role=role,
         state=state,
         primitive=ir.PrimitiveCall(name=cell.commitment.text),
-        span=_span(cell.loc),
+        span=span(cell.loc),
         commit=ir.NestedCommit(commitment=cell.commitment.text, binding=tuple(pairs)),
     )
 
@@ -114,20 +115,6 @@ def check_columns(
                     locs.get((role, state)),
                     "help: every role a binding names runs the same nested cell in that column",
                 )
-
-
-def _span(loc: Location | None) -> ir.Span | None:
-    if loc is None:
-        return None
-    return ir.Span(
-        line=loc.line, column=loc.column, end_line=loc.end_line, end_column=loc.end_column
-    )
-
-
-def _loc(sp: ir.Span | None) -> Location | None:
-    if sp is None:
-        return None
-    return Location(sp.line, sp.column, sp.end_line, sp.end_column, sp.file)
 
 
 def resolve(
@@ -166,7 +153,7 @@ def resolve(
             syn = _syn_cell(syntax.get(c.name), cell)
             inner = lookup(nc.commitment)
             if inner is None:
-                at = syn.commitment.loc if syn is not None else _loc(cell.span)
+                at = syn.commitment.loc if syn is not None else location(cell.span)
                 diags.append(
                     error(
                         "RB134",
@@ -233,7 +220,7 @@ def _binding_problems(
                     "RB135",
                     f"'{nc.commitment}' has no role '{r}'",
                     file,
-                    where.get(r, _loc(cell.span)),
+                    where.get(r, location(cell.span)),
                     *did_you_mean(r, inner.roles),
                     f"note: its roles are {', '.join(inner.roles)}",
                 )
@@ -245,7 +232,7 @@ def _binding_problems(
                     "RB135",
                     f"role '{r}' of '{nc.commitment}' is bound {k} times",
                     file,
-                    where.get(r, _loc(cell.span)),
+                    where.get(r, location(cell.span)),
                 )
             )
     missing = [r for r in inner.roles if r not in counts]
@@ -256,7 +243,7 @@ def _binding_problems(
                 f"'{nc.commitment}' takes {len(inner.roles)} roles; the binding leaves "
                 f"{', '.join(repr(r) for r in missing)} unbound",
                 file,
-                syn.loc if syn is not None else _loc(cell.span),
+                syn.loc if syn is not None else location(cell.span),
                 f"help: bind every role of '{nc.commitment}': "
                 + ", ".join(f"{r} = ..." for r in inner.roles),
             )
@@ -288,7 +275,7 @@ def _cycles(
                 if cyc
                 else f"commitments nested deeper than {MAX_DEPTH}: {' -> '.join(path)}",
                 file,
-                syn.loc if syn is not None else _loc(first.span),
+                syn.loc if syn is not None else location(first.span),
                 "note: a robot runs a stack of commitments, so nesting must end",
             )
         )

@@ -26,7 +26,8 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from relbeh_dsl import ir
-from relbeh_dsl.diagnostics import Diagnostic, Location, Severity
+from relbeh_dsl.diagnostics import Diagnostic, Severity
+from relbeh_dsl.spans import location
 from relbeh_dsl.verify.conditions import inline_definitions
 from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore
 from relbeh_dsl.verify.model import CheckOptions, ModelError
@@ -178,7 +179,7 @@ def check_commitment(
                 Severity.WARNING,
                 f"not verified: {exc}",
                 file,
-                _loc(commitment.span),
+                location(commitment.span),
             )
         )
         return res
@@ -203,7 +204,7 @@ def check_commitment(
                 f"state budget exceeded: {options.max_states} states explored for {commitment.name!r}; "
                 "properties not violated so far are unknown, not proved",
                 file,
-                _loc(commitment.span),
+                location(commitment.span),
                 ("help: raise --max-states, or lower --loss",),
             )
         )
@@ -389,12 +390,6 @@ def _last_rules(trace: list[dict]) -> list[str]:
     return []
 
 
-def _loc(span: ir.Span | None) -> Location | None:
-    if span is None:
-        return None
-    return Location(span.line, span.column, span.end_line, span.end_column, span.file)
-
-
 def _diagnostic(p: PropertyResult, c: ir.Commitment, m: TeamModel, file: str) -> Diagnostic:
     span = c.span
     by_id = {r.id: r for r in c.rules} | {s.id: s for s in c.setup}
@@ -449,6 +444,6 @@ def _diagnostic(p: PropertyResult, c: ir.Commitment, m: TeamModel, file: str) ->
         Severity.ERROR,
         f"{c.name}: {TITLES[p.name]} violated: {p.message}",
         span.file if span is not None and span.file else file,  # inherited rules: the base
-        _loc(span),
+        location(span),
         tuple(notes),
     )
