@@ -247,8 +247,8 @@ def _opts_text(o) -> str:
 
 
 def _result_text(file: str, r) -> str:
+    from relbeh_dsl.proof_radio import covered
     from relbeh_dsl.verify.properties import TITLES
-    from relbeh_dsl.verify.radio import covered
     from relbeh_dsl.verify.trace import render_text as trace_text
 
     out = [

@@ -544,8 +544,8 @@ def _run_in(
 
 def _radio_outside_proofs(sc: Any) -> list[str]:
     """Where the scenario's radio leaves every proof `relbeh check` can give
-    (:func:`relbeh_dsl.verify.radio.outside`)."""
-    from relbeh_dsl.verify.radio import outside
+    (:func:`relbeh_dsl.proof_radio.outside`)."""
+    from relbeh_dsl.proof_radio import outside
 
     r = sc.radio
     why = outside(r.latency[1], r.reorder, r.reorder_delay[1], 1.0 / sc.decision_rate)

@@ -27,12 +27,12 @@ from typing import Any, Literal
 
 from relbeh_dsl import ir
 from relbeh_dsl.diagnostics import Diagnostic, Severity
+from relbeh_dsl.proof_radio import covered
 from relbeh_dsl.spans import location
 from relbeh_dsl.verify.conditions import inline_definitions
 from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore
 from relbeh_dsl.verify.model import CheckOptions, ModelError
 from relbeh_dsl.verify.paths import stuck_run, traps
-from relbeh_dsl.verify.radio import covered
 from relbeh_dsl.verify.team import Joint, TeamModel
 from relbeh_dsl.verify.trace import build_trace, tick_of
 

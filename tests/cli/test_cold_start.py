@@ -43,9 +43,9 @@ sys.stderr.write("\\nMODULES " + json.dumps({"code": code, "modules": sorted(sys
 """
 
 
-def imported_by(*args: str) -> tuple[int, set[str]]:
+def imported_by(*args: str, full: bool = False) -> tuple[int, set[str]]:
     """Run ``relbeh ARGS`` in a fresh interpreter: its exit status and the top-level
-    packages it had imported when it exited."""
+    packages it had imported when it exited (``full``: every module's whole name)."""
     res = subprocess.run(
         [sys.executable, "-c", _PROBE, *args],
         cwd=ROOT,
@@ -55,6 +55,8 @@ def imported_by(*args: str) -> tuple[int, set[str]]:
     )
     assert "Traceback" not in res.stderr, res.stderr
     report = json.loads(res.stderr.rsplit("\nMODULES ", 1)[1])
+    if full:
+        return report["code"], set(report["modules"])
     return report["code"], {m.split(".")[0] for m in report["modules"]}
 
 
@@ -325,6 +327,14 @@ def test_a_plain_run_loads_only_the_simulator(args):
     assert code == 0
     assert not packages & set(RUN_NEVER), packages & set(RUN_NEVER)
     assert {"runtime", "pymunk", "numpy", "relbeh_dsl"} <= packages  # it did run
+
+
+def test_a_plain_run_does_not_load_the_verifier():
+    # it asks which radio the proofs cover (relbeh_dsl.proof_radio), not the verifier
+    code, modules = imported_by("run", "scenarios/pass.toml", "--until", "0.5", full=True)
+    assert code == 0
+    assert "relbeh_dsl.proof_radio" in modules
+    assert not {m for m in modules if m.startswith("relbeh_dsl.verify")}
 
 
 def test_run_loads_matplotlib_only_for_a_plot(tmp_path):

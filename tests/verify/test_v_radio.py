@@ -9,8 +9,8 @@ from test_v_cli import cli
 from v_helpers import ROOT, SHIPPED
 
 from relbeh_cli.cmd_run import _radio_outside_proofs, prepare
+from relbeh_dsl.proof_radio import covered, outside
 from relbeh_dsl.verify import CheckOptions
-from relbeh_dsl.verify.radio import covered, outside
 
 
 def test_the_covered_radio_follows_the_options():

@@ -13,7 +13,9 @@ The runtime's default radio (latency 0.1-0.2 s at 10 Hz) needs ``--dup`` or
 
 from __future__ import annotations
 
-from relbeh_dsl.verify.model import CheckOptions
+TYPE_CHECKING = False  # outside the verifier package: `relbeh run` asks this without loading it
+if TYPE_CHECKING:
+    from relbeh_dsl.verify.model import CheckOptions
 
 _EPS = 1e-9
 
