@@ -13,8 +13,9 @@ from __future__ import annotations
 import json
 import math
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Sequence
 from itertools import chain
+from operator import itemgetter
 from pathlib import Path
 from typing import IO, Any
 
@@ -65,12 +66,20 @@ _ORJSON_OPTS = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS
 
 def _encode(payload: dict[str, Any]) -> bytes:
     """JSON bytes of a message (orjson writes a NaN or an infinity as null)."""
+    try:  # the plain call first: the options cost a sixth more and matter only on a
+        return orjson.dumps(payload)  # TypeError (numpy, keys that are not strings)
+    except TypeError:
+        pass
     try:
         return orjson.dumps(payload, option=_ORJSON_OPTS)
     except TypeError:  # a foreign type somewhere, or nesting too deep
         return orjson.dumps(finite(payload), option=_ORJSON_OPTS)
 
 
+#: a robot's label (id, commitment, role, state, primitive) in a RobotTick, a frame's row
+_TICK_LABEL, _FRAME_LABEL = itemgetter(0, 1, 3, 4, 5), itemgetter(0, 4, 5, 6, 7)
+#: a robot's id, and what its state message says but events and ends (in a RobotTick)
+_ID, _STATE = itemgetter(0), itemgetter(1, 2, 3, 4, 5, 6, 12)
 _MESSAGE = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, two times
 _INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel, entries' length
 
@@ -124,22 +133,58 @@ class _Writer(Writer):
             cb.message_end_time = log_time
         counts, indices, pack = st.channel_message_counts, cb.message_indices, _MESSAGE.pack
         at = buf.tell()
-        parts = []
+        parts: list[bytes] = []
         for channel_id, data in messages:
             counts[channel_id] += 1
+            n = len(data)
             index = indices.get(channel_id)
             if index is None:
                 index = indices[channel_id] = _Index(channel_id, [])
             index.records.append((log_time, at))
-            head = pack(0x05, 22 + len(data), channel_id, 0, log_time, log_time)
-            parts.append(head)
-            parts.append(data)
-            at += 31 + len(data)
+            parts += (pack(0x05, 22 + n, channel_id, 0, log_time, log_time), data)
+            at += 31 + n
         st.message_count += len(messages)
         cb.num_messages += len(messages)
         buf.write(b"".join(parts))
         if at > limit:
             self._Writer__maybe_finalize_chunk()  # type: ignore[attr-defined]
+
+
+class _Transforms:
+    """The ``/tf`` message (a ``foxglove.FrameTransforms``) placing ``frames`` in the
+    field's frame, as constant JSON pieces around six holes a frame: the stamp's
+    seconds and nanoseconds, x, y and the rotation's z and w (a turn about the
+    vertical). :meth:`fill` writes the numbers with one ``orjson`` call and one join: a
+    ``%`` format of the same message costs several times as much, most of it in
+    ``repr`` of floats."""
+
+    def __init__(self, frames: Sequence[str]) -> None:
+        pieces: list[str] = []
+        carry = '{"transforms":['
+        for child in frames:
+            hole = "@HOLE@"
+            text = _DUMPS(
+                {
+                    "timestamp": {"sec": hole, "nsec": hole},
+                    "parent_frame_id": "field",
+                    "child_frame_id": child,
+                    "translation": {"x": hole, "y": hole, "z": 0.0},
+                    "rotation": {"x": 0.0, "y": 0.0, "z": hole, "w": hole},
+                }
+            ).split(f'"{hole}"')
+            pieces.append(carry + text[0])
+            pieces.extend(text[1:-1])
+            carry = text[-1] + ","
+        pieces.append((carry[:-1] if frames else carry) + "]}")
+        self._seq: list[bytes] = [b""] * (2 * len(pieces) - 1)
+        self._seq[::2] = [p.encode() for p in pieces]
+
+    def fill(self, holes: Sequence[float]) -> bytes:
+        """The message with ``holes`` (finite numbers, six a frame, in order)."""
+        seq = self._seq
+        if len(seq) > 1:
+            seq[1::2] = orjson.dumps(holes)[1:-1].split(b",")
+        return b"".join(seq)
 
 
 class McapLog:
@@ -195,9 +240,13 @@ class McapLog:
                 "robots": _DUMPS(list(self.robots)),
             },
         )
+        self._ticks_channel = self._channels[(S.TICKS, None)]
+        self._radio_channel = self._channels[(S.RADIO, None)]
         self._bb_channels = [
             (rid, self._channels[(S.BLACKBOARD, rid)]) for rid in self.robots if field is not None
         ]
+        self._bb_sim: Any = None  # the simulation whose blackboards _bb_of reads
+        self._bb_of: list[tuple[int, Callable[[], dict[str, Any]]]] = []
         self._totals = {rid: [0, 0, 0] for rid in self.robots}
         self._last_state: dict[str, tuple] = {}
         self.ticks = 0
@@ -211,8 +260,10 @@ class McapLog:
                 for i, rid in enumerate(self.robots)
             ]
             self._ball_template = _ball_template(2 * field["ball_radius"])
-            self._tf_robot = [_tf_template(f"robot/{rid}", 0.0) for rid in self.robots]
-            self._tf_ball = _tf_template("ball", 0.0)
+            self._tf_frames = (*(f"robot/{rid}" for rid in self.robots), "ball")
+            self._tf_all = _Transforms(self._tf_frames)  # every frame: the usual message
+            self._scene_channel = self._channels[(S.SCENE, None)]
+            self._tf_channel = self._channels[(S.TF, None)]
 
     @classmethod
     def open(
@@ -252,43 +303,50 @@ class McapLog:
             t, robots = record["t"], [_robot_row(r) for r in record["robots"]]
         else:
             t, robots = record.t, record.robots
+        out: list[tuple[int, bytes]] = []
+        self._tick(t, robots, out)
+        self._w.add_messages(_ns(t), out)
+        self.messages += len(out)
+
+    __call__ = write
+
+    def _tick(
+        self, t: float, robots: Sequence[Sequence[Any]], out: list[tuple[int, bytes]]
+    ) -> None:
+        """:meth:`write`'s messages, appended to ``out`` as ``(channel, data)``."""
+        channels = self._channels
         tick: dict[str, Any] = {"t": t, "tick": self.ticks}
-        if len(robots) != len(self.robots) or any(
-            r[0] != rid for r, rid in zip(robots, self.robots, strict=False)
-        ):
-            tick["robots"] = [r[0] for r in robots]  # not every robot ran this tick
-        self._add(S.TICKS, None, t, tick)
+        ids = tuple(map(_ID, robots))
+        if ids != self.robots:
+            tick["robots"] = list(ids)  # not every robot ran this tick
+        out.append((self._ticks_channel, _encode(tick)))
         self.ticks += 1
         last = self._last_state
         traffic = False
-        for r in robots:
-            rid, events, ended = r[0], r[7], r[11]
-            key = (r[1], r[2], r[3], r[4], r[5], r[6], r[12])
+        for rid, r in zip(ids, robots, strict=True):
+            events, ended, key = r[7], r[11], _STATE(r)
             if events or ended or last.get(rid) != key:
                 last[rid] = key
-                self._add(
-                    S.STATE,
-                    rid,
-                    t,
-                    {
-                        "t": t,
-                        "commitment": r[1],
-                        "instance": r[2],
-                        "role": r[3],
-                        "state": r[4],
-                        "primitive": r[5],
-                        "status": r[6],
-                        "events": list(events),
-                        "ended": [e if isinstance(e, dict) else e._asdict() for e in ended],
-                        "up": r[12],
-                    },
-                )
+                state = {
+                    "t": t,
+                    "commitment": r[1],
+                    "instance": r[2],
+                    "role": r[3],
+                    "state": r[4],
+                    "primitive": r[5],
+                    "status": r[6],
+                    "events": list(events),
+                    "ended": [e if isinstance(e, dict) else e._asdict() for e in ended],
+                    "up": r[12],
+                }
+                out.append((channels[(S.STATE, rid)], _encode(state)))
             if r[8] or r[9] or r[10]:
                 traffic = True
         if traffic:
             radio = []
+            totals = self._totals
             for r in robots:
-                tot = self._totals[r[0]]
+                tot = totals[r[0]]
                 tot[0] += r[8]
                 tot[1] += r[9]
                 tot[2] += r[10]
@@ -303,9 +361,7 @@ class McapLog:
                         "total_delivered": tot[2],
                     }
                 )
-            self._add(S.RADIO, None, t, {"t": t, "robots": radio})
-
-    __call__ = write
+            out.append((self._radio_channel, _encode({"t": t, "robots": radio})))
 
     def write_blackboard(self, robot: str, t: float, values: dict[str, Any]) -> None:
         self._add(S.BLACKBOARD, robot, t, {"t": t, "values": values})
@@ -321,76 +377,96 @@ class McapLog:
         changed. Foxglove keeps an entity until it is replaced, and moves it with its
         frame, so the log shows what a full scene per tick would, at a fraction of its
         size and cost. The JSON is filled into templates made once per log."""
-        self._scene(frame["t"], frame["robots"], frame["ball"])
+        t = frame["t"]
+        robots = frame["robots"]
+        out: list[tuple[int, bytes]] = []
+        poses = [(float(r[1]), float(r[2]), float(r[3])) for r in robots]
+        ball = (float(frame["ball"][0]), float(frame["ball"][1]))
+        self._scene(t, map(_FRAME_LABEL, robots), poses, ball, out)
+        self._w.add_messages(_ns(t), out)
+        self.messages += len(out)
 
-    def _scene(self, t: float, robots: Sequence[Sequence[Any]], ball: Sequence[Any]) -> None:
-        """:meth:`write_scene` of the robots' rows ``[id, x, y, heading, commitment,
-        role, state, primitive, ...]`` and the ball's ``[x, y]`` at ``t``."""
-        stamp = f'{{"sec":{int(t)},"nsec":{min(999_999_999, round((t - int(t)) * 1e9))}}}'
+    def _scene(
+        self,
+        t: float,
+        labels: Iterable[tuple[Any, ...]],
+        poses: Sequence[Sequence[float]],
+        ball: Sequence[float],
+        out: list[tuple[int, bytes]],
+    ) -> None:
+        """:meth:`write_scene`'s messages for the robots (in the log's order) at ``t``,
+        appended to ``out``: each robot's label ``(id, commitment, role, state,
+        primitive)`` from ``labels``, its pose ``(x, y, heading, ...)`` from ``poses``,
+        and the ball's ``[x, y]``."""
+        sec, nsec = int(t), min(999_999_999, round((t - int(t)) * 1e9))
+        stamp = f'{{"sec":{sec},"nsec":{nsec}}}'
         first = not self._scene_started
         field = self.field
         parts = [_DUMPS(_field_entity(field, stamp))] if first and field is not None else []
         self._scene_started = True
-        tpl, labels, shown = self._robot_template, self._labels, self._shown
-        moves = []
+        tpl, names_of, shown = self._robot_template, self._labels, self._shown
+        holes: list[Any] = []
+        gaps: list[int] = []  # the frames left out (none but for a body out of the world)
         sin, cos, isfinite = math.sin, math.cos, math.isfinite
-        for i, r in enumerate(robots):
-            x, y, h = float(r[1]), float(r[2]), float(r[3])
-            if not isfinite(x + y + h):  # (x + y + h is finite only if all three are)
-                continue  # never a NaN in the log (a robot thrown out of the world)
-            moves.append(self._tf_robot[i] % (stamp, x, y, sin(h / 2), cos(h / 2)))
-            key = (r[0], r[4], r[5], r[6], r[7])
-            if shown.get(r[0]) == key:
-                continue
-            shown[r[0]] = key
-            names = labels.get(key)
-            if names is None:
-                if len(labels) > 4096:
-                    labels.clear()
-                names = labels[key] = _robot_names(*key)
-            parts.append(tpl[i] % (stamp, names[0], names[1]))
-        bx, by = float(ball[0]), float(ball[1])
-        if math.isfinite(bx) and math.isfinite(by):
-            moves.append(self._tf_ball % (stamp, bx, by, 0.0, 1.0))
+        for i, key in enumerate(labels):
+            if shown.get(key[0]) != key:
+                shown[key[0]] = key
+                names = names_of.get(key)
+                if names is None:
+                    if len(names_of) > 4096:
+                        names_of.clear()
+                    names = names_of[key] = _robot_names(*key)
+                parts.append(tpl[i] % (stamp, names[0], names[1]))
+            pose = poses[i]
+            x, y, h = pose[0], pose[1], pose[2]
+            if isfinite(x + y + h):  # (x + y + h is finite only if all three are)
+                holes += (sec, nsec, x, y, sin(h / 2), cos(h / 2))
+            else:  # never a NaN in the log (a robot thrown out of the world)
+                gaps.append(i)
+        bx, by = ball[0], ball[1]
+        if isfinite(bx + by):
+            holes += (sec, nsec, bx, by, 0.0, 1.0)
+        else:
+            gaps.append(-1)
         if first:
             parts.append(self._ball_template % stamp)
-        ns = _ns(t)
         if parts:
             data = '{"deletions":[],"entities":[' + ",".join(parts) + "]}"
-            self._w.add_message(self._channels[(S.SCENE, None)], ns, data.encode(), ns)
-            self.messages += 1
-        data = '{"transforms":[' + ",".join(moves) + "]}"
-        self._w.add_message(self._channels[(S.TF, None)], ns, data.encode(), ns)
-        self.messages += 1
+            out.append((self._scene_channel, data.encode()))
+        n = len(poses)
+        if not gaps and n == len(self._tf_frames) - 1:
+            out.append((self._tf_channel, self._tf_all.fill(holes)))
+        else:
+            frames = [f for i, f in enumerate(self._tf_frames[:n]) if i not in gaps]
+            if -1 not in gaps:
+                frames.append("ball")
+            out.append((self._tf_channel, _Transforms(frames).fill(holes)))
 
     def observe(self, record: Any, sim: Any, world: Any) -> None:
         """The ``observer`` of :func:`runtime.field.run.run_scenario`: the tick's record,
-        every robot's blackboard and (on the field) the scene."""
-        self.write(record)
-        if self.field is None:
-            return
-        t = record.t
-        # the blackboards, in the lean way: one JSON encoding of the values per robot,
-        # spliced into the message (what write_blackboard writes, byte for byte)
-        ns, head = _ns(t), b'{"t":' + _DUMPS(t).encode() + b',"values":'
-        batch = []
-        for rid, channel in self._bb_channels:
-            try:
-                values = orjson.dumps(sim.blackboard(rid).snapshot(), option=_ORJSON_OPTS)
-            except TypeError:
-                values = orjson.dumps(finite(sim.blackboard(rid).snapshot()), option=_ORJSON_OPTS)
-            batch.append((channel, head + values + b"}"))
-        self._w.add_messages(ns, batch)
-        self.messages += len(batch)
-        # the scene straight from the physics (what frame_of gives, without its rounding:
-        # the templates write a position to the millimetre)
-        bodies = world.physics.robots
-        rows = []
-        for r in record.robots:
-            body = bodies[r.id].body
-            x, y = body.position
-            rows.append((r.id, x, y, body.angle, r.commitment, r.role, r.state, r.primitive))
-        self._scene(t, rows, world.physics.ball.position)
+        every robot's blackboard and (on the field) the scene, in one write."""
+        t, robots = record.t, record.robots
+        out: list[tuple[int, bytes]] = []
+        self._tick(t, robots, out)
+        if self.field is not None:
+            # the blackboards: what write_blackboard writes, each robot's snapshot method
+            # looked up once per run
+            if self._bb_sim is not sim:
+                self._bb_sim = sim
+                self._bb_of = [(c, sim.blackboard(rid).snapshot) for rid, c in self._bb_channels]
+            dumps = orjson.dumps
+            for channel, snapshot in self._bb_of:
+                message = {"t": t, "values": snapshot()}
+                try:
+                    out.append((channel, dumps(message)))
+                except TypeError:  # numpy, keys that are not strings, foreign types
+                    out.append((channel, _encode(message)))
+            # the scene straight from the physics, as the world reads it for the next
+            # tick's sensing (what frame_of gives, without its rounding)
+            truth, ball = world.truth()
+            self._scene(t, map(_TICK_LABEL, robots), [truth[r.id] for r in robots], ball, out)
+        self._w.add_messages(_ns(t), out)
+        self.messages += len(out)
 
     # ------------------------------------------------------------------ closing
 
@@ -471,9 +547,6 @@ def _template(entity: dict[str, Any], holes: dict[str, str]) -> str:
     return text
 
 
-_XYQ = {"X": "%.3f", "Y": "%.3f", "QZ": "%r", "QW": "%r"}
-
-
 def _robot_template(colour: Sequence[float], rr: float, rid: str) -> str:
     """The JSON of one robot's entity with holes, in order: stamp, id and metadata (one
     hole: ``"id":...,"metadata":[...]``), and the label text. The entity is in the
@@ -544,20 +617,6 @@ def _ball_template(d: float) -> str:
     )
     entity["frame_id"], entity["frame_locked"] = "ball", True
     return _template(entity, {})
-
-
-def _tf_template(child: str, z: float) -> str:
-    """One transform of ``/tf`` from the field to ``child``; holes: stamp, x, y, qz, qw."""
-    return _template(
-        {
-            "timestamp": "@STAMP@",
-            "parent_frame_id": "field",
-            "child_frame_id": child,
-            "translation": {"x": "@X@", "y": "@Y@", "z": z},
-            "rotation": {"x": 0.0, "y": 0.0, "z": "@QZ@", "w": "@QW@"},
-        },
-        _XYQ,
-    )
 
 
 def _field_entity(field: dict[str, Any], stamp: str) -> dict[str, Any]:

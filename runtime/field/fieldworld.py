@@ -507,6 +507,14 @@ class FieldWorld:
                 out.append(rid)
         return out
 
+    def truth(self) -> tuple[dict[str, Truth], tuple[float, float, float, float]]:
+        """Every robot's true state and the ball's ``(x, y, vx, vy)`` now, read from the
+        physics once per instant: a reader between ticks (a log) reads what the next
+        tick's sensing then takes from the cache, so it costs the run nothing. The
+        mapping is the world's own: read it, never change it."""
+        truth = self._truth_at(self.physics.t)
+        return truth, self._ball_truth
+
     def _truth_at(self, now: float) -> dict[str, Truth]:
         """Every robot's true state and the ball's, read once per physics instant (the
         same for every robot of a tick)."""

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from collections import defaultdict
@@ -251,3 +252,50 @@ def test_hostile_robot_ids_stay_names(tmp_path):
     scene = by_topic["/field/scene"][0][3]
     texts = [e["texts"][0]["text"] for e in scene["entities"] if e["id"].startswith("robot/")]
     assert texts == [f"{r} %d" for r in ids]
+
+
+def test_bodies_out_of_the_world_leave_tf_and_never_write_nan(tmp_path):
+    """A robot or the ball thrown out of the world (a NaN or infinite pose) is left out
+    of that tick's ``/tf``; the other frames keep their numbers, in full precision."""
+    from relbeh_cli.mcaplog.writer import McapLog
+
+    ids = ["r1", "r2", "r3"]
+    field = {
+        "field": {"length": 9, "width": 6, "margin": 0.5, "goal_width": 2, "goal_depth": 0.5},
+        "robots": ids,
+        "robot_radius": 0.25,
+        "ball_radius": 0.11,
+    }
+    log = McapLog.open(tmp_path / "o.mcap", {}, ids, field)
+    nan, inf = float("nan"), float("inf")
+    frames = [  # (t, poses, ball)
+        (0.0, [(1.0, 2.0, 0.5), (-1.25, 0.123456789012, -3.0), (0.0, 0.0, 0.0)], (0.5, 0.25)),
+        (0.1, [(1.0, 2.0, 0.5), (nan, 0.0, 0.0), (0.0, 0.0, inf)], (0.5, 0.25)),
+        (0.2, [(1.0, 2.0, 0.5), (0.0, 1.0, 0.0), (0.0, 0.0, 0.0)], (inf, 0.0)),
+    ]
+    for t, poses, ball in frames:
+        log.write_scene(
+            {
+                "t": t,
+                "ball": list(ball),
+                "robots": [
+                    [r, *p, None, None, None, None, "idle"] for r, p in zip(ids, poses, strict=True)
+                ],
+            }
+        )
+    log.commit()
+    _summary, by_topic, _ = _messages(tmp_path / "o.mcap")
+    tfs = [body for *_, body in by_topic["/tf"]]
+    assert [[x["child_frame_id"] for x in b["transforms"]] for b in tfs] == [
+        ["robot/r1", "robot/r2", "robot/r3", "ball"],
+        ["robot/r1", "ball"],
+        ["robot/r1", "robot/r2", "robot/r3"],
+    ]
+    first = tfs[0]["transforms"]
+    assert first[1]["translation"] == {"x": -1.25, "y": 0.123456789012, "z": 0.0}
+    assert first[1]["rotation"]["z"] == pytest.approx(math.sin(-1.5))
+    assert first[1]["timestamp"] == {"sec": 0, "nsec": 0}
+    assert tfs[2]["transforms"][0]["timestamp"] == {"sec": 0, "nsec": 200_000_000}
+    for *_, message, _body in by_topic["/tf"]:
+        assert b"NaN" not in message.data and b"null" not in message.data
+        assert b"Infinity" not in message.data
