@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import struct
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from itertools import chain
 from operator import itemgetter
 from pathlib import Path
@@ -253,6 +253,7 @@ class McapLog:
         self._scene_started = False
         self._labels: dict[tuple, tuple[str, str]] = {}
         self._shown: dict[str, tuple] = {}  # robot -> the label key its entity shows
+        self._last_labels: tuple | None = None  # every robot's label in the last scene
         if field is not None:
             rr = field["robot_radius"]
             self._robot_template = [
@@ -382,14 +383,14 @@ class McapLog:
         out: list[tuple[int, bytes]] = []
         poses = [(float(r[1]), float(r[2]), float(r[3])) for r in robots]
         ball = (float(frame["ball"][0]), float(frame["ball"][1]))
-        self._scene(t, map(_FRAME_LABEL, robots), poses, ball, out)
+        self._scene(t, tuple(map(_FRAME_LABEL, robots)), poses, ball, out)
         self._w.add_messages(_ns(t), out)
         self.messages += len(out)
 
     def _scene(
         self,
         t: float,
-        labels: Iterable[tuple[Any, ...]],
+        labels: tuple[tuple[Any, ...], ...],
         poses: Sequence[Sequence[float]],
         ball: Sequence[float],
         out: list[tuple[int, bytes]],
@@ -399,15 +400,43 @@ class McapLog:
         primitive)`` from ``labels``, its pose ``(x, y, heading, ...)`` from ``poses``,
         and the ball's ``[x, y]``."""
         sec, nsec = int(t), min(999_999_999, round((t - int(t)) * 1e9))
-        stamp = f'{{"sec":{sec},"nsec":{nsec}}}'
+        if labels != self._last_labels:  # the first scene, or a robot's label changed
+            self._last_labels = labels
+            self._entities(f'{{"sec":{sec},"nsec":{nsec}}}', labels, out)
+        sin, cos = math.sin, math.cos
+        try:
+            holes = [
+                v for p in poses for v in (sec, nsec, p[0], p[1], sin(p[2] / 2), cos(p[2] / 2))
+            ]
+            holes += (sec, nsec, ball[0], ball[1], 0.0, 1.0)
+            whole = math.isfinite(sum(holes)) and len(poses) == len(self._tf_frames) - 1
+        except ValueError:  # sin of an infinite heading
+            whole = False
+        if whole:
+            out.append((self._tf_channel, self._tf_all.fill(holes)))
+            return
+        # a robot or the ball thrown out of the world: its frame is left out (never a
+        # NaN in the log); x + y + h is finite only if all three are
+        frames, holes = [], []
+        for frame, p in zip(self._tf_frames, poses, strict=False):
+            if math.isfinite(p[0] + p[1] + p[2]):
+                frames.append(frame)
+                holes += (sec, nsec, p[0], p[1], sin(p[2] / 2), cos(p[2] / 2))
+        if math.isfinite(ball[0] + ball[1]):
+            frames.append("ball")
+            holes += (sec, nsec, ball[0], ball[1], 0.0, 1.0)
+        out.append((self._tf_channel, _Transforms(frames).fill(holes)))
+
+    def _entities(
+        self, stamp: str, labels: Sequence[tuple[Any, ...]], out: list[tuple[int, bytes]]
+    ) -> None:
+        """The ``SceneUpdate`` of the entities that changed: the field and the ball in the
+        first, and each robot whose label is not the one its entity shows."""
         first = not self._scene_started
+        self._scene_started = True
         field = self.field
         parts = [_DUMPS(_field_entity(field, stamp))] if first and field is not None else []
-        self._scene_started = True
         tpl, names_of, shown = self._robot_template, self._labels, self._shown
-        holes: list[Any] = []
-        gaps: list[int] = []  # the frames left out (none but for a body out of the world)
-        sin, cos, isfinite = math.sin, math.cos, math.isfinite
         for i, key in enumerate(labels):
             if shown.get(key[0]) != key:
                 shown[key[0]] = key
@@ -417,30 +446,11 @@ class McapLog:
                         names_of.clear()
                     names = names_of[key] = _robot_names(*key)
                 parts.append(tpl[i] % (stamp, names[0], names[1]))
-            pose = poses[i]
-            x, y, h = pose[0], pose[1], pose[2]
-            if isfinite(x + y + h):  # (x + y + h is finite only if all three are)
-                holes += (sec, nsec, x, y, sin(h / 2), cos(h / 2))
-            else:  # never a NaN in the log (a robot thrown out of the world)
-                gaps.append(i)
-        bx, by = ball[0], ball[1]
-        if isfinite(bx + by):
-            holes += (sec, nsec, bx, by, 0.0, 1.0)
-        else:
-            gaps.append(-1)
         if first:
             parts.append(self._ball_template % stamp)
         if parts:
             data = '{"deletions":[],"entities":[' + ",".join(parts) + "]}"
             out.append((self._scene_channel, data.encode()))
-        n = len(poses)
-        if not gaps and n == len(self._tf_frames) - 1:
-            out.append((self._tf_channel, self._tf_all.fill(holes)))
-        else:
-            frames = [f for i, f in enumerate(self._tf_frames[:n]) if i not in gaps]
-            if -1 not in gaps:
-                frames.append("ball")
-            out.append((self._tf_channel, _Transforms(frames).fill(holes)))
 
     def observe(self, record: Any, sim: Any, world: Any) -> None:
         """The ``observer`` of :func:`runtime.field.run.run_scenario`: the tick's record,
@@ -464,7 +474,8 @@ class McapLog:
             # the scene straight from the physics, as the world reads it for the next
             # tick's sensing (what frame_of gives, without its rounding)
             truth, ball = world.truth()
-            self._scene(t, map(_TICK_LABEL, robots), [truth[r.id] for r in robots], ball, out)
+            labels = tuple(map(_TICK_LABEL, robots))
+            self._scene(t, labels, [truth[r.id] for r in robots], ball, out)
         self._w.add_messages(_ns(t), out)
         self.messages += len(out)
 
