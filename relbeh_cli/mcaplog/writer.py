@@ -150,41 +150,73 @@ class _Writer(Writer):
             self._Writer__maybe_finalize_chunk()  # type: ignore[attr-defined]
 
 
-class _Transforms:
-    """The ``/tf`` message (a ``foxglove.FrameTransforms``) placing ``frames`` in the
-    field's frame, as constant JSON pieces around six holes a frame: the stamp's
-    seconds and nanoseconds, x, y and the rotation's z and w (a turn about the
-    vertical). :meth:`fill` writes the numbers with one ``orjson`` call and one join: a
+class _Filled:
+    """A JSON message as constant ``pieces`` around number holes (one fewer than the
+    pieces). :meth:`fill` writes the numbers with one ``orjson`` call and one join: a
     ``%`` format of the same message costs several times as much, most of it in
     ``repr`` of floats."""
 
-    def __init__(self, frames: Sequence[str]) -> None:
-        pieces: list[str] = []
-        carry = '{"transforms":['
-        for child in frames:
-            hole = "@HOLE@"
-            text = _DUMPS(
-                {
-                    "timestamp": {"sec": hole, "nsec": hole},
-                    "parent_frame_id": "field",
-                    "child_frame_id": child,
-                    "translation": {"x": hole, "y": hole, "z": 0.0},
-                    "rotation": {"x": 0.0, "y": 0.0, "z": hole, "w": hole},
-                }
-            ).split(f'"{hole}"')
-            pieces.append(carry + text[0])
-            pieces.extend(text[1:-1])
-            carry = text[-1] + ","
-        pieces.append((carry[:-1] if frames else carry) + "]}")
+    def __init__(self, pieces: Sequence[str]) -> None:
         self._seq: list[bytes] = [b""] * (2 * len(pieces) - 1)
         self._seq[::2] = [p.encode() for p in pieces]
 
     def fill(self, holes: Sequence[float]) -> bytes:
-        """The message with ``holes`` (finite numbers, six a frame, in order)."""
+        """The message with ``holes`` (finite numbers, in order)."""
         seq = self._seq
         if len(seq) > 1:
             seq[1::2] = orjson.dumps(holes)[1:-1].split(b",")
         return b"".join(seq)
+
+
+def _items(opening: Sequence[str], key: str, items: Sequence[Sequence[str]]) -> list[str]:
+    """The pieces of a message that ends in ``"key":[item, ...]}``: ``opening`` its
+    pieces before (from ``{``), each item given as its own pieces."""
+    pieces = [*opening[:-1], opening[-1] + f'"{key}":[']
+    for i, item in enumerate(items):
+        pieces[-1] += ("," if i else "") + item[0]
+        pieces.extend(item[1:])
+    pieces[-1] += "]}"
+    return pieces
+
+
+def _transforms(frames: Sequence[str]) -> _Filled:
+    """The ``/tf`` message (a ``foxglove.FrameTransforms``) placing ``frames`` in the
+    field's frame; six holes a frame: the stamp's seconds and nanoseconds, x, y and the
+    rotation's z and w (a turn about the vertical)."""
+    return _Filled(
+        _items(
+            ["{"],
+            "transforms",
+            [
+                (
+                    '{"timestamp":{"sec":',
+                    ',"nsec":',
+                    '},"parent_frame_id":"field","child_frame_id":'
+                    + _DUMPS(child)
+                    + ',"translation":{"x":',
+                    ',"y":',
+                    ',"z":0.0},"rotation":{"x":0.0,"y":0.0,"z":',
+                    ',"w":',
+                    "}}",
+                )
+                for child in frames
+            ],
+        )
+    )
+
+
+def _radio(robots: Sequence[str]) -> _Filled:
+    """The ``/radio`` message of ``robots``: the time, then six counts a robot (sent,
+    lost and delivered this tick, and in all)."""
+    names = ("sent", "lost", "delivered", "total_sent", "total_lost", "total_delivered")
+    robot = [f',"{n}":' for n in names]
+    return _Filled(
+        _items(
+            ['{"t":', ","],
+            "robots",
+            [('{"id":' + orjson.dumps(rid).decode() + robot[0], *robot[1:], "}") for rid in robots],
+        )
+    )
 
 
 class McapLog:
@@ -240,6 +272,7 @@ class McapLog:
                 "robots": _DUMPS(list(self.robots)),
             },
         )
+        self._radio = _radio(self.robots)
         self._ticks_channel = self._channels[(S.TICKS, None)]
         self._radio_channel = self._channels[(S.RADIO, None)]
         self._bb_channels = [
@@ -262,7 +295,7 @@ class McapLog:
             ]
             self._ball_template = _ball_template(2 * field["ball_radius"])
             self._tf_frames = (*(f"robot/{rid}" for rid in self.robots), "ball")
-            self._tf_all = _Transforms(self._tf_frames)  # every frame: the usual message
+            self._tf_all = _transforms(self._tf_frames)  # every frame: the usual message
             self._scene_channel = self._channels[(S.SCENE, None)]
             self._tf_channel = self._channels[(S.TF, None)]
 
@@ -343,7 +376,16 @@ class McapLog:
                 out.append((channels[(S.STATE, rid)], _encode(state)))
             if r[8] or r[9] or r[10]:
                 traffic = True
-        if traffic:
+        if traffic and ids == self.robots:  # every robot: the message's numbers in one call
+            holes: list[float] = [t]
+            for r in robots:
+                tot = self._totals[r[0]]
+                tot[0] += r[8]
+                tot[1] += r[9]
+                tot[2] += r[10]
+                holes += (r[8], r[9], r[10], *tot)
+            out.append((self._radio_channel, self._radio.fill(holes)))
+        elif traffic:
             radio = []
             totals = self._totals
             for r in robots:
@@ -425,7 +467,7 @@ class McapLog:
         if math.isfinite(ball[0] + ball[1]):
             frames.append("ball")
             holes += (sec, nsec, ball[0], ball[1], 0.0, 1.0)
-        out.append((self._tf_channel, _Transforms(frames).fill(holes)))
+        out.append((self._tf_channel, _transforms(frames).fill(holes)))
 
     def _entities(
         self, stamp: str, labels: Sequence[tuple[Any, ...]], out: list[tuple[int, bytes]]
