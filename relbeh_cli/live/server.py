@@ -75,6 +75,10 @@ class LiveServer(ThreadingHTTPServer):
 class _Handler(BaseHTTPRequestHandler):
     server: LiveServer
     protocol_version = "HTTP/1.1"
+    #: seconds a connection may block on one read or write (a kept-alive connection
+    #: with no next request, an event stream whose reader stopped reading) before its
+    #: thread gives up on it
+    timeout = 20
 
     def log_message(self, format: str, *args: Any) -> None:  # quiet: the run prints
         pass
@@ -205,15 +209,37 @@ def _dumps(data: Any) -> str:
         return json.dumps(finite(data), separators=(",", ":"), allow_nan=False)
 
 
+#: seconds the serving thread waits for a connection before it looks whether to stop
+POLL = 0.1
+#: seconds the process waits for the serving thread when it stops (Ctrl-C, the end)
+SHUTDOWN = 2.0
+
+
 @contextlib.contextmanager
 def serving(session: LiveSession, host: str, port: int) -> Iterator[LiveServer]:
-    """Serve ``session`` in a background thread while the block runs."""
+    """Serve ``session`` in a background thread while the block runs.
+
+    Leaving the block never waits long: the session is closed (every stream ends at
+    its next update), the serving thread is asked to stop and waited for at most
+    :data:`SHUTDOWN` s, and the listening socket is closed. The connections' threads
+    are daemons that no one waits for, and each gives up on a client that neither
+    sends nor reads for :attr:`_Handler.timeout` s. (``serve_forever`` with
+    ``shutdown()`` would wait for the serving thread without a bound.)"""
     server = LiveServer(session, host, port)
-    thread = threading.Thread(target=server.serve_forever, name="relbeh-live", daemon=True)
+    server.timeout = POLL
+    stop = threading.Event()
+
+    def serve() -> None:
+        with contextlib.suppress(OSError, ValueError):  # the socket closed under it
+            while not stop.is_set():
+                server.handle_request()
+
+    thread = threading.Thread(target=serve, name="relbeh-live", daemon=True)
     thread.start()
     try:
         yield server
     finally:
         session.close()
-        server.shutdown()
+        stop.set()
+        thread.join(SHUTDOWN)
         server.server_close()
