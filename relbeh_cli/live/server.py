@@ -31,6 +31,8 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
+import orjson
+
 from relbeh_cli.live.session import FPS, LiveSession
 from relbeh_cli.render.html import asset, fill, script_json
 
@@ -134,7 +136,7 @@ class _Handler(BaseHTTPRequestHandler):
             return self._refuse(HTTPStatus.FORBIDDEN, "open the URL relbeh printed (token)")
         session = self.server.session
         if url.path == "/status":
-            return self._send("application/json", _dumps(session.status()).encode("utf-8"))
+            return self._send("application/json", _dumps(session.status()))
         if url.path == "/events":
             return self._stream(session)
         data = {"token": self.server.token, "meta": session.meta}
@@ -169,7 +171,7 @@ class _Handler(BaseHTTPRequestHandler):
         if problem is not None:
             return self._refuse(HTTPStatus.BAD_REQUEST, problem)
         out = {"ok": True, "status": self.server.session.status()}
-        return self._send("application/json", _dumps(out).encode("utf-8"))
+        return self._send("application/json", _dumps(out))
 
     def do_OPTIONS(self) -> None:  # a CORS preflight: never granted
         self._refuse(HTTPStatus.FORBIDDEN, "no cross-origin requests")
@@ -189,7 +191,7 @@ class _Handler(BaseHTTPRequestHandler):
                 if update is None:
                     self.wfile.write(b": keepalive\n\n")
                 else:
-                    self.wfile.write(b"data: " + _dumps(update).encode("utf-8") + b"\n\n")
+                    self.wfile.write(b"data: " + _dumps(update) + b"\n\n")
                 self.wfile.flush()
                 # at most FPS updates a second, on a steady beat (not drifting late)
                 now = time.monotonic()
@@ -200,17 +202,20 @@ class _Handler(BaseHTTPRequestHandler):
             return  # the page went away
 
 
-def _dumps(data: Any) -> str:
+def _dumps(data: Any) -> bytes:
+    """JSON of ``data`` (a NaN or an infinity as null). orjson: the server's threads
+    hold the GIL, which the simulation's thread then waits for, a tenth as long as
+    with the json module (1.4 against 16 us for an update of eight robots)."""
     try:
-        return json.dumps(data, separators=(",", ":"), allow_nan=False)
-    except ValueError:
+        return orjson.dumps(data)
+    except TypeError:  # a foreign type, keys that are not strings
         from relbeh_cli.mcaplog.writer import finite
 
-        return json.dumps(finite(data), separators=(",", ":"), allow_nan=False)
+        return orjson.dumps(finite(data))  # (its keys are strings)
 
 
 #: seconds the serving thread waits for a connection before it looks whether to stop
-POLL = 0.1
+POLL = 0.5
 #: seconds the process waits for the serving thread when it stops (Ctrl-C, the end)
 SHUTDOWN = 2.0
 

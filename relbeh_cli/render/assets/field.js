@@ -70,15 +70,23 @@ const RB = (() => {
   }
 
   // The robots' table (robot, commitment, role, state, primitive, status [, extra...]).
+  // Updated in place: a cell's text is set only when it changed, so a frame where no
+  // robot changed state costs the page no new elements, style or layout.
   function table(tbody, frame, extra) {
-    const rows = frame.robots.map((r, i) => {
-      const tr = el('tr');
+    frame.robots.forEach((r, i) => {
       const cells = [r[0], r[4], r[5], r[6], r[7], r[8]].concat(extra ? extra(r, i) : []);
-      cells.forEach(v => tr.appendChild(el('td', v === null || v === undefined ? '-' : v)));
-      tr.firstChild.style.color = colour(i);
-      return tr;
+      const fresh = !tbody.rows[i];
+      const tr = fresh ? tbody.appendChild(el('tr')) : tbody.rows[i];
+      cells.forEach((v, k) => {
+        const text = v === null || v === undefined ? '-' : String(v);
+        const td = tr.cells[k];
+        if (!td) tr.appendChild(el('td', text));
+        else if (td.textContent !== text) td.textContent = text;
+      });
+      while (tr.cells.length > cells.length) tr.deleteCell(-1);
+      if (fresh) tr.firstChild.style.color = colour(i);
     });
-    tbody.replaceChildren(...rows);
+    while (tbody.rows.length > frame.robots.length) tbody.deleteRow(-1);
   }
 
   // A state timeline per robot: one row per robot, a bar per (commitment, state) span.
@@ -86,7 +94,8 @@ const RB = (() => {
   function timeline(canvas, ids, changes, until, span) {
     const cx = canvas.getContext('2d');
     const rowH = 18, left = 90, w = canvas.width - left - 4;
-    canvas.height = Math.max(rowH, ids.length * rowH + 14);
+    const height = Math.max(rowH, ids.length * rowH + 14);
+    if (canvas.height !== height) canvas.height = height;  // (setting it reallocates)
     cx.fillStyle = '#fff'; cx.fillRect(0, 0, canvas.width, canvas.height);
     const t0 = Math.max(0, until - span), X = t => left + ((t - t0) / span) * w;
     const hue = (name, pale) => {  // a colour per name, the same in every drawing
