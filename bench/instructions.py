@@ -22,6 +22,9 @@ Cases (the workloads of ``bench/sim.py``, and one sweep trial):
   (cffi calls, or pymunk's public properties);
 * ``trial``: one trial of ``experiments/full_pass.toml`` through its trial kind, set-up
   of the field included (what a sweep worker does per trial);
+* ``trace``, ``mcap``: ``bench/mcap_cost.py``'s runs (``eight.toml``, 10 simulated s, its
+  own seed) writing ``--trace`` / ``--mcap`` (each file opened before the measured runs,
+  closed in them); printed with their ratio, issue 15's ``--mcap`` cost;
 * ``process``: the whole process ``relbeh run scenarios/pass.toml`` (imports, compiling,
   the run, the summary) against ``python -c pass``: the instructions of each process
   from start to exit, and their ratio (the cold-start figure of issue 17, repeatable).
@@ -38,14 +41,15 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = ("pass", "eight", "bare", "bare-public", "trial", "process")
+CASES = ("pass", "eight", "bare", "bare-public", "trial", "trace", "mcap", "process")
 
 
-def _workload(case: str, root: Path = ROOT):
+def _workload(case: str, root: Path = ROOT, runs: int = 1):
     """A function running ``case`` once (its argument: the run's index, a seed) on the
-    source tree ``root``."""
+    source tree ``root``, ``runs`` + 1 times (a warm-up, then the measured runs)."""
     sys.path[:0] = [str(root), str(root / "bench")]
     import sim
 
@@ -67,6 +71,8 @@ def _workload(case: str, root: Path = ROOT):
         params["_modules"] = compile_behaviours(spec, path)
         params["scenario"] = str(ROOT / "scenarios" / "pass.toml")
         return lambda k: trial(dict(params), 1000 + k, ctx)
+    if case in ("trace", "mcap"):
+        return _logged(case, root, runs + 1)
     name = "eight" if case == "eight" else "pass"
     sc, modules, _ = prepare(root / "scenarios" / f"{name}.toml", ("stop.on=[]",))
     if case.startswith("bare"):
@@ -76,8 +82,45 @@ def _workload(case: str, root: Path = ROOT):
     return lambda k: sim.stack(sc, modules, book, k)
 
 
+def _logged(case: str, root: Path, n: int):
+    """``n`` runs of ``bench/mcap_cost.py`` writing a trace or an MCAP log: the outputs
+    are opened now (the MCAP log builds a world for its drawing meta), each run writes
+    and closes one."""
+    from relbeh_cli.cmd_run import _open_mcap, prepare
+    from runtime.engine import RuleBook
+    from runtime.field.run import run_scenario
+    from runtime.trace import TraceWriter
+
+    sc, modules, _ = prepare(root / "scenarios" / "eight.toml", ("stop.on=[]",))
+    book = RuleBook()
+    out = Path(tempfile.mkdtemp(prefix="relbeh-instructions-"))
+    meta = {"scenario": sc.name, "seed": sc.seed}
+    opened: list[tuple[Any, Any]]
+    if case == "trace":
+        opened = [(TraceWriter.open(out / f"{k}.jsonl", meta), None) for k in range(n)]
+    else:
+        opened = [(None, _open_mcap(out / f"{k}.mcap", meta, sc, True)) for k in range(n)]
+
+    def run(k: int) -> None:
+        writer, log = opened[k]
+        run_scenario(
+            sc,
+            modules=modules,
+            until=10.0,
+            rulebook=book,
+            trace=writer,
+            observer=None if log is None else log.observe,
+        )
+        if writer is not None:
+            writer.close()
+        else:
+            log.commit()
+
+    return run
+
+
 def _inner(case: str, runs: int, root: Path) -> None:
-    run = _workload(case, root)
+    run = _workload(case, root, runs)
     run(0)  # warm-up: imports, caches, condition compilation
     # The objects made so far (modules, compiled rules) leave the collector's view: a
     # full collection traversing them, which lands inside the measured runs or not
@@ -183,6 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     for bare in ("bare", "bare-public"):
         if "pass" in got and bare in got:
             print(f"  pass / {bare:<12} {got['pass'] / got[bare]:6.2f}")
+    if "trace" in got and "mcap" in got:
+        print(f"  mcap / trace        {got['mcap'] / got['trace']:6.3f}  (target <= 1.20)")
     return 0
 
 
