@@ -198,6 +198,16 @@ def test_bad_logs_are_refused_with_exit_2(run_logs, tmp_path):
     assert done.returncode == 2 and "it is an input of this command" in done.stderr
 
 
+def _field(ids: list[str]) -> dict:
+    """The drawing meta of a small field with the robots ``ids``."""
+    return {
+        "field": {"length": 9, "width": 6, "margin": 0.5, "goal_width": 2, "goal_depth": 0.5},
+        "robots": ids,
+        "robot_radius": 0.25,
+        "ball_radius": 0.11,
+    }
+
+
 def test_messages_are_json_without_nan_and_with_any_value():
     import numpy as np
 
@@ -212,12 +222,7 @@ def test_hostile_robot_ids_stay_names(tmp_path):
     from relbeh_cli.mcaplog.writer import McapLog
 
     ids = ['a/b"c', "<img src=x>", "ü%s%d"]
-    field = {
-        "field": {"length": 9, "width": 6, "margin": 0.5, "goal_width": 2, "goal_depth": 0.5},
-        "robots": ids,
-        "robot_radius": 0.25,
-        "ball_radius": 0.11,
-    }
+    field = _field(ids)
     log = McapLog.open(tmp_path / "h.mcap", {"scenario": "%s"}, ids, field)
     robots = [
         {
@@ -260,12 +265,7 @@ def test_bodies_out_of_the_world_leave_tf_and_never_write_nan(tmp_path):
     from relbeh_cli.mcaplog.writer import McapLog
 
     ids = ["r1", "r2", "r3"]
-    field = {
-        "field": {"length": 9, "width": 6, "margin": 0.5, "goal_width": 2, "goal_depth": 0.5},
-        "robots": ids,
-        "robot_radius": 0.25,
-        "ball_radius": 0.11,
-    }
+    field = _field(ids)
     log = McapLog.open(tmp_path / "o.mcap", {}, ids, field)
     nan, inf = float("nan"), float("inf")
     frames = [  # (t, poses, ball)
