@@ -60,7 +60,11 @@ PLAIN = PlainSpec(
 
 class _Compiler:
     """Compiles the behaviour files of a scenario and remembers every file read
-    (behaviours and their imports), so that no output may overwrite one of them."""
+    (behaviours and their imports), so that no output may overwrite one of them.
+
+    The modules are the compiler's checked plain IR (:mod:`relbeh_dsl.ir_plain`): the
+    runtime reads the IR by attribute, so a run never builds the pydantic models
+    (importing them alone is about 12x ``python -c pass``, issue 17)."""
 
     def __init__(self, imports_anywhere: bool = False) -> None:
         self.imports_anywhere = imports_anywhere
@@ -69,9 +73,11 @@ class _Compiler:
     def __call__(self, path: Path) -> tuple[Any, list[Any]]:
         from relbeh_dsl.compiler import compile_file
 
-        result = compile_file(path, imports_anywhere=self.imports_anywhere, pause_gc=True)
+        result = compile_file(
+            path, imports_anywhere=self.imports_anywhere, pause_gc=True, to_ir=False
+        )
         self.sources += result.sources
-        return result.module, list(result.diagnostics)
+        return result.checked, list(result.diagnostics)
 
 
 def prepare(

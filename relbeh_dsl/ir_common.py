@@ -65,3 +65,16 @@ COMM_PARAMS: dict[str, str] = {
     "request.timeout": "request_timeout",
     "setup.minTimeDiff": "setup_min_time_diff",
 }
+
+
+def node_fields(node: object) -> tuple[str, ...]:
+    """The field names of an IR node of either realisation, in declaration order
+    (plain: ``field_names``; pydantic: ``model_fields``); ``()`` for anything else.
+    A walker over the IR that uses this and the class names (the same in both) reads
+    the plain IR of ``relbeh run`` and the pydantic IR of a ``.json`` file alike."""
+    cls = type(node)
+    names = getattr(cls, "field_names", None)
+    if names is not None:
+        return names
+    fields = getattr(cls, "model_fields", None)
+    return tuple(fields) if isinstance(fields, dict) else ()

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
-from relbeh_dsl.ir import ACCEPT, END_STATES, FAILED, REQUEST
+from relbeh_dsl.ir_common import ACCEPT, END_STATES, FAILED, REQUEST
 from runtime.compiled import CompiledCommitment
 from runtime.conditions import Cond, Ctx
 

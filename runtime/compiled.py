@@ -10,10 +10,13 @@ path; :class:`runtime.commitment.Relational` only reads these indices.
 from __future__ import annotations
 
 from collections import deque
+from typing import TYPE_CHECKING
 
-from relbeh_dsl import ir
-from relbeh_dsl.ir import ACCEPT, DONE, END_STATES, FAILED, REQUEST
+from relbeh_dsl.ir_common import ACCEPT, DONE, END_STATES, FAILED, REQUEST
 from runtime.conditions import Barriers, Cond, ConditionCompiler
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 _EPS = 1e-9
 

@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from relbeh_dsl import ir
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
+
 
 Cond = Callable[["Ctx"], bool]
 Val = Callable[["Ctx"], Any]
@@ -263,7 +265,7 @@ class ConditionCompiler:
 _NOCONST = object()
 
 #: barrier -> (latch bit, the roles it waits for, all | any)
-Barriers = dict[ir.Barrier, tuple[int, tuple[str, ...], str]]
+Barriers = dict["ir.Barrier", tuple[int, tuple[str, ...], str]]
 
 
 def _barrier(bit: int, roles: tuple[str, ...], quantifier: str = "all") -> Cond:

@@ -18,11 +18,10 @@ import math
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from relbeh_dsl import ir
 from runtime.blackboard import Blackboard, peer_key
 from runtime.commitment import CompiledCommitment, Relational, SyncMsg
 from runtime.conditions import ConditionCompiler, Ctx
@@ -31,6 +30,9 @@ from runtime.radio import Radio, RadioConfig
 from runtime.stack import Stack, make_relational
 from runtime.trace import RobotTick, TickRecord
 from runtime.world import World
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 
 @dataclass(frozen=True)

@@ -16,13 +16,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from relbeh_dsl import ir
 from runtime.commitment import Relational
 from runtime.conditions import Cond, ConditionCompiler, Ctx
 from runtime.stack import Stack
 from runtime.world import FAILURE, INVALID, RUNNING, SUCCESS, Primitive, Status, World
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 _STATUS = {
     RUNNING: "running",

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
-from pydantic import BaseModel
+from relbeh_dsl.ir_common import node_fields
 
-from relbeh_dsl import ir
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 #: blackboard keys the engine itself writes (synchronisation variables, §5.3)
 _ENGINE_PREFIXES = ("current.",)
@@ -64,16 +66,18 @@ def needs(modules: Sequence[ir.Module], player_roles: Iterable[str] | None = Non
     return out
 
 
-def _walk(node: object, voc: ir.Vocabulary, where: str, out: Needs, seen_defs=()) -> None:
-    if isinstance(node, ir.TableCell) and node.commit is not None:
+def _walk(node: Any, voc: ir.Vocabulary, where: str, out: Needs, seen_defs=()) -> None:
+    # by class name and fields, which both realisations of the IR share (plain or pydantic)
+    name = type(node).__name__
+    if name == "TableCell" and node.commit is not None:
         return  # runs a commitment, not a primitive; walked through Commitment.inner
-    if isinstance(node, ir.PrimitiveCall):
+    if name == "PrimitiveCall":
         out.primitives.setdefault(node.name, where)
-    elif isinstance(node, ir.HeuristicRef):
+    elif name == "HeuristicRef":
         out.heuristics.setdefault(node.name, where)
-    elif isinstance(node, ir.QuantityRef):
+    elif name == "QuantityRef":
         out.keys.setdefault(node.key, where)
-    elif isinstance(node, ir.PredicateCall):
+    elif name == "PredicateCall":
         pdef = voc.predicate(node.name)
         if pdef is not None and pdef.key is not None:
             out.keys.setdefault(pdef.key, where)
@@ -82,12 +86,12 @@ def _walk(node: object, voc: ir.Vocabulary, where: str, out: Needs, seen_defs=()
                 _walk(pdef.definition, voc, where, out, (*seen_defs, node.name))
         else:
             out.natives.setdefault(node.name, where)
-    if isinstance(node, BaseModel):
-        for name in type(node).model_fields:
-            _walk(getattr(node, name), voc, where, out, seen_defs)
-    elif isinstance(node, tuple):
+    if isinstance(node, tuple):
         for x in node:
             _walk(x, voc, where, out, seen_defs)
+    else:
+        for f in node_fields(node):
+            _walk(getattr(node, f), voc, where, out, seen_defs)
 
 
 def missing(need: Needs, have: Provides, commitments: Iterable[str] = ()) -> list[tuple[str, str]]:

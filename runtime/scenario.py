@@ -15,16 +15,19 @@ from __future__ import annotations
 import tomllib
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal, NamedTuple, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NamedTuple, TypeVar, cast
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir_plain
 from runtime.engine import RobotSpec, RuleBook
 from runtime.finite import number_problems
 from runtime.individual import RoleRule
 from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
 from runtime.units import Duration, Probability
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 
 class ScenarioError(ValueError):
@@ -256,7 +259,7 @@ def deepcopy(x: Any) -> Any:
 
 # --------------------------------------------------------------------------- behaviours
 
-Compiler = Callable[[Path], tuple[ir.Module | None, list[Any]]]
+Compiler = Callable[[Path], tuple["ir.Module | None", list[Any]]]
 
 
 def load_modules(
@@ -264,11 +267,15 @@ def load_modules(
 ) -> tuple[list[ir.Module], list[Any]]:
     """The IR modules of the scenario's behaviour files, and the compile diagnostics.
 
-    ``.json`` files are IR modules; ``.rb`` files need ``compile_rb`` (the compiler)."""
+    ``.json`` files are IR modules (read into the pydantic IR); ``.rb`` files need
+    ``compile_rb`` (the compiler; ``relbeh run``'s gives the plain IR). The runtime reads
+    either by attribute."""
     modules: list[ir.Module] = []
     diags: list[Any] = []
     for i, p in enumerate(scenario.behaviour_paths()):
         if p.suffix == ".json":
+            from relbeh_dsl import ir
+
             try:
                 module = ir.Module.model_validate_json(p.read_bytes())
             except OSError as exc:
@@ -425,7 +432,9 @@ def radio_faults(scenario: Any) -> list[dict[str, Any]]:
 
 # --------------------------------------------------------------------------- behaviours
 
-_EMPTY_VOCABULARY = ir.Vocabulary(name="soccer")
+#: What the runtime builds of the IR is the plain IR (no pydantic on the run path); it
+#: reads every IR object by attribute, so the plain and the pydantic IR are one type to it.
+_EMPTY_VOCABULARY = cast("ir.Vocabulary", ir_plain.Vocabulary(name="soccer"))
 
 
 def merged_vocabulary(
@@ -452,7 +461,7 @@ def merged_vocabulary(
         return tuple(seen.values())
 
     def make() -> ir.Vocabulary:
-        return ir.Vocabulary(
+        merged = ir_plain.Vocabulary(
             name="+".join(v.name for v in distinct),
             player_roles=union("player_roles"),
             symbols=union("symbols"),
@@ -461,6 +470,7 @@ def merged_vocabulary(
             heuristics=union("heuristics"),
             primitives=union("primitives"),
         )
+        return cast("ir.Vocabulary", merged)
 
     return make() if rulebook is None else rulebook.derived(tuple(distinct), make)
 
@@ -513,8 +523,10 @@ def robot_specs(
             mine = tuple(commitments)
         policy: ir.IndividualPolicy | None
         if r.primitive is not None:
-            policy = ir.IndividualPolicy(
-                player_role=r.player_role, entries=(ir.PolicyEntry(primitive=r.primitive),)
+            entry = ir_plain.PolicyEntry(primitive=cast("ir_plain.PrimitiveCall", r.primitive))
+            policy = cast(
+                "ir.IndividualPolicy",
+                ir_plain.IndividualPolicy(player_role=r.player_role, entries=(entry,)),
             )
         else:
             policy = next((p for m in modules if (p := m.policy(r.player_role)) is not None), None)

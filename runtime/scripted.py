@@ -13,11 +13,13 @@ import heapq
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from relbeh_dsl.ir import PrimitiveCall
 from runtime.blackboard import Blackboard
 from runtime.world import Primitive, Status
+
+if TYPE_CHECKING:
+    from relbeh_dsl.ir import PrimitiveCall
 
 Effect = Mapping[str, Any]
 

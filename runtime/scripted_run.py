@@ -11,11 +11,10 @@ declares it in the ``relbeh.worlds`` entry-point group (docs/plugins.md).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from relbeh_dsl import ir
 from runtime.engine import RuleBook, Simulation
 from runtime.needs import Provides
 from runtime.plugins import Registry, WorldKind, check_world
@@ -30,6 +29,9 @@ from runtime.scripted_scenario import (
 )
 from runtime.trace import TickRecord
 from runtime.world import World
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 Build = Callable[[ScriptedScenario, np.random.Generator, Registry], World]
 

@@ -25,12 +25,14 @@ A robot whose commitments have no nested cell gets a plain :class:`Relational`
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from relbeh_dsl import ir
-from relbeh_dsl.ir import DONE, REQUEST
+from relbeh_dsl.ir_common import DONE, REQUEST
 from runtime.commitment import CompiledCommitment, Ended, Relational, SyncMsg
 from runtime.conditions import Ctx
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 __all__ = ["OUTER_LEFT", "Stack", "make_relational", "with_inner"]
 

@@ -9,10 +9,12 @@ every tick returning a :class:`Status`, ``terminate`` once when deselected or en
 from __future__ import annotations
 
 from enum import Enum
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-from relbeh_dsl.ir import PrimitiveCall
 from runtime.blackboard import Blackboard
+
+if TYPE_CHECKING:
+    from relbeh_dsl.ir import PrimitiveCall
 
 
 class Status(str, Enum):

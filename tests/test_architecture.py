@@ -49,9 +49,14 @@ def test_the_compiler_imports_neither_the_runtime_nor_the_cli():
     assert _offenders("relbeh_dsl", lambda _p, name: name.startswith("relbeh_dsl")) == []
 
 
+#: the IR, in either realisation: the pydantic models, their generated plain twin (what
+#: ``relbeh run`` hands the runtime, issue 17) and the constants both share
+_IR_MODULES = ("relbeh_dsl.ir", "relbeh_dsl.ir_plain", "relbeh_dsl.ir_common")
+
+
 def _runtime_allowed(path: Path, name: str) -> bool:
     if name.startswith("relbeh_dsl"):
-        return name == "relbeh_dsl.ir" or name.startswith("relbeh_dsl.ir.")
+        return any(name == m or name.startswith(m + ".") for m in _IR_MODULES)
     if name.startswith("relbeh_cli"):
         return False
     in_field = ROOT / "runtime" / "field" in path.parents

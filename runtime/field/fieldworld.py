@@ -14,20 +14,10 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from relbeh_dsl.ir import (
-    Age,
-    HeuristicRef,
-    Number,
-    PointLiteral,
-    PrimitiveCall,
-    QuantityRef,
-    SymbolRef,
-    TimeInState,
-)
 from runtime.blackboard import Blackboard, peer_key
 from runtime.field import heuristics, pass_planning, team_play
 from runtime.field.config import (
@@ -41,6 +31,9 @@ from runtime.field.navigation import Navigator
 from runtime.field.physics import BallEvent, Physics
 from runtime.field.primitives import PRIMITIVES, FieldPrimitive
 from runtime.field.sensing import NoiseStream, Sensor, Truth
+
+if TYPE_CHECKING:
+    from relbeh_dsl.ir import PrimitiveCall
 
 Point = tuple[float, float]
 
@@ -452,24 +445,21 @@ class FieldWorld:
 
     def resolve(self, robot: str, value: Any, blackboard: Blackboard) -> Any:
         """The runtime value of a primitive/predicate argument (IR value or plain)."""
-        kind = type(value)  # the two a primitive resolves every tick, first
-        if kind is HeuristicRef:
+        # by the IR's ``kind`` tag, so the plain IR and the pydantic IR resolve alike
+        kind = getattr(value, "kind", None)
+        if kind == "heuristic":  # the two a primitive resolves every tick, first
             return self.heuristic(robot, value.name, blackboard)
-        if kind is SymbolRef:
+        if kind == "symbol":
             return self.symbol(robot, value.name)
-        if isinstance(value, PointLiteral):
+        if kind == "point":
             return (value.x, value.y)
-        if isinstance(value, Number):
+        if kind == "number":
             return value.value
-        if isinstance(value, SymbolRef):
-            return self.symbol(robot, value.name)
-        if isinstance(value, HeuristicRef):
-            return self.heuristic(robot, value.name, blackboard)
-        if isinstance(value, QuantityRef):
+        if kind == "quantity":
             return blackboard.get(value.key)
-        if isinstance(value, Age):
+        if kind == "age":
             return blackboard.age(value.quantity.key, self.now)
-        if isinstance(value, TimeInState):
+        if kind == "time_in_state":
             raise ValueError("time_in_state is not a primitive argument")
         return value
 

@@ -11,11 +11,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook, Simulation
 from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
 from runtime.field.scenario import Scenario, check_until, primitive_call, with_overrides
@@ -30,6 +29,9 @@ from runtime.scenario import (
 )
 from runtime.stack import with_inner
 from runtime.trace import TickRecord
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 
 def build_world(

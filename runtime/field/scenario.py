@@ -17,11 +17,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, cast
 
 from pydantic import Field, TypeAdapter, ValidationError, field_validator, model_validator
 
-from relbeh_dsl import ir
+from relbeh_dsl import ir_plain
 from runtime.field.config import (
     BOUNDS,
     Angle,
@@ -51,6 +51,9 @@ from runtime.scenario import (  # noqa: F401  (re-exported: the field's callers 
     validate,
     with_overrides,
 )
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 Point = tuple[Length, Length]
 #: robots in one scenario at most (an MSL team is 4-6; the integrated pass uses 4)
@@ -224,17 +227,20 @@ _HEURISTIC_NAMES = ("pass_target", "pass_partner", "receive_position", "pass_tar
 def primitive_call(
     spec: PrimitiveSpec, vocabulary: ir.Vocabulary | None = None
 ) -> ir.PrimitiveCall:
-    """The IR call of a scenario's ``primitive`` entry."""
+    """The IR call of a scenario's ``primitive`` entry (in the plain IR)."""
     heuristics = {h.name for h in vocabulary.heuristics} if vocabulary else set(_HEURISTIC_NAMES)
     heuristics |= set(_HEURISTIC_NAMES)
     args: list[Any] = []
     for a in spec.args:
         if isinstance(a, (list, tuple)) and len(a) == 2:
-            args.append(ir.PointLiteral(x=float(a[0]), y=float(a[1])))
+            args.append(ir_plain.PointLiteral(x=float(a[0]), y=float(a[1])))
         elif isinstance(a, (int, float)) and not isinstance(a, bool):
-            args.append(ir.Number(value=float(a)))
+            args.append(ir_plain.Number(value=float(a)))
         elif isinstance(a, str):
-            args.append(ir.HeuristicRef(name=a) if a in heuristics else ir.SymbolRef(name=a))
+            args.append(
+                ir_plain.HeuristicRef(name=a) if a in heuristics else ir_plain.SymbolRef(name=a)
+            )
         else:
             raise ScenarioError([("primitive.args", f"cannot use {a!r} as a primitive argument")])
-    return ir.PrimitiveCall(name=spec.name, args=tuple(args))
+    # the plain IR, read by the runtime as the pydantic IR (no pydantic on the run path)
+    return cast("ir.PrimitiveCall", ir_plain.PrimitiveCall(name=spec.name, args=tuple(args)))

@@ -337,6 +337,15 @@ def test_a_plain_run_does_not_load_the_verifier():
     assert not {m for m in modules if m.startswith("relbeh_dsl.verify")}
 
 
+def test_a_plain_run_of_rb_behaviours_never_builds_the_pydantic_ir():
+    # the compiler hands the runtime its checked plain IR (issue 17): the pydantic
+    # models are for .json behaviour files, compile and the verifier
+    code, modules = imported_by("run", "scenarios/pass.toml", "--until", "0.5", full=True)
+    assert code == 0
+    assert "relbeh_dsl.ir_plain" in modules
+    assert "relbeh_dsl.ir" not in modules
+
+
 def test_run_loads_matplotlib_only_for_a_plot(tmp_path):
     code, packages = imported_by(
         "run", "scenarios/pass.toml", "--until", "0.5", "--plot", str(tmp_path / "p.png")
