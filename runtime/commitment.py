@@ -534,6 +534,29 @@ class Relational:
             return self._send(now)
         return None
 
+    def quiet_until(self) -> float:
+        """Before when :meth:`decide` is sure to do nothing, as long as no message
+        arrives and the context's behaviour keeps ``running`` (a level whose cell runs
+        a nested commitment, runtime/stack.py); -inf when it may act at the next tick.
+
+        Nothing to do means: committed in a state of
+        :attr:`CompiledCommitment.quiet_while_running`, nobody to follow or resend to,
+        and neither the keep-alive nor lost contact due (a margin of 1e-6 s keeps the
+        float comparisons of :meth:`decide` on the safe side)."""
+        cc = self.cur
+        if (
+            cc is None
+            or self._requesting
+            or self._sync
+            or self.entering is not None
+            or self.ctx.status != "running"
+            or self.ctx.state not in cc.quiet_while_running
+            or (self._behind_any and self.repeat_count < cc.repeat_max)
+        ):
+            return -1e18
+        due = min(self.last_sent_at + cc.repeat_eps, self._oldest + cc.timeout_eps)
+        return due - 1e-6
+
     def _furthest(self, cc: CompiledCommitment, st: str) -> tuple[str | None, int, bool]:
         """Phased follow: the partner position furthest ahead by (end, phase, rank),
         its phase, and whether some partner is behind."""

@@ -114,6 +114,17 @@ class CompiledCommitment:
             )
             for st in self.edges
         }
+        #: states whose every switch rule is false while the selected behaviour runs
+        #: (each needs a ``succeeded``/``failed``) and that latch no barrier: there, a
+        #: level whose cell's commitment runs can decide nothing until a message, a
+        #: keep-alive or lost contact is due (runtime/stack.py skips it meanwhile)
+        self.quiet_while_running = frozenset(
+            st
+            for st in self.edges
+            if st not in self.end_states
+            and st not in self.latch_from
+            and all(_false_while_running(r.condition) for r in c.rules if st in r.sources)
+        )
 
     def is_ahead(self, other: str, mine: str) -> bool:
         """``other`` is ahead of ``mine``: reachable from it in the DAG, and not equal."""
@@ -130,6 +141,19 @@ class CompiledCommitment:
         if p != m:
             return p > m
         return s in self.ahead[x]
+
+
+def _false_while_running(cond: ir.Condition) -> bool:
+    """``cond`` cannot hold while the behaviour's status is ``running``: an and with a
+    ``succeeded``/``failed`` term, or an or of such (conservative: anything else may)."""
+    k = cond.kind
+    if k == "behaviour_ended":
+        return True
+    if k == "and":
+        return any(_false_while_running(a) for a in cond.args)
+    if k == "or":
+        return bool(cond.args) and all(_false_while_running(a) for a in cond.args)
+    return False
 
 
 def _rule_barriers(cond: ir.Condition) -> list[ir.Barrier]:

@@ -44,6 +44,7 @@ KEEP = 8
 #: (a test keeps the two equal; the runtime imports nothing but the IR)
 MAX_LEVELS = 9
 _EPS = 1e-9
+_NEVER = -1e18
 #: the fields of a Ctx that belong to one level (the rest is the robot's)
 _LEVEL_FIELDS = (
     "role",
@@ -131,6 +132,7 @@ class Stack:
         "levels",
         "ran",
         "robot",
+        "wake",
     )
 
     def __init__(
@@ -152,6 +154,9 @@ class Stack:
         self.bound: list[_Bound | None] = [None]
         #: per level: the cell that ran at a position, and its status there
         self.ran: list[tuple[tuple[str | None, str | None, int], str, str] | None] = [None]
+        #: per level below the top: before when its decide is sure to do nothing
+        #: (Relational.quiet_until): the outer of a running cell mostly waits
+        self.wake: list[float] = [_NEVER]
         self.kept: dict[str, SyncMsg] = {}
         self.extra: list[SyncMsg] = []
         self._inner: dict[tuple[int, str], CompiledCommitment] = {}
@@ -208,10 +213,13 @@ class Stack:
         """Route one message to its level by instance id (docs/protocol.md)."""
         inst = m.instance
         levels = self.levels
-        for k in range(len(levels) - 1, 0, -1):
+        top = len(levels) - 1
+        for k in range(top, 0, -1):
             rel = levels[k]
             if rel.instance == inst:
                 rel.receive(m, now)
+                if k < top:
+                    self.wake[k] = rel.quiet_until()
                 return
             b = self.bound[k]
             if b is not None and b.instance == inst:  # my bound acceptor, still waiting
@@ -221,7 +229,10 @@ class Stack:
                         b.request = m
                 return
         if inst == levels[0].instance or "/" not in inst:
-            levels[0].receive(m, now)
+            rel = levels[0]
+            rel.receive(m, now)
+            if top:
+                self.wake[0] = rel.quiet_until()
         elif m.state == REQUEST:  # for an inner instance not started here yet
             old = self.kept.get(inst)
             if old is None or m.seq > old.seq:
@@ -238,20 +249,18 @@ class Stack:
         out = self.extra
         levels = self.levels
         ctx = self.ctx
+        bound = self.bound
         k = len(levels) - 1
-        while k >= 0:
+        while True:  # the top level (the robot's context); again after each pop
             rel = levels[k]
-            lctx = rel.ctx
-            b = self.bound[k]
-            if lctx is not ctx:  # a level below the top: the robot's own fields
-                lctx.now = now
-                lctx.player_role = ctx.player_role
-                msg = rel.decide(now)
-            elif b is not None and b.phase != RUN:
+            b = bound[k]
+            if b is not None and b.phase != RUN:
                 msg = self._await(b, rel, now)
             else:
                 ran = self.ran[k]
-                if ran is not None and ran[0] == (rel.instance, ctx.state, ctx.phase):
+                if ran is None:
+                    msg = rel.decide(now)
+                elif ran[0] == (rel.instance, ctx.state, ctx.phase):
                     # the cell's commitment ended: its outcome is the cell's status
                     # (the runner's own values come back after the decision)
                     p, s = ctx.primitive, ctx.status
@@ -264,12 +273,29 @@ class Stack:
                     msg = rel.decide(now)
                     rel.entering = None
                     ctx.primitive, ctx.status = p, s
-                else:
+                else:  # a position once left never comes back (docs/protocol.md)
+                    self.ran[k] = None
                     msg = rel.decide(now)
             if msg is not None:
                 out.append(msg)
-            if b is not None and rel.cur is None and b.phase != WAIT:
-                self._pop(self._outcome(b), now)
+            k -= 1
+            if b is None or rel.cur is not None or b.phase == WAIT:
+                break
+            self._pop(self._outcome(b), now)
+        wake = self.wake
+        while k >= 0:  # the levels below, each on its private context
+            if now >= wake[k]:  # else its cell runs and nothing is due: decide is idle
+                rel = levels[k]
+                lctx = rel.ctx
+                lctx.now = now
+                lctx.player_role = ctx.player_role
+                msg = rel.decide(now)
+                if msg is not None:
+                    out.append(msg)
+                wake[k] = rel.quiet_until()
+                b = bound[k]
+                if b is not None and rel.cur is None:
+                    self._pop(self._outcome(b), now)
             k -= 1
         # a level's position changes only by entering a state or quitting, and both set
         # its entered_at to now: a tick that moved no level abandons and pushes nothing
@@ -354,6 +380,8 @@ class Stack:
         levels.append(child)
         self.bound.append(b)
         self.ran.append(None)
+        self.wake[k] = _NEVER  # the outer now runs on its private context: look again
+        self.wake.append(_NEVER)
         self.ran[k] = (pos, icc.name, "running")
         self.events.append(f"nest:{icc.name}@{inst}")
         if initiator:  # a request like any other (unfilled roles, broadcast): the model's
@@ -380,6 +408,7 @@ class Stack:
         levels.pop()
         b = self.bound.pop()
         self.ran.pop()
+        self.wake.pop()
         assert b is not None
         parent = levels[-1]
         priv, ctx = parent.ctx, self.ctx
