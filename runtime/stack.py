@@ -45,17 +45,13 @@ KEEP = 8
 MAX_LEVELS = 9
 _EPS = 1e-9
 _NEVER = -1e18
-#: the fields of a Ctx that belong to one level (the rest is the robot's)
-_LEVEL_FIELDS = (
-    "role",
-    "state",
-    "known",
-    "entered_at",
-    "phase",
-    "latched",
-    "known_phase",
-    "known_bits",
-)
+
+
+def _move_level(src: Ctx, dst: Ctx) -> None:
+    """Copy the fields of a Ctx that belong to one level (the rest is the robot's)."""
+    dst.role, dst.state, dst.known, dst.entered_at = src.role, src.state, src.known, src.entered_at
+    dst.phase, dst.latched, dst.absent = src.phase, src.latched, src.absent
+    dst.known_phase, dst.known_bits = src.known_phase, src.known_bits
 
 
 def with_inner(commitments: Iterable[ir.Commitment]) -> Iterator[ir.Commitment]:
@@ -122,7 +118,9 @@ class Stack:
     __slots__ = (
         "_compile",
         "_heuristic",
+        "_cells",
         "_inner",
+        "_spare",
         "bound",
         "ctx",
         "ended",
@@ -159,7 +157,14 @@ class Stack:
         self.wake: list[float] = [_NEVER]
         self.kept: dict[str, SyncMsg] = {}
         self.extra: list[SyncMsg] = []
+        #: per (outer, inner name): the inner compiled once; per (outer, role, state):
+        #: the nested cell there, resolved once (Stack._cell)
         self._inner: dict[tuple[int, str], CompiledCommitment] = {}
+        self._cells: dict[
+            tuple[int, str, str], tuple[CompiledCommitment, str, tuple[int, ...]] | None
+        ] = {}
+        #: private contexts of popped levels, reused by the next push
+        self._spare: list[Ctx] = []
 
     # ------------------------------------------------------------------ queries
 
@@ -348,30 +353,28 @@ class Stack:
             return
         k = len(levels) - 1
         ctx = self.ctx
-        nc = cc.nested.get((ctx.role, ctx.state))  # type: ignore[arg-type]
-        if nc is None:
+        cell = self._cell(cc, ctx.role, ctx.state)  # type: ignore[arg-type]
+        if cell is None:
             return
         pos = (rel.instance, ctx.state, ctx.phase)
         ran = self.ran[k]
         if ran is not None and ran[0] == pos:
             return  # once per entry of the position
-        icc = self._inner_cc(cc, nc.commitment)
-        robots = tuple(rel.roles[cc.role_index[o]] for _, o in nc.binding)
-        if any(r is None for r in robots):
+        icc, role, bound_idx = cell
+        roles = rel.roles
+        if any(roles[i] is None for i in bound_idx):
             return  # a role still unfilled (cannot happen once committed)
-        role = nc.inner_role(ctx.role)  # type: ignore[arg-type]
-        assert role is not None  # the compiler binds every row's role (RB136)
         inst = f"{rel.instance}/{ctx.state}@{ctx.phase}"
         # the outer moves to a private context; the new level takes the robot's
-        priv = Ctx(self.robot, ctx.bb, ctx.world)
-        for f in _LEVEL_FIELDS:
-            setattr(priv, f, getattr(ctx, f))
+        spare = self._spare
+        priv = spare.pop() if spare else Ctx(self.robot, ctx.bb, ctx.world)
+        _move_level(ctx, priv)
         priv.player_role, priv.now = ctx.player_role, now
         priv.primitive, priv.status = icc.name, "running"
         rel.ctx = priv
         ctx.role, ctx.state, ctx.known = None, None, {}
         ctx.phase, ctx.latched, ctx.known_phase, ctx.known_bits = 0, 0, {}, {}
-        ctx.entered_at = now
+        ctx.entered_at, ctx.absent = now, frozenset()
         child = Relational(self.robot, (), ctx, self._heuristic)
         child.events = self.events
         child.ended = self.ended
@@ -391,14 +394,28 @@ class Stack:
             if msg is not None:
                 out.append(msg)
 
-    def _inner_cc(self, cc: CompiledCommitment, name: str) -> CompiledCommitment:
-        key = (id(cc), name)
-        hit = self._inner.get(key)
-        if hit is None:
-            inner = cc.ir.inner_commitment(name)
-            assert inner is not None  # the compiler embeds every commitment a cell runs
-            hit = self._compile(inner)
-            self._inner[key] = hit
+    def _cell(
+        self, cc: CompiledCommitment, role: str, state: str
+    ) -> tuple[CompiledCommitment, str, tuple[int, ...]] | None:
+        """The nested cell of ``role`` in ``state``: the inner commitment, the inner
+        role ``role`` plays, and the outer role indices the binding names (None: the
+        cell runs a primitive)."""
+        key = (id(cc), role, state)
+        hit = self._cells.get(key, False)
+        if hit is False:
+            nc = cc.nested.get((role, state))
+            if nc is None:
+                hit = None
+            else:
+                inner = cc.ir.inner_commitment(nc.commitment)
+                assert inner is not None  # the compiler embeds every commitment a cell runs
+                icc = self._inner.get((id(cc), inner.name))
+                if icc is None:
+                    icc = self._inner[(id(cc), inner.name)] = self._compile(inner)
+                mine = nc.inner_role(role)
+                assert mine is not None  # the compiler binds every row's role (RB136)
+                hit = (icc, mine, tuple(cc.role_index[o] for _, o in nc.binding))
+            self._cells[key] = hit
         return hit
 
     def _pop(self, outcome: str, now: float) -> None:
@@ -412,9 +429,9 @@ class Stack:
         assert b is not None
         parent = levels[-1]
         priv, ctx = parent.ctx, self.ctx
-        for f in _LEVEL_FIELDS:
-            setattr(ctx, f, getattr(priv, f))
+        _move_level(priv, ctx)
         parent.ctx = ctx
+        self._spare.append(priv)
         status = "success" if outcome == DONE else "failure"
         k = len(levels) - 1
         self.ran[k] = (b.position, b.cc.name, status)
