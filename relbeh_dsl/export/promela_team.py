@@ -523,7 +523,7 @@ class _Gen(GenBase):
             w(f"{ind}         :: else -> skip fi;")
         ext = phases.followed(x) if self.ext else ""
         w(
-            f"{ind}      if :: (best != NONE) -> pvv[{x}] = st[{x}] + 1; st[{x}] = best; rp[{x}] = 0; sd[{x}] = 1{ext}"
+            f"{ind}      if :: (best != NONE) -> pvv[{x}] = {self.run_class_expr(x)}; st[{x}] = best; rp[{x}] = 0; sd[{x}] = 1{ext}"
         )
         w(
             f"{ind}         :: (best == NONE && bany && rp[{x}] < RMAX) -> rp[{x}] = rp[{x}] + 1; sd[{x}] = 1"
@@ -567,7 +567,7 @@ class _Gen(GenBase):
                 f"d[{x}] == 1",
                 f"st[{x}] == {st}",
                 f"rl[{x}] == {role + 1}",
-                f"pvv[{x}] == {prev + 1}",
+                f"pvv[{x}] == {self.run_class(role, prev)}",
             ]
             cond += [f"kn[{self.k(x, i)}] == {k}" for i, k in enumerate(proj) if i in m._tested[st]]
             cond += phases.xkey_cond(x, key[4:]) if self.ext else []
@@ -581,23 +581,64 @@ class _Gen(GenBase):
         """Every switch decision key a robot can meet: (role, state, known projected on
         the roles the state's rules test, state followed from or -1), with phases or
         barriers extended by :func:`~relbeh_dsl.export.promela_phases.xkeys` (a follow
-        may then come from any state: the partner may be a phase ahead)."""
+        may then come from any state: the partner may be a phase ahead).
+
+        The state followed from matters to a decision only through the primitive that
+        runs in the tick of the follow (:meth:`.team.TeamModel.situation`), so one state
+        of each :meth:`run_class` stands for all: the reaction table grows with the
+        states times the primitives, not with the states squared."""
         m = self.m
         for role in range(self.R):
             for st in range(self.S):
                 if st in m.END:
                     continue
                 tested = sorted(m._tested[st] - {role})
+                prevs: dict[int, int] = {}
+                for p in (-1, *(p for p in range(self.S) if self.came_from(st, p))):
+                    prevs.setdefault(self.run_class(role, p), p)
                 for vals in itertools.product(range(self.S + 1), repeat=len(tested)):
                     kn = [m.NONE] * self.R
                     for i, v in zip(tested, vals, strict=True):
                         kn[i] = v
-                    for prev in [-1, *(p for p in range(self.S) if self.came_from(st, p))]:
+                    for prev in prevs.values():
                         if not self.ext:
                             yield m._key(role, st, tuple(kn), prev)
                             continue
                         for xkey in phases.xkeys(self, st):
                             yield m._key(role, st, tuple(kn), prev, xkey)
+
+    def run_class(self, role: int, prev: int) -> int:
+        """The ``pvv`` value of a tick in which a robot in ``role`` followed from
+        ``prev`` (0: it did not follow): 1 + the primitive the table runs there (1: none),
+        numbered in :attr:`_prims` order."""
+        if prev < 0:
+            return 0
+        m = self.m
+        call = m.commitment.cell(m.roles[role], m.names[prev]) if prev in m.LOOP else None
+        name = call.name if call is not None else None
+        prims = self._prims
+        if name not in prims:
+            prims[name] = len(prims) + 1
+        return prims[name]
+
+    @property
+    def _prims(self) -> dict[str | None, int]:
+        got = self.__dict__.get("_prim_ids")
+        if got is None:
+            got = self.__dict__["_prim_ids"] = {None: 1}
+            for role in range(self.R):  # number every primitive before any is written
+                for st in range(self.S):
+                    self.run_class(role, st)
+        return got
+
+    def run_class_expr(self, x: int) -> str:
+        """Robot x's :meth:`run_class` of its current role and state, as an expression
+        (one term per role and state)."""
+        out = "1"
+        for role in range(self.R - 1, -1, -1):
+            table = {st: self.run_class(role, st) for st in range(self.S)}
+            out = f"(rl[{x}] == {role + 1} -> {cond_expr(f'st[{x}]', table, 1)} : {out})"
+        return out
 
     def came_from(self, st: int, p: int) -> bool:
         """A robot in ``p`` may follow a partner to ``st``."""

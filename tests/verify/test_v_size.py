@@ -86,6 +86,15 @@ def test_the_promela_export_writes_no_integer_beyond_32_bits():
     assert max(int(x) for x in re.findall(r"\b\d+\b", text)) < 2**31
 
 
+def test_the_promela_reaction_table_grows_linearly_with_the_states():
+    """The state a robot followed from enters a decision only through the primitive it
+    runs, so the table has one row per primitive, not per earlier state (issue 11: it
+    was quadratic, 133,039 lines for 160 states)."""
+    lines = {n: to_promela(chain(n), CheckOptions(loss=0)).count("\n") for n in (40, 80, 160)}
+    assert lines[160] - lines[80] < 1.1 * 2 * (lines[80] - lines[40])
+    assert lines[160] < 50 * 160
+
+
 def test_the_promela_export_widens_its_types_for_many_states():
     from relbeh_dsl.export.promela_base import GenBase as _Gen
     from relbeh_dsl.export.promela_base import int_type as _int_type
