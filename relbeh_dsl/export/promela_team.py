@@ -38,7 +38,7 @@ def to_promela_team(commitment: ir.Commitment, options: CheckOptions) -> str:
 
 # the scratch variables of one tick, zeroed at its end so SPIN stores only the joint state
 _SCRATCH = ("cr", "po", "pcr", "mst", "mrl", "mine", "best", "bany", "stale", "i0", "mv")  # fmt: skip
-_SCRATCH_PER_ROBOT = ("rq", "lv", "d", "w", "o", "ot", "fl", "sd", "pvv", "dc", "stl", "pst", "prl")  # fmt: skip
+_SCRATCH_PER_ROBOT = ("rq", "lv", "d", "w", "o", "ot", "fl", "sd", "pvv", "dc", "stl", "pst", "prl", "pa")  # fmt: skip
 
 
 class _Gen(GenBase):
@@ -124,7 +124,7 @@ class _Gen(GenBase):
             f"{sm} cr, f[{C}], da[{2 * C}], rq[{R}], lv[{R}], d[{R}], w[{R}], ot[{R}], fl[{R}], sd[{R}], pvv[{R}], dc[{R}], stl[{R}], po, pcr;"
         )
         w(
-            f"{sm} pst[{R}], prl[{R}], pkn[{R * R}], pbd[{R * R}], mst, mrl, mine, best, bany, stale, i0;"
+            f"{sm} pst[{R}], prl[{R}], pa[{R}], pkn[{R * R}], pbd[{R * R}], mst, mrl, mine, best, bany, stale, i0;"
         )
         w(f"{mt} dm[{2 * C}], o[{R}], mv;")
         w("")
@@ -236,19 +236,30 @@ class _Gen(GenBase):
             w(f"      rq[{x}] = ({cond} -> 1 : 0);")
 
     def order_choice(self) -> None:
-        """The initiator, still requesting, may hear its senders in any order."""
-        senders = [y for y in range(1, self.R)]
-        perms = list(itertools.permutations(senders))
-        if len(perms) < 2:
-            return
-        heard = [f"(dm[{2 * self.chan(y, 0)}] != 0)" for y in senders]
-        two = " + ".join(heard)
+        """The orders robots hear their senders in (:meth:`.robot.RobotTick._orders`):
+        the initiator, still requesting, any order (``po``); with four robots or more an
+        acceptor the initiator first, then its fellow acceptors in any order (``pa``).
+        Only orders of at least two delivered senders are offered: the rest give the
+        same tick."""
         w = self.w
-        w("    if")
-        w("    :: po = 0")
-        for n in range(1, len(perms)):
-            w(f"    :: (rq[0] && ({two}) >= 2) -> po = {n}")
-        w("    fi;")
+        for x in range(self.R if self.R > 3 else 1):
+            senders = self.fellows(x)
+            perms = list(itertools.permutations(senders))
+            if len(perms) < 2:
+                continue
+            two = " + ".join(f"(dm[{2 * self.chan(y, x)}] != 0)" for y in senders)
+            var = "po" if x == 0 else f"pa[{x}]"
+            guard = f"rq[0] && ({two}) >= 2" if x == 0 else f"({two}) >= 2"
+            w("    if")
+            w(f"    :: {var} = 0")
+            for n in range(1, len(perms)):
+                w(f"    :: ({guard}) -> {var} = {n}")
+            w("    fi;")
+
+    def fellows(self, x: int) -> list[int]:
+        """The senders robot x may hear in any order: every acceptor for the initiator,
+        the other acceptors for an acceptor."""
+        return [y for y in range(1, self.R) if y != x]
 
     # ------------------------------------------------------------------ robot step
 
@@ -283,20 +294,23 @@ class _Gen(GenBase):
         w("         fi")
         w("      fi")
         w("    };")
-        # receive, in sender order (the initiator: in the chosen order)
-        if x == 0 and R > 2:
-            perms = list(itertools.permutations(range(1, R)))
+        # receive: the initiator in the chosen order; an acceptor the initiator first,
+        # then (four robots or more) its fellows in the chosen order
+        if x != 0:
+            self.recv_step(x, 0)
+        perms = list(itertools.permutations(self.fellows(x)))
+        if len(perms) > 1 and (x == 0 or R > 3):
+            var = "po" if x == 0 else f"pa[{x}]"
             w("    if")
             for n, perm in enumerate(perms):
-                w(f"    :: (po == {n}) ->")
+                w(f"    :: ({var} == {n}) ->")
                 for y in perm:
                     self.recv_step(x, y)
                 w("      skip")
             w("    fi;")
         else:
-            for y in range(R):
-                if y != x:
-                    self.recv_step(x, y)
+            for y in perms[0] if perms else ():
+                self.recv_step(x, y)
         w(f"    d_step {{ /* robot {self.m.label(x)}: decide */")
         w(f"      if :: lv[{x}] ->")
         self.decide(x)

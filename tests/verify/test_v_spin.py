@@ -83,12 +83,15 @@ TEAM_CASES = [(n, p, CheckOptions(loss=0, symmetry=False)) for n, p in sorted(TR
         "trio_tiebreak+crash",
         TRIO["trio_tiebreak"],
         CheckOptions(loss=0, crash=True, symmetry=False),
-    )
+    ),
+    # four robots: an acceptor hears its fellow acceptors in every order, in both (the
+    # export in sender order stored 2,211 of the checker's 3,012 states)
+    ("quartet_quick", HERE / "quartet" / "quartet_quick.rb", CheckOptions(loss=0, symmetry=False)),
 ]
 
 
 @pytest.mark.parametrize("name,path,opts", TEAM_CASES, ids=[c[0] for c in TEAM_CASES])
-def test_spin_agrees_with_the_checker_on_three_roles(name, path, opts):
+def test_spin_agrees_with_the_checker_on_three_roles_or_more(name, path, opts):
     """The N-robot model: the same verdicts, trail lengths and state counts."""
     test_spin_agrees_with_the_checker(name, path, opts)
 
