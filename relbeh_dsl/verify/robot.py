@@ -12,7 +12,7 @@ key its world choice was made at (what traces print).
 from __future__ import annotations
 
 import itertools
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from relbeh_dsl.verify.model import (
     F_CONFLICT,
@@ -24,12 +24,57 @@ from relbeh_dsl.verify.model import (
     R_CONFLICT,
     R_REQUEST,
     R_SWITCH,
+    CommitmentIndex,
+    Reaction,
 )
-from relbeh_dsl.verify.states import STALE_SHIFT, Local
+from relbeh_dsl.verify.states import STALE_SHIFT, Local, LocalExt
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 
-class RobotTick:
-    """One robot's tick; mixed into :class:`.team.TeamModel`."""
+class RobotTick(CommitmentIndex):
+    """One robot's tick; a part of :class:`.team.TeamModel`, which sets up what is
+    declared here (annotations only: nothing is stored or looked up on this class)."""
+
+    R: int
+    reduce: bool
+    rank: tuple[int, ...]
+    #: interned messages and, per message, the instance's age at a request's sending
+    msgs: list[tuple]
+    msg_since: list[int]
+    _opts: dict[tuple, tuple]
+    _req_rules: tuple[ir.SetupRule, ...]
+    # phases and barriers (TeamModel._phases_and_barriers)
+    ext: bool
+    zero_ext: LocalExt
+    back: frozenset[tuple[int, int]]
+    back_from: dict[int, bool]
+    barrier_list: tuple[ir.Barrier, ...]
+    bar_roles: dict[int, tuple[int, ...]]
+    bar_any: frozenset[int]
+    latch_at: dict[int, tuple]
+
+    if TYPE_CHECKING:  # TeamModel's methods this part calls
+
+        def label(self, x: int) -> str: ...
+        def msg(
+            self,
+            state: int,
+            role: int,
+            roles: tuple[int, ...] | None,
+            ph: int = 0,
+            lat: int = 0,
+            since: int = -1,
+        ) -> int: ...
+        def idle_loc(self, x: int) -> Local: ...
+        def left_loc(self, q: int, role: int) -> Local: ...
+        def requesting(self, loc: Local) -> bool: ...
+        def reactions(self, key: tuple) -> tuple[Reaction, ...]: ...
+        def _key(self, role: int, st: int, kn: tuple, prev: int, ext: tuple = ()) -> tuple: ...
+        def pos_ahead(self, k: int, kp: int, s: int, p: int) -> bool: ...
+        def pos_behind(self, k: int, kp: int, s: int, p: int) -> bool: ...
+        def heard_latches(self, kn, kph, kb, s: int, p: int) -> tuple[int, ...]: ...
 
     # ----------------------------------------------------------------- robot step
 
@@ -67,9 +112,9 @@ class RobotTick:
             return None
         return [head + list(p) for p in itertools.permutations(rest)]
 
-    def _options(self, x: int, loc: tuple, blocks: tuple, log: list | None) -> tuple:
+    def _options(self, x: int, loc: Local, blocks: tuple, log: list | None) -> tuple:
         live = [b for b in blocks if b]
-        orders = self._orders(x, loc, live)  # type: ignore[arg-type]
+        orders = self._orders(x, loc, live)
         if orders is None:
             return self._step(x, loc, live, log)
         out: list = []
@@ -90,16 +135,16 @@ class RobotTick:
         return tuple(out)
 
     def _step(self, x: int, loc: Local, blocks: list, log: list | None) -> tuple:
-        st, role, kn, hd, sent, rep, aux, bind, order, to, pend, cool, ph, kph, lat, kb, since = loc
+        st, role, _, _, sent, rep, aux, _, _, to, pend, cool, ph, _, lat, _, since = loc
         N, NONE, T, R = self.N, self.NONE, self.timers, self.R
         ext = self.ext
-        kph, kb = list(kph), list(kb)
+        kph, kb = list(loc.kph), list(loc.kb)
         if st > N:  # left: deaf for good
             if log is not None:
                 log.append([])
             return ((loc, -1, -1, 0, None),)
         sent = sent + 1 if sent < T.repeat else T.repeat
-        kn, hd, bind, order = list(kn), list(hd), list(bind), list(order)
+        kn, hd, bind, order = list(loc.kn), list(loc.hd), list(loc.bind), list(loc.order)
         cap = self.heard_cap
         ev: list[str] = []
         flags = 0
@@ -200,7 +245,17 @@ class RobotTick:
             x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log, (ph, kph, lat, kb)
         )
 
-    def _setup(self, x, ev, aux, pend, cool, since, flags, log) -> tuple:
+    def _setup(
+        self,
+        x: int,
+        ev: list[str],
+        aux: int,
+        pend: tuple[int, ...] | None,
+        cool: int,
+        since: int,
+        flags: int,
+        log: list | None,
+    ) -> tuple:
         """Step 2 of protocol.md for an idle robot: request (robot 0), accept (others)."""
         T, R, NONE = self.timers, self.R, self.NONE
         idle = self.idle_loc(x)
@@ -234,7 +289,7 @@ class RobotTick:
             ev.append("request forgotten")
         here = idle._replace(aux=aux if pend is not None else 0, pend=pend, cool=cool, since=since)
         cand = next((i for i in range(1, R) if pend is not None and pend[i] < 0), -1)
-        if cand < 0 or cool < T.min_gap:
+        if pend is None or cand < 0 or cool < T.min_gap:
             return _one(log, ev, here, -1, -1, flags)
         opts = []
         for rx in self.reactions(("idle", cand)):
@@ -242,8 +297,8 @@ class RobotTick:
             _key_log(log, ("idle", cand))
             if rx.kind == R_ACCEPT:
                 e.append(f"accept {self.roles[cand]} [{rx.rules[0]}]")
-                bind = list(pend)  # type: ignore[arg-type]
-                bind[cand] = x
+                taken = list(pend)
+                taken[cand] = x
                 kn = [NONE] * R
                 kn[0] = self.REQ
                 hd = [0] * R
@@ -256,7 +311,7 @@ class RobotTick:
                     0,
                     0,
                     0,
-                    tuple(bind),
+                    tuple(taken),
                     (0,),
                     -1,
                     None,
@@ -270,7 +325,22 @@ class RobotTick:
                 log.append(e)
         return tuple(opts)
 
-    def _committed(self, x, st, role, kn, hd, sent, rep, bind, order, ev, flags, log, xt) -> tuple:
+    def _committed(
+        self,
+        x: int,
+        st: int,
+        role: int,
+        kn: list[int],
+        hd: list[int],
+        sent: int,
+        rep: int,
+        bind: list[int],
+        order: list[int],
+        ev: list[str],
+        flags: int,
+        log: list | None,
+        xt: tuple[int, list[int], int, list[int]],
+    ) -> tuple:
         """Step 3 of protocol.md: end, lost contact, follow, resend, switch, keep-alive
         (``xt``: phase, partners' phases, latches, partners' latches when extended)."""
         T, END, ext = self.timers, self.END, self.ext

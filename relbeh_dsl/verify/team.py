@@ -57,7 +57,6 @@ from relbeh_dsl.verify.model import (
     R_ACCEPT,
     R_REQUEST,
     CheckOptions,
-    CommitmentIndex,
     ModelError,
     Reaction,
     _setup_reactions,
@@ -68,7 +67,7 @@ from relbeh_dsl.verify.states import LABELS, STALE_SHIFT, Channel, Joint, Local,
 __all__ = ["LABELS", "STALE_SHIFT", "Channel", "Joint", "Local", "TeamModel"]
 
 
-class TeamModel(RobotTick, CommitmentIndex):
+class TeamModel(RobotTick):
     """The N-robot joint model of ``commitment`` under ``options`` (module doc)."""
 
     def __init__(
