@@ -74,7 +74,7 @@ CODES = MappingProxyType(
             "A nested cell's binding names an unknown or twice-bound outer role, or its column disagrees",
         ),
         "RB137": (ERROR, "Commitments nested in a cycle, or deeper than 8"),
-        "RB138": (ERROR, "A role set's row runs a nested commitment (not supported)"),
+        "RB138": (ERROR, "A role set bound in a nested cell is not a fixed-size set bound to one"),
         "RB140": (ERROR, "Wrong number of arguments to a primitive, predicate, point, age, ..."),
         "RB141": (ERROR, "An argument of the wrong type"),
         "RB142": (ERROR, "Not a condition"),

@@ -23,6 +23,7 @@ from relbeh_dsl import ir_plain as ir
 from relbeh_dsl import syntax as s
 from relbeh_dsl.diagnostics import Diagnostic, Location, error
 from relbeh_dsl.resolve import Scope, did_you_mean
+from relbeh_dsl.rolesets import member
 from relbeh_dsl.spans import location, span
 
 __all__ = ["MAX_DEPTH", "cell_names", "lower_cell", "resolve"]
@@ -46,20 +47,46 @@ def cell_names(table: s.TableSyn | None) -> tuple[str, ...]:
 
 
 def lower_cell(
-    scope: Scope, cell: s.NestedCell, role: str, state: str, roles: tuple[str, ...]
+    scope: Scope,
+    cell: s.NestedCell,
+    role: str,
+    state: str,
+    roles: tuple[str, ...],
+    row: str | None = None,
 ) -> ir.TableCell | None:
-    """One nested cell to IR, or None after a diagnostic (RB136)."""
+    """One nested cell to IR, or None after a diagnostic (RB136, RB138). ``role`` is
+    the row's role (a set's row: its first member, ``row`` the set's name); a set in
+    the binding (``runners = receivers``) binds the inner set member by member."""
     seen_outer: set[str] = set()
     pairs: list[tuple[str, str]] = []
     ok = True
     for b in cell.bindings:
         outer = b.outer.text
-        if outer not in roles:
+        rs = scope.sets.get(outer)
+        if rs is not None and rs.low != rs.high:
+            msg = (
+                f"role set '{outer}[{rs.low}..{rs.high}]' has no fixed size: it cannot be "
+                "bound in a nested cell"
+            )
+            ok = False
+            if any(d.code == "RB138" and d.message == msg for d in scope.diags):
+                continue  # said once per behaviour, at its first cell
+            scope.err(
+                "RB138",
+                msg,
+                b.outer.loc,
+                "note: an optional member may be absent, and the inner commitment's "
+                "member it binds would then never be filled",
+                f"help: give the set a fixed size (e.g. '{outer}[{rs.high}]') to bind it "
+                f"member by member",
+            )
+            continue
+        if rs is None and outer not in roles:
             scope.err(
                 "RB136",
                 f"'{outer}' in the binding of '{cell.commitment.text}' is not a role of this behaviour",
                 b.outer.loc,
-                *did_you_mean(outer, roles),
+                *did_you_mean(outer, [*roles, *scope.sets]),
             )
             ok = False
         elif outer in seen_outer:
@@ -70,8 +97,14 @@ def lower_cell(
             )
             ok = False
         seen_outer.add(outer)
-        pairs.append((b.inner.text, outer))
+        if rs is None:
+            pairs.append((b.inner.text, outer))
+        else:  # a set binds a set of the inner commitment, member by member (resolve)
+            for k, m in enumerate(rs.members, 1):
+                seen_outer.add(m)
+                pairs.append((member(b.inner.text, k), m))
     if ok and role not in seen_outer:
+        role = row or role
         scope.err(
             "RB136",
             f"role '{role}' runs '{cell.commitment.text}' in '{state}' but the binding gives it no role there",
@@ -198,6 +231,58 @@ def _syn_cell(b: s.BehaviourSyn | None, cell: ir.TableCell) -> s.NestedCell | No
     return None
 
 
+def _base(role: str) -> str:
+    """The set a member role belongs to (``runners[2]`` -> ``runners``), else the role."""
+    return role.split("[", 1)[0]
+
+
+def _set_problems(
+    outer: ir.Commitment,
+    nc: ir.NestedCommit,
+    inner: ir.Commitment,
+    where: Mapping[str, Location],
+    at: Location,
+    file: str,
+    diags: list[Diagnostic],
+) -> None:
+    """RB138: an outer set binds an inner set of the same fixed size, member by member
+    (docs/protocol.md, "Nested commitments"; a set of varying size is refused where the
+    binding is lowered)."""
+    outer_sets = {m: rs for rs in outer.role_sets for m in rs.members}
+    inner_sets = {rs.name: rs for rs in inner.role_sets}
+    told: set[str] = set()
+    for i, o in nc.binding:
+        rs = outer_sets.get(o)
+        if rs is None:
+            continue
+        name = _base(i)
+        if name in told:
+            continue
+        target = inner_sets.get(name)
+        if target is not None and target.low == target.high == len(rs.members):
+            continue
+        told.add(name)
+        if target is None:
+            what = (
+                f"'{name}' is a single role of '{nc.commitment}'"
+                if name in inner.roles
+                else f"'{nc.commitment}' has no role set '{name}'"
+            )
+        else:
+            what = f"'{name}' is '{name}[{target.low}..{target.high}]' there"
+        diags.append(
+            error(
+                "RB138",
+                f"role set '{rs.name}' of {len(rs.members)} binds '{name}' of "
+                f"'{nc.commitment}' member by member, but {what}",
+                file,
+                where.get(name, at),
+                f"help: bind '{rs.name}' to a role set of '{nc.commitment}' with exactly "
+                f"{len(rs.members)} members",
+            )
+        )
+
+
 def _binding_problems(
     outer: ir.Commitment,
     cell: ir.TableCell,
@@ -212,9 +297,25 @@ def _binding_problems(
     n0 = len(diags)
     where = {b.inner.text: b.inner.loc for b in syn.bindings} if syn is not None else {}
     counts: dict[str, int] = {}
-    for r, _ in nc.binding:
+    from_set = {m for rs in outer.role_sets for m in rs.members}
+    inner_sets = {rs.name for rs in inner.role_sets}
+    for r, o in nc.binding:
         counts[r] = counts.get(r, 0) + 1
+        if o in from_set:
+            continue  # a member of a bound set: _set_problems
         if r not in inner.roles:
+            if r in inner_sets:
+                diags.append(
+                    error(
+                        "RB138",
+                        f"'{r}' is a role set of '{nc.commitment}': it is bound from a role "
+                        "set of this behaviour, member by member",
+                        file,
+                        where.get(r, location(cell.span)),
+                        f"help: bind it to a set of the same fixed size: '{r} = S'",
+                    )
+                )
+                continue
             diags.append(
                 error(
                     "RB135",
@@ -225,6 +326,10 @@ def _binding_problems(
                     f"note: its roles are {', '.join(inner.roles)}",
                 )
             )
+    n1 = len(diags)
+    _set_problems(outer, nc, inner, where, location(cell.span), file, diags)
+    if len(diags) > n1:
+        return True
     for r, k in counts.items():
         if k > 1 and r in inner.roles:
             diags.append(
@@ -235,17 +340,20 @@ def _binding_problems(
                     where.get(r, location(cell.span)),
                 )
             )
-    missing = [r for r in inner.roles if r not in counts]
+    # a set is named by its name (it is bound whole, from a set)
+    shown = list(dict.fromkeys(_base(r) if _base(r) in inner_sets else r for r in inner.roles))
+    bound = {_base(r) if _base(r) in inner_sets else r for r in counts}
+    missing = [r for r in shown if r not in bound]
     if missing and len(diags) == n0:
         diags.append(
             error(
                 "RB135",
-                f"'{nc.commitment}' takes {len(inner.roles)} roles; the binding leaves "
+                f"'{nc.commitment}' takes {len(shown)} roles; the binding leaves "
                 f"{', '.join(repr(r) for r in missing)} unbound",
                 file,
                 syn.loc if syn is not None else location(cell.span),
                 f"help: bind every role of '{nc.commitment}': "
-                + ", ".join(f"{r} = ..." for r in inner.roles),
+                + ", ".join(f"{r} = ..." for r in shown),
             )
         )
     return len(diags) > n0

@@ -89,24 +89,16 @@ def lower_table(
                     continue
                 call = None
             elif isinstance(cell, s.NestedCell):
-                if len(row_roles) != 1 or row_roles[0] != role:
-                    scope.err(
-                        "RB138",
-                        f"row '{role}' is a role set: its cells cannot run a commitment",
-                        cell.loc,
-                        "help: bind the inner commitment's roles from single roles; "
-                        "role sets inside nested cells are not supported yet",
+                # a set's row: the binding names the whole set, so every member's cell
+                # is the first member's with its own role (reported once)
+                nested = nesting.lower_cell(scope, cell, row_roles[0], col, roles, role)
+                for r in row_roles:
+                    cells[(r, col)] = (
+                        nested.model_copy(update={"role": r})
+                        if nested is not None
+                        else ir.TableCell(role=r, state=col, primitive=None, span=span(cell.loc))
                     )
-                    for r in row_roles:  # reported: no cascade (RB130) from its cells
-                        cells[(r, col)] = ir.TableCell(
-                            role=r, state=col, primitive=None, span=span(cell.loc)
-                        )
-                    continue
-                nested = nesting.lower_cell(scope, cell, role, col, roles)
-                cells[(role, col)] = nested or ir.TableCell(
-                    role=role, state=col, primitive=None, span=span(cell.loc)
-                )
-                nested_at[(role, col)] = cell.loc
+                    nested_at[(r, col)] = cell.loc
                 if nested is None:  # reported: no cascade from its column
                     broken.add(col)
                 continue

@@ -201,7 +201,8 @@ def program(draw) -> tuple[str, list[str]]:
             f"  switch {{\n    failed from * when failed\n  }}\n"
             f"  table {{\n    states: {state}\n    {role}: standBy\n  }}\n}}"
         )
-    # a role set's members cannot be bound by a nested cell yet (RB138)
+    # the outer below binds plain roles; a generated set would need an outer set of its
+    # size (RB138), which tests/verify/rolesets/nested_squad.rb covers
     has_set = any(ln.strip().startswith("roles ") and "[" in ln for ln in text.split("\n"))
     if not has_set and draw(st.booleans()):  # an outer behaviour whose cell runs gen
         outer_roles = [f"o{i}" for i in range(len(roles))]

@@ -350,3 +350,27 @@ def test_the_inner_level_of_the_runtime_takes_only_edges_of_the_bound_model(dela
         problems += bad
     assert not problems, problems[:2]
     assert total > 200 and inner_ticks > 50
+
+
+# ---------------------------------------------------------------- a role set's row nests
+
+
+def test_a_fixed_set_binds_the_inner_set_member_by_member_and_both_levels_prove():
+    """tests/verify/rolesets/nested_squad.rb: ``runners = mates`` binds runners[k] to
+    mates[k]; the outer (the cell a primitive of free status) and the bound inner (its
+    set's members the acceptors) each prove at L=0 (L=1 three-robot formation: the gap
+    attack3 has, docs/verification.md)."""
+    mod = _module(HERE / "rolesets" / "nested_squad.rb")
+    c = mod.commitment("squad")
+    cell = next(t.commit for t in c.table if t.role == "mates[2]" and t.commit)
+    assert cell.binding == (
+        ("leader", "lead"),
+        ("runners[1]", "mates[1]"),
+        ("runners[2]", "mates[2]"),
+    )
+    opts = CheckOptions(loss=0)
+    outer = check_commitment(c, opts, "x", None, mod.vocabulary)
+    assert outer.complete and outer.ok, [(p.name, p.status) for p in outer.violated]
+    ((res, out),) = check_nested(c, opts, "x", mod.vocabulary)
+    assert res.commitment == "squad/spread" and res.complete and res.ok
+    assert out.done is not None and out.failed is not None

@@ -1,4 +1,4 @@
-# a role set's row cannot run a nested commitment (not supported)
+# a role set binds a role set of the inner commitment, member by member: not a single role
 behaviour b {
   roles kicker, receivers[2]
   initiator kicker
@@ -20,8 +20,8 @@ behaviour b {
 
   table {
     states:    go
-    kicker:    standBy
-    receivers: commit pass(kicker = kicker, receiver = kicker)  # expect: RB138
+    kicker:    commit pass(kicker = kicker, receiver = receivers)  # expect: RB138
+    receivers: commit pass(kicker = kicker, receiver = receivers)
   }
 }
 
