@@ -240,8 +240,8 @@ def _set_problems(
     outer: ir.Commitment,
     nc: ir.NestedCommit,
     inner: ir.Commitment,
-    where: Mapping[str, Location],
-    at: Location,
+    where: Mapping[str, Location | None],
+    at: Location | None,
     file: str,
     diags: list[Diagnostic],
 ) -> None:

@@ -146,12 +146,11 @@ class CompiledCommitment:
 def _false_while_running(cond: ir.Condition) -> bool:
     """``cond`` cannot hold while the behaviour's status is ``running``: an and with a
     ``succeeded``/``failed`` term, or an or of such (conservative: anything else may)."""
-    k = cond.kind
-    if k == "behaviour_ended":
+    if isinstance(cond, ir.BehaviourEnded):
         return True
-    if k == "and":
+    if isinstance(cond, ir.And):
         return any(_false_while_running(a) for a in cond.args)
-    if k == "or":
+    if isinstance(cond, ir.Or):
         return bool(cond.args) and all(_false_while_running(a) for a in cond.args)
     return False
 

@@ -401,21 +401,20 @@ class Stack:
         role ``role`` plays, and the outer role indices the binding names (None: the
         cell runs a primitive)."""
         key = (id(cc), role, state)
-        hit = self._cells.get(key, False)
-        if hit is False:
-            nc = cc.nested.get((role, state))
-            if nc is None:
-                hit = None
-            else:
-                inner = cc.ir.inner_commitment(nc.commitment)
-                assert inner is not None  # the compiler embeds every commitment a cell runs
-                icc = self._inner.get((id(cc), inner.name))
-                if icc is None:
-                    icc = self._inner[(id(cc), inner.name)] = self._compile(inner)
-                mine = nc.inner_role(role)
-                assert mine is not None  # the compiler binds every row's role (RB136)
-                hit = (icc, mine, tuple(cc.role_index[o] for _, o in nc.binding))
-            self._cells[key] = hit
+        if key in self._cells:
+            return self._cells[key]
+        nc = cc.nested.get((role, state))
+        hit = None
+        if nc is not None:
+            inner = cc.ir.inner_commitment(nc.commitment)
+            assert inner is not None  # the compiler embeds every commitment a cell runs
+            icc = self._inner.get((id(cc), inner.name))
+            if icc is None:
+                icc = self._inner[(id(cc), inner.name)] = self._compile(inner)
+            mine = nc.inner_role(role)
+            assert mine is not None  # the compiler binds every row's role (RB136)
+            hit = (icc, mine, tuple(cc.role_index[o] for _, o in nc.binding))
+        self._cells[key] = hit
         return hit
 
     def _pop(self, outcome: str, now: float) -> None:
