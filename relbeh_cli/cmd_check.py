@@ -140,8 +140,9 @@ def _run(
     from relbeh_dsl.diagnostics import Severity, render_text
     from relbeh_dsl.verify import check_commitment
     from relbeh_dsl.verify import tolerance as tolerance_search
-    from relbeh_dsl.verify.compose import check_nested
+    from relbeh_dsl.verify.compose import bound_variants, check_nested
     from relbeh_dsl.verify.rolesets import fixed_sizes
+    from relbeh_dsl.verify.tolerance import nested_tolerance
 
     outcomes = compile_paths(files, imports_anywhere)
     if any(o.result is None or not o.result.ok for o in outcomes):
@@ -157,6 +158,7 @@ def _run(
     diags = list(all_diagnostics(outcomes))
     results: list[tuple[str, Any]] = []
     nested: dict[str, Any] = {}  # bound inner commitment -> its Outcomes
+    composed: dict[str, list[Any]] = {}  # --tolerance: outer -> its levels' Tolerances
     found = False
     for path, result in compiled:
         module = result.module
@@ -166,8 +168,13 @@ def _run(
                 continue
             found = True
             for sized in fixed_sizes(c):  # a role set S[a..b]: each size it may form at
-                if tolerance:
-                    results.append((path, tolerance_search(sized, opts, module.vocabulary)))
+                if tolerance:  # a nested commitment: the outer and each bound inner
+                    tols = [tolerance_search(sized, opts, module.vocabulary)]
+                    for bound in bound_variants(sized):
+                        tols.append(tolerance_search(bound, opts, module.vocabulary))
+                    results += [(path, t) for t in tols]
+                    if len(tols) > 1:
+                        composed[sized.name] = tols
                     continue
                 with _search_status(sized.name, fmt) as progress:
                     res = check_commitment(
@@ -190,15 +197,25 @@ def _run(
     if tolerance:
         code = EXIT_OK if all(t.complete for _, t in results) else EXIT_USAGE
         if fmt is OutputFormat.json:
-            emit_json(
-                {
-                    "ok": code == EXIT_OK,
-                    "tolerance": [dict(file=f, **t.to_json()) for f, t in results],
-                }
-            )
+            tdoc: dict[str, Any] = {
+                "ok": code == EXIT_OK,
+                "tolerance": [dict(file=f, **t.to_json()) for f, t in results],
+            }
+            if composed:
+                tdoc["nested"] = [
+                    {
+                        "commitment": name,
+                        "levels": [t.commitment for t in tols],
+                        "largest_loss": nested_tolerance(tols),
+                    }
+                    for name, tols in composed.items()
+                ]
+            emit_json(tdoc)
         else:
             for f, t in results:
                 sys.stdout.write(_tolerance_text(f, t))
+            for name, tols in composed.items():
+                sys.stdout.write(_nested_tolerance_text(name, tols))
             if code != EXIT_OK:
                 sys.stderr.write(
                     "relbeh: error: state budget exceeded during the tolerance search\n"
@@ -273,6 +290,23 @@ def _result_text(file: str, r) -> str:
     else:
         verdict = "all proved" if r.ok else f"{len(r.violated)} violated"
     out.append(f"  => {verdict}")
+    return "\n".join(out) + "\n"
+
+
+def _nested_tolerance_text(name: str, tols: list) -> str:
+    """What the nested commitment as a whole survives: each property holds where it
+    holds at every level (the compositional proof needs both; docs/verification.md)."""
+    from relbeh_dsl.verify.tolerance import nested_tolerance
+
+    levels = ", ".join(t.commitment for t in tols)
+    out = [f"{name} with its inner commitments ({levels}): the smallest of the levels"]
+    for prop, val in nested_tolerance(tols).items():
+        v = (
+            "fails even without loss"
+            if val == -1
+            else ("any loss" if val == "any" else f"L <= {val}")
+        )
+        out.append(f"  {prop:<13} largest loss: {v}")
     return "\n".join(out) + "\n"
 
 

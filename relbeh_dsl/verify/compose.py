@@ -33,6 +33,7 @@ __all__ = [
     "BOUND_ATOM",
     "Outcomes",
     "bound_variant",
+    "bound_variants",
     "check_nested",
     "inner_commitments",
     "outcomes",
@@ -187,8 +188,14 @@ def check_nested(
     The outer itself is checked by :func:`~relbeh_dsl.verify.check_commitment` as it
     stands (its nested cells are primitives of a free status there)."""
     out = []
-    for outer, inner in inner_commitments(c):
-        bound = bound_variant(inner, outer)
+    for bound in bound_variants(c):
         res = check_commitment(bound, options, file, None, vocabulary)
         out.append((res, outcomes(bound, options, vocabulary)))
     return out
+
+
+def bound_variants(c: ir.Commitment) -> Iterator[ir.Commitment]:
+    """The bound variant of every commitment ``c``'s cells run, at any depth: what the
+    compositional proof checks on its own (``relbeh check``, and ``--tolerance``)."""
+    for outer, inner in inner_commitments(c):
+        yield bound_variant(inner, outer)

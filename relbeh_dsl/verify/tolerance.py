@@ -118,6 +118,18 @@ def tolerance(
     return tol
 
 
+def nested_tolerance(levels: list[Tolerance]) -> dict[str, int | str]:
+    """A nested commitment's largest loss per property: the smallest over its levels
+    (the outer and each bound inner), since the compositional proof needs every level;
+    ``"any"`` only when every level survives unbounded loss."""
+    out: dict[str, int | str] = {}
+    for p in PROPERTIES:
+        vals = [t.largest_loss.get(p, -1) for t in levels]
+        nums = [v for v in vals if v != "any"]
+        out[p] = min(nums) if nums else "any"
+    return out
+
+
 def _holds(c: ir.Commitment, options: CheckOptions, prop: str, tol: Tolerance) -> bool:
     res = check_commitment(c, options)
     tol.checks += 1

@@ -374,3 +374,51 @@ def test_a_fixed_set_binds_the_inner_set_member_by_member_and_both_levels_prove(
     ((res, out),) = check_nested(c, opts, "x", mod.vocabulary)
     assert res.commitment == "squad/spread" and res.complete and res.ok
     assert out.done is not None and out.failed is not None
+
+
+# ---------------------------------------------------------------- --tolerance, both levels
+
+
+@pytest.mark.slow  # two tolerance searches: about 6 s of CPU
+def test_tolerance_searches_the_outer_and_each_bound_inner_and_reports_both(capsys):
+    """gg_inner_bug's pass has no tiebreak: the outer survives loss, the bound inner's
+    agreement fails even without it, and the nested commitment as a whole is only as
+    tolerant as its weakest level."""
+    import json
+
+    from test_v_cli import cli
+
+    code, out, _ = cli(
+        capsys, "check", str(NESTED / "gg_inner_bug.rb"), "--tolerance", "--loss", "0",
+        "--output-format", "json",
+    )  # fmt: skip
+    doc = json.loads(out)
+    assert code == 0 and doc["ok"]
+    outer, inner = doc["tolerance"]
+    assert (outer["commitment"], inner["commitment"]) == (
+        "gg_inner_bug",
+        "gg_inner_bug/no_tiebreak",
+    )
+    assert outer["largest_loss"]["agreement"] not in (-1, 0)
+    assert inner["largest_loss"]["agreement"] == -1
+    (nested,) = doc["nested"]
+    assert nested["levels"] == ["gg_inner_bug", "gg_inner_bug/no_tiebreak"]
+    for prop, val in nested["largest_loss"].items():
+        vals = [outer["largest_loss"][prop], inner["largest_loss"][prop]]
+        nums = [v for v in vals if v != "any"]
+        assert val == (min(nums) if nums else "any"), prop
+
+
+def test_the_nested_tolerance_is_the_smallest_level_and_any_only_if_all_are():
+    from relbeh_cli.cmd_check import _nested_tolerance_text
+    from relbeh_dsl.verify.tolerance import Tolerance, nested_tolerance
+
+    a = Tolerance("gg", CheckOptions(loss=1), {"agreement": "any", "inform": 2, "late": "any"})
+    b = Tolerance("gg/pass", CheckOptions(loss=1), {"agreement": 1, "inform": -1, "late": "any"})
+    got = nested_tolerance([a, b])
+    assert (got["agreement"], got["inform"], got["late"]) == (1, -1, "any")
+    assert got["trap"] == -1  # a property no level reported is not claimed
+    text = _nested_tolerance_text("gg", [a, b])
+    assert "gg with its inner commitments (gg, gg/pass)" in text
+    assert "inform        largest loss: fails even without loss" in text
+    assert "late          largest loss: any loss" in text
