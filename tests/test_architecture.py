@@ -165,3 +165,64 @@ def test_the_cycle_finder_finds_a_cycle(tmp_path, monkeypatch):
     (pkg / "c.py").write_text("import pkg.a\n")
     monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
     assert _import_cycles("pkg") == [["pkg.a", "pkg.b"]]
+
+
+def _checker_only_names(tree: ast.Module) -> set[str]:
+    """Names bound only by imports under ``if TYPE_CHECKING:`` at the top of a module."""
+    names: set[str] = set()
+    guarded: set[int] = set()
+    for node in tree.body:
+        if isinstance(node, ast.If) and ast.unparse(node.test) in (
+            "TYPE_CHECKING",
+            "typing.TYPE_CHECKING",
+        ):
+            for sub in node.body:
+                if isinstance(sub, (ast.Import, ast.ImportFrom)):
+                    guarded.add(id(sub))
+                    names.update((a.asname or a.name).split(".")[0] for a in sub.names)
+    # A name also imported at run time (a lazy import in a function) is not checker-only.
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Import, ast.ImportFrom)) and id(node) not in guarded:
+            names.difference_update((a.asname or a.name).split(".")[0] for a in node.names)
+    return names
+
+
+def _run_time_uses(tree: ast.Module, names: set[str]) -> list[int]:
+    """Lines where one of ``names`` is read outside an annotation or a TYPE_CHECKING block."""
+    skipped: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and ast.unparse(node.test) in (
+            "TYPE_CHECKING",
+            "typing.TYPE_CHECKING",
+        ):
+            skipped.update(id(n) for n in ast.walk(node))
+        annotations = []
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            annotations.append(node.returns)
+            args = node.args
+            annotations += [a.annotation for a in (*args.posonlyargs, *args.args, *args.kwonlyargs)]
+            annotations += [a.annotation for a in (args.vararg, args.kwarg) if a is not None]
+        elif isinstance(node, ast.AnnAssign):
+            annotations.append(node.annotation)
+        for ann in annotations:
+            if ann is not None:
+                skipped.update(id(n) for n in ast.walk(ann))
+    return [
+        node.lineno
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Name) and node.id in names and id(node) not in skipped
+    ]
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_names_imported_for_the_type_checker_are_not_used_at_run_time(package):
+    """The run path hands the runtime plain IR objects and imports the pydantic IR only
+    for the type checker: a run-time ``isinstance(x, ir.And)`` there is a NameError that
+    only the one code path reaching it would find."""
+    bad = []
+    for path in _modules(package):
+        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+        names = _checker_only_names(tree)
+        if names:
+            bad += [f"{path.relative_to(ROOT)}:{line}" for line in _run_time_uses(tree, names)]
+    assert bad == []
