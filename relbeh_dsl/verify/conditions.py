@@ -45,37 +45,37 @@ class Situation:
     partners_latched: int = 0
 
 
-def _key(obj: ir.BaseModel) -> str:
+def _key(obj: ir.PredicateCall | ir.Compare) -> str:
     return obj.model_dump_json()
 
 
 def _atoms(cond: ir.Condition, sit: Situation, out: dict[tuple, tuple]) -> None:
     """Collect the free atoms of ``cond`` (name -> domain) into ``out``."""
-    kind = cond.kind
-    if kind in ("and", "or"):
-        for a in cond.args:
-            _atoms(a, sit, out)
-    elif kind == "not":
-        _atoms(cond.arg, sit, out)
-    elif kind == "barrier":
-        _atoms(cond.condition, sit, out)
-    elif kind == "predicate":
-        out[("pred", cond.name, _key(cond))] = (False, True)
-    elif kind == "compare":
-        if _exact_compare(cond) is None:
-            out[("cmp", _key(cond))] = (False, True)
-    elif kind == "player_role_is":
-        prev = out.get(("prole",), ("<other>",))
-        out[("prole",)] = tuple(sorted(set(prev) | {cond.player_role}))
-    elif kind == "addressed_to_me":
-        out[("addressed",)] = (False, True)
-    elif kind == "behaviour_is":
-        if sit.primitive is None:
-            _add_current(out, cond.primitive)
-    elif kind == "behaviour_ended":
-        out[("status",)] = _STATUS
-        if sit.primitive is None and cond.primitive is not None:
-            _add_current(out, cond.primitive)
+    match cond.kind:
+        case "and" | "or":
+            for a in cond.args:
+                _atoms(a, sit, out)
+        case "not":
+            _atoms(cond.arg, sit, out)
+        case "barrier":
+            _atoms(cond.condition, sit, out)
+        case "predicate":
+            out[("pred", cond.name, _key(cond))] = (False, True)
+        case "compare":
+            if _exact_compare(cond) is None:
+                out[("cmp", _key(cond))] = (False, True)
+        case "player_role_is":
+            prev = out.get(("prole",), ("<other>",))
+            out[("prole",)] = tuple(sorted(set(prev) | {cond.player_role}))
+        case "addressed_to_me":
+            out[("addressed",)] = (False, True)
+        case "behaviour_is":
+            if sit.primitive is None:
+                _add_current(out, cond.primitive)
+        case "behaviour_ended":
+            out[("status",)] = _STATUS
+            if sit.primitive is None and cond.primitive is not None:
+                _add_current(out, cond.primitive)
 
 
 def _add_current(out: dict[tuple, tuple], name: str) -> None:
@@ -87,12 +87,11 @@ def _add_current(out: dict[tuple, tuple], name: str) -> None:
 
 def _exact_compare(cond: ir.Compare) -> bool | None:
     left, right = cond.left, cond.right
-    if left.kind == "number" and right.kind == "number":
-        a, b = left.value, right.value
-    elif left.kind == "symbol" and right.kind == "symbol" and cond.op in ("==", "!="):
-        a, b = left.name, right.name
-    else:
+    if left.kind == "symbol" and right.kind == "symbol" and cond.op in ("==", "!="):
+        return (left.name == right.name) is (cond.op == "==")
+    if left.kind != "number" or right.kind != "number":
         return None
+    a, b = left.value, right.value
     return {
         "==": a == b,
         "!=": a != b,
@@ -105,59 +104,59 @@ def _exact_compare(cond: ir.Compare) -> bool | None:
 
 def evaluate(cond: ir.Condition, sit: Situation, val: dict[tuple, object]) -> bool:
     """Truth of ``cond`` in situation ``sit`` under the free-atom valuation ``val``."""
-    kind = cond.kind
-    if kind == "const":
-        return cond.value
-    if kind == "and":
-        return all(evaluate(a, sit, val) for a in cond.args)
-    if kind == "or":
-        return any(evaluate(a, sit, val) for a in cond.args)
-    if kind == "not":
-        return not evaluate(cond.arg, sit, val)
-    if kind == "role_is":
-        return cond.role == sit.role
-    if kind == "state_is":
-        if cond.role == sit.role:
-            return sit.state in cond.states
-        if sit.partners:
-            known = next((k for r, k in sit.partners if r == cond.role), None)
-            return known is not None and known in cond.states
-        if cond.role == sit.partner_role:
-            return sit.known is not None and sit.known in cond.states
-        return False
-    if kind == "behaviour_is":
-        current = sit.primitive if sit.primitive is not None else val[("cur",)]
-        return current == cond.primitive
-    if kind == "behaviour_ended":  # the running primitive's last status (runtime semantics)
-        if val[("status",)] != cond.status:
+    match cond.kind:
+        case "const":
+            return cond.value
+        case "and":
+            return all(evaluate(a, sit, val) for a in cond.args)
+        case "or":
+            return any(evaluate(a, sit, val) for a in cond.args)
+        case "not":
+            return not evaluate(cond.arg, sit, val)
+        case "role_is":
+            return cond.role == sit.role
+        case "state_is":
+            if cond.role == sit.role:
+                return sit.state in cond.states
+            if sit.partners:
+                known = next((k for r, k in sit.partners if r == cond.role), None)
+                return known is not None and known in cond.states
+            if cond.role == sit.partner_role:
+                return sit.known is not None and sit.known in cond.states
             return False
-        if cond.primitive is None:
-            return True
-        current = sit.primitive if sit.primitive is not None else val[("cur",)]
-        return current == cond.primitive
-    if kind == "predicate":
-        return bool(val[("pred", cond.name, _key(cond))])
-    if kind == "compare":
-        exact = _exact_compare(cond)
-        return exact if exact is not None else bool(val[("cmp", _key(cond))])
-    if kind == "player_role_is":
-        return val[("prole",)] == cond.player_role
-    if kind == "addressed_to_me":
-        return bool(val[("addressed",)])
-    if kind == "barrier":  # my latch (set now if its condition holds) and the partners'
-        bit = 1 << sit.barriers.index(cond)
-        if cond.quantifier == "any":  # some named partner's latch, or mine
-            if sit.partners_latched & bit:
-                return True
-            if cond.roles and sit.role not in cond.roles:
+        case "behaviour_is":
+            current = sit.primitive if sit.primitive is not None else val[("cur",)]
+            return current == cond.primitive
+        case "behaviour_ended":  # the running primitive's last status (runtime semantics)
+            if val[("status",)] != cond.status:
                 return False
+            if cond.primitive is None:
+                return True
+            current = sit.primitive if sit.primitive is not None else val[("cur",)]
+            return current == cond.primitive
+        case "predicate":
+            return bool(val[("pred", cond.name, _key(cond))])
+        case "compare":
+            exact = _exact_compare(cond)
+            return exact if exact is not None else bool(val[("cmp", _key(cond))])
+        case "player_role_is":
+            return val[("prole",)] == cond.player_role
+        case "addressed_to_me":
+            return bool(val[("addressed",)])
+        case "barrier":  # my latch (set now if its condition holds) and the partners'
+            bit = 1 << sit.barriers.index(cond)
+            if cond.quantifier == "any":  # some named partner's latch, or mine
+                if sit.partners_latched & bit:
+                    return True
+                if cond.roles and sit.role not in cond.roles:
+                    return False
+                return bool(sit.latched & bit) or evaluate(cond.condition, sit, val)
+            if not sit.partners_latched & bit:
+                return False
+            if cond.roles and sit.role not in cond.roles:
+                return True
             return bool(sit.latched & bit) or evaluate(cond.condition, sit, val)
-        if not sit.partners_latched & bit:
-            return False
-        if cond.roles and sit.role not in cond.roles:
-            return True
-        return bool(sit.latched & bit) or evaluate(cond.condition, sit, val)
-    raise ValueError(f"unknown condition kind {kind!r}")
+    raise ValueError(f"unknown condition kind {cond.kind!r}")
 
 
 def outcomes(conds: tuple[ir.Condition, ...], sit: Situation) -> tuple[frozenset[int], ...]:
@@ -237,26 +236,26 @@ def _small(cond: ir.Condition, sit: Situation) -> bool:
 def tests_partner_state(cond: ir.Condition, partner_role: str, state: str) -> bool:
     """Whether ``cond`` mentions ``partner_role.state`` with ``state`` among its values:
     the rule is a declared reaction to that observation."""
-    kind = cond.kind
-    if kind in ("and", "or"):
-        return any(tests_partner_state(a, partner_role, state) for a in cond.args)
-    if kind == "not":
-        return tests_partner_state(cond.arg, partner_role, state)
-    if kind == "state_is":
-        return cond.role == partner_role and state in cond.states
+    match cond.kind:
+        case "and" | "or":
+            return any(tests_partner_state(a, partner_role, state) for a in cond.args)
+        case "not":
+            return tests_partner_state(cond.arg, partner_role, state)
+        case "state_is":
+            return cond.role == partner_role and state in cond.states
     return False
 
 
 def roles_tested(cond: ir.Condition) -> frozenset[str]:
     """The roles whose state ``cond`` tests (``R.state == S``): the only part of what a
     robot heard from its partners that can change which rules hold."""
-    kind = cond.kind
-    if kind in ("and", "or"):
-        return frozenset().union(*(roles_tested(a) for a in cond.args))
-    if kind == "not":
-        return roles_tested(cond.arg)
-    if kind == "state_is":
-        return frozenset((cond.role,))
+    match cond.kind:
+        case "and" | "or":
+            return frozenset().union(*(roles_tested(a) for a in cond.args))
+        case "not":
+            return roles_tested(cond.arg)
+        case "state_is":
+            return frozenset((cond.role,))
     return frozenset()
 
 
@@ -302,7 +301,7 @@ def inline_definitions(
 
     def sub(cond: ir.Condition) -> ir.Condition:
         if cond.kind == "predicate" and cond.name in defs and not cond.args:
-            return sub(defs[cond.name])  # type: ignore[arg-type]
+            return sub(defs[cond.name])
         if cond.kind in ("and", "or"):
             return cond.model_copy(update={"args": tuple(sub(a) for a in cond.args)})
         if cond.kind == "not":
