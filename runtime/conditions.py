@@ -114,48 +114,49 @@ class ConditionCompiler:
 
         ``barriers`` maps each barrier of the commitment to its latch bit and the roles
         it waits for (built by the relational layer); a barrier needs it."""
-        k = cond.kind
-        if k == "const":
-            v = bool(cond.value)
-            return (lambda c: True) if v else (lambda c: False)
-        if k == "and":
-            return self._chain([self.condition(a, barriers) for a in cond.args], conj=True)
-        if k == "or":
-            return self._chain([self.condition(a, barriers) for a in cond.args], conj=False)
-        if k == "not":
-            f = self.condition(cond.arg, barriers)
-            return lambda c: not f(c)
-        if k == "barrier":
-            if barriers is None or cond not in barriers:
-                raise ConditionError("a barrier outside a commitment's switch rules")
-            return _barrier(*barriers[cond])
-        if k == "predicate":
-            return self._predicate(cond)
-        if k == "compare":
-            return self._compare(cond)
-        if k == "role_is":
-            role = cond.role
-            return lambda c: c.role == role
-        if k == "player_role_is":
-            pr = cond.player_role
-            return lambda c: c.player_role == pr
-        if k == "state_is":
-            role, states = cond.role, frozenset(cond.states)
-            return lambda c: (c.state if c.role == role else c.known.get(role)) in states
-        if k == "behaviour_is":
-            name = cond.primitive
-            return lambda c: c.primitive == name
-        if k == "behaviour_ended":
-            status, prim = cond.status, cond.primitive
-            if prim is None:
-                return lambda c: c.status == status
-            return lambda c: c.status == status and c.primitive == prim
-        if k == "addressed_to_me":
-            return lambda c: c.addressed
-        if k == "role_filled":
-            member = cond.role
-            return lambda c: member not in c.absent
-        raise ConditionError(f"unknown condition kind {k!r}")
+        # a match on the kind tag (not on classes): the IR may be pydantic or plain
+        match cond.kind:
+            case "const":
+                v = bool(cond.value)
+                return (lambda c: True) if v else (lambda c: False)
+            case "and":
+                return self._chain([self.condition(a, barriers) for a in cond.args], conj=True)
+            case "or":
+                return self._chain([self.condition(a, barriers) for a in cond.args], conj=False)
+            case "not":
+                f = self.condition(cond.arg, barriers)
+                return lambda c: not f(c)
+            case "barrier":
+                if barriers is None or cond not in barriers:
+                    raise ConditionError("a barrier outside a commitment's switch rules")
+                return _barrier(*barriers[cond])
+            case "predicate":
+                return self._predicate(cond)
+            case "compare":
+                return self._compare(cond)
+            case "role_is":
+                role = cond.role
+                return lambda c: c.role == role
+            case "player_role_is":
+                pr = cond.player_role
+                return lambda c: c.player_role == pr
+            case "state_is":
+                role, states = cond.role, frozenset(cond.states)
+                return lambda c: (c.state if c.role == role else c.known.get(role)) in states
+            case "behaviour_is":
+                name = cond.primitive
+                return lambda c: c.primitive == name
+            case "behaviour_ended":
+                status, prim = cond.status, cond.primitive
+                if prim is None:
+                    return lambda c: c.status == status
+                return lambda c: c.status == status and c.primitive == prim
+            case "addressed_to_me":
+                return lambda c: c.addressed
+            case "role_filled":
+                member = cond.role
+                return lambda c: member not in c.absent
+        raise ConditionError(f"unknown condition kind {cond.kind!r}")
 
     @staticmethod
     def _chain(fs: list[Cond], conj: bool) -> Cond:
@@ -234,32 +235,32 @@ class ConditionCompiler:
 
     def value(self, v: ir.Value) -> Val:
         """Compile one value to a closure ``f(ctx) -> value or None``."""
-        k = v.kind
-        if k in ("number", "point", "symbol"):
-            const = _const_of(v, self)
-            return lambda c: const
-        if k == "quantity":
-            key = v.key
+        match v.kind:
+            case "number" | "point" | "symbol":
+                const = _const_of(v, self)
+                return lambda c: const
+            case "quantity":
+                key = v.key
 
-            def quantity(c: Ctx, _k: str = key) -> Any:
-                e = c.data.get(_k)
-                return None if e is None else e[0]
+                def quantity(c: Ctx, _k: str = key) -> Any:
+                    e = c.data.get(_k)
+                    return None if e is None else e[0]
 
-            return quantity
-        if k == "heuristic":
-            name = v.name
-            return lambda c: c.world.heuristic(c.robot, name, c.bb)
-        if k == "time_in_state":
-            return lambda c: c.now - c.entered_at
-        if k == "age":
-            key = v.quantity.key
+                return quantity
+            case "heuristic":
+                name = v.name
+                return lambda c: c.world.heuristic(c.robot, name, c.bb)
+            case "time_in_state":
+                return lambda c: c.now - c.entered_at
+            case "age":
+                key = v.quantity.key
 
-            def age(c: Ctx, _k: str = key) -> float:
-                e = c.data.get(_k)
-                return float("inf") if e is None else c.now - e[1]
+                def age(c: Ctx, _k: str = key) -> float:
+                    e = c.data.get(_k)
+                    return float("inf") if e is None else c.now - e[1]
 
-            return age
-        raise ConditionError(f"unknown value kind {k!r}")
+                return age
+        raise ConditionError(f"unknown value kind {v.kind!r}")
 
 
 _NOCONST = object()
@@ -303,12 +304,13 @@ def _barrier(bit: int, roles: tuple[str, ...], quantifier: str = "all") -> Cond:
 
 
 def _const_of(v: ir.Value, comp: ConditionCompiler) -> Any:
-    if v.kind == "number":
-        return float(v.value)
-    if v.kind == "point":
-        return (float(v.x), float(v.y))
-    if v.kind == "symbol":
-        return comp._points.get(v.name, v.name)
+    match v.kind:
+        case "number":
+            return float(v.value)
+        case "point":
+            return (float(v.x), float(v.y))
+        case "symbol":
+            return comp._points.get(v.name, v.name)
     return _NOCONST
 
 
@@ -336,5 +338,6 @@ def _or4(a: Cond, b: Cond, d: Cond, e: Cond) -> Cond:
     return lambda c: a(c) or b(c) or d(c) or e(c)
 
 
-_AND = {2: _and2, 3: _and3, 4: _and4}
-_OR = {2: _or2, 3: _or3, 4: _or4}
+#: n -> the flat conjunction / disjunction of n closures
+_AND: dict[int, Callable[..., Cond]] = {2: _and2, 3: _and3, 4: _and4}
+_OR: dict[int, Callable[..., Cond]] = {2: _or2, 3: _or3, 4: _or4}
