@@ -149,12 +149,13 @@ class CompiledCommitment:
 def _false_while_running(cond: ir.Condition) -> bool:
     """``cond`` cannot hold while the behaviour's status is ``running``: an and with a
     ``succeeded``/``failed`` term, or an or of such (conservative: anything else may)."""
-    if isinstance(cond, ir.BehaviourEnded):
-        return True
-    if isinstance(cond, ir.And):
-        return any(_false_while_running(a) for a in cond.args)
-    if isinstance(cond, ir.Or):
-        return bool(cond.args) and all(_false_while_running(a) for a in cond.args)
+    match cond.kind:  # the tag, not the class: the IR may be pydantic or plain
+        case "behaviour_ended":
+            return True
+        case "and":
+            return any(_false_while_running(a) for a in cond.args)
+        case "or":
+            return bool(cond.args) and all(_false_while_running(a) for a in cond.args)
     return False
 
 
