@@ -30,10 +30,6 @@ class SpinResult:
     #: CPU time (user + system) of pan's whole run: timed like relbeh's search
     cpu_seconds: float = 0.0
 
-    @property
-    def states_per_second(self) -> float:
-        return self.states / self.seconds if self.seconds > 0 else float("inf")
-
 
 def available() -> bool:
     return shutil.which("spin") is not None and shutil.which("gcc") is not None

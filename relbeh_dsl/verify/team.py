@@ -220,9 +220,6 @@ class TeamModel(RobotTick):
         can only take the one other role), else a letter, A the initiator."""
         return self.roles[x] if self.R == 2 else LABELS[x]
 
-    def role_name(self, i: int) -> str:
-        return self.roles[i] if i >= 0 else "-"
-
     def msg(
         self,
         state: int,

@@ -305,12 +305,6 @@ class Physics:
         )
         return True
 
-    def last_kick(self, rid: str) -> float | None:
-        """Time of ``rid``'s last kick, if it was the last robot to kick."""
-        if self._last_kick and self._last_kick[0] == rid:
-            return self._last_kick[1]
-        return None
-
     # ------------------------------------------------------------------ stepping
 
     def step(self) -> None:

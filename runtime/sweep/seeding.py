@@ -30,11 +30,6 @@ def trial_seed(root: int, point: int, replicate: int) -> int:
     return int(state[0] >> np.uint64(1))
 
 
-def trial_seeds(root: int, point: int, replicates: range | list[int]) -> list[int]:
-    """Seeds of several replicates of one point (same values as :func:`trial_seed`)."""
-    return [trial_seed(root, point, r) for r in replicates]
-
-
 def seed_for(root: Root, point: int, replicate: int) -> int:
     """The seed of trial ``(point, replicate)`` of a task's ``root`` (paired or not)."""
     if isinstance(root, tuple):
