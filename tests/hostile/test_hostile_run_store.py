@@ -91,6 +91,9 @@ def test_a_second_run_exits_2_and_a_killed_run_leaves_no_stale_lock(tmp_path: Pa
         deadline = time.monotonic() + 60
         while _finished(out) < 20 and time.monotonic() < deadline:
             time.sleep(0.05)
+        # stopped, not finished: on a loaded machine the rest of its trials could
+        # otherwise end while the second run starts, and that run would rightly pass
+        os.killpg(first.pid, signal.SIGSTOP)
         assert first.poll() is None and _finished(out) >= 20
         code, payload = run_json(*args, "--resume")
         assert code == 2 and payload["ok"] is False
