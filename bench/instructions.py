@@ -131,11 +131,16 @@ def measure(case: str, runs: int, root: Path = ROOT) -> float:
 
 
 def measure_process(argv: list[str], root: Path = ROOT) -> float:
-    """Instructions (millions) of the whole process ``argv``, run in ``root``."""
+    """Instructions (millions) of the whole process ``argv``, run in ``root``, once its
+    modules' bytecode is written (a first run, outside callgrind: this machine exports
+    ``PYTHONDONTWRITEBYTECODE=1``, and a module recompiled from source in every process
+    would be counted as start-up, as an installed package never pays it)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(PYTHONHASHSEED="0", PYTHONPATH=str(root))
+    subprocess.run(argv, capture_output=True, env=env, cwd=root, check=False)
     with tempfile.TemporaryDirectory(prefix="relbeh-callgrind-") as tmp:
         out = Path(tmp) / "cg.out"
         cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *argv]
-        env = {**os.environ, "PYTHONHASHSEED": "0", "PYTHONPATH": str(root)}
         res = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=root)
         if res.returncode != 0:
             raise SystemExit(

@@ -392,7 +392,7 @@ def _run_in(
 ) -> int:
     from relbeh_dsl.diagnostics import has_errors, render_all_text, render_json
     from runtime.field.kind import standard_registry
-    from runtime.field.scenario import check_until
+    from runtime.field.load import check_until
     from runtime.scenario import ScenarioError
 
     registry = standard_registry()

@@ -20,7 +20,6 @@ from __future__ import annotations
 import difflib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from importlib import metadata
 from typing import Any
 
 from runtime.needs import Provides, missing, needs
@@ -62,7 +61,14 @@ class WorldKind:
 
 
 class Registry:
-    """Worlds and primitives by name, for one program (pass it in; never global)."""
+    """Worlds and primitives by name, for one program (pass it in; never global).
+
+    A registry of :meth:`installed` plug-ins scans the installed packages' entry points
+    when first asked for something the built-in worlds cannot answer (another world,
+    the primitives, the list of worlds, the load problems): a run on a built-in world
+    never pays for the scan (reading every installed package's metadata, about 5x
+    ``python -c pass``, issue 17). A plug-in cannot replace a built-in world, so the
+    answer for a built-in one is the same either way."""
 
     def __init__(
         self,
@@ -70,12 +76,31 @@ class Registry:
         primitives: Mapping[str, PrimitiveFactory] | None = None,
         problems: Iterable[tuple[str, str]] = (),
     ) -> None:
-        self.worlds: dict[str, WorldKind] = {}
+        self._worlds: dict[str, WorldKind] = {}
         for w in worlds:
-            self.worlds[w.name] = w
-        self.primitives: dict[str, PrimitiveFactory] = dict(primitives or {})
-        #: (entry point, error) for plug-ins that could not be loaded
-        self.problems: list[tuple[str, str]] = list(problems)
+            self._worlds[w.name] = w
+        self._primitives: dict[str, PrimitiveFactory] = dict(primitives or {})
+        self._problems: list[tuple[str, str]] = list(problems)
+        #: the entry points still to scan (see :meth:`installed`)
+        self._find: Callable[[str], Iterable[Any]] | None = None
+
+    @property
+    def worlds(self) -> dict[str, WorldKind]:
+        """Every world by name, the installed plug-ins' included."""
+        self._scan()
+        return self._worlds
+
+    @property
+    def primitives(self) -> dict[str, PrimitiveFactory]:
+        """Every plug-in primitive by name."""
+        self._scan()
+        return self._primitives
+
+    @property
+    def problems(self) -> list[tuple[str, str]]:
+        """(entry point, error) for plug-ins that could not be loaded."""
+        self._scan()
+        return self._problems
 
     @classmethod
     def installed(
@@ -83,10 +108,19 @@ class Registry:
         builtins: Iterable[WorldKind] = (),
         entry_points: Callable[[str], Iterable[Any]] | None = None,
     ) -> Registry:
-        """``builtins`` plus every world and primitive installed packages declare.
-        ``entry_points(group)`` defaults to :func:`importlib.metadata.entry_points`."""
-        find = entry_points or (lambda group: metadata.entry_points(group=group))
-        worlds = list(builtins)
+        """``builtins`` plus every world and primitive installed packages declare
+        (scanned when first needed). ``entry_points(group)`` defaults to
+        :func:`importlib.metadata.entry_points`."""
+        registry = cls(builtins)
+        registry._find = entry_points or _installed_entry_points
+        return registry
+
+    def _scan(self) -> None:
+        """Load the installed plug-ins, once."""
+        find, self._find = self._find, None
+        if find is None:
+            return
+        worlds = list(self._worlds.values())
         primitives: dict[str, PrimitiveFactory] = {}
         problems: list[tuple[str, str]] = []
         taken = {w.name for w in worlds}
@@ -112,12 +146,14 @@ class Registry:
                 problems.append((f"{PRIMITIVES_GROUP}:{ep.name}", f"{type(exc).__name__}: {exc}"))
                 continue
             primitives.setdefault(ep.name, f)
-        return cls(worlds, primitives, problems)
+        self._worlds = {w.name: w for w in worlds}
+        self._primitives.update(primitives)
+        self._problems += problems
 
     def world(self, name: str) -> WorldKind:
         """The world kind ``name``; a ``KeyError`` whose message names the known ones,
         a close match, and the plug-in's load error if it failed to load."""
-        kind = self.worlds.get(name)
+        kind = self._worlds.get(name) or self.worlds.get(name)  # built-in, else scan
         if kind is not None:
             return kind
         raise KeyError(self._unknown("world", name, self.worlds, WORLDS_GROUP))
@@ -139,6 +175,12 @@ class Registry:
         else:
             msg += f"; install a package declaring it in the entry-point group {group!r}"
         return msg
+
+
+def _installed_entry_points(group: str) -> Iterable[Any]:
+    from importlib import metadata  # imported with the scan: a fifth of a run's start-up
+
+    return metadata.entry_points(group=group)
 
 
 def check_world(

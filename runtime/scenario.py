@@ -1,33 +1,37 @@
 """What every world's scenario file shares: errors, the radio and its faults, overrides.
 
-A scenario file is TOML validated by pydantic. Each world (the field, the scripted
-world, a plug-in's) has its own model for its own keys; this module holds the parts
-they share, so a radio fault or a ``--set`` override means the same everywhere:
-:class:`ScenarioError` (``key: message`` problems, never a traceback), the ``[radio]``
-section and its faults (:class:`RadioSection`, :func:`radio_config`,
-:func:`radio_faults`), reading a file (:func:`read_toml`), validating raw data with
-overrides (:func:`validate`), and compiling the behaviour files (:func:`load_modules`,
-:func:`merged_vocabulary`).
+A scenario file is TOML validated by pydantic models. Each world (the field, the
+scripted world, a plug-in's) has its own model for its own keys; the shared models
+(``[radio]`` and its faults, the behaviour files) are :mod:`runtime.scenario_models`.
+This module holds the rest of what the worlds share, without pydantic, so a radio
+fault or a ``--set`` override means the same everywhere: :class:`ScenarioError`
+(``key: message`` problems, never a traceback), the engine's radio of a ``[radio]``
+section (:func:`radio_config`, :func:`radio_faults`), reading a file
+(:func:`read_toml`), validating raw data with overrides (:func:`validate`: by a
+generated plain model when the world has one, see :mod:`runtime.plain_models`, else
+or for the errors by the pydantic model), and compiling the behaviour files
+(:func:`load_modules`, :func:`merged_vocabulary`).
 """
 
 from __future__ import annotations
 
+import importlib
 import tomllib
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal, NamedTuple, TypeVar, cast
-
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from typing import TYPE_CHECKING, Any, NamedTuple, TypeVar, cast
 
 from relbeh_dsl import ir_plain
 from runtime.engine import RobotSpec, RuleBook
 from runtime.finite import number_problems
 from runtime.individual import RoleRule
 from runtime.radio import BurstLoss, Crash, Partition, RadioConfig
-from runtime.units import Duration, Probability
 
 if TYPE_CHECKING:
+    from pydantic import ValidationError
+
     from relbeh_dsl import ir
+    from runtime.scenario_models import BehaviourFiles, RadioSection
 
 
 class ScenarioError(ValueError):
@@ -43,11 +47,6 @@ class ScenarioError(ValueError):
         return [f"{where}{k}: {m}" if k else f"{where}{m}" for k, m in self.problems]
 
 
-class Model(BaseModel):
-    # inf and nan are refused everywhere (the physics engine's C code aborts on them)
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
-
-
 class KeyedProblems(ValueError):
     """Problems found by a model validator, each with the key it concerns (relative
     to the model validated), so that :func:`_problems` can name the exact key."""
@@ -55,121 +54,6 @@ class KeyedProblems(ValueError):
     def __init__(self, problems: Sequence[tuple[str, str]]) -> None:
         self.problems = list(problems)
         super().__init__("; ".join(f"{k}: {m}" if k else m for k, m in self.problems))
-
-
-class BurstSection(Model):
-    """Gilbert-Elliott burst loss (:class:`runtime.radio.BurstLoss`), one channel for
-    the whole team: good for ``mean_good`` seconds on average, then bad for
-    ``mean_bad`` seconds, losing each copy with probability ``loss`` while bad."""
-
-    mean_good: Annotated[Duration, Field(gt=0)] = 10.0
-    mean_bad: Annotated[Duration, Field(gt=0)] = 1.0
-    loss: Probability = 1.0
-
-
-class PartitionSection(Model):
-    """From ``from`` until ``until`` (seconds) robots in different ``groups`` cannot
-    hear each other (:class:`runtime.radio.Partition`); a robot in no group is alone.
-    Whether a copy crosses is decided when it is sent."""
-
-    start: Annotated[Duration, Field(ge=0, alias="from")]
-    until: Annotated[Duration, Field(ge=0)]
-    groups: tuple[tuple[str, ...], ...]
-
-    @model_validator(mode="after")
-    def _window(self) -> PartitionSection:
-        problems = []
-        if self.until <= self.start:
-            problems.append(
-                ("until", f"must be after from ({self.start:g} s), got {self.until:g} s")
-            )
-        if not self.groups:
-            problems.append(("groups", "must name at least one group of robots"))
-        seen: set[str] = set()
-        for i, g in enumerate(self.groups):
-            if not g:
-                problems.append((f"groups[{i}]", "a group must name at least one robot"))
-            twice = sorted({r for r in g if r in seen or g.count(r) > 1})
-            if twice:
-                problems.append(
-                    (f"groups[{i}]", f"a robot can be in one group only: {', '.join(twice)}")
-                )
-            seen.update(g)
-        if problems:
-            raise KeyedProblems(problems)
-        return self
-
-
-CrashKind = Literal["crashed", "silent", "deaf"]
-
-
-class CrashSection(Model):
-    """Robot ``robot``'s radio fails at ``at`` until ``until`` (absent: for good), see
-    :class:`runtime.radio.Crash`. ``kind``: ``crashed`` (the robot stops deciding,
-    sending and receiving), ``silent`` (it decides and hears but its transmitter is
-    dead) or ``deaf`` (it decides and sends but hears nothing)."""
-
-    robot: Annotated[str, Field(min_length=1)]
-    at: Annotated[Duration, Field(ge=0)]
-    kind: CrashKind = "crashed"
-    until: Annotated[Duration, Field(ge=0)] | None = None
-
-    @model_validator(mode="after")
-    def _window(self) -> CrashSection:
-        if self.until is not None and self.until <= self.at:
-            raise KeyedProblems(
-                [("until", f"must be after at ({self.at:g} s), got {self.until:g} s")]
-            )
-        return self
-
-
-class RadioSection(Model):
-    """The engine's radio (:class:`runtime.radio.RadioConfig`): latency range, loss,
-    duplication, reordering, and the correlated faults: burst loss (``[radio.burst]``),
-    timed partitions (``[[radio.partition]]``) and failing robots (``[[radio.crash]]``)."""
-
-    latency: tuple[Duration, Duration] = (0.1, 0.2)
-    loss: Probability = 0.0
-    duplicate: Probability = 0.0
-    reorder: Probability = 0.0
-    reorder_delay: tuple[Duration, Duration] = (0.2, 0.6)
-    burst: BurstSection | None = None
-    partition: tuple[PartitionSection, ...] = ()
-    crash: tuple[CrashSection, ...] = ()
-
-    @field_validator("latency", "reorder_delay")
-    @classmethod
-    def _range(cls, v: tuple[float, float]) -> tuple[float, float]:
-        if v[0] < 0 or v[1] < v[0]:
-            raise ValueError("must be [low, high] with 0 <= low <= high")
-        return v
-
-    def fault_problems(self, ids: Sequence[str]) -> list[tuple[str, str]]:
-        """``(key, message)`` for every robot the faults name that is not in ``ids``,
-        and for partitions that split nobody (every robot in one group)."""
-        known = set(ids)
-        out = []
-        for i, p in enumerate(self.partition):
-            for j, g in enumerate(p.groups):
-                unknown = [r for r in g if r not in known]
-                if unknown:
-                    out.append(
-                        (
-                            f"radio.partition[{i}].groups[{j}]",
-                            f"names no robot: {', '.join(map(repr, unknown))}",
-                        )
-                    )
-            if any(known <= set(g) for g in p.groups):
-                out.append(
-                    (
-                        f"radio.partition[{i}].groups",
-                        "every robot is in one group: the partition splits nobody",
-                    )
-                )
-        for i, c in enumerate(self.crash):
-            if c.robot not in known:
-                out.append((f"radio.crash[{i}].robot", f"names no robot: {c.robot!r}"))
-        return out
 
 
 def _format_loc(loc: Iterable[Any]) -> str:
@@ -274,6 +158,8 @@ def load_modules(
     diags: list[Any] = []
     for i, p in enumerate(scenario.behaviour_paths()):
         if p.suffix == ".json":
+            from pydantic import ValidationError
+
             from relbeh_dsl import ir
 
             try:
@@ -307,21 +193,6 @@ def load_modules(
     return modules, diags
 
 
-class BehaviourFiles(Model):
-    """The keys a scenario of any world has: a name, the behaviour files (paths relative
-    to the scenario file's folder, ``base_dir``, set by the loader)."""
-
-    name: str
-    description: str = ""
-    behaviours: tuple[str, ...] = ()
-    #: where relative behaviour paths are resolved (the scenario file's folder)
-    base_dir: str = ""
-
-    def behaviour_paths(self) -> list[Path]:
-        base = Path(self.base_dir) if self.base_dir else Path.cwd()
-        return [(base / b) if not Path(b).is_absolute() else Path(b) for b in self.behaviours]
-
-
 def read_toml(path: str | Path, content: bytes | None = None) -> dict[str, Any]:
     """A scenario file's raw TOML table (``content``: its bytes, if already read);
     raises :class:`ScenarioError` naming the file. CRLF and CR-only line ends are read
@@ -346,7 +217,7 @@ def read_toml(path: str | Path, content: bytes | None = None) -> dict[str, Any]:
         raise ScenarioError([("", f"not valid TOML: {exc}")], str(path)) from None
 
 
-S = TypeVar("S", bound=BehaviourFiles)
+S = TypeVar("S", bound="BehaviourFiles")
 
 
 def validate(
@@ -359,7 +230,12 @@ def validate(
     check_files: bool = True,
 ) -> S:
     """Raw scenario data (a parsed TOML table) with ``overrides`` applied, validated as
-    ``model``; the input is not changed. Raises :class:`ScenarioError`."""
+    ``model``; the input is not changed. Raises :class:`ScenarioError`.
+
+    ``model`` is a pydantic model, or a plain model generated from one
+    (:mod:`runtime.plain_models`): that gives its own object when it can vouch for the
+    data, and leaves the rest (every bad input among it) to its pydantic model, so the
+    problems reported are pydantic's either way."""
     data = deepcopy(data)
     try:
         for text in overrides:
@@ -369,10 +245,10 @@ def validate(
     if "base_dir" in data:
         raise ScenarioError([("base_dir", "unknown key")], file)
     data["base_dir"] = str(base_dir)
-    try:
-        sc = model.model_validate(data)
-    except ValidationError as exc:
-        raise ScenarioError(problems_of(exc), file) from None
+    plain = getattr(model, "plain_validate", None)
+    sc = None if plain is None else plain(data)
+    if sc is None:  # not a plain model, or one that cannot say: pydantic decides
+        sc = _pydantic_validate(model, data, file)
     if check_files:
         missing = [
             (f"behaviours[{i}]", f"behaviour file not found: {p}")
@@ -382,6 +258,21 @@ def validate(
         if missing:
             raise ScenarioError(missing, file)
     return sc
+
+
+def _pydantic_validate(model: Any, data: dict[str, Any], file: str) -> Any:
+    """``data`` validated by ``model``'s pydantic model (a plain model names its own);
+    raises :class:`ScenarioError` with pydantic's problems."""
+    from pydantic import ValidationError
+
+    source = getattr(model, "PYDANTIC", None)
+    if source:
+        module, _, name = source.partition(":")
+        model = getattr(importlib.import_module(module), name)
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(problems_of(exc), file) from None
 
 
 def with_overrides(scenario: S, overrides: Sequence[str]) -> S:

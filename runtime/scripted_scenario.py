@@ -31,7 +31,7 @@ behaviour's own vocabulary (no soccer needed)::
 
 Native predicates and heuristics of a scripted world read the sensed value of their
 own name. The radio and its faults are the ``[radio]`` section every world shares
-(:class:`runtime.scenario.RadioSection`). TOML never names code: ``plans.X.primitive``
+(:class:`runtime.scenario_models.RadioSection`). TOML never names code: ``plans.X.primitive``
 and ``world`` name primitives and worlds registered by installed packages
 (:mod:`runtime.plugins`).
 """
@@ -49,15 +49,8 @@ from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 from relbeh_dsl import ir
 from runtime.engine import RobotSpec, RuleBook
 from runtime.needs import Needs, Provides
-from runtime.scenario import (
-    BehaviourFiles,
-    KeyedProblems,
-    Model,
-    RadioSection,
-    RobotEntry,
-    merged_vocabulary,
-    robot_specs,
-)
+from runtime.scenario import KeyedProblems, RobotEntry, merged_vocabulary, robot_specs
+from runtime.scenario_models import BehaviourFiles, Model, RadioSection
 from runtime.scripted import Plan, ScriptedWorld, Trigger
 from runtime.units import Duration, Probability, Rate
 from runtime.world import Status

@@ -1,84 +1,51 @@
-"""Quantities in scenario files: SI numbers, or strings with a unit (``"50cm"``,
-``"0.4s"``, ``"30deg"``, ``"1.2m/s"``) checked against the value's dimension.
+"""Quantities in scenario files as pydantic types: SI numbers, or strings with a unit
+(``"50cm"``, ``"0.4s"``, ``"30deg"``, ``"1.2m/s"``) checked against the value's
+dimension.
 
 Every value is finite and within a sane bound per dimension (:data:`BOUNDS`): a 10 km
 field or a day-long plan step is a typo, not a scenario. Shared by every world's
-scenario files (pydantic annotated types, no state).
+scenario files (pydantic annotated types, no state); the parsing and the bounds are
+:mod:`runtime.quantities`, which the plain scenario loader uses too.
 """
 
 from __future__ import annotations
 
-import math
-import re
+from functools import partial
 from typing import Annotated
 
 from pydantic import AfterValidator, BeforeValidator, Field
 
-_UNITS: dict[str, dict[str, float]] = {
-    "length": {"m": 1.0, "cm": 0.01, "mm": 0.001},
-    "time": {"s": 1.0, "ms": 0.001},
-    "speed": {"m/s": 1.0, "cm/s": 0.01},
-    "accel": {"m/s2": 1.0, "m/s^2": 1.0, "m/s²": 1.0},
-    "angle": {"rad": 1.0, "deg": math.pi / 180.0},
-    "rate": {"hz": 1.0, "/s": 1.0},
-    "angular_speed": {"rad/s": 1.0, "deg/s": math.pi / 180.0},
-}
-_QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s\d].*?)?\s*$")
+from runtime.quantities import BOUNDS, check_quantity, parse_quantity
+
+__all__ = [
+    "BOUNDS",
+    "Accel",
+    "Angle",
+    "AngularSpeed",
+    "Duration",
+    "Length",
+    "Probability",
+    "Rate",
+    "Speed",
+]
 
 
-#: the largest magnitude a value of each dimension may have (SI units)
-BOUNDS: dict[str, float] = {
-    "length": 1000.0,  # m
-    "time": 86_400.0,  # s: a day of simulated time
-    "speed": 100.0,  # m/s
-    "accel": 1000.0,  # m/s²
-    "angle": 1000.0,  # rad
-    "rate": 10_000.0,  # Hz
-    "angular_speed": 1000.0,  # rad/s
-}
+def _quantity(dimension: str) -> tuple[BeforeValidator, AfterValidator]:
+    """The validators of a value of ``dimension``: its unit parsed, then bounded."""
+    return (
+        BeforeValidator(partial(parse_quantity, dimension)),
+        AfterValidator(partial(check_quantity, dimension)),
+    )
 
 
-def _bounded(dimension: str):
-    bound = BOUNDS[dimension]
-    unit = next(iter(_UNITS[dimension]))
-
-    def check(value: float) -> float:
-        if not math.isfinite(value):
-            raise ValueError(f"must be a finite {dimension}, got {value!r}")
-        if abs(value) > bound:
-            raise ValueError(f"must lie within ±{bound:g} {unit} (a {dimension}), got {value:g}")
-        return value
-
-    return AfterValidator(check)
-
-
-def _unit_parser(dimension: str):
-    units = _UNITS[dimension]
-
-    def parse(value: object) -> object:
-        if isinstance(value, bool):
-            raise ValueError(f"expected a {dimension}, got a boolean")
-        if not isinstance(value, str):
-            return value
-        m = _QUANTITY.match(value)
-        if not m:
-            raise ValueError(f"expected a {dimension} such as 1{next(iter(units))}, got {value!r}")
-        number, unit = float(m.group(1)), (m.group(2) or "").strip().lower()
-        if not unit:
-            return number
-        if unit not in units:
-            allowed = ", ".join(units)
-            raise ValueError(f"unit {unit!r} is not a {dimension} unit (use {allowed})")
-        return number * units[unit]
-
-    return BeforeValidator(parse)
-
-
-Length = Annotated[float, _unit_parser("length"), _bounded("length")]
-Duration = Annotated[float, _unit_parser("time"), _bounded("time")]
-Speed = Annotated[float, _unit_parser("speed"), _bounded("speed")]
-Accel = Annotated[float, _unit_parser("accel"), _bounded("accel")]
-Angle = Annotated[float, _unit_parser("angle"), _bounded("angle")]
-Rate = Annotated[float, _unit_parser("rate"), _bounded("rate")]
-AngularSpeed = Annotated[float, _unit_parser("angular_speed"), _bounded("angular_speed")]
+_LENGTH, _TIME, _SPEED, _ACCEL, _ANGLE, _RATE, _ANGULAR = (
+    _quantity(d) for d in ("length", "time", "speed", "accel", "angle", "rate", "angular_speed")
+)
+Length = Annotated[float, _LENGTH[0], _LENGTH[1]]
+Duration = Annotated[float, _TIME[0], _TIME[1]]
+Speed = Annotated[float, _SPEED[0], _SPEED[1]]
+Accel = Annotated[float, _ACCEL[0], _ACCEL[1]]
+Angle = Annotated[float, _ANGLE[0], _ANGLE[1]]
+Rate = Annotated[float, _RATE[0], _RATE[1]]
+AngularSpeed = Annotated[float, _ANGULAR[0], _ANGULAR[1]]
 Probability = Annotated[float, Field(ge=0.0, le=1.0)]

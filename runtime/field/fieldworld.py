@@ -19,14 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from runtime.blackboard import Blackboard, peer_key
-from runtime.field import heuristics, pass_planning, team_play
-from runtime.field.config import (
-    ControlConfig,
-    EstimationConfig,
-    FieldGeometry,
-    NoiseConfig,
-    PhysicsConfig,
-)
+from runtime.field import heuristics, pass_planning, scenario_plain, team_play
 from runtime.field.navigation import Navigator
 from runtime.field.physics import BallEvent, Physics
 from runtime.field.primitives import PRIMITIVES, FieldPrimitive
@@ -34,6 +27,13 @@ from runtime.field.sensing import NoiseStream, Sensor, Truth
 
 if TYPE_CHECKING:
     from relbeh_dsl.ir import PrimitiveCall
+    from runtime.field.config import (
+        ControlConfig,
+        EstimationConfig,
+        FieldGeometry,
+        NoiseConfig,
+        PhysicsConfig,
+    )
 
 Point = tuple[float, float]
 
@@ -87,12 +87,13 @@ class BallSetup:
 
 
 _NO_BALL = BallSetup()
+#: the defaults of the scenario sections (the plain models: no pydantic on the run path)
 _DEFAULTS: dict[str, Any] = {
-    "geometry": FieldGeometry(),
-    "physics": PhysicsConfig(),
-    "noise": NoiseConfig(),
-    "estimation": EstimationConfig(),
-    "control": ControlConfig(),
+    "geometry": scenario_plain.FieldGeometry(),
+    "physics": scenario_plain.PhysicsConfig(),
+    "noise": scenario_plain.NoiseConfig(),
+    "estimation": scenario_plain.EstimationConfig(),
+    "control": scenario_plain.ControlConfig(),
 }
 
 

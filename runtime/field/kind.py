@@ -12,10 +12,10 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 from runtime.field.fieldworld import OBSERVED_KEYS, TEAM_POSE_KEY
+from runtime.field.load import scenario_from_data
 from runtime.field.pass_planning import PARTNER_HEURISTICS
 from runtime.field.primitives import PRIMITIVES
 from runtime.field.run import run_scenario
-from runtime.field.scenario import scenario_from_data
 from runtime.field.team_play import NAMES as TEAM_PLAY_HEURISTICS
 from runtime.needs import Provides
 from runtime.plugins import Registry, WorldKind

@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
-from runtime.field.config import ControlConfig, FieldGeometry, RobotPhysics
+if TYPE_CHECKING:
+    from runtime.field.config import ControlConfig, FieldGeometry, RobotPhysics
+
 
 Pose = tuple[float, float, float]
 Point = tuple[float, float]

@@ -17,11 +17,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pymunk
 
-from runtime.field.config import FieldGeometry, PhysicsConfig
+if TYPE_CHECKING:
+    from runtime.field.config import FieldGeometry, PhysicsConfig
+
 
 ROBOT, BALL, WALL = 1, 2, 3
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from runtime.engine import RobotSpec, RuleBook, Simulation
 from runtime.field.fieldworld import TEAM_POSE_KEY, BallSetup, FieldWorld, RobotSetup
-from runtime.field.scenario import Scenario, check_until, primitive_call, with_overrides
+from runtime.field.load import check_until, primitive_call
 from runtime.radio import RadioConfig
 from runtime.running import RunResult, Stopper, run_world
 from runtime.scenario import (
@@ -26,12 +26,14 @@ from runtime.scenario import (
     radio_config,
     radio_faults,
     robot_specs,
+    with_overrides,
 )
 from runtime.stack import with_inner
 from runtime.trace import TickRecord
 
 if TYPE_CHECKING:
     from relbeh_dsl import ir
+    from runtime.field.scenario import Scenario
 
 
 def build_world(

@@ -1,4 +1,4 @@
-"""Scenario files: a run described in TOML, validated by pydantic.
+"""Scenario files: a run described in TOML, its keys defined by pydantic models.
 
 A scenario names the field, the robots (team, player role, start pose, home), the
 behaviour files, the ball, the radio, the sensing noise, the decision rate, the
@@ -10,18 +10,20 @@ scenario the file could not. Every problem is reported as ``key: message`` (a
 Behaviour files are compiled by the caller (the CLI injects the compiler, because
 ``runtime`` does not import it); ``.json`` files holding an IR module load directly.
 Running is :func:`run_scenario` (see :mod:`runtime.field.run`).
+
+These models are the one definition of the field's scenario keys. A run does not build
+them: :mod:`runtime.field.scenario_plain` is generated from them (``python -m
+runtime.field.generate``) and :mod:`runtime.field.load` validates into it, asking these
+models only for the problems of a bad file (see :mod:`runtime.plain_models`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal, cast
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, TypeAdapter, ValidationError, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
-from relbeh_dsl import ir_plain
 from runtime.field.config import (
     BOUNDS,
     Angle,
@@ -35,14 +37,14 @@ from runtime.field.config import (
     Rate,
     Speed,
 )
+from runtime.field.load import (  # noqa: F401  (re-exported: the field's callers use them)
+    check_until,
+    load_scenario,
+    primitive_call,
+    scenario_from_data,
+)
 from runtime.scenario import (  # noqa: F401  (re-exported: the field's callers use them)
-    BehaviourFiles,
-    BurstSection,
-    CrashSection,
     KeyedProblems,
-    Model,
-    PartitionSection,
-    RadioSection,
     ScenarioError,
     apply_override,
     load_modules,
@@ -51,9 +53,14 @@ from runtime.scenario import (  # noqa: F401  (re-exported: the field's callers 
     validate,
     with_overrides,
 )
-
-if TYPE_CHECKING:
-    from relbeh_dsl import ir
+from runtime.scenario_models import (  # noqa: F401  (re-exported)
+    BehaviourFiles,
+    BurstSection,
+    CrashSection,
+    Model,
+    PartitionSection,
+    RadioSection,
+)
 
 Point = tuple[Length, Length]
 #: robots in one scenario at most (an MSL team is 4-6; the integrated pass uses 4)
@@ -169,78 +176,3 @@ class Scenario(BehaviourFiles):
         if keyed:
             raise KeyedProblems(keyed)
         return self
-
-
-# --------------------------------------------------------------------------- loading
-
-
-def load_scenario(
-    path: str | Path,
-    overrides: Sequence[str] = (),
-    check_files: bool = True,
-    content: bytes | None = None,
-) -> Scenario:
-    """Read, override and validate a field scenario file; raises :class:`ScenarioError`.
-
-    ``content``: the file's bytes, when the caller has read them already (the CLI reads
-    every input through one size-capped reader)."""
-    path = Path(path)
-    return scenario_from_data(
-        read_toml(path, content),
-        overrides,
-        base_dir=path.parent,
-        file=str(path),
-        check_files=check_files,
-    )
-
-
-def scenario_from_data(
-    data: dict[str, Any],
-    overrides: Sequence[str] = (),
-    *,
-    base_dir: str | Path = "",
-    file: str = "",
-    check_files: bool = True,
-) -> Scenario:
-    """Validate raw scenario data (a parsed TOML table) with ``overrides`` applied."""
-    return validate(
-        Scenario, data, overrides, base_dir=base_dir, file=file, check_files=check_files
-    )
-
-
-_RUN_TIME = TypeAdapter(Annotated[Duration, Field(gt=0)])
-
-
-def check_until(value: float, key: str = "--until") -> float:
-    """A run length given outside the file (``--until``): a positive, finite time within
-    the bound of every scenario duration; raises :class:`ScenarioError` naming ``key``."""
-    try:
-        return float(_RUN_TIME.validate_python(value))
-    except ValidationError as exc:
-        msg = exc.errors()[0]["msg"].removeprefix("Value error, ")
-        raise ScenarioError([(key, msg)]) from None
-
-
-_HEURISTIC_NAMES = ("pass_target", "pass_partner", "receive_position", "pass_target_direct")
-
-
-def primitive_call(
-    spec: PrimitiveSpec, vocabulary: ir.Vocabulary | None = None
-) -> ir.PrimitiveCall:
-    """The IR call of a scenario's ``primitive`` entry (in the plain IR)."""
-    heuristics = {h.name for h in vocabulary.heuristics} if vocabulary else set(_HEURISTIC_NAMES)
-    heuristics |= set(_HEURISTIC_NAMES)
-    args: list[Any] = []
-    for a in spec.args:
-        if isinstance(a, (list, tuple)) and len(a) == 2:
-            args.append(ir_plain.PointLiteral(x=float(a[0]), y=float(a[1])))
-        elif isinstance(a, (int, float)) and not isinstance(a, bool):
-            args.append(ir_plain.Number(value=float(a)))
-        elif isinstance(a, str):
-            args.append(
-                ir_plain.HeuristicRef(name=a) if a in heuristics else ir_plain.SymbolRef(name=a)
-            )
-        else:
-            raise ScenarioError([("primitive.args", f"cannot use {a!r} as a primitive argument")])
-    # the plain IR, read by the runtime as the pydantic IR (no pydantic on the run path)
-    return cast("ir.PrimitiveCall", ir_plain.PrimitiveCall(name=spec.name, args=tuple(args)))

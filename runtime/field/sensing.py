@@ -22,12 +22,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator
 from itertools import chain
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from runtime.field.config import EstimationConfig, NoiseConfig
 from runtime.field.estimation import VelocityEstimator
+
+if TYPE_CHECKING:
+    from runtime.field.config import EstimationConfig, NoiseConfig
 
 
 class NoiseStream:

@@ -337,13 +337,42 @@ def test_a_plain_run_does_not_load_the_verifier():
     assert not {m for m in modules if m.startswith("relbeh_dsl.verify")}
 
 
-def test_a_plain_run_of_rb_behaviours_never_builds_the_pydantic_ir():
-    # the compiler hands the runtime its checked plain IR (issue 17): the pydantic
-    # models are for .json behaviour files, compile and the verifier
-    code, modules = imported_by("run", "scenarios/pass.toml", "--until", "0.5", full=True)
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "scenarios/pass.toml", "--until", "0.5"],
+        ["run", "scenarios/eight.toml", "--until=0.5", "--set", "radio.loss=0.1"],
+    ],
+    ids=["pass", "eight-set"],
+)
+def test_a_plain_run_of_rb_behaviours_never_imports_pydantic(args):
+    # issue 17: the compiler hands the runtime its checked plain IR, and the scenario
+    # loads into the plain models generated from the pydantic ones; the pydantic models
+    # are for .json behaviour files, a bad scenario's problems, compile and the verifier
+    code, modules = imported_by(*args, full=True)
     assert code == 0
-    assert "relbeh_dsl.ir_plain" in modules
-    assert "relbeh_dsl.ir" not in modules
+    assert {"relbeh_dsl.ir_plain", "runtime.field.scenario_plain"} <= modules
+    assert not {m for m in modules if m.split(".")[0] in ("pydantic", "pydantic_core")}
+    assert "relbeh_dsl.ir" not in modules and "runtime.field.scenario" not in modules
+
+
+def test_a_bad_scenario_still_gets_pydantics_problems(tmp_path):
+    bad = tmp_path / "bad.toml"
+    text = (ROOT / "scenarios" / "pass.toml").read_text("utf-8")
+    bad.write_text(text.replace("duration = 20.0", 'duration = "20 furlongs"'), "utf-8")
+    res = subprocess.run(
+        [sys.executable, "-m", "relbeh_cli", "run", str(bad), "--output-format", "json"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 2
+    error = json.loads(res.stdout)["error"]
+    assert error["kind"] == "scenario"
+    assert error["problems"] == [
+        {"key": "duration", "message": "unit 'furlongs' is not a time unit (use s, ms)"}
+    ]
 
 
 def test_run_loads_matplotlib_only_for_a_plot(tmp_path):

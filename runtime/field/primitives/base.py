@@ -9,14 +9,16 @@ returning a :class:`~runtime.world.Status`, ``terminate`` when deselected or end
 from __future__ import annotations
 
 import math
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from runtime.blackboard import Blackboard
-from runtime.field.config import ControlConfig
 from runtime.field.navigation import Navigator
 from runtime.world import FAILURE, INVALID, RUNNING, SUCCESS, Status
+
+if TYPE_CHECKING:
+    from runtime.field.config import ControlConfig
 
 Point = tuple[float, float]
 
