@@ -46,17 +46,14 @@ KEEP = 8
 #: (a test keeps the two equal; the runtime imports nothing but the IR)
 MAX_LEVELS = 9
 _EPS = 1e-9
-#: the fields of a Ctx that belong to one level (the rest is the robot's)
-_LEVEL_FIELDS = (
-    "role",
-    "state",
-    "known",
-    "entered_at",
-    "phase",
-    "latched",
-    "known_phase",
-    "known_bits",
-)
+_NEVER = -1e18
+
+
+def _move_level(src: Ctx, dst: Ctx) -> None:
+    """Copy the fields of a Ctx that belong to one level (the rest is the robot's)."""
+    dst.role, dst.state, dst.known, dst.entered_at = src.role, src.state, src.known, src.entered_at
+    dst.phase, dst.latched, dst.absent = src.phase, src.latched, src.absent
+    dst.known_phase, dst.known_bits = src.known_phase, src.known_bits
 
 
 def with_inner(commitments: Iterable[ir.Commitment]) -> Iterator[ir.Commitment]:
@@ -123,7 +120,9 @@ class Stack:
     __slots__ = (
         "_compile",
         "_heuristic",
+        "_cells",
         "_inner",
+        "_spare",
         "bound",
         "ctx",
         "ended",
@@ -133,6 +132,7 @@ class Stack:
         "levels",
         "ran",
         "robot",
+        "wake",
     )
 
     def __init__(
@@ -154,9 +154,19 @@ class Stack:
         self.bound: list[_Bound | None] = [None]
         #: per level: the cell that ran at a position, and its status there
         self.ran: list[tuple[tuple[str | None, str | None, int], str, str] | None] = [None]
+        #: per level below the top: before when its decide is sure to do nothing
+        #: (Relational.quiet_until): the outer of a running cell mostly waits
+        self.wake: list[float] = [_NEVER]
         self.kept: dict[str, SyncMsg] = {}
         self.extra: list[SyncMsg] = []
+        #: per (outer, inner name): the inner compiled once; per (outer, role, state):
+        #: the nested cell there, resolved once (Stack._cell)
         self._inner: dict[tuple[int, str], CompiledCommitment] = {}
+        self._cells: dict[
+            tuple[int, str, str], tuple[CompiledCommitment, str, tuple[int, ...]] | None
+        ] = {}
+        #: private contexts of popped levels, reused by the next push
+        self._spare: list[Ctx] = []
 
     # ------------------------------------------------------------------ queries
 
@@ -210,10 +220,13 @@ class Stack:
         """Route one message to its level by instance id (docs/protocol.md)."""
         inst = m.instance
         levels = self.levels
-        for k in range(len(levels) - 1, 0, -1):
+        top = len(levels) - 1
+        for k in range(top, 0, -1):
             rel = levels[k]
             if rel.instance == inst:
                 rel.receive(m, now)
+                if k < top:
+                    self.wake[k] = rel.quiet_until()
                 return
             b = self.bound[k]
             if b is not None and b.instance == inst:  # my bound acceptor, still waiting
@@ -223,7 +236,10 @@ class Stack:
                         b.request = m
                 return
         if inst == levels[0].instance or "/" not in inst:
-            levels[0].receive(m, now)
+            rel = levels[0]
+            rel.receive(m, now)
+            if top:
+                self.wake[0] = rel.quiet_until()
         elif m.state == REQUEST:  # for an inner instance not started here yet
             old = self.kept.get(inst)
             if old is None or m.seq > old.seq:
@@ -240,20 +256,18 @@ class Stack:
         out = self.extra
         levels = self.levels
         ctx = self.ctx
+        bound = self.bound
         k = len(levels) - 1
-        while k >= 0:
+        while True:  # the top level (the robot's context); again after each pop
             rel = levels[k]
-            lctx = rel.ctx
-            b = self.bound[k]
-            if lctx is not ctx:  # a level below the top: the robot's own fields
-                lctx.now = now
-                lctx.player_role = ctx.player_role
-                msg = rel.decide(now)
-            elif b is not None and b.phase != RUN:
+            b = bound[k]
+            if b is not None and b.phase != RUN:
                 msg = self._await(b, rel, now)
             else:
                 ran = self.ran[k]
-                if ran is not None and ran[0] == (rel.instance, ctx.state, ctx.phase):
+                if ran is None:
+                    msg = rel.decide(now)
+                elif ran[0] == (rel.instance, ctx.state, ctx.phase):
                     # the cell's commitment ended: its outcome is the cell's status
                     # (the runner's own values come back after the decision)
                     p, s = ctx.primitive, ctx.status
@@ -266,12 +280,29 @@ class Stack:
                     msg = rel.decide(now)
                     rel.entering = None
                     ctx.primitive, ctx.status = p, s
-                else:
+                else:  # a position once left never comes back (docs/protocol.md)
+                    self.ran[k] = None
                     msg = rel.decide(now)
             if msg is not None:
                 out.append(msg)
-            if b is not None and rel.cur is None and b.phase != WAIT:
-                self._pop(self._outcome(b), now)
+            k -= 1
+            if b is None or rel.cur is not None or b.phase == WAIT:
+                break
+            self._pop(self._outcome(b), now)
+        wake = self.wake
+        while k >= 0:  # the levels below, each on its private context
+            if now >= wake[k]:  # else its cell runs and nothing is due: decide is idle
+                rel = levels[k]
+                lctx = rel.ctx
+                lctx.now = now
+                lctx.player_role = ctx.player_role
+                msg = rel.decide(now)
+                if msg is not None:
+                    out.append(msg)
+                wake[k] = rel.quiet_until()
+                b = bound[k]
+                if b is not None and rel.cur is None:
+                    self._pop(self._outcome(b), now)
             k -= 1
         # a level's position changes only by entering a state or quitting, and both set
         # its entered_at to now: a tick that moved no level abandons and pushes nothing
@@ -324,30 +355,28 @@ class Stack:
             return
         k = len(levels) - 1
         ctx = self.ctx
-        nc = cc.nested.get((ctx.role, ctx.state))  # type: ignore[arg-type]
-        if nc is None:
+        cell = self._cell(cc, ctx.role, ctx.state)  # type: ignore[arg-type]
+        if cell is None:
             return
         pos = (rel.instance, ctx.state, ctx.phase)
         ran = self.ran[k]
         if ran is not None and ran[0] == pos:
             return  # once per entry of the position
-        icc = self._inner_cc(cc, nc.commitment)
-        robots = tuple(rel.roles[cc.role_index[o]] for _, o in nc.binding)
-        if any(r is None for r in robots):
+        icc, role, bound_idx = cell
+        roles = rel.roles
+        if any(roles[i] is None for i in bound_idx):
             return  # a role still unfilled (cannot happen once committed)
-        role = nc.inner_role(ctx.role)  # type: ignore[arg-type]
-        assert role is not None  # the compiler binds every row's role (RB136)
         inst = f"{rel.instance}/{ctx.state}@{ctx.phase}"
         # the outer moves to a private context; the new level takes the robot's
-        priv = Ctx(self.robot, ctx.bb, ctx.world)
-        for f in _LEVEL_FIELDS:
-            setattr(priv, f, getattr(ctx, f))
+        spare = self._spare
+        priv = spare.pop() if spare else Ctx(self.robot, ctx.bb, ctx.world)
+        _move_level(ctx, priv)
         priv.player_role, priv.now = ctx.player_role, now
         priv.primitive, priv.status = icc.name, "running"
         rel.ctx = priv
         ctx.role, ctx.state, ctx.known = None, None, {}
         ctx.phase, ctx.latched, ctx.known_phase, ctx.known_bits = 0, 0, {}, {}
-        ctx.entered_at = now
+        ctx.entered_at, ctx.absent = now, frozenset()
         child = Relational(self.robot, (), ctx, self._heuristic)
         child.events = self.events
         child.ended = self.ended
@@ -356,6 +385,8 @@ class Stack:
         levels.append(child)
         self.bound.append(b)
         self.ran.append(None)
+        self.wake[k] = _NEVER  # the outer now runs on its private context: look again
+        self.wake.append(_NEVER)
         self.ran[k] = (pos, icc.name, "running")
         self.events.append(f"nest:{icc.name}@{inst}")
         if initiator:  # a request like any other (unfilled roles, broadcast): the model's
@@ -365,14 +396,27 @@ class Stack:
             if msg is not None:
                 out.append(msg)
 
-    def _inner_cc(self, cc: CompiledCommitment, name: str) -> CompiledCommitment:
-        key = (id(cc), name)
-        hit = self._inner.get(key)
-        if hit is None:
-            inner = cc.ir.inner_commitment(name)
+    def _cell(
+        self, cc: CompiledCommitment, role: str, state: str
+    ) -> tuple[CompiledCommitment, str, tuple[int, ...]] | None:
+        """The nested cell of ``role`` in ``state``: the inner commitment, the inner
+        role ``role`` plays, and the outer role indices the binding names (None: the
+        cell runs a primitive)."""
+        key = (id(cc), role, state)
+        if key in self._cells:
+            return self._cells[key]
+        nc = cc.nested.get((role, state))
+        hit = None
+        if nc is not None:
+            inner = cc.ir.inner_commitment(nc.commitment)
             assert inner is not None  # the compiler embeds every commitment a cell runs
-            hit = self._compile(inner)
-            self._inner[key] = hit
+            icc = self._inner.get((id(cc), inner.name))
+            if icc is None:
+                icc = self._inner[(id(cc), inner.name)] = self._compile(inner)
+            mine = nc.inner_role(role)
+            assert mine is not None  # the compiler binds every row's role (RB136)
+            hit = (icc, mine, tuple(cc.role_index[o] for _, o in nc.binding))
+        self._cells[key] = hit
         return hit
 
     def _pop(self, outcome: str, now: float) -> None:
@@ -382,12 +426,13 @@ class Stack:
         levels.pop()
         b = self.bound.pop()
         self.ran.pop()
+        self.wake.pop()
         assert b is not None
         parent = levels[-1]
         priv, ctx = parent.ctx, self.ctx
-        for f in _LEVEL_FIELDS:
-            setattr(ctx, f, getattr(priv, f))
+        _move_level(priv, ctx)
         parent.ctx = ctx
+        self._spare.append(priv)
         status = "success" if outcome == DONE else "failure"
         k = len(levels) - 1
         self.ran[k] = (b.position, b.cc.name, status)
