@@ -588,9 +588,21 @@ class Relational:
         return False, None
 
     def _lost_contact(self, st: str, now: float) -> SyncMsg | None:
-        """Step 3.2: in an end state quit keeping it; else fail, say so once, quit."""
+        """Step 3.2: in an end state quit keeping it; an acceptor that never saw the
+        commitment form (in accept, its initiator known only in request) quits with no
+        outcome and sends nothing; else fail, say so once, quit."""
         if st in END_STATES:
             self._quit(LOST_CONTACT, st, now)
+            return None
+        cc = self.cur
+        ctx = self.ctx
+        if (
+            st == ACCEPT
+            and cc is not None
+            and ctx.role != cc.initiator
+            and ctx.known.get(cc.initiator) == REQUEST
+        ):
+            self._quit(LOST_CONTACT, "none", now)
             return None
         self._enter(FAILED, now)
         out = self._send(now)

@@ -499,7 +499,14 @@ class _Gen(GenBase):
         w(f"{ind}   if")
         w(f"{ind}   :: (stale != 0 && ISEND(st[{x}])) ->")
         self.left(x, q, ind + "      ")
-        w(f"{ind}   :: (stale != 0 && !ISEND(st[{x}])) ->")
+        # an acceptor that never saw the commitment form lapses silently (protocol.md 3.2)
+        lapse = f"(st[{x}] == ACC && rl[{x}] != 1 && kn[{self.k(x, 0)}] == REQ)" if x else "0"
+        if x:
+            w(f"{ind}   :: (stale != 0 && {lapse}) ->")
+            w(f"{ind}      stl[{x}] = stale;")
+            self.left(x, "QN", ind + "      ")
+            w(f"{ind}      fl[{x}] = fl[{x}] | 2")
+        w(f"{ind}   :: (stale != 0 && !ISEND(st[{x}]) && !{lapse}) ->")
         w(f"{ind}      o[{x}] = {self.msg_of(x, 'FAILED')}; stl[{x}] = stale;")
         self.left(x, "QF", ind + "      ")
         w(f"{ind}      fl[{x}] = fl[{x}] | 2")

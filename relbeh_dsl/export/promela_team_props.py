@@ -75,15 +75,15 @@ def asserts(self: GenBase) -> None:
     w(f"      assert(!(({qd}) && ({qf})));")
     w("#endif")
     w("#if CHK_phantom")
-    for x in range(R):
-        unc = " || ".join(
-            f"(st[{y}] == IDLE || st[{y}] == QN || (st[{y}] == REQ && rl[{y}] == 1 && ("
-            + (" || ".join(f"bd[{self.k(y, i)}] == 0" for i in range(1, R)) or "0")
-            + ")))"
-            for y in range(R)
-            if y != x
-        )
-        w(f"      assert(!(ISLOOP(st[{x}]) && ({unc})));")
+    # the commitment never formed: the initiator (robot 0) idle, left with no outcome, or
+    # still requesting; a crashed robot runs nothing
+    unc = (
+        "(st[0] == IDLE || st[0] == QN || (st[0] == REQ && rl[0] == 1 && ("
+        + (" || ".join(f"bd[{self.k(0, i)}] == 0" for i in range(1, R)) or "0")
+        + ")))"
+    )
+    for x in range(1, R):
+        w(f"      assert(!(ISLOOP(st[{x}]) && crashed != {x + 1} && {unc}));")
     w("#endif")
     w("#if CHK_inform")
     for y in range(R):

@@ -89,7 +89,7 @@ def _inform(m: TeamModel, lay: Layout, code: int):
 
 
 def _phantom(m: TeamModel, lay: Layout, code: int):
-    x = m.phantom(lay.locs_of(code))
+    x = m.phantom(lay.locs_of(code), code >> lay.s_crash & lay.m_crash)
     return (x - 1, "") if x else None
 
 

@@ -320,6 +320,11 @@ class RobotTick:
                 q = self.Q_DONE if st == self.DONE else self.Q_FAILED
                 ev.append(f"quit: lost contact with {who} (in end state)")
                 return _one(log, ev, self.left_loc(q, role), -1, -1, flags | F_QUIT)
+            if role != 0 and st == self.ACC and kn[0] == self.REQ:
+                # never saw the commitment form: the accept lapses (docs/protocol.md 3.2)
+                ev.append(f"lost contact with {who} before the commitment formed: quit, no outcome")
+                fl = flags | F_QUIT | F_LOST | stale << STALE_SHIFT
+                return _one(log, ev, self.left_loc(self.Q_NONE, role), -1, -1, fl)
             ev.append(f"lost contact with {who} -> failed (sent once), quit")
             fl = flags | F_QUIT | F_LOST | F_SEND | stale << STALE_SHIFT
             return _one(log, ev, self.left_loc(self.Q_FAILED, role), out(self.FAILED), -1, fl)

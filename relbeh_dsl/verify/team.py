@@ -508,14 +508,18 @@ class TeamModel(RobotTick, CommitmentIndex):
         ends = {loc.st for x, loc in enumerate(locs) if crashed != x + 1}
         return self.Q_DONE in ends and self.Q_FAILED in ends
 
-    def phantom(self, locs: tuple) -> int:
-        """1 + a robot running a Loop state while another robot never committed (idle,
-        left with no outcome, or the initiator still requesting); or 0."""
+    def phantom(self, locs: tuple, crashed: int = 0) -> int:
+        """1 + a robot (not crashed: a crashed robot runs nothing) running a Loop state
+        while the commitment never formed: its initiator (robot 0) is idle, still
+        requesting, or left with no outcome (its request expired); or 0. An acceptor
+        that left with no outcome does not make a phantom: its accept may have lapsed
+        after the commitment formed (docs/protocol.md, step 3.2)."""
+        init = locs[0]
+        if not (init.st in (self.IDLE, self.Q_NONE) or self.requesting(init)):
+            return 0
         for x, loc in enumerate(locs):
-            if loc.st in self.LOOP:
-                for y, other in enumerate(locs):
-                    if y != x and (other.st in (self.IDLE, self.Q_NONE) or self.requesting(other)):
-                        return x + 1
+            if x and crashed != x + 1 and loc.st in self.LOOP:
+                return x + 1
         return 0
 
     def _ended(self, loc: Local) -> tuple[int, bool]:

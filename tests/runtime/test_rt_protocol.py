@@ -212,6 +212,37 @@ def _committed_pair(c, vocab=None, player_role="attacker"):
     return rel, cc
 
 
+def test_an_accept_the_initiator_never_confirmed_lapses_silently_with_no_outcome():
+    """Step 3.2: an acceptor that lost contact while still in accept, knowing its
+    initiator only in request, never saw the commitment form: it quits with no outcome
+    and sends nothing (a `failed` would be the end of a commitment nobody may have)."""
+    rel, cc = _committed_pair(pass_commitment())
+    assert rel.ctx.state == "accept" and rel.ctx.known[cc.initiator] == "request"
+    timeout = cc.contact_timeout
+    out, t = None, 0.1
+    while rel.cur is not None and t < 10.0:
+        t = round(t + 0.1, 6)
+        out = rel.decide(t)
+        assert out is None or out.state == "accept"  # resends and keep-alives only
+    end = rel.ended[-1]
+    assert (end.outcome, end.reason) == ("none", "lost_contact")
+    assert out is None and timeout < end.t <= timeout + 0.1 + EPS
+
+
+def test_an_accept_after_the_initiator_committed_still_fails_and_says_so():
+    """Once the initiator was heard committed (here: in accept), losing contact in
+    accept fails the commitment as from any other state, and the failure is sent."""
+    rel, cc = _committed_pair(pass_commitment())
+    rel.receive(msg(cc, "a#1", "a", cc.initiator, "accept", ["a", "b"], 2, 0.1), 0.15)
+    out, t = None, 0.1
+    while rel.cur is not None and t < 10.0:
+        t = round(t + 0.1, 6)
+        out = rel.decide(t)
+    end = rel.ended[-1]
+    assert (end.outcome, end.reason) == ("failed", "lost_contact")
+    assert out is not None and out.state == "failed"
+
+
 def test_follow_a_partner_ahead_but_not_a_parallel_alternative():
     rel, cc = _committed_pair(firsthome(), FH_VOCAB)
     rel.receive(msg(cc, "a#1", "a", "agent1", "waiting1", ["a", "b"], 2, 0.2), 0.3)

@@ -24,7 +24,13 @@ def test_the_reductions_keep_every_verdict():
     for opts in (CheckOptions(loss=0), CheckOptions(loss=0, crash=True)):
         full = explore(TeamModel(c, opts, reduce=False))
         small = explore(TeamModel(c, opts))
-        assert len(small.codes) < len(full.codes)
+        # at L = 0 without a crash nobody sends to a robot that left (a lapsed accept
+        # sends nothing), so only the crash gives the reductions something to merge
+        assert (
+            len(small.codes) < len(full.codes)
+            if opts.crash
+            else len(small.codes) <= len(full.codes)
+        )
         assert {k: full.depth[w.state] for k, w in full.violations.items()} == {
             k: small.depth[w.state] for k, w in small.violations.items()
         }
@@ -135,8 +141,9 @@ def test_follow_takes_the_furthest_ahead_and_breaks_ties_by_the_partner_heard_fi
 
 def test_the_three_role_fixture_ends_done_and_failed_with_no_loss():
     res = check_commitment(commitment_of(TRIO), CheckOptions(loss=0), str(TRIO))
-    # 1,443 without symmetry (2,913 before the late-joiner fix); B and C swapped are one
-    assert res.complete and res.states == 765
+    # 1,443 without symmetry (2,913 before the late-joiner fix); B and C swapped are one;
+    # 765 before a lapsed accept went silent (docs/protocol.md, step 3.2)
+    assert res.complete and res.states == 764
     p = res.prop("agreement")
     assert p.status == "violated" and p.length == 10
     ends = {r["after"]["state"] for r in p.trace[-1]["robots"].values()}
