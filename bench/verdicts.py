@@ -71,7 +71,7 @@ def table(only: set | None = None) -> list[dict]:
                     if only is not None and (str(f.relative_to(ROOT)), c.name, name) not in only:
                         continue
                     t0 = time.perf_counter()
-                    r = check_commitment(c, opts)
+                    r = check_commitment(c, opts, vocabulary=res.module.vocabulary)
                     rows.append(
                         row := {
                             "file": str(f.relative_to(ROOT)),

@@ -281,7 +281,7 @@ class _Builder:
         if kind == "symbol":
             return s.VocabMember(kind, (self._name(ch[0]),), loc, value=self.call(ch[1], 0))
         if kind == "predicate":
-            name, params, body, doc = ch
+            name, params, body, exclusive, doc = ch
             reads = definition = None
             if body is not None and body.data == "v_reads":
                 ref = body.children[0]
@@ -295,6 +295,7 @@ class _Builder:
                 params=self._param_decls(params),
                 reads=reads,
                 definition=definition,
+                exclusive=exclusive is not None,
                 doc=_string(doc) if doc is not None else None,
             )
         if kind == "quantity":

@@ -223,17 +223,29 @@ def satisfiable(cond: Condition, fixed: dict) -> bool:
     free atom; mutually exclusive atoms (one player role, one state per partner, one
     behaviour) are enumerated as choices, independent ones as booleans.
     """
+    return jointly_satisfiable(((cond, fixed),))
+
+
+def jointly_satisfiable(
+    parts: tuple[tuple[Condition, dict], ...], forced: dict | None = None
+) -> bool:
+    """Can every condition of ``parts`` be true at once, each with its own
+    protocol-decided facts (as :func:`satisfiable`'s ``fixed``), under one valuation of
+    the world atoms they share? ``forced``: world atoms given a value (not enumerated)."""
+    forced = forced or {}
     atoms: list = []
-    _atoms(cond, atoms)
+    for cond, _ in parts:
+        _atoms(cond, atoms)
+    fixed = parts[0][1]
     groups: dict[object, list] = {}
     free: list = []
     for a in atoms:
-        if a.kind == "role_is":
+        if a.kind == "role_is" or a in forced:
             continue
         if a.kind == "player_role_is":
             groups.setdefault("player_role", []).append(a.player_role)
         elif a.kind == "state_is":
-            if ("state", a.role) in fixed:
+            if any(("state", a.role) in f for _, f in parts):
                 continue
             groups.setdefault(("state", a.role), []).extend(a.states)
         elif a.kind == "behaviour_is":
@@ -250,12 +262,16 @@ def satisfiable(cond: Condition, fixed: dict) -> bool:
         if total > MAX_ASSIGNMENTS:
             return True
     for combo in itertools.product(*choices):
-        env = dict(fixed)
-        env.update(combo)
-        if "behaviour" not in env:
-            env["behaviour_known"] = True
-            env["behaviour"] = "\x00other"
-        if _eval(cond, env):
+        envs = []
+        for cond, f in parts:
+            env = dict(forced)
+            env.update(combo)
+            env.update(f)
+            if "behaviour" not in env:
+                env["behaviour_known"] = True
+                env["behaviour"] = "\x00other"
+            envs.append((cond, env))
+        if all(_eval(cond, env) for cond, env in envs):
             return True
     return False
 
@@ -314,6 +330,60 @@ def check_rules_can_fire(c: ir.Commitment, file: str) -> list[Diagnostic]:
                     f"this {sr.kind} rule can never fire: its condition is contradictory",
                     file,
                     location(sr.span),
+                )
+            )
+    return diags
+
+
+def check_symmetric_request(
+    c: ir.Commitment, file: str, vocabulary: ir.Vocabulary
+) -> list[Diagnostic]:
+    """Warn at a request rule that a robot able to accept can satisfy too (RB175).
+
+    At run time every robot whose request rule holds requests (docs/protocol.md, step
+    2). If a robot whose accept rule holds for another role could satisfy the request
+    rule as well, two robots can request in the same tick and neither accepts: the
+    livelock `relbeh check`'s progress property finds. A request rule that needs a
+    predicate declared ``exclusive`` (one robot of a team at a time) is safe.
+    """
+    exclusive = {p.name for p in vocabulary.predicates if p.exclusive}
+    accepts = [s for s in c.setup if s.kind == "accept"]
+    diags = []
+    for sr in c.setup:
+        if sr.kind != "request":
+            continue
+        atoms: list = []
+        _atoms(sr.condition, atoms)
+        off = {a: False for a in atoms if a.kind == "predicate" and a.name in exclusive}
+        mine = {"me": c.initiator}
+        if not jointly_satisfiable(((sr.condition, mine),), off):
+            continue  # needs an exclusive predicate: one robot at a time
+        both = [
+            role
+            for role in c.roles
+            if role != c.initiator
+            and any(
+                jointly_satisfiable(
+                    (
+                        (sr.condition, mine),
+                        (a.condition, {"me": role, ("state", c.initiator): "request"}),
+                    ),
+                    off,
+                )
+                for a in accepts
+            )
+        ]
+        if both:
+            diags.append(
+                warning(
+                    "RB175",
+                    f"robots of more than one role can satisfy this request rule: a robot that "
+                    f"may accept as {', '.join(both)} may request too, so two robots can request "
+                    "in the same tick and never commit",
+                    file,
+                    location(sr.span),
+                    "help: test a predicate declared `exclusive` (one robot of a team at a "
+                    "time, like has_ball), or exclude the requester in the accept rule",
                 )
             )
     return diags
@@ -412,4 +482,5 @@ def check_commitment(
     if not any(d.code == "RB162" for d in graph):
         diags += check_rules_can_fire(c, file)
         diags += check_caveat(c, file, vocabulary)
+        diags += check_symmetric_request(c, file, vocabulary)
     return diags

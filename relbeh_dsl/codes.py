@@ -109,6 +109,7 @@ CODES = MappingProxyType(
         "RB172": (ERROR, "A wrong 'again' declaration (a repeatable phase)"),
         "RB173": (ERROR, "A barrier (all C) where it has no meaning"),
         "RB174": (ERROR, "A rule priority that is not a whole number from 0 to 1000"),
+        "RB175": (WARNING, "A request rule that robots of more than one role can satisfy"),
         "RB180": (ERROR, "contact.timeout does not exceed contact.repeat (thesis §5.4)"),
         "RB181": (
             ERROR,
@@ -132,5 +133,6 @@ CODES = MappingProxyType(
         "RB609": (ERROR, "relbeh check"),
         "RB610": (WARNING, "relbeh check"),
         "RB611": (ERROR, "relbeh check"),
+        "RB612": (ERROR, "relbeh check"),
     }
 )

@@ -247,7 +247,8 @@ def _vmember(m: s.VocabMember) -> str:
             body = f" reads {m.reads.dotted}"
         elif m.definition is not None:
             body = f" = {cond(m.definition)}"
-        return f"predicate {name}{_params(m.params)}{body}{doc}"
+        excl = " exclusive" if m.exclusive else ""
+        return f"predicate {name}{_params(m.params)}{body}{excl}{doc}"
     if m.kind == "quantity":
         assert m.type is not None and m.reads is not None
         return f"quantity {name}: {m.type.text} reads {m.reads.dotted}{doc}"

@@ -277,6 +277,9 @@ class PredicateDef(_Frozen):
     params: tuple[Parameter, ...] = ()
     key: str | None = None
     definition: Condition | None = None
+    #: at most one robot of a team holds it at a time (``has_ball``): the verifier's
+    #: progress check never gives it to two robots at once (docs/verification.md)
+    exclusive: bool = False
     doc: str = ""
 
 

@@ -484,12 +484,13 @@ class PredicateDef(Frozen):
     (``native``: the runtime's registry must implement it, e.g. with parameters).
     """
 
-    __slots__ = ("name", "params", "key", "definition", "doc")
+    __slots__ = ("name", "params", "key", "definition", "exclusive", "doc")
     field_names = __slots__
     name: str
     params: tuple[Parameter, ...]
     key: str | None
     definition: Condition | None
+    exclusive: bool
     doc: str
 
     def __init__(
@@ -499,12 +500,14 @@ class PredicateDef(Frozen):
         params: tuple[Parameter, ...] = (),
         key: str | None = None,
         definition: Condition | None = None,
+        exclusive: bool = False,
         doc: str = "",
     ) -> None:
         _set(self, "name", name)
         _set(self, "params", params)
         _set(self, "key", key)
         _set(self, "definition", definition)
+        _set(self, "exclusive", exclusive)
         _set(self, "doc", doc)
 
 

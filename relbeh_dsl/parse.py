@@ -48,6 +48,7 @@ _TERMINAL_NAMES = {
     "TRUE": "'true'",
     "FALSE": "'false'",
     "PASSIVE": "'passive'",
+    "EXCLUSIVE": "'exclusive'",
     "AGAIN": "'again'",
     "ALL": "'all'",
     "PRIORITY": "'priority'",

@@ -486,6 +486,7 @@ class VocabMember(Frozen):
         "type",
         "value",
         "passive",
+        "exclusive",
         "doc",
     )
     field_names = __slots__
@@ -499,6 +500,8 @@ class VocabMember(Frozen):
     type: Name | None
     value: Call | None
     passive: bool
+    #: a predicate that at most one robot of a team holds at a time
+    exclusive: bool
     doc: str | None
 
     def __init__(
@@ -513,6 +516,7 @@ class VocabMember(Frozen):
         value: Call | None = None,
         passive: bool = False,
         doc: str | None = None,
+        exclusive: bool = False,
     ) -> None:
         set_field(self, "kind", kind)
         set_field(self, "names", names)
@@ -523,6 +527,7 @@ class VocabMember(Frozen):
         set_field(self, "type", type)
         set_field(self, "value", value)
         set_field(self, "passive", passive)
+        set_field(self, "exclusive", exclusive)
         set_field(self, "doc", doc)
 
 

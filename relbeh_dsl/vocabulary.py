@@ -131,12 +131,13 @@ def lower_vocabulary(
                         )
                     )
                 pending_defs.append((m, n))
-                predicates[n.text] = ir.PredicateDef(name=n.text, doc=doc)
+                predicates[n.text] = ir.PredicateDef(name=n.text, exclusive=m.exclusive, doc=doc)
             else:
                 predicates[n.text] = ir.PredicateDef(
                     name=n.text,
                     params=params(m.params),
                     key=m.reads.dotted if m.reads else None,
+                    exclusive=m.exclusive,
                     doc=doc,
                 )
         elif m.kind == "quantity":

@@ -142,6 +142,7 @@ def hover(result: CompileResult, text: str, line: int, character: int) -> str | 
     for p in v.predicates:
         if p.name == word:
             sig = f"predicate {p.name}" + (f"({_params_text(p.params)})" if p.params else "")
+            sig += " exclusive" if p.exclusive else ""
             how = (
                 f"reads `{p.key}`"
                 if p.key

@@ -189,6 +189,6 @@ def check_nested(
     out = []
     for outer, inner in inner_commitments(c):
         bound = bound_variant(inner, outer)
-        res = check_commitment(bound, options, file, None, vocabulary)
+        res = check_commitment(bound, options, file, None, vocabulary, setup="bound")
         out.append((res, outcomes(bound, options, vocabulary)))
     return out

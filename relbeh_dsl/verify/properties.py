@@ -15,7 +15,9 @@ The properties (docs/verification.md explains each with a real counterexample):
 * ``phantom``: nobody runs a Loop state unless the partner committed too;
 * ``spurious``: nobody loses contact with a partner that is still committed;
 * ``late``: nobody accepts a request whose initiator has already given up on it
-  (request.timeout runs from the instance's first request on both sides).
+  (request.timeout runs from the instance's first request on both sides);
+* ``progress``: with every robot free to request, a commitment forms while the setup
+  conditions keep holding (:mod:`.progress`, its own model of the setup phase).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from relbeh_dsl.verify.conditions import inline_definitions
 from relbeh_dsl.verify.explore import PROPERTIES, Graph, Progress, explore
 from relbeh_dsl.verify.model import CheckOptions, ModelError
 from relbeh_dsl.verify.paths import stuck_run, traps
+from relbeh_dsl.verify.progress import check_progress, exclusive_predicates
 from relbeh_dsl.verify.team import Joint, TeamModel
 from relbeh_dsl.verify.trace import build_trace, tick_of
 
@@ -48,6 +51,7 @@ CODES = {
     "phantom": "RB607",
     "spurious": "RB608",
     "late": "RB611",
+    "progress": "RB612",
     "budget": "RB609",
     "model": "RB610",
 }
@@ -62,7 +66,10 @@ TITLES = {
     "phantom": "no phantom commitment",
     "spurious": "no spurious lost contact",
     "late": "no late joiner",
+    "progress": "progress with every robot free to request",
 }
+#: every property reported, in order: the search's, then progress (its own model)
+REPORTED = (*PROPERTIES, "progress")
 
 
 @dataclass
@@ -154,13 +161,17 @@ def check_commitment(
     progress: Progress | None = None,
     vocabulary: ir.Vocabulary | None = None,
     stage: Callable[[str], None] | None = None,
+    setup: Literal["symmetric", "bound"] = "symmetric",
 ) -> CheckResult:
     """Explore the joint model of ``commitment`` and judge every property.
 
     ``progress(expanded, found)`` is called now and then during the search, and
     ``stage(what)`` when the trap analysis and the traces begin (they can take as long
     as the search).
-    ``vocabulary``: the module's; its defined predicates are evaluated, not free.
+    ``vocabulary``: the module's; its defined predicates are evaluated, not free, and
+    its ``exclusive`` predicates held by one robot at a time (progress).
+    ``setup="bound"``: a nested cell's bound instance, whose binding names the
+    initiator, so progress (every robot free to request) is not judged (not reported).
 
     Pure: never mutates its input. A state budget overrun gives ``complete=False``,
     every unviolated property ``unknown`` and an RB609 error (never a partial proof).
@@ -172,7 +183,7 @@ def check_commitment(
     try:
         model = make_model(commitment, options)
     except ModelError as exc:
-        res.properties = [PropertyResult(p, "not applicable", str(exc)) for p in PROPERTIES]
+        res.properties = [PropertyResult(p, "not applicable", str(exc)) for p in REPORTED]
         res.diagnostics.append(
             Diagnostic(
                 CODES["model"],
@@ -195,6 +206,8 @@ def check_commitment(
         stage(f"{len(g.codes):,} states; verdicts and shortest traces")
     for name in PROPERTIES:
         res.properties.append(_judge(name, model, g, trap))
+    if setup != "bound":  # a bound instance: its binding names the initiator
+        res.properties.append(_progress(commitment, options, vocabulary))
     res.seconds = time.perf_counter() - t0  # search, trap analysis and traces
     if not g.complete:
         res.diagnostics.append(
@@ -212,6 +225,15 @@ def check_commitment(
         if p.status == "violated":
             res.diagnostics.append(_diagnostic(p, commitment, model, file))
     return res
+
+
+def _progress(
+    c: ir.Commitment, options: CheckOptions, vocabulary: ir.Vocabulary | None
+) -> PropertyResult:
+    v = check_progress(c, options.tick, exclusive_predicates(vocabulary))
+    rules = tuple(s.id for s in c.setup if s.kind == "request")
+    bound = v.bound_ticks * options.tick if v.status == "proved" else None
+    return PropertyResult("progress", v.status, v.message, rules, v.ticks, bound)  # type: ignore[arg-type]
 
 
 def make_model(commitment: ir.Commitment, options: CheckOptions) -> TeamModel:
@@ -402,7 +424,9 @@ def _diagnostic(p: PropertyResult, c: ir.Commitment, m: TeamModel, file: str) ->
             span = st.span
             break
     notes = []
-    if p.length is not None:
+    if p.length is not None and p.name == "progress":
+        notes.append(f"a run of {p.length} ticks whose last ones repeat for ever; see the trace")
+    elif p.length is not None:
         notes.append(
             f"shortest counterexample: {p.length} ticks ({p.length * m.options.tick:.1f}s); see the trace"
         )
@@ -418,6 +442,9 @@ def _diagnostic(p: PropertyResult, c: ir.Commitment, m: TeamModel, file: str) ->
         "phantom": "help: move into the Loop only on the initiator's side (`me == <initiator>`)",
         "late": "help: an acceptor must count request.timeout from the instance's first "
         "request (docs/protocol.md), not from the last keep-alive",
+        "progress": "help: make the request rule hold for one robot at a time: test a "
+        "predicate declared `exclusive` (at most one robot of a team holds it), or a "
+        "player role only the initiator can have",
     }.get(p.name)
     lost = _ends_in_lost_contact(p.trace)
     bound = f"{(m.options.loss or 0) + 1} x {c.params.contact_repeat:g}s"

@@ -88,7 +88,7 @@ def tolerance(
         tol.checks += 1
         tol.complete &= res.complete
         for pr in res.properties:
-            if not alive[pr.name]:
+            if not alive.get(pr.name, False):  # progress: no loss in its model
                 continue
             if pr.status in ("proved", "not applicable"):
                 tol.largest_loss[pr.name] = loss

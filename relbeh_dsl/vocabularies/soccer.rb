@@ -12,7 +12,7 @@ vocabulary soccer {
   symbol opponent_goal = point(4.5, 0)
   symbol field_centre = point(0, 0)
 
-  predicate has_ball reads ball.controlled "the robot controls the ball between its springs"
+  predicate has_ball reads ball.controlled exclusive "the robot controls the ball between its springs"
   predicate ball_visible reads ball.visible "the ball was seen within the last vision frames"
   predicate ball_kicked reads ball.kicked "this robot kicked the ball within the last second"
   predicate on_own_half reads self.on_own_half "the robot believes it is on its own half"

@@ -42,7 +42,7 @@ def _commitment(path: Path):
 
 def test_carry_is_proved_with_phases_barriers_and_priority():
     res = checked(CARRY, CheckOptions(loss=0))
-    assert res.complete and len(res.properties) == 9  # with the late-joiner property (issue 11)
+    assert res.complete and len(res.properties) == 10  # with late (issue 11) and progress
     assert {p.name: p.status for p in res.properties} == dict.fromkeys(
         (p.name for p in res.properties), "proved"
     )

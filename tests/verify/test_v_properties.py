@@ -6,10 +6,11 @@ from pathlib import Path
 
 import pytest
 from v_fixtures import firsthome, simple_pass
-from v_helpers import BUG_EXPECT, BUGS, SHIPPED, checked, commitment_of
+from v_helpers import BUG_EXPECT, BUGS, ROOT, SHIPPED, checked, commitment_of
 
+from relbeh_dsl.compiler import compile_file
 from relbeh_dsl.verify import CheckOptions, check_commitment, tolerance
-from relbeh_dsl.verify.explore import PROPERTIES
+from relbeh_dsl.verify.properties import REPORTED
 
 ENVIRONMENTS = [
     CheckOptions(loss=0),
@@ -27,7 +28,7 @@ def test_shipped_behaviours_are_proved(name, opts):
     res = checked(SHIPPED[name], opts)
     assert res.complete
     assert not res.violated, [p.message for p in res.violated]
-    assert {p.name for p in res.properties} == set(PROPERTIES)
+    assert {p.name for p in res.properties} == set(REPORTED)
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))
@@ -153,9 +154,13 @@ def test_check_does_not_mutate_its_input():
 
 
 def test_thesis_firsthome_flaws():
-    res = check_commitment(firsthome(), CheckOptions(loss=0))
+    # has_ball is exclusive (one robot has the ball): without that, progress fails too
+    vocab = compile_file(ROOT / "behaviours" / "firsthome.rb").module.vocabulary
+    res = check_commitment(firsthome(), CheckOptions(loss=0), vocabulary=vocab)
     assert {p.name for p in res.violated} == {"completeness", "agreement"}
-    assert check_commitment(firsthome(fixed=True, tiebreak="done"), CheckOptions(loss=1)).ok
+    fixed = firsthome(fixed=True, tiebreak="done")
+    assert check_commitment(fixed, CheckOptions(loss=1), vocabulary=vocab).ok
+    assert check_commitment(fixed, CheckOptions(loss=1)).prop("progress").status == "violated"
 
 
 def test_tolerance_of_the_shipped_pass():

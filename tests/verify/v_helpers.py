@@ -56,4 +56,9 @@ def commitment_of(path: Path) -> ir.Commitment:
 
 @cache
 def checked(path: Path, options: CheckOptions = CheckOptions(loss=1)) -> CheckResult:
-    return check_commitment(commitment_of(path), options, str(path))
+    """check's verdicts with the module's vocabulary (its exclusive predicates)."""
+    res = compile_file(path)
+    assert res.module is not None
+    return check_commitment(
+        commitment_of(path), options, str(path), vocabulary=res.module.vocabulary
+    )
