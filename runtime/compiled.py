@@ -145,12 +145,13 @@ class CompiledCommitment:
 
 def _false_while_running(cond: ir.Condition) -> bool:
     """``cond`` cannot hold while the behaviour's status is ``running``: an and with a
-    ``succeeded``/``failed`` term, or an or of such (conservative: anything else may)."""
-    if isinstance(cond, ir.BehaviourEnded):
+    ``succeeded``/``failed`` term, or an or of such (conservative: anything else may).
+    Dispatches on the ``kind`` tag: ``relbeh run`` hands the runtime the plain IR."""
+    if cond.kind == "behaviour_ended":
         return True
-    if isinstance(cond, ir.And):
+    if cond.kind == "and":
         return any(_false_while_running(a) for a in cond.args)
-    if isinstance(cond, ir.Or):
+    if cond.kind == "or":
         return bool(cond.args) and all(_false_while_running(a) for a in cond.args)
     return False
 

@@ -78,14 +78,7 @@ def decision_inputs(g: GenBase, x: int) -> str:
     m = g.m
     per_state = {}
     for st in range(g.S):
-        terms = []
-        for bit, _ in m.latch_at[st]:
-            cond = " && ".join(
-                f"(rl[{x}] == {q + 1} || (kn[{g.k(x, q)}] == {st} && kph[{g.k(x, q)}] == ph[{x}]"
-                f" && (kb[{g.k(x, q)}] & {bit})))"
-                for q in m.bar_roles[bit]
-            )
-            terms.append(f"({cond} -> {bit} : 0)")
+        terms = [f"({partner_part(g, x, st, bit)} -> {bit} : 0)" for bit, _ in m.latch_at[st]]
         if terms:
             per_state[st] = " + ".join(terms)
     pl = "0"
@@ -93,6 +86,24 @@ def decision_inputs(g: GenBase, x: int) -> str:
         pl = f"(st[{x}] == {st} -> {per_state[st]} : {pl})"
     inphase = g.all_partners(x, f"kph[{{k}}] == ph[{x}]")
     return f"pl[{x}] = {pl}; gd[{x}] = (BACKFROM(st[{x}]) -> {inphase} : 1)"
+
+
+def partner_part(g: GenBase, x: int, st: int, bit: int) -> str:
+    """The partner part of barrier ``bit`` for robot x in state ``st`` (the checker's
+    ``plat``, :mod:`relbeh_dsl.verify.robot`): each named partner other than me known at
+    my position with the latch set -- every one for ``all[R] C``, one for its dual
+    ``any[R] C`` (IR 1.3; none named but me: ``all`` holds, ``any`` does not)."""
+    m = g.m
+    heard = [
+        (
+            q,
+            f"(kn[{g.k(x, q)}] == {st} && kph[{g.k(x, q)}] == ph[{x}] && (kb[{g.k(x, q)}] & {bit}))",
+        )
+        for q in m.bar_roles[bit]
+    ]
+    if bit in m.bar_any:
+        return "(" + (" || ".join(f"(rl[{x}] != {q + 1} && {h})" for q, h in heard) or "0") + ")"
+    return " && ".join(f"(rl[{x}] == {q + 1} || {h})" for q, h in heard) or "1"
 
 
 def follow_scan(g: GenBase, x: int, ks: int, ind: str) -> None:

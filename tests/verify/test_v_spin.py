@@ -87,10 +87,34 @@ TEAM_CASES = [(n, p, CheckOptions(loss=0, symmetry=False)) for n, p in sorted(TR
 ]
 
 
+#: role sets (IR 1.3): attack3's receivers[2] with the 'all' barrier over the set and its
+#: dual 'any' (promela_phases.partner_part), proved at L = 0; a seeded conflict of the two
+#: quantifiers (13 ticks); a variant in which only the kicker ends on 'any', so that a
+#: receiver's latch is seen while it stays (the old export, 'any' written as 'all', gave
+#: SPIN 8,707 states there for the checker's 3,847)
+ROLE_SETS = {
+    "attack3": ROOT / "behaviours" / "attack3.rb",
+    "attack3_conflict": HERE / "rolesets" / "attack3_conflict.rb",
+    "attack3_kicker_ends": HERE / "rolesets" / "attack3_kicker_ends.rb",
+}
+TEAM_CASES += [(n, p, CheckOptions(loss=0, symmetry=False)) for n, p in ROLE_SETS.items()]
+
+
 @pytest.mark.parametrize("name,path,opts", TEAM_CASES, ids=[c[0] for c in TEAM_CASES])
 def test_spin_agrees_with_the_checker_on_three_roles(name, path, opts):
     """The N-robot model: the same verdicts, trail lengths and state counts."""
     test_spin_agrees_with_the_checker(name, path, opts)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="checker 190 states, SPIN 145: a state whose only rule is a barrier (also "
+    "rolesets/attack3_local.rb, 1,395 against 1,827); reported to the lead, not yet found",
+)
+def test_spin_agrees_on_a_state_whose_only_rule_is_a_barrier():
+    test_spin_agrees_with_the_checker(
+        "barrier_alone", HERE / "phases" / "barrier_alone.rb", CheckOptions(loss=0, symmetry=False)
+    )
 
 
 def _exported(capsys, path, *args: str) -> str:
