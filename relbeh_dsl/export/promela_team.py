@@ -38,7 +38,7 @@ def to_promela_team(commitment: ir.Commitment, options: CheckOptions) -> str:
 
 # the scratch variables of one tick, zeroed at its end so SPIN stores only the joint state
 _SCRATCH = ("cr", "po", "pcr", "mst", "mrl", "mine", "best", "bany", "stale", "i0", "mv")  # fmt: skip
-_SCRATCH_PER_ROBOT = ("rq", "lv", "d", "w", "o", "ot", "fl", "sd", "pvv", "dc", "stl", "pst", "prl")  # fmt: skip
+_SCRATCH_PER_ROBOT = ("rq", "lv", "d", "w", "o", "ot", "fl", "sd", "pvv", "dc", "stl", "pst", "prl", "pa")  # fmt: skip
 
 
 class _Gen(GenBase):
@@ -124,7 +124,7 @@ class _Gen(GenBase):
             f"{sm} cr, f[{C}], da[{2 * C}], rq[{R}], lv[{R}], d[{R}], w[{R}], ot[{R}], fl[{R}], sd[{R}], pvv[{R}], dc[{R}], stl[{R}], po, pcr;"
         )
         w(
-            f"{sm} pst[{R}], prl[{R}], pkn[{R * R}], pbd[{R * R}], mst, mrl, mine, best, bany, stale, i0;"
+            f"{sm} pst[{R}], prl[{R}], pa[{R}], pkn[{R * R}], pbd[{R * R}], mst, mrl, mine, best, bany, stale, i0;"
         )
         w(f"{mt} dm[{2 * C}], o[{R}], mv;")
         w("")
@@ -236,19 +236,30 @@ class _Gen(GenBase):
             w(f"      rq[{x}] = ({cond} -> 1 : 0);")
 
     def order_choice(self) -> None:
-        """The initiator, still requesting, may hear its senders in any order."""
-        senders = [y for y in range(1, self.R)]
-        perms = list(itertools.permutations(senders))
-        if len(perms) < 2:
-            return
-        heard = [f"(dm[{2 * self.chan(y, 0)}] != 0)" for y in senders]
-        two = " + ".join(heard)
+        """The orders robots hear their senders in (:meth:`.robot.RobotTick._orders`):
+        the initiator, still requesting, any order (``po``); with four robots or more an
+        acceptor the initiator first, then its fellow acceptors in any order (``pa``).
+        Only orders of at least two delivered senders are offered: the rest give the
+        same tick."""
         w = self.w
-        w("    if")
-        w("    :: po = 0")
-        for n in range(1, len(perms)):
-            w(f"    :: (rq[0] && ({two}) >= 2) -> po = {n}")
-        w("    fi;")
+        for x in range(self.R if self.R > 3 else 1):
+            senders = self.fellows(x)
+            perms = list(itertools.permutations(senders))
+            if len(perms) < 2:
+                continue
+            two = " + ".join(f"(dm[{2 * self.chan(y, x)}] != 0)" for y in senders)
+            var = "po" if x == 0 else f"pa[{x}]"
+            guard = f"rq[0] && ({two}) >= 2" if x == 0 else f"({two}) >= 2"
+            w("    if")
+            w(f"    :: {var} = 0")
+            for n in range(1, len(perms)):
+                w(f"    :: ({guard}) -> {var} = {n}")
+            w("    fi;")
+
+    def fellows(self, x: int) -> list[int]:
+        """The senders robot x may hear in any order: every acceptor for the initiator,
+        the other acceptors for an acceptor."""
+        return [y for y in range(1, self.R) if y != x]
 
     # ------------------------------------------------------------------ robot step
 
@@ -283,20 +294,23 @@ class _Gen(GenBase):
         w("         fi")
         w("      fi")
         w("    };")
-        # receive, in sender order (the initiator: in the chosen order)
-        if x == 0 and R > 2:
-            perms = list(itertools.permutations(range(1, R)))
+        # receive: the initiator in the chosen order; an acceptor the initiator first,
+        # then (four robots or more) its fellows in the chosen order
+        if x != 0:
+            self.recv_step(x, 0)
+        perms = list(itertools.permutations(self.fellows(x)))
+        if len(perms) > 1 and (x == 0 or R > 3):
+            var = "po" if x == 0 else f"pa[{x}]"
             w("    if")
             for n, perm in enumerate(perms):
-                w(f"    :: (po == {n}) ->")
+                w(f"    :: ({var} == {n}) ->")
                 for y in perm:
                     self.recv_step(x, y)
                 w("      skip")
             w("    fi;")
         else:
-            for y in range(R):
-                if y != x:
-                    self.recv_step(x, y)
+            for y in perms[0] if perms else ():
+                self.recv_step(x, y)
         w(f"    d_step {{ /* robot {self.m.label(x)}: decide */")
         w(f"      if :: lv[{x}] ->")
         self.decide(x)
@@ -523,7 +537,7 @@ class _Gen(GenBase):
             w(f"{ind}         :: else -> skip fi;")
         ext = phases.followed(x) if self.ext else ""
         w(
-            f"{ind}      if :: (best != NONE) -> pvv[{x}] = st[{x}] + 1; st[{x}] = best; rp[{x}] = 0; sd[{x}] = 1{ext}"
+            f"{ind}      if :: (best != NONE) -> pvv[{x}] = {self.run_class_expr(x)}; st[{x}] = best; rp[{x}] = 0; sd[{x}] = 1{ext}"
         )
         w(
             f"{ind}         :: (best == NONE && bany && rp[{x}] < RMAX) -> rp[{x}] = rp[{x}] + 1; sd[{x}] = 1"
@@ -567,7 +581,7 @@ class _Gen(GenBase):
                 f"d[{x}] == 1",
                 f"st[{x}] == {st}",
                 f"rl[{x}] == {role + 1}",
-                f"pvv[{x}] == {prev + 1}",
+                f"pvv[{x}] == {self.run_class(role, prev)}",
             ]
             cond += [f"kn[{self.k(x, i)}] == {k}" for i, k in enumerate(proj) if i in m._tested[st]]
             cond += phases.xkey_cond(x, key[4:]) if self.ext else []
@@ -581,23 +595,64 @@ class _Gen(GenBase):
         """Every switch decision key a robot can meet: (role, state, known projected on
         the roles the state's rules test, state followed from or -1), with phases or
         barriers extended by :func:`~relbeh_dsl.export.promela_phases.xkeys` (a follow
-        may then come from any state: the partner may be a phase ahead)."""
+        may then come from any state: the partner may be a phase ahead).
+
+        The state followed from matters to a decision only through the primitive that
+        runs in the tick of the follow (:meth:`.team.TeamModel.situation`), so one state
+        of each :meth:`run_class` stands for all: the reaction table grows with the
+        states times the primitives, not with the states squared."""
         m = self.m
         for role in range(self.R):
             for st in range(self.S):
                 if st in m.END:
                     continue
                 tested = sorted(m._tested[st] - {role})
+                prevs: dict[int, int] = {}
+                for p in (-1, *(p for p in range(self.S) if self.came_from(st, p))):
+                    prevs.setdefault(self.run_class(role, p), p)
                 for vals in itertools.product(range(self.S + 1), repeat=len(tested)):
                     kn = [m.NONE] * self.R
                     for i, v in zip(tested, vals, strict=True):
                         kn[i] = v
-                    for prev in [-1, *(p for p in range(self.S) if self.came_from(st, p))]:
+                    for prev in prevs.values():
                         if not self.ext:
                             yield m._key(role, st, tuple(kn), prev)
                             continue
                         for xkey in phases.xkeys(self, st):
                             yield m._key(role, st, tuple(kn), prev, xkey)
+
+    def run_class(self, role: int, prev: int) -> int:
+        """The ``pvv`` value of a tick in which a robot in ``role`` followed from
+        ``prev`` (0: it did not follow): 1 + the primitive the table runs there (1: none),
+        numbered in :attr:`_prims` order."""
+        if prev < 0:
+            return 0
+        m = self.m
+        call = m.commitment.cell(m.roles[role], m.names[prev]) if prev in m.LOOP else None
+        name = call.name if call is not None else None
+        prims = self._prims
+        if name not in prims:
+            prims[name] = len(prims) + 1
+        return prims[name]
+
+    @property
+    def _prims(self) -> dict[str | None, int]:
+        got = self.__dict__.get("_prim_ids")
+        if got is None:
+            got = self.__dict__["_prim_ids"] = {None: 1}
+            for role in range(self.R):  # number every primitive before any is written
+                for st in range(self.S):
+                    self.run_class(role, st)
+        return got
+
+    def run_class_expr(self, x: int) -> str:
+        """Robot x's :meth:`run_class` of its current role and state, as an expression
+        (one term per role and state)."""
+        out = "1"
+        for role in range(self.R - 1, -1, -1):
+            table = {st: self.run_class(role, st) for st in range(self.S)}
+            out = f"(rl[{x}] == {role + 1} -> {cond_expr(f'st[{x}]', table, 1)} : {out})"
+        return out
 
     def came_from(self, st: int, p: int) -> bool:
         """A robot in ``p`` may follow a partner to ``st``."""
