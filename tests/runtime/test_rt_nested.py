@@ -311,3 +311,21 @@ def test_a_finished_cell_is_not_read_by_the_state_the_outer_follows_into():
     assert "follow:back" in stack.events and not any(
         e.startswith("switch:give_and_go.done") for e in stack.events
     )
+
+
+def test_the_outer_waits_in_a_cell_state_on_either_realisation_of_the_ir():
+    """The states where the outer of a running cell has nothing to decide until a
+    message or a timer is due (every rule needs succeeded/failed): the same whether the
+    runtime is handed the pydantic IR or the compiler's plain IR (relbeh run's)."""
+    from runtime.compiled import CompiledCommitment
+    from runtime.conditions import ConditionCompiler
+
+    path = ROOT / "behaviours" / "give_and_go.rb"
+    plain = compile_file(path, to_ir=False).checked.commitment("give_and_go")
+    got = {
+        kind: CompiledCommitment(c, ConditionCompiler(MOD.vocabulary)).quiet_while_running
+        for kind, c in (("pydantic", GG), ("plain", plain))
+    }
+    # out and back: each rule needs succeeded(pass) or failed; accept's rule does not
+    assert got["pydantic"] == got["plain"] and {"out", "back"} <= got["plain"]
+    assert "accept" not in got["plain"]
