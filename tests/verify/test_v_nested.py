@@ -350,3 +350,75 @@ def test_the_inner_level_of_the_runtime_takes_only_edges_of_the_bound_model(dela
         problems += bad
     assert not problems, problems[:2]
     assert total > 200 and inner_ticks > 50
+
+
+# ---------------------------------------------------------------- a role set's row nests
+
+
+def test_a_fixed_set_binds_the_inner_set_member_by_member_and_both_levels_prove():
+    """tests/verify/rolesets/nested_squad.rb: ``runners = mates`` binds runners[k] to
+    mates[k]; the outer (the cell a primitive of free status) and the bound inner (its
+    set's members the acceptors) each prove at L=0 (L=1 three-robot formation: the gap
+    attack3 has, docs/verification.md)."""
+    mod = _module(HERE / "rolesets" / "nested_squad.rb")
+    c = mod.commitment("squad")
+    cell = next(t.commit for t in c.table if t.role == "mates[2]" and t.commit)
+    assert cell.binding == (
+        ("leader", "lead"),
+        ("runners[1]", "mates[1]"),
+        ("runners[2]", "mates[2]"),
+    )
+    opts = CheckOptions(loss=0)
+    outer = check_commitment(c, opts, "x", None, mod.vocabulary)
+    assert outer.complete and outer.ok, [(p.name, p.status) for p in outer.violated]
+    ((res, out),) = check_nested(c, opts, "x", mod.vocabulary)
+    assert res.commitment == "squad/spread" and res.complete and res.ok
+    assert out.done is not None and out.failed is not None
+
+
+# ---------------------------------------------------------------- --tolerance, both levels
+
+
+@pytest.mark.slow  # two tolerance searches: about 6 s of CPU
+def test_tolerance_searches_the_outer_and_each_bound_inner_and_reports_both(capsys):
+    """gg_inner_bug's pass has no tiebreak: the outer survives loss, the bound inner's
+    agreement fails even without it, and the nested commitment as a whole is only as
+    tolerant as its weakest level."""
+    import json
+
+    from test_v_cli import cli
+
+    code, out, _ = cli(
+        capsys, "check", str(NESTED / "gg_inner_bug.rb"), "--tolerance", "--loss", "0",
+        "--output-format", "json",
+    )  # fmt: skip
+    doc = json.loads(out)
+    assert code == 0 and doc["ok"]
+    outer, inner = doc["tolerance"]
+    assert (outer["commitment"], inner["commitment"]) == (
+        "gg_inner_bug",
+        "gg_inner_bug/no_tiebreak",
+    )
+    assert outer["largest_loss"]["agreement"] not in (-1, 0)
+    assert inner["largest_loss"]["agreement"] == -1
+    (nested,) = doc["nested"]
+    assert nested["levels"] == ["gg_inner_bug", "gg_inner_bug/no_tiebreak"]
+    for prop, val in nested["largest_loss"].items():
+        vals = [outer["largest_loss"][prop], inner["largest_loss"][prop]]
+        nums = [v for v in vals if v != "any"]
+        assert val == (min(nums) if nums else "any"), prop
+
+
+def test_the_nested_tolerance_is_the_smallest_level_and_any_only_if_all_are():
+    from relbeh_cli.cmd_check import _nested_tolerance_text
+    from relbeh_dsl.verify.tolerance import Tolerance, nested_tolerance
+
+    a = Tolerance("gg", CheckOptions(loss=1), {"agreement": "any", "inform": 2, "late": "any"})
+    b = Tolerance("gg/pass", CheckOptions(loss=1), {"agreement": 1, "inform": -1, "late": "any"})
+    got = nested_tolerance([a, b])
+    assert (got["agreement"], got["inform"], got["late"]) == (1, -1, "any")
+    assert got["trap"] == -1  # a property no level reported is not claimed
+    text = _nested_tolerance_text("gg", [a, b])
+    assert "gg with its inner commitments (gg, gg/pass)" in text
+    assert "inform        largest loss: fails even without loss" in text
+    assert "late          largest loss: any loss" in text
