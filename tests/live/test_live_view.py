@@ -58,8 +58,24 @@ def test_pause_step_breakpoint_and_the_end_in_the_browser(live, page):
         )
     ]
     assert sum(lost) >= 1
-    # no breakpoints, as fast as possible: the run ends and the page says so
+    # play in real time, then the same button pauses the running run
     page.uncheck("#bp-lost")
+    live.wait(lambda s: s["breakpoints"] == [])
+    page.select_option("#speed", "1")
+    live.wait(lambda s: s["speed"] == 1.0)
+    page.click("#play")
+    status.filter(has_text="running").wait_for()
+    page.locator("#play").filter(has_text="pause").click()
+    status.filter(has_text="paused: paused").wait_for()
+    paused = live.status()
+    assert paused["paused"] and paused["reason"] == "paused" and not paused["ended"]
+    # paused means no tick goes by (but the one running when the pause came)
+    page.wait_for_timeout(300)
+    ticks = live.status()["ticks"]
+    assert ticks <= paused["ticks"] + 1
+    page.wait_for_timeout(300)
+    assert live.status()["ticks"] == ticks
+    # no breakpoints, as fast as possible: the run ends and the page says so
     page.select_option("#speed", "0")
     live.wait(lambda s: s["speed"] == 0)
     page.click("#play")
