@@ -108,18 +108,34 @@ def test_a_runner_that_fails_fails_the_spread_and_the_squad_for_all():
         assert outcomes == {"spread": "failed", "squad": "failed"}, ends[r]
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_under_loss_duplication_and_reordering_each_instance_agrees(seed):
+def _lossy_instances(seed: int) -> dict[str, list]:
     radio = RadioConfig(latency=(0.1, 0.2), loss=0.2, duplicate=0.2, reorder=0.2)
     recs = run_records(squad_sim(radio, seed=seed), CAP)
     by_instance: dict[str, list] = {}
     for r in ROBOTS:
         for e in ends_of(recs, r):
             by_instance.setdefault(e.instance, []).append(e)
-    assert any("/" in i for i in by_instance), "no spread ran"
+    return by_instance
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_under_loss_duplication_and_reordering_each_instance_agrees(seed):
+    by_instance = _lossy_instances(seed)
     for inst in by_instance.values():
         outcomes = {e.outcome for e in inst if e.outcome != "none"}
         assert len(outcomes) <= 1, inst
+    if not any("/" in i for i in by_instance):
+        # no spread ran: then the squad never formed (three robots racing for two
+        # member roles under 20 % loss can miss every 1.2 s window of the 12 s run;
+        # an accept that never saw the squad form lapses with no outcome)
+        assert all(e.outcome == "none" for inst in by_instance.values() for e in inst)
+
+
+def test_under_loss_most_runs_reach_the_nested_spread():
+    """The seeds above exercise the nested level, not only setup (7 of the 8 form the
+    squad and run the spread within the cap; 200 seeds: about 60 %)."""
+    ran = sum(any("/" in i for i in _lossy_instances(seed)) for seed in range(8))
+    assert ran >= 6, ran
 
 
 def test_a_crashed_mate_fails_the_spread_and_the_squad_of_the_others():
