@@ -40,12 +40,15 @@ _BARE_PYTHON = re.compile(r"python[0-9.]*")
 def _allowed_roots() -> tuple[Path, ...]:
     paths = sysconfig.get_paths()
     roots = {Path(sys.prefix), ROOT, Path(paths["stdlib"]), Path(paths["platstdlib"])}
-    return tuple(p.resolve() for p in roots)
+    return tuple({q for p in roots for q in (Path(os.path.abspath(p)), p.resolve())})
 
 
 def _inside(path: Path, roots: tuple[Path, ...]) -> bool:
-    path = path.resolve()
-    return any(path.is_relative_to(r) for r in roots)
+    """``path`` lies in one of ``roots``, where it was found or where it leads: Debian's
+    standard library holds ``sitecustomize.py`` as a link into ``/etc``, and it is still
+    the interpreter's own file."""
+    found, real = Path(os.path.abspath(path)), path.resolve()
+    return any(found.is_relative_to(r) or real.is_relative_to(r) for r in roots)
 
 
 def outsiders() -> list[str]:

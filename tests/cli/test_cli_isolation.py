@@ -24,3 +24,18 @@ def test_a_module_loaded_from_outside_the_venv_is_reported(tmp_path, monkeypatch
     assert any("stray_package" in line for line in conftest.outsiders())
     monkeypatch.delitem(sys.modules, "stray_package")
     assert not any("stray_package" in line for line in conftest.outsiders())
+
+
+def test_a_link_in_an_allowed_folder_counts_as_inside(tmp_path):
+    # Debian's /usr/lib/python3.11/sitecustomize.py links to /etc/python3.11/: a fresh
+    # venv on that interpreter loads it at start-up, and it is the stdlib's own file
+    stdlib, etc = tmp_path / "stdlib", tmp_path / "etc"
+    stdlib.mkdir()
+    etc.mkdir()
+    (etc / "sitecustomize.py").write_text("")
+    (stdlib / "sitecustomize.py").symlink_to(etc / "sitecustomize.py")
+    (etc / "stray.py").write_text("")
+    roots = (stdlib.resolve(),)
+    assert conftest._inside(stdlib / "sitecustomize.py", roots)
+    assert not conftest._inside(etc / "stray.py", roots)
+    assert not conftest._inside(etc / "sitecustomize.py", roots)
