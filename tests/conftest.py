@@ -10,6 +10,8 @@ test process fails the run when
 * a test starts a subprocess with a bare ``python``/``python3`` found on ``PATH``
   instead of ``sys.executable`` (it would run whatever interpreter the machine has).
 
+The checks themselves are in ``tests/isolation.py``.
+
 Without the variable nothing is checked: a developer's venv may share packages (the
 helpers' venvs do, through a ``.pth`` line).
 
@@ -22,63 +24,20 @@ playwright is missing (``.ci/run`` installs both).
 from __future__ import annotations
 
 import os
-import re
-import shlex
 import shutil
 import subprocess
-import sys
-import sysconfig
 from pathlib import Path
 
 import pytest
+from isolation import bare_python, outsiders
 
-ROOT = Path(__file__).resolve().parents[1]
 CHECK = os.environ.get("RELBEH_ISOLATION") == "1"
-_BARE_PYTHON = re.compile(r"python[0-9.]*")
-
-
-def _allowed_roots() -> tuple[Path, ...]:
-    paths = sysconfig.get_paths()
-    roots = {Path(sys.prefix), ROOT, Path(paths["stdlib"]), Path(paths["platstdlib"])}
-    return tuple({q for p in roots for q in (Path(os.path.abspath(p)), p.resolve())})
-
-
-def _inside(path: Path, roots: tuple[Path, ...]) -> bool:
-    """``path`` lies in one of ``roots``, where it was found or where it leads: Debian's
-    standard library holds ``sitecustomize.py`` as a link into ``/etc``, and it is still
-    the interpreter's own file."""
-    found, real = Path(os.path.abspath(path)), path.resolve()
-    return any(found.is_relative_to(r) or real.is_relative_to(r) for r in roots)
-
-
-def outsiders() -> list[str]:
-    """Loaded modules and ``sys.path`` entries from outside the venv, stdlib and repo."""
-    roots = _allowed_roots()
-    bad = []
-    for name, module in sorted(sys.modules.items()):
-        file = getattr(module, "__file__", None)
-        if file and not _inside(Path(file), roots):
-            bad.append(f"module {name} from {file}")
-    for entry in sys.path:
-        if entry and Path(entry).exists() and not _inside(Path(entry), roots):
-            bad.append(f"sys.path entry {entry}")
-    return bad
-
-
-def _bare_python(args) -> str | None:
-    argv = shlex.split(args) if isinstance(args, str) else list(args or ())
-    if argv and isinstance(argv[0], (str, os.PathLike)):
-        first = os.fspath(argv[0])
-        if os.sep not in first and _BARE_PYTHON.fullmatch(first):
-            return first
-    return None
-
 
 if CHECK:
     _popen_init = subprocess.Popen.__init__
 
     def _checked_init(self, args, *rest, **kwargs):
-        bare = _bare_python(args)
+        bare = bare_python(args)
         if bare is not None:
             raise AssertionError(
                 f"a test runs a bare {bare!r} from PATH: use sys.executable ({args!r})"
