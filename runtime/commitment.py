@@ -535,14 +535,11 @@ class Relational:
         return None
 
     def quiet_until(self) -> float:
-        """Before when :meth:`decide` is sure to do nothing, as long as no message
-        arrives and the context's behaviour keeps ``running`` (a level whose cell runs
-        a nested commitment, runtime/stack.py); -inf when it may act at the next tick.
-
-        Nothing to do means: committed in a state of
-        :attr:`CompiledCommitment.quiet_while_running`, nobody to follow or resend to,
-        and neither the keep-alive nor lost contact due (a margin of 1e-6 s keeps the
-        float comparisons of :meth:`decide` on the safe side)."""
+        """Before when :meth:`decide` surely does nothing while no message arrives and
+        the behaviour keeps ``running`` (runtime/stack.py: the outer of a running cell);
+        -inf when it may act next tick. Nothing to do: committed in a state of
+        ``cc.quiet_while_running``, nobody to follow or resend to, neither keep-alive
+        nor lost contact due (1e-6 s keeps :meth:`decide`'s comparisons safe)."""
         cc = self.cur
         if (
             cc is None
@@ -658,17 +655,9 @@ class Relational:
         cc = self.cur
         assert cc is not None and self.instance is not None
         ctx = self.ctx
+        inst, role = self.instance, ctx.role or ""
         self.ended.append(
-            Ended(
-                cc.name,
-                self.instance,
-                self.robot,
-                ctx.role or "",
-                outcome,
-                reason,
-                self.started_at,
-                now,
-            )
+            Ended(cc.name, inst, self.robot, role, outcome, reason, self.started_at, now)
         )
         self.events.append(f"end:{reason}:{outcome}")
         self.cur = None
