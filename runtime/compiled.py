@@ -148,14 +148,14 @@ class CompiledCommitment:
 
 def _false_while_running(cond: ir.Condition) -> bool:
     """``cond`` cannot hold while the behaviour's status is ``running``: an and with a
-    ``succeeded``/``failed`` term, or an or of such (conservative: anything else may).
-    Dispatches on the ``kind`` tag: ``relbeh run`` hands the runtime the plain IR."""
-    if cond.kind == "behaviour_ended":
-        return True
-    if cond.kind == "and":
-        return any(_false_while_running(a) for a in cond.args)
-    if cond.kind == "or":
-        return bool(cond.args) and all(_false_while_running(a) for a in cond.args)
+    ``succeeded``/``failed`` term, or an or of such (conservative: anything else may)."""
+    match cond.kind:  # the tag, not the class: the IR may be pydantic or plain
+        case "behaviour_ended":
+            return True
+        case "and":
+            return any(_false_while_running(a) for a in cond.args)
+        case "or":
+            return bool(cond.args) and all(_false_while_running(a) for a in cond.args)
     return False
 
 

@@ -189,7 +189,7 @@ def check_nested(
     stands (its nested cells are primitives of a free status there)."""
     out = []
     for bound in bound_variants(c):
-        res = check_commitment(bound, options, file, None, vocabulary)
+        res = check_commitment(bound, options, file, None, vocabulary, setup="bound")
         out.append((res, outcomes(bound, options, vocabulary)))
     return out
 
