@@ -306,6 +306,10 @@ def run(
     scripted world and radio make the trace's rules fire and its messages get lost), and
     compare the runtime's states with the trace's tick by tick: 0 when reproduced.
     """
+    # One run does no linear algebra: numpy's OpenBLAS need not start its worker
+    # threads, whose start-up costs about 2x ``python -c pass`` of CPU (issue 17).
+    # Set before numpy is first imported; a value the user chose is kept.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
         if from_trace is not None:
             if scenario is not None:

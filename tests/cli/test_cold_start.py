@@ -13,6 +13,7 @@ import contextlib
 import inspect
 import io
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -354,6 +355,34 @@ def test_a_plain_run_of_rb_behaviours_never_imports_pydantic(args):
     assert {"relbeh_dsl.ir_plain", "runtime.field.scenario_plain"} <= modules
     assert not {m for m in modules if m.split(".")[0] in ("pydantic", "pydantic_core")}
     assert "relbeh_dsl.ir" not in modules and "runtime.field.scenario" not in modules
+
+
+_THREADS = """\
+import os, sys
+from relbeh_cli import main
+try:
+    main(sys.argv[1:])
+except SystemExit:
+    pass
+sys.stderr.write(f"\\nTHREADS {len(os.listdir('/proc/self/task'))}")
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads in /proc")
+@pytest.mark.parametrize(("env", "threads"), [({}, 1), ({"OPENBLAS_NUM_THREADS": "2"}, 2)])
+def test_a_run_starts_no_blas_threads_unless_asked(env, threads):
+    # one run does no linear algebra: numpy's OpenBLAS workers would only cost start-up
+    res = subprocess.run(
+        [sys.executable, "-c", _THREADS, "run", "scenarios/pass.toml", "--until", "0.5"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, **env}
+        if env
+        else {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"},
+    )
+    assert res.stderr.rsplit("\nTHREADS ", 1)[1] == str(threads), res.stderr
 
 
 def test_a_bad_scenario_still_gets_pydantics_problems(tmp_path):
