@@ -78,3 +78,18 @@ def node_fields(node: object) -> tuple[str, ...]:
         return names
     fields = getattr(cls, "model_fields", None)
     return tuple(fields) if isinstance(fields, dict) else ()
+
+
+def node_data(value: object) -> object:
+    """An IR value of either realisation as JSON data: what the pydantic model's
+    ``model_dump(mode="json")`` gives (every field by name, tuples as lists, enums as
+    their values), so the plain IR of ``relbeh run`` crosses a process boundary as the
+    pydantic IR does."""
+    fields = node_fields(value)
+    if fields:
+        return {f: node_data(getattr(value, f)) for f in fields}
+    if isinstance(value, tuple | list):
+        return [node_data(v) for v in value]
+    if isinstance(value, Enum):
+        return value.value
+    return value

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from relbeh_dsl import ir
+from relbeh_dsl.ir_common import node_data
 from runtime.blackboard import Blackboard
 from runtime.deploy.transport import Transport
 from runtime.deploy.wire import KIND_CMD, KIND_OBS, Codec, Verifier, WireError
@@ -138,7 +139,8 @@ class RemotePrimitive:
         self.seq = 0
 
     def initialise(self) -> None:
-        self.seq = self.world.command({"call": self.call.model_dump(mode="json")})
+        # node_data, not model_dump: the call may be the plain IR (relbeh run's)
+        self.seq = self.world.command({"call": node_data(self.call)})
 
     def update(self, now: float) -> Status:
         return self.world.status_of(self.seq)

@@ -92,3 +92,14 @@ def test_checking_alone_gives_the_diagnostics_of_compiling(path):
         assert to_pydantic(checked.checked) == full.module
         # the conversion validated every value: the JSON form reads back the same
         assert ir.Module.model_validate_json(full.module.model_dump_json()) == full.module
+
+
+@pytest.mark.parametrize("path", [p for p in FILES if "errors" not in p.parts], ids=str)
+def test_node_data_of_either_realisation_is_the_models_json_dump(path):
+    # what crosses a process boundary (runtime/deploy) is the same for plain and pydantic
+    from relbeh_dsl.ir_common import node_data
+
+    result = compile_file(path)
+    assert result.module is not None and result.checked is not None, path
+    assert node_data(result.checked) == result.module.model_dump(mode="json")
+    assert node_data(result.module) == result.module.model_dump(mode="json")
