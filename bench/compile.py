@@ -189,7 +189,7 @@ COLD_LINES = {
     "plain": ("relbeh validate (3 files)  ", 8.0),
     "typer": ("validate -- (through typer)", None),
     "compile": ("relbeh compile pass.rb     ", None),
-    "run": ("relbeh run scenarios/pass  ", None),
+    "run": ("relbeh run scenarios/pass  ", 15.0),  # issue 17
     "ir": ("python -c 'import ...ir'   ", None),
 }
 
@@ -276,8 +276,8 @@ def _bench_compiler(repeat: int) -> bool:
 
 
 def _report_cold(times: dict[str, list[float]]) -> bool:
-    """Print the cold-start ratios (whole processes); True when validate meets its
-    target in both CPU and wall time."""
+    """Print the cold-start ratios (whole processes); True when validate (issue 10) and
+    run (issue 17) meet their targets in both CPU and wall time."""
     ok = True
     for clock in ("", ":wall"):
         base = statistics.median(times["base" + clock])
