@@ -94,3 +94,9 @@ class Blackboard:
 
     def snapshot(self) -> dict[str, Any]:
         return {k: e[0] for k, e in self._data.items()}
+
+    def entries(self) -> Mapping[str, tuple[Any, float]]:
+        """Every entry as ``key -> (value, stamp)``: the blackboard's own mapping, not a
+        copy (a reader that encodes it at once, like the MCAP log, skips the
+        :meth:`snapshot` a copy costs). Read it; never change it."""
+        return self._data

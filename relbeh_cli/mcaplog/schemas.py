@@ -10,7 +10,8 @@ parses topic names)::
     /radio                   relbeh.Radio          per robot: messages sent, lost,
                                                    delivered this tick and in all (on
                                                    ticks with traffic)
-    /robots/<id>/blackboard  relbeh.Blackboard     every blackboard entry after the tick
+    /robots/<id>/blackboard  relbeh.Blackboard     every blackboard entry after the tick,
+                                                   with the time it was written
     /field/scene             foxglove.SceneUpdate  the field, robots and ball (Foxglove's
                                                    3D panel draws it)
 
@@ -31,8 +32,9 @@ from typing import Any
 PROFILE = "relbeh"
 LOG_FORMAT = "relbeh-mcap"
 #: 1.1: the field's moving parts are placed by ``/tf`` (one FrameTransforms per tick)
-#: and the scene is updated only when an entity changes
-LOG_VERSION = "1.1"
+#: and the scene is updated only when an entity changes; 1.2: a blackboard message
+#: carries ``entries`` (key: [value, stamp]) in place of ``values`` (key: value)
+LOG_VERSION = "1.2"
 
 TICKS, STATE, RADIO, BLACKBOARD, SCENE = "ticks", "state", "radio", "blackboard", "scene"
 TF = "tf"
@@ -131,9 +133,21 @@ RADIO_SCHEMA = _schema(
 
 BLACKBOARD_SCHEMA = _schema(
     "relbeh.Blackboard",
-    1,
-    "Every entry of one robot's blackboard after one tick (a non-finite number is null).",
-    {"t": _TIME, "values": {"type": "object"}},
+    2,
+    "Every entry of one robot's blackboard after one tick, as key: [value, stamp] (the "
+    "simulated time it was written; a non-finite number is null).",
+    {
+        "t": _TIME,
+        "entries": {
+            "type": "object",
+            "additionalProperties": {
+                "type": "array",
+                "prefixItems": [{}, {"type": ["number", "null"]}],
+                "minItems": 2,
+                "maxItems": 2,
+            },
+        },
+    },
 )
 
 

@@ -49,7 +49,7 @@ class TeamLog:
         rows = []
         for rid in log.robots:
             bb = server.bb[rid]
-            log.write_blackboard(rid, now, bb.snapshot())
+            log.write_blackboard(rid, now, bb.entries())
             cur = server.prims.get(rid)
             rows.append(
                 RobotTick(

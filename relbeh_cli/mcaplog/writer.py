@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import struct
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from itertools import chain
 from operator import itemgetter
 from pathlib import Path
@@ -279,7 +279,7 @@ class McapLog:
             (rid, self._channels[(S.BLACKBOARD, rid)]) for rid in self.robots if field is not None
         ]
         self._bb_sim: Any = None  # the simulation whose blackboards _bb_of reads
-        self._bb_of: list[tuple[int, Callable[[], dict[str, Any]]]] = []
+        self._bb_of: list[tuple[int, Callable[[], Mapping[str, tuple[Any, float]]]]] = []
         self._totals = {rid: [0, 0, 0] for rid in self.robots}
         self._last_state: dict[str, tuple] = {}
         self.ticks = 0
@@ -406,8 +406,12 @@ class McapLog:
                 )
             out.append((self._radio_channel, _encode({"t": t, "robots": radio})))
 
-    def write_blackboard(self, robot: str, t: float, values: dict[str, Any]) -> None:
-        self._add(S.BLACKBOARD, robot, t, {"t": t, "values": values})
+    def write_blackboard(
+        self, robot: str, t: float, entries: Mapping[str, tuple[Any, float]]
+    ) -> None:
+        """``robot``'s blackboard after tick ``t``: its ``entries`` (``key -> (value,
+        stamp)``, as :meth:`runtime.blackboard.Blackboard.entries` gives them)."""
+        self._add(S.BLACKBOARD, robot, t, {"t": t, "entries": entries})
 
     def write_scene(self, frame: dict[str, Any]) -> None:
         """The field at one replay frame (see :func:`runtime.field.run.frame_of`).
@@ -501,14 +505,15 @@ class McapLog:
         out: list[tuple[int, bytes]] = []
         self._tick(t, robots, out)
         if self.field is not None:
-            # the blackboards: what write_blackboard writes, each robot's snapshot method
-            # looked up once per run
+            # the blackboards: what write_blackboard writes, each robot's entries (its
+            # own mapping: a copy of the values alone cost more than encoding them),
+            # the entries method looked up once per run
             if self._bb_sim is not sim:
                 self._bb_sim = sim
-                self._bb_of = [(c, sim.blackboard(rid).snapshot) for rid, c in self._bb_channels]
+                self._bb_of = [(c, sim.blackboard(rid).entries) for rid, c in self._bb_channels]
             dumps = orjson.dumps
-            for channel, snapshot in self._bb_of:
-                message = {"t": t, "values": snapshot()}
+            for channel, entries in self._bb_of:
+                message = {"t": t, "entries": entries()}
                 try:
                     out.append((channel, dumps(message)))
                 except TypeError:  # numpy, keys that are not strings, foreign types

@@ -97,7 +97,8 @@ def test_team_mcap_converts_back_to_the_merged_trace_and_holds_both_halves(capsy
         ]
     # the world's entries (sensing) and the robot's own (its commitment), in one message
     assert any(
-        b["values"].get("current.commitment") == "pass" and "self.position" in b["values"]
+        b["entries"].get("current.commitment", [None])[0] == "pass"
+        and "self.position" in b["entries"]
         for b in bbs
     )
 

@@ -121,7 +121,8 @@ def test_every_channel_holds_what_the_trace_says(run_logs):
         bb = by_topic[f"/robots/{rid}/blackboard"]
         assert [m[3]["t"] for m in bb] == times
         jsonschema.validate(bb[-1][3], S.BLACKBOARD_SCHEMA)
-        assert len(bb[-1][3]["values"]["self.pose"]) == 3
+        pose, stamp = bb[-1][3]["entries"]["self.pose"]
+        assert len(pose) == 3 and 0 <= stamp <= times[-1]
     # the scene: a Foxglove SceneUpdate with the field, every robot and the ball first,
     # then one whenever a robot's label changes (with that robot only); every entity but
     # the field is locked to its own frame, which /tf moves every tick
