@@ -97,6 +97,7 @@ class Blackboard:
 
     def entries(self) -> Mapping[str, tuple[Any, float]]:
         """Every entry as ``key -> (value, stamp)``: the blackboard's own mapping, not a
-        copy (a reader that encodes it at once, like the MCAP log, skips the
-        :meth:`snapshot` a copy costs). Read it; never change it."""
+        copy, and the same mapping for the blackboard's life (a reader that encodes it
+        at once, like the MCAP log, skips the :meth:`snapshot` a copy costs). Read it;
+        never change it."""
         return self._data

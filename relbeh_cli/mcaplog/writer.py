@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import struct
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from itertools import chain
 from operator import itemgetter
 from pathlib import Path
@@ -278,8 +278,8 @@ class McapLog:
         self._bb_channels = [
             (rid, self._channels[(S.BLACKBOARD, rid)]) for rid in self.robots if field is not None
         ]
-        self._bb_sim: Any = None  # the simulation whose blackboards _bb_of reads
-        self._bb_of: list[tuple[int, Callable[[], Mapping[str, tuple[Any, float]]]]] = []
+        self._bb_sim: Any = None  # the simulation whose blackboards _bb_of holds
+        self._bb_of: list[tuple[int, dict[str, Any]]] = []  # (channel, message)
         self._totals = {rid: [0, 0, 0] for rid in self.robots}
         self._last_state: dict[str, tuple] = {}
         self.ticks = 0
@@ -506,14 +506,17 @@ class McapLog:
         self._tick(t, robots, out)
         if self.field is not None:
             # the blackboards: what write_blackboard writes, each robot's entries (its
-            # own mapping: a copy of the values alone cost more than encoding them),
-            # the entries method looked up once per run
+            # own mapping, the same for the blackboard's life: a copy of the values
+            # alone cost more than encoding them) in a message made once per run
             if self._bb_sim is not sim:
                 self._bb_sim = sim
-                self._bb_of = [(c, sim.blackboard(rid).entries) for rid, c in self._bb_channels]
+                self._bb_of = [
+                    (c, {"t": t, "entries": sim.blackboard(rid).entries()})
+                    for rid, c in self._bb_channels
+                ]
             dumps = orjson.dumps
-            for channel, entries in self._bb_of:
-                message = {"t": t, "entries": entries()}
+            for channel, message in self._bb_of:
+                message["t"] = t
                 try:
                     out.append((channel, dumps(message)))
                 except TypeError:  # numpy, keys that are not strings, foreign types
