@@ -241,8 +241,10 @@ class McapLog:
         self.field = field
         self.messages = 0
         # LZ4: a fifth of ZSTD's CPU for a log about 1.7 times the size (both are read by
-        # Foxglove and by the mcap library)
-        w = _Writer(stream, compression=CompressionType.LZ4)
+        # Foxglove and by the mcap library). No CRCs: the chunks' CRC32 over every
+        # uncompressed byte cost ~2 % of a logged run (4.9 M instructions of eight.toml's
+        # 263 M); MCAP's CRC 0 means "none", which every reader accepts
+        w = _Writer(stream, compression=CompressionType.LZ4, enable_crcs=False)
         w.start(profile=S.PROFILE, library=f"relbeh {_version()}")
         self._w = w
         kinds = (S.TICKS, S.STATE, S.RADIO) + (
