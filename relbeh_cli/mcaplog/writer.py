@@ -97,16 +97,48 @@ class _Index(MessageIndex):
 class _Writer(Writer):
     """mcap's :class:`~mcap.writer.Writer` with a lean :meth:`add_message`: the same
     record, statistics, chunk index and chunking as the library's, in one ``struct`` pack
-    and one write instead of a record object and six writes per message (a log of a
-    run adds one message per robot per tick, so this is most of the log's cost).
+    instead of a record object and six writes per message (a log of a run adds one
+    message per robot per tick, so this is most of the log's cost). The records of the
+    chunk being built are held in a list and put into its buffer in one write when the
+    chunk is full (or before the library touches the chunk): a write a tick grew the
+    buffer by an eighth at a time, copying it each time.
 
     It keeps the library's own private state (name-mangled ``_Writer__*``, as of mcap
     1.x); if that ever changes shape, :meth:`add_message` falls back to the library's."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._held: list[bytes] = []  # records of the chunk not yet in its buffer
+        self._held_end = 0  # the chunk's length with them (when any are held)
+
+    def _spill(self) -> None:
+        """Put the held records into the chunk's buffer."""
+        if self._held:
+            cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+            cb.record_writer._buffer.write(b"".join(self._held))
+            self._held.clear()
+
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        self._spill()
+        return super().register_schema(name, encoding, data)
+
+    def register_channel(self, *args: Any, **kwargs: Any) -> int:
+        self._spill()
+        return super().register_channel(*args, **kwargs)
+
+    def flush(self) -> None:
+        self._spill()
+        super().flush()
+
+    def finish(self) -> None:
+        self._spill()
+        super().finish()
 
     def add_message(
         self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
     ) -> None:
         if publish_time != log_time or sequence:  # pragma: no cover - relbeh writes neither
+            self._spill()
             super().add_message(channel_id, log_time, data, publish_time, sequence)
             return
         self.add_messages(log_time, ((channel_id, data),))
@@ -123,6 +155,8 @@ class _Writer(Writer):
             for channel_id, data in messages:
                 super().add_message(channel_id, log_time, data, log_time, 0)
             return
+        if not messages:  # no message: no time in the statistics either
+            return
         if st.message_count == 0 or log_time < st.message_start_time:
             st.message_start_time = log_time
         if log_time > st.message_end_time:
@@ -132,8 +166,8 @@ class _Writer(Writer):
         if log_time > cb.message_end_time:
             cb.message_end_time = log_time
         counts, indices, pack = st.channel_message_counts, cb.message_indices, _MESSAGE.pack
-        at = buf.tell()
-        parts: list[bytes] = []
+        held = self._held
+        at = self._held_end if held else buf.tell()
         for channel_id, data in messages:
             counts[channel_id] += 1
             n = len(data)
@@ -141,12 +175,13 @@ class _Writer(Writer):
             if index is None:
                 index = indices[channel_id] = _Index(channel_id, [])
             index.records.append((log_time, at))
-            parts += (pack(0x05, 22 + n, channel_id, 0, log_time, log_time), data)
+            held += (pack(0x05, 22 + n, channel_id, 0, log_time, log_time), data)
             at += 31 + n
+        self._held_end = at
         st.message_count += len(messages)
         cb.num_messages += len(messages)
-        buf.write(b"".join(parts))
         if at > limit:
+            self._spill()
             self._Writer__maybe_finalize_chunk()  # type: ignore[attr-defined]
 
 
