@@ -300,3 +300,37 @@ def test_bodies_out_of_the_world_leave_tf_and_never_write_nan(tmp_path):
     for *_, message, _body in by_topic["/tf"]:
         assert b"NaN" not in message.data and b"null" not in message.data
         assert b"Infinity" not in message.data
+
+
+def test_blackboard_entries_of_any_value_reach_the_log(tmp_path):
+    """A blackboard holding what orjson's plain call refuses (numpy numbers, a set, a
+    non-finite number) still gets its message each tick, as JSON with stamps."""
+    import numpy as np
+
+    from relbeh_cli.cmd_run import _open_mcap, prepare
+    from runtime.field.run import run_scenario
+
+    sc, modules, _ = prepare(Path("scenarios/pass.toml"), ("stop.on=[]",))
+    log = _open_mcap(tmp_path / "any.mcap", {"scenario": sc.name}, sc, True)
+    ticks: list[float] = []
+
+    def observe(record, sim, world):
+        ticks.append(record.t)
+        bb = sim.blackboard(record.robots[-1].id)
+        bb.set("test.np", np.float32(1.5), record.t)
+        bb.set("test.set", {3}, record.t)
+        bb.set("test.nan", float("nan"), record.t)
+        log.observe(record, sim, world)
+
+    run_scenario(sc, modules=modules, until=0.5, observer=observe)
+    log.commit()
+    _summary, by_topic, _ = _messages(tmp_path / "any.mcap")
+    bbs = [msgs for topic, msgs in by_topic.items() if topic.endswith("/blackboard")]
+    assert len(bbs) > 1 and all([m[3]["t"] for m in bb] == ticks for bb in bbs)
+    odd = [bb for bb in bbs if "test.np" in bb[-1][3]["entries"]]
+    assert len(odd) == 1  # the one robot whose blackboard got them
+    entries = odd[0][-1][3]["entries"]
+    assert entries["test.np"] == [1.5, ticks[-1]]
+    assert entries["test.set"] == ["{3}", ticks[-1]]
+    assert entries["test.nan"] == [None, ticks[-1]]
+    jsonschema.validate(odd[0][-1][3], S.BLACKBOARD_SCHEMA)
