@@ -581,7 +581,9 @@ class _Gen(GenBase):
                         )
         for key in self.switch_keys():
             rxs = m.reactions(key)
-            if [rx.kind for rx in rxs] == [R_NONE]:
+            # the else branch below is "no reaction, no latch": a lone 'none' that keeps
+            # a latch (mine set, the barrier's partner part not yet) must be written
+            if [rx.kind for rx in rxs] == [R_NONE] and not (self.ext and rxs[0].latch):
                 continue
             role, st, proj, prev = key[:4]
             cond = [

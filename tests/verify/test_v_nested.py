@@ -358,8 +358,8 @@ def test_the_inner_level_of_the_runtime_takes_only_edges_of_the_bound_model(dela
 def test_a_fixed_set_binds_the_inner_set_member_by_member_and_both_levels_prove():
     """tests/verify/rolesets/nested_squad.rb: ``runners = mates`` binds runners[k] to
     mates[k]; the outer (the cell a primitive of free status) and the bound inner (its
-    set's members the acceptors) each prove at L=0 (L=1 three-robot formation: the gap
-    attack3 has, docs/verification.md)."""
+    set's members the acceptors) each prove at L=0 (and at L=1, 60 s of CPU: not here;
+    docs/verification.md)."""
     mod = _module(HERE / "rolesets" / "nested_squad.rb")
     c = mod.commitment("squad")
     cell = next(t.commit for t in c.table if t.role == "mates[2]" and t.commit)

@@ -94,11 +94,15 @@ TEAM_CASES = [(n, p, CheckOptions(loss=0, symmetry=False)) for n, p in sorted(TR
 #: dual 'any' (promela_phases.partner_part), proved at L = 0; a seeded conflict of the two
 #: quantifiers (13 ticks); a variant in which only the kicker ends on 'any', so that a
 #: receiver's latch is seen while it stays (the old export, 'any' written as 'all', gave
-#: SPIN 8,707 states there for the checker's 3,847)
+#: SPIN 8,707 states there for the checker's 3,847); member-local ends (agreement, 14
+#: ticks). barrier_alone: a state whose only rule is a barrier, where the export used to
+#: drop a latch kept by a lone 'none' reaction (SPIN 145 states for the checker's 190)
 ROLE_SETS = {
     "attack3": ROOT / "behaviours" / "attack3.rb",
     "attack3_conflict": HERE / "rolesets" / "attack3_conflict.rb",
     "attack3_kicker_ends": HERE / "rolesets" / "attack3_kicker_ends.rb",
+    "attack3_local": HERE / "rolesets" / "attack3_local.rb",
+    "barrier_alone": HERE / "phases" / "barrier_alone.rb",
 }
 TEAM_CASES += [(n, p, CheckOptions(loss=0, symmetry=False)) for n, p in ROLE_SETS.items()]
 
@@ -107,17 +111,6 @@ TEAM_CASES += [(n, p, CheckOptions(loss=0, symmetry=False)) for n, p in ROLE_SET
 def test_spin_agrees_with_the_checker_on_three_roles_or_more(name, path, opts):
     """The N-robot model: the same verdicts, trail lengths and state counts."""
     test_spin_agrees_with_the_checker(name, path, opts)
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="checker 190 states, SPIN 145: a state whose only rule is a barrier (also "
-    "rolesets/attack3_local.rb, 1,395 against 1,827); reported to the lead, not yet found",
-)
-def test_spin_agrees_on_a_state_whose_only_rule_is_a_barrier():
-    test_spin_agrees_with_the_checker(
-        "barrier_alone", HERE / "phases" / "barrier_alone.rb", CheckOptions(loss=0, symmetry=False)
-    )
 
 
 def _exported(capsys, path, *args: str) -> str:

@@ -1,7 +1,7 @@
-# A state whose only rule is a barrier (no failure rule from it): the checker counts 190
-# states at L = 0 without symmetry, the exported Promela model 145 (found by nest13b while
-# cross-checking attack3; the same in the export before the 'any' barriers were added).
-# tests/verify/test_v_spin.py keeps it as a strict xfail until the two agree.
+# A state whose only rule is a barrier (no failure rule from it). The Promela export
+# used to skip a decision whose only reaction is "none", but here that reaction keeps
+# my latch while the partner's is not heard yet: SPIN dropped it (145 states at L = 0
+# without symmetry, for the checker's 190). tests/verify/test_v_spin.py cross-checks it.
 behaviour barrier_alone {
   roles k, r
   initiator k
