@@ -418,6 +418,9 @@ def _run_from_trace(path: str | Path, behaviour_file: str | Path | None, seed: i
     )
     left: dict[str, str] = {}
     instance = None
+    # a progress counterexample spans instances (request, expire, request again): its
+    # states are the robots' current ones, not those of the first instance
+    every_instance = doc.get("property") == "progress"
     for t in doc["ticks"]:
         rec = sim.step()
         out.records.append(rec)
@@ -425,7 +428,7 @@ def _run_from_trace(path: str | Path, behaviour_file: str | Path | None, seed: i
             if instance is None and row.instance is not None:
                 instance = row.instance
             for e in row.ended:
-                if e.instance == instance:
+                if e.instance == instance and not every_instance:
                     left.setdefault(row.id, f"left({e.outcome})")
         got = {r: _runtime_state(sim, r, left) for r in robots}
         want = {r: t["robots"][r]["after"]["state"] for r in robots}

@@ -441,7 +441,8 @@ def _state_text(c: ir.Commitment, loc: tuple) -> tuple[str, str | None]:
 
 
 def _ticks(c: ir.Commitment, world: tuple, path: list, tick: float) -> list[dict[str, Any]]:
-    """The lasso as check's trace ticks (robots A, B, ...; the world on tick 1)."""
+    """The lasso as check's trace ticks (robots A, B, ...), with the stable world on every
+    tick a robot reads its setup rules (what `relbeh run --from-trace` scripts)."""
     out = []
     for k in range(1, len(path)):
         (before, _), (after, evs) = path[k - 1], path[k]
@@ -462,7 +463,7 @@ def _ticks(c: ir.Commitment, world: tuple, path: list, tick: float) -> list[dict
                 "events": evs[x],
                 "sent": sent.get(x),
             }
-            if k == 1:
+            if a[0] != "accept":  # the (stable) world every tick a setup rule is read
                 r["world"] = [{"atom": list(n), "value": v} for n, v in world[x].world]
             robots[_lab(x)] = r
         out.append(

@@ -112,3 +112,18 @@ def test_the_runtime_commits_where_has_ball_is_exclusive():
     for who in ("a", "b"):
         vals = {r: {"ball.controlled": r == who} for r in "ab"}
         assert _runtime_commits(FIRSTHOME, vals, 2.0)
+
+
+def test_the_livelock_trace_replays_in_the_runtime(capsys, tmp_path):
+    """`--save-trace` then `relbeh run --from-trace`: the runtime takes the same 17
+    ticks, both robots requesting again after their requests expired."""
+    from relbeh_cli import main
+    from relbeh_cli.replay import run_from_trace
+
+    path = tmp_path / "livelock.json"
+    with pytest.raises(SystemExit):
+        main(["check", str(BOTH), "--loss", "0", "--save-trace", str(path)])
+    capsys.readouterr()
+    res = run_from_trace(path)
+    assert res.reproduced and len(res.ticks) == 17
+    assert res.ticks[-1].runtime == {"A": "request", "B": "request"}
