@@ -19,14 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from runtime.blackboard import Blackboard, peer_key
-from runtime.field import heuristics, pass_planning, team_play
-from runtime.field.config import (
-    ControlConfig,
-    EstimationConfig,
-    FieldGeometry,
-    NoiseConfig,
-    PhysicsConfig,
-)
+from runtime.field import heuristics, pass_planning, scenario_plain, team_play
 from runtime.field.navigation import Navigator
 from runtime.field.physics import BallEvent, Physics
 from runtime.field.primitives import PRIMITIVES, FieldPrimitive
@@ -34,6 +27,13 @@ from runtime.field.sensing import NoiseStream, Sensor, Truth
 
 if TYPE_CHECKING:
     from relbeh_dsl.ir import PrimitiveCall
+    from runtime.field.config import (
+        ControlConfig,
+        EstimationConfig,
+        FieldGeometry,
+        NoiseConfig,
+        PhysicsConfig,
+    )
 
 Point = tuple[float, float]
 
@@ -87,12 +87,13 @@ class BallSetup:
 
 
 _NO_BALL = BallSetup()
+#: the defaults of the scenario sections (the plain models: no pydantic on the run path)
 _DEFAULTS: dict[str, Any] = {
-    "geometry": FieldGeometry(),
-    "physics": PhysicsConfig(),
-    "noise": NoiseConfig(),
-    "estimation": EstimationConfig(),
-    "control": ControlConfig(),
+    "geometry": scenario_plain.FieldGeometry(),
+    "physics": scenario_plain.PhysicsConfig(),
+    "noise": scenario_plain.NoiseConfig(),
+    "estimation": scenario_plain.EstimationConfig(),
+    "control": scenario_plain.ControlConfig(),
 }
 
 
@@ -496,6 +497,14 @@ class FieldWorld:
             if isinstance(rid, str) and rid != robot and rid in self.setups:
                 out.append(rid)
         return out
+
+    def truth(self) -> tuple[dict[str, Truth], tuple[float, float, float, float]]:
+        """Every robot's true state and the ball's ``(x, y, vx, vy)`` now, read from the
+        physics once per instant: a reader between ticks (a log) reads what the next
+        tick's sensing then takes from the cache, so it costs the run nothing. The
+        mapping is the world's own: read it, never change it."""
+        truth = self._truth_at(self.physics.t)
+        return truth, self._ball_truth
 
     def _truth_at(self, now: float) -> dict[str, Truth]:
         """Every robot's true state and the ball's, read once per physics instant (the

@@ -17,11 +17,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pymunk
 
-from runtime.field.config import FieldGeometry, PhysicsConfig
+if TYPE_CHECKING:
+    from runtime.field.config import FieldGeometry, PhysicsConfig
+
 
 ROBOT, BALL, WALL = 1, 2, 3
 
@@ -304,12 +306,6 @@ class Physics:
             )
         )
         return True
-
-    def last_kick(self, rid: str) -> float | None:
-        """Time of ``rid``'s last kick, if it was the last robot to kick."""
-        if self._last_kick and self._last_kick[0] == rid:
-            return self._last_kick[1]
-        return None
 
     # ------------------------------------------------------------------ stepping
 
