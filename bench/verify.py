@@ -9,14 +9,21 @@ steadier figure):
 * a four-role commitment (``tests/verify/quartet/quartet.rb``) proved at L = 1;
 * ``behaviours/pass.rb`` at L = 2 with duplication and reordering in at most 1 s;
 * ``behaviours/carry.rb`` at L = 2 in at most 10 s (issue 12);
+* a role set of three receivers (``tests/verify/rolesets/attack4.rb``) at L = 0, and
+  at L = 1 in at most 30 s (issue 13);
 * states per second of our search against SPIN's (``-O2 -DBFS -DSAFETY``) on the model
   ``relbeh compile --format promela`` exports for the same options, on ``pass.rb`` at
   L = 2 with dup and reorder: both the CPU time of the search alone (ours around
   ``explore``, SPIN's of ``pan``), interleaved in one process, best of ``--repeat``.
 
+``--fields NAME`` measures where a target's states come from instead: for each field
+of the joint state, how many times more states there are than with that field blanked
+(the factor it multiplies the state count by; 1.00: no two states differ only in it).
+
 Usage::
 
     python bench/verify.py [--repeat 3] [--no-spin] [--only NAME] [--max-states N]
+    python bench/verify.py --fields "trio L=1"
 """
 
 from __future__ import annotations
@@ -50,6 +57,9 @@ TARGETS = {
         2.0,
     ),
     "carry L=2": ("behaviours/carry.rb", CheckOptions(loss=2), 10.0, 2.0),
+    # issue 13: a role set of three receivers
+    "attack4 L=0": ("tests/verify/rolesets/attack4.rb", CheckOptions(loss=0), None, 2.0),
+    "attack4 L=1": ("tests/verify/rolesets/attack4.rb", CheckOptions(loss=1), 30.0, 2.0),
 }
 
 
@@ -84,6 +94,31 @@ def one(name: str, repeat: int, max_states: int) -> dict:
     return best
 
 
+def fields(name: str, max_states: int) -> None:
+    """Print, per field of the joint state of target ``name``, the factor by which it
+    multiplies the stored states (states / states with that field blanked)."""
+    from relbeh_dsl.verify.explore import explore
+    from relbeh_dsl.verify.team import TeamModel
+
+    source, opts, _, _ = TARGETS[name]
+    opts = CheckOptions(**{**opts.__dict__, "max_states": max_states})
+    g = explore(TeamModel(_commitment(source), opts))
+    states = [g.layout.decode(c) for c in g.codes]
+    n = len(states)
+    print(f"{name}: {n:,} states{'' if g.complete else ' (budget reached)'}")
+
+    def factor(blank) -> float:
+        return n / len({blank(s) for s in states})
+
+    for f in states[0].locs[0]._fields:
+        x = factor(lambda s, f=f: (tuple(lc._replace(**{f: None}) for lc in s.locs), *s[1:]))
+        print(f"  robot.{f:<8} {x:6.2f}x")
+    for f in states[0].chans[0]._fields:
+        x = factor(lambda s, f=f: (s.locs, tuple(ch._replace(**{f: 0}) for ch in s.chans), *s[2:]))
+        print(f"  channel.{f:<8} {x:6.2f}x")
+    print(f"  alone          {factor(lambda s: s[:3]):6.2f}x")
+
+
 def spin_rate(repeat: int) -> dict | None:
     """States per second of our search and of SPIN's on pass L=2 dup+reorder, timed the
     same way (CPU time of the search alone: ours around ``explore``, SPIN's of ``pan``,
@@ -115,7 +150,11 @@ def main() -> int:
     ap.add_argument("--no-spin", action="store_true")
     ap.add_argument("--only", help="run one target (used for the child processes)")
     ap.add_argument("--max-states", type=int, default=30_000_000)
+    ap.add_argument("--fields", metavar="NAME", help="where a target's states come from")
     args = ap.parse_args()
+    if args.fields:
+        fields(args.fields, args.max_states)
+        return 0
     if args.only:
         print(json.dumps(one(args.only, args.repeat, args.max_states)))
         return 0
