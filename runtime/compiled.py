@@ -10,10 +10,13 @@ path; :class:`runtime.commitment.Relational` only reads these indices.
 from __future__ import annotations
 
 from collections import deque
+from typing import TYPE_CHECKING
 
-from relbeh_dsl import ir
-from relbeh_dsl.ir import ACCEPT, DONE, END_STATES, FAILED, REQUEST
+from relbeh_dsl.ir_common import ACCEPT, DONE, END_STATES, FAILED, REQUEST
 from runtime.conditions import Barriers, Cond, ConditionCompiler
+
+if TYPE_CHECKING:
+    from relbeh_dsl import ir
 
 _EPS = 1e-9
 
@@ -114,6 +117,17 @@ class CompiledCommitment:
             )
             for st in self.edges
         }
+        #: states whose every switch rule is false while the selected behaviour runs
+        #: (each needs a ``succeeded``/``failed``) and that latch no barrier: there, a
+        #: level whose cell's commitment runs can decide nothing until a message, a
+        #: keep-alive or lost contact is due (runtime/stack.py skips it meanwhile)
+        self.quiet_while_running = frozenset(
+            st
+            for st in self.edges
+            if st not in self.end_states
+            and st not in self.latch_from
+            and all(_false_while_running(r.condition) for r in c.rules if st in r.sources)
+        )
 
     def is_ahead(self, other: str, mine: str) -> bool:
         """``other`` is ahead of ``mine``: reachable from it in the DAG, and not equal."""
@@ -130,6 +144,19 @@ class CompiledCommitment:
         if p != m:
             return p > m
         return s in self.ahead[x]
+
+
+def _false_while_running(cond: ir.Condition) -> bool:
+    """``cond`` cannot hold while the behaviour's status is ``running``: an and with a
+    ``succeeded``/``failed`` term, or an or of such (conservative: anything else may)."""
+    match cond.kind:  # the tag, not the class: the IR may be pydantic or plain
+        case "behaviour_ended":
+            return True
+        case "and":
+            return any(_false_while_running(a) for a in cond.args)
+        case "or":
+            return bool(cond.args) and all(_false_while_running(a) for a in cond.args)
+    return False
 
 
 def _rule_barriers(cond: ir.Condition) -> list[ir.Barrier]:

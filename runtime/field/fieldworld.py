@@ -14,33 +14,26 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from relbeh_dsl.ir import (
-    Age,
-    HeuristicRef,
-    Number,
-    PointLiteral,
-    PrimitiveCall,
-    QuantityRef,
-    SymbolRef,
-    TimeInState,
-)
 from runtime.blackboard import Blackboard, peer_key
-from runtime.field import heuristics, pass_planning, team_play
-from runtime.field.config import (
-    ControlConfig,
-    EstimationConfig,
-    FieldGeometry,
-    NoiseConfig,
-    PhysicsConfig,
-)
+from runtime.field import heuristics, pass_planning, scenario_plain, team_play
 from runtime.field.navigation import Navigator
 from runtime.field.physics import BallEvent, Physics
 from runtime.field.primitives import PRIMITIVES, FieldPrimitive
 from runtime.field.sensing import NoiseStream, Sensor, Truth
+
+if TYPE_CHECKING:
+    from relbeh_dsl.ir import PrimitiveCall
+    from runtime.field.config import (
+        ControlConfig,
+        EstimationConfig,
+        FieldGeometry,
+        NoiseConfig,
+        PhysicsConfig,
+    )
 
 Point = tuple[float, float]
 
@@ -94,12 +87,13 @@ class BallSetup:
 
 
 _NO_BALL = BallSetup()
+#: the defaults of the scenario sections (the plain models: no pydantic on the run path)
 _DEFAULTS: dict[str, Any] = {
-    "geometry": FieldGeometry(),
-    "physics": PhysicsConfig(),
-    "noise": NoiseConfig(),
-    "estimation": EstimationConfig(),
-    "control": ControlConfig(),
+    "geometry": scenario_plain.FieldGeometry(),
+    "physics": scenario_plain.PhysicsConfig(),
+    "noise": scenario_plain.NoiseConfig(),
+    "estimation": scenario_plain.EstimationConfig(),
+    "control": scenario_plain.ControlConfig(),
 }
 
 
@@ -452,24 +446,21 @@ class FieldWorld:
 
     def resolve(self, robot: str, value: Any, blackboard: Blackboard) -> Any:
         """The runtime value of a primitive/predicate argument (IR value or plain)."""
-        kind = type(value)  # the two a primitive resolves every tick, first
-        if kind is HeuristicRef:
+        # by the IR's ``kind`` tag, so the plain IR and the pydantic IR resolve alike
+        kind = getattr(value, "kind", None)
+        if kind == "heuristic":  # the two a primitive resolves every tick, first
             return self.heuristic(robot, value.name, blackboard)
-        if kind is SymbolRef:
+        if kind == "symbol":
             return self.symbol(robot, value.name)
-        if isinstance(value, PointLiteral):
+        if kind == "point":
             return (value.x, value.y)
-        if isinstance(value, Number):
+        if kind == "number":
             return value.value
-        if isinstance(value, SymbolRef):
-            return self.symbol(robot, value.name)
-        if isinstance(value, HeuristicRef):
-            return self.heuristic(robot, value.name, blackboard)
-        if isinstance(value, QuantityRef):
+        if kind == "quantity":
             return blackboard.get(value.key)
-        if isinstance(value, Age):
+        if kind == "age":
             return blackboard.age(value.quantity.key, self.now)
-        if isinstance(value, TimeInState):
+        if kind == "time_in_state":
             raise ValueError("time_in_state is not a primitive argument")
         return value
 
@@ -506,6 +497,14 @@ class FieldWorld:
             if isinstance(rid, str) and rid != robot and rid in self.setups:
                 out.append(rid)
         return out
+
+    def truth(self) -> tuple[dict[str, Truth], tuple[float, float, float, float]]:
+        """Every robot's true state and the ball's ``(x, y, vx, vy)`` now, read from the
+        physics once per instant: a reader between ticks (a log) reads what the next
+        tick's sensing then takes from the cache, so it costs the run nothing. The
+        mapping is the world's own: read it, never change it."""
+        truth = self._truth_at(self.physics.t)
+        return truth, self._ball_truth
 
     def _truth_at(self, now: float) -> dict[str, Truth]:
         """Every robot's true state and the ball's, read once per physics instant (the
