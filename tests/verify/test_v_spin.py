@@ -84,8 +84,8 @@ TEAM_CASES = [(n, p, CheckOptions(loss=0, symmetry=False)) for n, p in sorted(TR
         TRIO["trio_tiebreak"],
         CheckOptions(loss=0, crash=True, symmetry=False),
     ),
-    # four robots: an acceptor hears its fellow acceptors in every order, in both (the
-    # export in sender order stored 2,211 of the checker's 3,012 states)
+    # four robots: an acceptor hears its fellow acceptors in every order, in both (2,952
+    # states; before the formation change the export in sender order stored 2,211 of 3,012)
     ("quartet_quick", HERE / "quartet" / "quartet_quick.rb", CheckOptions(loss=0, symmetry=False)),
 ]
 
