@@ -17,7 +17,7 @@ from enum import Enum
 
 from relbeh_dsl.frozen import Frozen as Frozen
 
-IR_VERSION = "1.3"
+IR_VERSION = "1.4"
 
 #: The fixed states of every commitment (§4.1.2): setup and end phases.
 REQUEST = "request"

@@ -52,7 +52,7 @@ def codes(res) -> list[tuple[str, int | None]]:
 def test_give_and_go_embeds_its_inner_pass_with_the_binding_in_inner_role_order():
     res = compile_file(GIVE_AND_GO)
     assert res.ok and not res.diagnostics, codes(res)
-    assert res.module.ir_version == "1.3"
+    assert res.module.ir_version == "1.4"
     (c,) = res.module.commitments  # the imported pass is embedded, not a module commitment
     assert [x.name for x in c.inner] == ["pass"]
     nested = c.nested()

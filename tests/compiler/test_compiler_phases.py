@@ -25,7 +25,7 @@ def test_carry_lowers_back_edges_barriers_and_priorities():
     res = compile_file(CARRY)
     assert res.ok and not res.diagnostics, [d.message for d in res.diagnostics]
     c = res.module.commitment("carry")
-    assert res.module.ir_version == ir.IR_VERSION == "1.3"
+    assert res.module.ir_version == ir.IR_VERSION == "1.4"
     assert c.state("carrying").again == ("resting",)
     assert c.back_edges() == {("resting", "carrying")}
     bars = c.barriers()
