@@ -19,6 +19,7 @@ The encodings of roles, robots and messages are :class:`GenBase`'s
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterator
 
 from relbeh_dsl import ir
 from relbeh_dsl.export import promela_phases as phases
@@ -600,7 +601,7 @@ class _Gen(GenBase):
         w(f"    :: else -> w[{x}] = 0")
         w("    fi;")
 
-    def switch_keys(self):
+    def switch_keys(self) -> Iterator[tuple]:
         """Every switch decision key a robot can meet: (role, state, known projected on
         the roles the state's rules test, state followed from or -1), with phases or
         barriers extended by :func:`~relbeh_dsl.export.promela_phases.xkeys` (a follow
