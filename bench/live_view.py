@@ -101,8 +101,10 @@ def main() -> None:
                 draws0 = page.evaluate("window.relbehLive.draws")
                 session.control("play")
                 thread.start()
-                while thread.is_alive():
-                    page.wait_for_timeout(50)
+                # not page.wait_for_timeout in a loop: playwright's client would then run
+                # in this process beside the simulation, taking the GIL from it, which
+                # `relbeh run --live` (the browser elsewhere) does not have
+                thread.join()
                 draws = page.evaluate("window.relbehLive.draws") - draws0
                 page.close()
             best["live"], cpu["live"] = min(best["live"], wall[0][0]), min(cpu["live"], wall[0][1])
