@@ -1,4 +1,4 @@
-"""The log's lean MCAP writer: the ``mcap`` library's bytes, a tick's messages in a chunk."""
+"""The lean MCAP writer (`mcaplog.records`): the library's bytes, a tick's messages in a chunk."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
-from relbeh_cli.mcaplog.writer import _Writer
+from relbeh_cli.mcaplog.records import Writer as LeanWriter
 
 _MESSAGE = st.tuples(st.integers(0, 2), st.binary(max_size=300))
 
@@ -27,7 +27,7 @@ def _log(cls: type[Writer], ticks: list[list[tuple[int, bytes]]], lean: bool) ->
             channels.append(w.register_channel("/late", "json", schema))
         msgs = [(channels[min(c, len(channels) - 1)], data) for c, data in tick]
         if lean:
-            assert isinstance(w, _Writer)
+            assert isinstance(w, LeanWriter)
             w.add_messages(1000 * k, msgs)
         else:
             for channel, data in msgs:
@@ -39,7 +39,7 @@ def _log(cls: type[Writer], ticks: list[list[tuple[int, bytes]]], lean: bool) ->
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.lists(_MESSAGE, max_size=1), max_size=40))
 def test_one_message_a_tick_is_the_library_bytes(ticks: list[list[tuple[int, bytes]]]) -> None:
-    assert _log(_Writer, ticks, lean=True) == _log(Writer, ticks, lean=False)
+    assert _log(LeanWriter, ticks, lean=True) == _log(Writer, ticks, lean=False)
 
 
 @settings(max_examples=40, deadline=None)
@@ -51,6 +51,6 @@ def test_ticks_read_back_in_order(ticks: list[list[tuple[int, bytes]]]) -> None:
         reader = make_reader(io.BytesIO(data))
         return [(c.topic, m.log_time, m.data) for _s, c, m in reader.iter_messages()]
 
-    got = read(_log(_Writer, ticks, lean=True))
+    got = read(_log(LeanWriter, ticks, lean=True))
     assert got == read(_log(Writer, ticks, lean=False))
     assert len(got) == sum(map(len, ticks))
