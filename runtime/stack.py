@@ -52,8 +52,6 @@ KEEP = 8
 MAX_LEVELS = 9
 _EPS = 1e-9
 _NEVER = -1e18
-#: Stack._decide's "the top level has not decided yet" (its message may be None)
-_UNDECIDED: Any = object()
 
 
 def _move_level(src: Ctx, dst: Ctx) -> None:
@@ -260,36 +258,15 @@ class Stack:
     def decide(self, now: float) -> SyncMsg | None:
         """One tick of every level, top down; the first message (the rest in
         :attr:`extra`, which the engine sends and clears)."""
-        levels = self.levels
-        if len(levels) == 2:  # the common case: one running level over a waiting outer
-            b = self.bound[1]
-            if b is not None and b.phase == RUN and self.ran[1] is None:
-                top = levels[1]
-                msg = top.decide(now)
-                cc = top.cur
-                if (
-                    cc is not None
-                    and now < self.wake[0]
-                    and not (cc.nested and top.ctx.entered_at == now)
-                    and not self.extra
-                ):
-                    return msg  # nothing ended, the outer is idle, nothing to push
-                return self._decide(now, 1, msg)
-        return self._decide(now, len(levels) - 1)
-
-    def _decide(self, now: float, k: int, first: Any = _UNDECIDED) -> SyncMsg | None:
-        """:meth:`decide` from the top level ``k`` (``first``: its message, when it
-        has decided already)."""
         out = self.extra
         levels = self.levels
+        k = len(levels) - 1
         ctx = self.ctx
         bound = self.bound
         while True:  # the top level (the robot's context); again after each pop
             rel = levels[k]
             b = bound[k]
-            if first is not _UNDECIDED:
-                msg, first = first, _UNDECIDED
-            elif b is not None and b.phase != RUN:
+            if b is not None and b.phase != RUN:
                 msg = self._await(b, rel, now)
             else:
                 ran = self.ran[k]
