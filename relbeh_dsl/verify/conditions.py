@@ -49,16 +49,16 @@ def _key(obj: ir.PredicateCall | ir.Compare) -> str:
     return obj.model_dump_json()
 
 
-def _atoms(cond: ir.Condition, sit: Situation, out: dict[tuple, tuple]) -> None:
+def free_atoms(cond: ir.Condition, sit: Situation, out: dict[tuple, tuple]) -> None:
     """Collect the free atoms of ``cond`` (name -> domain) into ``out``."""
     match cond.kind:
         case "and" | "or":
             for a in cond.args:
-                _atoms(a, sit, out)
+                free_atoms(a, sit, out)
         case "not":
-            _atoms(cond.arg, sit, out)
+            free_atoms(cond.arg, sit, out)
         case "barrier":
-            _atoms(cond.condition, sit, out)
+            free_atoms(cond.condition, sit, out)
         case "predicate":
             out[("pred", cond.name, _key(cond))] = (False, True)
         case "compare":
@@ -167,7 +167,7 @@ def outcomes(conds: tuple[ir.Condition, ...], sit: Situation) -> tuple[frozenset
     """
     atoms: dict[tuple, tuple] = {}
     for c in conds:
-        _atoms(c, sit, atoms)
+        free_atoms(c, sit, atoms)
     names = sorted(atoms, key=repr)
     domains = [atoms[n] for n in names]
     total = 1
@@ -197,9 +197,9 @@ def latched_outcomes(
         return tuple((held, sit.latched) for held in outcomes(conds, sit))
     atoms: dict[tuple, tuple] = {}
     for c in conds:
-        _atoms(c, sit, atoms)
+        free_atoms(c, sit, atoms)
     for _, c in latch:
-        _atoms(c, sit, atoms)
+        free_atoms(c, sit, atoms)
     names = sorted(atoms, key=repr)
     domains = [atoms[n] for n in names]
     total = 1
@@ -226,7 +226,7 @@ def can_hold(cond: ir.Condition, sit: Situation) -> bool:
 
 def _small(cond: ir.Condition, sit: Situation) -> bool:
     atoms: dict[tuple, tuple] = {}
-    _atoms(cond, sit, atoms)
+    free_atoms(cond, sit, atoms)
     total = 1
     for d in atoms.values():
         total *= len(d)
@@ -269,7 +269,7 @@ def witness(conds: tuple[ir.Condition, ...], sit: Situation, want) -> dict[tuple
     current primitive), or None."""
     atoms: dict[tuple, tuple] = {}
     for c in conds:
-        _atoms(c, sit, atoms)
+        free_atoms(c, sit, atoms)
     names = sorted(atoms, key=repr)
     domains = [sorted(atoms[n], key=lambda v: (_PREFER.get(v, 3), repr(v))) for n in names]
     total = 1

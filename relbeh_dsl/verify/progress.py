@@ -39,8 +39,7 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 from relbeh_dsl import ir
-from relbeh_dsl.verify.conditions import MAX_VALUATIONS, Situation, evaluate
-from relbeh_dsl.verify.conditions import _atoms as collect_atoms  # one atom enumeration
+from relbeh_dsl.verify.conditions import MAX_VALUATIONS, Situation, evaluate, free_atoms
 from relbeh_dsl.verify.model import Timers
 
 #: joint worlds (one valuation per robot) tried at most; beyond, progress is unknown
@@ -104,10 +103,10 @@ def profiles(c: ir.Commitment, exclusive: frozenset[str]) -> list[Profile]:
     ]
     atoms: dict[tuple, tuple] = {}
     for s in req_rules:
-        collect_atoms(s.condition, req_sit, atoms)
+        free_atoms(s.condition, req_sit, atoms)
     for sit in acc_sits:
         for s in acc_rules:
-            collect_atoms(s.condition, sit, atoms)
+            free_atoms(s.condition, sit, atoms)
     atoms.pop(("addressed",), None)  # exact here: the request names me or not
     names = sorted(atoms, key=repr)
     total = 1
